@@ -1,0 +1,5 @@
+import sys
+
+from homenav.cli import main
+
+sys.exit(main())

@@ -1,0 +1,86 @@
+"""The errors homenav raises for user mistakes.
+
+Every error a user can cause (a bad file, a bad parameter, a start in a wall) is a
+:class:`HomenavError` whose message names what is wrong and where. The CLI prints such errors
+as one line and exits with status 2; anything else is a bug.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+
+class HomenavError(Exception):
+    """Base class of every error caused by input to homenav."""
+
+
+class InvalidParameterError(HomenavError, ValueError):
+    """A parameter is NaN, out of range, of the wrong kind, or an unknown name."""
+
+
+class MapFormatError(HomenavError, ValueError):
+    """A map, scenario or image file is malformed. The message names the file and line or key."""
+
+    def __init__(self, path: object, message: str, line: int | None = None, key: str | None = None):
+        where = str(path)
+        if line is not None:
+            where += f", line {line}"
+        if key is not None:
+            where += f", key '{key}'"
+        super().__init__(f"{where}: {message}")
+        self.path = path
+        self.line = line
+        self.key = key
+
+
+class QueryError(HomenavError, ValueError):
+    """A start or goal lies outside the map or in an obstacle."""
+
+
+class ScenarioError(HomenavError, ValueError):
+    """A scenario (file or object) is inconsistent: bad key, obstacle in a wall, and so on."""
+
+
+class OutputExistsError(HomenavError):
+    """An output folder already holds results and ``force`` was not given."""
+
+
+def unknown_name(kind: str, name: str, valid: Iterable[str]) -> InvalidParameterError:
+    """The error for an unknown planner/strategy/policy name; it lists the valid ones."""
+    return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind}s: {', '.join(sorted(valid))}")
+
+
+def check_finite(name: str, value: float) -> float:
+    """``value`` as float, or an :class:`InvalidParameterError` if it is NaN/inf/not a number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InvalidParameterError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def check_positive(name: str, value: float) -> float:
+    """``value`` if finite and > 0, else an :class:`InvalidParameterError`."""
+    v = check_finite(name, value)
+    if v <= 0:
+        raise InvalidParameterError(f"{name} must be > 0, got {value!r}")
+    return v
+
+
+def check_non_negative(name: str, value: float) -> float:
+    """``value`` if finite and >= 0, else an :class:`InvalidParameterError`."""
+    v = check_finite(name, value)
+    if v < 0:
+        raise InvalidParameterError(f"{name} must be >= 0, got {value!r}")
+    return v
+
+
+def check_range(name: str, value: float, lo: float, hi: float) -> float:
+    """``value`` if finite and in [lo, hi], else an :class:`InvalidParameterError`."""
+    v = check_finite(name, value)
+    if not lo <= v <= hi:
+        raise InvalidParameterError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+    return v

@@ -1,0 +1,102 @@
+"""Plain data passed between the local planner, its weight policies and the simulation.
+
+Flow of one control step (see docs/architecture.md)::
+
+    evaluation = dwa.evaluate(state, waypoint_xy_m, grid, obstacles)   # every sample's terms
+    weights    = policy.weights(PolicyContext(...))                     # (alpha, beta, gamma)
+    command    = dwa.choose(evaluation, weights)                        # best admissible sample
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from homenav.errors import InvalidParameterError
+from homenav.local.robot import RobotState
+
+
+@dataclass(frozen=True)
+class Weights:
+    """DWA score weights: heading ``alpha``, clearance ``beta``, velocity ``gamma``; sum 1, each >= 0."""
+
+    alpha: float
+    beta: float
+    gamma: float
+
+    def __post_init__(self) -> None:
+        vals = (self.alpha, self.beta, self.gamma)
+        if not all(math.isfinite(v) for v in vals):
+            raise InvalidParameterError(f"weights must be finite, got {vals}")
+        if min(vals) < 0:
+            raise InvalidParameterError(f"weights must be >= 0, got {vals}")
+        if abs(sum(vals) - 1.0) > 1e-6:
+            raise InvalidParameterError(f"weights must sum to 1, got {vals} (sum {sum(vals)!r})")
+
+    @classmethod
+    def normalised(cls, alpha: float, beta: float, gamma: float) -> Weights:
+        """Weights proportional to the given non-negative numbers."""
+        s = alpha + beta + gamma
+        if not (math.isfinite(s) and s > 0) or min(alpha, beta, gamma) < 0:
+            raise InvalidParameterError(f"cannot normalise weights {(alpha, beta, gamma)}")
+        return cls(alpha / s, beta / s, 1.0 - alpha / s - beta / s)
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return self.alpha, self.beta, self.gamma
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleSnapshot:
+    """Moving obstacles as perceived now: discs with positions, velocities and radii (metres, m/s)."""
+
+    positions_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    velocities_xy_mps: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    radii_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __len__(self) -> int:
+        return len(self.radii_m)
+
+
+@dataclass(frozen=True)
+class Command:
+    """The velocity command chosen for this step; ``fallback`` if no sample was admissible."""
+
+    v_mps: float
+    omega_radps: float
+    fallback: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class PolicyContext:
+    """What a weight policy may look at.
+
+    Attributes:
+        state: the robot now.
+        waypoint_xy_m: the waypoint the DWA tracks.
+        heading_error_rad: |heading - bearing to waypoint| in [0, pi].
+        clearance_m: distance from the robot's surface to the nearest obstacle surface.
+        density: local obstacle density rho at the robot's cell.
+        evaluation: the DWA's evaluation of every sample this step (a ``DWAEvaluation``).
+        last_command: the command applied in the previous step.
+    """
+
+    state: RobotState
+    waypoint_xy_m: tuple[float, float]
+    heading_error_rad: float
+    clearance_m: float
+    density: float
+    evaluation: object
+    last_command: Command
+
+
+class WeightPolicy(Protocol):
+    """A weight policy: a plain object with one method, chosen by name."""
+
+    name: str
+
+    def weights(self, ctx: PolicyContext) -> Weights:
+        """The (alpha, beta, gamma) to score this step's samples with."""
+        ...

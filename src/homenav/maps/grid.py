@@ -1,0 +1,198 @@
+"""The occupancy grid every layer works on, and the one place where cells meet metres.
+
+Conventions (used everywhere in homenav):
+
+* a cell is ``(row, col)``; row 0 is the top row of the map as drawn (the first line of a
+  Moving AI ``.map``, the first row of a ROS image);
+* the world is ``(x, y)`` metres, x to the right, y up (as in ROS);
+* ``origin_xy_m`` is the world position of the grid's lower-left corner (ROS ``origin``);
+* cell ``(r, c)`` covers ``x in [ox + c*res, ox + (c+1)*res)`` and
+  ``y in [oy + (rows-1-r)*res, oy + (rows-r)*res)``; its centre is the world point of the cell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from homenav.errors import InvalidParameterError, QueryError, check_positive
+
+#: Largest grid homenav accepts from a file header before allocating (cells).
+MAX_CELLS = 64_000_000
+
+
+def validate_window(window: int) -> int:
+    """``window`` as int if it is an odd positive integer, else an :class:`InvalidParameterError`."""
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window <= 0 or window % 2 == 0:
+        raise InvalidParameterError(f"density window must be an odd positive integer, got {window!r}")
+    return int(window)
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """A static occupancy grid.
+
+    Attributes:
+        occupied: bool array ``(rows, cols)``, True where a cell is blocked. Stored read-only.
+        resolution_m: edge length of one cell in metres.
+        origin_xy_m: world ``(x, y)`` in metres of the grid's lower-left corner.
+        name: a label for reports and figures.
+    """
+
+    occupied: np.ndarray
+    resolution_m: float = 0.2
+    origin_xy_m: tuple[float, float] = (0.0, 0.0)
+    name: str = ""
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        occ = np.asarray(self.occupied)
+        if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
+            raise InvalidParameterError(f"occupancy must be a non-empty 2-D array, got shape {occ.shape}")
+        occ = np.ascontiguousarray(occ, dtype=bool).copy()
+        occ.setflags(write=False)
+        object.__setattr__(self, "occupied", occ)
+        object.__setattr__(self, "resolution_m", check_positive("resolution_m", self.resolution_m))
+        ox, oy = (float(v) for v in self.origin_xy_m)
+        if not (np.isfinite(ox) and np.isfinite(oy)):
+            raise InvalidParameterError(f"origin_xy_m must be finite, got {self.origin_xy_m!r}")
+        object.__setattr__(self, "origin_xy_m", (ox, oy))
+
+    # ----------------------------------------------------------------- shape
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupied.shape  # type: ignore[return-value]
+
+    @property
+    def rows(self) -> int:
+        return self.occupied.shape[0]
+
+    @property
+    def cols(self) -> int:
+        return self.occupied.shape[1]
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """World extent ``(width_m, height_m)``."""
+        return self.cols * self.resolution_m, self.rows * self.resolution_m
+
+    def in_bounds(self, cell) -> bool:
+        r, c = int(cell[0]), int(cell[1])
+        return 0 <= r < self.rows and 0 <= c < self.cols
+
+    def is_free(self, cell) -> bool:
+        return self.in_bounds(cell) and not self.occupied[int(cell[0]), int(cell[1])]
+
+    def check_free(self, cell, what: str = "cell") -> tuple[int, int]:
+        """``cell`` as an int tuple, or a :class:`QueryError` saying why it cannot be used."""
+        try:
+            r, c = int(cell[0]), int(cell[1])
+        except (TypeError, ValueError, IndexError):
+            raise QueryError(f"{what} must be a (row, col) pair of integers, got {cell!r}") from None
+        if not (0 <= r < self.rows and 0 <= c < self.cols):
+            raise QueryError(
+                f"{what} (row {r}, col {c}) is outside the {self.rows} x {self.cols} map{self._label()}"
+            )
+        if self.occupied[r, c]:
+            raise QueryError(f"{what} (row {r}, col {c}) is in an obstacle{self._label()}")
+        return r, c
+
+    def _label(self) -> str:
+        return f" '{self.name}'" if self.name else ""
+
+    # ------------------------------------------------------- cells <-> metres
+    def cell_to_world(self, cells) -> np.ndarray:
+        """Centres ``(x, y)`` in metres of cells ``(row, col)``; accepts ``(2,)`` or ``(n, 2)``."""
+        rc = np.asarray(cells, dtype=float)
+        r, c = rc[..., 0], rc[..., 1]
+        x = self.origin_xy_m[0] + (c + 0.5) * self.resolution_m
+        y = self.origin_xy_m[1] + (self.rows - r - 0.5) * self.resolution_m
+        return np.stack([x, y], axis=-1)
+
+    def world_to_cell(self, xy) -> np.ndarray:
+        """Cells ``(row, col)`` (int) containing world points ``(x, y)``; may lie outside the map."""
+        p = np.asarray(xy, dtype=float)
+        fc = (p[..., 0] - self.origin_xy_m[0]) / self.resolution_m
+        fr = self.rows - (p[..., 1] - self.origin_xy_m[1]) / self.resolution_m
+        return np.stack([np.floor(fr), np.floor(fc)], axis=-1).astype(np.int64)
+
+    def world_to_grid_float(self, xy) -> np.ndarray:
+        """Continuous grid coordinates ``(row, col)`` of world points; cell (r, c) spans [r, r+1)."""
+        p = np.asarray(xy, dtype=float)
+        fc = (p[..., 0] - self.origin_xy_m[0]) / self.resolution_m
+        fr = self.rows - (p[..., 1] - self.origin_xy_m[1]) / self.resolution_m
+        return np.stack([fr, fc], axis=-1)
+
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """``(left, right, bottom, top)`` in metres, for ``imshow(extent=...)`` with origin 'upper'."""
+        ox, oy = self.origin_xy_m
+        w, h = self.size_m
+        return ox, ox + w, oy, oy + h
+
+    # ---------------------------------------------------------- derived maps
+    def density(self, window: int = 5, outside: str = "occupied") -> np.ndarray:
+        """Local obstacle density rho: share of occupied cells in the ``window`` x ``window`` box.
+
+        ``outside="occupied"`` counts cells beyond the map edge as occupied (the edge is a wall);
+        ``outside="ignore"`` divides by the number of in-map cells instead. O(rows x cols) by a
+        summed-area table, computed once per (window, outside) and cached. Read-only float64.
+        """
+        window = validate_window(window)
+        if outside not in ("occupied", "ignore"):
+            raise InvalidParameterError(f"outside must be 'occupied' or 'ignore', got {outside!r}")
+        key = ("density", window, outside)
+        if key not in self._cache:
+            k = window // 2
+            occ = np.pad(self.occupied.astype(np.int64), k, constant_values=1 if outside == "occupied" else 0)
+            counts = _box_sum(occ, window)
+            if outside == "occupied":
+                rho = counts / float(window * window)
+            else:
+                inside = _box_sum(np.pad(np.ones(self.shape, dtype=np.int64), k), window)
+                rho = counts / inside
+            rho = np.ascontiguousarray(rho, dtype=np.float64)
+            rho.setflags(write=False)
+            self._cache[key] = rho
+        return self._cache[key]
+
+    def distance_field_m(self) -> np.ndarray:
+        """Euclidean distance in metres from each cell centre to the nearest occupied cell centre.
+
+        0 on occupied cells; ``inf`` everywhere if the map has no obstacle. Cached, read-only.
+        """
+        if "edt" not in self._cache:
+            if not self.occupied.any():
+                d = np.full(self.shape, np.inf)
+            else:
+                d = ndimage.distance_transform_edt(~self.occupied) * self.resolution_m
+            d.setflags(write=False)
+            self._cache["edt"] = d
+        return self._cache["edt"]
+
+    def nearest_occupied(self) -> np.ndarray:
+        """For each cell, ``(row, col)`` of the nearest occupied cell (by centre distance).
+
+        Shape ``(2, rows, cols)`` int; undefined (-1) if the map has no obstacle. Cached.
+        """
+        if "nearest" not in self._cache:
+            if not self.occupied.any():
+                idx = np.full((2, *self.shape), -1, dtype=np.int64)
+            else:
+                _, idx = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
+                idx = idx.astype(np.int64)
+            idx.setflags(write=False)
+            self._cache["nearest"] = idx
+        return self._cache["nearest"]
+
+    def with_occupied(self, occupied: np.ndarray, name: str | None = None) -> GridMap:
+        """A copy with another occupancy array (same resolution and origin)."""
+        return GridMap(occupied, self.resolution_m, self.origin_xy_m, self.name if name is None else name)
+
+
+def _box_sum(padded: np.ndarray, window: int) -> np.ndarray:
+    """Sum over every ``window`` x ``window`` box of ``padded`` (valid positions only)."""
+    s = np.zeros((padded.shape[0] + 1, padded.shape[1] + 1), dtype=np.int64)
+    np.cumsum(np.cumsum(padded, axis=0), axis=1, out=s[1:, 1:])
+    return s[window:, window:] - s[:-window, window:] - s[window:, :-window] + s[:-window, :-window]

@@ -1,0 +1,41 @@
+"""Shared fixtures.
+
+Third-party maps are found through HOMENAV_DATA (default: ../shared/data beside the repo).
+Without them those tests skip with the reason; under CI (CI=true) missing data is a failure.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+
+os.environ.setdefault("HOMENAV_DATA", str(REPO.parent / "shared" / "data"))
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def _data_dir() -> Path:
+    from homenav.maps.shared_data import shared_data_dir
+
+    return shared_data_dir()
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """The third-party data folder; skips (or fails under CI) when it is absent."""
+    d = _data_dir()
+    if not (d / "SOURCES.md").is_file():
+        msg = f"third-party maps not found at {d} (set HOMENAV_DATA to the shared/data folder)"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(msg + "; under CI=true missing data is a failure")
+        pytest.skip(msg)
+    return d
+
+
+@pytest.fixture(scope="session")
+def fixtures_dir() -> Path:
+    return FIXTURES
