@@ -25,11 +25,12 @@ SUBCOMMANDS = {
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="homenav",
-        description="Navigation for home service robots: adaptive-Octile JPS, look-ahead waypoints, fuzzy DWA.",
+        description="Navigation for home service robots: adaptive-Octile JPS, look-ahead waypoints, "
+        "fuzzy DWA.",
     )
     parser.add_argument("--version", action="version", version=f"homenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in SUBCOMMANDS.items():
+    for module in SUBCOMMANDS.values():
         try:
             mod = importlib.import_module(f"homenav.cli.{module}")
         except ModuleNotFoundError as exc:

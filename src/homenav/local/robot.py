@@ -63,13 +63,17 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def arc_step(x: float, y: float, theta: float, v: float, omega: float, dt: float) -> tuple[float, float, float]:
+def arc_step(
+    x: float, y: float, theta: float, v: float, omega: float, dt: float
+) -> tuple[float, float, float]:
     """Exact pose after ``dt`` seconds at constant ``(v, omega)``."""
     if abs(omega) < 1e-9:
         return x + v * dt * math.cos(theta), y + v * dt * math.sin(theta), theta
     th1 = theta + omega * dt
     r = v / omega
-    return x + r * (math.sin(th1) - math.sin(theta)), y - r * (math.cos(th1) - math.cos(theta)), wrap_angle(th1)
+    x1 = x + r * (math.sin(th1) - math.sin(theta))
+    y1 = y - r * (math.cos(th1) - math.cos(theta))
+    return x1, y1, wrap_angle(th1)
 
 
 def step(state: RobotState, v: float, omega: float, dt: float) -> RobotState:

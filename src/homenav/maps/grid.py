@@ -25,7 +25,8 @@ MAX_CELLS = 64_000_000
 
 def validate_window(window: int) -> int:
     """``window`` as int if it is an odd positive integer, else an :class:`InvalidParameterError`."""
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window <= 0 or window % 2 == 0:
+    is_int = isinstance(window, (int, np.integer)) and not isinstance(window, bool)
+    if not is_int or window <= 0 or window % 2 == 0:
         raise InvalidParameterError(f"density window must be an odd positive integer, got {window!r}")
     return int(window)
 
