@@ -1,0 +1,298 @@
+"""Seeded home layouts, and seeded queries and obstacle paths on any map (the "beyond one map" runs).
+
+:func:`generate_home` draws a home floor plan on a grid: an outer wall, a corridor across the
+house (3-4 cells wide), the two sides split recursively into rooms (binary space partition) by
+1-cell walls, every wall given a doorway (2-4 cells), every room touching the corridor given a
+door onto it, and furniture rectangles along walls and in the middle of rooms. Default 40 x 40
+cells at 0.2 m (an 8 m x 8 m home, like the paper's map); size and resolution are parameters.
+
+Guarantee: the free space of the result is one connected region under the planners' move rule
+(8-connected without corner cutting; that is the same reachability as 4-connectivity, since a
+legal diagonal step can always be replaced by its two orthogonal steps). Furniture that would
+split it is not placed; walls that would are given extra doorways; pockets that remain
+unreachable are filled. So any two free cells form a reachable query.
+
+:func:`choose_queries` draws seeded start/goal pairs from free cells with room for the robot, far
+apart; :func:`crossing_obstacle_paths` lays moving-obstacle segments across a global path.
+
+Cost: O(rows x cols) per connectivity check (scipy.ndimage.label); a 40 x 40 layout takes a few ms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from homenav.errors import InvalidParameterError, QueryError
+from homenav.maps.grid import GridMap
+
+_FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+def free_components(occupied: np.ndarray) -> tuple[np.ndarray, int]:
+    """Labels (0 = occupied) of the free space's components under the planners' move rule."""
+    return ndimage.label(~np.asarray(occupied, dtype=bool), structure=_FOUR)
+
+
+def largest_free_component(occupied: np.ndarray) -> np.ndarray:
+    """Bool mask of the largest connected free region (all False if nothing is free)."""
+    labels, n = free_components(occupied)
+    if n == 0:
+        return np.zeros(np.shape(occupied), dtype=bool)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    return labels == int(np.argmax(sizes))
+
+
+def is_connected(occupied: np.ndarray) -> bool:
+    """True if the free cells form exactly one connected region."""
+    return free_components(occupied)[1] == 1
+
+
+def generate_home(
+    seed: int,
+    rows: int = 40,
+    cols: int = 40,
+    resolution_m: float = 0.2,
+    max_room_cells: int = 16,
+    min_room_cells: int = 5,
+    furniture_per_room: tuple[int, int] = (1, 3),
+    name: str | None = None,
+) -> GridMap:
+    """A seeded home floor plan (see the module docstring); same seed, same map."""
+    if rows < 12 or cols < 12:
+        raise InvalidParameterError(f"a home layout needs at least 12 x 12 cells, got {rows} x {cols}")
+    if min_room_cells < 3 or max_room_cells < 2 * min_room_cells + 1:
+        raise InvalidParameterError(
+            f"need min_room_cells >= 3 and max_room_cells >= 2*min_room_cells+1, got "
+            f"{min_room_cells}, {max_room_cells}"
+        )
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((rows, cols), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    doors = np.zeros_like(occ)  # cells kept free: doorways and the cells in front of them
+
+    def open_door(cells: list[tuple[int, int]], normal: tuple[int, int]) -> None:
+        for r, c in cells:
+            occ[r, c] = False
+            doors[r, c] = True
+            for s in (-1, 1):
+                rr, cc = r + s * normal[0], c + s * normal[1]
+                if 0 <= rr < rows and 0 <= cc < cols:
+                    doors[rr, cc] = True
+
+    def wall_with_door(horizontal: bool, line: int, lo: int, hi: int) -> None:
+        """Wall on row/col ``line`` spanning [lo, hi), with one doorway."""
+        if horizontal:
+            occ[line, lo:hi] = True
+        else:
+            occ[lo:hi, line] = True
+        span = hi - lo
+        width = int(min(span - 1, rng.integers(2, 5)))
+        if width < 1:
+            return
+        start = lo + int(rng.integers(0, span - width + 1))
+        cells = [(line, k) if horizontal else (k, line) for k in range(start, start + width)]
+        open_door(cells, (1, 0) if horizontal else (0, 1))
+
+    # corridor across the house, away from the outer wall
+    horizontal = bool(rng.integers(0, 2))
+    extent = rows if horizontal else cols
+    cw = int(rng.integers(3, 5))
+    lo_ok, hi_ok = min_room_cells + 1, extent - 1 - min_room_cells - cw - 1
+    corridor = hi_ok >= lo_ok and extent >= 2 * min_room_cells + cw + 4
+    regions: list[tuple[int, int, int, int]] = []  # interior boxes (r0, r1, c0, c1), half-open
+    if corridor:
+        w1 = int(rng.integers(lo_ok, hi_ok + 1))  # first corridor wall line
+        w2 = w1 + cw + 1
+        if horizontal:
+            occ[w1, 1:-1] = occ[w2, 1:-1] = True
+            regions = [(1, w1, 1, cols - 1), (w2 + 1, rows - 1, 1, cols - 1)]
+        else:
+            occ[1:-1, w1] = occ[1:-1, w2] = True
+            regions = [(1, rows - 1, 1, w1), (1, rows - 1, w2 + 1, cols - 1)]
+        corridor_walls = (w1, w2)
+    else:
+        regions = [(1, rows - 1, 1, cols - 1)]
+        corridor_walls = ()
+
+    rooms: list[tuple[int, int, int, int]] = []
+
+    def split(box: tuple[int, int, int, int]) -> None:
+        r0, r1, c0, c1 = box
+        h, w = r1 - r0, c1 - c0
+        if max(h, w) <= max_room_cells or (h < 2 * min_room_cells + 1 and w < 2 * min_room_cells + 1):
+            rooms.append(box)
+            return
+        cut_rows = h >= w if h >= 2 * min_room_cells + 1 else False
+        if not cut_rows and w < 2 * min_room_cells + 1:
+            cut_rows = True
+        if cut_rows:
+            line = int(rng.integers(r0 + min_room_cells, r1 - min_room_cells))
+            wall_with_door(True, line, c0, c1)
+            split((r0, line, c0, c1))
+            split((line + 1, r1, c0, c1))
+        else:
+            line = int(rng.integers(c0 + min_room_cells, c1 - min_room_cells))
+            wall_with_door(False, line, r0, r1)
+            split((r0, r1, c0, line))
+            split((r0, r1, line + 1, c1))
+
+    for box in regions:
+        split(box)
+
+    # a door from every room onto the corridor wall it touches
+    for r0, r1, c0, c1 in rooms:
+        for wl in corridor_walls:
+            if horizontal and wl in (r0 - 1, r1):
+                width = int(min(c1 - c0, rng.integers(2, 5)))
+                s = c0 + int(rng.integers(0, c1 - c0 - width + 1))
+                open_door([(wl, k) for k in range(s, s + width)], (1, 0))
+            elif not horizontal and wl in (c0 - 1, c1):
+                width = int(min(r1 - r0, rng.integers(2, 5)))
+                s = r0 + int(rng.integers(0, r1 - r0 - width + 1))
+                open_door([(k, wl) for k in range(s, s + width)], (0, 1))
+
+    _connect(occ, doors, rng)
+
+    # furniture: rectangles against a wall or free-standing, never on doorways, never splitting
+    lo_n, hi_n = furniture_per_room
+    for r0, r1, c0, c1 in rooms:
+        for _ in range(int(rng.integers(lo_n, hi_n + 1))):
+            for _attempt in range(8):
+                fh = int(rng.integers(1, max(2, min(5, (r1 - r0) // 2)) + 1))
+                fw = int(rng.integers(1, max(2, min(6, (c1 - c0) // 2)) + 1))
+                if fh >= r1 - r0 - 1 or fw >= c1 - c0 - 1:
+                    continue
+                rr = int(rng.integers(r0, r1 - fh + 1))
+                cc = int(rng.integers(c0, c1 - fw + 1))
+                if rng.random() < 0.6:  # push against a wall, as furniture usually stands
+                    if rng.random() < 0.5:
+                        rr = r0 if rng.random() < 0.5 else r1 - fh
+                    else:
+                        cc = c0 if rng.random() < 0.5 else c1 - fw
+                block = (slice(rr, rr + fh), slice(cc, cc + fw))
+                if doors[block].any() or occ[block].all():
+                    continue
+                trial = occ.copy()
+                trial[block] = True
+                if is_connected(trial):
+                    occ = trial
+                    break
+
+    occ |= ~largest_free_component(occ)
+    return GridMap(occ, resolution_m, (0.0, 0.0), name or f"layout-{seed}")
+
+
+def _connect(occ: np.ndarray, doors: np.ndarray, rng: np.random.Generator) -> None:
+    """Open extra 1-cell doorways in walls until the free space is one region (in place)."""
+    for _ in range(64):
+        labels, n = free_components(occ)
+        if n <= 1:
+            return
+        main = labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1
+        other = (labels > 0) & ~main
+        # wall cells with main on one side and another component on the opposite side
+        cands = []
+        rows, cols = occ.shape
+        for dr, dc in ((1, 0), (0, 1)):
+            a = np.zeros_like(occ)
+            b = np.zeros_like(occ)
+            a[dr:rows, dc:cols] = main[: rows - dr, : cols - dc]  # neighbour before
+            b[: rows - dr, : cols - dc] = other[dr:rows, dc:cols]  # neighbour after
+            a2 = np.zeros_like(occ)
+            b2 = np.zeros_like(occ)
+            a2[: rows - dr, : cols - dc] = main[dr:rows, dc:cols]
+            b2[dr:rows, dc:cols] = other[: rows - dr, : cols - dc]
+            cands.append(np.argwhere(occ & ((a & b) | (a2 & b2))))
+        cand = np.concatenate(cands)
+        if len(cand) == 0:
+            return  # nothing to open with one cell; leftover pockets get filled by the caller
+        r, c = cand[int(rng.integers(0, len(cand)))]
+        occ[r, c] = False
+        doors[r, c] = True
+
+
+def query_cells(grid: GridMap, clearance_m: float = 0.2) -> np.ndarray:
+    """Free cells of the largest region whose centre is at least ``clearance_m`` from any obstacle."""
+    region = largest_free_component(grid.occupied)
+    ok = region & (grid.distance_field_m() >= clearance_m)
+    return np.argwhere(ok)
+
+
+def choose_queries(
+    grid: GridMap, n: int, seed: int, clearance_m: float = 0.2, min_separation_m: float | None = None
+) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """``n`` seeded start/goal cell pairs, reachable from each other, at least ``min_separation_m`` apart.
+
+    The default separation is 40 % of the free region's diameter-ish extent (the bounding-box
+    diagonal of the candidate cells), so the queries cross the map rather than a room.
+    """
+    cells = query_cells(grid, clearance_m)
+    if len(cells) < 2:
+        raise QueryError(f"map '{grid.name}' has fewer than two free cells with {clearance_m} m clearance")
+    if min_separation_m is None:
+        span = (cells.max(0) - cells.min(0)).astype(float)
+        min_separation_m = 0.4 * float(np.hypot(*span)) * grid.resolution_m
+    rng = np.random.default_rng(seed)
+    out = []
+    min_sep_cells = min_separation_m / grid.resolution_m
+    for _ in range(n):
+        for attempt in range(200):
+            i, j = rng.integers(0, len(cells), size=2)
+            d = float(np.hypot(*(cells[i] - cells[j]).astype(float)))
+            if i != j and (d >= min_sep_cells or attempt == 199):
+                out.append((tuple(int(v) for v in cells[i]), tuple(int(v) for v in cells[j])))
+                break
+    return out
+
+
+def crossing_obstacle_paths(
+    grid: GridMap,
+    path_xy_m: np.ndarray,
+    count: int = 2,
+    clearance_m: float = 0.25,
+    half_length_m: tuple[float, float] = (0.6, 1.6),
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """``count`` moving-obstacle segments (start, end in metres), each crossing the global path.
+
+    Obstacle ``k`` crosses the path at fraction ``(k+1)/(count+1)`` of its length, on the
+    perpendicular to the path there, extended each way while the free space keeps ``clearance_m``
+    (the obstacle's radius plus a margin), between the two ``half_length_m`` bounds. Deterministic:
+    it depends only on the map and the path.
+    """
+    p = np.asarray(path_xy_m, dtype=float)
+    if len(p) < 2:
+        return []
+    seg = np.diff(p, axis=0)
+    seglen = np.hypot(seg[:, 0], seg[:, 1])
+    cum = np.concatenate([[0.0], np.cumsum(seglen)])
+    total = cum[-1]
+    dist = grid.distance_field_m()
+    step = grid.resolution_m / 2
+
+    def clear(xy) -> bool:
+        r, c = grid.world_to_cell(xy)
+        return grid.in_bounds((r, c)) and dist[r, c] >= clearance_m
+
+    out = []
+    for k in range(count):
+        s = total * (k + 1) / (count + 1)
+        i = int(min(np.searchsorted(cum, s, side="right") - 1, len(seg) - 1))
+        t = (s - cum[i]) / seglen[i] if seglen[i] > 0 else 0.0
+        centre = p[i] + t * seg[i]
+        u = seg[i] / seglen[i] if seglen[i] > 0 else np.array([1.0, 0.0])
+        normal = np.array([-u[1], u[0]])
+        ends = []
+        for sign in (1.0, -1.0):
+            reach = 0.0
+            while reach + step <= half_length_m[1] and clear(centre + sign * (reach + step) * normal):
+                reach += step
+            ends.append(centre + sign * max(reach, 0.0) * normal)
+        a, b = ends
+        if np.hypot(*(a - b)) < 2 * half_length_m[0] * 0.5:
+            # too tight across: run along the path instead (still crossing it at the centre)
+            a = centre - half_length_m[0] * u
+            b = centre + half_length_m[0] * u
+        out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
+    return out
