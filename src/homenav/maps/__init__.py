@@ -1,6 +1,98 @@
-"""Occupancy grids and the map file formats homenav reads and writes."""
+"""Occupancy grids and the map file formats homenav reads and writes.
 
+:func:`load_map` is the one entry point the CLI and the experiments use: a built-in name
+(``home``) or a path whose suffix picks the reader.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from homenav.errors import InvalidParameterError, MapFormatError
 from homenav.maps.builtin import BUILTIN_NAMES, BuiltinMap, load_builtin
 from homenav.maps.grid import GridMap
+from homenav.maps.houseexpo import is_houseexpo_render, read_houseexpo_json, read_houseexpo_png
+from homenav.maps.image import read_image
+from homenav.maps.movingai import ScenarioQuery, read_map, read_scen, scen_map_path, write_map, write_scen
+from homenav.maps.ros import read_ros_map, write_ros_map
 
-__all__ = ["BUILTIN_NAMES", "BuiltinMap", "GridMap", "load_builtin"]
+__all__ = [
+    "BUILTIN_NAMES",
+    "BuiltinMap",
+    "GridMap",
+    "IMAGE_SUFFIXES",
+    "MAP_SUFFIXES",
+    "ScenarioQuery",
+    "load_builtin",
+    "load_map",
+    "read_houseexpo_json",
+    "read_houseexpo_png",
+    "read_image",
+    "read_map",
+    "read_ros_map",
+    "read_scen",
+    "scen_map_path",
+    "write_map",
+    "write_ros_map",
+    "write_scen",
+]
+
+IMAGE_SUFFIXES = (".png", ".pgm", ".bmp", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm", ".pbm")
+MAP_SUFFIXES = (".map", ".yaml", ".yml", ".json", *IMAGE_SUFFIXES)
+
+
+def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> GridMap:
+    """A :class:`GridMap` from a built-in name or a file, chosen by suffix.
+
+    * a name in :data:`BUILTIN_NAMES` (``home``): the shipped map (its own resolution);
+    * ``.map``: Moving AI grid, ``resolution_m`` default 1.0 (metres = cells);
+    * ``.yaml`` / ``.yml``: ROS map_server map (its resolution; unknown cells occupied);
+    * ``.json``: HouseExpo plan, ``resolution_m`` default 0.1;
+    * an image (``.png``, ``.pgm``, ...): a HouseExpo render (greyscale with 128 padding in the
+      corners) is downsampled, ``resolution_m`` default 0.1; any other image is one cell per pixel,
+      dark = occupied, ``resolution_m`` default 0.05.
+
+    Formats that carry their own resolution (built-in, YAML) refuse a different ``resolution_m``.
+    """
+    if resolution_m is not None:
+        from homenav.errors import check_positive
+
+        resolution_m = check_positive("resolution_m", resolution_m)
+    text = os.fspath(spec)
+    if text in BUILTIN_NAMES:
+        grid = load_builtin(text).grid
+        _check_same_resolution(text, grid, resolution_m)
+        return grid
+    path = Path(text).expanduser()
+    suffix = path.suffix.lower()
+    if suffix not in MAP_SUFFIXES:
+        if not path.suffix and not path.exists():
+            raise InvalidParameterError(
+                f"unknown map '{text}': not a built-in map ({', '.join(BUILTIN_NAMES)}) and no such file"
+            )
+        raise InvalidParameterError(
+            f"cannot tell the format of map file '{text}' from its suffix {path.suffix or '(none)'!r}; "
+            f"known suffixes: {', '.join(MAP_SUFFIXES)}"
+        )
+    if not path.is_file():
+        raise MapFormatError(path, "file not found" if not path.exists() else "not a file")
+    if suffix == ".map":
+        return read_map(path, 1.0 if resolution_m is None else resolution_m)
+    if suffix in (".yaml", ".yml"):
+        grid = read_ros_map(path)
+        _check_same_resolution(text, grid, resolution_m)
+        return grid
+    if suffix == ".json":
+        return read_houseexpo_json(path, 0.1 if resolution_m is None else resolution_m)
+    if is_houseexpo_render(path):
+        return read_houseexpo_png(path, 0.1 if resolution_m is None else resolution_m)
+    return read_image(path) if resolution_m is None else read_image(path, resolution_m)
+
+
+def _check_same_resolution(spec: str, grid: GridMap, resolution_m: float | None) -> None:
+    if resolution_m is not None and abs(resolution_m - grid.resolution_m) > 1e-12 * grid.resolution_m:
+        raise InvalidParameterError(
+            f"map '{spec}' has its own resolution {grid.resolution_m:g} m; "
+            f"resolution_m={resolution_m:g} cannot be applied to it"
+        )
