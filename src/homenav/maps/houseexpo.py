@@ -55,7 +55,8 @@ def read_houseexpo_json(
     cols, rows = max(cols, 1), max(rows, 1)
     if rows * cols > MAX_CELLS:
         raise InvalidParameterError(
-            f"{path}: {rows} x {cols} cells at {res} m exceeds the limit of {MAX_CELLS}; use a coarser resolution"
+            f"{path}: {rows} x {cols} cells at {res} m exceeds the limit of {MAX_CELLS}; "
+            "use a coarser resolution"
         )
     origin = (float(lo[0]) - m * res, float(lo[1]) - m * res)
     occ = rasterise_polygon(verts, rows, cols, res, origin)
@@ -102,7 +103,7 @@ def rasterise_polygon(
     inside = MplPath(uv).contains_points(np.column_stack([gu.ravel(), gv.ravel()])).reshape(rows, cols)
     touched = np.zeros((rows, cols), dtype=bool)
     closed = np.vstack([uv, uv[:1]])
-    for (u0, v0), (u1, v1) in zip(closed[:-1], closed[1:]):
+    for (u0, v0), (u1, v1) in zip(closed[:-1], closed[1:], strict=True):
         _mark_segment(touched, u0, v0, u1, v1)
     return ~(inside & ~touched)
 
@@ -149,7 +150,8 @@ def read_houseexpo_png(
     factor = round(res * px_per_m)
     if factor < 1 or abs(factor - res * px_per_m) > 1e-6:
         raise InvalidParameterError(
-            f"resolution_m {resolution_m} must be a whole multiple of the render's {1 / px_per_m:g} m per pixel"
+            f"resolution_m {resolution_m} must be a whole multiple of the render's "
+            f"{1 / px_per_m:g} m per pixel"
         )
     try:
         with Image.open(path) as im:

@@ -2,8 +2,8 @@
 
 One pixel is one cell; image row 0 is the top of the map (GridMap row 0). A pixel's grey value
 ``v`` (0..255; colour images: mean of the colour channels) is occupied when
-``v / 255 < threshold``; with ``invert=True`` light pixels (``v / 255 >= threshold``) are. Fully transparent pixels are
-occupied (outside the drawing). The origin (lower-left corner) is ``origin_xy_m``.
+``v / 255 < threshold``; with ``invert=True`` light pixels (``v / 255 >= threshold``) are.
+Fully transparent pixels are occupied (outside the drawing). The lower-left corner is ``origin_xy_m``.
 """
 
 from __future__ import annotations

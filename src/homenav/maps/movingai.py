@@ -133,7 +133,9 @@ def _read_header(fh, path: Path) -> tuple[int, int]:
                 path, f"expected 'height H' or 'width W', got {header[lineno - 1]!r}", line=lineno
             )
         if not re.fullmatch(r"\d+", parts[1]) or int(parts[1]) <= 0:
-            raise MapFormatError(path, f"{parts[0]} must be a positive integer, got {parts[1]!r}", line=lineno)
+            raise MapFormatError(
+                path, f"{parts[0]} must be a positive integer, got {parts[1]!r}", line=lineno
+            )
         dims[parts[0]] = int(parts[1])
     if len(header) < 4 or header[3].strip() != "map":
         got = repr(header[3]) if len(header) >= 4 else "end of file"
@@ -240,7 +242,7 @@ def read_scen(path) -> list[ScenarioQuery]:
 def _parse_query(path: Path, lineno: int, f: list[str], dialect: str) -> ScenarioQuery:
     names = ("bucket", "map_width", "map_height", "start_x", "start_y", "goal_x", "goal_y")
     ints: dict[str, int] = {}
-    for name, s in zip(names, [f[0], *f[2:8]]):
+    for name, s in zip(names, [f[0], *f[2:8]], strict=True):
         if not re.fullmatch(r"-?\d+", s):
             raise MapFormatError(path, f"{name} must be an integer, got {s!r}", line=lineno)
         ints[name] = int(s)

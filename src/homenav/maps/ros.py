@@ -122,6 +122,10 @@ def _number(yaml_path: Path, meta: dict, key: str, default=None) -> float:
     return float(v)
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _parse_meta(yaml_path: Path, meta: dict):
     if "image" not in meta:
         raise MapFormatError(yaml_path, "required key is missing", key="image")
@@ -142,9 +146,11 @@ def _parse_meta(yaml_path: Path, meta: dict):
     if (
         not isinstance(origin, (list, tuple))
         or len(origin) not in (2, 3)
-        or not all(isinstance(o, (int, float)) and not isinstance(o, bool) and math.isfinite(o) for o in origin)
+        or not all(_is_number(o) for o in origin)
     ):
-        raise MapFormatError(yaml_path, f"must be [x, y, yaw] with finite numbers, got {origin!r}", key="origin")
+        raise MapFormatError(
+            yaml_path, f"must be [x, y, yaw] with finite numbers, got {origin!r}", key="origin"
+        )
     yaw = float(origin[2]) if len(origin) == 3 else 0.0
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
@@ -262,7 +268,9 @@ def read_pgm(path) -> np.ndarray:
     else:
         words = data[pos:].split()
         if len(words) < n:
-            raise MapFormatError(path, f"P2 raster has {len(words)} values, expected {width} x {height} = {n}")
+            raise MapFormatError(
+                path, f"P2 raster has {len(words)} values, expected {width} x {height} = {n}"
+            )
         try:
             a = np.array([int(w) for w in words[:n]], dtype=np.int64).reshape(height, width)
         except ValueError:
