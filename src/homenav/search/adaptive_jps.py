@@ -1,0 +1,51 @@
+"""Adaptive-Octile JPS (the paper's global planner): JPS with h = h_oct * (1 + alpha * (1 - rho(n))).
+
+What it computes: a path of cost <= (1 + alpha) * C*, usually optimal, with fewer expansions than
+JPS in open areas. rho(n) is the share of occupied cells in the ``window`` x ``window`` box centred
+on n (:meth:`GridMap.density`; cells beyond the map edge count as occupied unless
+``density_outside="ignore"``), computed once per map and cached. alpha in [0, sqrt 2 - 1]
+(default 0.25), window odd (default 5). Successors are the JPS jumps of :mod:`homenav.search.jps`.
+
+Reopening. h <= (1 + alpha) * h_oct <= (1 + alpha) * h*, so with reopening of closed nodes the
+classic argument gives cost <= (1 + alpha) * C*. The heuristic is not consistent, so that argument
+does not cover a search that never reopens. ``reopen=True`` is the default (proved bound);
+``reopen=False`` is offered, and docs/adaptive_jps.md reports both on every Moving AI scenario.
+Complexity: as JPS. Reference: Li et al., Sensors 2026, 26, 3300 (SPEC section 2); Harabor &
+Grastien 2011/2014 for JPS.
+An unreachable goal gives ``found=False`` (reason "goal unreachable from start"), not an error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from homenav.maps.grid import GridMap, validate_window
+from homenav.search import core
+from homenav.search.result import PlanResult
+
+
+@dataclass(frozen=True)
+class AdaptiveJPSPlanner:
+    alpha: float = 0.25
+    window: int = 5
+    density_outside: str = "occupied"
+    reopen: bool = True
+    corner_cutting: bool = False
+    name: str = "adaptive-jps"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "alpha", core.check_alpha(self.alpha))
+        object.__setattr__(self, "window", validate_window(self.window))
+        core.check_outside(self.density_outside)
+        core.check_flag("reopen", self.reopen)
+        core.check_flag("corner_cutting", self.corner_cutting)
+
+    @property
+    def bound(self) -> float:
+        """The suboptimality factor: cost <= bound * optimal."""
+        return 1.0 + self.alpha
+
+    def plan(self, grid: GridMap, start, goal) -> PlanResult:
+        return core.search(grid, start, goal, name=self.name, succ=core.SUCC_JPS, hmode=core.H_ADAPTIVE,
+                           alpha=self.alpha, window=self.window, density_outside=self.density_outside,
+                           corner_cutting=self.corner_cutting, reopen=self.reopen)

@@ -1,0 +1,30 @@
+"""Dijkstra's algorithm on the 8-connected grid (h = 0).
+
+What it computes: a shortest path (straight cost 1, diagonal sqrt 2) from start to goal, no corner
+cutting unless ``corner_cutting=True``. The shared best-first core (:mod:`homenav.search.core`) with
+the 8-neighbour successor generator and a zero heuristic; it stops when the goal is popped.
+Complexity: O(V log V) time with the binary heap (E <= 8V), O(V) workspace reused across queries.
+Reference: E. W. Dijkstra, "A note on two problems in connexion with graphs", Numer. Math. 1, 1959.
+An unreachable goal gives ``found=False`` (reason "goal unreachable from start"), not an error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from homenav.maps.grid import GridMap
+from homenav.search import core
+from homenav.search.result import PlanResult
+
+
+@dataclass(frozen=True)
+class DijkstraPlanner:
+    corner_cutting: bool = False
+    name: str = "dijkstra"
+
+    def __post_init__(self) -> None:
+        core.check_flag("corner_cutting", self.corner_cutting)
+
+    def plan(self, grid: GridMap, start, goal) -> PlanResult:
+        return core.search(grid, start, goal, name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=core.H_ZERO,
+                           corner_cutting=self.corner_cutting)
