@@ -1,0 +1,601 @@
+"""A small Mamdani fuzzy inference engine, vectorised and with a numba fast path.
+
+What it computes
+----------------
+Inputs are crisp numbers, one per input :class:`Variable`. Each is first **clipped** into its
+variable's universe ``[lo, hi]`` (so ``+inf`` means "as large as the universe allows"; NaN is
+refused with :class:`~homenav.errors.InvalidParameterError` naming the input). Then, per the
+classic Mamdani scheme:
+
+1. fuzzify: membership of the input in each of its variable's sets (triangles, trapezoids);
+2. AND: a rule's firing strength is the **min** of its antecedents' memberships;
+3. implication: each consequent set is cut (**min**) at the rule's firing strength;
+4. aggregation: the cut sets of one output are combined with **max** (over rules and sets);
+5. defuzzification: the **centroid** of the aggregate over the output's sampled universe.
+
+Centroid on a sampled universe
+------------------------------
+Each output universe is sampled at ``resolution`` evenly spaced points (1,001 on [0, 1] by
+default). A set's membership is its sampled values, linearly interpolated between samples. The
+aggregate is evaluated at the samples and at every point where a set's interpolated membership
+crosses its cut level (so the flat tops of the cuts are exact), and its centroid is that of the
+piecewise-linear curve through these points (trapezoid moments, exact for that curve).
+
+This is precisely what scikit-fuzzy's ``ControlSystemSimulation`` (``defuzzify_method='centroid'``,
+AND = ``np.fmin``, accumulation = ``np.fmax``, consequent weight 1) computes on the same output
+universe, which is why the tests can demand agreement to 1e-6 with it. Differences from
+scikit-fuzzy, all deliberate:
+
+- scikit-fuzzy fuzzifies an input by interpolating its sets *sampled on the input universe*; here
+  the sets are evaluated exactly (identical when the input samples include every vertex);
+- if no rule fires for an output (its aggregate is zero everywhere) scikit-fuzzy raises
+  (``EmptyMembershipError``) or, when lenient, silently omits the output; here the output is its
+  variable's ``empty_value`` (default: the universe midpoint), and :meth:`MamdaniController.fired`
+  tells whether that happened;
+- NaN inputs are refused (scikit-fuzzy propagates them).
+
+Complexity
+----------
+Per input vector, with ``S`` sets per input variable, ``R`` rules, ``K`` sets per output and ``N``
+output samples: fuzzification O(S), rules O(R), crossings and centroid O(K·N) per output (only
+the samples inside the active sets' supports are visited). A batch of ``n`` inputs is
+O(n·(R + n_outputs·K·N)); memory O(n_outputs·K·N) for the sampled tables, built once.
+
+Implementation
+--------------
+:func:`_infer_kernel` (numba, ``cache=True``) does the work for the single-call and batch paths;
+:meth:`MamdaniController.infer_reference` is a plain numpy implementation of the same definition
+that the tests compare the kernel against.
+
+Reference: E. H. Mamdani and S. Assilian, "An experiment in linguistic synthesis with a fuzzy
+logic controller", Int. J. Man-Machine Studies 7 (1975) 1-13; scikit-fuzzy's ``skfuzzy.control``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from homenav.errors import InvalidParameterError, check_finite, unknown_name
+
+__all__ = [
+    "Triangle",
+    "Trapezoid",
+    "Variable",
+    "Rule",
+    "rule",
+    "MamdaniController",
+    "DEFAULT_RESOLUTION",
+]
+
+#: default number of samples of each output universe
+DEFAULT_RESOLUTION = 1001
+
+
+# --------------------------------------------------------------------------------------------
+# Membership sets
+# --------------------------------------------------------------------------------------------
+
+
+def _check_vertices(kind: str, vals: tuple[float, ...]) -> None:
+    for v in vals:
+        if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
+            raise InvalidParameterError(f"{kind} vertices must be finite numbers, got {vals}")
+    if any(vals[i] > vals[i + 1] for i in range(len(vals) - 1)):
+        raise InvalidParameterError(f"{kind} vertices must be ordered (non-decreasing), got {vals}")
+
+
+def _trapezoid_np(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    """Membership of ``x`` in the trapezoid (a, b, c, d); the same case split as :func:`_trap`."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.zeros_like(x)
+    rise = (x >= a) & (x < b)
+    y[rise] = (x[rise] - a) / (b - a)
+    fall = (x > c) & (x <= d)
+    y[fall] = (d - x[fall]) / (d - c)
+    y[(x >= b) & (x <= c)] = 1.0
+    return y
+
+
+@dataclass(frozen=True)
+class Triangle:
+    """Triangular membership set with feet ``a``, ``c`` and peak ``b`` (``a <= b <= c``).
+
+    ``a == b`` or ``b == c`` gives a shoulder (membership 1 at the shared vertex).
+    """
+
+    a: float
+    b: float
+    c: float
+
+    def __post_init__(self) -> None:
+        _check_vertices("triangle", (self.a, self.b, self.c))
+
+    @property
+    def vertices(self) -> tuple[float, ...]:
+        return (self.a, self.b, self.c)
+
+    def as_trapezoid(self) -> tuple[float, float, float, float]:
+        return (float(self.a), float(self.b), float(self.b), float(self.c))
+
+    def with_vertices(self, vertices: Sequence[float]) -> Triangle:
+        return Triangle(*(float(v) for v in vertices))
+
+    def membership(self, x) -> np.ndarray:
+        """Membership degree of each ``x`` (array in, array out)."""
+        return _trapezoid_np(x, *self.as_trapezoid())
+
+
+@dataclass(frozen=True)
+class Trapezoid:
+    """Trapezoidal membership set: 0 outside [a, d], 1 on [b, c], linear between (``a<=b<=c<=d``)."""
+
+    a: float
+    b: float
+    c: float
+    d: float
+
+    def __post_init__(self) -> None:
+        _check_vertices("trapezoid", (self.a, self.b, self.c, self.d))
+
+    @property
+    def vertices(self) -> tuple[float, ...]:
+        return (self.a, self.b, self.c, self.d)
+
+    def as_trapezoid(self) -> tuple[float, float, float, float]:
+        return (float(self.a), float(self.b), float(self.c), float(self.d))
+
+    def with_vertices(self, vertices: Sequence[float]) -> Trapezoid:
+        return Trapezoid(*(float(v) for v in vertices))
+
+    def membership(self, x) -> np.ndarray:
+        """Membership degree of each ``x`` (array in, array out)."""
+        return _trapezoid_np(x, *self.as_trapezoid())
+
+
+MembershipSet = Triangle | Trapezoid
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A linguistic variable: a name, a universe ``[lo, hi]`` and named sets inside it.
+
+    Attributes:
+        name: the variable's name (used in rules and error messages).
+        lo, hi: the universe; inputs are clipped into it, outputs are sampled on it.
+        sets: ``(label, set)`` pairs, in display order.
+        empty_value: for an output, the result when no rule fires (default: universe midpoint).
+    """
+
+    name: str
+    lo: float
+    hi: float
+    sets: tuple[tuple[str, MembershipSet], ...]
+    empty_value: float | None = None
+
+    def __post_init__(self) -> None:
+        lo = check_finite(f"{self.name} universe lower bound", self.lo)
+        hi = check_finite(f"{self.name} universe upper bound", self.hi)
+        if not lo < hi:
+            raise InvalidParameterError(f"variable {self.name!r}: universe needs lo < hi, got [{lo}, {hi}]")
+        object.__setattr__(self, "sets", tuple((str(k), s) for k, s in self.sets))
+        if not self.sets:
+            raise InvalidParameterError(f"variable {self.name!r} has no sets")
+        labels = [k for k, _ in self.sets]
+        if len(set(labels)) != len(labels):
+            raise InvalidParameterError(f"variable {self.name!r} has duplicate set labels {labels}")
+        for label, s in self.sets:
+            if not isinstance(s, (Triangle, Trapezoid)):
+                raise InvalidParameterError(f"set {self.name}.{label} must be a Triangle or Trapezoid")
+            if min(s.vertices) < lo or max(s.vertices) > hi:
+                raise InvalidParameterError(
+                    f"set {self.name}.{label} {s.vertices} leaves the universe [{lo:g}, {hi:g}]"
+                )
+        if self.empty_value is not None:
+            v = check_finite(f"{self.name} empty_value", self.empty_value)
+            if not lo <= v <= hi:
+                raise InvalidParameterError(f"{self.name} empty_value {v} is outside [{lo:g}, {hi:g}]")
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(k for k, _ in self.sets)
+
+    @property
+    def empty_result(self) -> float:
+        return 0.5 * (self.lo + self.hi) if self.empty_value is None else float(self.empty_value)
+
+    def index(self, label: str) -> int:
+        for i, (k, _) in enumerate(self.sets):
+            if k == label:
+                return i
+        raise unknown_name(f"set of variable '{self.name}'", label, self.labels)
+
+    def get(self, label: str) -> MembershipSet:
+        return self.sets[self.index(label)][1]
+
+
+@dataclass(frozen=True)
+class Rule:
+    """IF all ``antecedents`` (variable, set) hold (AND = min) THEN every ``consequents`` (variable, set)."""
+
+    antecedents: tuple[tuple[str, str], ...]
+    consequents: tuple[tuple[str, str], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "antecedents", tuple((str(v), str(s)) for v, s in self.antecedents))
+        object.__setattr__(self, "consequents", tuple((str(v), str(s)) for v, s in self.consequents))
+        if not self.antecedents or not self.consequents:
+            raise InvalidParameterError(f"a rule needs antecedents and consequents, got {self}")
+        for part in (self.antecedents, self.consequents):
+            names = [v for v, _ in part]
+            if len(set(names)) != len(names):
+                raise InvalidParameterError(f"rule names a variable twice: {part}")
+
+
+def rule(when: Mapping[str, str], then: Mapping[str, str]) -> Rule:
+    """``rule({"e": "S", "d": "N"}, {"alpha": "M", "beta": "L"})`` -> :class:`Rule`."""
+    return Rule(tuple(when.items()), tuple(then.items()))
+
+
+# --------------------------------------------------------------------------------------------
+# numba kernel
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _trap(x, a, b, c, d):
+    if x < a or x > d:
+        return 0.0
+    if x >= b and x <= c:
+        return 1.0
+    if x < b:
+        return (x - a) / (b - a)
+    return (d - x) / (d - c)
+
+
+@numba.njit(cache=True)
+def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid, empty,
+               res, fired):
+    """One input vector ``x`` -> ``res`` (n_outputs,), ``fired`` (n_outputs,) booleans."""
+    n_in = x.shape[0]
+    max_sets = in_vert.shape[1]
+    n_rules = rule_ante.shape[0]
+    n_out = out_tab.shape[0]
+    n_terms = out_tab.shape[1]
+    mu = np.zeros((n_in, max_sets))
+    for i in range(n_in):
+        xi = min(max(x[i], in_lohi[i, 0]), in_lohi[i, 1])
+        for s in range(in_nsets[i]):
+            mu[i, s] = _trap(xi, in_vert[i, s, 0], in_vert[i, s, 1], in_vert[i, s, 2], in_vert[i, s, 3])
+    cut = np.zeros((n_out, n_terms))
+    for r in range(n_rules):
+        w = 1.0
+        for i in range(n_in):
+            s = rule_ante[r, i]
+            if s >= 0 and mu[i, s] < w:
+                w = mu[i, s]
+        if w > 0.0:
+            for o in range(n_out):
+                t = rule_cons[r, o]
+                if t >= 0 and w > cut[o, t]:
+                    cut[o, t] = w
+
+    active = np.empty(n_terms, dtype=np.int64)
+    cross_x = np.empty(2 * n_terms + 2)
+    cross_i = np.empty(2 * n_terms + 2, dtype=np.int64)
+    for o in range(n_out):
+        n_act = 0
+        lo_i = grid.shape[0]
+        hi_i = 0
+        for t in range(n_terms):
+            if cut[o, t] > 0.0 and out_supp[o, t, 1] > out_supp[o, t, 0]:
+                active[n_act] = t
+                n_act += 1
+                lo_i = min(lo_i, out_supp[o, t, 0])
+                hi_i = max(hi_i, out_supp[o, t, 1])
+        res[o] = empty[o]
+        fired[o] = False
+        if n_act == 0:
+            continue
+        # Points where a set's interpolated membership crosses its cut level (the corners of the
+        # cut's flat top); convex sets cross at most twice. Same formula as scikit-fuzzy's.
+        n_cross = 0
+        for k in range(n_act):
+            t = active[k]
+            w = cut[o, t]
+            for i in range(out_supp[o, t, 0], out_supp[o, t, 1]):
+                y0 = out_tab[o, t, i]
+                y1 = out_tab[o, t, i + 1]
+                if (y0 >= w) != (y1 >= w):
+                    px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
+                    if px > grid[i] and px < grid[i + 1] and n_cross < cross_x.shape[0]:
+                        cross_x[n_cross] = px
+                        cross_i[n_cross] = i
+                        n_cross += 1
+        for m in range(1, n_cross):  # insertion sort: only a handful of points
+            vx = cross_x[m]
+            vi = cross_i[m]
+            j = m - 1
+            while j >= 0 and cross_x[j] > vx:
+                cross_x[j + 1] = cross_x[j]
+                cross_i[j + 1] = cross_i[j]
+                j -= 1
+            cross_x[j + 1] = vx
+            cross_i[j + 1] = vi
+        sum_ma = 0.0
+        sum_a = 0.0
+        kc = 0
+        x1 = grid[lo_i]
+        y1 = 0.0
+        for k in range(n_act):
+            t = active[k]
+            y1 = max(y1, min(cut[o, t], out_tab[o, t, lo_i]))
+        for i in range(lo_i, hi_i):
+            gx = grid[i + 1]
+            y_end = 0.0
+            for k in range(n_act):
+                t = active[k]
+                y_end = max(y_end, min(cut[o, t], out_tab[o, t, i + 1]))
+            last = False
+            while not last:
+                if kc < n_cross and cross_i[kc] == i:
+                    x2 = cross_x[kc]
+                    y2 = 0.0
+                    for k in range(n_act):
+                        t = active[k]
+                        f0 = out_tab[o, t, i]
+                        slope = (out_tab[o, t, i + 1] - f0) / (grid[i + 1] - grid[i])
+                        y2 = max(y2, min(cut[o, t], slope * (x2 - grid[i]) + f0))
+                    kc += 1
+                else:
+                    x2 = gx
+                    y2 = y_end
+                    last = True
+                if not (y1 == 0.0 and y2 == 0.0) and x2 != x1:
+                    area = 0.5 * (x2 - x1) * (y1 + y2)
+                    moment = 2.0 / 3.0 * (x2 - x1) * (y2 + 0.5 * y1) / (y1 + y2) + x1
+                    sum_ma += moment * area
+                    sum_a += area
+                x1 = x2
+                y1 = y2
+        if sum_a > 0.0:
+            res[o] = sum_ma / sum_a
+            fired[o] = True
+
+
+@numba.njit(cache=True)
+def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid, empty,
+                  res, fired):
+    """Rows of ``xs`` (n, n_inputs) -> ``res`` (n, n_outputs) and ``fired`` (n, n_outputs)."""
+    for r in range(xs.shape[0]):
+        _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid,
+                   empty, res[r], fired[r])
+
+
+# --------------------------------------------------------------------------------------------
+# Controller
+# --------------------------------------------------------------------------------------------
+
+
+class MamdaniController:
+    """A Mamdani controller: input and output :class:`Variable` s and :class:`Rule` s.
+
+    Args:
+        inputs: input variables, in the order :meth:`infer` takes them.
+        outputs: output variables, in the order results are returned.
+        rules: the rule base; every name must refer to a variable and one of its sets.
+        resolution: samples of each output universe (>= 2; default 1,001).
+
+    The object is immutable after construction; the membership and rule tables are built once.
+    """
+
+    def __init__(self, inputs: Sequence[Variable], outputs: Sequence[Variable], rules: Sequence[Rule],
+                 resolution: int = DEFAULT_RESOLUTION):
+        if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 2:
+            raise InvalidParameterError(f"resolution must be an integer >= 2, got {resolution!r}")
+        self.inputs = tuple(inputs)
+        self.outputs = tuple(outputs)
+        self.rules = tuple(rules)
+        self.resolution = int(resolution)
+        if not self.inputs or not self.outputs or not self.rules:
+            raise InvalidParameterError("a controller needs at least one input, one output and one rule")
+        names = [v.name for v in self.inputs + self.outputs]
+        if len(set(names)) != len(names):
+            raise InvalidParameterError(f"variable names must be unique, got {names}")
+        in_pos = {v.name: i for i, v in enumerate(self.inputs)}
+        out_pos = {v.name: i for i, v in enumerate(self.outputs)}
+
+        n_in, n_out = len(self.inputs), len(self.outputs)
+        max_sets = max(len(v.sets) for v in self.inputs)
+        n_terms = max(len(v.sets) for v in self.outputs)
+        self._in_vert = np.zeros((n_in, max_sets, 4))
+        self._in_nsets = np.array([len(v.sets) for v in self.inputs], dtype=np.int64)
+        self._in_lohi = np.array([[v.lo, v.hi] for v in self.inputs], dtype=np.float64)
+        for i, v in enumerate(self.inputs):
+            for s, (_, ms) in enumerate(v.sets):
+                self._in_vert[i, s] = ms.as_trapezoid()
+
+        self._rule_ante = np.full((len(self.rules), n_in), -1, dtype=np.int64)
+        self._rule_cons = np.full((len(self.rules), n_out), -1, dtype=np.int64)
+        for r, ru in enumerate(self.rules):
+            for var, label in ru.antecedents:
+                if var not in in_pos:
+                    raise unknown_name(f"input variable (rule {r + 1})", var, in_pos)
+                self._rule_ante[r, in_pos[var]] = self.inputs[in_pos[var]].index(label)
+            for var, label in ru.consequents:
+                if var not in out_pos:
+                    raise unknown_name(f"output variable (rule {r + 1})", var, out_pos)
+                self._rule_cons[r, out_pos[var]] = self.outputs[out_pos[var]].index(label)
+
+        # All outputs share the sample count; each is sampled on its own universe.
+        self._grids = np.array([np.linspace(v.lo, v.hi, self.resolution) for v in self.outputs])
+        self._out_tab = np.zeros((n_out, n_terms, self.resolution))
+        self._out_supp = np.zeros((n_out, n_terms, 2), dtype=np.int64)
+        for o, v in enumerate(self.outputs):
+            for t, (_, ms) in enumerate(v.sets):
+                tab = ms.membership(self._grids[o])
+                self._out_tab[o, t] = tab
+                nz = np.flatnonzero(tab > 0)
+                if nz.size:
+                    self._out_supp[o, t] = (max(nz[0] - 1, 0), min(nz[-1] + 1, self.resolution - 1))
+        self._empty = np.array([v.empty_result for v in self.outputs])
+        # The kernel takes one grid; different output universes need one kernel call per output.
+        self._split_outputs = len({(v.lo, v.hi) for v in self.outputs}) != 1
+        self._in_names = tuple(v.name for v in self.inputs)
+        self._tables = (self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, self._rule_cons)
+        self._x1 = np.zeros((1, n_in))
+
+    # -- properties ----------------------------------------------------------------------------
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return self._in_names
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.outputs)
+
+    def output_universe(self, index: int = 0) -> np.ndarray:
+        """The sampled universe of output ``index`` (a copy)."""
+        return self._grids[index].copy()
+
+    # -- inference -----------------------------------------------------------------------------
+
+    def _run(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = xs.shape[0]
+        n_out = len(self.outputs)
+        res = np.empty((n, n_out))
+        fired = np.empty((n, n_out), dtype=np.bool_)
+        if not self._split_outputs:
+            _infer_kernel(xs, *self._tables, self._out_tab, self._out_supp, self._grids[0], self._empty,
+                          res, fired)
+        else:
+            for o in range(n_out):
+                cons = np.ascontiguousarray(self._rule_cons[:, o:o + 1])
+                r1 = np.empty((n, 1))
+                f1 = np.empty((n, 1), dtype=np.bool_)
+                _infer_kernel(xs, self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, cons,
+                              self._out_tab[o:o + 1], self._out_supp[o:o + 1], self._grids[o],
+                              self._empty[o:o + 1], r1, f1)
+                res[:, o] = r1[:, 0]
+                fired[:, o] = f1[:, 0]
+        return res, fired
+
+    def infer(self, *values: float) -> tuple[float, ...]:
+        """Crisp outputs for one input vector (one value per input, in order). O(R + n_out·K·N).
+
+        Out-of-universe values are clipped; NaN raises :class:`InvalidParameterError`.
+        """
+        if len(values) != len(self._in_names):
+            raise InvalidParameterError(f"expected {len(self._in_names)} inputs {self._in_names}, got {len(values)}")
+        x1 = self._x1
+        row = x1[0]
+        for i, v in enumerate(values):
+            try:
+                f = float(v)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(f"input {self._in_names[i]} must be a number, got {v!r}") from None
+            if f != f:
+                raise InvalidParameterError(f"input {self._in_names[i]} is NaN")
+            row[i] = f
+        res, _ = self._run(x1)
+        return tuple(res[0].tolist())
+
+    def _as_matrix(self, arrays: Sequence) -> np.ndarray:
+        if len(arrays) != len(self._in_names):
+            raise InvalidParameterError(f"expected {len(self._in_names)} inputs {self._in_names}, got {len(arrays)}")
+        try:
+            cols = [np.asarray(a, dtype=np.float64) for a in arrays]
+            cols = np.broadcast_arrays(*cols)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameterError(f"inputs {self._in_names} must be numeric arrays of one shape: {exc}") from None
+        xs = np.ascontiguousarray(np.stack([c.ravel() for c in cols], axis=1))
+        bad = np.isnan(xs)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            raise InvalidParameterError(f"input {self._in_names[col]} is NaN (at index {row})")
+        return xs
+
+    def infer_many(self, *arrays) -> np.ndarray:
+        """Crisp outputs for many inputs: one array per input (broadcast, flattened) -> (n, n_outputs).
+
+        O(n·(R + n_out·K·N)). Clipping and NaN handling as in :meth:`infer`.
+        """
+        res, _ = self._run(self._as_matrix(arrays))
+        return res
+
+    def fired(self, *arrays) -> np.ndarray:
+        """(n, n_outputs) booleans: False where no rule fired and the output is its ``empty_value``."""
+        _, fired = self._run(self._as_matrix(arrays))
+        return fired
+
+    def memberships(self, variable: str, x) -> dict[str, np.ndarray]:
+        """Membership of ``x`` (clipped into the universe) in each set of ``variable`` (for plots)."""
+        for v in self.inputs + self.outputs:
+            if v.name == variable:
+                xc = np.clip(np.asarray(x, dtype=np.float64), v.lo, v.hi)
+                return {label: ms.membership(xc) for label, ms in v.sets}
+        raise unknown_name("variable", variable, self._in_names + self.output_names)
+
+    # -- reference -----------------------------------------------------------------------------
+
+    def infer_reference(self, *arrays) -> np.ndarray:
+        """The same result as :meth:`infer_many`, computed with plain numpy (slow; for tests).
+
+        It builds, per input and output, the union of the samples and the cut-crossing points,
+        evaluates the aggregate there by interpolation and takes the trapezoid-rule centroid.
+        """
+        xs = self._as_matrix(arrays)
+        n = xs.shape[0]
+        out = np.empty((n, len(self.outputs)))
+        clipped = np.clip(xs, self._in_lohi[:, 0], self._in_lohi[:, 1])
+        mus = [
+            np.stack([ms.membership(clipped[:, i]) for _, ms in v.sets], axis=1)
+            for i, v in enumerate(self.inputs)
+        ]
+        firing = np.ones((n, len(self.rules)))
+        for r in range(len(self.rules)):
+            for i in range(len(self.inputs)):
+                s = self._rule_ante[r, i]
+                if s >= 0:
+                    firing[:, r] = np.minimum(firing[:, r], mus[i][:, s])
+        for o, v in enumerate(self.outputs):
+            grid = self._grids[o]
+            tabs = [ms.membership(grid) for _, ms in v.sets]
+            cuts = np.zeros((n, len(v.sets)))
+            for r in range(len(self.rules)):
+                t = self._rule_cons[r, o]
+                if t >= 0:
+                    cuts[:, t] = np.maximum(cuts[:, t], firing[:, r])
+            for row in range(n):
+                extra = []
+                for t, tab in enumerate(tabs):
+                    w = cuts[row, t]
+                    if w <= 0:
+                        continue
+                    above = tab >= w
+                    idx = np.flatnonzero(above[1:] != above[:-1])
+                    extra.append(grid[idx] + (w - tab[idx]) * (grid[idx + 1] - grid[idx]) / (tab[idx + 1] - tab[idx]))
+                pts = np.union1d(grid, np.concatenate(extra)) if extra else grid
+                agg = np.zeros_like(pts)
+                for t, tab in enumerate(tabs):
+                    if cuts[row, t] > 0:
+                        agg = np.maximum(agg, np.minimum(cuts[row, t], np.interp(pts, grid, tab)))
+                x1, x2, y1, y2 = pts[:-1], pts[1:], agg[:-1], agg[1:]
+                area = 0.5 * (x2 - x1) * (y1 + y2)
+                if area.sum() <= 0:
+                    out[row, o] = v.empty_result
+                    continue
+                # Trapezoid of heights y1, y2 over [x1, x2]: centroid x1 + h·(y1 + 2 y2) / (3 (y1 + y2)).
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    cx = np.where(area > 0, x1 + (x2 - x1) * (y1 + 2 * y2) / (3 * (y1 + y2)), 0.0)
+                out[row, o] = float((cx * area).sum() / area.sum())
+        return out
+
+    def __repr__(self) -> str:
+        return (f"MamdaniController(inputs={self._in_names}, outputs={self.output_names}, "
+                f"rules={len(self.rules)}, resolution={self.resolution})")
