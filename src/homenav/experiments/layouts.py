@@ -296,3 +296,36 @@ def crossing_obstacle_paths(
             b = centre + half_length_m[0] * u
         out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     return out
+
+
+def coarsen(grid: GridMap, resolution_m: float, crop: bool = True) -> GridMap:
+    """``grid`` at a coarser ``resolution_m`` (an integer multiple): a coarse cell is occupied if any
+    fine cell in it is (conservative, so a coarse path is free at the fine scale too).
+
+    ``crop`` trims the all-occupied margin (unknown space around a ROS map) to a one-cell wall.
+    The world frame is kept: the result's origin is the world position of its lower-left corner.
+    """
+    factor = resolution_m / grid.resolution_m
+    k = int(round(factor))
+    if k < 1 or abs(factor - k) > 1e-6:
+        raise InvalidParameterError(
+            f"cannot coarsen {grid.resolution_m:g} m cells to {resolution_m:g} m (not an integer multiple)"
+        )
+    occ = grid.occupied
+    r0, c0 = 0, 0
+    if crop and (~occ).any():
+        free = np.argwhere(~occ)
+        r0, c0 = (free.min(0) - k).clip(0)
+        r1, c1 = np.minimum(free.max(0) + k + 1, occ.shape)
+        occ = occ[r0:r1, c0:c1]
+    R, C = -(-occ.shape[0] // k) * k, -(-occ.shape[1] // k) * k
+    # pad at the top (low row index) so the bottom edge, the origin, stays aligned
+    pad_top, pad_right = R - occ.shape[0], C - occ.shape[1]
+    padded = np.pad(occ, ((pad_top, 0), (0, pad_right)), constant_values=True)
+    out = padded.reshape(R // k, k, C // k, k).any(axis=(1, 3))
+    rows_below = grid.rows - (r0 + occ.shape[0])
+    ox = grid.origin_xy_m[0] + c0 * grid.resolution_m
+    oy = grid.origin_xy_m[1] + rows_below * grid.resolution_m
+    if k == 1 and not crop:
+        return grid
+    return GridMap(out, resolution_m, (ox, oy), grid.name)

@@ -283,9 +283,10 @@ def _run_dask(fn, batches, scheduler, connect_timeout_s, record) -> None:
 
     client = connect_dask(scheduler, connect_timeout_s)
     try:
-        futures = client.map(run_batch, [fn] * len(batches), batches, pure=False)
-        for fut in as_completed(futures):
-            record(fut.result())
-            fut.release()
+        with client.as_current():
+            futures = client.map(run_batch, [fn] * len(batches), batches, pure=False)
+            for fut in as_completed(futures):
+                record(fut.result())
+                fut.release()
     finally:
         client.close()
