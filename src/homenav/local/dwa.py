@@ -1,0 +1,400 @@
+"""Dynamic Window Approach (Fox, Burgard & Thrun 1997), as settled in SPEC section 4.
+
+Each control step:
+
+1. Dynamic window ``V_d``: ``v in [max(v_min, v_t - a_max dt), min(v_max, v_t + a_max dt)]``,
+   ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t + alpha_max dt)]``, sampled on a
+   ``v_samples x omega_samples`` grid (both ends included).
+2. Every sample is rolled out for ``horizon_s`` with constant (v, omega) on exact arcs, checked every
+   ``dt`` (:mod:`homenav.local.dwa_kernels`).
+3. Terms: ``head = 1 - |heading error at the rollout end w.r.t. the bearing from the end position to
+   the waypoint| / pi``; ``dist = min clearance along the rollout (robot surface to static squares and
+   moving discs), capped at the sensing range, / sensing range``; ``vel = v / v_max``.
+4. Inadmissible: clearance <= 0 anywhere on the rollout, or ``v > sqrt(2 clearance a_max)``.
+5. Each term normalised over the admissible samples (``sum``: divide by the sum, as the classic
+   MATLAB DWA example; ``minmax``: (t - min) / (max - min); a term that is all zero or constant
+   normalises to 0). Score ``G = alpha head + beta dist + gamma vel``; the best admissible sample wins
+   (ties: the first in sample order, v-major ascending).
+6. No admissible sample (``fallback="stop"``, SPEC): brake as hard as the window allows (v = 0 when
+   ``v_t <= a_max dt``; an instant stop from higher speed would break the acceleration limit) and turn
+   toward the waypoint within the window; ``Command.fallback`` is True so the caller can count it.
+   ``fallback="max-clearance"`` instead takes the sample with the largest minimum clearance.
+
+Cost per step: O(samples x horizon/dt x (static candidates + obstacles)) in one numba call, then
+O(samples) numpy. Reference: D. Fox, W. Burgard, S. Thrun, "The dynamic window approach to
+collision avoidance", IEEE Robotics & Automation Magazine 4(1), 1997.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from homenav.errors import InvalidParameterError, check_finite, check_positive, unknown_name
+from homenav.local.clearance import clearance_index, obstacle_clearance_m, static_clearance_m
+from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
+from homenav.local.robot import RobotConfig, RobotState, wrap_angle
+from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
+from homenav.maps.grid import GridMap
+
+NORMALISATIONS = ("sum", "minmax")
+OBSTACLE_PREDICTIONS = ("constant-velocity", "frozen")
+FALLBACKS = ("stop", "max-clearance")
+
+_EMPTY_TRAJ = np.zeros((0, 0, 3))
+
+
+def _check_count(name: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidParameterError(f"DWA {name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class DWAConfig:
+    """DWA parameters (SPEC section 4). ``rollout_dt_s=None`` uses the robot's control period."""
+
+    v_samples: int = 11
+    omega_samples: int = 21
+    horizon_s: float = 2.0
+    sensing_range_m: float = 3.0
+    normalisation: str = "sum"
+    obstacle_prediction: str = "constant-velocity"
+    fallback: str = "stop"
+    rollout_dt_s: float | None = None
+    keep_trajectories: bool = False
+    use_numba: bool = True
+
+    def __post_init__(self) -> None:
+        _check_count("v_samples", self.v_samples)
+        _check_count("omega_samples", self.omega_samples)
+        check_positive("DWA horizon_s", self.horizon_s)
+        check_positive("DWA sensing_range_m", self.sensing_range_m)
+        if self.rollout_dt_s is not None:
+            check_positive("DWA rollout_dt_s", self.rollout_dt_s)
+        if self.normalisation not in NORMALISATIONS:
+            raise unknown_name("DWA normalisation", self.normalisation, NORMALISATIONS)
+        if self.obstacle_prediction not in OBSTACLE_PREDICTIONS:
+            raise unknown_name("DWA obstacle prediction", self.obstacle_prediction, OBSTACLE_PREDICTIONS)
+        if self.fallback not in FALLBACKS:
+            raise unknown_name("DWA fallback", self.fallback, FALLBACKS)
+
+    @property
+    def n_samples(self) -> int:
+        return self.v_samples * self.omega_samples
+
+
+@dataclass(frozen=True, eq=False)
+class DWAEvaluation:
+    """Every sample of one DWA step (arrays of length ``n`` samples, v-major order).
+
+    ``head``/``dist``/``vel`` are the raw terms in [0, 1]; ``*_norm`` normalised over the admissible
+    samples (0 where inadmissible). ``min_clearance_m``: robot surface to the nearest obstacle surface
+    along the rollout, capped at the sensing range; <= 0 means a collision. ``end_poses`` ``(n, 3)``
+    ``(x, y, theta)`` at the horizon; ``trajectories`` ``(n, steps, 3)`` if kept, else None.
+    ``window`` is ``(v_lo, v_hi, omega_lo, omega_hi)``. ``heading_error_rad`` / ``clearance_m`` are
+    the robot's now (for the weight policies).
+    """
+
+    state: RobotState
+    waypoint_xy_m: tuple[float, float]
+    window: tuple[float, float, float, float]
+    v_mps: np.ndarray
+    omega_radps: np.ndarray
+    head: np.ndarray
+    dist: np.ndarray
+    vel: np.ndarray
+    head_norm: np.ndarray
+    dist_norm: np.ndarray
+    vel_norm: np.ndarray
+    admissible: np.ndarray
+    min_clearance_m: np.ndarray
+    end_poses: np.ndarray
+    trajectories: np.ndarray | None
+    dt_s: float
+    horizon_s: float
+    heading_error_rad: float
+    clearance_m: float
+    fallback_mode: str = "stop"
+
+    def __len__(self) -> int:
+        return len(self.v_mps)
+
+    @property
+    def terms_norm(self) -> np.ndarray:
+        """``(n, 3)`` normalised (head, dist, vel)."""
+        return np.stack([self.head_norm, self.dist_norm, self.vel_norm], axis=1)
+
+    @property
+    def any_admissible(self) -> bool:
+        return bool(self.admissible.any())
+
+
+def _normalise(term: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
+    out = np.zeros_like(term)
+    if not mask.any():
+        return out
+    t = term[mask]
+    if mode == "sum":
+        s = t.sum()
+        if s > 0:
+            out[mask] = t / s
+    else:
+        lo, hi = t.min(), t.max()
+        if hi > lo:
+            out[mask] = (t - lo) / (hi - lo)
+    return out
+
+
+def _axis(lo: float, hi: float, n: int) -> np.ndarray:
+    if n == 1 or hi - lo <= 1e-12:
+        return np.array([0.5 * (lo + hi)])
+    return np.linspace(lo, hi, n)
+
+
+def check_obstacles(obstacles: ObstacleSnapshot | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(positions (m, 2), velocities (m, 2), radii (m,))`` as float arrays, validated."""
+    if obstacles is None or len(obstacles) == 0:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+    try:
+        pos = np.ascontiguousarray(obstacles.positions_xy_m, dtype=np.float64).reshape(-1, 2)
+        vel = np.ascontiguousarray(obstacles.velocities_xy_mps, dtype=np.float64).reshape(-1, 2)
+        rad = np.ascontiguousarray(obstacles.radii_m, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            "obstacle snapshot arrays must be numeric with shapes (m, 2), (m, 2), (m,)"
+        ) from None
+    if not (len(pos) == len(vel) == len(rad)):
+        raise InvalidParameterError(
+            f"obstacle snapshot has {len(pos)} positions, {len(vel)} velocities and {len(rad)} radii"
+        )
+    if not (np.isfinite(pos).all() and np.isfinite(vel).all() and np.isfinite(rad).all()):
+        raise InvalidParameterError("obstacle snapshot contains a NaN or infinite value")
+    if (rad < 0).any():
+        raise InvalidParameterError(f"obstacle radii must be >= 0, got {rad.tolist()}")
+    return pos, vel, rad
+
+
+class DWA:
+    """The DWA local planner for one robot. Stateless between steps; see the module docstring."""
+
+    def __init__(self, config: DWAConfig | None = None, robot: RobotConfig | None = None):
+        self.config = DWAConfig() if config is None else config
+        self.robot = RobotConfig() if robot is None else robot
+        if not isinstance(self.config, DWAConfig):
+            raise InvalidParameterError(f"config must be a DWAConfig, got {type(self.config).__name__}")
+        if not isinstance(self.robot, RobotConfig):
+            raise InvalidParameterError(f"robot must be a RobotConfig, got {type(self.robot).__name__}")
+        self.dt_s = self.config.rollout_dt_s or self.robot.dt_s
+        self.n_steps = max(1, int(math.ceil(self.config.horizon_s / self.dt_s - 1e-9)))
+
+    # ------------------------------------------------------------------ window
+    def window(self, state: RobotState) -> tuple[float, float, float, float]:
+        """``(v_lo, v_hi, omega_lo, omega_hi)`` reachable within one control period from ``state``."""
+        rb = self.robot
+        dt = rb.dt_s
+        v_lo = max(rb.v_min_mps, state.v_mps - rb.accel_max_mps2 * dt)
+        v_hi = min(rb.v_max_mps, state.v_mps + rb.accel_max_mps2 * dt)
+        w_lo = max(-rb.omega_max_radps, state.omega_radps - rb.angular_accel_max_radps2 * dt)
+        w_hi = min(rb.omega_max_radps, state.omega_radps + rb.angular_accel_max_radps2 * dt)
+        # A state marginally beyond a limit (rounding in a simulator) still has a window.
+        tol = 1e-9
+        if v_lo > v_hi + tol or w_lo > w_hi + tol:
+            raise InvalidParameterError(
+                f"empty dynamic window: robot state v={state.v_mps!r} m/s, omega={state.omega_radps!r} rad/s "
+                f"cannot reach v in [{rb.v_min_mps}, {rb.v_max_mps}], omega in "
+                f"[{-rb.omega_max_radps}, {rb.omega_max_radps}] within one step"
+            )
+        return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
+
+    def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
+        v_lo, v_hi, w_lo, w_hi = self.window(state)
+        vs = _axis(v_lo, v_hi, self.config.v_samples)
+        ws = _axis(w_lo, w_hi, self.config.omega_samples)
+        v = np.repeat(vs, len(ws))
+        w = np.tile(ws, len(vs))
+        return v, w
+
+    # ---------------------------------------------------------------- evaluate
+    def evaluate(
+        self,
+        state: RobotState,
+        waypoint_xy_m,
+        grid: GridMap,
+        obstacles: ObstacleSnapshot | None = None,
+        *,
+        reference: bool = False,
+    ) -> DWAEvaluation:
+        """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel."""
+        if not isinstance(state, RobotState):
+            raise InvalidParameterError(f"state must be a RobotState, got {type(state).__name__}")
+        for name in ("x_m", "y_m", "theta_rad", "v_mps", "omega_radps"):
+            check_finite(f"robot state {name}", getattr(state, name))
+        try:
+            wx, wy = (float(c) for c in waypoint_xy_m)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"waypoint_xy_m must be an (x, y) pair, got {waypoint_xy_m!r}"
+            ) from None
+        check_finite("waypoint x", wx)
+        check_finite("waypoint y", wy)
+        pos, vel, rad = check_obstacles(obstacles)
+        cfg, rb = self.config, self.robot
+        v, w = self.samples(state)
+        cap = cfg.sensing_range_m
+        predict = cfg.obstacle_prediction == "constant-velocity"
+        use_ref = reference or not cfg.use_numba
+        if use_ref:
+            min_clear, end, traj = rollout_reference(
+                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
+                grid, pos, vel, rad, predict,
+            )
+            if not cfg.keep_trajectories:
+                traj = None
+        else:
+            ix = clearance_index(grid)
+            traj_buf = np.empty((len(v), self.n_steps, 3)) if cfg.keep_trajectories else _EMPTY_TRAJ
+            min_clear, end = rollout_kernel(
+                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
+                ix.padded_occ, ix.offsets, ix.cand_rows, ix.cand_cols, ix.cand_lb, ix.affine,
+                ix.resolution_m, pos, vel, rad, predict, traj_buf,
+            )
+            traj = traj_buf if cfg.keep_trajectories else None
+
+        bearing = np.arctan2(wy - end[:, 1], wx - end[:, 0])
+        err = np.abs((end[:, 2] - bearing + np.pi) % (2 * np.pi) - np.pi)
+        head = 1.0 - err / np.pi
+        dist = np.clip(min_clear, 0.0, cap) / cap
+        velt = v / rb.v_max_mps
+        brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
+        admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
+        mode = cfg.normalisation
+
+        heading_now = abs(wrap_angle(state.theta_rad - math.atan2(wy - state.y_m, wx - state.x_m)))
+        if wx == state.x_m and wy == state.y_m:
+            heading_now = 0.0
+        clear_now = max(0.0, min(
+            static_clearance_m(grid, state.xy),
+            obstacle_clearance_m(state.xy, ObstacleSnapshot(pos, vel, rad)) if len(rad) else math.inf,
+        ) - rb.radius_m)
+        return DWAEvaluation(
+            state=state,
+            waypoint_xy_m=(wx, wy),
+            window=self.window(state),
+            v_mps=v,
+            omega_radps=w,
+            head=head,
+            dist=dist,
+            vel=velt,
+            head_norm=_normalise(head, admissible, mode),
+            dist_norm=_normalise(dist, admissible, mode),
+            vel_norm=_normalise(velt, admissible, mode),
+            admissible=admissible,
+            min_clearance_m=min_clear,
+            end_poses=end,
+            trajectories=traj,
+            dt_s=self.dt_s,
+            horizon_s=self.n_steps * self.dt_s,
+            heading_error_rad=heading_now,
+            clearance_m=clear_now,
+            fallback_mode=cfg.fallback,
+        )
+
+    # ------------------------------------------------------------------ choose
+    def choose(self, evaluation: DWAEvaluation, weights: Weights) -> Command:
+        """The best admissible sample under ``weights``, or the fallback command (SPEC section 4)."""
+        k = best_index(evaluation, weights)
+        if k >= 0:
+            return Command(float(evaluation.v_mps[k]), float(evaluation.omega_radps[k]), False)
+        return self.fallback_command(evaluation)
+
+    def fallback_command(self, evaluation: DWAEvaluation) -> Command:
+        """What to do with no admissible sample: brake and turn toward the waypoint (or max clearance)."""
+        if evaluation.fallback_mode == "max-clearance" and len(evaluation):
+            k = int(np.argmax(evaluation.min_clearance_m))
+            return Command(float(evaluation.v_mps[k]), float(evaluation.omega_radps[k]), True)
+        v_lo, _, w_lo, w_hi = evaluation.window
+        st = evaluation.state
+        wx, wy = evaluation.waypoint_xy_m
+        err = wrap_angle(math.atan2(wy - st.y_m, wx - st.x_m) - st.theta_rad)
+        w = min(max(err / self.robot.dt_s, w_lo), w_hi)
+        return Command(float(v_lo), float(w), True)
+
+    # ------------------------------------------------------------- convenience
+    def step(
+        self,
+        state: RobotState,
+        waypoint_xy_m,
+        grid: GridMap,
+        obstacles: ObstacleSnapshot | None,
+        weights: Weights,
+    ) -> Command:
+        """``choose(evaluate(...), weights)``."""
+        return self.choose(self.evaluate(state, waypoint_xy_m, grid, obstacles), weights)
+
+    def step_with_policy(
+        self,
+        state: RobotState,
+        waypoint_xy_m,
+        grid: GridMap,
+        obstacles: ObstacleSnapshot | None,
+        policy: WeightPolicy,
+        last_command: Command | None = None,
+        density_window: int = 5,
+    ) -> tuple[Command, Weights, DWAEvaluation]:
+        """One control step with a weight policy: evaluate, ask the policy, choose."""
+        ev = self.evaluate(state, waypoint_xy_m, grid, obstacles)
+        ctx = policy_context(ev, grid, last_command, density_window)
+        wts = policy.weights(ctx)
+        return self.choose(ev, wts), wts, ev
+
+
+def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:
+    """``G`` of every sample; ``-inf`` where inadmissible."""
+    g = (
+        weights.alpha * evaluation.head_norm
+        + weights.beta * evaluation.dist_norm
+        + weights.gamma * evaluation.vel_norm
+    )
+    return np.where(evaluation.admissible, g, -np.inf)
+
+
+def score_matrix(evaluation: DWAEvaluation, weight_rows: np.ndarray) -> np.ndarray:
+    """``G`` for many weight vectors at once: ``(p, 3) -> (p, n)``; ``-inf`` where inadmissible."""
+    g = np.asarray(weight_rows, dtype=np.float64) @ evaluation.terms_norm.T
+    return np.where(evaluation.admissible[None, :], g, -np.inf)
+
+
+def best_index(evaluation: DWAEvaluation, weights: Weights) -> int:
+    """Index of the best admissible sample, or -1 if none is admissible."""
+    if not isinstance(weights, Weights):
+        raise InvalidParameterError(f"weights must be a Weights, got {type(weights).__name__}")
+    if not evaluation.any_admissible:
+        return -1
+    return int(np.argmax(scores(evaluation, weights)))
+
+
+def policy_context(
+    evaluation: DWAEvaluation, grid: GridMap, last_command: Command | None = None, density_window: int = 5
+) -> PolicyContext:
+    """The :class:`PolicyContext` of a step (density at the robot's cell; 1 outside the map)."""
+    st = evaluation.state
+    cell = grid.world_to_cell(np.array(st.xy))
+    if grid.in_bounds(cell):
+        rho = float(grid.density(density_window)[int(cell[0]), int(cell[1])])
+    else:
+        rho = 1.0
+    if last_command is None:
+        last_command = Command(st.v_mps, st.omega_radps)
+    return PolicyContext(
+        state=st,
+        waypoint_xy_m=evaluation.waypoint_xy_m,
+        heading_error_rad=evaluation.heading_error_rad,
+        clearance_m=evaluation.clearance_m,
+        density=rho,
+        evaluation=evaluation,
+        last_command=last_command,
+    )

@@ -1,0 +1,221 @@
+"""DWA: window, rollouts (numba vs reference), admissibility, normalisation, behaviour, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from homenav.errors import InvalidParameterError
+from homenav.local.clearance import static_clearance_m
+from homenav.local.dwa import DWA, DWAConfig, best_index, policy_context, score_matrix, scores
+from homenav.local.robot import RobotConfig, RobotState, step
+from homenav.local.types import ObstacleSnapshot, Weights
+from homenav.maps import load_builtin
+from homenav.maps.grid import GridMap
+
+HOME = load_builtin("home")
+FREE = GridMap(np.zeros((50, 50), dtype=bool), 0.2)  # 10 m x 10 m, walls only at the edge
+W = Weights.normalised(0.05, 0.2, 0.1)
+TWO = ObstacleSnapshot(np.array([[3.0, 3.0], [5.0, 6.0]]), np.array([[0.5, 0.0], [0.0, -0.7]]),
+                       np.array([0.2, 0.2]))
+
+
+def test_window_respects_acceleration_limits():
+    rb = RobotConfig()
+    d = DWA(robot=rb)
+    st = RobotState(1.0, 1.0, 0.0, 0.4, 0.1)
+    v, w = d.samples(st)
+    assert len(v) == 11 * 21
+    assert v.min() == pytest.approx(0.4 - rb.accel_max_mps2 * rb.dt_s)
+    assert v.max() == pytest.approx(0.4 + rb.accel_max_mps2 * rb.dt_s)
+    assert np.all(np.abs(w - 0.1) <= rb.angular_accel_max_radps2 * rb.dt_s + 1e-12)
+    # At rest: no reversing (v_min 0); near the speed limit: capped.
+    v0, _ = d.samples(RobotState(1, 1, 0, 0.0, 0.0))
+    assert v0.min() == 0.0 and v0.max() == pytest.approx(0.08)
+    v1, w1 = d.samples(RobotState(1, 1, 0, 0.78, rb.omega_max_radps))
+    assert v1.max() == pytest.approx(rb.v_max_mps) and w1.max() == pytest.approx(rb.omega_max_radps)
+
+
+@pytest.mark.parametrize("prediction", ["constant-velocity", "frozen"])
+def test_numba_kernel_matches_python_reference(prediction):
+    d = DWA(DWAConfig(v_samples=4, omega_samples=5, obstacle_prediction=prediction, keep_trajectories=True))
+    for st in (RobotState(1.0, 1.0, 0.5, 0.4, 0.1), RobotState(3.4, 2.6, -2.0, 0.8, -0.3),
+               RobotState(2.9, 3.2, 1.0, 0.2, 0.0)):
+        a = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
+        b = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO, reference=True)
+        np.testing.assert_allclose(a.end_poses, b.end_poses, atol=1e-9)
+        np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-9)
+        # Clearances agree exactly while positive; a collision is <= 0 in both.
+        assert np.array_equal(a.min_clearance_m > 0, b.min_clearance_m > 0)
+        pos = a.min_clearance_m > 0
+        np.testing.assert_allclose(a.min_clearance_m[pos], b.min_clearance_m[pos], atol=1e-9)
+        assert np.array_equal(a.admissible, b.admissible)
+
+
+def test_rollout_is_exact_arc_and_clearance_is_its_minimum():
+    d = DWA(DWAConfig(v_samples=3, omega_samples=3, keep_trajectories=True))
+    st = RobotState(2.0, 2.0, 0.3, 0.5, 0.2)
+    ev = d.evaluate(st, (8.0, 8.0), FREE)
+    for k in range(len(ev)):
+        s = st
+        for i in range(d.n_steps):
+            s = step(s, ev.v_mps[k], ev.omega_radps[k], d.dt_s)
+            np.testing.assert_allclose(ev.trajectories[k, i], (s.x_m, s.y_m, s.theta_rad), atol=1e-9)
+        cl = min(static_clearance_m(FREE, p[:2]) for p in ev.trajectories[k]) - d.robot.radius_m
+        assert ev.min_clearance_m[k] == pytest.approx(min(cl, 3.0), abs=1e-9)
+    assert ev.horizon_s == pytest.approx(2.0)
+
+
+def test_terms_and_sum_normalisation():
+    d = DWA()
+    ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
+    adm = ev.admissible
+    assert adm.any() and not adm.all() or adm.all()
+    for raw, norm in ((ev.head, ev.head_norm), (ev.dist, ev.dist_norm), (ev.vel, ev.vel_norm)):
+        assert np.all((raw >= 0) & (raw <= 1))
+        assert norm[adm].sum() == pytest.approx(1.0)
+        assert np.all(norm[~adm] == 0)
+        np.testing.assert_allclose(norm[adm], raw[adm] / raw[adm].sum())
+    np.testing.assert_allclose(ev.vel, ev.v_mps / 0.8)
+    np.testing.assert_allclose(ev.dist, np.clip(ev.min_clearance_m, 0, 3) / 3)
+    # head from the rollout end's heading error to the bearing toward the waypoint
+    k = 7
+    x, y, th = ev.end_poses[k]
+    err = abs(math.remainder(th - math.atan2(HOME.goal_xy_m[1] - y, HOME.goal_xy_m[0] - x), 2 * math.pi))
+    assert ev.head[k] == pytest.approx(1 - err / math.pi)
+    g = scores(ev, W)
+    assert np.all(np.isneginf(g[~adm]))
+    np.testing.assert_allclose(score_matrix(ev, np.array([W.as_tuple()]))[0], g)
+
+
+def test_minmax_normalisation():
+    d = DWA(DWAConfig(normalisation="minmax"))
+    ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
+    for norm in (ev.head_norm, ev.dist_norm, ev.vel_norm):
+        a = norm[ev.admissible]
+        assert a.min() == pytest.approx(0.0) and a.max() == pytest.approx(1.0)
+
+
+def test_braking_admissibility():
+    d = DWA()
+    ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
+    brake = np.sqrt(2 * np.maximum(ev.min_clearance_m, 0) * d.robot.accel_max_mps2)
+    want = (ev.min_clearance_m > 0) & (ev.v_mps <= brake + 1e-12)
+    assert np.array_equal(ev.admissible, want)
+
+
+def test_free_space_accelerates_toward_goal():
+    d = DWA()
+    st = RobotState(2.0, 5.0, 0.0, 0.0, 0.0)
+    for _ in range(10):
+        c = d.step(st, (8.0, 5.0), FREE, None, W)
+        assert not c.fallback
+        assert c.v_mps >= st.v_mps - 1e-12
+        st = step(st, c.v_mps, c.omega_radps, d.robot.dt_s)
+    assert st.v_mps == pytest.approx(0.8)
+    assert abs(st.y_m - 5.0) < 0.05 and st.x_m > 2.3
+
+
+def test_facing_a_wall_never_collides():
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[:, 25] = True  # wall at x in [5.0, 5.2)
+    grid = GridMap(occ, 0.2)
+    d = DWA()
+    st = RobotState(3.0, 4.0, 0.0, 0.8, 0.0)
+    for _ in range(80):
+        c = d.step(st, (7.0, 4.0), grid, None, W)  # goal behind the wall
+        st = step(st, c.v_mps, c.omega_radps, d.robot.dt_s)
+        assert static_clearance_m(grid, st.xy) > d.robot.radius_m
+    assert st.x_m < 5.0
+
+
+def test_crossing_obstacle_slows_or_steers():
+    d = DWA()
+    st = RobotState(2.0, 5.0, 0.0, 0.6, 0.0)
+    free = d.step(st, (8.0, 5.0), FREE, None, W)
+    crossing = ObstacleSnapshot(np.array([[3.5, 3.4]]), np.array([[0.0, 0.8]]), np.array([0.2]))
+    c = d.step(st, (8.0, 5.0), FREE, crossing, W)
+    assert c.v_mps < free.v_mps - 1e-9 or abs(c.omega_radps - free.omega_radps) > 1e-9
+    # the constant-velocity prediction is what sees the crossing: frozen, it stays off the path
+    ev_cv = d.evaluate(st, (8.0, 5.0), FREE, crossing)
+    ev_fr = DWA(DWAConfig(obstacle_prediction="frozen")).evaluate(st, (8.0, 5.0), FREE, crossing)
+    straight = int(np.argmin(np.abs(ev_cv.omega_radps) + np.abs(ev_cv.v_mps - 0.6)))
+    assert ev_cv.min_clearance_m[straight] <= 0 < ev_fr.min_clearance_m[straight]
+
+
+def test_fallback_when_boxed_in():
+    occ = np.ones((9, 9), dtype=bool)
+    occ[4, 4] = False  # one free 0.2 m cell: a 0.15 m robot touches its walls
+    grid = GridMap(occ, 0.2)
+    d = DWA()
+    st = RobotState(0.9, 0.9, 0.0, 0.0, 0.0)
+    ev = d.evaluate(st, (0.9, 1.5), grid, None)
+    assert not ev.admissible.any()
+    assert best_index(ev, W) == -1
+    c = d.choose(ev, W)
+    assert c.fallback and c.v_mps == 0.0
+    lo, hi = ev.window[2], ev.window[3]
+    assert c.omega_radps == pytest.approx(hi) and lo <= c.omega_radps <= hi  # turn left toward +y
+    # moving fast: brakes at the acceleration limit instead of an impossible instant stop
+    c2 = d.choose(d.evaluate(RobotState(0.9, 0.9, 0.0, 0.5, 0.0), (0.9, 0.5), grid, None), W)
+    assert c2.fallback and c2.v_mps == pytest.approx(0.42) and c2.omega_radps < 0
+    c3 = DWA(DWAConfig(fallback="max-clearance")).choose(ev, W)
+    assert c3.fallback
+
+
+def test_policy_context_fields():
+    d = DWA()
+    st = RobotState(0.5, 0.5, math.pi / 2, 0.0, 0.0)
+    ev = d.evaluate(st, (1.5, 0.5), HOME.grid, TWO)
+    ctx = policy_context(ev, HOME.grid)
+    assert ctx.heading_error_rad == pytest.approx(math.pi / 2)
+    assert ctx.clearance_m == pytest.approx(static_clearance_m(HOME.grid, (0.5, 0.5)) - 0.15)
+    assert 0 <= ctx.density <= 1 and ctx.evaluation is ev
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(v_samples=0), dict(omega_samples=-1), dict(v_samples=2.5), dict(v_samples=True),
+     dict(horizon_s=0.0), dict(horizon_s=float("nan")), dict(sensing_range_m=-1.0),
+     dict(rollout_dt_s=0.0), dict(normalisation="max"), dict(obstacle_prediction="linear"),
+     dict(fallback="panic")],
+)
+def test_bad_config_refused(kwargs):
+    with pytest.raises(InvalidParameterError):
+        DWAConfig(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(v_max_mps=0.0), dict(v_max_mps=float("nan")), dict(omega_max_radps=-1.0), dict(accel_max_mps2=0.0),
+     dict(angular_accel_max_radps2=float("nan")), dict(dt_s=0.0), dict(dt_s=-0.1), dict(radius_m=-0.1),
+     dict(v_min_mps=1.0)],
+)
+def test_bad_robot_limits_refused(kwargs):
+    with pytest.raises(InvalidParameterError):
+        RobotConfig(**kwargs)
+
+
+def test_bad_state_and_inputs_refused():
+    d = DWA()
+    with pytest.raises(InvalidParameterError):
+        RobotState(float("nan"), 0.0, 0.0)
+    with pytest.raises(InvalidParameterError, match="empty dynamic window"):
+        d.evaluate(RobotState(1, 1, 0, 2.0, 0.0), (2, 2), FREE)  # far above v_max: no window
+    with pytest.raises(InvalidParameterError):
+        d.evaluate(RobotState(1, 1, 0), (float("nan"), 2), FREE)
+    with pytest.raises(InvalidParameterError):
+        d.evaluate(RobotState(1, 1, 0), (2, 2), FREE,
+                   ObstacleSnapshot(np.array([[np.nan, 0.0]]), np.zeros((1, 2)), np.array([0.2])))
+    with pytest.raises(InvalidParameterError):
+        d.evaluate(RobotState(1, 1, 0), (2, 2), FREE,
+                   ObstacleSnapshot(np.zeros((2, 2)), np.zeros((1, 2)), np.array([0.2])))
+    ev = d.evaluate(RobotState(1, 1, 0), (2, 2), FREE)
+    with pytest.raises(InvalidParameterError):
+        d.choose(ev, (0.2, 0.3, 0.5))
+    with pytest.raises(InvalidParameterError):
+        Weights(0.5, 0.6, -0.1)
+    with pytest.raises(InvalidParameterError):
+        Weights(0.5, 0.3, 0.3)
