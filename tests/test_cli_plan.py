@@ -1,0 +1,271 @@
+"""``homenav plan``: tables, JSON, scenario files, figures and user errors, through homenav.cli.main.
+
+Scenario fixtures are written per test: a small map and a ``.scen`` whose optimal lengths come from
+an independent brute-force Dijkstra in this file (no corner cutting), with one line deliberately
+wrong so that the match count is checked, not assumed. Runtime: a few seconds (plots dominate).
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import math
+
+import numpy as np
+import pytest
+
+from homenav.cli import main
+
+SQ2 = math.sqrt(2.0)
+
+TINY = [
+    "..........",
+    ".@@@@@@...",
+    "......@...",
+    ".@@@..@.@.",
+    ".@....@.@.",
+    ".@.@@@@.@.",
+    "........@.",
+    "@@@@.@@@@.",
+]
+
+
+def oracle_cost(occ: np.ndarray, start, goal) -> float:
+    """Brute-force Dijkstra over the 8-grid, no corner cutting (the Moving AI rule)."""
+    rows, cols = occ.shape
+    dist = {start: 0.0}
+    heap = [(0.0, start)]
+    while heap:
+        d, (r, c) = heapq.heappop(heap)
+        if (r, c) == goal:
+            return d
+        if d > dist[(r, c)]:
+            continue
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                if dr == dc == 0:
+                    continue
+                nr, nc = r + dr, c + dc
+                if not (0 <= nr < rows and 0 <= nc < cols) or occ[nr, nc]:
+                    continue
+                if dr and dc and (occ[r + dr, c] or occ[r, c + dc]):
+                    continue
+                nd = d + (SQ2 if dr and dc else 1.0)
+                if nd < dist.get((nr, nc), math.inf):
+                    dist[(nr, nc)] = nd
+                    heapq.heappush(heap, (nd, (nr, nc)))
+    return math.inf
+
+
+def write_map(path, lines):
+    header = f"type octile\nheight {len(lines)}\nwidth {len(lines[0])}\nmap\n"
+    path.write_text(header + "\n".join(lines) + "\n")
+
+
+# (x, y) pairs on TINY, Moving AI order (x = column, y = row)
+TINY_QUERIES = [((0, 0), (9, 7)), ((2, 4), (7, 6)), ((0, 6), (4, 7)), ((3, 2), (3, 4)), ((9, 0), (0, 2))]
+
+
+@pytest.fixture
+def tiny_scen(tmp_path):
+    """tmp/maps/tiny.map and tmp/tiny.map.scen whose map field is 'maps/tiny.map' (hog2 style)."""
+    occ = np.array([[ch == "@" for ch in row] for row in TINY])
+    (tmp_path / "maps").mkdir()
+    write_map(tmp_path / "maps" / "tiny.map", TINY)
+    # the scen sits beside a copy of the map named by the field's basename
+    write_map(tmp_path / "tiny.map", TINY)
+    lines = ["version 1"]
+    optimal = []
+    for i, ((sx, sy), (gx, gy)) in enumerate(TINY_QUERIES):
+        opt = oracle_cost(occ, (sy, sx), (gy, gx))
+        assert math.isfinite(opt)
+        if i == 1:
+            opt += 1.0  # a wrong optimal length: must not count as a match
+        optimal.append(opt)
+        lines.append(f"{int(opt // 4)}\tmaps/tiny.map\t10\t8\t{sx}\t{sy}\t{gx}\t{gy}\t{opt:.8f}")
+    scen = tmp_path / "tiny.map.scen"
+    scen.write_text("\n".join(lines) + "\n")
+    return scen, optimal
+
+
+def run_cli(capsys, *argv):
+    rc = main(["plan", *argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+# ----------------------------------------------------------------------------- one query
+def test_default_query_prints_the_table(capsys):
+    rc, out, err = run_cli(capsys)
+    assert rc == 0, err
+    lines = out.splitlines()
+    header = next(ln for ln in lines if ln.startswith("planner"))
+    for col in ("found", "cost cells", "length m", "expanded", "generated", "touched", "time ms",
+                "jump points", "efficiency"):
+        assert col in header
+    row = next(ln for ln in lines if ln.startswith("adaptive-jps")).split()
+    assert row[1] == "yes"
+    cost, length = float(row[2]), float(row[3])
+    assert length == pytest.approx(cost * 0.2, abs=0.01)  # home map: 0.2 m per cell
+    assert 0 < float(row[-1]) <= 1.0
+
+
+def test_json_query_reports_the_given_cells(capsys):
+    from homenav.maps import load_builtin
+
+    grid = load_builtin("home").grid
+    rc, out, err = run_cli(capsys, "--start", "2,37", "--goal", "37,2", "--planner", "jps", "--json")
+    assert rc == 0, err
+    (obj,) = [json.loads(ln) for ln in out.splitlines()]
+    assert obj["planner"] == "jps"
+    assert obj["start"] == [2, 37] and obj["goal"] == [37, 2]
+    assert obj["found"] is True
+    assert obj["cost"] == pytest.approx(oracle_cost(grid.occupied, (37, 2), (2, 37)), abs=1e-9)
+    assert obj["jump_points"][0] == [2, 37] and obj["jump_points"][-1] == [37, 2]
+    assert obj["time_s"] >= 0 and obj["expanded"] > 0
+
+
+def test_map_file_and_planner_options(tmp_path, capsys):
+    write_map(tmp_path / "tiny.map", TINY)
+    occ = np.array([[ch == "@" for ch in row] for row in TINY])
+    rc, out, err = run_cli(capsys, "--map", str(tmp_path / "tiny.map"), "--start", "0,0", "--goal", "9,7",
+                           "--compare", "dijkstra,astar,weighted-astar", "--weight", "1.5", "--json")
+    assert rc == 0, err
+    objs = [json.loads(ln) for ln in out.splitlines()]
+    assert [o["planner"] for o in objs] == ["dijkstra", "astar", "weighted-astar"]
+    opt = oracle_cost(occ, (0, 0), (7, 9))
+    assert objs[0]["cost"] == pytest.approx(opt) and objs[1]["cost"] == pytest.approx(opt)
+    assert opt - 1e-9 <= objs[2]["cost"] <= 1.5 * opt + 1e-9
+
+
+def test_compare_prints_every_planner_and_plots(tmp_path, capsys):
+    names = ["dijkstra", "astar-euclidean", "jps", "adaptive-jps"]
+    fig = tmp_path / "out" / "fig5.png"
+    rc, out, err = run_cli(capsys, "--compare", ",".join(names), "--alpha", "0.25", "--window", "5",
+                           "--plot", str(fig))
+    assert rc == 0, err
+    rows = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln.split() and ln.split()[0] in names}
+    assert set(rows) == set(names)
+    costs = {n: float(r[2]) for n, r in rows.items()}
+    # the three optimal planners agree; the adaptive one is within its (1 + alpha) bound
+    assert costs["dijkstra"] == pytest.approx(costs["jps"], abs=0.01)
+    assert costs["astar-euclidean"] == pytest.approx(costs["jps"], abs=0.01)
+    assert costs["jps"] - 0.01 <= costs["adaptive-jps"] <= 1.25 * costs["jps"] + 0.01
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and fig.stat().st_size > 5000
+    assert sorted(p.name for p in fig.parent.iterdir()) == ["fig5.png"]  # no temporary left
+
+
+def test_plot_single_planner_writes_png(tmp_path, capsys):
+    fig = tmp_path / "plan.png"
+    rc, out, err = run_cli(capsys, "--planner", "jps", "--plot", str(fig))
+    assert rc == 0, err
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"wrote {fig}" in out
+
+
+# ----------------------------------------------------------------------------- scenario files
+def test_scen_summary_counts_matches(tiny_scen, capsys):
+    scen, optimal = tiny_scen
+    rc, out, err = run_cli(capsys, "--scen", str(scen), "--planner", "jps,dijkstra")
+    assert rc == 0, err
+    rows = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln.split()[:1] in (["jps"], ["dijkstra"])}
+    for name in ("jps", "dijkstra"):
+        queries, matched, found = (int(v) for v in rows[name][1:4])
+        assert (queries, matched, found) == (len(TINY_QUERIES), len(TINY_QUERIES) - 1, len(TINY_QUERIES))
+    assert err == ""  # no progress bar when stderr is not a terminal
+
+
+def test_scen_json_one_object_per_query(tiny_scen, capsys):
+    scen, optimal = tiny_scen
+    rc, out, err = run_cli(capsys, "--scen", str(scen), "--planner", "astar,adaptive-jps", "--json")
+    assert rc == 0, err
+    objs = [json.loads(ln) for ln in out.splitlines()]
+    assert len(objs) == 2 * len(TINY_QUERIES)
+    required = {"start", "goal", "planner", "cost", "optimal", "expanded", "time_s", "matches"}
+    for o in objs:
+        assert required <= set(o)
+        assert isinstance(o["expanded"], int) and isinstance(o["time_s"], float)
+    astar = [o for o in objs if o["planner"] == "astar"]
+    assert [(tuple(o["start"]), tuple(o["goal"])) for o in astar] == TINY_QUERIES
+    assert [o["optimal"] for o in astar] == pytest.approx(optimal)
+    assert [o["matches"] for o in astar] == [True, False, True, True, True]
+    for o in objs:
+        if o["planner"] == "adaptive-jps":
+            true_opt = optimal[TINY_QUERIES.index((tuple(o["start"]), tuple(o["goal"])))]
+            if TINY_QUERIES.index((tuple(o["start"]), tuple(o["goal"]))) == 1:
+                true_opt -= 1.0
+            assert o["cost"] <= (1 + 0.25) * true_opt + 1e-9  # default alpha 0.25
+    assert "queries" in err  # the summary goes to stderr so stdout stays JSON lines
+
+
+def test_scen_sample_is_seeded(tiny_scen, capsys):
+    scen, _ = tiny_scen
+
+    def picked(seed):
+        rc, out, err = run_cli(capsys, "--scen", str(scen), "--planner", "jps", "--sample", "3",
+                               "--seed", str(seed), "--json")
+        assert rc == 0, err
+        return [tuple(json.loads(ln)["start"]) for ln in out.splitlines()]
+
+    a, b = picked(7), picked(7)
+    assert a == b and len(a) == 3 and len(set(a)) == 3
+    order = [q[0] for q in TINY_QUERIES]
+    assert a == sorted(a, key=order.index)  # kept in file order
+
+
+def test_scen_with_explicit_map(tiny_scen, capsys):
+    scen, _ = tiny_scen
+    (scen.parent / "tiny.map").unlink()
+    rc, out, err = run_cli(capsys, "--scen", str(scen), "--planner", "jps")
+    assert rc == 2 and "tiny.map" in err and "--map" in err
+    rc, out, err = run_cli(capsys, "--scen", str(scen), "--map", str(scen.parent / "maps" / "tiny.map"))
+    assert rc == 0, err
+
+
+def test_scen_size_mismatch(tiny_scen, tmp_path, capsys):
+    scen, _ = tiny_scen
+    write_map(tmp_path / "other.map", ["...", "..."])
+    rc, out, err = run_cli(capsys, "--scen", str(scen), "--map", str(tmp_path / "other.map"))
+    assert rc == 2 and "does not match" in err and "line 2" in err
+
+
+# ----------------------------------------------------------------------------- errors
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--planner", "bfs"], "unknown planner 'bfs'"),
+        (["--compare", "jps,nope"], "unknown planner 'nope'"),
+        (["--start", "3"], "--start must be two integers X,Y"),
+        (["--goal", "a,b"], "--goal must be two integers X,Y"),
+        (["--start", "1,2,3"], "--start must be two integers X,Y"),
+        (["--start", "0,0"], "is in an obstacle"),
+        (["--goal", "40,5"], "outside the 40 x 40 map"),
+        (["--map", "no_such_map"], "not a built-in map"),
+        (["--plot", "fig.nope"], "unsupported image format"),
+        (["--sample", "3"], "--sample needs --scen"),
+        (["--planner", "jps", "--alpha", "0.2"], "--alpha does not apply to planner jps"),
+        (["--alpha", "0.5"], "alpha must be in [0, 0.414214]"),
+        (["--window", "4"], "window must be an odd positive integer"),
+        (["--compare", "jps,astar", "--weight", "2"], "--weight does not apply"),
+    ],
+)
+def test_user_errors_are_one_line(capsys, argv, needle):
+    rc, out, err = run_cli(capsys, *argv)
+    assert rc == 2
+    assert err.startswith("homenav: error: ") and needle in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unknown_planner_lists_the_valid_names(capsys):
+    rc, out, err = run_cli(capsys, "--planner", "bfs")
+    for name in ("dijkstra", "astar", "astar-euclidean", "weighted-astar", "jps", "adaptive-jps"):
+        assert name in err
+
+
+def test_scen_start_in_wall_names_the_line(tmp_path, capsys):
+    write_map(tmp_path / "tiny.map", TINY)
+    (tmp_path / "bad.scen").write_text("version 1\n0\ttiny.map\t10\t8\t0\t0\t9\t7\t12.0\n"
+                                       "0\ttiny.map\t10\t8\t1\t1\t9\t7\t12.0\n")
+    rc, out, err = run_cli(capsys, "--scen", str(tmp_path / "bad.scen"))
+    assert rc == 2 and "line 3" in err and "obstacle" in err
+
