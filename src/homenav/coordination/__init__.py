@@ -1,1 +1,19 @@
-"""homenav.coordination"""
+"""Coordination layer: which point of the global path the local planner tracks (SPEC section 3)."""
+
+from homenav.coordination.base import (
+    STRATEGY_NAMES,
+    WaypointContext,
+    WaypointStrategy,
+    advance_reached,
+    make_strategy,
+)
+from homenav.coordination.look_ahead import look_ahead_distance
+
+__all__ = [
+    "STRATEGY_NAMES",
+    "WaypointContext",
+    "WaypointStrategy",
+    "advance_reached",
+    "look_ahead_distance",
+    "make_strategy",
+]

@@ -1,0 +1,117 @@
+"""Moving obstacles (SPEC section 7): discs shuttling back and forth between two fixed endpoints.
+
+Each obstacle starts at its ``start_xy_m`` heading to ``end_xy_m`` and reflects at either end.
+Its speed is drawn uniformly from ``[speed_min_mps, speed_max_mps]`` (default [0.5, 1.0] m/s) at
+t = 0 and redrawn every ``redraw_period_s`` (default 1 s); all draws come from one
+``numpy.random.Generator`` so a seed fixes the whole motion. Motion within a step is exact
+(piecewise straight with reflections), O(1) per obstacle per step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from homenav.errors import InvalidParameterError, check_finite, check_non_negative, check_positive
+from homenav.local.types import ObstacleSnapshot
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """One moving obstacle: endpoints (metres), radius and speed range."""
+
+    start_xy_m: tuple[float, float]
+    end_xy_m: tuple[float, float]
+    radius_m: float = 0.2
+    speed_min_mps: float = 0.5
+    speed_max_mps: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("start_xy_m", "end_xy_m"):
+            v = getattr(self, name)
+            try:
+                pair = (check_finite(f"obstacle {name}", v[0]), check_finite(f"obstacle {name}", v[1]))
+                if len(v) != 2:
+                    raise TypeError
+            except (TypeError, IndexError):
+                raise InvalidParameterError(f"obstacle {name} must be an (x, y) pair, got {v!r}") from None
+            object.__setattr__(self, name, pair)
+        object.__setattr__(self, "radius_m", check_positive("obstacle radius_m", self.radius_m))
+        check_non_negative("obstacle speed_min_mps", self.speed_min_mps)
+        check_positive("obstacle speed_max_mps", self.speed_max_mps)
+        if self.speed_min_mps > self.speed_max_mps:
+            raise InvalidParameterError(
+                f"obstacle speed_min_mps ({self.speed_min_mps}) exceeds speed_max_mps ({self.speed_max_mps})"
+            )
+
+    @property
+    def length_m(self) -> float:
+        return math.hypot(self.end_xy_m[0] - self.start_xy_m[0], self.end_xy_m[1] - self.start_xy_m[1])
+
+
+class MovingObstacles:
+    """The mutable state of a set of shuttling obstacles during one episode."""
+
+    def __init__(self, specs: tuple[ObstacleSpec, ...], rng: np.random.Generator,
+                 redraw_period_s: float = 1.0):
+        self.specs = tuple(specs)
+        self.redraw_period_s = check_positive("redraw_period_s", redraw_period_s)
+        n = len(self.specs)
+        self._rng = rng
+        self._a = np.array([s.start_xy_m for s in self.specs], dtype=float).reshape(n, 2)
+        self._b = np.array([s.end_xy_m for s in self.specs], dtype=float).reshape(n, 2)
+        self._len = np.array([s.length_m for s in self.specs], dtype=float)
+        self._lo = np.array([s.speed_min_mps for s in self.specs], dtype=float)
+        self._hi = np.array([s.speed_max_mps for s in self.specs], dtype=float)
+        self.radii_m = np.array([s.radius_m for s in self.specs], dtype=float)
+        self._s = np.zeros(n)  # arc position along a->b
+        self._dir = np.ones(n)  # +1 towards b, -1 towards a
+        self.t_s = 0.0
+        self._next_redraw = 0.0
+        self._redraw()
+
+    def _redraw(self) -> None:
+        self.speeds_mps = self._lo + (self._hi - self._lo) * self._rng.random(len(self.specs))
+        self._next_redraw += self.redraw_period_s
+
+    @property
+    def positions_xy_m(self) -> np.ndarray:
+        u = np.divide(self._s, self._len, out=np.zeros_like(self._s), where=self._len > 0)
+        return self._a + u[:, None] * (self._b - self._a)
+
+    @property
+    def velocities_xy_mps(self) -> np.ndarray:
+        d = self._b - self._a
+        unit = np.divide(d, self._len[:, None], out=np.zeros_like(d), where=self._len[:, None] > 0)
+        return unit * (self._dir * self.speeds_mps)[:, None]
+
+    def advance(self, dt: float) -> None:
+        """Move every obstacle ``dt`` seconds, redrawing speeds at each redraw instant passed."""
+        t_end = self.t_s + dt
+        # Split the step at redraw instants so that each speed applies for exactly its period.
+        while self._next_redraw < t_end - 1e-12:
+            self._move(self._next_redraw - self.t_s)
+            self.t_s = self._next_redraw
+            self._redraw()
+        self._move(t_end - self.t_s)
+        self.t_s = t_end
+
+    def _move(self, dt: float) -> None:
+        if dt <= 0:
+            return
+        for k in range(len(self.specs)):
+            L = self._len[k]
+            if L <= 0:
+                continue
+            # Unfold the back-and-forth motion onto a circle of length 2L.
+            u = self._s[k] if self._dir[k] > 0 else 2 * L - self._s[k]
+            u = (u + self.speeds_mps[k] * dt) % (2 * L)
+            if u <= L:
+                self._s[k], self._dir[k] = u, 1.0
+            else:
+                self._s[k], self._dir[k] = 2 * L - u, -1.0
+
+    def snapshot(self) -> ObstacleSnapshot:
+        return ObstacleSnapshot(self.positions_xy_m, self.velocities_xy_mps, self.radii_m.copy())

@@ -1,0 +1,478 @@
+"""Navigation scenarios: the map, the query, the moving obstacles and every choice of an episode.
+
+A :class:`Scenario` is a frozen, picklable dataclass; ``dataclasses.replace(s, strategy=...)``
+gives a variant. Its defaults are the paper's experiment on the built-in home map (SPEC section 7):
+start (0.5, 0.5) m, goal (7.5, 7.1) m, two obstacles shuttling across the global path, adaptive
+JPS + look-ahead + fuzzy DWA, 60 s limit, 0.2 m goal tolerance. The paper's own obstacle positions
+are not published; ours are chosen so that each obstacle's segment crosses the planned path (one in
+the living room, one in the top-right room), which a test checks.
+
+Scenario files (YAML ``.yaml``/``.yml`` or TOML ``.toml``; JSON also accepted) have the keys below;
+every key is optional, missing ones take the defaults. A map path is relative to the file.
+
+.. code-block:: yaml
+
+    name: paper-home
+    map: home                      # built-in name or a map file (.map/.yaml/.json/.png)
+    map_resolution_m: 0.05         # only for formats without their own resolution
+    start: [0.5, 0.5]              # metres
+    goal: [7.5, 7.1]
+    start_heading_deg: 45          # or start_heading_rad; default: facing the first waypoint
+    seed: 0
+    obstacles:
+      - {start: [0.6, 2.1], end: [4.0, 2.1], radius_m: 0.2, speed_mps: [0.5, 1.0]}
+    obstacle_redraw_period_s: 1.0
+    robot: {radius_m: 0.15, v_max_mps: 0.8}      # any RobotConfig field
+    planner: adaptive-jps          # or {name: adaptive-jps, alpha: 0.25}
+    strategy: {name: look-ahead, base_distance_m: 1.2}
+    policy: fuzzy
+    dwa: {}                        # DWAConfig fields
+    limits: {time_s: 60, goal_tolerance_m: 0.2, sensing_range_m: 3.0}
+
+:meth:`Scenario.validate` checks what needs the map (start, goal and obstacle endpoints free and
+inside, no obstacle on the robot at the start, names known) and raises
+:class:`homenav.errors.ScenarioError`, :class:`~homenav.errors.QueryError` or
+:class:`~homenav.errors.InvalidParameterError` naming the problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10 without tomli
+    try:
+        import tomli as tomllib
+    except ModuleNotFoundError:
+        tomllib = None
+
+from homenav.coordination import STRATEGY_NAMES, make_strategy
+from homenav.errors import (
+    HomenavError,
+    InvalidParameterError,
+    MapFormatError,
+    QueryError,
+    ScenarioError,
+    check_finite,
+    check_positive,
+    unknown_name,
+)
+from homenav.local.robot import RobotConfig
+from homenav.maps.grid import GridMap
+from homenav.sim.geometry import grid_distance
+from homenav.sim.obstacles import ObstacleSpec
+
+#: The paper-scenario obstacles on the home map (metres): living room, top-right room.
+PAPER_OBSTACLES = (
+    ObstacleSpec((0.6, 2.1), (4.0, 2.1)),
+    ObstacleSpec((6.65, 5.9), (6.65, 7.1)),
+)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one navigation episode needs (all positions in world metres)."""
+
+    name: str = "paper-home"
+    map: str = "home"
+    map_resolution_m: float | None = None
+    start_xy_m: tuple[float, float] | None = (0.5, 0.5)
+    goal_xy_m: tuple[float, float] | None = (7.5, 7.1)
+    start_heading_rad: float | None = None
+    obstacles: tuple[ObstacleSpec, ...] = PAPER_OBSTACLES
+    obstacle_redraw_period_s: float = 1.0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    planner: str = "adaptive-jps"
+    planner_params: dict = field(default_factory=dict)
+    strategy: str = "look-ahead"
+    strategy_params: dict = field(default_factory=dict)
+    policy: str = "fuzzy"
+    policy_params: dict = field(default_factory=dict)
+    dwa_params: dict = field(default_factory=dict)
+    seed: int = 0
+    time_limit_s: float = 60.0
+    goal_tolerance_m: float = 0.2
+    sensing_range_m: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.map, str | os.PathLike) or not os.fspath(self.map):
+            raise ScenarioError(f"scenario map must be a built-in name or a file path, got {self.map!r}")
+        object.__setattr__(self, "map", os.fspath(self.map))
+        for key in ("start_xy_m", "goal_xy_m"):
+            v = getattr(self, key)
+            if v is not None:
+                object.__setattr__(self, key, _pair(key, v))
+        if self.start_heading_rad is not None:
+            h = check_finite("start_heading_rad", self.start_heading_rad)
+            object.__setattr__(self, "start_heading_rad", h)
+        obs = tuple(self.obstacles)
+        if not all(isinstance(o, ObstacleSpec) for o in obs):
+            raise ScenarioError("scenario obstacles must be ObstacleSpec objects")
+        object.__setattr__(self, "obstacles", obs)
+        if not isinstance(self.robot, RobotConfig):
+            raise ScenarioError(f"scenario robot must be a RobotConfig, got {type(self.robot).__name__}")
+        for key in ("planner", "strategy", "policy"):
+            if not isinstance(getattr(self, key), str):
+                raise ScenarioError(f"scenario {key} must be a name, got {getattr(self, key)!r}")
+        for key in ("planner_params", "strategy_params", "policy_params", "dwa_params"):
+            v = getattr(self, key)
+            if not isinstance(v, dict):
+                raise ScenarioError(f"scenario {key} must be a mapping, got {v!r}")
+            object.__setattr__(self, key, dict(v))
+        if self.strategy not in STRATEGY_NAMES:
+            raise unknown_name("waypoint strategy", self.strategy, STRATEGY_NAMES)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) or self.seed < 0:
+            raise ScenarioError(f"scenario seed must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
+        for key in ("time_limit_s", "goal_tolerance_m", "sensing_range_m", "obstacle_redraw_period_s"):
+            object.__setattr__(self, key, check_positive(key, getattr(self, key)))
+        if self.map_resolution_m is not None:
+            res = check_positive("map_resolution_m", self.map_resolution_m)
+            object.__setattr__(self, "map_resolution_m", res)
+
+    # ------------------------------------------------------------------ map
+    def load_grid(self) -> GridMap:
+        """The scenario's map (loaded once per process per map spec)."""
+        return _load_grid(self.map, self.map_resolution_m)
+
+    def resolved(self) -> Scenario:
+        """This scenario with the start and goal filled in from the built-in map's defaults if missing."""
+        if self.start_xy_m is not None and self.goal_xy_m is not None:
+            return self
+        from homenav.maps import BUILTIN_NAMES, load_builtin
+
+        if self.map not in BUILTIN_NAMES:
+            missing = "start" if self.start_xy_m is None else "goal"
+            raise ScenarioError(
+                f"scenario on map '{self.map}' needs a {missing} (only built-in maps have defaults)"
+            )
+        b = load_builtin(self.map)
+        return dataclasses.replace(self, start_xy_m=self.start_xy_m or b.start_xy_m,
+                                   goal_xy_m=self.goal_xy_m or b.goal_xy_m)
+
+    def validate(self) -> Scenario:
+        """Check everything that needs the map and the registries; returns the resolved scenario."""
+        s = self.resolved()
+        grid = s.load_grid()
+        r = s.robot.radius_m
+        for what, xy in (("start", s.start_xy_m), ("goal", s.goal_xy_m)):
+            _check_point(grid, xy, what)
+        if r > 0 and grid_distance(grid, s.start_xy_m, cap=r) < r:
+            raise ScenarioError(
+                f"start {_fmt(s.start_xy_m)} is closer than the robot radius {r:g} m to a wall"
+            )
+        for k, o in enumerate(s.obstacles):
+            for end in ("start", "end"):
+                xy = getattr(o, f"{end}_xy_m")
+                _check_point(grid, xy, f"obstacle {k} {end}", err=ScenarioError)
+                if grid_distance(grid, xy, cap=o.radius_m) < o.radius_m:
+                    raise ScenarioError(
+                        f"obstacle {k} {end} {_fmt(xy)} is closer than its radius {o.radius_m:g} m to a wall"
+                    )
+            gap = math.hypot(o.start_xy_m[0] - s.start_xy_m[0], o.start_xy_m[1] - s.start_xy_m[1])
+            if gap < o.radius_m + r:
+                raise ScenarioError(
+                    f"obstacle {k} starts at {_fmt(o.start_xy_m)}, overlapping the robot at the start "
+                    f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
+                )
+        make_strategy(s.strategy, **s.strategy_params)
+        _make_planner(s.planner, s.planner_params)
+        _make_policy(s.policy, s.policy_params)
+        _make_dwa_config(s.dwa_params)
+        return s
+
+
+def _make_planner(name: str, params: dict):
+    from homenav.search import make_planner
+
+    return _with_params("planner", name, make_planner, params)
+
+
+def _make_policy(name: str, params: dict):
+    from homenav.local.policies import make_policy
+
+    return _with_params("policy", name, make_policy, params)
+
+
+def _make_dwa_config(params: dict):
+    from homenav.local.dwa import DWAConfig
+
+    try:
+        return DWAConfig(**params)
+    except TypeError as exc:
+        raise InvalidParameterError(f"bad dwa parameters {params!r}: {exc}") from None
+
+
+def _with_params(kind: str, name: str, factory, params: dict):
+    try:
+        return factory(name, **params)
+    except TypeError as exc:
+        raise InvalidParameterError(f"bad parameters for {kind} '{name}' {params!r}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=16)
+def _load_grid(spec: str, resolution_m: float | None) -> GridMap:
+    from homenav.maps import load_map
+
+    return load_map(spec, resolution_m)
+
+
+def _fmt(xy) -> str:
+    return f"({xy[0]:g}, {xy[1]:g}) m"
+
+
+def _pair(key: str, v) -> tuple[float, float]:
+    try:
+        if isinstance(v, str) or len(v) != 2:
+            raise TypeError
+        return check_finite(key, v[0]), check_finite(key, v[1])
+    except (TypeError, IndexError):
+        raise ScenarioError(f"scenario {key} must be an (x, y) pair in metres, got {v!r}") from None
+
+
+def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
+    left, right, bottom, top = grid.extent_m()
+    x, y = xy
+    label = f" '{grid.name}'" if grid.name else ""
+    if not (left <= x < right and bottom <= y < top):
+        raise err(
+            f"{what} {_fmt(xy)} is outside the map{label} "
+            f"(x in [{left:g}, {right:g}), y in [{bottom:g}, {top:g}))"
+        )
+    r, c = (int(v) for v in grid.world_to_cell(xy))
+    if grid.occupied[r, c]:
+        raise err(f"{what} {_fmt(xy)} is in an obstacle (cell row {r}, col {c}) of the map{label}")
+
+
+# ------------------------------------------------------------------ files
+_TOP_KEYS = {
+    "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
+    "obstacles", "obstacle_redraw_period_s", "robot", "planner", "strategy", "policy", "dwa", "limits",
+}
+_LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
+               "sensing_range_m": "sensing_range_m"}
+_OBSTACLE_KEYS = {"start", "end", "radius_m", "speed_mps"}
+
+
+def default_scenario_path() -> Path:
+    """The shipped scenario file of the paper's experiment (equal to ``Scenario()``)."""
+    return Path(str(resources.files("homenav.sim") / "data" / "paper_home.yaml"))
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    """Read a scenario file (YAML, TOML or JSON by suffix); errors name the file and the key."""
+    path = Path(path)
+    if not path.is_file():
+        raise MapFormatError(path, "scenario file not found" if not path.exists() else "not a file")
+    text = path.read_text(encoding="utf-8", errors="replace")
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".yaml", ".yml"):
+            data = yaml.safe_load(text)
+        elif suffix == ".toml":
+            if tomllib is None:
+                raise MapFormatError(path, "TOML needs Python >= 3.11 or the tomli package")
+            data = tomllib.loads(text)
+        elif suffix == ".json":
+            data = json.loads(text)
+        else:
+            raise MapFormatError(path, f"unknown scenario format {suffix or '(none)'!r}; "
+                                 "use .yaml, .toml or .json")
+    except (yaml.YAMLError, json.JSONDecodeError, *_toml_errors()) as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise MapFormatError(path, f"not valid {suffix[1:].upper()}: {exc}".splitlines()[0],
+                             line=None if line is None else line + 1) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise MapFormatError(path, f"a scenario must be a mapping of keys, got {type(data).__name__}")
+    return scenario_from_dict(data, path)
+
+
+def _toml_errors() -> tuple:
+    return () if tomllib is None else (tomllib.TOMLDecodeError,)
+
+
+def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Scenario:
+    """A :class:`Scenario` from the file layout above; ``path`` for messages and relative map paths."""
+    path = Path(path)
+
+    def bad(key: str, msg: str):
+        return MapFormatError(path, msg, key=key)
+
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise bad(str(key), f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
+    kw: dict = {}
+    try_field = _FieldReader(path)
+    if "name" in data:
+        kw["name"] = str(data["name"])
+    if "map" in data:
+        m = data["map"]
+        if not isinstance(m, str) or not m:
+            raise bad("map", f"must be a built-in map name or a file path, got {m!r}")
+        from homenav.maps import BUILTIN_NAMES
+
+        if m not in BUILTIN_NAMES and not Path(m).is_absolute():
+            m = str((path.parent / m).resolve())
+        kw["map"] = m
+    if "map_resolution_m" in data:
+        kw["map_resolution_m"] = try_field.positive("map_resolution_m", data["map_resolution_m"])
+    for key, field_name in (("start", "start_xy_m"), ("goal", "goal_xy_m")):
+        if key in data:
+            kw[field_name] = try_field.pair(key, data[key])
+    if "start_heading_deg" in data and "start_heading_rad" in data:
+        raise bad("start_heading_deg", "give start_heading_deg or start_heading_rad, not both")
+    if "start_heading_deg" in data:
+        deg = try_field.number("start_heading_deg", data["start_heading_deg"])
+        kw["start_heading_rad"] = math.radians(deg)
+    if "start_heading_rad" in data:
+        kw["start_heading_rad"] = try_field.number("start_heading_rad", data["start_heading_rad"])
+    if "seed" in data:
+        s = data["seed"]
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise bad("seed", f"must be a non-negative integer, got {s!r}")
+        kw["seed"] = s
+    if "obstacle_redraw_period_s" in data:
+        kw["obstacle_redraw_period_s"] = try_field.positive("obstacle_redraw_period_s",
+                                                            data["obstacle_redraw_period_s"])
+    if "obstacles" in data:
+        kw["obstacles"] = _read_obstacles(data["obstacles"], path)
+    if "robot" in data:
+        kw["robot"] = _read_robot(data["robot"], path)
+    for key in ("planner", "strategy", "policy"):
+        if key in data:
+            kw[key], kw[f"{key}_params"] = _read_choice(key, data[key], path)
+    if "dwa" in data:
+        d = data["dwa"]
+        if not isinstance(d, dict):
+            raise bad("dwa", f"must be a mapping of DWA parameters, got {d!r}")
+        kw["dwa_params"] = dict(d)
+    if "limits" in data:
+        lim = data["limits"]
+        if not isinstance(lim, dict):
+            raise bad("limits", f"must be a mapping with keys {', '.join(_LIMIT_KEYS)}, got {lim!r}")
+        for k, v in lim.items():
+            if k not in _LIMIT_KEYS:
+                raise bad(f"limits.{k}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
+            kw[_LIMIT_KEYS[k]] = try_field.positive(f"limits.{k}", v)
+    try:
+        return Scenario(**kw)
+    except HomenavError as exc:
+        raise MapFormatError(path, str(exc)) from None
+
+
+class _FieldReader:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def number(self, key: str, v) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise MapFormatError(self.path, f"must be a finite number, got {v!r}", key=key)
+        return float(v)
+
+    def positive(self, key: str, v) -> float:
+        x = self.number(key, v)
+        if x <= 0:
+            raise MapFormatError(self.path, f"must be > 0, got {v!r}", key=key)
+        return x
+
+    def pair(self, key: str, v) -> tuple[float, float]:
+        if not isinstance(v, list | tuple) or len(v) != 2:
+            raise MapFormatError(self.path, f"must be an [x, y] pair in metres, got {v!r}", key=key)
+        return self.number(key, v[0]), self.number(key, v[1])
+
+
+def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
+    f = _FieldReader(path)
+    if not isinstance(v, list):
+        raise MapFormatError(path, f"must be a list of obstacles, got {v!r}", key="obstacles")
+    out = []
+    for k, o in enumerate(v):
+        key = f"obstacles[{k}]"
+        if not isinstance(o, dict):
+            raise MapFormatError(path, f"must be a mapping with start and end, got {o!r}", key=key)
+        for sub in o:
+            if sub not in _OBSTACLE_KEYS:
+                raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(_OBSTACLE_KEYS))}",
+                                     key=f"{key}.{sub}")
+        for sub in ("start", "end"):
+            if sub not in o:
+                raise MapFormatError(path, "missing", key=f"{key}.{sub}")
+        kw = {"start_xy_m": f.pair(f"{key}.start", o["start"]), "end_xy_m": f.pair(f"{key}.end", o["end"])}
+        if "radius_m" in o:
+            kw["radius_m"] = f.positive(f"{key}.radius_m", o["radius_m"])
+        if "speed_mps" in o:
+            lo, hi = f.pair(f"{key}.speed_mps", o["speed_mps"])
+            if not 0 <= lo <= hi or hi <= 0:
+                raise MapFormatError(
+                    path, f"must be [min, max] with 0 <= min <= max, max > 0, got {o['speed_mps']!r}",
+                    key=f"{key}.speed_mps")
+            kw["speed_min_mps"], kw["speed_max_mps"] = lo, hi
+        out.append(ObstacleSpec(**kw))
+    return tuple(out)
+
+
+def _read_robot(v, path: Path) -> RobotConfig:
+    if not isinstance(v, dict):
+        raise MapFormatError(path, f"must be a mapping of RobotConfig fields, got {v!r}", key="robot")
+    names = {f.name for f in dataclasses.fields(RobotConfig)}
+    for k in v:
+        if k not in names:
+            raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(names))}",
+                                 key=f"robot.{k}")
+    f = _FieldReader(path)
+    kw = {k: f.number(f"robot.{k}", x) for k, x in v.items()}
+    try:
+        return RobotConfig(**kw)
+    except InvalidParameterError as exc:
+        raise MapFormatError(path, str(exc), key="robot") from None
+
+
+def _read_choice(key: str, v, path: Path) -> tuple[str, dict]:
+    if isinstance(v, str):
+        return v, {}
+    if isinstance(v, dict):
+        if "name" not in v or not isinstance(v["name"], str):
+            raise MapFormatError(path, f"a mapping needs a 'name' string, got {v!r}", key=f"{key}.name")
+        params = {k: x for k, x in v.items() if k != "name"}
+        return v["name"], params
+    raise MapFormatError(path, f"must be a name or a mapping with 'name' and parameters, got {v!r}", key=key)
+
+
+def scenario_to_dict(s: Scenario) -> dict:
+    """The file layout of :func:`load_scenario` for ``s`` (for metrics records and round trips)."""
+    out = {
+        "name": s.name, "map": s.map, "start": list(s.start_xy_m) if s.start_xy_m else None,
+        "goal": list(s.goal_xy_m) if s.goal_xy_m else None, "seed": s.seed,
+        "obstacles": [{"start": list(o.start_xy_m), "end": list(o.end_xy_m), "radius_m": o.radius_m,
+                       "speed_mps": [o.speed_min_mps, o.speed_max_mps]} for o in s.obstacles],
+        "obstacle_redraw_period_s": s.obstacle_redraw_period_s,
+        "robot": dataclasses.asdict(s.robot),
+        "planner": {"name": s.planner, **s.planner_params},
+        "strategy": {"name": s.strategy, **s.strategy_params},
+        "policy": {"name": s.policy, **s.policy_params},
+        "dwa": dict(s.dwa_params),
+        "limits": {"time_s": s.time_limit_s, "goal_tolerance_m": s.goal_tolerance_m,
+                   "sensing_range_m": s.sensing_range_m},
+    }
+    if s.map_resolution_m is not None:
+        out["map_resolution_m"] = s.map_resolution_m
+    if s.start_heading_rad is not None:
+        out["start_heading_rad"] = s.start_heading_rad
+    if out["start"] is None:
+        del out["start"]
+    if out["goal"] is None:
+        del out["goal"]
+    return out
