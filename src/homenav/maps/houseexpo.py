@@ -5,7 +5,7 @@ Two sources:
 * the JSON plans: ``verts`` is one closed polygon (metres) bounding the free space; walls are its
   boundary, interior walls are thin indentations of it, doorways are gaps. :func:`read_houseexpo_json`
   rasterises it conservatively: a cell is free only if it lies entirely inside the polygon, i.e.
-  its centre is inside and no polygon edge touches the cell's closed square. So walls thinner than a
+  its centre is inside and no polygon edge crosses the cell's interior. So walls thinner than a
   cell still block (they would vanish under centre sampling) and free space shrinks by at most one
   cell along each wall. A ring of ``margin_cells`` occupied cells surrounds the plan's bounding box.
   Cost: O(cells) for the inside test plus O(cells on each edge's bounding box) for the edges.
@@ -109,26 +109,41 @@ def rasterise_polygon(
 
 
 def _mark_segment(touched: np.ndarray, u0: float, v0: float, u1: float, v1: float) -> None:
-    """Set every cell whose closed unit square meets segment (u0, v0)-(u1, v1) (cell units)."""
+    """Set every cell whose open unit square meets segment (u0, v0)-(u1, v1) (cell units).
+
+    A segment that only runs along a cell's border (a wall on a grid line) does not mark that
+    cell: it still lies entirely inside the closed polygon. ``_EPS`` absorbs the rounding of
+    metre coordinates such as 0.1 / 0.1.
+    """
     rows, cols = touched.shape
-    eps = 1e-9
-    c_lo = max(int(math.floor(min(u0, u1) - eps)), 0)
-    c_hi = min(int(math.floor(max(u0, u1) + eps)), cols - 1)
-    b_lo = max(int(math.floor(min(v0, v1) - eps)), 0)  # b = row counted from the bottom
-    b_hi = min(int(math.floor(max(v0, v1) + eps)), rows - 1)
+    eps = _EPS
+    c_lo = max(int(math.floor(min(u0, u1))) - 1, 0)
+    c_hi = min(int(math.floor(max(u0, u1))) + 1, cols - 1)
+    b_lo = max(int(math.floor(min(v0, v1))) - 1, 0)  # b = row counted from the bottom
+    b_hi = min(int(math.floor(max(v0, v1))) + 1, rows - 1)
     if c_lo > c_hi or b_lo > b_hi:
         return
     cc, bb = np.meshgrid(np.arange(c_lo, c_hi + 1), np.arange(b_lo, b_hi + 1))
-    # Separating axis: the squares overlap the segment's bounding box by construction; the
-    # segment's line separates a square iff all 4 corners lie strictly on one side of it.
+    # Separating axis theorem for an open square and a segment: the axes are x and y (strict
+    # overlap of the extents) and the segment's normal (all 4 corners on one side, touching allowed).
+    overlap = (
+        (max(u0, u1) > cc + eps)
+        & (min(u0, u1) < cc + 1 - eps)
+        & (max(v0, v1) > bb + eps)
+        & (min(v0, v1) < bb + 1 - eps)
+    )
     du, dv = u1 - u0, v1 - v0
-    side = []
-    for cu, cv in ((0, 0), (1, 0), (0, 1), (1, 1)):
-        side.append(du * (bb + cv - v0) - dv * (cc + cu - u0))
-    s = np.stack(side)
-    scale = eps * max(1.0, math.hypot(du, dv))
-    hit = ~((s > scale).all(axis=0) | (s < -scale).all(axis=0))
+    norm = math.hypot(du, dv)
+    if norm == 0.0:
+        hit = overlap
+    else:
+        corners = ((0, 0), (1, 0), (0, 1), (1, 1))
+        s = np.stack([(du * (bb + cv - v0) - dv * (cc + cu - u0)) / norm for cu, cv in corners])
+        hit = overlap & ~((s >= -eps).all(axis=0) | (s <= eps).all(axis=0))
     touched[rows - 1 - bb[hit], cc[hit]] = True
+
+
+_EPS = 1e-7
 
 
 # -------------------------------------------------------------------------------------------- PNG
