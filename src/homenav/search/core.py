@@ -154,32 +154,94 @@ def _heuristic(node, width, gr, gc, hmode, alpha, dens):
 
 # ------------------------------------------------------------------------- jumps
 @numba.njit(cache=True)
-def _jump_straight(free, width, a, dr, dc, goal, cc, counter):
-    """First jump point from ``a`` going straight (dr, dc), or -1. Counts scanned cells."""
-    d = dr * width + dc
-    u = dc * width + dr  # one perpendicular; the other is -u
-    while True:
-        b = a + d
-        counter[0] += 1
-        if free[b] == 0:
-            return -1
-        if b == goal:
-            return b
-        if cc:
-            if (free[b + u] == 0 and free[b + u + d] != 0) or (free[b - u] == 0 and free[b - u + d] != 0):
-                return b
-        else:
-            if (free[a + u] == 0 and free[b + u] != 0) or (free[a - u] == 0 and free[b - u] != 0):
-                return b
-        a = b
+def _dir_index(dr, dc):
+    """Index into the straight-jump table: N 0, E 1, S 2, W 3."""
+    if dr == -1:
+        return 0
+    if dc == 1:
+        return 1
+    if dr == 1:
+        return 2
+    return 3
 
 
 @numba.njit(cache=True)
-def _jump_diagonal(free, width, a, dr, dc, goal, cc, counter):
-    """First jump point from ``a`` going diagonally (dr, dc), or -1. Counts scanned cells."""
+def _build_jump_table(free, rows, cols, width, cc):
+    """Per cell and straight direction, where an online straight scan from that cell stops.
+
+    ``table[d, a] = +k``: the scan from ``a`` stops at the forced jump point ``a + k*d``;
+    ``-k``: it runs into a blocked cell at ``a + k*d``. The goal is handled at query time. This is
+    JPS+-style preprocessing (Harabor & Grastien 2014), O(rows x cols) once per map; it replaces
+    the per-query scan by one lookup while counting the cells the scan would have touched.
+    """
+    table = np.zeros((4, (rows + 2) * width), dtype=np.int32)
+    for di in range(4):
+        if di == 0:
+            dr, dc = -1, 0
+        elif di == 1:
+            dr, dc = 0, 1
+        elif di == 2:
+            dr, dc = 1, 0
+        else:
+            dr, dc = 0, -1
+        d = dr * width + dc
+        u = dc * width + dr
+        for i in range(rows):
+            r = i + 1 if dr <= 0 else rows - i
+            for j in range(cols):
+                c = j + 1 if dc <= 0 else cols - j
+                a = r * width + c
+                if free[a] == 0:
+                    continue
+                b = a + d
+                if free[b] == 0:
+                    table[di, a] = -1
+                    continue
+                if cc:
+                    forced = (free[b + u] == 0 and free[b + u + d] != 0) or (
+                        free[b - u] == 0 and free[b - u + d] != 0
+                    )
+                else:
+                    forced = (free[a + u] == 0 and free[b + u] != 0) or (
+                        free[a - u] == 0 and free[b - u] != 0
+                    )
+                if forced:
+                    table[di, a] = 1
+                else:
+                    v = table[di, b]
+                    table[di, a] = v + 1 if v > 0 else v - 1
+    return table
+
+
+@numba.njit(cache=True)
+def _jump_straight(table, width, a, ar, ac, dr, dc, gr, gc, counter):
+    """First jump point from ``a`` = (ar, ac) going straight (dr, dc), or -1. Counts scanned cells."""
+    k = table[_dir_index(dr, dc), a]
+    kk = k if k > 0 else -k
+    # the goal on the ray before the stop is found by the scan first
+    j = 0
+    if dr == 0:
+        if ar == gr:
+            j = (gc - ac) * dc
+    elif ac == gc:
+        j = (gr - ar) * dr
+    if 0 < j <= kk:
+        counter[0] += j
+        return a + j * (dr * width + dc)
+    counter[0] += kk
+    if k > 0:
+        return a + k * (dr * width + dc)
+    return -1
+
+
+@numba.njit(cache=True)
+def _jump_diagonal(free, table, width, a, ar, ac, dr, dc, gr, gc, cc, counter):
+    """First jump point from ``a`` = (ar, ac) going diagonally (dr, dc), or -1. Counts scanned cells."""
     vr = dr * width  # the row part of the step
     while True:
         b = a + vr + dc
+        ar += dr
+        ac += dc
         counter[0] += 1
         if free[b] == 0:
             return -1
@@ -190,17 +252,17 @@ def _jump_diagonal(free, width, a, dr, dc, goal, cc, counter):
                 return -1
         elif o1 == 0 or o2 == 0:
             return -1
-        if b == goal:
+        if ar == gr and ac == gc:
             return b
         if cc:
-            # blocked cell beside b (behind in col / row) with a free cell ahead of it: forced
+            # a blocked cell beside b (behind in col / row) with a free cell ahead of it: forced
             if free[b - dc] == 0 and free[b - dc + vr] != 0:
                 return b
             if free[b - vr] == 0 and free[b - vr + dc] != 0:
                 return b
-        if _jump_straight(free, width, b, dr, 0, goal, cc, counter) != -1:
+        if _jump_straight(table, width, b, ar, ac, dr, 0, gr, gc, counter) != -1:
             return b
-        if _jump_straight(free, width, b, 0, dc, goal, cc, counter) != -1:
+        if _jump_straight(table, width, b, ar, ac, 0, dc, gr, gc, counter) != -1:
             return b
         a = b
 
@@ -231,8 +293,8 @@ def _relax(m, n, ng, width, gr, gc, hmode, weight, alpha, dens, reopen, g, f, pa
 
 
 @numba.njit(cache=True)
-def _search(free, width, dens, start, goal, jps, hmode, weight, alpha, cc, reopen, g, f, parent, stamp, heap,
-            hpos, gen, counts):
+def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc, reopen, g, f, parent, stamp,
+            heap, hpos, gen, counts):
     """Best-first search from ``start`` to ``goal`` (padded indices). True if the goal was reached.
 
     counts receives (expanded, generated, touched).
@@ -344,18 +406,20 @@ def _search(free, width, dens, start, goal, jps, hmode, weight, alpha, cc, reope
                         dirr[nd] = -dr
                         dirc[nd] = dc
                         nd += 1
+        nr = n // width
+        nc = n - nr * width
         for k in range(nd):
             dr = dirr[k]
             dc = dirc[k]
             if dr == 0 or dc == 0:
-                m = _jump_straight(free, width, n, dr, dc, goal, cc, counter)
+                m = _jump_straight(table, width, n, nr, nc, dr, dc, gr, gc, counter)
             else:
-                m = _jump_diagonal(free, width, n, dr, dc, goal, cc, counter)
+                m = _jump_diagonal(free, table, width, n, nr, nc, dr, dc, gr, gc, cc, counter)
             if m == -1:
                 continue
             mr = m // width
-            ar = abs(mr - n // width)
-            ac = abs((m - mr * width) - (n - (n // width) * width))
+            ar = abs(mr - nr)
+            ac = abs((m - mr * width) - nc)
             mn = min(ar, ac)
             ng = gn + (mn * SQRT2 + (max(ar, ac) - mn))
             size, pushed = _relax(m, n, ng, width, gr, gc, hmode, weight, alpha, dens, reopen, g, f,
@@ -462,6 +526,8 @@ class Workspace:
         self.heap = np.empty(self.n, dtype=np.int64)
         self.hpos = np.empty(self.n, dtype=np.int64)
         self.counts = np.zeros(3, dtype=np.int64)
+        self.rows, self.cols = rows, cols
+        self._tables: dict = {}
         self.gen = 0
         self._grid_density = grid.density
         self._dens: dict = {}
@@ -472,6 +538,13 @@ class Workspace:
             self.stamp[:] = 0
             self.gen = 1
         return self.gen
+
+    def jump_table(self, corner_cutting: bool) -> np.ndarray:
+        """The straight-jump table for this map and diagonal rule (built once, cached)."""
+        key = bool(corner_cutting)
+        if key not in self._tables:
+            self._tables[key] = _build_jump_table(self.free, self.rows, self.cols, self.width, key)
+        return self._tables[key]
 
     def density(self, window: int, outside: str) -> np.ndarray:
         """The padded, flattened density array for the adaptive heuristic (cached per map)."""
@@ -485,6 +558,7 @@ class Workspace:
 
 
 _NO_DENSITY = np.zeros(1, dtype=np.float64)
+_NO_TABLE = np.zeros((4, 1), dtype=np.int32)
 _CACHE_KEY = "homenav.search.workspace"
 
 
@@ -529,10 +603,12 @@ def search(grid: GridMap, start, goal, *, name: str, succ: int, hmode: int, weig
     w = ws.width
     s = (sr + 1) * w + sc + 1
     t = (tr + 1) * w + tc + 1
+    table = ws.jump_table(corner_cutting) if succ == SUCC_JPS else _NO_TABLE
     gen = ws.next_gen()
     t0 = time.perf_counter()
-    found = _search(ws.free, w, dens, s, t, succ, hmode, float(weight), float(alpha), bool(corner_cutting),
-                    bool(reopen), ws.g, ws.f, ws.parent, ws.stamp, ws.heap, ws.hpos, gen, ws.counts)
+    found = _search(ws.free, table, w, dens, s, t, succ, hmode, float(weight), float(alpha),
+                    bool(corner_cutting), bool(reopen), ws.g, ws.f, ws.parent, ws.stamp, ws.heap, ws.hpos,
+                    gen, ws.counts)
     if found:
         chain, path, ndiag, nstraight = _extract(ws.parent, t, w)
         if succ != SUCC_JPS:
