@@ -258,6 +258,8 @@ def test_load_map_errors(tmp_path, fixtures_dir):
     assert load_map("home", resolution_m=0.2).resolution_m == 0.2
     with pytest.raises(InvalidParameterError, match="resolution_m"):
         load_map(fixtures_dir / "tiny.map", resolution_m=-1)
+    with pytest.raises(InvalidParameterError, match="built-in name or a file path"):
+        load_map(3)
     (tmp_path / "d.map").mkdir()
     with pytest.raises(MapFormatError, match="not a file"):
         load_map(tmp_path / "d.map")

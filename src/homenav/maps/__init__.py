@@ -59,7 +59,10 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
         from homenav.errors import check_positive
 
         resolution_m = check_positive("resolution_m", resolution_m)
-    text = os.fspath(spec)
+    try:
+        text = os.fspath(spec)
+    except TypeError:
+        raise InvalidParameterError(f"map must be a built-in name or a file path, got {spec!r}") from None
     if text in BUILTIN_NAMES:
         grid = load_builtin(text).grid
         _check_same_resolution(text, grid, resolution_m)
