@@ -269,3 +269,24 @@ def test_scen_start_in_wall_names_the_line(tmp_path, capsys):
     rc, out, err = run_cli(capsys, "--scen", str(tmp_path / "bad.scen"))
     assert rc == 2 and "line 3" in err and "obstacle" in err
 
+
+
+def test_corner_cutting_flag_reaches_the_planner(tmp_path, capsys):
+    write_map(tmp_path / "corner.map", [".@", ".."])
+    argv = ["--map", str(tmp_path / "corner.map"), "--start", "0,0", "--goal", "1,1", "--planner", "jps",
+            "--json"]
+    rc, out, err = run_cli(capsys, *argv)
+    assert rc == 0, err
+    assert json.loads(out)["cost"] == pytest.approx(2.0)  # around the blocked corner
+    rc, out, err = run_cli(capsys, *argv, "--corner-cutting")
+    assert rc == 0, err
+    assert json.loads(out)["cost"] == pytest.approx(SQ2)  # past one blocked corner
+
+
+def test_weighted_astar_adaptive_heuristic(capsys):
+    rc, out, err = run_cli(capsys, "--planner", "weighted-astar", "--heuristic", "adaptive",
+                           "--weight", "1.2", "--alpha", "0.1", "--json")
+    assert rc == 0, err
+    rc2, out2, _ = run_cli(capsys, "--planner", "dijkstra", "--json")
+    opt = json.loads(out2)["cost"]
+    assert opt - 1e-9 <= json.loads(out)["cost"] <= 1.2 * 1.1 * opt + 1e-9

@@ -46,7 +46,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "plan",
         help="global grid planning: one query, a comparison figure, or a Moving AI scenario file",
-        description=(__doc__ or "").split("\n\n")[0],
+        description="Run the global grid planners on one query (table, JSON, figure) or on a Moving AI "
+                    "scenario file (optimality check, median time and expansions per planner).",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -64,7 +65,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--heuristic", choices=("octile", "adaptive"), default=None,
                    help="heuristic of weighted-astar (default octile; adaptive uses --alpha, --window)")
     p.add_argument("--corner-cutting", action="store_true",
-                   help="allow diagonal moves past a blocked corner (default: never cut corners)")
+                   help="allow a diagonal step past one blocked corner, never between two "
+                        "(default: no corner cutting, the Moving AI rule)")
     p.add_argument("--plot", metavar="FILE", default=None, help="draw the search to FILE (e.g. plan.png)")
     p.add_argument("--compare", metavar="A,B,...", default=None,
                    help="run several planners on the query; with --plot draws them side by side")
