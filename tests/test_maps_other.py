@@ -297,3 +297,14 @@ def test_builtin_map_file_is_a_valid_movingai_map(tmp_path):
     p = Path(tmp_path / "h.map")
     write_map(p, load_builtin("home").grid)
     assert np.array_equal(load_map(p, 0.2).occupied, load_builtin("home").grid.occupied)
+
+
+@pytest.mark.parametrize("mode", ["1", "P", "RGB", "LA", "I;16"])
+def test_read_image_pillow_modes(tmp_path, mode):
+    base = Image.fromarray(np.array([[0, 255, 255], [255, 0, 255]], dtype=np.uint8))
+    if mode == "I;16":
+        im = Image.fromarray(np.asarray(base).astype(np.uint16) * 257)
+    else:
+        im = base.convert(mode)
+    im.save(tmp_path / "m.png")
+    assert read_image(tmp_path / "m.png").occupied.tolist() == [[True, False, False], [False, True, False]]

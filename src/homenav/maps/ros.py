@@ -197,6 +197,8 @@ def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 raise MapFormatError(path, f"image size {w} x {h} exceeds the limit of {MAX_CELLS} cells")
             im.load()
             mode = im.mode
+            if mode.startswith("I;16"):
+                mode = "I;16"  # every 16-bit layout becomes native uint16 through numpy
             if mode in ("1", "L", "P", "RGB", "RGBA", "LA", "I;16", "I", "F"):
                 if mode == "P":
                     im = im.convert("RGBA")
