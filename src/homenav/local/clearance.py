@@ -55,7 +55,7 @@ class ClearanceIndex:
     offsets: np.ndarray
     cand_rows: np.ndarray
     cand_cols: np.ndarray
-    cand_lb: np.ndarray  # square-square distance (cells) from the list's cell; ascending per cell
+    cand_centres: np.ndarray  # (m, 2) float (row + 0.5, col + 0.5) of each candidate, for the kernel
     affine: np.ndarray  # (r0, ry, c0, cx)
     resolution_m: float
 
@@ -87,14 +87,15 @@ def _build_index(grid: GridMap) -> ClearanceIndex:
     else:
         _, near = ndimage.distance_transform_edt(~boundary, return_indices=True)
     near = near.astype(np.int64)
-    offsets, rows, cols, lb = _build_lists(occ, boundary, near[0], near[1])
+    offsets, rows, cols = _build_lists(occ, boundary, near[0], near[1])
+    centres = np.ascontiguousarray(np.stack([rows + 0.5, cols + 0.5], axis=1), dtype=np.float64)
     # Affine world -> padded grid coordinates, obtained from GridMap (the one place for conversion).
     g0 = grid.world_to_grid_float(np.array([0.0, 0.0]))
     g1 = grid.world_to_grid_float(np.array([1.0, 1.0]))
     affine = np.array([g0[0] + 1.0, g1[0] - g0[0], g0[1] + 1.0, g1[1] - g0[1]], dtype=np.float64)
-    for a in (occ, offsets, rows, cols, lb, affine):
+    for a in (occ, offsets, rows, cols, centres, affine):
         a.setflags(write=False)
-    return ClearanceIndex(occ, offsets, rows, cols, lb, affine, float(grid.resolution_m))
+    return ClearanceIndex(occ, offsets, rows, cols, centres, affine, float(grid.resolution_m))
 
 
 @numba.njit(cache=True)
@@ -148,7 +149,6 @@ def _build_lists(occ, boundary, near_r, near_c):
     offsets = np.cumsum(counts)
     rows = np.empty(offsets[-1], dtype=np.int64)
     cols = np.empty(offsets[-1], dtype=np.int64)
-    lb = np.empty(offsets[-1])
     for i in range(n_r):
         for j in range(n_c):
             if occ[i, j]:
@@ -158,54 +158,45 @@ def _build_lists(occ, boundary, near_r, near_c):
             pos = offsets[i * n_c + j]
             for k in range(max(0, i - rad), min(n_r, i + rad + 1)):
                 for m in range(max(0, j - rad), min(n_c, j + rad + 1)):
-                    d = _square_square(i, j, k, m)
-                    if boundary[k, m] and d <= u + 1e-9:
+                    if boundary[k, m] and _square_square(i, j, k, m) <= u + 1e-9:
                         rows[pos] = k
                         cols[pos] = m
-                        lb[pos] = d
                         pos += 1
-            # Sorted by the lower bound so a query can stop at the first bound above its best.
-            a = offsets[i * n_c + j]
-            order = np.argsort(lb[a:pos], kind="mergesort")
-            rows[a:pos] = rows[a:pos][order]
-            cols[a:pos] = cols[a:pos][order]
-            lb[a:pos] = lb[a:pos][order]
-    return offsets, rows, cols, lb
+    return offsets, rows, cols
 
 
-@numba.njit(cache=True)
-def static_clearance_kernel(x, y, occ, offsets, cand_rows, cand_cols, cand_lb, affine, resolution_m, cap_m):
+@numba.njit(cache=True, inline="always")
+def static_clearance_kernel(x, y, occ, offsets, cand_centres, affine, resolution_m, cap_m):
     """Clearance (m) of world point (x, y) to occupied squares / map edge, at most ``cap_m``.
 
-    0 inside an obstacle or outside the map. ``cap_m = inf`` for the exact value everywhere.
+    0 inside an obstacle or outside the map (and for NaN). ``cap_m = inf`` for the exact value.
     """
     pr = affine[0] + affine[1] * y
     pc = affine[2] + affine[3] * x
-    if not (pr >= 0.0 and pc >= 0.0):  # also catches NaN
-        return 0.0
-    i = int(math.floor(pr))
-    j = int(math.floor(pc))
     n_r, n_c = occ.shape
-    if i >= n_r or j >= n_c or occ[i, j]:
-        return 0.0
-    cell = i * n_c + j
-    best = cap_m / resolution_m
-    for t in range(offsets[cell], offsets[cell + 1]):
-        if cand_lb[t] >= best:
-            break
-        d = _point_square(pr, pc, cand_rows[t], cand_cols[t])
-        if d < best:
-            best = d
-    return best * resolution_m
+    best2 = 0.0
+    # One exit, branch-free squared distances, one sqrt: this is the hot path of every rollout, and
+    # data-dependent branches here cost more than the arithmetic they would skip.
+    if pr >= 0.0 and pc >= 0.0 and pr < n_r and pc < n_c:
+        i = int(pr)
+        j = int(pc)
+        if not occ[i, j]:
+            cell = i * n_c + j
+            cap = cap_m / resolution_m
+            best2 = cap * cap
+            for t in range(offsets[cell], offsets[cell + 1]):
+                dr = max(abs(pr - cand_centres[t, 0]) - 0.5, 0.0)
+                dc = max(abs(pc - cand_centres[t, 1]) - 0.5, 0.0)
+                best2 = min(best2, dr * dr + dc * dc)
+    return math.sqrt(best2) * resolution_m
 
 
 @numba.njit(cache=True)
-def _static_clearance_many(xy, occ, offsets, cand_rows, cand_cols, cand_lb, affine, resolution_m):
+def _static_clearance_many(xy, occ, offsets, cand_centres, affine, resolution_m):
     out = np.empty(xy.shape[0])
     for n in range(xy.shape[0]):
-        out[n] = static_clearance_kernel(
-            xy[n, 0], xy[n, 1], occ, offsets, cand_rows, cand_cols, cand_lb, affine, resolution_m, np.inf
-        )
+        out[n] = static_clearance_kernel(xy[n, 0], xy[n, 1], occ, offsets, cand_centres, affine, resolution_m,
+                                         np.inf)
     return out
 
 
@@ -234,8 +225,7 @@ def static_clearance_m(grid: GridMap, xy) -> float:
     ix = clearance_index(grid)
     return float(
         static_clearance_kernel(
-            p[0, 0], p[0, 1], ix.padded_occ, ix.offsets, ix.cand_rows, ix.cand_cols, ix.cand_lb,
-            ix.affine, ix.resolution_m, np.inf,
+            p[0, 0], p[0, 1], ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, np.inf
         )
     )
 
@@ -245,7 +235,7 @@ def static_clearance_many(grid: GridMap, xy_array) -> np.ndarray:
     p = _as_points(xy_array, "xy_array")
     ix = clearance_index(grid)
     return _static_clearance_many(
-        p, ix.padded_occ, ix.offsets, ix.cand_rows, ix.cand_cols, ix.cand_lb, ix.affine, ix.resolution_m
+        p, ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m
     )
 
 

@@ -95,7 +95,7 @@ class DWAEvaluation:
     along the rollout, capped at the sensing range; <= 0 means a collision. ``end_poses`` ``(n, 3)``
     ``(x, y, theta)`` at the horizon; ``trajectories`` ``(n, steps, 3)`` if kept, else None.
     ``window`` is ``(v_lo, v_hi, omega_lo, omega_hi)``. ``heading_error_rad`` / ``clearance_m`` are
-    the robot's now (for the weight policies).
+    the robot's now (for the weight policies); the limits used are kept for scaling.
     """
 
     state: RobotState
@@ -118,6 +118,9 @@ class DWAEvaluation:
     heading_error_rad: float
     clearance_m: float
     fallback_mode: str = "stop"
+    v_max_mps: float = 0.8
+    omega_max_radps: float = math.radians(30.0)
+    sensing_range_m: float = 3.0
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -259,7 +262,7 @@ class DWA:
             traj_buf = np.empty((len(v), self.n_steps, 3)) if cfg.keep_trajectories else _EMPTY_TRAJ
             min_clear, end = rollout_kernel(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                ix.padded_occ, ix.offsets, ix.cand_rows, ix.cand_cols, ix.cand_lb, ix.affine,
+                ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine,
                 ix.resolution_m, pos, vel, rad, predict, traj_buf,
             )
             traj = traj_buf if cfg.keep_trajectories else None
@@ -301,6 +304,9 @@ class DWA:
             heading_error_rad=heading_now,
             clearance_m=clear_now,
             fallback_mode=cfg.fallback,
+            v_max_mps=rb.v_max_mps,
+            omega_max_radps=rb.omega_max_radps,
+            sensing_range_m=cap,
         )
 
     # ------------------------------------------------------------------ choose

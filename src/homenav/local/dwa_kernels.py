@@ -2,14 +2,16 @@
 
 For each sample the robot moves on an exact arc (closed form from the start pose, so no integration
 drift) and is checked at ``t = dt, 2 dt, ..., n_steps dt`` (t = 0 is the same for every sample and
-is not a property of the command). At each check the clearance is
+is not a property of the command). The heading's (cos, sin) advances by one rotation per check
+instead of two trig calls (drift ~1e-15 over a horizon). At each check the clearance is
 
     min(static clearance of the robot centre - radius,
         min over moving discs of |centre - disc centre(t)| - radius - disc radius)
 
 with the discs at ``p + v t`` (constant velocity) or ``p`` (frozen). The per-sample minimum is kept,
-capped at ``cap_m``; the rollout's clearance search stops at the first check with clearance <= 0
-(the sample collides; the value stored is that check's, <= 0), poses are still computed.
+capped at ``cap_m``; without trajectories the rollout stops at the first check with clearance <= 0
+(the sample collides, the value stored is that check's, <= 0); with them it runs to the end and
+stores the true minimum. End poses are always the exact pose at the horizon.
 
 Cost: O(samples x steps x (static candidates + discs)); about 4,600 checks at the default
 11 x 21 samples over 2 s. :func:`rollout_reference` is the plain-Python version the tests compare
@@ -23,7 +25,7 @@ import math
 import numba
 import numpy as np
 
-from homenav.local.clearance import static_clearance_kernel, static_clearance_reference
+from homenav.local.clearance import static_clearance_reference
 from homenav.local.robot import arc_step
 
 
@@ -35,7 +37,7 @@ def _wrap(a: float) -> float:
 @numba.njit(cache=True)
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
-    occ, offsets, cand_rows, cand_cols, cand_lb, affine, resolution_m,
+    occ, offsets, cand_centres, affine, resolution_m,
     obs_pos, obs_vel, obs_r, predict, traj,
 ):
     """Fill ``min_clear (n,)`` and ``end (n, 3)``; if ``traj.shape[0] == n`` also ``traj (n, steps, 3)``."""
@@ -44,37 +46,50 @@ def rollout_kernel(
     min_clear = np.empty(n)
     end = np.empty((n, 3))
     keep = traj.shape[0] == n
-    static_cap = cap_m + robot_radius_m
+    cap_cells = (cap_m + robot_radius_m) / resolution_m
+    cap_cells2 = cap_cells * cap_cells
+    n_r, n_c = occ.shape
     c0 = math.cos(th0)
     s0 = math.sin(th0)
     for k in range(n):
         vk = v[k]
         wk = w[k]
+        straight = abs(wk) < 1e-9
+        r = 0.0 if straight else vk / wk
+        # (cos, sin) of the heading advanced by rotating with (cos w dt, sin w dt): no trig per check.
+        cw = math.cos(wk * dt)
+        sw = math.sin(wk * dt)
+        ct = c0
+        st = s0
         best = cap_m
-        hit = False
-        x = x0
-        y = y0
-        th = th0
         for step in range(1, n_steps + 1):
             t = step * dt
-            th_t = th0 + wk * t
-            if abs(wk) < 1e-9:
+            ct, st = ct * cw - st * sw, st * cw + ct * sw
+            if straight:
                 x = x0 + vk * t * c0
                 y = y0 + vk * t * s0
             else:
-                r = vk / wk
-                x = x0 + r * (math.sin(th_t) - s0)
-                y = y0 - r * (math.cos(th_t) - c0)
-            th = _wrap(th_t)
+                x = x0 + r * (st - s0)
+                y = y0 - r * (ct - c0)
             if keep:
                 traj[k, step - 1, 0] = x
                 traj[k, step - 1, 1] = y
-                traj[k, step - 1, 2] = th
-            if hit:
-                continue
-            c = static_clearance_kernel(
-                x, y, occ, offsets, cand_rows, cand_cols, cand_lb, affine, resolution_m, static_cap
-            ) - robot_radius_m
+                traj[k, step - 1, 2] = _wrap(th0 + wk * t)
+            # static_clearance_kernel, written out: as a call (even inlined) numba runs it ~2x slower.
+            pr = affine[0] + affine[1] * y
+            pc = affine[2] + affine[3] * x
+            best2 = 0.0
+            if pr >= 0.0 and pc >= 0.0 and pr < n_r and pc < n_c:
+                i = int(pr)
+                j = int(pc)
+                if not occ[i, j]:
+                    cell = i * n_c + j
+                    best2 = cap_cells2
+                    for q in range(offsets[cell], offsets[cell + 1]):
+                        dr = max(abs(pr - cand_centres[q, 0]) - 0.5, 0.0)
+                        dc = max(abs(pc - cand_centres[q, 1]) - 0.5, 0.0)
+                        best2 = min(best2, dr * dr + dc * dc)
+            c = math.sqrt(best2) * resolution_m - robot_radius_m
             for o in range(m):
                 ox = obs_pos[o, 0]
                 oy = obs_pos[o, 1]
@@ -86,25 +101,18 @@ def rollout_kernel(
                     c = d
             if c < best:
                 best = c
-            if best <= 0.0:
-                hit = True
-                if not keep:
-                    # Poses after the collision are not needed without trajectories: jump to the end.
-                    t = n_steps * dt
-                    th_t = th0 + wk * t
-                    if abs(wk) < 1e-9:
-                        x = x0 + vk * t * c0
-                        y = y0 + vk * t * s0
-                    else:
-                        r = vk / wk
-                        x = x0 + r * (math.sin(th_t) - s0)
-                        y = y0 - r * (math.cos(th_t) - c0)
-                    th = _wrap(th_t)
-                    break
+                if best <= 0.0 and not keep:
+                    break  # collides: inadmissible; the end pose is computed exactly below
         min_clear[k] = best
-        end[k, 0] = x
-        end[k, 1] = y
-        end[k, 2] = th
+        t = n_steps * dt
+        th_t = th0 + wk * t
+        if straight:
+            end[k, 0] = x0 + vk * t * c0
+            end[k, 1] = y0 + vk * t * s0
+        else:
+            end[k, 0] = x0 + r * (math.sin(th_t) - s0)
+            end[k, 1] = y0 - r * (math.cos(th_t) - c0)
+        end[k, 2] = _wrap(th_t)
     return min_clear, end
 
 
@@ -112,7 +120,8 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
                       obs_pos, obs_vel, obs_r, predict):
     """Plain-Python :func:`rollout_kernel`: iterated exact arcs, brute-force clearance.
 
-    Returns ``(min_clear (n,), end (n, 3), traj (n, n_steps, 3))``.
+    Returns ``(min_clear (n,), end (n, 3), traj (n, n_steps, 3))``; ``min_clear`` is the true
+    minimum over the whole rollout (the kernel's may stop at the first value <= 0).
     """
     n = len(v)
     min_clear = np.empty(n)
@@ -124,8 +133,6 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
         for step in range(1, n_steps + 1):
             x, y, th = arc_step(x, y, th, float(v[k]), float(w[k]), dt)
             traj[k, step - 1] = (x, y, th)
-            if best <= 0.0:
-                continue
             t = step * dt
             c = static_clearance_reference(grid, (x, y)) - robot_radius_m
             for o in range(len(obs_r)):
