@@ -244,6 +244,14 @@ def rule(when: Mapping[str, str], then: Mapping[str, str]) -> Rule:
 # --------------------------------------------------------------------------------------------
 # numba kernel
 # --------------------------------------------------------------------------------------------
+#
+# Tables (built once by MamdaniController):
+#   in_vert (n_in, S, 4) trapezoid vertices of each input set (a triangle is (a, b, b, c));
+#   in_nsets (n_in,), in_lohi (n_in, 2) universes;
+#   rule_ante (R, n_in) set index per input, -1 = input not in the rule; rule_cons (R, n_out) idem;
+#   out_tab (n_out, K, N) sampled output sets; out_idx (n_out, K, 4) = support [s0, s1] (samples
+#   outside are 0) and peak [p0, p1] (samples equal to the set's sampled maximum) of each set;
+#   grid (N,) the output samples.
 
 
 @numba.njit(cache=True)
@@ -258,20 +266,37 @@ def _trap(x, a, b, c, d):
 
 
 @numba.njit(cache=True)
-def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid, empty,
-               res, fired):
-    """One input vector ``x`` -> ``res`` (n_outputs,), ``fired`` (n_outputs,) booleans."""
+def _seg_moments(x1, x2, y1, y2):
+    """(area, first moment) of the trapezoid under the segment (x1, y1)-(x2, y2)."""
+    h = x2 - x1
+    return 0.5 * h * (y1 + y2), h * h * (y1 + 2.0 * y2) / 6.0 + 0.5 * h * x1 * (y1 + y2)
+
+
+@numba.njit(cache=True)
+def _agg_at(x, i, o, grid, out_tab, cut, active, n_act):
+    """The aggregate at ``x`` inside segment ``i``, interpolating the sampled sets (as np.interp)."""
+    y = 0.0
+    for k in range(n_act):
+        t = active[k]
+        f0 = out_tab[o, t, i]
+        slope = (out_tab[o, t, i + 1] - f0) / (grid[i + 1] - grid[i])
+        y = max(y, min(cut[o, t], slope * (x - grid[i]) + f0))
+    return y
+
+
+@numba.njit(cache=True, fastmath=True)
+def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
+               w_moment, empty, res, fired, mu, cut, agg, active, cross_x, cross_i):
+    """One input vector ``x`` -> ``res`` and ``fired`` (n_outputs,); the rest is scratch space."""
     n_in = x.shape[0]
-    max_sets = in_vert.shape[1]
     n_rules = rule_ante.shape[0]
     n_out = out_tab.shape[0]
     n_terms = out_tab.shape[1]
-    mu = np.zeros((n_in, max_sets))
     for i in range(n_in):
         xi = min(max(x[i], in_lohi[i, 0]), in_lohi[i, 1])
         for s in range(in_nsets[i]):
             mu[i, s] = _trap(xi, in_vert[i, s, 0], in_vert[i, s, 1], in_vert[i, s, 2], in_vert[i, s, 3])
-    cut = np.zeros((n_out, n_terms))
+    cut[:, :] = 0.0
     for r in range(n_rules):
         w = 1.0
         for i in range(n_in):
@@ -284,39 +309,76 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 if t >= 0 and w > cut[o, t]:
                     cut[o, t] = w
 
-    active = np.empty(n_terms, dtype=np.int64)
-    cross_x = np.empty(2 * n_terms + 2)
-    cross_i = np.empty(2 * n_terms + 2, dtype=np.int64)
     for o in range(n_out):
+        res[o] = empty[o]
+        fired[o] = False
         n_act = 0
         lo_i = grid.shape[0]
         hi_i = 0
         for t in range(n_terms):
-            if cut[o, t] > 0.0 and out_supp[o, t, 1] > out_supp[o, t, 0]:
+            if cut[o, t] > 0.0 and out_idx[o, t, 1] > out_idx[o, t, 0]:
                 active[n_act] = t
                 n_act += 1
-                lo_i = min(lo_i, out_supp[o, t, 0])
-                hi_i = max(hi_i, out_supp[o, t, 1])
-        res[o] = empty[o]
-        fired[o] = False
+                lo_i = min(lo_i, out_idx[o, t, 0])
+                hi_i = max(hi_i, out_idx[o, t, 1])
         if n_act == 0:
             continue
-        # Points where a set's interpolated membership crosses its cut level (the corners of the
-        # cut's flat top); convex sets cross at most twice. Same formula as scikit-fuzzy's.
+        # 1. the aggregate max_t min(cut_t, set_t) on the samples
+        for i in range(lo_i, hi_i + 1):
+            agg[i] = 0.0
         n_cross = 0
         for k in range(n_act):
             t = active[k]
             w = cut[o, t]
-            for i in range(out_supp[o, t, 0], out_supp[o, t, 1]):
-                y0 = out_tab[o, t, i]
-                y1 = out_tab[o, t, i + 1]
-                if (y0 >= w) != (y1 >= w):
-                    px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
-                    if px > grid[i] and px < grid[i + 1] and n_cross < cross_x.shape[0]:
-                        cross_x[n_cross] = px
-                        cross_i[n_cross] = i
-                        n_cross += 1
-        for m in range(1, n_cross):  # insertion sort: only a handful of points
+            s0, s1, p0, p1 = out_idx[o, t, 0], out_idx[o, t, 1], out_idx[o, t, 2], out_idx[o, t, 3]
+            tab = out_tab[o, t]
+            for i in range(s0, s1 + 1):
+                agg[i] = max(agg[i], min(w, tab[i]))
+            # 2. where the interpolated set crosses its cut level (the corners of the cut's flat
+            # top), the same points scikit-fuzzy adds; sampled convex sets rise on [s0, p0] and
+            # fall on [p1, s1], so one binary search per side finds them.
+            if out_tab[o, t, p0] < w:
+                continue
+            lo, hi = s0, p0  # first i in [s0, p0] with tab[i] >= w
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if out_tab[o, t, mid] >= w:
+                    hi = mid
+                else:
+                    lo = mid + 1
+            if lo > s0:
+                i = lo - 1
+                y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
+                px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
+                if px > grid[i] and px < grid[i + 1]:
+                    cross_x[n_cross] = px
+                    cross_i[n_cross] = i
+                    n_cross += 1
+            lo, hi = p1, s1  # last j in [p1, s1] with tab[j] >= w
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                if out_tab[o, t, mid] >= w:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            if lo < s1:
+                i = lo
+                y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
+                px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
+                if px > grid[i] and px < grid[i + 1]:
+                    cross_x[n_cross] = px
+                    cross_i[n_cross] = i
+                    n_cross += 1
+        # 3. centroid of the piecewise-linear curve through the samples (area and moment are
+        # linear in the samples, with per-sample weights computed once) ...
+        sum_a = 0.0
+        for i in range(lo_i, hi_i + 1):
+            sum_a += w_area[i] * agg[i]
+        sum_m = 0.0
+        for i in range(lo_i, hi_i + 1):
+            sum_m += w_moment[i] * agg[i]
+        # ... with each segment holding crossing points replaced by its pieces through them
+        for m in range(1, n_cross):  # insertion sort: at most two points per set
             vx = cross_x[m]
             vi = cross_i[m]
             j = m - 1
@@ -326,59 +388,75 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 j -= 1
             cross_x[j + 1] = vx
             cross_i[j + 1] = vi
-        sum_ma = 0.0
-        sum_a = 0.0
-        kc = 0
-        x1 = grid[lo_i]
-        y1 = 0.0
-        for k in range(n_act):
-            t = active[k]
-            y1 = max(y1, min(cut[o, t], out_tab[o, t, lo_i]))
-        for i in range(lo_i, hi_i):
-            gx = grid[i + 1]
-            y_end = 0.0
-            for k in range(n_act):
-                t = active[k]
-                y_end = max(y_end, min(cut[o, t], out_tab[o, t, i + 1]))
-            last = False
-            while not last:
-                if kc < n_cross and cross_i[kc] == i:
-                    x2 = cross_x[kc]
-                    y2 = 0.0
-                    for k in range(n_act):
-                        t = active[k]
-                        f0 = out_tab[o, t, i]
-                        slope = (out_tab[o, t, i + 1] - f0) / (grid[i + 1] - grid[i])
-                        y2 = max(y2, min(cut[o, t], slope * (x2 - grid[i]) + f0))
-                    kc += 1
-                else:
-                    x2 = gx
-                    y2 = y_end
-                    last = True
-                if not (y1 == 0.0 and y2 == 0.0) and x2 != x1:
-                    area = 0.5 * (x2 - x1) * (y1 + y2)
-                    moment = 2.0 / 3.0 * (x2 - x1) * (y2 + 0.5 * y1) / (y1 + y2) + x1
-                    sum_ma += moment * area
-                    sum_a += area
-                x1 = x2
-                y1 = y2
+        k = 0
+        while k < n_cross:
+            i = cross_i[k]
+            a, mom = _seg_moments(grid[i], grid[i + 1], agg[i], agg[i + 1])
+            sum_a -= a
+            sum_m -= mom
+            xa = grid[i]
+            ya = agg[i]
+            while k < n_cross and cross_i[k] == i:
+                xb = cross_x[k]
+                yb = _agg_at(xb, i, o, grid, out_tab, cut, active, n_act)
+                a, mom = _seg_moments(xa, xb, ya, yb)
+                sum_a += a
+                sum_m += mom
+                xa = xb
+                ya = yb
+                k += 1
+            a, mom = _seg_moments(xa, grid[i + 1], ya, agg[i + 1])
+            sum_a += a
+            sum_m += mom
         if sum_a > 0.0:
-            res[o] = sum_ma / sum_a
+            res[o] = sum_m / sum_a
             fired[o] = True
 
 
 @numba.njit(cache=True)
-def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid, empty,
-                  res, fired):
+def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
+                  w_moment, empty, res, fired):
     """Rows of ``xs`` (n, n_inputs) -> ``res`` (n, n_outputs) and ``fired`` (n, n_outputs)."""
+    n_out, n_terms, n_samples = out_tab.shape
+    mu = np.zeros((in_vert.shape[0], in_vert.shape[1]))
+    cut = np.zeros((n_out, n_terms))
+    agg = np.zeros(n_samples)
+    active = np.zeros(n_terms, dtype=np.int64)
+    cross_x = np.zeros(2 * n_terms)
+    cross_i = np.zeros(2 * n_terms, dtype=np.int64)
     for r in range(xs.shape[0]):
-        _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_supp, grid,
-                   empty, res[r], fired[r])
+        _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
+                   w_moment, empty, res[r], fired[r], mu, cut, agg, active, cross_x, cross_i)
+
+
+@numba.njit(cache=True)
+def _infer_one(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
+               w_moment, empty):
+    """One input vector -> (n_outputs,) results (the single-call fast path)."""
+    res = np.empty((1, out_tab.shape[0]))
+    fired = np.empty((1, out_tab.shape[0]), dtype=np.bool_)
+    _infer_kernel(x.reshape((1, x.shape[0])), in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab,
+                  out_idx, grid, w_area, w_moment, empty, res, fired)
+    return res[0]
 
 
 # --------------------------------------------------------------------------------------------
 # Controller
 # --------------------------------------------------------------------------------------------
+
+
+def _sample_weights(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-sample weights: area = w_area·y and moment = w_moment·y of the polyline through (grid, y)."""
+    h = np.diff(grid)
+    w_area = np.zeros_like(grid)
+    w_moment = np.zeros_like(grid)
+    # segment i contributes h/2·(y_i + y_{i+1}) to the area and
+    # h²/6·(y_i + 2 y_{i+1}) + h/2·x_i·(y_i + y_{i+1}) to the moment
+    w_area[:-1] += 0.5 * h
+    w_area[1:] += 0.5 * h
+    w_moment[:-1] += h * h / 6.0 + 0.5 * h * grid[:-1]
+    w_moment[1:] += h * h / 3.0 + 0.5 * h * grid[:-1]
+    return w_area, w_moment
 
 
 class MamdaniController:
@@ -434,20 +512,27 @@ class MamdaniController:
         # All outputs share the sample count; each is sampled on its own universe.
         self._grids = np.array([np.linspace(v.lo, v.hi, self.resolution) for v in self.outputs])
         self._out_tab = np.zeros((n_out, n_terms, self.resolution))
-        self._out_supp = np.zeros((n_out, n_terms, 2), dtype=np.int64)
+        self._out_idx = np.zeros((n_out, n_terms, 4), dtype=np.int64)
         for o, v in enumerate(self.outputs):
             for t, (_, ms) in enumerate(v.sets):
                 tab = ms.membership(self._grids[o])
                 self._out_tab[o, t] = tab
                 nz = np.flatnonzero(tab > 0)
                 if nz.size:
-                    self._out_supp[o, t] = (max(nz[0] - 1, 0), min(nz[-1] + 1, self.resolution - 1))
+                    top = np.flatnonzero(tab == tab.max())
+                    self._out_idx[o, t] = (max(nz[0] - 1, 0), min(nz[-1] + 1, self.resolution - 1),
+                                           top[0], top[-1])
         self._empty = np.array([v.empty_result for v in self.outputs])
+        self._w_area, self._w_moment = zip(*(_sample_weights(g) for g in self._grids), strict=True)
         # The kernel takes one grid; different output universes need one kernel call per output.
         self._split_outputs = len({(v.lo, v.hi) for v in self.outputs}) != 1
         self._in_names = tuple(v.name for v in self.inputs)
+        self._n_in = n_in
         self._tables = (self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, self._rule_cons)
-        self._x1 = np.zeros((1, n_in))
+        self._one_args = self._tables + (self._out_tab, self._out_idx, self._grids[0], self._w_area[0],
+                                         self._w_moment[0], self._empty)
+        for arr in self._tables + (self._out_tab, self._out_idx, self._grids, self._empty):
+            arr.setflags(write=False)
 
     # -- properties ----------------------------------------------------------------------------
 
@@ -471,16 +556,15 @@ class MamdaniController:
         res = np.empty((n, n_out))
         fired = np.empty((n, n_out), dtype=np.bool_)
         if not self._split_outputs:
-            _infer_kernel(xs, *self._tables, self._out_tab, self._out_supp, self._grids[0], self._empty,
-                          res, fired)
+            _infer_kernel(xs, *self._one_args, res, fired)
         else:
             for o in range(n_out):
                 cons = np.ascontiguousarray(self._rule_cons[:, o:o + 1])
                 r1 = np.empty((n, 1))
                 f1 = np.empty((n, 1), dtype=np.bool_)
                 _infer_kernel(xs, self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, cons,
-                              self._out_tab[o:o + 1], self._out_supp[o:o + 1], self._grids[o],
-                              self._empty[o:o + 1], r1, f1)
+                              self._out_tab[o:o + 1], self._out_idx[o:o + 1], self._grids[o],
+                              self._w_area[o], self._w_moment[o], self._empty[o:o + 1], r1, f1)
                 res[:, o] = r1[:, 0]
                 fired[:, o] = f1[:, 0]
         return res, fired
@@ -488,31 +572,33 @@ class MamdaniController:
     def infer(self, *values: float) -> tuple[float, ...]:
         """Crisp outputs for one input vector (one value per input, in order). O(R + n_out·K·N).
 
-        Out-of-universe values are clipped; NaN raises :class:`InvalidParameterError`.
+        Out-of-universe values (also ±inf) are clipped; NaN raises :class:`InvalidParameterError`.
         """
-        if len(values) != len(self._in_names):
-            raise InvalidParameterError(f"expected {len(self._in_names)} inputs {self._in_names}, got {len(values)}")
-        x1 = self._x1
-        row = x1[0]
+        if len(values) != self._n_in:
+            raise InvalidParameterError(f"expected {self._n_in} inputs {self._in_names}, got {len(values)}")
+        try:
+            x = np.array(values, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(f"inputs {self._in_names} must be numbers, got {values!r}") from None
         for i, v in enumerate(values):
-            try:
-                f = float(v)
-            except (TypeError, ValueError):
-                raise InvalidParameterError(f"input {self._in_names[i]} must be a number, got {v!r}") from None
-            if f != f:
+            if v != v:
                 raise InvalidParameterError(f"input {self._in_names[i]} is NaN")
-            row[i] = f
-        res, _ = self._run(x1)
-        return tuple(res[0].tolist())
+        if self._split_outputs:
+            return tuple(self._run(x.reshape(1, -1))[0][0].tolist())
+        return tuple(_infer_one(x, *self._one_args).tolist())
 
     def _as_matrix(self, arrays: Sequence) -> np.ndarray:
         if len(arrays) != len(self._in_names):
-            raise InvalidParameterError(f"expected {len(self._in_names)} inputs {self._in_names}, got {len(arrays)}")
+            raise InvalidParameterError(
+                f"expected {len(self._in_names)} inputs {self._in_names}, got {len(arrays)}"
+            )
         try:
             cols = [np.asarray(a, dtype=np.float64) for a in arrays]
             cols = np.broadcast_arrays(*cols)
         except (TypeError, ValueError) as exc:
-            raise InvalidParameterError(f"inputs {self._in_names} must be numeric arrays of one shape: {exc}") from None
+            raise InvalidParameterError(
+                f"inputs {self._in_names} must be numeric arrays of one shape: {exc}"
+            ) from None
         xs = np.ascontiguousarray(np.stack([c.ravel() for c in cols], axis=1))
         bad = np.isnan(xs)
         if bad.any():
@@ -579,7 +665,8 @@ class MamdaniController:
                         continue
                     above = tab >= w
                     idx = np.flatnonzero(above[1:] != above[:-1])
-                    extra.append(grid[idx] + (w - tab[idx]) * (grid[idx + 1] - grid[idx]) / (tab[idx + 1] - tab[idx]))
+                    step = (grid[idx + 1] - grid[idx]) / (tab[idx + 1] - tab[idx])
+                    extra.append(grid[idx] + (w - tab[idx]) * step)
                 pts = np.union1d(grid, np.concatenate(extra)) if extra else grid
                 agg = np.zeros_like(pts)
                 for t, tab in enumerate(tabs):

@@ -110,7 +110,9 @@ def normalise_many(raw: np.ndarray) -> np.ndarray:
     raw = np.asarray(raw, dtype=np.float64)
     s = raw.sum(axis=1, keepdims=True)
     if raw.ndim != 2 or raw.shape[1] != 3 or np.any(~(s > 0)) or np.any(raw < 0):
-        raise InvalidParameterError("normalise_many needs an (n, 3) array of non-negative rows with positive sums")
+        raise InvalidParameterError(
+            "normalise_many needs an (n, 3) array of non-negative rows with positive sums"
+        )
     return raw / s
 
 
