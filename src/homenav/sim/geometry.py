@@ -135,8 +135,8 @@ def segment_grid_distance_py(grid: GridMap, p0, p1, cap: float) -> float:
     res = grid.resolution_m
     ox, oy = grid.origin_xy_m
     for r, c in zip(*np.nonzero(grid.occupied), strict=True):
-        xl = ox + c * res
-        yl = oy + (grid.rows - 1 - r) * res
+        xl = float(ox + int(c) * res)
+        yl = float(oy + (grid.rows - 1 - int(r)) * res)
         xh, yh = xl + res, yl + res
         # Intersection by dense parameter test is not exact; use the analytic clip instead.
         if _clip_py(x0, y0, x1, y1, xl, xh, yl, yh):
