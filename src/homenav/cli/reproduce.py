@@ -1,0 +1,83 @@
+"""``homenav reproduce``: the paper's Tables 4-11 and Figures 3-10, with statistics and a report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "reproduce",
+        help="run the paper's experiments and write a report beside the paper's numbers",
+        description=(
+            "Run every experiment of the paper (Tables 4, 5, 6, 7, 9, 10, 11 and Figures 3-10) with "
+            "repetitions paired by seed, then write results.csv, report.md and report.html into --out. "
+            "An interrupted run started again with the same --out resumes; a folder holding another "
+            "configuration is refused (use --force to discard it)."
+        ),
+    )
+    p.add_argument(
+        "--reps",
+        type=int,
+        default=None,
+        help="repetitions per configuration (episodes, timing repeats, random query pairs); default 50",
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="a small smoke run: 3 repetitions unless --reps is given"
+    )
+    p.add_argument("--out", default="reproduction", help="output folder (default ./reproduction)")
+    p.add_argument(
+        "--only", default=None, help="comma-separated tables/figures, e.g. T9,T10,F3..F10 (default: all)"
+    )
+    p.add_argument(
+        "--maps",
+        default=None,
+        help="run Tables 9-11 over more maps: home, layouts:N[:RxC], ros, houseexpo:N, shared, all, "
+        "or map files, comma-separated (default: the home map only)",
+    )
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the jobs on this Dask distributed scheduler (needs dask[distributed])",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="seconds to wait for the scheduler before giving up (default 5)",
+    )
+    p.add_argument("--force", action="store_true", help="discard results of another configuration in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--no-figures", action="store_true", help="skip Figures 3-10")
+    return p
+
+
+def run(args) -> int:
+    from homenav.experiments.reproduce import reproduce
+
+    reps = args.reps if args.reps is not None else (3 if args.quick else 50)
+    res = reproduce(
+        out=args.out,
+        reps=reps,
+        only=args.only,
+        maps=args.maps,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=not args.no_progress,
+        connect_timeout_s=args.connect_timeout,
+        figures=not args.no_figures,
+    )
+    print(
+        f"{res.stats.ran} jobs run, {res.stats.skipped} resumed from {res.out / 'results.jsonl'}; "
+        f"{res.wall_s:.1f} s"
+    )
+    for name, why in res.skipped_figures.items():
+        print(f"figure {name} skipped: {why}", file=sys.stderr)
+    for kind, path in res.files.items():
+        print(f"{kind}: {path}")
+    return 0

@@ -1,0 +1,479 @@
+"""The reproduction report: ``results.csv``, ``report.md`` and a self-contained ``report.html``.
+
+For every table our numbers (mean ± sd, 95 % CI, n) sit beside the paper's (from
+:mod:`homenav.experiments.paper`, always labelled as the paper's); then every claim of the paper
+with our change, the paired test, the effect size and a plain verdict; the four headline changes
+computed from our results; how our setup differs; and how to recompute every number from the CSV.
+Verdicts come from the statistics alone (stats.verdict); nothing is adjusted toward the paper.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import json
+import math
+import re
+from pathlib import Path
+
+from homenav.experiments import paper
+from homenav.experiments.configs import Row, map_label
+from homenav.experiments.runner import Job, canonical
+from homenav.experiments.stats import McNemar, Summary
+from homenav.experiments.tables import (
+    PERTURBED_POOL,
+    Comparison,
+    comparisons,
+    robustness,
+    samples,
+    sections,
+)
+from homenav.fileio import atomic_open, atomic_write_text
+
+ID_COLUMNS = ("table", "scope", "map", "label", "kind", "seed", "config")
+
+
+def write_csv(path: Path, rows: list[Row], records: dict[str, dict]) -> int:
+    """One line per (table, scope, map, label, seed): the configuration, the seed and every result."""
+    cols: list[str] = []
+    lines = []
+    for r in rows:
+        for s in r.seeds:
+            rec = records.get(Job.make(r.kind, r.config, s).key)
+            if rec is None:
+                continue
+            # a result key equal to an id column (an episode's own "seed") gets a prefix, not a clash
+            res = {(f"result_{k}" if k in ID_COLUMNS else k): v for k, v in rec["result"].items()}
+            for k in res:
+                if k not in cols:
+                    cols.append(k)
+            lines.append(
+                (
+                    {
+                        "table": r.table,
+                        "scope": r.scope,
+                        "map": map_label(r.map),
+                        "label": r.label,
+                        "kind": r.kind,
+                        "seed": s,
+                        "config": canonical(r.config),
+                    },
+                    res,
+                )
+            )
+    with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow([*ID_COLUMNS, *cols])
+        for ids, res in lines:
+            w.writerow([ids[c] for c in ID_COLUMNS] + [_csv_value(res.get(c)) for c in cols])
+    return len(lines)
+
+
+def _csv_value(v):
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return int(v)
+    if isinstance(v, float):
+        return repr(v)
+    return v
+
+
+def fmt(x: float, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    if isinstance(x, float) and math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    if x == 0:
+        return "0"
+    mag = abs(x)
+    if mag >= 1000:
+        return f"{x:.0f}"
+    if mag >= 1:
+        return f"{x:.{max(digits - 1, 2)}f}" if mag < 100 else f"{x:.1f}"
+    if mag >= 0.001:
+        return f"{x:.{digits}f}"
+    return f"{x:.2e}"
+
+
+def _cell(s: Summary) -> str:
+    if s.n == 0:
+        return "–"
+    if s.n == 1 or math.isnan(s.sd):
+        return fmt(s.mean)
+    return f"{fmt(s.mean)} ± {fmt(s.sd)}"
+
+
+def _p(p: float) -> str:
+    if math.isnan(p):
+        return "–"
+    return "< 1e-4" if p < 1e-4 else f"{p:.4f}"
+
+
+def _paper_row(table: str, label: str) -> dict:
+    if table == "T9" and label == "astar (octile)":
+        return {}
+    if table == "T7" and label not in ("nominal", PERTURBED_POOL):
+        return {}
+    return paper.TABLES[table].get(label, {})
+
+
+def _table_md(sec) -> list[str]:
+    out = []
+    metric_cols = list(sec.metrics)
+    head = ["configuration"]
+    for m in metric_cols:
+        head.append(f"{m} (ours)")
+        if any(m in _paper_row(sec.table, lab) for lab in sec.labels):
+            head.append(f"{m} (paper)")
+    out.append("| " + " | ".join(head) + " |")
+    out.append("|" + "---|" * len(head))
+    for lab in sec.labels:
+        row = [lab]
+        pr = _paper_row(sec.table, lab)
+        for m in metric_cols:
+            row.append(_cell(sec.cells[(lab, m)]))
+            if any(m in _paper_row(sec.table, x) for x in sec.labels):
+                row.append(fmt(float(pr[m])) if m in pr else "")
+        out.append("| " + " | ".join(row) + " |")
+    ns = sorted({sec.cells[(lab, m)].n for lab in sec.labels for m in metric_cols})
+    cis = []
+    for lab in sec.labels:
+        parts = []
+        for m in metric_cols:
+            s = sec.cells[(lab, m)]
+            if s.n >= 2 and not math.isnan(s.ci_low):
+                parts.append(f"{m} [{fmt(s.ci_low)}, {fmt(s.ci_high)}]")
+        if parts:
+            cis.append(f"{lab}: " + "; ".join(parts))
+    out.append("")
+    out.append(f"n per cell: {', '.join(map(str, ns))}. 95 % confidence intervals (t-based):")
+    out.append("")
+    out += [f"- {c}" for c in cis]
+    return out
+
+
+def _cmp_row(c: Comparison) -> str:
+    cl = c.claim
+    if isinstance(c.test, McNemar):
+        test = f"McNemar exact p = {_p(c.test.p)} (discordant {c.test.n10}↓/{c.test.n01}↑)"
+    elif c.test is not None:
+        test = f"paired t = {fmt(c.test.t)}, p = {_p(c.test.p)}"
+    else:
+        test = "–"
+    pp = "" if cl.paper_p is None else f", p = {cl.paper_p:g}"
+    note = f" ({c.note})" if c.note else ""
+    means = f"{fmt(c.base_mean)} → {fmt(c.treat_mean)}"
+    return (
+        f"| {cl.cid} | {cl.text} | {c.scope} / {c.map} | {cl.metric} | {means}"
+        f" | {fmt(c.change_pct)} % | {cl.paper_change_pct:+.2f} %{pp} | {test} | {fmt(c.dz)} | {c.n} |"
+        f" **{c.verdict}**{note} |"
+    )
+
+
+def build_markdown(
+    rows: list[Row],
+    records: dict[str, dict],
+    options: dict,
+    figures: dict[str, Path],
+    timing: dict | None = None,
+) -> str:
+    samp = samples(rows, records)
+    secs = sections(rows, samp)
+    comps = comparisons(rows, samp)
+    L: list[str] = []
+    L.append("# homenav reproduction of Li et al. (Sensors 2026, 26, 3300)")
+    L.append("")
+    L.append(
+        "Our numbers are measured by homenav; the paper's (SPEC §8) stand beside them in columns "
+        "marked *(paper)*. Nothing was tuned toward the paper. The paper's times are MATLAB "
+        "milliseconds; ours are compiled (numba) milliseconds: compare ratios, not absolute times."
+    )
+    L.append("")
+    L.append(f"Options: `{canonical(options)}`.")
+    if timing:
+        L.append(
+            f"Run: {timing.get('jobs_run', 0)} jobs run now, {timing.get('jobs_skipped', 0)} taken from "
+            f"earlier results; wall time {timing.get('wall_s', 0):.1f} s."
+        )
+    L.append("")
+    heads = [c for c in comps if c.claim.headline]
+    if heads:
+        L.append("## Headline claims, computed from our results")
+        L.append("")
+        L.append("| claim | scope / map | ours | paper | verdict |")
+        L.append("|---|---|---|---|---|")
+        for c in heads:
+            L.append(
+                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {fmt(c.change_pct)} % "
+                f"({fmt(c.base_mean)} → {fmt(c.treat_mean)}) | {c.claim.paper_change_pct:+.2f} % | "
+                f"**{c.verdict}** |"
+            )
+        L.append("")
+    L.append("## Tables")
+    for sec in secs:
+        L.append("")
+        scope = {
+            "fixed": "home map's fixed start/goal; seeds are timing repeats of one query",
+            "pairs": "seeded random start/goal pairs, paired across configurations by pair",
+            "episodes": "episodes paired by seed across configurations",
+        }.get(sec.scope, sec.scope)
+        L.append(f"### {sec.title} — map {sec.map}, {scope}")
+        L.append("")
+        L += _table_md(sec)
+    rb = robustness(samp)
+    if rb:
+        L.append("")
+        L.append("### Table 7 robustness statement")
+        L.append("")
+        L.append(
+            f"The paper: every perturbed set within 3 % navigation time and 3 percentage points success of "
+            f"the nominal controller. Ours: largest time deviation {fmt(rb.max_time_dev_pct)} %, largest "
+            f"success deviation {fmt(rb.max_success_dev_pp)} points → **{rb.verdict}**."
+        )
+        L.append("")
+        for lab, dt, ds in rb.per_set:
+            L.append(f"- {lab}: time {fmt(dt)} %, success {fmt(ds)} points")
+    if comps:
+        L.append("")
+        L.append("## Every comparison the paper makes")
+        L.append("")
+        L.append(
+            "Verdict rule (α = 0.05): a claimed increase/decrease *holds* if the paired test is significant "
+            "in that direction, is *partly* there if the mean moves that way without significance, and "
+            "*does not hold* otherwise; a claimed absence of difference holds if the test is not "
+            "significant. Success uses McNemar's exact test; other metrics the paired t-test "
+            "(scipy.stats.ttest_rel); d_z = mean difference / sd of differences. On the fixed query the "
+            "search is deterministic, so node counts are identical in every repeat (noted as such)."
+        )
+        L.append("")
+        L.append(
+            "| id | claim | scope / map | metric | ours (baseline → treatment) | ours change | paper change"
+            " | test | d_z | n | verdict |"
+        )
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        L += [_cmp_row(c) for c in comps]
+    if figures:
+        L.append("")
+        L.append("## Figures")
+        for name, p in figures.items():
+            L.append("")
+            L.append(f"### {name}: {FIGURE_TITLES.get(name, '')}")
+            L.append("")
+            L.append(f"![{name}]({p.as_posix()})")
+    L.append("")
+    L += DIFFERENCES
+    L.append("")
+    L += RECOMPUTE
+    return "\n".join(L) + "\n"
+
+
+FIGURE_TITLES = {
+    "F3": "membership functions of the fuzzy controller",
+    "F4": "fuzzy controller output surfaces",
+    "F5": "global planners' searches on the home map",
+    "F6": "trajectories, all jump points vs look-ahead",
+    "F7": "linear and angular velocity, all jump points vs look-ahead",
+    "F8": "trajectories of the three DWA variants",
+    "F9": "fuzzy DWA weights over an episode",
+    "F10": "linear and angular velocity of the three DWA variants",
+}
+
+def _unwrap(text: str) -> list[str]:
+    """Lines of ``text``; outside code blocks a line starting with two spaces continues the previous one."""
+    out: list[str] = []
+    in_code = False
+    for line in text.strip("\n").splitlines():
+        if line.startswith("```"):
+            in_code = not in_code
+            out.append(line)
+        elif not in_code and line.startswith("  ") and out and out[-1]:
+            out[-1] += " " + line.strip()
+        else:
+            out.append(line)
+    return out
+
+
+DIFFERENCES = _unwrap("""
+## How our setup differs from the paper's
+
+- **Map.** The paper's 40 × 40 home map is not published. We use homenav's own 40 × 40, 0.2 m home
+  map (living room, kitchen, bedrooms, corridor, doorways, furniture) and its fixed query
+  (0.5, 0.5) → (7.5, 7.1) m. Absolute costs, lengths and node counts therefore differ; compare the
+  direction and size of changes.
+- **Moving obstacles.** The paper gives no obstacle paths. Ours: two discs (radius 0.2 m) shuttling
+  across the global path, speed redrawn uniformly in [0.5, 1.0] m/s every second from the episode
+  seed (SPEC §7). On other maps the two segments cross the adaptive-JPS path at 1/3 and 2/3 of its
+  length, perpendicular to it, as far as the free space allows (at most 1.6 m each way).
+- **Other maps.** Generated layouts are regenerated from their seed; ROS maps are coarsened to 0.2 m
+  (a coarse cell is blocked if any fine cell is; unknown space is blocked) and HouseExpo renders
+  rasterised at 0.2 m; only the largest free region is used. Their fixed query is a seeded pair of
+  free cells with 0.3 m clearance, far apart.
+- **Readings SPEC settles.** No corner cutting; the density window counts the map edge as
+  occupied; look-ahead D_p clamped to [D_min, D_b]; fixed-weight DWA ratio 0.05 : 0.2 : 0.1 (the
+  classic MATLAB example); PSO-DWA is an online swarm per control step with its own objective
+  (SPEC §6), never tuned on evaluation seeds; robot radius 0.15 m; goal tolerance 0.2 m; time limit
+  60 s. Table 6 sweeps D_b with the fixed-weight DWA (its 1.2 m row is the paper's Table 10
+  look-ahead row, 7 switches and 16.74 s); Table 7's nominal row is the fuzzy DWA (15.24 s, 0.92,
+  the paper's Table 11 fuzzy row).
+- **Times.** The paper's are MATLAB R2021a milliseconds; ours are numba-compiled milliseconds of
+  the search alone, measured after a warm-up call, on a shared 2-core machine with other jobs
+  running in parallel. Compare ratios (e.g. adaptive JPS / JPS), not absolute values; sub-0.1 ms
+  times are dominated by noise.
+- **Repetitions.** On the fixed query the global search is deterministic: the paper's 50
+  repetitions can only vary the time. We therefore also run every global table on seeded random
+  start/goal pairs, paired across planners, where node counts vary and tests are meaningful.
+- **Failed episodes.** Navigation time, path length, clearance and tracking error are averaged over
+  all episodes (a failed episode counts with the time and distance until it ended); the paper does
+  not say. Confidence intervals of 0/1 metrics (success, optimal) are t-based as for every metric,
+  clipped to [0, 1].
+""")
+
+RECOMPUTE = _unwrap("""
+## Recomputing every number
+
+`results.csv` holds one line per planner query or episode: `table, scope, map, label, kind, seed,
+  config` then every measured column. A table cell is the mean / sd / t-based 95 % CI of one column
+  over the lines with that `table, scope, map, label`; a comparison pairs two labels' lines by
+  `seed` (and `map` for pooled). `results.jsonl` holds the same records keyed by job (a
+  configuration shared by several tables is one job there, and appears under each table in the
+  CSV). For example:
+
+```python
+import csv, collections, scipy.stats as st
+rows = list(csv.DictReader(open('results.csv')))
+g = collections.defaultdict(dict)
+for r in rows:
+    if r['table'] == 'T9' and r['scope'] == 'pairs' and r['map'] == 'home':
+        g[r['label']][int(r['seed'])] = float(r['expanded'])
+a, b = g['jps'], g['adaptive-jps']; seeds = sorted(set(a) & set(b))
+print(sum(b[s] for s in seeds) / sum(a[s] for s in seeds) - 1,
+      st.ttest_rel([b[s] for s in seeds], [a[s] for s in seeds]))
+```
+""")
+
+
+def write_report(
+    out: Path,
+    rows: list[Row],
+    records: dict[str, dict],
+    options: dict,
+    figures: dict[str, Path],
+    timing: dict | None = None,
+) -> dict[str, Path]:
+    """Write results.csv, report.md and report.html into ``out``; return their paths."""
+    out = Path(out)
+    csv_path = out / "results.csv"
+    write_csv(csv_path, rows, records)
+    rel = {k: p.relative_to(out) if p.is_absolute() and out in p.parents else p for k, p in figures.items()}
+    md = build_markdown(rows, records, options, rel, timing)
+    atomic_write_text(out / "report.md", md)
+    atomic_write_text(out / "report.html", markdown_to_html(md, out))
+    atomic_write_text(
+        out / "summary.json", json.dumps(_summary_json(rows, records), indent=1, sort_keys=True)
+    )
+    return {"csv": csv_path, "md": out / "report.md", "html": out / "report.html"}
+
+
+def _summary_json(rows, records) -> dict:
+    samp = samples(rows, records)
+    out = {"comparisons": []}
+    for c in comparisons(rows, samp):
+        out["comparisons"].append(
+            {
+                "id": c.claim.cid,
+                "scope": c.scope,
+                "map": c.map,
+                "metric": c.claim.metric,
+                "n": c.n,
+                "baseline_mean": c.base_mean,
+                "treatment_mean": c.treat_mean,
+                "change_pct": c.change_pct,
+                "p": None if c.test is None else c.test.p,
+                "verdict": c.verdict,
+                "paper_change_pct": c.claim.paper_change_pct,
+            }
+        )
+    return out
+
+
+# ---------------------------------------------------------------- html
+def markdown_to_html(md: str, base: Path) -> str:
+    """A small converter for the report's own markdown (headings, tables, lists, code, images).
+
+    Images are embedded as base64 PNG, so the HTML is one self-contained file.
+    """
+    out = [
+        '<!doctype html><html><head><meta charset="utf-8"><title>homenav reproduction</title><style>',
+        "body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;"
+        "line-height:1.4}",
+        "table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #bbb;"
+        "padding:2px 6px;text-align:left}th{background:#eee}img{max-width:100%}pre{background:#f4f4f4;"
+        "padding:.6em;overflow:auto}code{background:#f4f4f4}",
+        "</style></head><body>",
+    ]
+    lines = md.splitlines()
+    i = 0
+    in_list = False
+    while i < len(lines):
+        line = lines[i]
+        if line.startswith("```"):
+            j = i + 1
+            block = []
+            while j < len(lines) and not lines[j].startswith("```"):
+                block.append(lines[j])
+                j += 1
+            out.append("<pre><code>" + html.escape("\n".join(block)) + "</code></pre>")
+            i = j + 1
+            continue
+        if line.startswith("|"):
+            rows = []
+            while i < len(lines) and lines[i].startswith("|"):
+                rows.append(lines[i])
+                i += 1
+            out.append("<table>")
+            for k, r in enumerate(rows):
+                if k == 1 and set(r.replace("|", "").strip()) <= {"-"}:
+                    continue
+                cells = [c.strip() for c in r.strip().strip("|").split("|")]
+                tag = "th" if k == 0 else "td"
+                out.append("<tr>" + "".join(f"<{tag}>{_inline(c, base)}</{tag}>" for c in cells) + "</tr>")
+            out.append("</table>")
+            continue
+        if line.startswith("- "):
+            if not in_list:
+                out.append("<ul>")
+                in_list = True
+            out.append(f"<li>{_inline(line[2:], base)}</li>")
+            i += 1
+            continue
+        if in_list:
+            out.append("</ul>")
+            in_list = False
+        m = re.match(r"^(#+) (.*)$", line)
+        if m:
+            n = len(m.group(1))
+            out.append(f"<h{n}>{_inline(m.group(2), base)}</h{n}>")
+        elif line.strip():
+            out.append(f"<p>{_inline(line, base)}</p>")
+        i += 1
+    if in_list:
+        out.append("</ul>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def _inline(text: str, base: Path) -> str:
+    img = re.fullmatch(r"!\[(.*?)\]\((.*?)\)", text.strip())
+    if img:
+        p = base / img.group(2)
+        if p.is_file():
+            data = base64.b64encode(p.read_bytes()).decode()
+            return f'<img alt="{html.escape(img.group(1))}" src="data:image/png;base64,{data}">'
+        return html.escape(f"[missing figure {img.group(2)}]")
+    s = html.escape(text)
+    s = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
+    s = re.sub(r"`(.+?)`", r"<code>\1</code>", s)
+    s = re.sub(r"\*(.+?)\*", r"<i>\1</i>", s)
+    return s

@@ -1,0 +1,47 @@
+"""``homenav reproduce`` on bad input: each is a one-line error with status 2, fast, nothing mixed."""
+
+from __future__ import annotations
+
+import time
+
+from homenav.cli import main
+
+
+def test_unknown_table_name(tmp_path, capsys):
+    assert main(["reproduce", "--only", "T9,T8", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown table or figure 'T8'" in err and "T11" in err
+    assert not (tmp_path / "o").exists()
+    assert main(["reproduce", "--only", "F9..F3", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_non_positive_reps(tmp_path, capsys):
+    for bad in ("0", "-3"):
+        assert main(["reproduce", "--reps", bad, "--out", str(tmp_path / "o")]) == 2
+        assert "reps must be a positive integer" in capsys.readouterr().err
+    assert main(["reproduce", "--workers", "0", "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_fails_within_seconds(tmp_path, capsys):
+    t0 = time.monotonic()
+    code = main(["reproduce", "--reps", "1", "--only", "T9", "--out", str(tmp_path / "o"), "--no-progress",
+                 "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "2"])
+    assert code == 2
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
+    assert time.monotonic() - t0 < 30  # a hang would be the default 30 s+ connect retry, or forever
+    assert main(["reproduce", "--scheduler", "localhost:8786", "--out", str(tmp_path / "p")]) == 2
+
+
+def test_folder_of_another_configuration_is_refused(tmp_path, capsys):
+    out = str(tmp_path / "o")
+    assert main(["reproduce", "--reps", "1", "--only", "T4", "--out", out, "--no-progress"]) == 0
+    before = (tmp_path / "o" / "results.jsonl").read_text()
+    capsys.readouterr()
+    assert main(["reproduce", "--reps", "2", "--only", "T4", "--out", out, "--no-progress"]) == 2
+    assert "different configuration" in capsys.readouterr().err
+    assert (tmp_path / "o" / "results.jsonl").read_text() == before
+    # the same configuration resumes (nothing to run), --force starts over
+    assert main(["reproduce", "--reps", "1", "--only", "T4", "--out", out, "--no-progress"]) == 0
+    assert "0 jobs run" in capsys.readouterr().out
+    assert main(["reproduce", "--reps", "2", "--only", "T4", "--out", out, "--no-progress", "--force"]) == 0

@@ -1,0 +1,86 @@
+"""Small end-to-end reproductions on the real layers: outputs, resume, processes/Dask equal in-process.
+
+Runtime: about 20-30 s on 2 cores (reps 2, two or three tables, figures mostly off).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from homenav.experiments import configs
+from homenav.experiments.jobs import TIMING_COLUMNS
+from homenav.experiments.reproduce import reproduce
+from homenav.experiments.runner import RESULTS
+
+ONLY = "T9,T10"
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+
+def test_small_reproduction_writes_tables_csv_and_report(tmp_path):
+    res = reproduce(tmp_path / "o", reps=2, only=ONLY + ",F5,F9", workers=1, progress=False)
+    rows = _rows(res.files["csv"])
+    # T9: 6 planners x 2 scopes x 2 reps; T10: 2 strategies x 2 episodes
+    assert len(rows) == 6 * 2 * 2 + 2 * 2
+    assert {r["table"] for r in rows} == {"T9", "T10"}
+    labels = {r["label"] for r in rows if r["table"] == "T9"}
+    assert labels == {lab for lab, _, _ in configs.PLANNERS_T9}
+    for r in rows:
+        json.loads(r["config"])
+        assert r["seed"] in ("0", "1")
+    # every planner finds the same optimal cost except the bounded-suboptimal ones
+    opt = {r["label"]: float(r["cost_cells"]) for r in rows if r["table"] == "T9" and r["scope"] == "fixed"}
+    assert opt["dijkstra"] == pytest.approx(opt["jps"]) == pytest.approx(opt["astar-euclidean"])
+    md = res.files["md"].read_text()
+    assert "(paper)" in md
+    head = md.split("## Headline claims", 1)[1].split("## Tables", 1)[0]
+    verdict_rows = [x for x in head.splitlines() if x.startswith("| adaptive JPS")]
+    assert len(verdict_rows) == 4  # expanded and time, fixed query and random pairs
+    ends = ("**holds**", "**does not hold**", "**partly**")
+    assert all(x.rstrip(" |").endswith(ends) for x in verdict_rows)
+    assert "-68.09 %" in head and "-52.94 %" in head
+    assert "How our setup differs" in md and "Recomputing every number" in md
+    html = res.files["html"].read_text()
+    assert "data:image/png;base64," in html and "<table>" in html
+    assert set(res.figures) == {"F5", "F9"}
+
+
+def test_resume_after_interruption_equals_fresh_run(tmp_path):
+    a = tmp_path / "a"
+    reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    lines = (a / RESULTS).read_text().splitlines(keepends=True)
+    # an interrupted run: half the records flushed, the next one torn mid-write
+    (a / RESULTS).write_text("".join(lines[: len(lines) // 2]) + lines[len(lines) // 2][:25])
+    res = reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    assert res.stats.skipped == len(lines) // 2 and res.stats.ran == len(lines) - len(lines) // 2
+    after = (a / RESULTS).read_text().splitlines()
+    assert len(after) == len(lines) == len({json.loads(x)["key"] for x in after})
+    fresh = reproduce(tmp_path / "b", reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    assert _rows(res.files["csv"]) == _rows(fresh.files["csv"])
+
+
+def test_process_pool_and_dask_equal_in_process(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    ref = reproduce(tmp_path / "one", reps=2, only="T9,T11", workers=1, progress=False, figures=False)
+    two = reproduce(tmp_path / "two", reps=2, only="T9,T11", workers=2, progress=False, figures=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        dk = reproduce(tmp_path / "dask", reps=2, only="T9,T11", scheduler=cluster.scheduler_address,
+                       progress=False, figures=False)
+    assert _rows(ref.files["csv"]) == _rows(two.files["csv"]) == _rows(dk.files["csv"])
+
+
+def test_beyond_one_map_reports_per_map_and_pooled(tmp_path):
+    res = reproduce(tmp_path / "m", reps=2, only="T9", maps="layouts:2", workers=1, progress=False,
+                    figures=False)
+    rows = _rows(res.files["csv"])
+    assert {r["map"] for r in rows} == {"home", "layout-0", "layout-1"}
+    md = res.files["md"].read_text()
+    assert "map pooled" in md and "map layout-1" in md
