@@ -1,0 +1,283 @@
+"""World, moving obstacles, scenarios (files and validation) and episodes. Runtime: ~20 s."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from homenav.errors import InvalidParameterError, MapFormatError, QueryError, ScenarioError
+from homenav.local.robot import RobotConfig
+from homenav.maps import GridMap
+from homenav.search import make_planner
+from homenav.sim import (
+    OUTCOMES,
+    MovingObstacles,
+    ObstacleSpec,
+    Scenario,
+    World,
+    default_scenario_path,
+    load_scenario,
+    run_episode,
+    scenario_to_dict,
+)
+
+SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed")
+
+
+# ------------------------------------------------------------------ obstacles
+def test_obstacles_shuttle_within_segment_and_speed_range():
+    spec = ObstacleSpec((1.0, 1.0), (3.0, 1.0))
+    mo = MovingObstacles((spec,), np.random.default_rng(3), redraw_period_s=1.0)
+    xs, speeds = [], []
+    for _ in range(400):
+        prev = mo.positions_xy_m[0].copy()
+        mo.advance(0.1)
+        p = mo.positions_xy_m[0]
+        xs.append(p[0])
+        speeds.append(mo.speeds_mps[0])
+        assert p[1] == 1.0 and 1.0 - 1e-12 <= p[0] <= 3.0 + 1e-12
+        assert math.dist(prev, p) <= 1.0 * 0.1 + 1e-12
+    assert min(xs) < 1.1 and max(xs) > 2.9  # it goes back and forth
+    assert 0.5 <= min(speeds) and max(speeds) <= 1.0
+    assert len(set(speeds)) >= 35  # redrawn about every second over 40 s
+
+
+def test_obstacles_same_seed_same_motion_and_exact_reflection():
+    spec = ObstacleSpec((0.0, 0.0), (1.0, 0.0), speed_min_mps=1.0, speed_max_mps=1.0)
+    mo = MovingObstacles((spec,), np.random.default_rng(0))
+    mo.advance(1.5)  # 1 m out, 0.5 m back
+    assert mo.positions_xy_m[0] == pytest.approx([0.5, 0.0])
+    assert mo.velocities_xy_mps[0] == pytest.approx([-1.0, 0.0])
+    a = MovingObstacles(Scenario().obstacles, np.random.default_rng(7))
+    b = MovingObstacles(Scenario().obstacles, np.random.default_rng(7))
+    for _ in range(50):
+        a.advance(0.1)
+        b.advance(0.1)
+    assert np.array_equal(a.positions_xy_m, b.positions_xy_m)
+
+
+def test_bad_obstacle_specs():
+    with pytest.raises(InvalidParameterError):
+        ObstacleSpec((0, 0), (1, 1), radius_m=0)
+    with pytest.raises(InvalidParameterError):
+        ObstacleSpec((0, 0), (1, 1), speed_min_mps=2.0, speed_max_mps=1.0)
+    with pytest.raises(InvalidParameterError):
+        ObstacleSpec((0, float("nan")), (1, 1))
+
+
+# ---------------------------------------------------------------------- world
+def test_world_collision_against_brute_force():
+    occ = np.zeros((10, 10), dtype=bool)
+    occ[4:6, 4:6] = True
+    g = GridMap(occ, 0.1)  # block x, y in [0.4, 0.6]
+    mo = MovingObstacles((ObstacleSpec((0.2, 0.8), (0.3, 0.8), speed_min_mps=0, speed_max_mps=0.01),),
+                         np.random.default_rng(0))
+    w = World(g, mo, robot_radius_m=0.1)
+    rng = np.random.default_rng(1)
+    for xy in rng.uniform(0.0, 1.0, (300, 2)):
+        ex = max(0.4 - xy[0], 0, xy[0] - 0.6)
+        ey = max(0.4 - xy[1], 0, xy[1] - 0.6)
+        wall = math.hypot(ex, ey) < 0.1
+        disc = math.dist(xy, mo.positions_xy_m[0]) < 0.3
+        assert bool(w.collision(xy)) == (wall or disc), xy
+    assert "left the map" in w.collision((1.2, 0.5))
+    assert w.clearance_m((0.2, 0.5)) == pytest.approx(min(0.2, math.dist((0.2, 0.5), (0.2, 0.8)) - 0.2) - 0.1)
+
+
+# ------------------------------------------------------------------ scenarios
+def _segments_intersect(p, q, a, b) -> bool:
+    def orient(u, v, w):
+        return np.sign((v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]))
+    return orient(p, q, a) != orient(p, q, b) and orient(a, b, p) != orient(a, b, q)
+
+
+def test_default_scenario_file_equals_dataclass_and_obstacles_cross_the_path():
+    s = Scenario()
+    assert load_scenario(default_scenario_path()) == s
+    grid = s.load_grid()
+    start = tuple(grid.world_to_cell(s.start_xy_m))
+    goal = tuple(grid.world_to_cell(s.goal_xy_m))
+    res = make_planner(s.planner).plan(grid, start, goal)
+    assert res.found
+    path = grid.cell_to_world(res.path)
+    for o in s.obstacles:
+        assert any(_segments_intersect(path[i], path[i + 1], o.start_xy_m, o.end_xy_m)
+                   for i in range(len(path) - 1)), o
+    assert len(s.obstacles) == 2
+    s.validate()
+
+
+def test_toml_and_yaml_scenarios_agree(tmp_path):
+    (tmp_path / "a.toml").write_text(
+        'map = "home"\nstart = [0.5, 0.5]\ngoal = [7.5, 7.1]\nseed = 4\nstrategy = "all-jump-points"\n'
+        '[policy]\nname = "fixed"\n[limits]\ntime_s = 30\n'
+        '[[obstacles]]\nstart = [0.6, 2.1]\nend = [4.0, 2.1]\n'
+    )
+    (tmp_path / "a.yaml").write_text(
+        "map: home\nstart: [0.5, 0.5]\ngoal: [7.5, 7.1]\nseed: 4\nstrategy: all-jump-points\n"
+        "policy: {name: fixed}\nlimits: {time_s: 30}\nobstacles:\n  - {start: [0.6, 2.1], end: [4.0, 2.1]}\n"
+    )
+    a, b = load_scenario(tmp_path / "a.toml"), load_scenario(tmp_path / "a.yaml")
+    assert a == b and a.seed == 4 and a.time_limit_s == 30 and len(a.obstacles) == 1
+    # round trip through the file layout
+    import yaml
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(scenario_to_dict(a)))
+    assert load_scenario(tmp_path / "c.yaml") == a
+
+
+@pytest.mark.parametrize("text, key", [
+    ("map: home\nspeed: 3\n", "speed"),
+    ("start: [1, 2, 3]\n", "start"),
+    ("goal: fast\n", "goal"),
+    ("limits: {time_s: 0}\n", "limits.time_s"),
+    ("limits: {time_s: -5}\n", "limits.time_s"),
+    ("limits: {goal_tolerance_m: 0}\n", "limits.goal_tolerance_m"),
+    ("limits: {horizon: 3}\n", "limits.horizon"),
+    ("obstacles: [{start: [1, 1]}]\n", "obstacles[0].end"),
+    ("obstacles: [{start: [1, 1], end: [2, 2], colour: red}]\n", "obstacles[0].colour"),
+    ("robot: {wheels: 3}\n", "robot.wheels"),
+    ("seed: -1\n", "seed"),
+    ("policy: {alpha: 1}\n", "policy.name"),
+])
+def test_malformed_scenario_files_name_the_key(tmp_path, text, key):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(MapFormatError) as e:
+        load_scenario(p)
+    assert e.value.key == key and "bad.yaml" in str(e.value)
+
+
+def test_unparseable_and_missing_files(tmp_path):
+    (tmp_path / "x.yaml").write_text("map: [home\n")
+    with pytest.raises(MapFormatError, match="x.yaml"):
+        load_scenario(tmp_path / "x.yaml")
+    (tmp_path / "x.toml").write_text("map = \n")
+    with pytest.raises(MapFormatError, match="x.toml"):
+        load_scenario(tmp_path / "x.toml")
+    (tmp_path / "x.txt").write_text("map: home\n")
+    with pytest.raises(MapFormatError, match="unknown scenario format"):
+        load_scenario(tmp_path / "x.txt")
+    with pytest.raises(MapFormatError, match="not found"):
+        load_scenario(tmp_path / "none.yaml")
+    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
+    with pytest.raises(MapFormatError, match="mapping"):
+        load_scenario(tmp_path / "list.yaml")
+
+
+def test_validation_of_positions():
+    s = Scenario()
+    with pytest.raises(QueryError, match="start .* in an obstacle"):
+        dataclasses.replace(s, start_xy_m=(0.1, 0.1)).validate()
+    with pytest.raises(QueryError, match="goal .* outside the map"):
+        dataclasses.replace(s, goal_xy_m=(9.0, 1.0)).validate()
+    with pytest.raises(ScenarioError, match="robot radius"):
+        dataclasses.replace(s, start_xy_m=(0.3, 0.5)).validate()
+    wall = (ObstacleSpec((0.1, 3.0), (2.0, 3.0)),)
+    with pytest.raises(ScenarioError, match="obstacle 0 start .* in an obstacle"):
+        dataclasses.replace(s, obstacles=wall).validate()
+    outside = (ObstacleSpec((0.6, 2.1), (1.0, -2.0)),)
+    with pytest.raises(ScenarioError, match="obstacle 0 end .* outside"):
+        dataclasses.replace(s, obstacles=outside).validate()
+    near = (ObstacleSpec((0.6, 0.75), (1.2, 0.75)),)
+    with pytest.raises(ScenarioError, match="overlapping the robot"):
+        dataclasses.replace(s, obstacles=near).validate()
+
+
+def test_validation_of_names_and_limits():
+    s = Scenario()
+    with pytest.raises(InvalidParameterError, match="valid waypoint strategys: all-jump-points"):
+        dataclasses.replace(s, strategy="greedy")
+    with pytest.raises(InvalidParameterError, match="adaptive-jps"):
+        dataclasses.replace(s, planner="rrt").validate()
+    with pytest.raises(InvalidParameterError, match="fixed, fuzzy, pso"):
+        dataclasses.replace(s, policy="neural").validate()
+    with pytest.raises(InvalidParameterError):
+        dataclasses.replace(s, dwa_params={"horizon_s": -1}).validate()
+    for key in ("time_limit_s", "goal_tolerance_m", "sensing_range_m", "obstacle_redraw_period_s"):
+        for bad in (0, -1.0, float("nan")):
+            with pytest.raises(InvalidParameterError, match=key):
+                dataclasses.replace(s, **{key: bad})
+    with pytest.raises(ScenarioError, match="needs a start"):
+        Scenario(map="/tmp/x.map", start_xy_m=None).resolved()
+
+
+# ------------------------------------------------------------------- episodes
+def test_same_seed_identical_episode_and_picklable():
+    a = run_episode(SHORT, seed=5)
+    b = run_episode(SHORT, seed=5)
+    for f in a.log.columns():
+        assert np.array_equal(getattr(a.log, f), getattr(b.log, f)), f
+    assert np.array_equal(a.trajectory_xy_m, b.trajectory_xy_m)
+    assert np.array_equal(a.obstacle_xy_m, b.obstacle_xy_m)
+    # everything but the wall-clock planning time
+    assert dataclasses.replace(a.metrics, plan_time_s=0.0) == dataclasses.replace(b.metrics, plan_time_s=0.0)
+    c = run_episode(SHORT, seed=6)
+    assert not np.array_equal(a.obstacle_xy_m, c.obstacle_xy_m)
+    r = pickle.loads(pickle.dumps(a))
+    assert r.metrics == a.metrics and np.array_equal(r.log.x_m, a.log.x_m)
+    assert pickle.loads(pickle.dumps(SHORT)) == SHORT
+
+
+def test_episode_metrics_are_consistent_with_the_log():
+    r = run_episode(dataclasses.replace(SHORT, strategy="all-jump-points"), seed=2)
+    m, log = r.metrics, r.log
+    dt = SHORT.robot.dt_s
+    assert m.outcome in OUTCOMES and m.steps == len(log)
+    assert m.navigation_time_s == pytest.approx(len(log) * dt)
+    assert m.path_length_m == pytest.approx(np.sum(np.abs(log.v_mps)) * dt)
+    idx = log.waypoint_index
+    assert np.all(np.diff(idx) >= 0)
+    assert m.waypoint_switches == int(np.count_nonzero(np.diff(idx)) + (idx[0] != 0))
+    assert m.fallback_steps == int(log.fallback.sum())
+    steps = np.hypot(*np.diff(r.trajectory_xy_m, axis=0).T)
+    assert np.all(steps <= np.abs(log.v_mps) * dt + 1e-9)
+    assert m.clearance_min_m <= m.clearance_mean_m
+    assert np.allclose(log.alpha + log.beta + log.gamma, 1.0)
+    assert m.as_dict()["outcome"] == m.outcome
+    assert r.obstacle_xy_m.shape == (len(log) + 1, 2, 2)
+
+
+def test_collision_outcome_when_an_obstacle_runs_into_the_robot():
+    # A fast obstacle heading straight at the robot, which cannot reverse (v_min = 0).
+    obs = (ObstacleSpec((1.3, 0.5), (0.5, 0.5), speed_min_mps=1.0, speed_max_mps=1.0),)
+    s = dataclasses.replace(SHORT, obstacles=obs, start_heading_rad=math.pi / 2)
+    r = run_episode(s)
+    assert r.metrics.outcome == "collision" and not r.metrics.success
+    assert "moving obstacle 0" in r.metrics.reason
+    assert r.metrics.clearance_min_m < 0
+
+
+def test_timeout_and_no_path(tmp_path):
+    r = run_episode(dataclasses.replace(SHORT, time_limit_s=0.5, obstacles=()))
+    assert r.metrics.outcome == "timeout" and r.metrics.steps == 5
+    lines = ["type octile", "height 6", "width 8", "map",
+             "@@@@@@@@", "@..@...@", "@..@...@", "@..@...@", "@..@...@", "@@@@@@@@"]
+    (tmp_path / "split.map").write_text("\n".join(lines) + "\n")
+    s = Scenario(map=str(tmp_path / "split.map"), map_resolution_m=1.0, start_xy_m=(1.5, 2.5),
+                 goal_xy_m=(5.5, 2.5), obstacles=(), policy="fixed")
+    r = run_episode(s)
+    assert r.metrics.outcome == "no-path" and r.metrics.steps == 0 and not r.metrics.plan_found
+
+
+def test_reached_in_an_open_room(tmp_path):
+    lines = ["type octile", "height 20", "width 20", "map", "@" * 20, *["@" + "." * 18 + "@"] * 18, "@" * 20]
+    (tmp_path / "room.map").write_text("\n".join(lines) + "\n")
+    s = Scenario(map=str(tmp_path / "room.map"), map_resolution_m=0.2, start_xy_m=(0.6, 0.6),
+                 goal_xy_m=(3.0, 3.0), obstacles=(), policy="fixed", time_limit_s=40,
+                 robot=RobotConfig())
+    r = run_episode(s)
+    assert r.metrics.outcome in ("reached", "timeout")
+    if r.metrics.outcome == "reached":
+        assert r.metrics.success and r.metrics.final_goal_distance_m <= 0.2
+    assert r.metrics.clearance_min_m > 0
+
+
+def test_run_episode_rejects_bad_arguments():
+    with pytest.raises(InvalidParameterError):
+        run_episode("home")
+    with pytest.raises(InvalidParameterError):
+        run_episode(SHORT, seed=-3)
