@@ -1,0 +1,113 @@
+"""``homenav fuzzy``: evaluate, tabulate or draw the paper's fuzzy weight controller.
+
+    homenav fuzzy --heading RAD --distance M [--json]   one input: raw and normalised weights
+    homenav fuzzy --surface N [--json]                   an N x N grid over both universes
+    homenav fuzzy --plot DIR                             Figures 3 and 4 as PNGs in DIR
+
+``--perturbed SEED`` uses a Table 7 perturbed controller instead; ``--resolution`` sets the
+output sampling. Inputs outside [0, π] rad and [0, 3] m are clipped; NaN is an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from homenav.errors import InvalidParameterError
+from homenav.local.fuzzy.engine import DEFAULT_RESOLUTION
+from homenav.local.fuzzy.paper import OUTPUT_NAMES, FuzzyController, paper_controller, perturbed_controller
+
+MEMBERSHIP_FILE = "fuzzy_memberships.png"
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "fuzzy",
+        help="evaluate or plot the fuzzy DWA weight controller",
+        description="Evaluate, tabulate or plot the paper's fuzzy controller (SPEC §5). Inputs outside "
+        "the universes (e in [0, pi] rad, d in [0, 3] m) are clipped.",
+    )
+    p.add_argument("--heading", type=float, metavar="RAD", help="heading deviation e to the waypoint (rad)")
+    p.add_argument("--distance", type=float, metavar="M", help="distance d to the nearest obstacle (m)")
+    p.add_argument("--surface", type=int, metavar="N", help="evaluate an N x N grid spanning both universes")
+    p.add_argument("--plot", type=Path, metavar="DIR", help="write the membership and surface figures to DIR")
+    p.add_argument("--json", action="store_true", help="print JSON (one object per line for --surface)")
+    p.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
+                   help=f"samples of each output universe (default {DEFAULT_RESOLUTION})")
+    p.add_argument("--perturbed", type=int, metavar="SEED",
+                   help="use the controller with every vertex perturbed by ±10%% (Table 7) from SEED")
+    return p
+
+
+def _controller(args) -> FuzzyController:
+    if args.perturbed is not None:
+        return perturbed_controller(args.perturbed, resolution=args.resolution)
+    return paper_controller(args.resolution)
+
+
+def _record(raw) -> dict:
+    s = sum(raw)
+    return {
+        "raw": dict(zip(OUTPUT_NAMES, raw, strict=True)),
+        "normalised": {k: v / s for k, v in zip(OUTPUT_NAMES, raw, strict=True)},
+    }
+
+
+def run(args) -> int:
+    modes = [args.heading is not None or args.distance is not None, args.surface is not None,
+             args.plot is not None]
+    if sum(modes) != 1:
+        raise InvalidParameterError("give exactly one of --heading/--distance, --surface N or --plot DIR")
+    if args.surface is not None and args.surface < 2:
+        raise InvalidParameterError(f"--surface N needs N >= 2 to span both universes, got {args.surface}")
+    if args.heading is not None or args.distance is not None:
+        for flag, value in (("--heading", args.heading), ("--distance", args.distance)):
+            if value is None:
+                raise InvalidParameterError(f"{flag} is required with --heading/--distance")
+            if math.isnan(value):
+                raise InvalidParameterError(f"{flag} is NaN")
+    c = _controller(args)
+    out = sys.stdout
+
+    if args.plot is not None:
+        from homenav.plotting.fuzzy import plot_memberships, plot_surfaces
+
+        if args.plot.exists() and not args.plot.is_dir():
+            raise InvalidParameterError(f"--plot {args.plot} exists and is not a directory")
+        paths = [plot_memberships(c, args.plot / MEMBERSHIP_FILE), *plot_surfaces(c, args.plot)]
+        for p in paths:
+            print(p, file=out)
+        return 0
+
+    if args.surface is not None:
+        from homenav.plotting.fuzzy import surface_grid
+
+        E, D, raw = surface_grid(c, args.surface)
+        if not args.json:
+            print(f"{'heading':>10} {'distance':>10} " + " ".join(f"{k:>10}" for k in OUTPUT_NAMES)
+                  + " " + " ".join(f"{'n_' + k:>10}" for k in OUTPUT_NAMES), file=out)
+        for i in range(E.shape[0]):
+            for j in range(E.shape[1]):
+                r = raw[i, j].tolist()
+                if args.json:
+                    rec = {"heading": float(E[i, j]), "distance": float(D[i, j]), **_record(r)}
+                    print(json.dumps(rec), file=out)
+                else:
+                    s = sum(r)
+                    print(f"{E[i, j]:10.6f} {D[i, j]:10.6f} " + " ".join(f"{v:10.6f}" for v in r) + " "
+                          + " ".join(f"{v / s:10.6f}" for v in r), file=out)
+        return 0
+
+    raw = c.infer(args.heading, args.distance)
+    rec = _record(raw)
+    if args.json:
+        print(json.dumps({"heading": args.heading, "distance": args.distance, **rec}), file=out)
+    else:
+        print(f"controller {c.name}: heading {args.heading:g} rad, distance {args.distance:g} m", file=out)
+        print(f"{'':>12}" + "".join(f"{k:>10}" for k in OUTPUT_NAMES), file=out)
+        for key in ("raw", "normalised"):
+            print(f"{key:>12}" + "".join(f"{rec[key][k]:10.6f}" for k in OUTPUT_NAMES), file=out)
+    return 0
