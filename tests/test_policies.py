@@ -199,3 +199,9 @@ def test_offline_tuning_finds_target_on_train_seeds_only():
         tune_fixed_weights_pso(episode, train_seeds=[])
     with pytest.raises(InvalidParameterError):
         tune_fixed_weights_pso(lambda w, s: float("nan"), train_seeds=[1], swarm_size=2, iterations=1)
+
+
+def test_normalised_weights_with_a_zero_component_stay_valid():
+    # 1 - a/s - b/s rounds to -2.8e-17 here; Weights.normalised must still give a valid gamma = 0.
+    w = Weights.normalised(0.81080873832438, 0.18919126167561998, 0.0)
+    assert w.gamma == 0.0 and sum(w.as_tuple()) == pytest.approx(1.0)

@@ -42,7 +42,8 @@ class Weights:
         s = alpha + beta + gamma
         if not (math.isfinite(s) and s > 0) or min(alpha, beta, gamma) < 0:
             raise InvalidParameterError(f"cannot normalise weights {(alpha, beta, gamma)}")
-        return cls(alpha / s, beta / s, 1.0 - alpha / s - beta / s)
+        # max(0, .): 1 - a - b can round to -1e-17 when gamma is 0.
+        return cls(alpha / s, beta / s, max(0.0, 1.0 - alpha / s - beta / s))
 
     def as_tuple(self) -> tuple[float, float, float]:
         return self.alpha, self.beta, self.gamma
