@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hst
 
 from homenav.errors import InvalidParameterError
 from homenav.local.clearance import static_clearance_m
@@ -219,3 +221,22 @@ def test_bad_state_and_inputs_refused():
         Weights(0.5, 0.6, -0.1)
     with pytest.raises(InvalidParameterError):
         Weights(0.5, 0.3, 0.3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(hst.floats(0.3, 7.7), hst.floats(0.3, 7.7), hst.floats(-3.1, 3.1), hst.floats(0, 0.8),
+       hst.floats(-0.5, 0.5),
+       hst.floats(0, 1), hst.floats(0, 1), hst.floats(0.01, 1))
+def test_choice_is_best_admissible_inside_window(x, y, th, v, w, a, b, c):
+    d = DWA(DWAConfig(v_samples=5, omega_samples=7))
+    st_ = RobotState(x, y, th, v, w)
+    ev = d.evaluate(st_, HOME.goal_xy_m, HOME.grid, TWO)
+    wts = Weights.normalised(a, b, c)
+    cmd = d.choose(ev, wts)
+    v_lo, v_hi, w_lo, w_hi = ev.window
+    assert v_lo - 1e-12 <= cmd.v_mps <= v_hi + 1e-12 and w_lo - 1e-12 <= cmd.omega_radps <= w_hi + 1e-12
+    assert cmd.fallback == (not ev.admissible.any())
+    if not cmd.fallback:
+        g = scores(ev, wts)
+        k = int(np.flatnonzero((ev.v_mps == cmd.v_mps) & (ev.omega_radps == cmd.omega_radps))[0])
+        assert ev.admissible[k] and g[k] == g.max()
