@@ -109,6 +109,9 @@ def build_scenarios(args):
         from homenav.maps import BUILTIN_NAMES
 
         m = args.map if args.map in BUILTIN_NAMES else str(Path(args.map).expanduser().resolve())
+        from homenav.sim.scenario import _load_grid
+
+        _load_grid(m if Path(m).exists() else args.map, None)  # a bad map fails here, with its own message
         repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=Path(args.map).stem)
     if args.start is not None:
         repl["start_xy_m"] = args.start
