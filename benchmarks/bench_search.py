@@ -300,12 +300,11 @@ def main(argv=None) -> int:
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
 
-    import numba
-    import pathfinding
+    from importlib.metadata import version
 
     print("# bench_search\n")
-    print(f"python {sys.version.split()[0]}, numba {numba.__version__}, pathfinding "
-          f"{getattr(pathfinding, '__version__', '?')}, {os.cpu_count()} CPUs, seed {args.seed}, "
+    print(f"python {sys.version.split()[0]}, numba {version('numba')}, pathfinding "
+          f"{version('pathfinding')}, {os.cpu_count()} CPUs, seed {args.seed}, "
           f"{n} queries per map ({n_pf} for python-pathfinding)")
     t0 = time.perf_counter()
     warmup()
