@@ -16,10 +16,11 @@ Method (exact, not an approximation of a distance transform):
    in ``F`` the nearest square ``s*`` satisfies ``dist(F, s*) <= dist(p, s*) <= dist(p, q) <= U``,
    so the candidates of ``F`` are exactly the boundary cells whose square is within ``U`` of ``F``'s
    square. This list is small (a few cells near a wall, O(sqrt(D)) along a straight wall at
-   distance ``D`` cells) and found once per grid by a box search of radius ``ceil(U) + 1``.
+   distance ``D`` cells) and found once per grid by scanning the annulus of centre distances
+   ``[D, U + sqrt 2]`` around the cell (``D`` = its EDT value: no boundary centre is nearer).
 3. A query locates its cell and returns the minimum exact point–square distance over the list.
 
-Complexity: index build O(sum over free cells of U^2) once per grid (cached per GridMap; a few ms
+Complexity: index build O(sum over free cells of U) once per grid (cached per GridMap; a few ms
 for the 40 x 40 home map); a query O(candidates). Moving obstacles are discs:
 :func:`obstacle_clearance_m` is the distance to the nearest disc surface.
 
@@ -122,10 +123,45 @@ def _square_square(i: int, j: int, k: int, m: int) -> float:
 
 
 @numba.njit(cache=True)
+def _scan(i, j, u, d_in, boundary, rows, cols, pos, fill):
+    """Boundary cells whose square is within ``u`` of cell (i, j)'s square; count, or store from ``pos``.
+
+    Only the annulus ``d_in <= centre distance <= u + sqrt(2)`` can hold them: no boundary centre is
+    nearer than ``d_in`` (the EDT value), and squares within ``u`` have centres within ``u + sqrt 2``.
+    Scanning it row by row costs O(u) per cell instead of the O(u^2) of the whole box.
+    """
+    n_r, n_c = boundary.shape
+    r_out = u + math.sqrt(2.0) + 1e-9
+    r_in = d_in - 1e-9
+    reach = int(math.floor(r_out))
+    cnt = 0
+    for k in range(max(0, i - reach), min(n_r, i + reach + 1)):
+        dy = float(k - i)
+        half = int(math.floor(math.sqrt(max(r_out * r_out - dy * dy, 0.0))))
+        hole = -1  # |dx| <= hole lies inside the inner disc
+        if r_in > abs(dy):
+            hole = int(math.ceil(math.sqrt(r_in * r_in - dy * dy))) - 1
+        for side in range(2):
+            lo = hole + 1 if side == 0 else max(hole + 1, 1)
+            for a in range(lo, half + 1):
+                m = j + a if side == 0 else j - a
+                if m < 0 or m >= n_c or not boundary[k, m]:
+                    continue
+                if _square_square(i, j, k, m) <= u + 1e-9:
+                    if fill:
+                        rows[pos + cnt] = k
+                        cols[pos + cnt] = m
+                    cnt += 1
+    return cnt
+
+
+@numba.njit(cache=True)
 def _build_lists(occ, boundary, near_r, near_c):
     n_r, n_c = occ.shape
     counts = np.zeros(n_r * n_c + 1, dtype=np.int64)
     bound = np.zeros(n_r * n_c)
+    inner = np.zeros(n_r * n_c)
+    dummy = np.empty(0, dtype=np.int64)
     for i in range(n_r):
         for j in range(n_c):
             if occ[i, j]:
@@ -139,29 +175,16 @@ def _build_lists(occ, boundary, near_r, near_c):
                     if d > u:
                         u = d
             bound[i * n_c + j] = u
-            rad = int(math.ceil(u)) + 1
-            cnt = 0
-            for k in range(max(0, i - rad), min(n_r, i + rad + 1)):
-                for m in range(max(0, j - rad), min(n_c, j + rad + 1)):
-                    if boundary[k, m] and _square_square(i, j, k, m) <= u + 1e-9:
-                        cnt += 1
-            counts[i * n_c + j + 1] = cnt
+            inner[i * n_c + j] = math.sqrt(float((qi - i) ** 2 + (qj - j) ** 2))
+            counts[i * n_c + j + 1] = _scan(i, j, u, inner[i * n_c + j], boundary, dummy, dummy, 0, False)
     offsets = np.cumsum(counts)
     rows = np.empty(offsets[-1], dtype=np.int64)
     cols = np.empty(offsets[-1], dtype=np.int64)
     for i in range(n_r):
         for j in range(n_c):
-            if occ[i, j]:
-                continue
-            u = bound[i * n_c + j]
-            rad = int(math.ceil(u)) + 1
-            pos = offsets[i * n_c + j]
-            for k in range(max(0, i - rad), min(n_r, i + rad + 1)):
-                for m in range(max(0, j - rad), min(n_c, j + rad + 1)):
-                    if boundary[k, m] and _square_square(i, j, k, m) <= u + 1e-9:
-                        rows[pos] = k
-                        cols[pos] = m
-                        pos += 1
+            if not occ[i, j]:
+                c = i * n_c + j
+                _scan(i, j, bound[c], inner[c], boundary, rows, cols, offsets[c], True)
     return offsets, rows, cols
 
 
