@@ -13,6 +13,13 @@ from pathlib import Path
 from typing import IO
 
 
+def _umask_mode() -> int:
+    """The mode ``open()`` would give a new file (mkstemp's 0600 is too strict for outputs)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 @contextmanager
 def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> IO:
     """Open a temporary file beside ``path``; on success rename it onto ``path``."""
@@ -23,6 +30,7 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> IO:
     try:
         with open(tmp, mode, **kwargs) as fh:
             yield fh
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -51,6 +59,7 @@ def atomic_save(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
     os.close(fd)
     try:
         writer(tmp)
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
