@@ -93,3 +93,17 @@ def test_bad_points_refused():
         static_clearance_m(HOME, (float("nan"), 1.0))
     with pytest.raises(InvalidParameterError):
         static_clearance_many(HOME, np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("n_obstacles", [0, 1, 3, 40])
+def test_open_map_far_from_everything_matches_brute_force(n_obstacles):
+    # Large free areas: the candidate annulus is far from the cell, the case small grids never reach.
+    rng = np.random.default_rng(n_obstacles)
+    occ = np.zeros((70, 90), dtype=bool)
+    occ[rng.integers(0, 70, n_obstacles), rng.integers(0, 90, n_obstacles)] = True
+    grid = GridMap(occ, 0.1, (-2.0, 1.0))
+    left, right, bottom, top = grid.extent_m()
+    pts = np.column_stack([rng.uniform(left, right, 400), rng.uniform(bottom, top, 400)])
+    got = static_clearance_many(grid, pts)
+    want = np.array([static_clearance_reference(grid, p) for p in pts])
+    np.testing.assert_allclose(got, want, atol=1e-9)
