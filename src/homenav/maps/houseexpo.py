@@ -23,7 +23,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib.path import Path as MplPath
 
 from homenav.errors import InvalidParameterError, MapFormatError, check_positive
 from homenav.maps.grid import MAX_CELLS, GridMap
@@ -100,6 +99,10 @@ def rasterise_polygon(
     cu = np.arange(cols) + 0.5
     cv = (rows - 1 - np.arange(rows)) + 0.5  # row r has its centre at v = rows - r - 0.5
     gu, gv = np.meshgrid(cu, cv)
+    # matplotlib's point-in-polygon is the well-tested one; imported here so that loading other
+    # maps does not pay for matplotlib.
+    from matplotlib.path import Path as MplPath
+
     inside = MplPath(uv).contains_points(np.column_stack([gu.ravel(), gv.ravel()])).reshape(rows, cols)
     touched = np.zeros((rows, cols), dtype=bool)
     closed = np.vstack([uv, uv[:1]])
