@@ -36,7 +36,8 @@ O(rows x cols) reset; the workspace is cached on the GridMap (not thread-safe: o
 per map).
 
 Complexity: O(E log V) for the neighbour searches (E <= 8V); JPS expands only jump points but
-scans up to O(V) cells per query. Memory: about 33 bytes per cell of workspace (9 MB at 512 x 512).
+scans up to O(V) cells per query. Memory: 40 bytes per cell of workspace, plus 16 for the JPS
+jump table (15 MB at 512 x 512).
 """
 
 from __future__ import annotations
@@ -69,59 +70,65 @@ UNREACHABLE = "goal unreachable from start"
 
 
 # --------------------------------------------------------------------------- heap
+# The heap stores its keys inline (hf, hg, hn: f, g, node per slot) so comparisons never chase
+# node arrays; hpos[node] is the node's slot, for decrease-key.
 @numba.njit(cache=True)
-def _less(a, b, f, g):
-    fa = f[a]
-    fb = f[b]
-    if fa < fb:
-        return True
-    if fa > fb:
-        return False
-    ga = g[a]
-    gb = g[b]
-    if ga > gb:
-        return True
-    if ga < gb:
-        return False
-    return a < b
+def _key_less(fa, ga, na, fb, gb, nb):
+    if fa != fb:
+        return fa < fb
+    if ga != gb:
+        return ga > gb
+    return na < nb
 
 
 @numba.njit(cache=True)
-def _sift_up(heap, hpos, f, g, i):
-    n = heap[i]
+def _sift_up(hf, hg, hn, hpos, i, fv, gv, nv):
     while i > 0:
         p = (i - 1) >> 1
-        q = heap[p]
-        if _less(n, q, f, g):
-            heap[i] = q
+        if _key_less(fv, gv, nv, hf[p], hg[p], hn[p]):
+            hf[i] = hf[p]
+            hg[i] = hg[p]
+            q = hn[p]
+            hn[i] = q
             hpos[q] = i
             i = p
         else:
             break
-    heap[i] = n
-    hpos[n] = i
+    hf[i] = fv
+    hg[i] = gv
+    hn[i] = nv
+    hpos[nv] = i
 
 
 @numba.njit(cache=True)
-def _sift_down(heap, hpos, f, g, i, size):
-    n = heap[i]
+def _pop(hf, hg, hn, hpos, size):
+    """Remove the root of a heap of ``size`` slots (the caller decrements size)."""
+    last = size - 1
+    fv = hf[last]
+    gv = hg[last]
+    nv = hn[last]
+    i = 0
     while True:
-        left = 2 * i + 1
-        if left >= size:
+        c = 2 * i + 1
+        if c >= last:
             break
-        c = left
-        right = left + 1
-        if right < size and _less(heap[right], heap[left], f, g):
-            c = right
-        m = heap[c]
-        if _less(m, n, f, g):
-            heap[i] = m
-            hpos[m] = i
+        r = c + 1
+        if r < last and _key_less(hf[r], hg[r], hn[r], hf[c], hg[c], hn[c]):
+            c = r
+        if _key_less(hf[c], hg[c], hn[c], fv, gv, nv):
+            hf[i] = hf[c]
+            hg[i] = hg[c]
+            q = hn[c]
+            hn[i] = q
+            hpos[q] = i
             i = c
         else:
             break
-    heap[i] = n
-    hpos[n] = i
+    if last > 0:
+        hf[i] = fv
+        hg[i] = gv
+        hn[i] = nv
+        hpos[nv] = i
 
 
 @numba.njit(cache=True)
@@ -135,11 +142,9 @@ def _sign(x):
 
 # ---------------------------------------------------------------------- heuristic
 @numba.njit(cache=True)
-def _heuristic(node, width, gr, gc, hmode, alpha, dens):
+def _heuristic(node, r, c, gr, gc, hmode, alpha, dens):
     if hmode == 0:
         return 0.0
-    r = node // width
-    c = node - r * width
     dr = abs(r - gr)
     dc = abs(c - gc)
     if hmode == 2:
@@ -269,36 +274,43 @@ def _jump_diagonal(free, table, width, a, ar, ac, dr, dc, gr, gc, cc, counter):
 
 # ------------------------------------------------------------------------ search
 @numba.njit(cache=True)
-def _relax(m, n, ng, width, gr, gc, hmode, weight, alpha, dens, reopen, g, f, parent, stamp, heap, hpos,
+def _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp, hf, hg, hn, hpos,
            size, open_s, closed_s):
-    """Offer g = ng to node m via n. Returns (new heap size, 1 if m was pushed else 0)."""
+    """Offer g = ng to node m via n. Returns the new heap size; the caller counts pushes."""
     s = stamp[m]
     if s == open_s:
         if ng < g[m]:
             g[m] = ng
-            f[m] = ng + weight * _heuristic(m, width, gr, gc, hmode, alpha, dens)
             parent[m] = n
-            _sift_up(heap, hpos, f, g, hpos[m])
-        return size, 0
+            fv = ng + weight * _heuristic(m, mr, mc, gr, gc, hmode, alpha, dens)
+            _sift_up(hf, hg, hn, hpos, hpos[m], fv, ng, m)
+        return size
     if s == closed_s:
         if not reopen or not ng < g[m]:
-            return size, 0
+            return size
     g[m] = ng
-    f[m] = ng + weight * _heuristic(m, width, gr, gc, hmode, alpha, dens)
     parent[m] = n
     stamp[m] = open_s
-    heap[size] = m
-    _sift_up(heap, hpos, f, g, size)
-    return size + 1, 1
+    fv = ng + weight * _heuristic(m, mr, mc, gr, gc, hmode, alpha, dens)
+    _sift_up(hf, hg, hn, hpos, size, fv, ng, m)
+    return size + 1
 
 
 @numba.njit(cache=True)
-def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc, reopen, g, f, parent, stamp,
-            heap, hpos, gen, counts):
+def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc, reopen, fws, iws, gen,
+            counts):
     """Best-first search from ``start`` to ``goal`` (padded indices). True if the goal was reached.
 
+    fws rows: g, heap f, heap g; iws rows: parent, stamp, heap node, heap slot of a node.
     counts receives (expanded, generated, touched).
     """
+    g = fws[0]
+    hf = fws[1]
+    hg = fws[2]
+    parent = iws[0]
+    stamp = iws[1]
+    hn = iws[2]
+    hpos = iws[3]
     open_s = 2 * gen
     closed_s = open_s + 1
     gr = goal // width
@@ -309,31 +321,35 @@ def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc
     expanded = 0
     generated = 1
     g[start] = 0.0
-    f[start] = weight * _heuristic(start, width, gr, gc, hmode, alpha, dens)
     parent[start] = -1
     stamp[start] = open_s
-    heap[0] = start
+    hf[0] = weight * _heuristic(start, start // width, start % width, gr, gc, hmode, alpha, dens)
+    hg[0] = 0.0
+    hn[0] = start
     hpos[start] = 0
     size = 1
+    touched = 0
     found = False
     while size > 0:
-        n = heap[0]
+        n = hn[0]
+        _pop(hf, hg, hn, hpos, size)
         size -= 1
-        if size > 0:
-            heap[0] = heap[size]
-            _sift_down(heap, hpos, f, g, 0, size)
         if n == goal:
             found = True
             break
         stamp[n] = closed_s
         expanded += 1
         gn = g[n]
+        nr = n // width
+        nc = n - nr * width
         if jps == 0:
             for k in range(8):
                 dr = _DR[k]
                 dc = _DC[k]
                 m = n + dr * width + dc
-                counter[0] += 1
+                mr = nr + dr
+                mc = nc + dc
+                touched += 1
                 if free[m] == 0:
                     continue
                 if dr != 0 and dc != 0:
@@ -347,9 +363,10 @@ def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc
                     ng = gn + SQRT2
                 else:
                     ng = gn + 1.0
-                size, pushed = _relax(m, n, ng, width, gr, gc, hmode, weight, alpha, dens, reopen, g, f,
-                                      parent, stamp, heap, hpos, size, open_s, closed_s)
-                generated += pushed
+                ns = _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp,
+                            hf, hg, hn, hpos, size, open_s, closed_s)
+                generated += ns - size
+                size = ns
             continue
         # --- JPS: which directions to jump from n
         nd = 0
@@ -406,8 +423,6 @@ def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc
                         dirr[nd] = -dr
                         dirc[nd] = dc
                         nd += 1
-        nr = n // width
-        nc = n - nr * width
         for k in range(nd):
             dr = dirr[k]
             dc = dirc[k]
@@ -418,16 +433,18 @@ def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc
             if m == -1:
                 continue
             mr = m // width
+            mc = m - mr * width
             ar = abs(mr - nr)
-            ac = abs((m - mr * width) - nc)
+            ac = abs(mc - nc)
             mn = min(ar, ac)
             ng = gn + (mn * SQRT2 + (max(ar, ac) - mn))
-            size, pushed = _relax(m, n, ng, width, gr, gc, hmode, weight, alpha, dens, reopen, g, f,
-                                  parent, stamp, heap, hpos, size, open_s, closed_s)
-            generated += pushed
+            ns = _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp,
+                        hf, hg, hn, hpos, size, open_s, closed_s)
+            generated += ns - size
+            size = ns
     counts[0] = expanded
     counts[1] = generated
-    counts[2] = counter[0]
+    counts[2] = counter[0] + touched
     return found
 
 
@@ -519,12 +536,9 @@ class Workspace:
         free = np.zeros((rows + 2, cols + 2), dtype=np.uint8)
         free[1:-1, 1:-1] = ~grid.occupied
         self.free = free.ravel()
-        self.g = np.empty(self.n, dtype=np.float64)
-        self.f = np.empty(self.n, dtype=np.float64)
-        self.parent = np.empty(self.n, dtype=np.int64)
-        self.stamp = np.zeros(self.n, dtype=np.int32)
-        self.heap = np.empty(self.n, dtype=np.int64)
-        self.hpos = np.empty(self.n, dtype=np.int64)
+        self.fws = np.empty((3, self.n), dtype=np.float64)
+        self.iws = np.empty((4, self.n), dtype=np.int32)
+        self.iws[1] = 0  # generation stamps
         self.counts = np.zeros(3, dtype=np.int64)
         self.rows, self.cols = rows, cols
         self._tables: dict = {}
@@ -535,7 +549,7 @@ class Workspace:
     def next_gen(self) -> int:
         self.gen += 1
         if self.gen > self._GEN_LIMIT:
-            self.stamp[:] = 0
+            self.iws[1] = 0
             self.gen = 1
         return self.gen
 
@@ -607,10 +621,9 @@ def search(grid: GridMap, start, goal, *, name: str, succ: int, hmode: int, weig
     gen = ws.next_gen()
     t0 = time.perf_counter()
     found = _search(ws.free, table, w, dens, s, t, succ, hmode, float(weight), float(alpha),
-                    bool(corner_cutting), bool(reopen), ws.g, ws.f, ws.parent, ws.stamp, ws.heap, ws.hpos,
-                    gen, ws.counts)
+                    bool(corner_cutting), bool(reopen), ws.fws, ws.iws, gen, ws.counts)
     if found:
-        chain, path, ndiag, nstraight = _extract(ws.parent, t, w)
+        chain, path, ndiag, nstraight = _extract(ws.iws[0], t, w)
         if succ != SUCC_JPS:
             chain = turning_points(path)
     elapsed = time.perf_counter() - t0

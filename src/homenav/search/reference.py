@@ -1,0 +1,233 @@
+"""Plain-Python A* and JPS with exactly the kernel's semantics (slow; kept for tests).
+
+What it computes: the same search as :func:`homenav.search.core.search` - same successor order,
+same tie-breaking (pop least (f, -g, row, col)), parent changed only on strict improvement, same
+reopen rule, same diagonal rule, same online jump scans and the same ``touched`` count - so a test
+can demand equal cost, path, expansions and generations from the numba kernel. It uses
+``heapq`` with lazy deletion instead of the kernel's indexed heap (the pop order is the same
+because the key is a total order), and scans jumps cell by cell where the kernel uses its
+precomputed straight-jump table.
+Complexity: as the kernel, with Python's constant factor (~100x slower).
+References: Hart, Nilsson, Raphael 1968 (A*); Harabor & Grastien 2011 / 2014 (JPS).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from homenav.search import heuristics as H
+from homenav.search.core import DIRS
+
+SQRT2 = math.sqrt(2.0)
+
+
+@dataclass(frozen=True)
+class RefResult:
+    found: bool
+    path: list[tuple[int, int]]
+    jump_points: list[tuple[int, int]]
+    cost_cells: float
+    expanded: int
+    generated: int
+    touched: int
+
+
+def _sign(x: int) -> int:
+    return (x > 0) - (x < 0)
+
+
+def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str = "octile",
+                     weight: float = 1.0, alpha: float = 0.0, density=None, corner_cutting: bool = False,
+                     reopen: bool = False) -> RefResult:
+    """Best-first search on bool grid ``occupied`` from ``start`` to ``goal`` ((row, col)).
+
+    ``heuristic`` is ``zero``, ``octile``, ``euclidean`` or ``adaptive`` (needs ``density``, the
+    rows x cols rho array, and ``alpha``).
+    """
+    occ = np.asarray(occupied, dtype=bool)
+    rows, cols = occ.shape
+    cc = corner_cutting
+    gr, gc = goal
+    goal = (int(gr), int(gc))
+    start = (int(start[0]), int(start[1]))
+
+    def free(r: int, c: int) -> bool:
+        return 0 <= r < rows and 0 <= c < cols and not occ[r, c]
+
+    def h(node) -> float:
+        dr, dc = node[0] - gr, node[1] - gc
+        if heuristic == "zero":
+            return H.zero(dr, dc)
+        if heuristic == "octile":
+            return H.octile(dr, dc)
+        if heuristic == "euclidean":
+            return H.euclidean(dr, dc)
+        if heuristic == "adaptive":
+            return H.adaptive(dr, dc, float(density[node]), alpha)
+        raise ValueError(heuristic)
+
+    def diagonal_ok(r, c, dr, dc) -> bool:
+        o1, o2 = free(r + dr, c), free(r, c + dc)
+        return (o1 or o2) if cc else (o1 and o2)
+
+    touched = 0
+
+    def jump_straight(r, c, dr, dc):
+        nonlocal touched
+        ur, uc = dc, dr
+        while True:
+            br, bc = r + dr, c + dc
+            touched += 1
+            if not free(br, bc):
+                return None
+            if (br, bc) == goal:
+                return br, bc
+            for sr, sc in ((ur, uc), (-ur, -uc)):
+                if cc:
+                    if not free(br + sr, bc + sc) and free(br + sr + dr, bc + sc + dc):
+                        return br, bc
+                elif not free(r + sr, c + sc) and free(br + sr, bc + sc):
+                    return br, bc
+            r, c = br, bc
+
+    def jump_diagonal(r, c, dr, dc):
+        nonlocal touched
+        while True:
+            br, bc = r + dr, c + dc
+            touched += 1
+            if not free(br, bc) or not diagonal_ok(r, c, dr, dc):
+                return None
+            if (br, bc) == goal:
+                return br, bc
+            if cc and (
+                (not free(br, bc - dc) and free(br + dr, bc - dc))
+                or (not free(br - dr, bc) and free(br - dr, bc + dc))
+            ):
+                return br, bc
+            if jump_straight(br, bc, dr, 0) is not None or jump_straight(br, bc, 0, dc) is not None:
+                return br, bc
+            r, c = br, bc
+
+    def jps_dirs(n, p):
+        if p is None:
+            return list(DIRS)
+        dr, dc = _sign(n[0] - p[0]), _sign(n[1] - p[1])
+        r, c = n
+        if dr == 0 or dc == 0:
+            out = [(dr, dc)]
+            ur, uc = dc, dr
+            for sr, sc in ((ur, uc), (-ur, -uc)):
+                if cc:
+                    forced = not free(r + sr, c + sc) and free(r + sr + dr, c + sc + dc)
+                else:
+                    forced = not free(r - dr + sr, c - dc + sc) and free(r + sr, c + sc)
+                if forced:
+                    if not cc:
+                        out.append((sr, sc))
+                    out.append((dr + sr, dc + sc))
+            return out
+        out = [(dr, 0), (0, dc), (dr, dc)]
+        if cc:
+            if not free(r, c - dc) and free(r + dr, c - dc):
+                out.append((dr, -dc))
+            if not free(r - dr, c) and free(r - dr, c + dc):
+                out.append((-dr, dc))
+        return out
+
+    g = {start: 0.0}
+    parent: dict = {start: None}
+    closed: set = set()
+    heap = [(weight * h(start), -0.0, start[0], start[1])]
+    expanded, generated = 0, 1
+    found = False
+
+    def relax(m, n, ng) -> None:
+        # an improvement of an open node is a decrease-key in the kernel, not a new generation
+        nonlocal generated
+        if m in g:
+            if not ng < g[m]:
+                return
+            if m in closed:
+                if not reopen:
+                    return
+                closed.discard(m)
+                generated += 1
+        else:
+            generated += 1
+        g[m] = ng
+        parent[m] = n
+        heapq.heappush(heap, (ng + weight * h(m), -ng, m[0], m[1]))
+
+    while heap:
+        _, neg_g, r, c = heapq.heappop(heap)
+        n = (r, c)
+        if n in closed or -neg_g != g[n]:
+            continue
+        if n == goal:
+            found = True
+            break
+        closed.add(n)
+        expanded += 1
+        gn = g[n]
+        if not jps:
+            for dr, dc in DIRS:
+                m = (r + dr, c + dc)
+                touched += 1
+                if not free(*m):
+                    continue
+                if dr and dc:
+                    if not diagonal_ok(r, c, dr, dc):
+                        continue
+                    ng = gn + SQRT2
+                else:
+                    ng = gn + 1.0
+                relax(m, n, ng)
+            continue
+        for dr, dc in jps_dirs(n, parent[n]):
+            m = jump_straight(r, c, dr, dc) if (dr == 0 or dc == 0) else jump_diagonal(r, c, dr, dc)
+            if m is None:
+                continue
+            ar, ac = abs(m[0] - r), abs(m[1] - c)
+            mn = min(ar, ac)
+            relax(m, n, gn + (mn * SQRT2 + (max(ar, ac) - mn)))
+    if not found:
+        return RefResult(False, [], [], math.inf, expanded, generated, touched)
+    chain = [goal]
+    while parent[chain[-1]] is not None:
+        chain.append(parent[chain[-1]])
+    chain.reverse()
+    path = [chain[0]]
+    ndiag = nstraight = 0
+    for a, b in zip(chain, chain[1:], strict=False):
+        dr, dc = b[0] - a[0], b[1] - a[1]
+        sr, sc = _sign(dr), _sign(dc)
+        nd = min(abs(dr), abs(dc))
+        ns = max(abs(dr), abs(dc)) - nd
+        rr, cc_ = a
+        for _ in range(nd):
+            rr, cc_ = rr + sr, cc_ + sc
+            path.append((rr, cc_))
+        tr, tc = (sr, 0) if abs(dr) > abs(dc) else (0, sc)
+        for _ in range(ns):
+            rr, cc_ = rr + tr, cc_ + tc
+            path.append((rr, cc_))
+        ndiag += nd
+        nstraight += ns
+    jumps = chain if jps else turning_points(path)
+    return RefResult(True, path, jumps, ndiag * SQRT2 + nstraight, expanded, generated, touched)
+
+
+def turning_points(path: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """Start, the cells where the move direction changes, and goal."""
+    if len(path) <= 2:
+        return list(path)
+    out = [path[0]]
+    for a, b, c in zip(path, path[1:], path[2:], strict=False):
+        if (b[0] - a[0], b[1] - a[1]) != (c[0] - b[0], c[1] - b[1]):
+            out.append(b)
+    out.append(path[-1])
+    return out

@@ -1,0 +1,134 @@
+"""Property tests of the planners on random grids (hypothesis), against independent oracles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from homenav.maps.grid import GridMap
+from homenav.search import make_planner
+from homenav.search.reference import reference_search
+from search_helpers import check_path, oracle_cost, reachable
+
+SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def queries(draw):
+    rows = draw(st.integers(1, 30))
+    cols = draw(st.integers(1, 30))
+    density = draw(st.floats(0.0, 0.45))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    occ = rng.random((rows, cols)) < density
+    free = np.argwhere(~occ)
+    if len(free) == 0:
+        occ[0, 0] = False
+        free = np.argwhere(~occ)
+    i = draw(st.integers(0, len(free) - 1))
+    j = draw(st.integers(0, len(free) - 1))
+    return occ, tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
+
+
+OPTIMAL = ("dijkstra", "astar", "astar-euclidean", "jps")
+
+
+@SETTINGS
+@given(queries(), st.booleans())
+def test_optimal_planners_match_scipy_dijkstra_and_paths_are_legal(q, corner_cutting):
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    best = oracle_cost(occ, s, t, corner_cutting)
+    assert math.isfinite(best) == reachable(occ, s, t)
+    for name in OPTIMAL:
+        r = make_planner(name, corner_cutting=corner_cutting).plan(grid, s, t)
+        assert r.found == math.isfinite(best), name
+        if r.found:
+            assert math.isclose(r.cost_cells, best, rel_tol=1e-9, abs_tol=1e-9), (name, r.cost_cells, best)
+            check_path(occ, r, s, t, corner_cutting)
+        else:
+            assert r.reason and len(r.path) == 0 and math.isinf(r.cost_cells)
+
+
+@SETTINGS
+@given(queries(), st.floats(0.0, math.sqrt(2) - 1), st.sampled_from([3, 5, 7]), st.booleans(),
+       st.sampled_from(["occupied", "ignore"]))
+def test_bounded_planners_stay_within_their_bounds(q, alpha, window, reopen, outside):
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    best = oracle_cost(occ, s, t)
+    planners = [
+        (make_planner("adaptive-jps", alpha=alpha, window=window, reopen=True, density_outside=outside),
+         1 + alpha),
+        (make_planner("weighted-astar", weight=1.5), 1.5),
+        (make_planner("weighted-astar", weight=1.3, heuristic="adaptive", alpha=alpha, window=window),
+         1.3 * (1 + alpha)),
+    ]
+    for p, bound in planners:
+        r = p.plan(grid, s, t)
+        assert r.found == math.isfinite(best)
+        if r.found:
+            check_path(occ, r, s, t)
+            assert best - 1e-9 <= r.cost_cells <= bound * best + 1e-9, (p, r.cost_cells, best)
+    # without reopening the adaptive JPS still finds a legal path (its bound is measured in the docs)
+    r = make_planner("adaptive-jps", alpha=alpha, window=window, reopen=False).plan(grid, s, t)
+    assert r.found == math.isfinite(best)
+    if r.found:
+        check_path(occ, r, s, t)
+
+
+def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool) -> tuple[dict, dict]:
+    """(make_planner params, reference_search params) for the same search."""
+    if name == "dijkstra":
+        return {}, {"heuristic": "zero"}
+    if name == "astar":
+        return {}, {"heuristic": "octile"}
+    if name == "astar-euclidean":
+        return {}, {"heuristic": "euclidean"}
+    if name == "jps":
+        return {}, {"jps": True}
+    if name == "weighted-astar":
+        return ({"weight": 1.7, "heuristic": "adaptive", "alpha": alpha, "reopen": reopen},
+                {"heuristic": "adaptive", "weight": 1.7, "alpha": alpha, "density": grid.density(5),
+                 "reopen": reopen})
+    return ({"alpha": alpha, "reopen": reopen},
+            {"jps": True, "heuristic": "adaptive", "alpha": alpha, "density": grid.density(5),
+             "reopen": reopen})
+
+
+@SETTINGS
+@given(queries(), st.sampled_from(["dijkstra", "astar", "astar-euclidean", "jps", "weighted-astar",
+                                   "adaptive-jps"]),
+       st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans())
+def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting):
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    params, ref_params = _reference_kwargs(name, grid, alpha, reopen)
+    r = make_planner(name, corner_cutting=corner_cutting, **params).plan(grid, s, t)
+    ref = reference_search(occ, s, t, corner_cutting=corner_cutting, **ref_params)
+    assert r.found == ref.found
+    assert (r.expanded, r.generated, r.touched) == (ref.expanded, ref.generated, ref.touched)
+    if r.found:
+        assert r.cost_cells == ref.cost_cells
+        assert [tuple(p) for p in r.path] == ref.path
+        assert [tuple(p) for p in r.jump_points] == ref.jump_points
+
+
+@settings(max_examples=40, deadline=None)
+@given(queries())
+def test_repeated_queries_on_one_grid_give_identical_results(q):
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    planners = [make_planner(n) for n in ("dijkstra", "astar", "jps", "adaptive-jps")]
+    first = [p.plan(grid, s, t) for p in planners]
+    # interleave other queries that dirty the shared workspace, then repeat
+    for p in planners:
+        p.plan(grid, t, s)
+    for p, a in zip(planners, first, strict=True):
+        b = p.plan(grid, s, t)
+        assert (a.found, a.cost_cells, a.expanded, a.generated, a.touched) == (
+            b.found, b.cost_cells, b.expanded, b.generated, b.touched)
+        assert np.array_equal(a.path, b.path) and np.array_equal(a.jump_points, b.jump_points)
