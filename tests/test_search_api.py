@@ -1,0 +1,141 @@
+"""Registry, bad input, unreachable goals and workspace reuse of the global planners."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from homenav.errors import InvalidParameterError, QueryError
+from homenav.maps import load_builtin
+from homenav.maps.grid import GridMap
+from homenav.search import PLANNER_NAMES, make_planner, plan
+from homenav.search.core import workspace
+
+ALL = PLANNER_NAMES
+
+
+def _walled() -> GridMap:
+    occ = np.zeros((7, 9), dtype=bool)
+    occ[:, 4] = True  # a full wall: the right half is unreachable from the left
+    return GridMap(occ, 0.5, name="walled")
+
+
+def test_registry_names_are_stable():
+    assert PLANNER_NAMES == ("dijkstra", "astar", "astar-euclidean", "weighted-astar", "jps", "adaptive-jps")
+    for name in PLANNER_NAMES:
+        assert make_planner(name).name == name
+
+
+def test_unknown_planner_lists_valid_names():
+    with pytest.raises(InvalidParameterError, match="unknown planner 'bfs'.*adaptive-jps.*jps"):
+        make_planner("bfs")
+
+
+def test_unknown_parameter_is_a_homenav_error():
+    with pytest.raises(InvalidParameterError, match="jps"):
+        make_planner("jps", alpha=0.2)
+
+
+@pytest.mark.parametrize("alpha", [-0.01, math.sqrt(2) - 1 + 1e-6, 1.0, float("nan"), float("inf"), "x"])
+def test_alpha_outside_range_is_refused(alpha):
+    with pytest.raises(InvalidParameterError, match="alpha"):
+        make_planner("adaptive-jps", alpha=alpha)
+    with pytest.raises(InvalidParameterError, match="alpha"):
+        make_planner("weighted-astar", heuristic="adaptive", alpha=alpha)
+
+
+@pytest.mark.parametrize("alpha", [0.0, math.sqrt(2) - 1])
+def test_alpha_range_ends_are_accepted(alpha):
+    assert make_planner("adaptive-jps", alpha=alpha).alpha == alpha
+
+
+@pytest.mark.parametrize("window", [0, -3, 4, 2.5, True, "5"])
+def test_bad_window_is_refused(window):
+    with pytest.raises(InvalidParameterError, match="window"):
+        make_planner("adaptive-jps", window=window)
+
+
+@pytest.mark.parametrize("weight", [0.99, 0.0, -1.0, float("nan"), float("inf")])
+def test_bad_weight_is_refused(weight):
+    with pytest.raises(InvalidParameterError, match="weight"):
+        make_planner("weighted-astar", weight=weight)
+
+
+def test_bad_flags_and_outside_are_refused():
+    with pytest.raises(InvalidParameterError, match="corner_cutting"):
+        make_planner("jps", corner_cutting="yes")
+    with pytest.raises(InvalidParameterError, match="density_outside"):
+        make_planner("adaptive-jps", density_outside="wall")
+    with pytest.raises(InvalidParameterError, match="heuristic"):
+        make_planner("weighted-astar", heuristic="manhattan")
+
+
+@pytest.mark.parametrize("name", ALL)
+@pytest.mark.parametrize(("start", "goal", "what"), [
+    ((-1, 0), (0, 0), "start.*outside"), ((0, 0), (7, 0), "goal.*outside"), ((0, 0), (0, 9), "goal.*outside"),
+    ((0, 4), (0, 0), "start.*obstacle"), ((0, 0), (3, 4), "goal.*obstacle"), (("a", 0), (0, 0), "start"),
+])
+def test_start_or_goal_outside_or_blocked_is_a_query_error(name, start, goal, what):
+    with pytest.raises(QueryError, match=what):
+        make_planner(name).plan(_walled(), start, goal)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_unreachable_goal_is_a_result_not_an_error(name):
+    r = make_planner(name).plan(_walled(), (3, 1), (3, 7))
+    assert not r.found
+    assert r.reason == "goal unreachable from start"
+    assert r.path.shape == (0, 2) and r.jump_points.shape == (0, 2)
+    assert math.isinf(r.cost_cells) and math.isinf(r.length_m)
+    if "jps" not in name:  # every free cell on the start's side was expanded before giving up
+        assert r.expanded == 4 * 7
+    assert math.isnan(r.efficiency())
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_start_equals_goal(name):
+    r = make_planner(name).plan(_walled(), (2, 2), (2, 2))
+    assert r.found and r.cost_cells == 0.0 and r.path.tolist() == [[2, 2]] and r.expanded == 0
+
+
+def test_home_map_result_fields():
+    home = load_builtin("home")
+    g = home.grid
+    s, t = (tuple(int(v) for v in g.world_to_cell(p)) for p in (home.start_xy_m, home.goal_xy_m))
+    results = {n: make_planner(n).plan(g, s, t) for n in ALL}
+    best = results["dijkstra"].cost_cells
+    for n in ("astar", "astar-euclidean", "jps", "adaptive-jps"):
+        assert results[n].cost_cells == pytest.approx(best, abs=1e-9)
+    for r in results.values():
+        assert r.found and r.length_m == pytest.approx(r.cost_cells * g.resolution_m)
+        assert r.time_s > 0 and r.generated >= r.expanded > 0 and r.touched > 0
+        assert r.path.dtype.kind == "i" and r.jump_points.dtype.kind == "i"
+    # JPS expands far fewer nodes than A*, which expands fewer than Dijkstra
+    assert results["jps"].expanded < results["astar"].expanded < results["dijkstra"].expanded
+    assert plan(g, s, t).cost_cells == results["jps"].cost_cells
+
+
+def test_workspace_is_built_once_per_map_and_reused():
+    g = load_builtin("home").grid
+    free = np.argwhere(~g.occupied)
+    ws = workspace(g)
+    p = make_planner("jps")
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a, b = free[rng.integers(len(free), size=2)]
+        p.plan(g, tuple(a), tuple(b))
+    assert workspace(g) is ws and ws.gen >= 20
+
+
+def test_generation_stamp_wraparound_resets_cleanly():
+    g = load_builtin("home").grid
+    free = np.argwhere(~g.occupied)
+    s, t = tuple(free[0]), tuple(free[-1])
+    before = make_planner("astar").plan(g, s, t)
+    ws = workspace(g)
+    ws.gen = ws._GEN_LIMIT  # the next query wraps the stamp counter
+    after = make_planner("astar").plan(g, s, t)
+    assert ws.gen == 1
+    assert (after.cost_cells, after.expanded) == (before.cost_cells, before.expanded)
