@@ -163,3 +163,28 @@ def test_membership_helper_for_plots():
     np.testing.assert_allclose(mu["F"], [0.0, 0.0, 1.0, 1.0])
     with pytest.raises(InvalidParameterError, match="unknown variable"):
         c.memberships("z", [0.0])
+
+
+@st.composite
+def random_controllers(draw):
+    """One input with 3 covering sets, one output with 1-4 arbitrary (possibly overlapping) sets."""
+    def verts(n):
+        return sorted(draw(st.lists(st.floats(0, 1), min_size=n, max_size=n)))
+
+    def shape():
+        if draw(st.booleans()):
+            return Triangle(*verts(3))
+        return Trapezoid(*verts(4))
+
+    x_sets = (("a", Triangle(0, 0, 0.5)), ("b", Triangle(0, 0.5, 1)), ("c", Triangle(0.5, 1, 1)))
+    x = Variable("x", 0.0, 1.0, x_sets)
+    k = draw(st.integers(1, 4))
+    u = Variable("u", 0.0, 1.0, tuple((f"s{i}", shape()) for i in range(k)))
+    rules = [rule({"x": label}, {"u": f"s{draw(st.integers(0, k - 1))}"}) for label in ("a", "b", "c")]
+    return MamdaniController([x], [u], rules, resolution=draw(st.sampled_from([2, 3, 17, 101, 1001])))
+
+
+@settings(max_examples=150, deadline=None)
+@given(m=random_controllers(), xs=st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=20))
+def test_kernel_equals_reference_on_random_controllers(m, xs):
+    np.testing.assert_allclose(m.infer_many(xs), m.infer_reference(xs), rtol=0, atol=1e-9)

@@ -284,9 +284,29 @@ def _agg_at(x, i, o, grid, out_tab, cut, active, n_act):
     return y
 
 
-@numba.njit(cache=True, fastmath=True)
-def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
-               w_moment, empty, res, fired, mu, cut, agg, active, cross_x, cross_i):
+@numba.njit(cache=True)
+def _agg_sample(i, o, out_tab, cut, active, n_act):
+    y = 0.0
+    for k in range(n_act):
+        t = active[k]
+        y = max(y, min(cut[o, t], out_tab[o, t, i]))
+    return y
+
+
+@numba.njit(cache=True)
+def _clipped_sum(q, o, t, w, i0, i1, plat, pw, pt):
+    """sum over samples i0..i1 of weight_q[i]·min(w, tab_t[i]), by prefix sums (q: 0 area, 1 moment)."""
+    s = pt[o, t, q, i1 + 1] - pt[o, t, q, i0]
+    a = max(i0, plat[t, 0])
+    b = min(i1, plat[t, 1])
+    if a <= b:  # where the set is at or above its cut level it counts as w
+        s += w * (pw[q, b + 1] - pw[q, a]) - (pt[o, t, q, b + 1] - pt[o, t, q, a])
+    return s
+
+
+@numba.njit(cache=True)
+def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt, empty,
+               res, fired, mu, cut, active, plat, cross_x, cross_i, bounds):
     """One input vector ``x`` -> ``res`` and ``fired`` (n_outputs,); the rest is scratch space."""
     n_in = x.shape[0]
     n_rules = rule_ante.shape[0]
@@ -313,32 +333,29 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
         res[o] = empty[o]
         fired[o] = False
         n_act = 0
-        lo_i = grid.shape[0]
-        hi_i = 0
         for t in range(n_terms):
             if cut[o, t] > 0.0 and out_idx[o, t, 1] > out_idx[o, t, 0]:
                 active[n_act] = t
                 n_act += 1
-                lo_i = min(lo_i, out_idx[o, t, 0])
-                hi_i = max(hi_i, out_idx[o, t, 1])
         if n_act == 0:
             continue
-        # 1. the aggregate max_t min(cut_t, set_t) on the samples
-        for i in range(lo_i, hi_i + 1):
-            agg[i] = 0.0
         n_cross = 0
+        n_bounds = 0
         for k in range(n_act):
             t = active[k]
             w = cut[o, t]
             s0, s1, p0, p1 = out_idx[o, t, 0], out_idx[o, t, 1], out_idx[o, t, 2], out_idx[o, t, 3]
-            tab = out_tab[o, t]
-            for i in range(s0, s1 + 1):
-                agg[i] = max(agg[i], min(w, tab[i]))
-            # 2. where the interpolated set crosses its cut level (the corners of the cut's flat
-            # top), the same points scikit-fuzzy adds; sampled convex sets rise on [s0, p0] and
-            # fall on [p1, s1], so one binary search per side finds them.
+            bounds[n_bounds] = s0
+            bounds[n_bounds + 1] = s1 + 1
+            n_bounds += 2
+            plat[t, 0] = 1
+            plat[t, 1] = 0
             if out_tab[o, t, p0] < w:
                 continue
+            # The samples at or above the cut level form one run [L, R] (sampled convex sets rise
+            # on [s0, p0] and fall on [p1, s1]); one binary search per side finds its ends. Where the
+            # interpolated set crosses the level (the corners of the cut's flat top) scikit-fuzzy adds
+            # a point; so do we, with the same formula.
             lo, hi = s0, p0  # first i in [s0, p0] with tab[i] >= w
             while lo < hi:
                 mid = (lo + hi) // 2
@@ -346,6 +363,7 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                     hi = mid
                 else:
                     lo = mid + 1
+            plat[t, 0] = lo
             if lo > s0:
                 i = lo - 1
                 y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
@@ -361,6 +379,7 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                     lo = mid
                 else:
                     hi = mid - 1
+            plat[t, 1] = lo
             if lo < s1:
                 i = lo
                 y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
@@ -369,15 +388,41 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                     cross_x[n_cross] = px
                     cross_i[n_cross] = i
                     n_cross += 1
-        # 3. centroid of the piecewise-linear curve through the samples (area and moment are
-        # linear in the samples, with per-sample weights computed once) ...
+        # Area and moment of the polyline through the sampled aggregate are sample-weighted sums.
+        # Split the samples at the active sets' support ends: where one set alone is non-zero its
+        # clipped sum comes from prefix sums; only where supports overlap is the max taken per sample.
+        for m in range(1, n_bounds):
+            v = bounds[m]
+            j = m - 1
+            while j >= 0 and bounds[j] > v:
+                bounds[j + 1] = bounds[j]
+                j -= 1
+            bounds[j + 1] = v
         sum_a = 0.0
-        for i in range(lo_i, hi_i + 1):
-            sum_a += w_area[i] * agg[i]
         sum_m = 0.0
-        for i in range(lo_i, hi_i + 1):
-            sum_m += w_moment[i] * agg[i]
-        # ... with each segment holding crossing points replaced by its pieces through them
+        for m in range(n_bounds - 1):
+            u = bounds[m]
+            v = bounds[m + 1]
+            if u >= v:
+                continue
+            n_cov = 0
+            only = -1
+            for k in range(n_act):
+                t = active[k]
+                if out_idx[o, t, 0] <= u and v <= out_idx[o, t, 1] + 1:
+                    n_cov += 1
+                    only = t
+            if n_cov == 0:
+                continue
+            if n_cov == 1:
+                sum_a += _clipped_sum(0, o, only, cut[o, only], u, v - 1, plat, pw, pt)
+                sum_m += _clipped_sum(1, o, only, cut[o, only], u, v - 1, plat, pw, pt)
+                continue
+            for i in range(u, v):
+                y = _agg_sample(i, o, out_tab, cut, active, n_act)
+                sum_a += (pw[0, i + 1] - pw[0, i]) * y
+                sum_m += (pw[1, i + 1] - pw[1, i]) * y
+        # ... then each segment holding crossing points is replaced by its pieces through them
         for m in range(1, n_cross):  # insertion sort: at most two points per set
             vx = cross_x[m]
             vi = cross_i[m]
@@ -391,11 +436,12 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
         k = 0
         while k < n_cross:
             i = cross_i[k]
-            a, mom = _seg_moments(grid[i], grid[i + 1], agg[i], agg[i + 1])
+            ya = _agg_sample(i, o, out_tab, cut, active, n_act)
+            yend = _agg_sample(i + 1, o, out_tab, cut, active, n_act)
+            a, mom = _seg_moments(grid[i], grid[i + 1], ya, yend)
             sum_a -= a
             sum_m -= mom
             xa = grid[i]
-            ya = agg[i]
             while k < n_cross and cross_i[k] == i:
                 xb = cross_x[k]
                 yb = _agg_at(xb, i, o, grid, out_tab, cut, active, n_act)
@@ -405,7 +451,7 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 xa = xb
                 ya = yb
                 k += 1
-            a, mom = _seg_moments(xa, grid[i + 1], ya, agg[i + 1])
+            a, mom = _seg_moments(xa, grid[i + 1], ya, yend)
             sum_a += a
             sum_m += mom
         if sum_a > 0.0:
@@ -414,29 +460,29 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
 
 
 @numba.njit(cache=True)
-def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
-                  w_moment, empty, res, fired):
+def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt,
+                  empty, res, fired):
     """Rows of ``xs`` (n, n_inputs) -> ``res`` (n, n_outputs) and ``fired`` (n, n_outputs)."""
     n_out, n_terms, n_samples = out_tab.shape
     mu = np.zeros((in_vert.shape[0], in_vert.shape[1]))
     cut = np.zeros((n_out, n_terms))
-    agg = np.zeros(n_samples)
     active = np.zeros(n_terms, dtype=np.int64)
+    plat = np.zeros((n_terms, 2), dtype=np.int64)
     cross_x = np.zeros(2 * n_terms)
     cross_i = np.zeros(2 * n_terms, dtype=np.int64)
+    bounds = np.zeros(2 * n_terms, dtype=np.int64)
     for r in range(xs.shape[0]):
-        _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
-                   w_moment, empty, res[r], fired[r], mu, cut, agg, active, cross_x, cross_i)
+        _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt,
+                   empty, res[r], fired[r], mu, cut, active, plat, cross_x, cross_i, bounds)
 
 
 @numba.njit(cache=True)
-def _infer_one(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, w_area,
-               w_moment, empty):
+def _infer_one(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt, empty):
     """One input vector -> (n_outputs,) results (the single-call fast path)."""
     res = np.empty((1, out_tab.shape[0]))
     fired = np.empty((1, out_tab.shape[0]), dtype=np.bool_)
     _infer_kernel(x.reshape((1, x.shape[0])), in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab,
-                  out_idx, grid, w_area, w_moment, empty, res, fired)
+                  out_idx, grid, pw, pt, empty, res, fired)
     return res[0]
 
 
@@ -523,15 +569,22 @@ class MamdaniController:
                     self._out_idx[o, t] = (max(nz[0] - 1, 0), min(nz[-1] + 1, self.resolution - 1),
                                            top[0], top[-1])
         self._empty = np.array([v.empty_result for v in self.outputs])
-        self._w_area, self._w_moment = zip(*(_sample_weights(g) for g in self._grids), strict=True)
+        # prefix sums of the per-sample area/moment weights, alone and times each sampled set
+        self._pw = np.zeros((n_out, 2, self.resolution + 1))
+        self._pt = np.zeros((n_out, n_terms, 2, self.resolution + 1))
+        for o, g in enumerate(self._grids):
+            for q, wq in enumerate(_sample_weights(g)):
+                self._pw[o, q, 1:] = np.cumsum(wq)
+                self._pt[o, :, q, 1:] = np.cumsum(wq * self._out_tab[o], axis=1)
         # The kernel takes one grid; different output universes need one kernel call per output.
         self._split_outputs = len({(v.lo, v.hi) for v in self.outputs}) != 1
         self._in_names = tuple(v.name for v in self.inputs)
         self._n_in = n_in
         self._tables = (self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, self._rule_cons)
-        self._one_args = self._tables + (self._out_tab, self._out_idx, self._grids[0], self._w_area[0],
-                                         self._w_moment[0], self._empty)
-        for arr in self._tables + (self._out_tab, self._out_idx, self._grids, self._empty):
+        self._one_args = self._tables + (self._out_tab, self._out_idx, self._grids[0], self._pw[0], self._pt,
+                                         self._empty)
+        for arr in (*self._tables, self._out_tab, self._out_idx, self._grids, self._pw, self._pt,
+                    self._empty):
             arr.setflags(write=False)
 
     # -- properties ----------------------------------------------------------------------------
@@ -564,7 +617,7 @@ class MamdaniController:
                 f1 = np.empty((n, 1), dtype=np.bool_)
                 _infer_kernel(xs, self._in_vert, self._in_nsets, self._in_lohi, self._rule_ante, cons,
                               self._out_tab[o:o + 1], self._out_idx[o:o + 1], self._grids[o],
-                              self._w_area[o], self._w_moment[o], self._empty[o:o + 1], r1, f1)
+                              self._pw[o], self._pt[o:o + 1], self._empty[o:o + 1], r1, f1)
                 res[:, o] = r1[:, 0]
                 fired[:, o] = f1[:, 0]
         return res, fired
