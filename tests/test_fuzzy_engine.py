@@ -184,7 +184,9 @@ def random_controllers(draw):
     return MamdaniController([x], [u], rules, resolution=draw(st.sampled_from([2, 3, 17, 101, 1001])))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(m=random_controllers(), xs=st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=20))
 def test_kernel_equals_reference_on_random_controllers(m, xs):
+    # tiny inputs give tiny firing strengths: the centroid must stay exact relative to them
+    xs = [*xs, 6e-53, 1e-300, 1e-9, 0.5 - 1e-12, 1 - 1e-15]
     np.testing.assert_allclose(m.infer_many(xs), m.infer_reference(xs), rtol=0, atol=1e-9)

@@ -294,14 +294,30 @@ def _agg_sample(i, o, out_tab, cut, active, n_act):
 
 
 @numba.njit(cache=True)
-def _clipped_sum(q, o, t, w, i0, i1, plat, pw, pt):
+def _tab_sum(q, o, t, i0, i1, pw, pt, out_tab):
+    """sum over samples i0..i1 of weight_q[i]·tab_t[i] (q: 0 area, 1 moment)."""
+    if i1 < i0:
+        return 0.0
+    if i1 - i0 < 32:
+        # directly: a prefix-sum difference has an absolute error ~1e-17, which would swamp the
+        # few tiny samples below a tiny cut level; long runs below the level are never tiny
+        s = 0.0
+        for i in range(i0, i1 + 1):
+            s += pw[2 + q, i] * out_tab[o, t, i]
+        return s
+    return pt[o, t, q, i1 + 1] - pt[o, t, q, i0]
+
+
+@numba.njit(cache=True)
+def _clipped_sum(q, o, t, w, i0, i1, plat, pw, pt, out_tab):
     """sum over samples i0..i1 of weight_q[i]·min(w, tab_t[i]), by prefix sums (q: 0 area, 1 moment)."""
-    s = pt[o, t, q, i1 + 1] - pt[o, t, q, i0]
     a = max(i0, plat[t, 0])
     b = min(i1, plat[t, 1])
-    if a <= b:  # where the set is at or above its cut level it counts as w
-        s += w * (pw[q, b + 1] - pw[q, a]) - (pt[o, t, q, b + 1] - pt[o, t, q, a])
-    return s
+    if a > b:
+        return _tab_sum(q, o, t, i0, i1, pw, pt, out_tab)
+    # where the set is at or above its cut level (samples a..b) it counts as w
+    return (_tab_sum(q, o, t, i0, a - 1, pw, pt, out_tab) + w * (pw[q, b + 1] - pw[q, a])
+            + _tab_sum(q, o, t, b + 1, i1, pw, pt, out_tab))
 
 
 @numba.njit(cache=True)
@@ -415,13 +431,13 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
             if n_cov == 0:
                 continue
             if n_cov == 1:
-                sum_a += _clipped_sum(0, o, only, cut[o, only], u, v - 1, plat, pw, pt)
-                sum_m += _clipped_sum(1, o, only, cut[o, only], u, v - 1, plat, pw, pt)
+                sum_a += _clipped_sum(0, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab)
+                sum_m += _clipped_sum(1, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab)
                 continue
             for i in range(u, v):
                 y = _agg_sample(i, o, out_tab, cut, active, n_act)
-                sum_a += (pw[0, i + 1] - pw[0, i]) * y
-                sum_m += (pw[1, i + 1] - pw[1, i]) * y
+                sum_a += pw[2, i] * y
+                sum_m += pw[3, i] * y
         # ... then each segment holding crossing points is replaced by its pieces through them
         for m in range(1, n_cross):  # insertion sort: at most two points per set
             vx = cross_x[m]
@@ -570,11 +586,13 @@ class MamdaniController:
                                            top[0], top[-1])
         self._empty = np.array([v.empty_result for v in self.outputs])
         # prefix sums of the per-sample area/moment weights, alone and times each sampled set
-        self._pw = np.zeros((n_out, 2, self.resolution + 1))
+        # (rows 0, 1: prefix sums of the area and moment weights; rows 2, 3: the weights)
+        self._pw = np.zeros((n_out, 4, self.resolution + 1))
         self._pt = np.zeros((n_out, n_terms, 2, self.resolution + 1))
         for o, g in enumerate(self._grids):
             for q, wq in enumerate(_sample_weights(g)):
                 self._pw[o, q, 1:] = np.cumsum(wq)
+                self._pw[o, 2 + q, :-1] = wq
                 self._pt[o, :, q, 1:] = np.cumsum(wq * self._out_tab[o], axis=1)
         # The kernel takes one grid; different output universes need one kernel call per output.
         self._split_outputs = len({(v.lo, v.hi) for v in self.outputs}) != 1
