@@ -37,15 +37,19 @@ scikit-fuzzy, all deliberate:
 Complexity
 ----------
 Per input vector, with ``S`` sets per input variable, ``R`` rules, ``K`` sets per output and ``N``
-output samples: fuzzification O(S), rules O(R), crossings and centroid O(K·N) per output (only
-the samples inside the active sets' supports are visited). A batch of ``n`` inputs is
-O(n·(R + n_outputs·K·N)); memory O(n_outputs·K·N) for the sampled tables, built once.
+output samples: fuzzification O(S), rules O(R), and per output O(K² + K log N + V) where ``V`` is
+the number of samples at which two or more active sets overlap (for the paper's sets about 40 %
+of ``N``). Area and moment of the sampled polyline are linear in the samples: where one set is
+alone they come from prefix sums (built once, O(n_out·K·N) memory), the cut-crossing points are
+found by binary search, and only the overlaps are visited sample by sample. A batch of ``n``
+inputs costs ``n`` times that.
 
 Implementation
 --------------
 :func:`_infer_kernel` (numba, ``cache=True``) does the work for the single-call and batch paths;
 :meth:`MamdaniController.infer_reference` is a plain numpy implementation of the same definition
-that the tests compare the kernel against.
+(explicit union of points, interpolation, trapezoid centroid; O(K·N) per output) that the tests
+compare the kernel against.
 
 Reference: E. H. Mamdani and S. Assilian, "An experiment in linguistic synthesis with a fuzzy
 logic controller", Int. J. Man-Machine Studies 7 (1975) 1-13; scikit-fuzzy's ``skfuzzy.control``.
@@ -251,7 +255,9 @@ def rule(when: Mapping[str, str], then: Mapping[str, str]) -> Rule:
 #   rule_ante (R, n_in) set index per input, -1 = input not in the rule; rule_cons (R, n_out) idem;
 #   out_tab (n_out, K, N) sampled output sets; out_idx (n_out, K, 4) = support [s0, s1] (samples
 #   outside are 0) and peak [p0, p1] (samples equal to the set's sampled maximum) of each set;
-#   grid (N,) the output samples.
+#   grid (N,) the output samples; pw (4, N + 1): prefix sums of the per-sample area and moment
+#   weights (rows 0, 1) and the weights themselves (rows 2, 3); pt (n_out, K, 2, N + 1): prefix
+#   sums of those weights times each sampled set.
 
 
 @numba.njit(cache=True)
@@ -641,7 +647,7 @@ class MamdaniController:
         return res, fired
 
     def infer(self, *values: float) -> tuple[float, ...]:
-        """Crisp outputs for one input vector (one value per input, in order). O(R + n_out·K·N).
+        """Crisp outputs for one input vector (one value per input, in order); cost as in the module doc.
 
         Out-of-universe values (also ±inf) are clipped; NaN raises :class:`InvalidParameterError`.
         """
@@ -680,7 +686,7 @@ class MamdaniController:
     def infer_many(self, *arrays) -> np.ndarray:
         """Crisp outputs for many inputs: one array per input (broadcast, flattened) -> (n, n_outputs).
 
-        O(n·(R + n_out·K·N)). Clipping and NaN handling as in :meth:`infer`.
+        ``n`` times the cost of one call. Clipping and NaN handling as in :meth:`infer`.
         """
         res, _ = self._run(self._as_matrix(arrays))
         return res

@@ -19,7 +19,8 @@ centroids are normalised to sum 1 before the DWA uses them (:func:`normalise`). 
 the universes are clipped (a heading error above π is treated as π, a distance above 3 m, or
 infinite, as 3 m); NaN is refused.
 
-Complexity: one call O(9 rules + 3 outputs · 3 sets · resolution); see the engine.
+Complexity: one call is 9 rules plus, per output, O(log resolution) searches and a pass over the
+samples where two sets overlap (about 40 % of them); see the engine.
 
 Robustness (Table 7): :func:`perturbed_controller` moves every vertex by a uniform ±10 %; see
 its docstring for exactly what that means here.
