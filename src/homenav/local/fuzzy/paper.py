@@ -34,7 +34,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_finite
+from homenav.errors import InvalidParameterError, check_finite, unknown_name
 from homenav.local.fuzzy.engine import DEFAULT_RESOLUTION, MamdaniController, Rule, Triangle, Variable
 from homenav.local.types import Weights
 
@@ -159,8 +159,6 @@ class FuzzyController:
         for v in self.engine.inputs + self.engine.outputs:
             if v.name == name:
                 return v
-        from homenav.errors import unknown_name
-
         raise unknown_name("variable", name, INPUT_NAMES + OUTPUT_NAMES)
 
 
