@@ -54,9 +54,10 @@ def make_figures(names: tuple[str, ...], out: Path) -> tuple[dict[str, Path], di
                 fz = importlib.import_module("homenav.plotting.fuzzy")
                 from homenav.local.fuzzy import paper_controller
 
-                fn = fz.plot_memberships if name == "F3" else fz.plot_surfaces
-                fig = fn(paper_controller())
-                _save(fig, path)
+                if name == "F3":
+                    fz.plot_memberships(paper_controller(), path)
+                else:
+                    fz.plot_surfaces(paper_controller(), path)
             elif name == "F5":
                 from homenav.plotting.planning import save_plan_figure
                 from homenav.search import make_planner
@@ -91,6 +92,6 @@ def make_figures(names: tuple[str, ...], out: Path) -> tuple[dict[str, Path], di
                     fig = nav.velocity_figure(runs, labels)
                 _save(fig, path)
             done[name] = path
-        except (ImportError, AttributeError) as exc:
+        except (ImportError, AttributeError, TypeError) as exc:
             skipped[name] = f"plotting helper unavailable ({exc})"
     return done, skipped

@@ -9,7 +9,8 @@ Non-built-in maps are written once per process to a temporary Moving AI file so 
 :class:`homenav.sim.scenario.Scenario` can name them.
 
 Planner timing: every planner is run once on the query before the timed call (numba compiles on
-first use per process); ``time_ms`` is the planner's own ``time_s`` of the timed call.
+first use per process); ``time_ms`` is the median of the planner's own ``time_s`` over
+:data:`TIMED_CALLS` identical calls (node counts are the same in every call).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from homenav.maps.grid import GridMap
 WORK_RESOLUTION_M = 0.2
 #: clearance of the generated start/goal cells: robot radius 0.15 m plus a margin
 QUERY_CLEARANCE_M = 0.3
+#: searches per timing repeat (the recorded time is their median)
+TIMED_CALLS = 5
 
 
 @dataclass(frozen=True)
@@ -133,7 +136,11 @@ def plan_job(job: Job) -> dict:
         s, t = query_pairs(cfg["map"], int(cfg["n_pairs"]))[job.seed]
     planner = _planner(cfg["planner"], tuple(sorted(cfg["params"].items())))
     planner.plan(info.grid, s, t)  # warm-up: numba compilation and caches are not search time
-    r = planner.plan(info.grid, s, t)
+    # one timing repeat = the median of TIMED_CALLS identical searches: single microsecond-scale
+    # calls on a shared machine are dominated by scheduler noise
+    runs = [planner.plan(info.grid, s, t) for _ in range(TIMED_CALLS)]
+    r = runs[0]
+    time_s = float(np.median([x.time_s for x in runs]))
     opt = _optimal_cost(cfg["map"], s, t)
     return {
         "start_row": s[0],
@@ -151,7 +158,7 @@ def plan_job(job: Job) -> dict:
         "optimal_cost_cells": opt,
         "suboptimality": float(r.cost_cells / opt) if opt > 0 else 1.0,
         "optimal": bool(abs(r.cost_cells - opt) <= 1e-9 * max(1.0, opt)),
-        "time_ms": float(r.time_s) * 1e3,
+        "time_ms": time_s * 1e3,
     }
 
 

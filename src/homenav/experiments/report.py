@@ -324,10 +324,12 @@ DIFFERENCES = _unwrap("""
 - **Repetitions.** On the fixed query the global search is deterministic: the paper's 50
   repetitions can only vary the time. We therefore also run every global table on seeded random
   start/goal pairs, paired across planners, where node counts vary and tests are meaningful.
-- **Failed episodes.** Navigation time, path length, clearance and tracking error are averaged over
-  all episodes (a failed episode counts with the time and distance until it ended); the paper does
-  not say. Confidence intervals of 0/1 metrics (success, optimal) are t-based as for every metric,
-  clipped to [0, 1].
+- **Failed episodes.** Navigation time and path length are averaged and compared over episodes
+  that reached the goal (comparisons pair the seeds where both configurations succeeded; the
+  all-episode time is shown as `navigation_time_s_all`): a collision after 5 s is not a fast
+  arrival. Clearance and tracking error are averaged over all episodes. The paper does not say.
+  Confidence intervals of 0/1 metrics (success, optimal) are t-based as for every metric, clipped
+  to [0, 1].
 """)
 
 RECOMPUTE = _unwrap("""
@@ -338,7 +340,8 @@ RECOMPUTE = _unwrap("""
   over the lines with that `table, scope, map, label`; a comparison pairs two labels' lines by
   `seed` (and `map` for pooled). `results.jsonl` holds the same records keyed by job (a
   configuration shared by several tables is one job there, and appears under each table in the
-  CSV). For example:
+  CSV). `navigation_time_s` and `path_length_m` are taken over lines with `success` = 1 only. For
+  example:
 
 ```python
 import csv, collections, scipy.stats as st

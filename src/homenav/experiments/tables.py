@@ -30,8 +30,8 @@ METRICS = {
     "T4": ("time_ms", "expanded", "length_m", "cost_cells", "optimal", "suboptimality"),
     "T5": ("time_ms", "expanded", "length_m", "cost_cells", "optimal", "suboptimality"),
     "T9": ("cost_cells", "length_m", "expanded", "generated", "touched", "time_ms", "efficiency", "optimal"),
-    "T6": ("waypoint_switches", "navigation_time_s", "success"),
-    "T7": ("navigation_time_s", "success", "clearance_mean_m"),
+    "T6": ("waypoint_switches", "navigation_time_s", "success", "navigation_time_s_all"),
+    "T7": ("navigation_time_s", "success", "clearance_mean_m", "navigation_time_s_all"),
     "T10": (
         "waypoint_switches",
         "success",
@@ -40,6 +40,7 @@ METRICS = {
         "tracking_error_m",
         "path_length_m",
         "navigation_time_s",
+        "navigation_time_s_all",
     ),
     "T11": (
         "success",
@@ -49,6 +50,7 @@ METRICS = {
         "path_length_m",
         "navigation_time_s",
         "waypoint_switches",
+        "navigation_time_s_all",
     ),
 }
 BINARY = ("success", "optimal", "found")
@@ -71,9 +73,23 @@ def samples(rows: list[Row], records: dict[str, dict]) -> dict[tuple, list[dict]
         for s in r.seeds:
             rec = records.get(Job.make(r.kind, r.config, s).key)
             if rec is not None:
-                lst.append({**rec["result"], "seed": s})
+                lst.append(_derived({**rec["result"], "seed": s}))
         out[(r.table, r.scope, r.map, r.label)] = lst
     return out
+
+
+#: episode metrics that only mean something for an episode that reached the goal: they are averaged
+#: and compared over successful episodes only (the all-episode value stays in ``<name>_all``)
+SUCCESS_ONLY = ("navigation_time_s", "path_length_m")
+
+
+def _derived(res: dict) -> dict:
+    if "success" in res and "navigation_time_s" in res:
+        for k in SUCCESS_ONLY:
+            res[f"{k}_all"] = res.get(k)
+            if not res["success"]:
+                res[k] = None
+    return res
 
 
 def values(lst: list[dict], metric: str) -> np.ndarray:
@@ -175,6 +191,7 @@ def compare(
     xa, xb = _paired(a_list, b_list, claim.metric)
     n = len(xa)
     if n == 0:
+        why = "no seed where both reached the goal" if claim.metric in SUCCESS_ONLY else "no paired data"
         return Comparison(
             claim,
             scope,
@@ -186,7 +203,7 @@ def compare(
             None,
             math.nan,
             "untested",
-            "no paired data",
+            why,
         )
     ma, mb = float(xa.mean()), float(xb.mean())
     change = paper.pct_change(ma, mb)
@@ -198,6 +215,8 @@ def compare(
         test = pt
         note = pt.note
     v = verdict(claim.direction, test, mb - ma)
+    if claim.metric in SUCCESS_ONLY:
+        note = "; ".join(x for x in (note, "seeds where both reached the goal") if x)
     return Comparison(claim, scope, map_name, n, ma, mb, change, test, pt.dz, v, note)
 
 
@@ -237,6 +256,10 @@ def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparis
     return out
 
 
+def _mean(x: np.ndarray) -> float:
+    return float(x.mean()) if len(x) else math.nan
+
+
 @dataclass
 class Robustness:
     """Table 7's robustness statement: every perturbed set within 3 % time and 3 points success."""
@@ -251,16 +274,18 @@ def robustness(samp: dict[tuple, list[dict]], map_id: str = "home") -> Robustnes
     nominal = samp.get(("T7", "episodes", map_id, "nominal"))
     if not nominal:
         return None
-    t0 = values(nominal, "navigation_time_s").mean()
-    s0 = values(nominal, "success").mean()
+    t0 = _mean(values(nominal, "navigation_time_s"))
+    s0 = _mean(values(nominal, "success"))
     per = []
     for (t, _sc, m, lab), lst in samp.items():
         if t == "T7" and m == map_id and lab != "nominal" and lst:
-            dt = paper.pct_change(t0, values(lst, "navigation_time_s").mean())
-            ds = 100.0 * (values(lst, "success").mean() - s0)
+            dt = paper.pct_change(t0, _mean(values(lst, "navigation_time_s")))
+            ds = 100.0 * (_mean(values(lst, "success")) - s0)
             per.append((lab, float(dt), float(ds)))
     if not per:
         return None
+    if any(math.isnan(x[1]) for x in per) or math.isnan(t0):
+        return Robustness(math.nan, max(abs(x[2]) for x in per), per, "untested (no successful episodes)")
     mt = max(abs(x[1]) for x in per)
     ms = max(abs(x[2]) for x in per)
     ok_t, ok_s = mt <= 3.0, ms <= 3.0
