@@ -3,6 +3,7 @@
 import os
 import stat
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -45,3 +46,40 @@ def test_atomic_write_uses_normal_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~mask
+
+
+def _brute_inflated(occ, res, radius):
+    rows, cols = occ.shape
+    out = occ.copy()
+    for r in range(rows):
+        for c in range(cols):
+            cx, cy = c + 0.5, r + 0.5
+            # squares of occupied cells, and the ring of cells just outside the map (the edge)
+            for rr in range(-1, rows + 1):
+                for cc in range(-1, cols + 1):
+                    inside = 0 <= rr < rows and 0 <= cc < cols
+                    if inside and not occ[rr, cc]:
+                        continue
+                    dx = max(cc - cx, 0.0, cx - (cc + 1))
+                    dy = max(rr - cy, 0.0, cy - (rr + 1))
+                    if np.hypot(dx, dy) * res < radius:
+                        out[r, c] = True
+    return out
+
+
+@given(st.integers(2, 9), st.integers(2, 9), st.integers(0, 2**32 - 1),
+       st.sampled_from([0.05, 0.1, 0.15, 0.2, 0.35, 0.5]))
+def test_inflation_matches_brute_force(rows, cols, seed, radius):
+    from homenav.maps.grid import GridMap
+
+    occ = np.random.default_rng(seed).random((rows, cols)) < 0.2
+    g = GridMap(occ, 0.2)
+    np.testing.assert_array_equal(g.inflated(radius).occupied, _brute_inflated(occ, 0.2, radius))
+    assert g.inflated(0).occupied is g.occupied
+
+
+def test_inflation_refuses_negative_radius():
+    from homenav.maps.grid import GridMap
+
+    with pytest.raises(InvalidParameterError):
+        GridMap(np.zeros((3, 3), bool)).inflated(-0.1)

@@ -8,8 +8,13 @@ Each control step:
 2. Every sample is rolled out for ``horizon_s`` with constant (v, omega) on exact arcs, checked every
    ``dt`` (:mod:`homenav.local.dwa_kernels`).
 3. Terms: ``head = 1 - |heading error at the rollout end w.r.t. the bearing from the end position to
-   the waypoint| / pi``; ``dist = min clearance along the rollout (robot surface to static squares and
-   moving discs), capped at the sensing range, / sensing range``; ``vel = v / v_max``.
+   the waypoint| / pi`` -- except that a rollout which reaches the waypoint (comes within
+   ``arrival_radius_m`` of it) is judged at its last check before arriving. Why: the look-ahead
+   waypoints are often nearer than a 2 s rollout reaches, and measured at the end a fast rollout
+   that drives straight through the waypoint looks back at it (error ~pi), so the heading term
+   punished speed itself and the robot crawled. ``arrival_radius_m=0`` is SPEC's literal reading.
+   ``dist = min clearance along the rollout (robot surface to static squares and moving discs),
+   capped at the sensing range (or ``dist_cap_m`` if smaller), / that cap``; ``vel = v / v_max``.
 4. Inadmissible: clearance <= 0 anywhere on the rollout, or ``v > sqrt(2 clearance a_max)``.
 5. Each term normalised over the admissible samples (``sum``: divide by the sum, as the classic
    MATLAB DWA example; ``minmax``: (t - min) / (max - min); a term that is all zero or constant
@@ -32,7 +37,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_finite, check_positive, unknown_name
+from homenav.errors import (
+    InvalidParameterError,
+    check_finite,
+    check_non_negative,
+    check_positive,
+    unknown_name,
+)
 from homenav.local.clearance import clearance_index, obstacle_clearance_m, static_clearance_m
 from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
@@ -63,6 +74,8 @@ class DWAConfig:
     normalisation: str = "sum"
     obstacle_prediction: str = "constant-velocity"
     fallback: str = "stop"
+    arrival_radius_m: float = 0.3
+    dist_cap_m: float | None = None
     rollout_dt_s: float | None = None
     keep_trajectories: bool = False
     use_numba: bool = True
@@ -72,6 +85,9 @@ class DWAConfig:
         _check_count("omega_samples", self.omega_samples)
         check_positive("DWA horizon_s", self.horizon_s)
         check_positive("DWA sensing_range_m", self.sensing_range_m)
+        check_non_negative("DWA arrival_radius_m", self.arrival_radius_m)
+        if self.dist_cap_m is not None:
+            check_positive("DWA dist_cap_m", self.dist_cap_m)
         if self.rollout_dt_s is not None:
             check_positive("DWA rollout_dt_s", self.rollout_dt_s)
         if self.normalisation not in NORMALISATIONS:
@@ -251,26 +267,27 @@ class DWA:
         predict = cfg.obstacle_prediction == "constant-velocity"
         use_ref = reference or not cfg.use_numba
         if use_ref:
-            min_clear, end, traj = rollout_reference(
+            min_clear, end, head_pose, traj = rollout_reference(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                grid, pos, vel, rad, predict,
+                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m,
             )
             if not cfg.keep_trajectories:
                 traj = None
         else:
             ix = clearance_index(grid)
             traj_buf = np.empty((len(v), self.n_steps, 3)) if cfg.keep_trajectories else _EMPTY_TRAJ
-            min_clear, end = rollout_kernel(
+            min_clear, end, head_pose = rollout_kernel(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
                 ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine,
-                ix.resolution_m, pos, vel, rad, predict, traj_buf,
+                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m,
             )
             traj = traj_buf if cfg.keep_trajectories else None
 
-        bearing = np.arctan2(wy - end[:, 1], wx - end[:, 0])
-        err = np.abs((end[:, 2] - bearing + np.pi) % (2 * np.pi) - np.pi)
+        bearing = np.arctan2(wy - head_pose[:, 1], wx - head_pose[:, 0])
+        err = np.abs((head_pose[:, 2] - bearing + np.pi) % (2 * np.pi) - np.pi)
         head = 1.0 - err / np.pi
-        dist = np.clip(min_clear, 0.0, cap) / cap
+        dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
+        dist = np.clip(min_clear, 0.0, dcap) / dcap
         velt = v / rb.v_max_mps
         brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
         admissible = (min_clear > 0.0) & (v <= brake + 1e-12)

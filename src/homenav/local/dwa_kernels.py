@@ -38,13 +38,17 @@ def _wrap(a: float) -> float:
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
     occ, offsets, cand_centres, affine, resolution_m,
-    obs_pos, obs_vel, obs_r, predict, traj,
+    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r,
 ):
-    """Fill ``min_clear (n,)`` and ``end (n, 3)``; if ``traj.shape[0] == n`` also ``traj (n, steps, 3)``."""
+    """Fill ``min_clear (n,)``, ``end (n, 3)`` and ``head (n, 3)``; if ``traj.shape[0] == n`` also
+    ``traj (n, steps, 3)``. ``head`` is the pose the heading term is measured at: the last check
+    before the rollout first comes within ``arrive_r`` of ``(wx, wy)``, else the end pose."""
     n = v.shape[0]
     m = obs_r.shape[0]
     min_clear = np.empty(n)
     end = np.empty((n, 3))
+    head = np.empty((n, 3))
+    arrive_r2 = arrive_r * arrive_r
     keep = traj.shape[0] == n
     cap_cells = (cap_m + robot_radius_m) / resolution_m
     cap_cells2 = cap_cells * cap_cells
@@ -62,6 +66,10 @@ def rollout_kernel(
         ct = c0
         st = s0
         best = cap_m
+        arrived = False
+        px = x0
+        py = y0
+        pth = th0
         for step in range(1, n_steps + 1):
             t = step * dt
             ct, st = ct * cw - st * sw, st * cw + ct * sw
@@ -71,6 +79,16 @@ def rollout_kernel(
             else:
                 x = x0 + r * (st - s0)
                 y = y0 - r * (ct - c0)
+            if not arrived:
+                if (x - wx) ** 2 + (y - wy) ** 2 <= arrive_r2:
+                    arrived = True
+                    head[k, 0] = px
+                    head[k, 1] = py
+                    head[k, 2] = pth
+                else:
+                    px = x
+                    py = y
+                    pth = th0 + wk * t
             if keep:
                 traj[k, step - 1, 0] = x
                 traj[k, step - 1, 1] = y
@@ -113,25 +131,36 @@ def rollout_kernel(
             end[k, 0] = x0 + r * (math.sin(th_t) - s0)
             end[k, 1] = y0 - r * (math.cos(th_t) - c0)
         end[k, 2] = _wrap(th_t)
-    return min_clear, end
+        if not arrived:
+            head[k, 0] = end[k, 0]
+            head[k, 1] = end[k, 1]
+            head[k, 2] = end[k, 2]
+        else:
+            head[k, 2] = _wrap(head[k, 2])
+    return min_clear, end, head
 
 
 def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, grid,
-                      obs_pos, obs_vel, obs_r, predict):
+                      obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0):
     """Plain-Python :func:`rollout_kernel`: iterated exact arcs, brute-force clearance.
 
-    Returns ``(min_clear (n,), end (n, 3), traj (n, n_steps, 3))``; ``min_clear`` is the true
-    minimum over the whole rollout (the kernel's may stop at the first value <= 0).
+    Returns ``(min_clear (n,), end (n, 3), head (n, 3), traj (n, n_steps, 3))``; ``min_clear`` is
+    the true minimum over the whole rollout (the kernel's may stop at the first value <= 0).
     """
     n = len(v)
     min_clear = np.empty(n)
     end = np.empty((n, 3))
+    head = np.empty((n, 3))
     traj = np.empty((n, n_steps, 3))
     for k in range(n):
         x, y, th = float(x0), float(y0), float(th0)
         best = cap_m
+        head_pose = None
         for step in range(1, n_steps + 1):
+            prev = (x, y, th)
             x, y, th = arc_step(x, y, th, float(v[k]), float(w[k]), dt)
+            if head_pose is None and math.hypot(x - wx, y - wy) <= arrive_r:
+                head_pose = prev
             traj[k, step - 1] = (x, y, th)
             t = step * dt
             c = static_clearance_reference(grid, (x, y)) - robot_radius_m
@@ -143,4 +172,5 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
             best = min(best, c)
         min_clear[k] = best
         end[k] = (x, y, th)
-    return min_clear, end, traj
+        head[k] = (x, y, th) if head_pose is None else head_pose
+    return min_clear, end, head, traj

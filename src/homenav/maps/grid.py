@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from homenav.errors import InvalidParameterError, QueryError, check_positive
+from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive
 
 #: Largest grid homenav accepts from a file header before allocating (cells).
 MAX_CELLS = 64_000_000
@@ -186,6 +186,29 @@ class GridMap:
             idx.setflags(write=False)
             self._cache["nearest"] = idx
         return self._cache["nearest"]
+
+    def inflated(self, radius_m: float) -> GridMap:
+        """The configuration-space grid of a disc robot of ``radius_m``: every cell whose centre lies
+        closer than ``radius_m`` to an occupied cell's square (or to the map edge) is occupied.
+
+        A robot centred on a free cell of the result does not overlap an obstacle. Exact: the
+        distance from a centre to the square ``(dr, dc)`` cells away is
+        ``hypot(max(|dr| - 1/2, 0), max(|dc| - 1/2, 0))`` cells, so this is a binary dilation with
+        that footprint. O(cells x footprint); cached per radius.
+        """
+        radius_m = check_non_negative("inflation radius_m", radius_m)
+        key = ("inflated", radius_m)
+        if key not in self._cache:
+            if radius_m == 0:
+                self._cache[key] = self
+            else:
+                k = int(np.ceil(radius_m / self.resolution_m + 0.5))
+                d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
+                foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
+                padded = np.pad(self.occupied, k, constant_values=True)
+                occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
+                self._cache[key] = self.with_occupied(occ | self.occupied)
+        return self._cache[key]
 
     def with_occupied(self, occupied: np.ndarray, name: str | None = None) -> GridMap:
         """A copy with another occupancy array (same resolution and origin)."""

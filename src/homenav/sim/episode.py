@@ -29,6 +29,7 @@ from homenav.coordination import WaypointContext, make_strategy
 from homenav.errors import InvalidParameterError
 from homenav.local.robot import RobotState, step, wrap_angle
 from homenav.local.types import Command
+from homenav.maps.grid import GridMap
 from homenav.sim.geometry import point_polyline_distance
 from homenav.sim.metrics import EpisodeMetrics
 from homenav.sim.obstacles import MovingObstacles
@@ -114,6 +115,21 @@ def _policy_with_seed(name: str, params: dict, seed_seq: np.random.SeedSequence)
     return _make_policy(name, params)
 
 
+def planning_grid(grid: GridMap, inflation_m: float, *keep_free) -> GridMap:
+    """``grid`` inflated by ``inflation_m`` for the global search, with the cells ``keep_free``
+    (start, goal) left free where the raw grid has them free: a robot may start or end near a wall
+    (as Nav2 lets it start inside the inflation), the path it plans just leaves that zone at once.
+    """
+    inflated = grid.inflated(inflation_m)
+    blocked = [c for c in keep_free if inflated.occupied[c] and not grid.occupied[c]]
+    if not blocked:
+        return inflated
+    occ = inflated.occupied.copy()
+    for c in blocked:
+        occ[c] = False
+    return inflated.with_occupied(occ)
+
+
 def run_episode(scenario: Scenario, seed: int | None = None,
                 progress: Callable[[float, float], None] | None = None) -> EpisodeResult:
     """Run ``scenario`` (with ``seed``, default ``scenario.seed``) to its end.
@@ -146,7 +162,7 @@ def run_episode(scenario: Scenario, seed: int | None = None,
     goal_xy = np.array(s.goal_xy_m, dtype=float)
     start_cell = tuple(int(v) for v in grid.world_to_cell(start_xy))
     goal_cell = tuple(int(v) for v in grid.world_to_cell(goal_xy))
-    plan = planner.plan(grid, start_cell, goal_cell)
+    plan = planner.plan(planning_grid(grid, s.inflation_m, start_cell, goal_cell), start_cell, goal_cell)
 
     obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss), s.obstacle_redraw_period_s)
     world = World(grid, obstacles, robot.radius_m, s.sensing_range_m)

@@ -65,6 +65,7 @@ from homenav.errors import (
     QueryError,
     ScenarioError,
     check_finite,
+    check_non_negative,
     check_positive,
     unknown_name,
 )
@@ -104,6 +105,9 @@ class Scenario:
     time_limit_s: float = 60.0
     goal_tolerance_m: float = 0.2
     sensing_range_m: float = 3.0
+    #: The global path is planned on the map inflated by this radius (None: the robot's radius), so
+    #: that it keeps the robot's body off the walls; 0 plans on the raw grid, as the paper's Table 9.
+    plan_inflation_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.map, str | os.PathLike) or not os.fspath(self.map):
@@ -140,6 +144,14 @@ class Scenario:
         if self.map_resolution_m is not None:
             res = check_positive("map_resolution_m", self.map_resolution_m)
             object.__setattr__(self, "map_resolution_m", res)
+        if self.plan_inflation_m is not None:
+            infl = check_non_negative("plan_inflation_m", self.plan_inflation_m)
+            object.__setattr__(self, "plan_inflation_m", infl)
+
+    @property
+    def inflation_m(self) -> float:
+        """The inflation radius the global path is planned with."""
+        return self.robot.radius_m if self.plan_inflation_m is None else self.plan_inflation_m
 
     # ------------------------------------------------------------------ map
     def load_grid(self) -> GridMap:
@@ -259,6 +271,7 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
     "obstacles", "obstacle_redraw_period_s", "robot", "planner", "strategy", "policy", "dwa", "limits",
+    "plan_inflation_m",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
                "sensing_range_m": "sensing_range_m"}
@@ -329,6 +342,11 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
         kw["map"] = m
     if "map_resolution_m" in data:
         kw["map_resolution_m"] = try_field.positive("map_resolution_m", data["map_resolution_m"])
+    if "plan_inflation_m" in data:
+        v = try_field.number("plan_inflation_m", data["plan_inflation_m"])
+        if v < 0:
+            raise bad("plan_inflation_m", f"must be >= 0, got {v!r}")
+        kw["plan_inflation_m"] = v
     for key, field_name in (("start", "start_xy_m"), ("goal", "goal_xy_m")):
         if key in data:
             kw[field_name] = try_field.pair(key, data[key])
@@ -469,6 +487,8 @@ def scenario_to_dict(s: Scenario) -> dict:
     }
     if s.map_resolution_m is not None:
         out["map_resolution_m"] = s.map_resolution_m
+    if s.plan_inflation_m is not None:
+        out["plan_inflation_m"] = s.plan_inflation_m
     if s.start_heading_rad is not None:
         out["start_heading_rad"] = s.start_heading_rad
     if out["start"] is None:
