@@ -99,3 +99,33 @@ def test_coarsen_is_conservative():
     c = coarsen(g, 0.2)
     assert c.shape == (2, 2) and c.resolution_m == 0.2 and c.origin_xy_m == (1.0, 2.0)
     assert c.occupied[0, 0] and c.occupied.sum() == 1
+
+
+def _dist_to_polyline(pt, poly):
+    best = np.inf
+    for a, b in zip(poly[:-1], poly[1:], strict=True):
+        ab = b - a
+        t = 0.0 if not ab.any() else float(np.clip(np.dot(pt - a, ab) / np.dot(ab, ab), 0, 1))
+        best = min(best, float(np.hypot(*(a + t * ab - pt))))
+    return best
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 5000))
+def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
+    from homenav.search import make_planner
+    from homenav.sim.geometry import grid_distance
+
+    g = generate_home(seed)
+    (s, t), = choose_queries(g, 1, seed=seed, clearance_m=0.3)
+    path = g.cell_to_world(make_planner("jps").plan(g, s, t).path)
+    segs = crossing_obstacle_paths(g, path, count=2, clearance_m=0.22,
+                                   distance_fn=lambda xy: grid_distance(g, xy, cap=1.0))
+    assert len(segs) == 2
+    for a, b in segs:
+        a, b = np.array(a), np.array(b)
+        for end in (a, b):
+            assert grid_distance(g, end, cap=1.0) >= 0.22
+        # the segment passes through the path: its midpoint region touches the polyline
+        pts = a + np.linspace(0, 1, 41)[:, None] * (b - a)
+        assert min(_dist_to_polyline(p, path) for p in pts) < 0.05

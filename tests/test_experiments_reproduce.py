@@ -84,3 +84,15 @@ def test_beyond_one_map_reports_per_map_and_pooled(tmp_path):
     assert {r["map"] for r in rows} == {"home", "layout-0", "layout-1"}
     md = res.files["md"].read_text()
     assert "map pooled" in md and "map layout-1" in md
+
+
+@pytest.mark.shared_data
+def test_real_home_maps_in_the_shared_data(shared_data, tmp_path):
+    res = reproduce(tmp_path / "r", reps=1, only="T9,T10", maps="ros,houseexpo:1", workers=1, progress=False,
+                    figures=False)
+    rows = _rows(res.files["csv"])
+    assert {r["map"] for r in rows} >= {"home", "turtlebot3_world", "aws_small_house"}
+    assert len({r["map"] for r in rows}) == 4
+    assert all(r["found"] == "1" for r in rows if r["table"] == "T9")
+    # every map's episodes ran (a scenario error would have stopped the run)
+    assert len([r for r in rows if r["table"] == "T10"]) == 4 * 2

@@ -175,8 +175,14 @@ def map_obstacles(map_id: str) -> tuple:
     r = _planner("adaptive-jps", (("alpha", configs.ALPHA), ("window", configs.WINDOW))).plan(
         info.grid, info.fixed_start, info.fixed_goal
     )
-    segs = crossing_obstacle_paths(info.grid, info.grid.cell_to_world(r.path), count=2)
-    return tuple(ObstacleSpec(a, b) for a, b in segs)
+    from homenav.sim.geometry import grid_distance
+
+    radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m
+    segs = crossing_obstacle_paths(
+        info.grid, info.grid.cell_to_world(r.path), count=2, clearance_m=radius + 0.02,
+        distance_fn=lambda xy: grid_distance(info.grid, xy, cap=1.0),
+    )
+    return tuple(ObstacleSpec(a, b, radius_m=radius) for a, b in segs)
 
 
 def build_scenario(cfg: dict, seed: int):

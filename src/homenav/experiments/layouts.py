@@ -251,15 +251,21 @@ def crossing_obstacle_paths(
     grid: GridMap,
     path_xy_m: np.ndarray,
     count: int = 2,
-    clearance_m: float = 0.25,
-    half_length_m: tuple[float, float] = (0.6, 1.6),
+    clearance_m: float = 0.22,
+    half_length_m: tuple[float, float] = (0.3, 1.6),
+    distance_fn=None,
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """``count`` moving-obstacle segments (start, end in metres), each crossing the global path.
 
-    Obstacle ``k`` crosses the path at fraction ``(k+1)/(count+1)`` of its length, on the
-    perpendicular to the path there, extended each way while the free space keeps ``clearance_m``
-    (the obstacle's radius plus a margin), between the two ``half_length_m`` bounds. Deterministic:
-    it depends only on the map and the path.
+    Obstacle ``k`` crosses the path near fraction ``(k+1)/(count+1)`` of its length, on the
+    perpendicular to the path there, extended each way up to ``half_length_m[1]`` while the segment
+    stays in free space and its endpoints keep ``clearance_m`` from the walls (the
+    obstacle's radius plus a margin). Where the free space
+    across is narrower than ``2 * half_length_m[0]``, the crossing point slides along the path (within
+    its middle 70 %) to the nearest wider place; failing that, the segment runs along the path.
+    ``distance_fn(xy) -> metres`` measures the distance to the nearest wall; the default is a
+    conservative bound from the distance field (cell-centre distance minus a cell diagonal).
+    Deterministic: depends only on map and path.
     """
     p = np.asarray(path_xy_m, dtype=float)
     if len(p) < 2:
@@ -268,34 +274,71 @@ def crossing_obstacle_paths(
     seglen = np.hypot(seg[:, 0], seg[:, 1])
     cum = np.concatenate([[0.0], np.cumsum(seglen)])
     total = cum[-1]
-    dist = grid.distance_field_m()
-    step = grid.resolution_m / 2
+    if total <= 0:
+        return []
+    if distance_fn is None:
+        dist = grid.distance_field_m()
+        slack = grid.resolution_m * np.sqrt(2.0)
+
+        def distance_fn(xy):
+            r, c = grid.world_to_cell(xy)
+            return float(dist[r, c]) - slack if grid.in_bounds((r, c)) else -1.0
+
+    step = grid.resolution_m / 4
 
     def clear(xy) -> bool:
-        r, c = grid.world_to_cell(xy)
-        return grid.in_bounds((r, c)) and dist[r, c] >= clearance_m
+        return distance_fn(xy) >= clearance_m
+
+    def passable(xy) -> bool:
+        # between its endpoints an obstacle only has to stay in free space: in a narrow corridor the
+        # planned path hugs a wall, and a person crossing there brushes past it
+        return distance_fn(xy) > 0.0
+
+    def crossing(s: float, along: bool):
+        i = int(min(max(np.searchsorted(cum, s, side="right") - 1, 0), len(seg) - 1))
+        t = (s - cum[i]) / seglen[i] if seglen[i] > 0 else 0.0
+        centre = p[i] + t * seg[i]
+        if not passable(centre):
+            return None
+        u = seg[i] / seglen[i] if seglen[i] > 0 else np.array([1.0, 0.0])
+        for axis in (np.array([-u[1], u[0]]), u) if along else (np.array([-u[1], u[0]]),):
+            reach = []
+            for sign in (1.0, -1.0):
+                d = 0.0
+                while d + step <= half_length_m[1] and passable(centre + sign * (d + step) * axis):
+                    d += step
+                while d > 0 and not clear(centre + sign * d * axis):  # endpoints keep the full clearance
+                    d -= step
+                reach.append(d if clear(centre + sign * d * axis) else -1.0)
+            if min(reach) >= half_length_m[0] / 2 and sum(reach) >= 2 * half_length_m[0]:
+                return centre + reach[0] * axis, centre - reach[1] * axis
+        return None
 
     out = []
     for k in range(count):
-        s = total * (k + 1) / (count + 1)
-        i = int(min(np.searchsorted(cum, s, side="right") - 1, len(seg) - 1))
-        t = (s - cum[i]) / seglen[i] if seglen[i] > 0 else 0.0
-        centre = p[i] + t * seg[i]
-        u = seg[i] / seglen[i] if seglen[i] > 0 else np.array([1.0, 0.0])
-        normal = np.array([-u[1], u[0]])
-        ends = []
-        for sign in (1.0, -1.0):
-            reach = 0.0
-            while reach + step <= half_length_m[1] and clear(centre + sign * (reach + step) * normal):
-                reach += step
-            ends.append(centre + sign * max(reach, 0.0) * normal)
-        a, b = ends
-        if np.hypot(*(a - b)) < 2 * half_length_m[0] * 0.5:
-            # too tight across: run along the path instead (still crossing it at the centre)
-            a = centre - half_length_m[0] * u
-            b = centre + half_length_m[0] * u
-        out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
+        s0 = total * (k + 1) / (count + 1)
+        found = None
+        # first look for a perpendicular crossing near s0; failing that (a narrow corridor all along)
+        # accept one running along the path there, head-on
+        for along in (False, True):
+            found = _search(crossing, s0, total, along)
+            if found is not None:
+                break
+        if found is not None:
+            a, b = found
+            out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     return out
+
+
+def _search(crossing, s0: float, total: float, along: bool):
+    for j in range(0, 400):
+        for sign in (1,) if j == 0 else (1, -1):
+            s = s0 + sign * j * total / 400
+            if 0.15 * total < s < 0.85 * total:  # not on top of the robot's start or the goal
+                found = crossing(s, along)
+                if found is not None:
+                    return found
+    return None
 
 
 def coarsen(grid: GridMap, resolution_m: float, crop: bool = True) -> GridMap:

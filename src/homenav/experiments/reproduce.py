@@ -56,7 +56,11 @@ def reproduce(
         raise InvalidParameterError(f"workers must be a positive integer, got {workers!r}")
     if scheduler is not None and not str(scheduler).startswith(("tcp://", "tls://", "inproc://", "ws://")):
         raise InvalidParameterError(f"scheduler address must look like tcp://HOST:PORT, got {scheduler!r}")
-    options = {"reps": reps, "only": list(names), "maps": [configs.map_label(m) for m in map_ids]}
+    from homenav import __version__
+
+    # the code version is part of the fingerprint: results of another version are not mixed in
+    options = {"reps": reps, "only": list(names), "maps": [configs.map_label(m) for m in map_ids],
+               "homenav": __version__}
     out_dir = prepare_output(out, options, force=force)
     rows = configs.build_rows(names, reps, map_ids)
     # cheap planner queries first, then episodes: the bar's ETA settles on the long part
