@@ -26,7 +26,7 @@ TWO = ObstacleSnapshot(np.array([[3.0, 3.0], [5.0, 6.0]]), np.array([[0.5, 0.0],
 
 def test_window_respects_acceleration_limits():
     rb = RobotConfig()
-    d = DWA(robot=rb)
+    d = DWA(DWAConfig.spec(), robot=rb)
     st = RobotState(1.0, 1.0, 0.0, 0.4, 0.1)
     v, w = d.samples(st)
     assert len(v) == 11 * 21
@@ -42,7 +42,7 @@ def test_window_respects_acceleration_limits():
 
 @pytest.mark.parametrize("prediction", ["constant-velocity", "frozen"])
 def test_numba_kernel_matches_python_reference(prediction):
-    d = DWA(DWAConfig(v_samples=4, omega_samples=5, obstacle_prediction=prediction, keep_trajectories=True))
+    d = DWA(DWAConfig.spec(v_samples=4, omega_samples=5, obstacle_prediction=prediction, keep_trajectories=True))
     for st in (RobotState(1.0, 1.0, 0.5, 0.4, 0.1), RobotState(3.4, 2.6, -2.0, 0.8, -0.3),
                RobotState(2.9, 3.2, 1.0, 0.2, 0.0)):
         a = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
@@ -57,7 +57,7 @@ def test_numba_kernel_matches_python_reference(prediction):
 
 
 def test_rollout_is_exact_arc_and_clearance_is_its_minimum():
-    d = DWA(DWAConfig(v_samples=3, omega_samples=3, keep_trajectories=True))
+    d = DWA(DWAConfig.spec(v_samples=3, omega_samples=3, keep_trajectories=True))
     st = RobotState(2.0, 2.0, 0.3, 0.5, 0.2)
     ev = d.evaluate(st, (8.0, 8.0), FREE)
     for k in range(len(ev)):
@@ -71,7 +71,7 @@ def test_rollout_is_exact_arc_and_clearance_is_its_minimum():
 
 
 def test_terms_and_sum_normalisation():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
     adm = ev.admissible
     assert adm.any() and not adm.all() or adm.all()
@@ -93,7 +93,7 @@ def test_terms_and_sum_normalisation():
 
 
 def test_minmax_normalisation():
-    d = DWA(DWAConfig(normalisation="minmax"))
+    d = DWA(DWAConfig.spec(normalisation="minmax"))
     ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
     for norm in (ev.head_norm, ev.dist_norm, ev.vel_norm):
         a = norm[ev.admissible]
@@ -101,7 +101,7 @@ def test_minmax_normalisation():
 
 
 def test_braking_admissibility():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
     brake = np.sqrt(2 * np.maximum(ev.min_clearance_m, 0) * d.robot.accel_max_mps2)
     want = (ev.min_clearance_m > 0) & (ev.v_mps <= brake + 1e-12)
@@ -109,7 +109,7 @@ def test_braking_admissibility():
 
 
 def test_free_space_accelerates_toward_goal():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     st = RobotState(2.0, 5.0, 0.0, 0.0, 0.0)
     for _ in range(10):
         c = d.step(st, (8.0, 5.0), FREE, None, W)
@@ -124,7 +124,7 @@ def test_facing_a_wall_never_collides():
     occ = np.zeros((40, 40), dtype=bool)
     occ[:, 25] = True  # wall at x in [5.0, 5.2)
     grid = GridMap(occ, 0.2)
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     st = RobotState(3.0, 4.0, 0.0, 0.8, 0.0)
     for _ in range(80):
         c = d.step(st, (7.0, 4.0), grid, None, W)  # goal behind the wall
@@ -134,7 +134,7 @@ def test_facing_a_wall_never_collides():
 
 
 def test_crossing_obstacle_slows_or_steers():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     st = RobotState(2.0, 5.0, 0.0, 0.6, 0.0)
     free = d.step(st, (8.0, 5.0), FREE, None, W)
     crossing = ObstacleSnapshot(np.array([[3.5, 3.4]]), np.array([[0.0, 0.8]]), np.array([0.2]))
@@ -142,7 +142,7 @@ def test_crossing_obstacle_slows_or_steers():
     assert c.v_mps < free.v_mps - 1e-9 or abs(c.omega_radps - free.omega_radps) > 1e-9
     # the constant-velocity prediction is what sees the crossing: frozen, it stays off the path
     ev_cv = d.evaluate(st, (8.0, 5.0), FREE, crossing)
-    ev_fr = DWA(DWAConfig(obstacle_prediction="frozen")).evaluate(st, (8.0, 5.0), FREE, crossing)
+    ev_fr = DWA(DWAConfig.spec(obstacle_prediction="frozen")).evaluate(st, (8.0, 5.0), FREE, crossing)
     straight = int(np.argmin(np.abs(ev_cv.omega_radps) + np.abs(ev_cv.v_mps - 0.6)))
     assert ev_cv.min_clearance_m[straight] <= 0 < ev_fr.min_clearance_m[straight]
 
@@ -151,7 +151,7 @@ def test_fallback_when_boxed_in():
     occ = np.ones((9, 9), dtype=bool)
     occ[4, 4] = False  # one free 0.2 m cell: a 0.15 m robot touches its walls
     grid = GridMap(occ, 0.2)
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     st = RobotState(0.9, 0.9, 0.0, 0.0, 0.0)
     ev = d.evaluate(st, (0.9, 1.5), grid, None)
     assert not ev.admissible.any()
@@ -163,12 +163,12 @@ def test_fallback_when_boxed_in():
     # moving fast: brakes at the acceleration limit instead of an impossible instant stop
     c2 = d.choose(d.evaluate(RobotState(0.9, 0.9, 0.0, 0.5, 0.0), (0.9, 0.5), grid, None), W)
     assert c2.fallback and c2.v_mps == pytest.approx(0.42) and c2.omega_radps < 0
-    c3 = DWA(DWAConfig(fallback="max-clearance")).choose(ev, W)
+    c3 = DWA(DWAConfig.spec(fallback="max-clearance")).choose(ev, W)
     assert c3.fallback
 
 
 def test_policy_context_fields():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     st = RobotState(0.5, 0.5, math.pi / 2, 0.0, 0.0)
     ev = d.evaluate(st, (1.5, 0.5), HOME.grid, TWO)
     ctx = policy_context(ev, HOME.grid)
@@ -201,7 +201,7 @@ def test_bad_robot_limits_refused(kwargs):
 
 
 def test_bad_state_and_inputs_refused():
-    d = DWA()
+    d = DWA(DWAConfig.spec())
     with pytest.raises(InvalidParameterError):
         RobotState(float("nan"), 0.0, 0.0)
     with pytest.raises(InvalidParameterError, match="empty dynamic window"):
@@ -228,7 +228,7 @@ def test_bad_state_and_inputs_refused():
        hst.floats(-0.5, 0.5),
        hst.floats(0, 1), hst.floats(0, 1), hst.floats(0.01, 1))
 def test_choice_is_best_admissible_inside_window(x, y, th, v, w, a, b, c):
-    d = DWA(DWAConfig(v_samples=5, omega_samples=7))
+    d = DWA(DWAConfig.spec(v_samples=5, omega_samples=7))
     st_ = RobotState(x, y, th, v, w)
     ev = d.evaluate(st_, HOME.goal_xy_m, HOME.grid, TWO)
     wts = Weights.normalised(a, b, c)

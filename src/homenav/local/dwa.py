@@ -53,8 +53,11 @@ from homenav.maps.grid import GridMap
 NORMALISATIONS = ("sum", "minmax")
 OBSTACLE_PREDICTIONS = ("constant-velocity", "frozen")
 FALLBACKS = ("stop", "max-clearance")
+STATIONARY = ("keep", "exclude")
+VEL_SATURATIONS = ("none", "reachable")
 
 _EMPTY_TRAJ = np.zeros((0, 0, 3))
+_STALL_OMEGA = 0.05
 
 
 def _check_count(name: str, value: object) -> int:
@@ -65,7 +68,22 @@ def _check_count(name: str, value: object) -> int:
 
 @dataclass(frozen=True)
 class DWAConfig:
-    """DWA parameters (SPEC section 4). ``rollout_dt_s=None`` uses the robot's control period."""
+    """DWA parameters (SPEC section 4; the defaults are the study's choice, docs/dwa_study.md).
+
+    ``DWAConfig.spec()`` is SPEC section 4 read literally. The departures, each a documented DWA reading:
+
+    * ``arrival_radius_m`` (0.3; SPEC 0): a rollout reaching the waypoint is judged at arrival;
+    * ``dist_cap_m`` (0.1 m; SPEC: the sensing range): clearance saturates at a safety margin, as the
+      classic MATLAB DWA example's distance score saturates, so clearance beyond it is not rewarded;
+    * ``vel_saturation="reachable"`` (SPEC ``"none"``): the velocity term saturates at the speed from
+      which the waypoint can still be driven onto with ``|omega| <= omega_max``
+      (:func:`reachable_speed_mps`), so speed the robot cannot use to reach it is not rewarded;
+    * ``stall_recovery`` (True; SPEC: none): a standing robot whose best sample keeps it standing takes
+      the best forward-moving admissible sample instead (or turns in place), ``Command.recovery``;
+    * ``stationary_sample="exclude"`` drops the (0, 0) sample while another is admissible (off by default).
+
+    ``rollout_dt_s=None`` uses the robot's control period.
+    """
 
     v_samples: int = 11
     omega_samples: int = 21
@@ -75,10 +93,23 @@ class DWAConfig:
     obstacle_prediction: str = "constant-velocity"
     fallback: str = "stop"
     arrival_radius_m: float = 0.3
-    dist_cap_m: float | None = None
+    dist_cap_m: float | None = 0.1
+    stationary_sample: str = "keep"
+    vel_saturation: str = "reachable"
+    stall_recovery: bool = True
+    stall_speed_mps: float = 0.02
     rollout_dt_s: float | None = None
     keep_trajectories: bool = False
     use_numba: bool = True
+
+    @classmethod
+    def spec(cls, **overrides) -> DWAConfig:
+        """SPEC section 4 read literally: heading at the rollout's end (no arrival rule), dist capped
+        at the sensing range only, sum normalisation, the stationary sample kept, no stall recovery."""
+        kw = dict(arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
+                  vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21)
+        kw.update(overrides)
+        return cls(**kw)
 
     def __post_init__(self) -> None:
         _check_count("v_samples", self.v_samples)
@@ -96,6 +127,13 @@ class DWAConfig:
             raise unknown_name("DWA obstacle prediction", self.obstacle_prediction, OBSTACLE_PREDICTIONS)
         if self.fallback not in FALLBACKS:
             raise unknown_name("DWA fallback", self.fallback, FALLBACKS)
+        if self.stationary_sample not in STATIONARY:
+            raise unknown_name("DWA stationary_sample", self.stationary_sample, STATIONARY)
+        if self.vel_saturation not in VEL_SATURATIONS:
+            raise unknown_name("DWA vel_saturation", self.vel_saturation, VEL_SATURATIONS)
+        if not isinstance(self.stall_recovery, bool):
+            raise InvalidParameterError(f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
+        check_positive("DWA stall_speed_mps", self.stall_speed_mps)
 
     @property
     def n_samples(self) -> int:
@@ -134,6 +172,7 @@ class DWAEvaluation:
     heading_error_rad: float
     clearance_m: float
     fallback_mode: str = "stop"
+    stall_speed_mps: float = 0.0
     v_max_mps: float = 0.8
     omega_max_radps: float = math.radians(30.0)
     sensing_range_m: float = 3.0
@@ -289,8 +328,14 @@ class DWA:
         dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
         dist = np.clip(min_clear, 0.0, dcap) / dcap
         velt = v / rb.v_max_mps
+        if cfg.vel_saturation == "reachable":
+            velt = np.minimum(velt, reachable_speed_mps(state, wx, wy, rb.omega_max_radps) / rb.v_max_mps)
         brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
         admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
+        if cfg.stationary_sample == "exclude":
+            still = (np.abs(v) < 1e-9) & (np.abs(w) < 1e-9)
+            if (admissible & ~still).any():
+                admissible &= ~still
         mode = cfg.normalisation
 
         heading_now = abs(wrap_angle(state.theta_rad - math.atan2(wy - state.y_m, wx - state.x_m)))
@@ -321,6 +366,7 @@ class DWA:
             heading_error_rad=heading_now,
             clearance_m=clear_now,
             fallback_mode=cfg.fallback,
+            stall_speed_mps=cfg.stall_speed_mps if cfg.stall_recovery else 0.0,
             v_max_mps=rb.v_max_mps,
             omega_max_radps=rb.omega_max_radps,
             sensing_range_m=cap,
@@ -330,9 +376,34 @@ class DWA:
     def choose(self, evaluation: DWAEvaluation, weights: Weights) -> Command:
         """The best admissible sample under ``weights``, or the fallback command (SPEC section 4)."""
         k = best_index(evaluation, weights)
-        if k >= 0:
-            return Command(float(evaluation.v_mps[k]), float(evaluation.omega_radps[k]), False)
-        return self.fallback_command(evaluation)
+        if k < 0:
+            return self.fallback_command(evaluation)
+        ev = evaluation
+        stall = ev.stall_speed_mps
+        # Standing, and the best sample keeps it standing (|omega| below ~3 deg/s counts as not turning:
+        # the window's omega axis converges on 0 without ever sampling it exactly).
+        if stall > 0 and ev.v_mps[k] < stall and ev.state.v_mps < stall \
+                and abs(ev.omega_radps[k]) < _STALL_OMEGA and abs(ev.state.omega_radps) < _STALL_OMEGA:
+            return self.recovery_command(ev, weights)
+        return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), False)
+
+    def recovery_command(self, evaluation: DWAEvaluation, weights: Weights) -> Command:
+        """Stall recovery: the robot stands and the best sample keeps it standing. Take the best
+        admissible sample that moves forward (v >= ``stall_speed_mps``); if none, turn in place --
+        toward the waypoint, or at the window's limit when already facing it (PythonRobotics' DWA
+        does the latter when stuck). ``Command.recovery`` is set so the episode counts it."""
+        ev = evaluation
+        fwd = ev.admissible & (ev.v_mps >= ev.stall_speed_mps)
+        if fwd.any():
+            g = np.where(fwd, scores(ev, weights), -np.inf)
+            k = int(np.argmax(g))
+            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), False, True)
+        v_lo, _, w_lo, w_hi = ev.window
+        st = ev.state
+        wx, wy = ev.waypoint_xy_m
+        err = wrap_angle(math.atan2(wy - st.y_m, wx - st.x_m) - st.theta_rad)
+        w = w_hi if err >= 0 else w_lo
+        return Command(float(v_lo), float(w), False, True)
 
     def fallback_command(self, evaluation: DWAEvaluation) -> Command:
         """What to do with no admissible sample: brake and turn toward the waypoint (or max clearance)."""
@@ -373,6 +444,23 @@ class DWA:
         ctx = policy_context(ev, grid, last_command, density_window)
         wts = policy.weights(ctx)
         return self.choose(ev, wts), wts, ev
+
+
+def reachable_speed_mps(state: RobotState, wx: float, wy: float, omega_max_radps: float) -> float:
+    """The highest speed at which the robot can still drive onto the waypoint with ``|omega| <=
+    omega_max``: ``omega_max * R`` with ``R = d / (2 sin e)`` the radius of the arc that leaves the
+    robot along its heading and passes through the waypoint (d its distance, e the bearing error);
+    for ``e >= pi/2`` (waypoint behind) the tightest useful arc, ``R = d / 2``. ``inf`` when facing it.
+    The same curvature rule as Regulated Pure Pursuit's speed regulation (Macenski et al. 2023)."""
+    dx, dy = wx - state.x_m, wy - state.y_m
+    d = math.hypot(dx, dy)
+    if d == 0.0:
+        return 0.0
+    e = abs(wrap_angle(math.atan2(dy, dx) - state.theta_rad))
+    s = 1.0 if e >= 0.5 * math.pi else math.sin(e)
+    if s <= 1e-12:
+        return math.inf
+    return omega_max_radps * d / (2.0 * s)
 
 
 def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:

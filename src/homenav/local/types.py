@@ -63,11 +63,13 @@ class ObstacleSnapshot:
 
 @dataclass(frozen=True)
 class Command:
-    """The velocity command chosen for this step; ``fallback`` if no sample was admissible."""
+    """The velocity command chosen for this step; ``fallback`` if no sample was admissible;
+    ``recovery`` if the DWA's stall recovery overrode its choice (:class:`homenav.local.dwa.DWAConfig`)."""
 
     v_mps: float
     omega_radps: float
     fallback: bool = False
+    recovery: bool = False
 
 
 @dataclass(frozen=True, eq=False)

@@ -59,6 +59,7 @@ class StepLog:
     density: np.ndarray
     clearance_m: np.ndarray
     fallback: np.ndarray
+    recovery: np.ndarray
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -204,6 +205,7 @@ def run_episode(scenario: Scenario, seed: int | None = None,
     idx = 0
     switches = 0
     fallback_steps = 0
+    recovery_steps = 0
     travelled = 0.0
     last_cmd = Command(0.0, 0.0)
     outcome, reason = "timeout", f"time limit {s.time_limit_s:g} s reached"
@@ -235,7 +237,9 @@ def run_episode(scenario: Scenario, seed: int | None = None,
         row["density"][k] = rho
         row["clearance_m"][k] = world.clearance_m((x, y))
         row["fallback"][k] = float(cmd.fallback)
+        row["recovery"][k] = float(cmd.recovery)
         fallback_steps += bool(cmd.fallback)
+        recovery_steps += bool(cmd.recovery)
         travelled += abs(cmd.v_mps) * dt
 
         state = step(state, cmd.v_mps, cmd.omega_radps, dt)
@@ -256,7 +260,7 @@ def run_episode(scenario: Scenario, seed: int | None = None,
             break
 
     n = k
-    cast = {"waypoint_index": np.int64, "fallback": bool}
+    cast = {"waypoint_index": np.int64, "fallback": bool, "recovery": bool}
     steplog = StepLog(**{c: v[:n].astype(cast.get(c, np.float64)) for c, v in log.items()})
     traj = traj[: n + 1].copy()
     obs_xy = obs_xy[: n + 1].copy()
@@ -264,13 +268,13 @@ def run_episode(scenario: Scenario, seed: int | None = None,
     track = point_polyline_distance(traj, path_xy)
     gd = float(math.hypot(state.x_m - goal_xy[0], state.y_m - goal_xy[1]))
     metrics = _metrics(s, seed, plan, outcome, reason, switches, clear, track, travelled, n * dt,
-                       n, fallback_steps, gd, len(waypoints))
+                       n, fallback_steps, gd, len(waypoints), recovery_steps)
     return EpisodeResult(s, seed, metrics, steplog, traj, obs_xy, obstacles.radii_m.copy(), state,
                          path_xy, jump_xy, waypoints, plan)
 
 
 def _metrics(s, seed, plan, outcome, reason, switches, clear, track, travelled, t, n, fallback_steps,
-             goal_dist, n_waypoints) -> EpisodeMetrics:
+             goal_dist, n_waypoints, recovery_steps=0) -> EpisodeMetrics:
     clear = np.asarray(clear, dtype=float)
     return EpisodeMetrics(
         outcome=outcome, reason=reason, success=outcome == "reached", waypoint_switches=int(switches),
@@ -281,6 +285,7 @@ def _metrics(s, seed, plan, outcome, reason, switches, clear, track, travelled, 
         plan_cost_cells=float(plan.cost_cells), plan_length_m=float(plan.length_m),
         plan_expanded=int(plan.expanded), plan_time_s=float(plan.time_s),
         jump_points=int(len(plan.jump_points)), waypoints=int(n_waypoints),
+        recovery_steps=int(recovery_steps),
     )
 
 
@@ -288,4 +293,5 @@ def _empty_log() -> StepLog:
     kw = {c: np.zeros(0) for c in StepLog.columns()}
     kw["waypoint_index"] = np.zeros(0, dtype=np.int64)
     kw["fallback"] = np.zeros(0, dtype=bool)
+    kw["recovery"] = np.zeros(0, dtype=bool)
     return StepLog(**kw)

@@ -44,6 +44,8 @@ class EpisodeMetrics:
     plan_time_s: float
     jump_points: int
     waypoints: int
+    #: steps whose command came from the DWA's stall recovery (not counted in ``fallback_steps``)
+    recovery_steps: int = 0
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (NaN/inf become None)."""

@@ -1,0 +1,219 @@
+"""DWA study: which documented DWA readings make static navigation work (docs/dwa_study.md).
+
+Criterion (functional, never the paper's tables): success rate, then mean time, of STATIC episodes
+(no moving obstacles) over a TRAINING set of random free, reachable start/goal queries on the
+built-in home map and on generated layouts (:func:`homenav.experiments.layouts.generate_home`),
+seeds 1000-1999. The chosen configuration is then reported on a disjoint TEST set (seeds 2000+),
+on the two ROS maps (turtlebot3_world, aws_small_house) as a sanity check, and -- for information
+only -- on the same test queries with the scenario's moving obstacles (two obstacles laid across
+each global path by :func:`homenav.experiments.layouts.crossing_obstacle_paths`).
+
+Run: ``.venv/bin/python benchmarks/dwa_study.py [--quick] [--configs NAME,...] [--test] [--moving]``.
+One process, sequential (the machine is shared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import hashlib
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from homenav.experiments.layouts import choose_queries, generate_home, largest_free_component
+from homenav.maps import load_builtin, load_map, write_map
+from homenav.maps.grid import GridMap
+from homenav.sim import Scenario, run_episode
+
+QUERY_CLEARANCE_M = 0.3
+POLICIES = ("fixed", "fuzzy", "pso")
+STRATEGIES = ("look-ahead", "all-jump-points")
+
+#: Configurations tried: name -> (dwa_params, strategy_params). "spec" is SPEC section 4 literally.
+CONFIGS: dict[str, tuple[dict, dict]] = {
+    "spec": ({"preset": "spec"}, {}),
+    "spec+arrival": ({"preset": "spec", "arrival_radius_m": 0.3}, {}),
+    "arrival+recover": ({"preset": "spec", "arrival_radius_m": 0.3, "stall_recovery": True}, {}),
+    "arrival+reach": ({"preset": "spec", "arrival_radius_m": 0.3, "vel_saturation": "reachable"}, {}),
+    "arrival+reach+recover": ({"preset": "spec", "arrival_radius_m": 0.3, "vel_saturation": "reachable",
+                               "stall_recovery": True}, {}),
+    "arrival+reach+recover+cap0.15": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                       "vel_saturation": "reachable", "stall_recovery": True,
+                                       "dist_cap_m": 0.15}, {}),
+    "arrival+reach+recover+cap0.1": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                      "vel_saturation": "reachable", "stall_recovery": True,
+                                      "dist_cap_m": 0.1}, {}),
+    "arrival+reach+recover+cap0.2": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                      "vel_saturation": "reachable", "stall_recovery": True,
+                                      "dist_cap_m": 0.2}, {}),
+    "arrival+reach+recover+cap0.3": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                      "vel_saturation": "reachable", "stall_recovery": True,
+                                      "dist_cap_m": 0.3}, {}),
+    "arrival+reach+recover+cap0.15+minmax": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                              "vel_saturation": "reachable", "stall_recovery": True,
+                                              "dist_cap_m": 0.15, "normalisation": "minmax"}, {}),
+    "arrival+reach+recover+cap0.15+h3": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                          "vel_saturation": "reachable", "stall_recovery": True,
+                                          "dist_cap_m": 0.15, "horizon_s": 3.0}, {}),
+    "arrival+reach+recover+cap0.15+nostill": ({"preset": "spec", "arrival_radius_m": 0.3,
+                                               "vel_saturation": "reachable", "stall_recovery": True,
+                                               "dist_cap_m": 0.15, "stationary_sample": "exclude"}, {}),
+    "default": ({}, {}),
+}
+
+
+def _materialise(grid: GridMap, label: str) -> str:
+    digest = hashlib.sha256(grid.occupied.tobytes()).hexdigest()[:12]
+    path = Path(tempfile.gettempdir()) / "homenav-dwa-study" / f"{label}-{digest}.map"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_map(path, grid)
+    return str(path)
+
+
+@functools.lru_cache(maxsize=None)
+def _layout(seed: int) -> tuple[str, GridMap]:
+    g = generate_home(seed)
+    occ = g.occupied | ~largest_free_component(g.occupied)
+    g = GridMap(occ, g.resolution_m, (0.0, 0.0), f"layout-{seed}")
+    return _materialise(g, f"layout-{seed}"), g
+
+
+def _query_grid(g: GridMap, inflation_m: float = 0.15) -> GridMap:
+    """``g`` with everything outside the largest free region *of the planning grid* (inflated by the
+    robot radius, as the episode plans) marked occupied: queries must be reachable as planned."""
+    reach = largest_free_component(g.inflated(inflation_m).occupied)
+    return GridMap(g.occupied | ~reach, g.resolution_m, g.origin_xy_m, g.name)
+
+
+def queries(first_seed: int, n_home: int, n_layouts: int) -> list[tuple[str, float | None, tuple, tuple]]:
+    """``(map spec, map resolution, start xy, goal xy)``: home queries then one query per layout."""
+    out = []
+    home = load_builtin("home").grid
+    for k in range(n_home):
+        ((s, t),) = choose_queries(_query_grid(home), 1, seed=first_seed + k, clearance_m=QUERY_CLEARANCE_M)
+        out.append(("home", None, _xy(home, s), _xy(home, t)))
+    for k in range(n_layouts):
+        spec, g = _layout(first_seed + k)
+        ((s, t),) = choose_queries(_query_grid(g), 1, seed=first_seed + k, clearance_m=QUERY_CLEARANCE_M)
+        out.append((spec, g.resolution_m, _xy(g, s), _xy(g, t)))
+    return out
+
+
+def ros_queries(data: Path) -> list[tuple[str, float | None, tuple, tuple]]:
+    """The ROS maps with the start/goal pairs of tests/test_cli_navigate.py."""
+    return [
+        (str(data / "ros/turtlebot3_world/map.yaml"), None, (-2.0, -0.5), (1.8, 0.5)),
+        (str(data / "ros/aws_small_house/map.yaml"), None, (-3.0, 1.0), (2.0, 2.5)),
+    ]
+
+
+def _xy(g: GridMap, cell) -> tuple[float, float]:
+    x, y = g.cell_to_world(np.array(cell))
+    return float(x), float(y)
+
+
+def _dwa_params(params: dict) -> dict:
+    from homenav.local.dwa import DWAConfig
+
+    p = dict(params)
+    if p.pop("preset", None) == "spec":
+        base = {f.name: getattr(DWAConfig.spec(), f.name) for f in dataclasses.fields(DWAConfig)}
+        base.update(p)
+        return base
+    return p
+
+
+def _moving(spec, res, start, goal):
+    from homenav.experiments.layouts import crossing_obstacle_paths
+
+    s = Scenario(map=spec, map_resolution_m=res, start_xy_m=start, goal_xy_m=goal, obstacles=())
+    r = run_episode(dataclasses.replace(s, time_limit_s=0.1))
+    from homenav.sim.obstacles import ObstacleSpec
+
+    segs = crossing_obstacle_paths(s.load_grid(), r.path_xy_m, 2)
+    out = []
+    for a, b in segs:
+        o = ObstacleSpec(tuple(a), tuple(b))
+        try:  # an obstacle that would start on the robot is left out
+            dataclasses.replace(s, obstacles=(*out, o)).validate()
+        except Exception:
+            continue
+        out.append(o)
+    return tuple(out)
+
+
+def run_set(qs, config: str, policy: str, strategy: str, moving: bool = False) -> dict:
+    dwa, strat = CONFIGS[config]
+    ok, times, coll, recov, n = 0, [], 0, 0, 0
+    for spec, res, start, goal in qs:
+        obstacles = _moving(spec, res, start, goal) if moving else ()
+        s = Scenario(name="study", map=spec, map_resolution_m=res, start_xy_m=start, goal_xy_m=goal,
+                     obstacles=obstacles, policy=policy, strategy=strategy, strategy_params=dict(strat),
+                     dwa_params=_dwa_params(dwa))
+        m = run_episode(s, seed=0).metrics
+        n += 1
+        ok += m.success
+        coll += m.outcome == "collision"
+        recov += getattr(m, "recovery_steps", 0)
+        if m.success:
+            times.append(m.navigation_time_s)
+    return {"n": n, "ok": ok, "time": statistics.mean(times) if times else float("nan"), "coll": coll,
+            "recov": recov}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="4 home + 4 layout queries per set (else 10 + 20)")
+    ap.add_argument("--configs", default=",".join(CONFIGS))
+    ap.add_argument("--policies", default=",".join(POLICIES))
+    ap.add_argument("--strategies", default=",".join(STRATEGIES))
+    ap.add_argument("--test", action="store_true", help="also the TEST set (seeds 2000+) and the ROS maps")
+    ap.add_argument("--moving", action="store_true", help="also the TEST set with moving obstacles")
+    ap.add_argument("--data", default="/work/shared/data", help="the shared data folder (ROS maps)")
+    a = ap.parse_args(argv)
+    nh, nl = (4, 4) if a.quick else (10, 20)
+    train = queries(1000, nh, nl)
+    test = queries(2000, nh, nl) if (a.test or a.moving) else []
+    ros = ros_queries(Path(a.data)) if a.test and Path(a.data).is_dir() else []
+    run_episode(dataclasses.replace(Scenario(), time_limit_s=0.5))  # compile first
+    cols = ["config", "policy", "strategy", "train ok", "train t_s", "coll"]
+    if test:
+        cols += ["test ok", "test t_s", "coll"]
+    if ros:
+        cols += ["ROS ok"]
+    if a.moving:
+        cols += ["moving ok", "coll"]
+    cols += ["recov", "wall_s"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + "---|" * len(cols))
+    for config in a.configs.split(","):
+        for policy in a.policies.split(","):
+            for strategy in a.strategies.split(","):
+                t0 = time.perf_counter()
+                tr = run_set(train, config, policy, strategy)
+                row = [config, policy, strategy, f"{tr['ok']}/{tr['n']}", f"{tr['time']:.1f}", str(tr["coll"])]
+                rec = tr["recov"]
+                if test:
+                    te = run_set(test, config, policy, strategy)
+                    row += [f"{te['ok']}/{te['n']}", f"{te['time']:.1f}", str(te["coll"])]
+                    rec += te["recov"]
+                if ros:
+                    ro = run_set(ros, config, policy, strategy)
+                    row += [f"{ro['ok']}/{ro['n']}"]
+                if a.moving:
+                    mo = run_set(test, config, policy, strategy, moving=True)
+                    row += [f"{mo['ok']}/{mo['n']}", str(mo["coll"])]
+                row += [str(rec), f"{time.perf_counter() - t0:.0f}"]
+                print("| " + " | ".join(row) + " |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
