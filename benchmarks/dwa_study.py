@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from homenav.experiments.layouts import choose_queries, generate_home, largest_free_component
-from homenav.maps import load_builtin, load_map, write_map
+from homenav.maps import load_builtin, write_map
 from homenav.maps.grid import GridMap
 from homenav.sim import Scenario, run_episode
 
@@ -77,7 +77,7 @@ def _materialise(grid: GridMap, label: str) -> str:
     return str(path)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _layout(seed: int) -> tuple[str, GridMap]:
     g = generate_home(seed)
     occ = g.occupied | ~largest_free_component(g.occupied)
@@ -198,7 +198,8 @@ def main(argv=None) -> int:
             for strategy in a.strategies.split(","):
                 t0 = time.perf_counter()
                 tr = run_set(train, config, policy, strategy)
-                row = [config, policy, strategy, f"{tr['ok']}/{tr['n']}", f"{tr['time']:.1f}", str(tr["coll"])]
+                row = [config, policy, strategy, f"{tr['ok']}/{tr['n']}", f"{tr['time']:.1f}",
+                       str(tr["coll"])]
                 rec = tr["recov"]
                 if test:
                     te = run_set(test, config, policy, strategy)

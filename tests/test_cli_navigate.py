@@ -130,9 +130,8 @@ def test_navigation_on_real_maps(shared_data, rel, start, goal):
     r = run_episode(s)
     m = r.metrics
     assert m.plan_found and m.plan_length_m > 0
-    # No moving obstacles: a collision could only be with a wall, which the DWA must never allow.
-    assert m.outcome in ("reached", "timeout"), m.reason
+    # No moving obstacles: the default DWA (docs/dwa_study.md) must get there, never touching a wall.
+    assert m.outcome == "reached", m.reason
     assert m.clearance_min_m > 0
     assert m.path_length_m <= s.robot.v_max_mps * m.navigation_time_s + 1e-9
-    if m.outcome == "reached":
-        assert m.final_goal_distance_m <= s.goal_tolerance_m
+    assert m.final_goal_distance_m <= s.goal_tolerance_m

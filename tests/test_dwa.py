@@ -11,7 +11,15 @@ from hypothesis import strategies as hst
 
 from homenav.errors import InvalidParameterError
 from homenav.local.clearance import static_clearance_m
-from homenav.local.dwa import DWA, DWAConfig, best_index, policy_context, score_matrix, scores
+from homenav.local.dwa import (
+    DWA,
+    DWAConfig,
+    best_index,
+    policy_context,
+    reachable_speed_mps,
+    score_matrix,
+    scores,
+)
 from homenav.local.robot import RobotConfig, RobotState, step
 from homenav.local.types import ObstacleSnapshot, Weights
 from homenav.maps import load_builtin
@@ -42,7 +50,8 @@ def test_window_respects_acceleration_limits():
 
 @pytest.mark.parametrize("prediction", ["constant-velocity", "frozen"])
 def test_numba_kernel_matches_python_reference(prediction):
-    d = DWA(DWAConfig.spec(v_samples=4, omega_samples=5, obstacle_prediction=prediction, keep_trajectories=True))
+    d = DWA(DWAConfig.spec(v_samples=4, omega_samples=5, obstacle_prediction=prediction,
+                           keep_trajectories=True))
     for st in (RobotState(1.0, 1.0, 0.5, 0.4, 0.1), RobotState(3.4, 2.6, -2.0, 0.8, -0.3),
                RobotState(2.9, 3.2, 1.0, 0.2, 0.0)):
         a = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
@@ -240,3 +249,86 @@ def test_choice_is_best_admissible_inside_window(x, y, th, v, w, a, b, c):
         g = scores(ev, wts)
         k = int(np.flatnonzero((ev.v_mps == cmd.v_mps) & (ev.omega_radps == cmd.omega_radps))[0])
         assert ev.admissible[k] and g[k] == g.max()
+
+
+# ------------------------------------------------- the study's readings (docs/dwa_study.md)
+def test_spec_preset_is_section_4_literally_and_defaults_are_the_study_choice():
+    s = DWAConfig.spec()
+    assert (s.arrival_radius_m, s.dist_cap_m, s.normalisation, s.vel_saturation, s.stall_recovery,
+            s.stationary_sample, s.horizon_s, s.v_samples, s.omega_samples) == (
+        0.0, None, "sum", "none", False, "keep", 2.0, 11, 21)
+    d = DWAConfig()
+    assert (d.arrival_radius_m, d.dist_cap_m, d.vel_saturation, d.stall_recovery) == (
+        0.3, 0.1, "reachable", True)
+    assert DWAConfig.spec(horizon_s=3.0).horizon_s == 3.0
+    for bad in ({"vel_saturation": "fast"}, {"stationary_sample": "drop"}, {"stall_recovery": 1},
+                {"stall_speed_mps": 0.0}):
+        with pytest.raises(InvalidParameterError):
+            DWAConfig(**bad)
+
+
+def test_default_terms_saturate_dist_at_the_cap_and_vel_at_the_reachable_speed():
+    d = DWA()
+    st = RobotState(1.0, 1.0, 0.5, 0.4, 0.1)
+    ev = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
+    np.testing.assert_allclose(ev.dist, np.clip(ev.min_clearance_m, 0, 0.1) / 0.1)
+    vr = reachable_speed_mps(st, *HOME.goal_xy_m, d.robot.omega_max_radps)
+    np.testing.assert_allclose(ev.vel, np.minimum(ev.v_mps, vr) / 0.8)
+    # a waypoint close by and off to the side caps the reward for speed below the window's top
+    ev2 = d.evaluate(RobotState(2.0, 2.0, 0.0, 0.5, 0.0), (2.3, 2.3), FREE)
+    assert ev2.vel.max() < ev2.v_mps.max() / 0.8
+
+
+@settings(max_examples=60, deadline=None)
+@given(hst.floats(0.05, 1.5), hst.floats(0.05, 3.0), hst.floats(-3.1, 3.1))
+def test_reachable_speed_arc_passes_through_the_waypoint(e, dist, theta):
+    """Oracle: driving at the reachable speed with omega_max (turning toward the waypoint) on exact
+    arcs, the robot passes within 1 mm of the waypoint (for e < pi/2; behind it, the arc is d/2)."""
+    wmax = math.radians(30.0)
+    side = 1.0 if theta >= 0 else -1.0
+    st = RobotState(0.0, 0.0, theta)
+    wx, wy = dist * math.cos(theta + side * e), dist * math.sin(theta + side * e)
+    v = reachable_speed_mps(st, wx, wy, wmax)
+    if e >= math.pi / 2:
+        assert v == pytest.approx(wmax * dist / 2)
+        return
+    # the arc of radius v / wmax tangent to the heading: its centre is R from both robot and waypoint
+    r = v / wmax
+    cx, cy = -side * r * math.sin(theta), side * r * math.cos(theta)
+    assert math.hypot(wx - cx, wy - cy) == pytest.approx(r, abs=1e-9)
+    s, best = st, math.inf
+    for _ in range(int(2 * math.pi / wmax / 0.01) + 1):
+        s = step(s, v, side * wmax, 0.01)
+        best = min(best, math.hypot(s.x_m - wx, s.y_m - wy))
+    assert best < max(1e-3, v * 0.01)
+
+
+def test_stall_recovery_moves_a_robot_that_would_stand_still():
+    occ = np.zeros((20, 20), dtype=bool)
+    occ[:, 12] = True  # a wall ahead: x in [2.4, 2.6)
+    g = GridMap(occ, 0.2)
+    st = RobotState(2.4 - 0.15 - 0.09, 2.0, 0.0)  # standing, facing the wall 0.09 m away
+    w = Weights(0.3, 0.7, 0.0)
+    spec = DWA(DWAConfig.spec(dist_cap_m=0.1))
+    ev0 = spec.evaluate(st, (3.5, 2.0), g)
+    c0 = spec.choose(ev0, w)
+    assert c0.v_mps == 0.0 and not c0.recovery  # the precondition: SPEC's DWA stands still
+    rec = DWA(DWAConfig.spec(dist_cap_m=0.1, stall_recovery=True))
+    ev = rec.evaluate(st, (3.5, 2.0), g)
+    c = rec.choose(ev, w)
+    assert c.recovery and not c.fallback and c.v_mps >= 0.02
+    fwd = ev.admissible & (ev.v_mps >= 0.02)
+    g_all = np.where(fwd, scores(ev, w), -np.inf)
+    k = int(np.argmax(g_all))
+    assert (c.v_mps, c.omega_radps) == (ev.v_mps[k], ev.omega_radps[k])
+    # a moving robot is never "stalled"
+    ev_m = rec.evaluate(RobotState(1.0, 2.0, 0.0, 0.3, 0.0), (3.5, 2.0), g)
+    assert not rec.choose(ev_m, w).recovery
+
+
+def test_stationary_sample_exclusion_drops_only_the_zero_sample():
+    d = DWA(DWAConfig.spec(stationary_sample="exclude"))
+    ev = d.evaluate(RobotState(5.0, 5.0, 0.0), (8.0, 5.0), FREE)
+    still = (ev.v_mps == 0) & (ev.omega_radps == 0)
+    assert still.sum() == 1 and not ev.admissible[still].any()
+    assert ev.admissible[~still].all()

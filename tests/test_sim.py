@@ -281,3 +281,16 @@ def test_run_episode_rejects_bad_arguments():
         run_episode("home")
     with pytest.raises(InvalidParameterError):
         run_episode(SHORT, seed=-3)
+
+
+# ------------------------------------------ functional: static navigation works (docs/dwa_study.md)
+@pytest.mark.parametrize("strategy, policy", [("look-ahead", "fuzzy"), ("look-ahead", "fixed"),
+                                              ("all-jump-points", "fuzzy"), ("all-jump-points", "fixed")])
+def test_default_dwa_reaches_the_home_goal_without_moving_obstacles(strategy, policy):
+    s = dataclasses.replace(Scenario(), obstacles=(), strategy=strategy, policy=policy)
+    r = run_episode(s)
+    m = r.metrics
+    assert m.outcome == "reached", m.reason
+    assert m.final_goal_distance_m <= s.goal_tolerance_m and m.clearance_min_m > 0
+    assert m.recovery_steps == int(r.log.recovery.sum())
+    assert not (r.log.recovery & r.log.fallback).any()

@@ -132,7 +132,8 @@ class DWAConfig:
         if self.vel_saturation not in VEL_SATURATIONS:
             raise unknown_name("DWA vel_saturation", self.vel_saturation, VEL_SATURATIONS)
         if not isinstance(self.stall_recovery, bool):
-            raise InvalidParameterError(f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
+            raise InvalidParameterError(
+                f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
         check_positive("DWA stall_speed_mps", self.stall_speed_mps)
 
     @property
