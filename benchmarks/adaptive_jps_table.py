@@ -151,6 +151,11 @@ kernel's `time_s` on a shared, loaded machine (indicative only).
 ## Conclusion about the bound
 
 {conclusion}
+How it is tested: `tests/test_search_scen.py` checks cost <= (1 + alpha) * optimal for the default
+(`reopen=True`) on every line of every scenario file, and for `reopen=False` on every line except a
+seeded 1 500-line sample of the maze file (all lines with `HOMENAV_FULL_PROOF=1`);
+`tests/test_search_properties.py` checks the reopening bound on random grids for any alpha in
+[0, sqrt 2 - 1] and windows 3, 5, 7.
 """
 
 if __name__ == "__main__":

@@ -1,8 +1,10 @@
 """Proof on the Moving AI benchmarks: every scenario line, the file's optimal length as oracle.
 
-JPS and adaptive JPS run on every line of every .scen file; A* on every line too, except that the
-12 120-line maze file (where A* expands ~60 000 nodes per query) runs a seeded sample of 1 500
-lines unless HOMENAV_FULL_PROOF=1; Dijkstra on a seeded sample of 200 lines per map. Large files
+JPS and adaptive JPS (default, reopening) run on every line of every .scen file; A* and the adaptive
+JPS without reopening on every line too, except that on the 12 120-line maze file (where A* expands
+~60 000 nodes per query) they run a seeded sample of 1 500 lines unless HOMENAV_FULL_PROOF=1;
+Dijkstra on a seeded sample of 200 lines per map. docs/adaptive_jps.md reports that the
+(1 + alpha) bound held without reopening on every line; this test checks that claim. Large files
 are split into chunks so ``pytest -n 2`` balances them.
 """
 
@@ -58,6 +60,8 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
     jps = make_planner("jps")
     astar = make_planner("astar")
     adaptive = make_planner("adaptive-jps", alpha=ALPHA)
+    no_reopen = make_planner("adaptive-jps", alpha=ALPHA, reopen=False)
+    assert adaptive.reopen  # the default is the proved variant
     astar_lines = set(range(len(mine)))
     if rel.startswith("maze/") and not FULL:
         rng = np.random.default_rng(2)
@@ -73,6 +77,9 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
         if a.cost_cells < q.optimal_length - q.tolerance:
             bad.append(("adaptive-jps below optimal", q.line, a.cost_cells, q.optimal_length))
         if i in astar_lines:
+            b = no_reopen.plan(grid, q.start_cell, q.goal_cell)
+            if not (b.found and b.cost_cells <= (1 + ALPHA) * q.optimal_length + q.tolerance):
+                bad.append(("adaptive-jps reopen=False", q.line, b.cost_cells, q.optimal_length))
             s = astar.plan(grid, q.start_cell, q.goal_cell)
             if not (s.found and q.matches(s.cost_cells)):
                 bad.append(("astar", q.line, s.cost_cells, q.optimal_length))

@@ -8,8 +8,10 @@ on n (:meth:`GridMap.density`; cells beyond the map edge count as occupied unles
 
 Reopening. h <= (1 + alpha) * h_oct <= (1 + alpha) * h*, so with reopening of closed nodes the
 classic argument gives cost <= (1 + alpha) * C*. The heuristic is not consistent, so that argument
-does not cover a search that never reopens. ``reopen=True`` is the default (proved bound);
-``reopen=False`` is offered, and docs/adaptive_jps.md reports both on every Moving AI scenario.
+does not cover a search that never reopens. ``reopen=True`` is the default (proved bound).
+``reopen=False`` is offered: on all 28 421 Moving AI scenario lines it also stayed within the bound
+(and expanded up to ~25 % fewer nodes), but that is observed, not proved - see
+docs/adaptive_jps.md and tests/test_search_scen.py.
 Complexity: as JPS. Reference: Li et al., Sensors 2026, 26, 3300 (SPEC section 2); Harabor &
 Grastien 2011/2014 for JPS.
 An unreachable goal gives ``found=False`` (reason "goal unreachable from start"), not an error.
