@@ -72,7 +72,7 @@ UNREACHABLE = "goal unreachable from start"
 # --------------------------------------------------------------------------- heap
 # The heap stores its keys inline (hf, hg, hn: f, g, node per slot) so comparisons never chase
 # node arrays; hpos[node] is the node's slot, for decrease-key.
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _key_less(fa, ga, na, fb, gb, nb):
     if fa != fb:
         return fa < fb
@@ -81,7 +81,7 @@ def _key_less(fa, ga, na, fb, gb, nb):
     return na < nb
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sift_up(hf, hg, hn, hpos, i, fv, gv, nv):
     while i > 0:
         p = (i - 1) >> 1
@@ -100,7 +100,7 @@ def _sift_up(hf, hg, hn, hpos, i, fv, gv, nv):
     hpos[nv] = i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pop(hf, hg, hn, hpos, size):
     """Remove the root of a heap of ``size`` slots (the caller decrements size)."""
     last = size - 1
@@ -141,7 +141,7 @@ def _sign(x):
 
 
 # ---------------------------------------------------------------------- heuristic
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _heuristic(node, r, c, gr, gc, hmode, alpha, dens):
     if hmode == 0:
         return 0.0
@@ -273,7 +273,7 @@ def _jump_diagonal(free, table, width, a, ar, ac, dr, dc, gr, gc, cc, counter):
 
 
 # ------------------------------------------------------------------------ search
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp, hf, hg, hn, hpos,
            size, open_s, closed_s):
     """Offer g = ng to node m via n. Returns the new heap size; the caller counts pushes."""
