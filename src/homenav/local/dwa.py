@@ -25,6 +25,31 @@ Each control step:
    toward the waypoint within the window; ``Command.fallback`` is True so the caller can count it.
    ``fallback="max-clearance"`` instead takes the sample with the largest minimum clearance.
 
+Departures from SPEC section 4 (defaults; ``DWAConfig.spec()`` restores the literal reading). They were
+chosen by a functional criterion -- static success rate, then time, over training queries on the home map
+and generated layouts (seeds 1000-1999), reported on disjoint test seeds -- never the paper's tables;
+``benchmarks/dwa_study.py`` regenerates the study, docs/dwa_study.md holds its tables:
+
+* heading at arrival (``arrival_radius_m = 0.3``; SPEC: at the rollout's end), see step 3;
+* ``dist`` saturates at ``dist_cap_m = 0.1`` m (SPEC: at the 3 m sensing range). Like the classic
+  MATLAB DWA example, whose distance score saturates at a small cap, clearance beyond a safety
+  margin is not rewarded. Why: in a home every pose is within a metre of something, so an unsaturated
+  clearance term (weighted beta ~0.57 by the fuzzy rules near obstacles) made every forward rollout
+  worse than standing still, and the robot stalled short of waypoints that sit at corners;
+* ``vel`` saturates at the *reachable speed* (``vel_saturation = "reachable"``; SPEC: ``v / v_max``):
+  ``min(v, omega_max * R) / v_max`` with ``R = d / (2 sin e)`` the radius of the arc that leaves the
+  robot along its heading through the waypoint (``R = d / 2`` when it is behind), the same curvature
+  rule as Regulated Pure Pursuit's speed regulation. Why: at omega_max = 30 deg/s the turn radius is
+  v / omega_max (0.9 m at 0.45 m/s); rewarding speed the robot cannot turn with made it orbit close
+  waypoints and overshoot corridor turns;
+* stall recovery (``stall_recovery = True``; SPEC: none): when the robot stands (v and |omega| below
+  ``stall_speed_mps`` / 0.05 rad/s) and the best sample keeps it standing, it takes the best admissible
+  forward sample instead, or turns in place if none exists (PythonRobotics' DWA turns when stuck).
+  ``Command.recovery`` marks it; episodes count it as ``recovery_steps``.
+* optional, off by default: ``stationary_sample = "exclude"`` drops the (0, 0) sample while another is
+  admissible (ROS base_local_planner rejects trajectories below its minimum speeds); the study found
+  no difference once stall recovery is on.
+
 Cost per step: O(samples x horizon/dt x (static candidates + obstacles)) in one numba call, then
 O(samples) numpy. Reference: D. Fox, W. Burgard, S. Thrun, "The dynamic window approach to
 collision avoidance", IEEE Robotics & Automation Magazine 4(1), 1997.
