@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
@@ -21,21 +21,28 @@ def _umask_mode() -> int:
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> IO:
-    """Open a temporary file beside ``path``; on success rename it onto ``path``."""
+def _temporary_beside(path: str | os.PathLike, suffix: str) -> Iterator[str]:
+    """A temporary file name in ``path``'s folder; renamed onto ``path`` if the block succeeds,
+    removed if it raises."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
     os.close(fd)
     try:
-        with open(tmp, mode, **kwargs) as fh:
-            yield fh
+        yield tmp
         os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+@contextmanager
+def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
+    """Open a temporary file beside ``path``; on success rename it onto ``path``."""
+    with _temporary_beside(path, ".tmp") as tmp, open(tmp, mode, **kwargs) as fh:
+        yield fh
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
@@ -53,15 +60,5 @@ def atomic_save(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
 
     The temporary name keeps ``path``'s suffix so that writers choosing a format by suffix work.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with _temporary_beside(path, Path(path).suffix) as tmp:
         writer(tmp)
-        os.chmod(tmp, _umask_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
