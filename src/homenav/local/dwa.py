@@ -77,7 +77,7 @@ from homenav.maps.grid import GridMap
 
 NORMALISATIONS = ("sum", "minmax")
 OBSTACLE_PREDICTIONS = ("constant-velocity", "frozen")
-FALLBACKS = ("stop", "max-clearance")
+FALLBACKS = ("stop", "max-clearance", "escape")
 STATIONARY = ("keep", "exclude")
 VEL_SATURATIONS = ("none", "reachable")
 
@@ -119,6 +119,16 @@ class DWAConfig:
     fallback: str = "stop"
     arrival_radius_m: float = 0.3
     dist_cap_m: float | None = 0.1
+    #: Saturation of the clearance to *moving* discs (None: ``dist_cap_m``, one saturation for both).
+    #: When set, ``dist = min(sat(static clearance, dist_cap_m), sat(moving clearance, this))``, each
+    #: saturated and divided by its own cap. Why: a wall stays where it is, so 0.1 m from it is as good
+    #: as 1 m; a disc's predicted position is uncertain (its speed is redrawn, it turns at its ends) and
+    #: it does not yield, so a margin of a body length or so is worth keeping, as social/dynamic costmaps
+    #: inflate moving obstacles more than static ones.
+    dynamic_dist_cap_m: float | None = None
+    #: Moving discs are predicted at constant velocity up to this time, then held where they are
+    #: (None: the whole rollout horizon).
+    obstacle_horizon_s: float | None = None
     stationary_sample: str = "keep"
     vel_saturation: str = "reachable"
     stall_recovery: bool = True
@@ -144,6 +154,10 @@ class DWAConfig:
         check_non_negative("DWA arrival_radius_m", self.arrival_radius_m)
         if self.dist_cap_m is not None:
             check_positive("DWA dist_cap_m", self.dist_cap_m)
+        if self.dynamic_dist_cap_m is not None:
+            check_positive("DWA dynamic_dist_cap_m", self.dynamic_dist_cap_m)
+        if self.obstacle_horizon_s is not None:
+            check_non_negative("DWA obstacle_horizon_s", self.obstacle_horizon_s)
         if self.rollout_dt_s is not None:
             check_positive("DWA rollout_dt_s", self.rollout_dt_s)
         if self.normalisation not in NORMALISATIONS:
@@ -202,6 +216,11 @@ class DWAEvaluation:
     v_max_mps: float = 0.8
     omega_max_radps: float = math.radians(30.0)
     sensing_range_m: float = 3.0
+    #: per sample: minimum clearance to static squares / to moving discs (each capped like
+    #: ``min_clearance_m``), and the time of the first predicted collision (``inf``: none).
+    min_static_clearance_m: np.ndarray | None = None
+    min_dynamic_clearance_m: np.ndarray | None = None
+    collision_time_s: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -330,21 +349,22 @@ class DWA:
         v, w = self.samples(state)
         cap = cfg.sensing_range_m
         predict = cfg.obstacle_prediction == "constant-velocity"
+        t_obs = math.inf if cfg.obstacle_horizon_s is None else float(cfg.obstacle_horizon_s)
         use_ref = reference or not cfg.use_numba
         if use_ref:
-            min_clear, end, head_pose, traj = rollout_reference(
+            min_clear, min_s, min_d, t_hit, end, head_pose, traj = rollout_reference(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m,
+                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m, t_obs,
             )
             if not cfg.keep_trajectories:
                 traj = None
         else:
             ix = clearance_index(grid)
             traj_buf = np.empty((len(v), self.n_steps, 3)) if cfg.keep_trajectories else _EMPTY_TRAJ
-            min_clear, end, head_pose = rollout_kernel(
+            min_clear, min_s, min_d, t_hit, end, head_pose = rollout_kernel(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
                 ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine,
-                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m,
+                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m, t_obs,
             )
             traj = traj_buf if cfg.keep_trajectories else None
 
@@ -352,7 +372,11 @@ class DWA:
         err = np.abs((head_pose[:, 2] - bearing + np.pi) % (2 * np.pi) - np.pi)
         head = 1.0 - err / np.pi
         dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
-        dist = np.clip(min_clear, 0.0, dcap) / dcap
+        if cfg.dynamic_dist_cap_m is None:
+            dist = np.clip(min_clear, 0.0, dcap) / dcap
+        else:
+            mcap = min(cfg.dynamic_dist_cap_m, cap)
+            dist = np.minimum(np.clip(min_s, 0.0, dcap) / dcap, np.clip(min_d, 0.0, mcap) / mcap)
         velt = v / rb.v_max_mps
         if cfg.vel_saturation == "reachable":
             velt = np.minimum(velt, reachable_speed_mps(state, wx, wy, rb.omega_max_radps) / rb.v_max_mps)
@@ -396,6 +420,9 @@ class DWA:
             v_max_mps=rb.v_max_mps,
             omega_max_radps=rb.omega_max_radps,
             sensing_range_m=cap,
+            min_static_clearance_m=min_s,
+            min_dynamic_clearance_m=min_d,
+            collision_time_s=t_hit,
         )
 
     # ------------------------------------------------------------------ choose
@@ -432,10 +459,18 @@ class DWA:
         return Command(float(v_lo), float(w), False, True)
 
     def fallback_command(self, evaluation: DWAEvaluation) -> Command:
-        """What to do with no admissible sample: brake and turn toward the waypoint (or max clearance)."""
-        if evaluation.fallback_mode == "max-clearance" and len(evaluation):
-            k = int(np.argmax(evaluation.min_clearance_m))
-            return Command(float(evaluation.v_mps[k]), float(evaluation.omega_radps[k]), True)
+        """What to do with no admissible sample: brake and turn toward the waypoint (``stop``), or
+        the sample with the largest minimum clearance (``max-clearance``), or the sample whose first
+        predicted collision comes latest, ties to the larger clearance (``escape``): when a disc
+        that does not yield is predicted to run into every sample, stopping where it will hit is the
+        worst choice and driving on out of its lane the best one."""
+        ev = evaluation
+        if ev.fallback_mode == "max-clearance" and len(ev):
+            k = int(np.argmax(ev.min_clearance_m))
+            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
+        if ev.fallback_mode == "escape" and len(ev) and ev.collision_time_s is not None:
+            k = int(np.lexsort((ev.min_clearance_m, ev.collision_time_s))[-1])
+            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
         v_lo, _, w_lo, w_hi = evaluation.window
         st = evaluation.state
         wx, wy = evaluation.waypoint_xy_m

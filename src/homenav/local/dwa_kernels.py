@@ -8,10 +8,12 @@ instead of two trig calls (drift ~1e-15 over a horizon). At each check the clear
     min(static clearance of the robot centre - radius,
         min over moving discs of |centre - disc centre(t)| - radius - disc radius)
 
-with the discs at ``p + v t`` (constant velocity) or ``p`` (frozen). The per-sample minimum is kept,
-capped at ``cap_m``; without trajectories the rollout stops at the first check with clearance <= 0
-(the sample collides, the value stored is that check's, <= 0); with them it runs to the end and
-stores the true minimum. End poses are always the exact pose at the horizon.
+with the discs at ``p + v min(t, obs_t_max)`` (constant velocity up to the obstacle prediction
+horizon, then held) or ``p`` (frozen). Per sample the kernel keeps three minima, each capped at
+``cap_m``: over static squares, over moving discs, and of both (the clearance); and ``t_hit``, the
+time of the first check with clearance <= 0 (``inf`` if none). Without trajectories the rollout
+stops at that first colliding check (the minima stored are those up to it); with them it runs to
+the end and stores the true minima. End poses are always the exact pose at the horizon.
 
 Cost: O(samples x steps x (static candidates + discs)); about 4,600 checks at the default
 11 x 21 samples over 2 s. :func:`rollout_reference` is the plain-Python version the tests compare
@@ -38,14 +40,18 @@ def _wrap(a: float) -> float:
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
     occ, offsets, cand_centres, affine, resolution_m,
-    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r,
+    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_t_max,
 ):
-    """Fill ``min_clear (n,)``, ``end (n, 3)`` and ``head (n, 3)``; if ``traj.shape[0] == n`` also
-    ``traj (n, steps, 3)``. ``head`` is the pose the heading term is measured at: the last check
-    before the rollout first comes within ``arrive_r`` of ``(wx, wy)``, else the end pose."""
+    """Return ``(min_clear, min_static, min_dynamic, t_hit)`` (each ``(n,)``), ``end (n, 3)`` and
+    ``head (n, 3)``; if ``traj.shape[0] == n`` also fill ``traj (n, steps, 3)``. ``head`` is the pose
+    the heading term is measured at: the last check before the rollout first comes within
+    ``arrive_r`` of ``(wx, wy)``, else the end pose."""
     n = v.shape[0]
     m = obs_r.shape[0]
     min_clear = np.empty(n)
+    min_static = np.empty(n)
+    min_dynamic = np.empty(n)
+    t_hit = np.full(n, np.inf)
     end = np.empty((n, 3))
     head = np.empty((n, 3))
     arrive_r2 = arrive_r * arrive_r
@@ -66,6 +72,8 @@ def rollout_kernel(
         ct = c0
         st = s0
         best = cap_m
+        best_s = cap_m
+        best_d = cap_m
         arrived = False
         px = x0
         py = y0
@@ -107,21 +115,32 @@ def rollout_kernel(
                         dr = max(abs(pr - cand_centres[q, 0]) - 0.5, 0.0)
                         dc = max(abs(pc - cand_centres[q, 1]) - 0.5, 0.0)
                         best2 = min(best2, dr * dr + dc * dc)
-            c = math.sqrt(best2) * resolution_m - robot_radius_m
+            cs = math.sqrt(best2) * resolution_m - robot_radius_m
+            if cs < best_s:
+                best_s = cs
+            cd = cap_m
+            to = min(t, obs_t_max)
             for o in range(m):
                 ox = obs_pos[o, 0]
                 oy = obs_pos[o, 1]
                 if predict:
-                    ox += obs_vel[o, 0] * t
-                    oy += obs_vel[o, 1] * t
+                    ox += obs_vel[o, 0] * to
+                    oy += obs_vel[o, 1] * to
                 d = math.sqrt((x - ox) ** 2 + (y - oy) ** 2) - robot_radius_m - obs_r[o]
-                if d < c:
-                    c = d
+                if d < cd:
+                    cd = d
+            if cd < best_d:
+                best_d = cd
+            c = min(cs, cd)
             if c < best:
                 best = c
-                if best <= 0.0 and not keep:
+            if c <= 0.0 and t_hit[k] == np.inf:
+                t_hit[k] = t
+                if not keep:
                     break  # collides: inadmissible; the end pose is computed exactly below
         min_clear[k] = best
+        min_static[k] = best_s
+        min_dynamic[k] = best_d
         t = n_steps * dt
         th_t = th0 + wk * t
         if straight:
@@ -137,24 +156,28 @@ def rollout_kernel(
             head[k, 2] = end[k, 2]
         else:
             head[k, 2] = _wrap(head[k, 2])
-    return min_clear, end, head
+    return min_clear, min_static, min_dynamic, t_hit, end, head
 
 
 def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, grid,
-                      obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0):
+                      obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0, obs_t_max=math.inf):
     """Plain-Python :func:`rollout_kernel`: iterated exact arcs, brute-force clearance.
 
-    Returns ``(min_clear (n,), end (n, 3), head (n, 3), traj (n, n_steps, 3))``; ``min_clear`` is
-    the true minimum over the whole rollout (the kernel's may stop at the first value <= 0).
+    Returns ``(min_clear, min_static, min_dynamic, t_hit, end (n, 3), head (n, 3),
+    traj (n, n_steps, 3))``; the minima are over the whole rollout (the kernel's may stop at the
+    first colliding check).
     """
     n = len(v)
     min_clear = np.empty(n)
+    min_static = np.empty(n)
+    min_dynamic = np.empty(n)
+    t_hit = np.full(n, math.inf)
     end = np.empty((n, 3))
     head = np.empty((n, 3))
     traj = np.empty((n, n_steps, 3))
     for k in range(n):
         x, y, th = float(x0), float(y0), float(th0)
-        best = cap_m
+        best = best_s = best_d = cap_m
         head_pose = None
         for step in range(1, n_steps + 1):
             prev = (x, y, th)
@@ -163,14 +186,19 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
                 head_pose = prev
             traj[k, step - 1] = (x, y, th)
             t = step * dt
-            c = static_clearance_reference(grid, (x, y)) - robot_radius_m
+            cs = static_clearance_reference(grid, (x, y)) - robot_radius_m
+            cd = cap_m
+            to = min(t, obs_t_max)
             for o in range(len(obs_r)):
                 ox, oy = obs_pos[o]
                 if predict:
-                    ox, oy = ox + obs_vel[o][0] * t, oy + obs_vel[o][1] * t
-                c = min(c, math.hypot(x - ox, y - oy) - robot_radius_m - obs_r[o])
-            best = min(best, c)
-        min_clear[k] = best
+                    ox, oy = ox + obs_vel[o][0] * to, oy + obs_vel[o][1] * to
+                cd = min(cd, math.hypot(x - ox, y - oy) - robot_radius_m - obs_r[o])
+            c = min(cs, cd)
+            best, best_s, best_d = min(best, c), min(best_s, cs), min(best_d, cd)
+            if c <= 0.0 and t_hit[k] == math.inf:
+                t_hit[k] = t
+        min_clear[k], min_static[k], min_dynamic[k] = best, best_s, best_d
         end[k] = (x, y, th)
         head[k] = (x, y, th) if head_pose is None else head_pose
-    return min_clear, end, head, traj
+    return min_clear, min_static, min_dynamic, t_hit, end, head, traj
