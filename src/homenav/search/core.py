@@ -63,17 +63,19 @@ H_ADAPTIVE = 3
 
 #: The fixed successor order (row step, col step): N, E, S, W, NE, SE, SW, NW.
 DIRS = ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1))
-_DR = np.array([d[0] for d in DIRS], dtype=np.int64)
-_DC = np.array([d[1] for d in DIRS], dtype=np.int64)
+_DRT = tuple(d[0] for d in DIRS)
+_DCT = tuple(d[1] for d in DIRS)
 
 UNREACHABLE = "goal unreachable from start"
 
 
-# --------------------------------------------------------------------------- heap
-# The heap stores its keys inline (hf, hg, hn: f, g, node per slot) so comparisons never chase
-# node arrays; hpos[node] is the node's slot, for decrease-key.
+# ------------------------------------------------------------------------------ kernel helpers
+# Only scalar helpers are inlined: passing arrays into a numba helper (inlined or called) makes the
+# kernel take and drop array references (NRT incref/decref calls) inside the hot loop, which cost
+# more than the search itself. Every array access is therefore written out in ``_search``.
 @numba.njit(cache=True, inline="always")
 def _key_less(fa, ga, na, fb, gb, nb):
+    """The open list's order: least f, then greatest g, then least node id (= (row, col))."""
     if fa != fb:
         return fa < fb
     if ga != gb:
@@ -82,53 +84,37 @@ def _key_less(fa, ga, na, fb, gb, nb):
 
 
 @numba.njit(cache=True, inline="always")
-def _sift_up(hf, hg, hn, hpos, i, fv, gv, nv):
-    while i > 0:
-        p = (i - 1) >> 1
-        if _key_less(fv, gv, nv, hf[p], hg[p], hn[p]):
-            hf[i] = hf[p]
-            hg[i] = hg[p]
-            q = hn[p]
-            hn[i] = q
-            hpos[q] = i
-            i = p
-        else:
-            break
-    hf[i] = fv
-    hg[i] = gv
-    hn[i] = nv
-    hpos[nv] = i
+def _h(dr, dc, hmode):
+    """The base heuristic for a (row, col) offset: 0, Octile or Euclidean (the adaptive one is Octile)."""
+    if hmode == 0:
+        return 0.0
+    if dr < 0:
+        dr = -dr
+    if dc < 0:
+        dc = -dc
+    if hmode == 2:
+        return math.sqrt(dr * dr + dc * dc)
+    if dr > dc:
+        return dr + (SQRT2 - 1.0) * dc
+    return dc + (SQRT2 - 1.0) * dr
 
 
 @numba.njit(cache=True, inline="always")
-def _pop(hf, hg, hn, hpos, size):
-    """Remove the root of a heap of ``size`` slots (the caller decrements size)."""
-    last = size - 1
-    fv = hf[last]
-    gv = hg[last]
-    nv = hn[last]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= last:
-            break
-        r = c + 1
-        if r < last and _key_less(hf[r], hg[r], hn[r], hf[c], hg[c], hn[c]):
-            c = r
-        if _key_less(hf[c], hg[c], hn[c], fv, gv, nv):
-            hf[i] = hf[c]
-            hg[i] = hg[c]
-            q = hn[c]
-            hn[i] = q
-            hpos[q] = i
-            i = c
-        else:
-            break
-    if last > 0:
-        hf[i] = fv
-        hg[i] = gv
-        hn[i] = nv
-        hpos[nv] = i
+def _goal_on_ray(ar, ac, dr, dc, gr, gc):
+    """Steps from (ar, ac) to the goal along the straight ray (dr, dc), or 0 if it is not on it."""
+    if dr == 0:
+        if ar == gr:
+            return (gc - ac) * dc
+        return 0
+    if ac == gc:
+        return (gr - ar) * dr
+    return 0
+
+
+@numba.njit(cache=True)
+def _mark_ray(mask, a, step, count):
+    for i in range(1, count + 1):
+        mask[a + i * step] = 1
 
 
 @numba.njit(cache=True)
@@ -140,46 +126,23 @@ def _sign(x):
     return 0
 
 
-# ---------------------------------------------------------------------- heuristic
-@numba.njit(cache=True, inline="always")
-def _heuristic(node, r, c, gr, gc, hmode, alpha, dens):
-    if hmode == 0:
-        return 0.0
-    dr = abs(r - gr)
-    dc = abs(c - gc)
-    if hmode == 2:
-        return math.sqrt(dr * dr + dc * dc)
-    mx = max(dr, dc)
-    mn = min(dr, dc)
-    h = mx + (SQRT2 - 1.0) * mn
-    if hmode == 3:
-        h = h * (1.0 + alpha * (1.0 - dens[node]))
-    return h
-
-
 # ------------------------------------------------------------------------- jumps
-@numba.njit(cache=True)
-def _dir_index(dr, dc):
-    """Index into the straight-jump table: N 0, E 1, S 2, W 3."""
-    if dr == -1:
-        return 0
-    if dc == 1:
-        return 1
-    if dr == 1:
-        return 2
-    return 3
+#: Straight-jump table slot of a direction: N 0, E 1, S 2, W 3 (``table[4 * cell + slot]``).
+_SLOT_N, _SLOT_E, _SLOT_S, _SLOT_W = 0, 1, 2, 3
 
 
 @numba.njit(cache=True)
 def _build_jump_table(free, rows, cols, width, cc):
     """Per cell and straight direction, where an online straight scan from that cell stops.
 
-    ``table[d, a] = +k``: the scan from ``a`` stops at the forced jump point ``a + k*d``;
+    ``table[4 * a + slot] = +k``: the scan from ``a`` stops at the forced jump point ``a + k*d``;
     ``-k``: it runs into a blocked cell at ``a + k*d``. The goal is handled at query time. This is
     JPS+-style preprocessing (Harabor & Grastien 2014), O(rows x cols) once per map; it replaces
-    the per-query scan by one lookup while counting the cells the scan would have touched.
+    the per-query scan by one lookup while counting the cells the scan would have touched. The four
+    directions of a cell are adjacent, so a diagonal scan reads both of its sub-jumps from one
+    cache line.
     """
-    table = np.zeros((4, (rows + 2) * width), dtype=np.int32)
+    table = np.zeros(4 * (rows + 2) * width, dtype=np.int32)
     for di in range(4):
         if di == 0:
             dr, dc = -1, 0
@@ -200,7 +163,7 @@ def _build_jump_table(free, rows, cols, width, cc):
                     continue
                 b = a + d
                 if free[b] == 0:
-                    table[di, a] = -1
+                    table[4 * a + di] = -1
                     continue
                 if cc:
                     forced = (free[b + u] == 0 and free[b + u + d] != 0) or (
@@ -211,145 +174,93 @@ def _build_jump_table(free, rows, cols, width, cc):
                         free[a - u] == 0 and free[b - u] != 0
                     )
                 if forced:
-                    table[di, a] = 1
+                    table[4 * a + di] = 1
                 else:
-                    v = table[di, b]
-                    table[di, a] = v + 1 if v > 0 else v - 1
+                    v = table[4 * b + di]
+                    table[4 * a + di] = v + 1 if v > 0 else v - 1
     return table
 
 
-@numba.njit(cache=True)
-def _jump_straight(table, width, a, ar, ac, dr, dc, gr, gc, counter):
-    """First jump point from ``a`` = (ar, ac) going straight (dr, dc), or -1. Counts scanned cells."""
-    k = table[_dir_index(dr, dc), a]
-    kk = k if k > 0 else -k
-    # the goal on the ray before the stop is found by the scan first
-    j = 0
-    if dr == 0:
-        if ar == gr:
-            j = (gc - ac) * dc
-    elif ac == gc:
-        j = (gr - ar) * dr
-    if 0 < j <= kk:
-        counter[0] += j
-        return a + j * (dr * width + dc)
-    counter[0] += kk
-    if k > 0:
-        return a + k * (dr * width + dc)
-    return -1
-
-
-@numba.njit(cache=True)
-def _jump_diagonal(free, table, width, a, ar, ac, dr, dc, gr, gc, cc, counter):
-    """First jump point from ``a`` = (ar, ac) going diagonally (dr, dc), or -1. Counts scanned cells."""
-    vr = dr * width  # the row part of the step
-    while True:
-        b = a + vr + dc
-        ar += dr
-        ac += dc
-        counter[0] += 1
-        if free[b] == 0:
-            return -1
-        o1 = free[a + vr]
-        o2 = free[a + dc]
-        if cc:
-            if o1 == 0 and o2 == 0:
-                return -1
-        elif o1 == 0 or o2 == 0:
-            return -1
-        if ar == gr and ac == gc:
-            return b
-        if cc:
-            # a blocked cell beside b (behind in col / row) with a free cell ahead of it: forced
-            if free[b - dc] == 0 and free[b - dc + vr] != 0:
-                return b
-            if free[b - vr] == 0 and free[b - vr + dc] != 0:
-                return b
-        if _jump_straight(table, width, b, ar, ac, dr, 0, gr, gc, counter) != -1:
-            return b
-        if _jump_straight(table, width, b, ar, ac, 0, dc, gr, gc, counter) != -1:
-            return b
-        a = b
-
-
 # ------------------------------------------------------------------------ search
-@numba.njit(cache=True, inline="always")
-def _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp, hf, hg, hn, hpos,
-           size, open_s, closed_s):
-    """Offer g = ng to node m via n. Returns the new heap size; the caller counts pushes."""
-    s = stamp[m]
-    if s == open_s:
-        if ng < g[m]:
-            g[m] = ng
-            parent[m] = n
-            fv = ng + weight * _heuristic(m, mr, mc, gr, gc, hmode, alpha, dens)
-            _sift_up(hf, hg, hn, hpos, hpos[m], fv, ng, m)
-        return size
-    if s == closed_s:
-        if not reopen or not ng < g[m]:
-            return size
-    g[m] = ng
-    parent[m] = n
-    stamp[m] = open_s
-    fv = ng + weight * _heuristic(m, mr, mc, gr, gc, hmode, alpha, dens)
-    _sift_up(hf, hg, hn, hpos, size, fv, ng, m)
-    return size + 1
-
-
 @numba.njit(cache=True)
-def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc, reopen, fws, iws, gen,
-            counts):
-    """Best-first search from ``start`` to ``goal`` (padded indices). True if the goal was reached.
+def _search(free, table, hmul, width, start, goal, jps, hmode, weight, cc, reopen, g, parent, stamp, hf, hg,
+            hn, hpos, succ, succ_g, gen, counts, trace, exp_mask, touch_mask):
+    """Best-first search from ``start`` to ``goal`` (padded flat indices). True if the goal was reached.
 
-    fws rows: g, heap f, heap g; iws rows: parent, stamp, heap node, heap slot of a node.
-    counts receives (expanded, generated, touched).
+    g, parent, stamp: per node; hf, hg, hn: the heap's keys and node per slot; hpos: a node's slot.
+    succ / succ_g (length 8): one expansion's successors and their g, generated first and then
+    relaxed in order. hmul: the adaptive heuristic's per-cell factor 1 + alpha (1 - rho) (hmode 3).
+    counts receives (expanded, generated, touched). With ``trace`` the expanded nodes and the
+    touched cells are set to 1 in exp_mask / touch_mask (padded flat); otherwise those are unused.
     """
-    g = fws[0]
-    hf = fws[1]
-    hg = fws[2]
-    parent = iws[0]
-    stamp = iws[1]
-    hn = iws[2]
-    hpos = iws[3]
     open_s = 2 * gen
     closed_s = open_s + 1
     gr = goal // width
     gc = goal - gr * width
-    counter = np.zeros(1, dtype=np.int64)
-    dirr = np.empty(8, dtype=np.int64)
-    dirc = np.empty(8, dtype=np.int64)
+    sr = start // width
     expanded = 0
     generated = 1
+    touched = 0
     g[start] = 0.0
     parent[start] = -1
     stamp[start] = open_s
-    hf[0] = weight * _heuristic(start, start // width, start % width, gr, gc, hmode, alpha, dens)
+    h0 = _h(sr - gr, start - sr * width - gc, hmode)
+    if hmode == 3:
+        h0 = h0 * hmul[start]
+    hf[0] = weight * h0
     hg[0] = 0.0
     hn[0] = start
     hpos[start] = 0
     size = 1
-    touched = 0
     found = False
     while size > 0:
         n = hn[0]
-        _pop(hf, hg, hn, hpos, size)
+        # ---- pop the root: sift the last slot down from the top
         size -= 1
+        fv = hf[size]
+        gv = hg[size]
+        nv = hn[size]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and _key_less(hf[c + 1], hg[c + 1], hn[c + 1], hf[c], hg[c], hn[c]):
+                c += 1
+            if _key_less(hf[c], hg[c], hn[c], fv, gv, nv):
+                hf[i] = hf[c]
+                hg[i] = hg[c]
+                q = hn[c]
+                hn[i] = q
+                hpos[q] = i
+                i = c
+            else:
+                break
+        if size > 0:
+            hf[i] = fv
+            hg[i] = gv
+            hn[i] = nv
+            hpos[nv] = i
         if n == goal:
             found = True
             break
         stamp[n] = closed_s
         expanded += 1
+        if trace:
+            exp_mask[n] = 1
         gn = g[n]
         nr = n // width
         nc = n - nr * width
+        ns = 0  # successors of n found below
         if jps == 0:
+            # ---- the 8 neighbours, in DIRS order
             for k in range(8):
-                dr = _DR[k]
-                dc = _DC[k]
+                dr = _DRT[k]
+                dc = _DCT[k]
                 m = n + dr * width + dc
-                mr = nr + dr
-                mc = nc + dc
                 touched += 1
+                if trace:
+                    touch_mask[m] = 1
                 if free[m] == 0:
                     continue
                 if dr != 0 and dc != 0:
@@ -360,91 +271,202 @@ def _search(free, table, width, dens, start, goal, jps, hmode, weight, alpha, cc
                             continue
                     elif o1 == 0 or o2 == 0:
                         continue
-                    ng = gn + SQRT2
+                    succ_g[ns] = gn + SQRT2
                 else:
-                    ng = gn + 1.0
-                ns = _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp,
-                            hf, hg, hn, hpos, size, open_s, closed_s)
-                generated += ns - size
-                size = ns
-            continue
-        # --- JPS: which directions to jump from n
-        nd = 0
-        p = parent[n]
-        if p == -1:
-            for k in range(8):
-                dirr[nd] = _DR[k]
-                dirc[nd] = _DC[k]
-                nd += 1
+                    succ_g[ns] = gn + 1.0
+                succ[ns] = m
+                ns += 1
         else:
-            pr = p // width
-            nr = n // width
-            dr = _sign(nr - pr)
-            dc = _sign((n - nr * width) - (p - pr * width))
-            if dr == 0 or dc == 0:
-                dirr[0] = dr
-                dirc[0] = dc
-                nd = 1
-                d = dr * width + dc
-                ur = dc  # perpendicular (ur, uc) and its opposite
-                uc = dr
-                for side in range(2):
-                    if side == 1:
-                        ur = -ur
-                        uc = -uc
-                    u = ur * width + uc
-                    if cc:
-                        forced = free[n + u] == 0 and free[n + u + d] != 0
-                    else:
-                        forced = free[n - d + u] == 0 and free[n + u] != 0
-                    if forced:
-                        if not cc:
-                            dirr[nd] = ur
-                            dirc[nd] = uc
-                            nd += 1
-                        dirr[nd] = dr + ur
-                        dirc[nd] = dc + uc
-                        nd += 1
+            # ---- JPS: the pruned directions of n (natural + forced), each jumped at once
+            p = parent[n]
+            if p == -1:
+                pdr = 0
+                pdc = 0
+                ndirs = 8
             else:
-                dirr[0] = dr
-                dirc[0] = 0
-                dirr[1] = 0
-                dirc[1] = dc
-                dirr[2] = dr
-                dirc[2] = dc
-                nd = 3
+                pr = p // width
+                pdr = _sign(nr - pr)
+                pdc = _sign(nc - (p - pr * width))
+                ndirs = 3 if (pdr != 0 and pdc != 0) else 1
                 if cc:
+                    ndirs += 2  # candidate forced directions, checked below
+                else:
+                    ndirs += 0 if (pdr != 0 and pdc != 0) else 4
+            for k in range(ndirs):
+                # the k-th candidate direction (dr, dc); skipped when it is not a successor direction
+                if p == -1:
+                    dr = _DRT[k]
+                    dc = _DCT[k]
+                elif pdr == 0 or pdc == 0:
+                    # straight arrival: forward, then per side (perpendicular u): [side,] forward-side
+                    if k == 0:
+                        dr = pdr
+                        dc = pdc
+                    else:
+                        side = (k - 1) // 2 if not cc else k - 1
+                        ur = pdc if side == 0 else -pdc
+                        uc = pdr if side == 0 else -pdr
+                        u = ur * width + uc
+                        d = pdr * width + pdc
+                        if cc:
+                            forced = free[n + u] == 0 and free[n + u + d] != 0
+                        else:
+                            forced = free[n - d + u] == 0 and free[n + u] != 0
+                        if not forced:
+                            continue
+                        if not cc and (k - 1) % 2 == 0:
+                            dr = ur
+                            dc = uc
+                        else:
+                            dr = pdr + ur
+                            dc = pdc + uc
+                else:
+                    # diagonal arrival: vertical, horizontal, diagonal [, the two cc forced diagonals]
+                    if k == 0:
+                        dr = pdr
+                        dc = 0
+                    elif k == 1:
+                        dr = 0
+                        dc = pdc
+                    elif k == 2:
+                        dr = pdr
+                        dc = pdc
+                    elif k == 3:
+                        if not (free[n - pdc] == 0 and free[n - pdc + pdr * width] != 0):
+                            continue
+                        dr = pdr
+                        dc = -pdc
+                    else:
+                        if not (free[n - pdr * width] == 0 and free[n - pdr * width + pdc] != 0):
+                            continue
+                        dr = -pdr
+                        dc = pdc
+                m = -1
+                if dr == 0 or dc == 0:
+                    # straight jump: one table lookup (plus the goal, if it lies on the ray first)
+                    slot = _SLOT_N if dr == -1 else _SLOT_S if dr == 1 else _SLOT_E if dc == 1 else _SLOT_W
+                    step = dr * width + dc
+                    t = table[4 * n + slot]
+                    kk = t if t > 0 else -t
+                    j = _goal_on_ray(nr, nc, dr, dc, gr, gc)
+                    if 0 < j <= kk:
+                        kk = j
+                        m = n + j * step
+                    elif t > 0:
+                        m = n + t * step
+                    touched += kk
+                    if trace:
+                        _mark_ray(touch_mask, n, step, kk)
+                else:
+                    # diagonal jump: step until the step is illegal, or b is the goal / forced, or
+                    # one of b's two straight sub-jumps (vertical first) finds a jump point
                     vr = dr * width
-                    if free[n - dc] == 0 and free[n - dc + vr] != 0:
-                        dirr[nd] = dr
-                        dirc[nd] = -dc
-                        nd += 1
-                    if free[n - vr] == 0 and free[n - vr + dc] != 0:
-                        dirr[nd] = -dr
-                        dirc[nd] = dc
-                        nd += 1
-        for k in range(nd):
-            dr = dirr[k]
-            dc = dirc[k]
-            if dr == 0 or dc == 0:
-                m = _jump_straight(table, width, n, nr, nc, dr, dc, gr, gc, counter)
-            else:
-                m = _jump_diagonal(free, table, width, n, nr, nc, dr, dc, gr, gc, cc, counter)
-            if m == -1:
+                    sv = _SLOT_N if dr == -1 else _SLOT_S
+                    sh = _SLOT_E if dc == 1 else _SLOT_W
+                    a = n
+                    ar = nr
+                    ac = nc
+                    while True:
+                        b = a + vr + dc
+                        ar += dr
+                        ac += dc
+                        touched += 1
+                        if trace:
+                            touch_mask[b] = 1
+                        if free[b] == 0:
+                            break
+                        o1 = free[a + vr]
+                        o2 = free[a + dc]
+                        if cc:
+                            if o1 == 0 and o2 == 0:
+                                break
+                        elif o1 == 0 or o2 == 0:
+                            break
+                        if ar == gr and ac == gc:
+                            m = b
+                            break
+                        if cc and ((free[b - dc] == 0 and free[b - dc + vr] != 0)
+                                   or (free[b - vr] == 0 and free[b - vr + dc] != 0)):
+                            m = b
+                            break
+                        t = table[4 * b + sv]
+                        kk = t if t > 0 else -t
+                        j = _goal_on_ray(ar, ac, dr, 0, gr, gc)
+                        hit = t > 0
+                        if 0 < j <= kk:
+                            kk = j
+                            hit = True
+                        touched += kk
+                        if trace:
+                            _mark_ray(touch_mask, b, vr, kk)
+                        if hit:
+                            m = b
+                            break
+                        t = table[4 * b + sh]
+                        kk = t if t > 0 else -t
+                        j = _goal_on_ray(ar, ac, 0, dc, gr, gc)
+                        hit = t > 0
+                        if 0 < j <= kk:
+                            kk = j
+                            hit = True
+                        touched += kk
+                        if trace:
+                            _mark_ray(touch_mask, b, dc, kk)
+                        if hit:
+                            m = b
+                            break
+                        a = b
+                if m == -1:
+                    continue
+                mr = m // width
+                mc = m - mr * width
+                ar = mr - nr if mr > nr else nr - mr
+                ac = mc - nc if mc > nc else nc - mc
+                mn = min(ar, ac)
+                succ[ns] = m
+                succ_g[ns] = gn + (mn * SQRT2 + (max(ar, ac) - mn))
+                ns += 1
+        # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
+        for k in range(ns):
+            m = succ[k]
+            ng = succ_g[k]
+            s = stamp[m]
+            if s == open_s:
+                if not ng < g[m]:
+                    continue
+                i = hpos[m]  # decrease-key
+            elif s == closed_s and (not reopen or not ng < g[m]):
                 continue
+            else:
+                stamp[m] = open_s
+                i = size
+                size += 1
+                generated += 1
+            g[m] = ng
+            parent[m] = n
             mr = m // width
-            mc = m - mr * width
-            ar = abs(mr - nr)
-            ac = abs(mc - nc)
-            mn = min(ar, ac)
-            ng = gn + (mn * SQRT2 + (max(ar, ac) - mn))
-            ns = _relax(m, mr, mc, n, ng, gr, gc, hmode, weight, alpha, dens, reopen, g, parent, stamp,
-                        hf, hg, hn, hpos, size, open_s, closed_s)
-            generated += ns - size
-            size = ns
+            hv = _h(mr - gr, m - mr * width - gc, hmode)
+            if hmode == 3:
+                hv = hv * hmul[m]
+            fv = ng + weight * hv
+            while i > 0:
+                q = (i - 1) >> 1
+                if _key_less(fv, ng, m, hf[q], hg[q], hn[q]):
+                    hf[i] = hf[q]
+                    hg[i] = hg[q]
+                    nq = hn[q]
+                    hn[i] = nq
+                    hpos[nq] = i
+                    i = q
+                else:
+                    break
+            hf[i] = fv
+            hg[i] = ng
+            hn[i] = m
+            hpos[m] = i
     counts[0] = expanded
     counts[1] = generated
-    counts[2] = counter[0] + touched
+    counts[2] = touched
     return found
 
 
@@ -536,20 +558,28 @@ class Workspace:
         free = np.zeros((rows + 2, cols + 2), dtype=np.uint8)
         free[1:-1, 1:-1] = ~grid.occupied
         self.free = free.ravel()
-        self.fws = np.empty((3, self.n), dtype=np.float64)
-        self.iws = np.empty((4, self.n), dtype=np.int32)
-        self.iws[1] = 0  # generation stamps
+        n = self.n
+        self.g = np.empty(n, dtype=np.float64)
+        self.parent = np.empty(n, dtype=np.int32)
+        self.stamp = np.zeros(n, dtype=np.int32)  # generation stamps: 2 gen open, 2 gen + 1 closed
+        self.hpos = np.empty(n, dtype=np.int32)
+        # the heap holds each node at most once, so n slots suffice; its keys are stored inline
+        self.hf = np.empty(n, dtype=np.float64)
+        self.hg = np.empty(n, dtype=np.float64)
+        self.hn = np.empty(n, dtype=np.int32)
+        self.succ = np.empty(8, dtype=np.int64)
+        self.succ_g = np.empty(8, dtype=np.float64)
         self.counts = np.zeros(3, dtype=np.int64)
         self.rows, self.cols = rows, cols
         self._tables: dict = {}
         self.gen = 0
         self._grid_density = grid.density
-        self._dens: dict = {}
+        self._hmul: dict = {}
 
     def next_gen(self) -> int:
         self.gen += 1
         if self.gen > self._GEN_LIMIT:
-            self.iws[1] = 0
+            self.stamp[:] = 0
             self.gen = 1
         return self.gen
 
@@ -560,19 +590,28 @@ class Workspace:
             self._tables[key] = _build_jump_table(self.free, self.rows, self.cols, self.width, key)
         return self._tables[key]
 
-    def density(self, window: int, outside: str) -> np.ndarray:
-        """The padded, flattened density array for the adaptive heuristic (cached per map)."""
-        key = (window, outside)
-        if key not in self._dens:
+    def h_factor(self, alpha: float, window: int, outside: str) -> np.ndarray:
+        """Padded, flat ``1 + alpha * (1 - rho)`` per cell for the adaptive heuristic (cached per map).
+
+        Evaluated by numpy with the same operations, in the same order, as the plain-Python
+        reference's ``octile * (1 + alpha * (1 - rho))``, so the kernel's f values are bit-identical.
+        """
+        key = (float(alpha), int(window), outside)
+        if key not in self._hmul:
             rho = self._grid_density(window, outside)
             padded = np.ones((rho.shape[0] + 2, rho.shape[1] + 2), dtype=np.float64)
-            padded[1:-1, 1:-1] = rho
-            self._dens[key] = padded.ravel()
-        return self._dens[key]
+            padded[1:-1, 1:-1] = 1.0 + key[0] * (1.0 - rho)
+            self._hmul[key] = padded.ravel()
+        return self._hmul[key]
+
+    def unpad(self, flat: np.ndarray) -> np.ndarray:
+        """A padded flat uint8 mask as a bool ``(rows, cols)`` array."""
+        return flat.reshape(self.rows + 2, self.width)[1:-1, 1:-1].astype(bool)
 
 
-_NO_DENSITY = np.zeros(1, dtype=np.float64)
-_NO_TABLE = np.zeros((4, 1), dtype=np.int32)
+_NO_HMUL = np.zeros(1, dtype=np.float64)
+_NO_TABLE = np.zeros(4, dtype=np.int32)
+_NO_MASK = np.zeros(1, dtype=np.uint8)
 _CACHE_KEY = "homenav.search.workspace"
 
 
@@ -603,38 +642,50 @@ def warmup() -> None:
 
 def search(grid: GridMap, start, goal, *, name: str, succ: int, hmode: int, weight: float = 1.0,
            alpha: float = 0.0, window: int = 5, density_outside: str = "occupied",
-           corner_cutting: bool = False, reopen: bool = False) -> PlanResult:
+           corner_cutting: bool = False, reopen: bool = False, trace: bool = False):
     """Run the shared kernel on ``grid`` from ``start`` to ``goal`` (``(row, col)`` cells).
 
     Parameters are assumed validated by the planner objects. Raises QueryError for a start or goal
     outside the map or blocked; an unreachable goal gives ``found=False`` with ``reason`` set.
+    Returns a PlanResult; with ``trace=True``, ``(PlanResult, expanded_mask, touched_mask)`` with
+    bool masks of ``grid.shape`` (the same search: equal result, counts and path).
     """
     sr, sc = grid.check_free(start, "start")
     tr, tc = grid.check_free(goal, "goal")
     warmup()
     ws = workspace(grid)
-    dens = ws.density(window, density_outside) if hmode == H_ADAPTIVE else _NO_DENSITY
+    hmul = ws.h_factor(alpha, window, density_outside) if hmode == H_ADAPTIVE else _NO_HMUL
     w = ws.width
     s = (sr + 1) * w + sc + 1
     t = (tr + 1) * w + tc + 1
     table = ws.jump_table(corner_cutting) if succ == SUCC_JPS else _NO_TABLE
+    if trace:
+        exp_mask = np.zeros(ws.n, dtype=np.uint8)
+        touch_mask = np.zeros(ws.n, dtype=np.uint8)
+    else:
+        exp_mask = touch_mask = _NO_MASK
     gen = ws.next_gen()
     t0 = time.perf_counter()
-    found = _search(ws.free, table, w, dens, s, t, succ, hmode, float(weight), float(alpha),
-                    bool(corner_cutting), bool(reopen), ws.fws, ws.iws, gen, ws.counts)
+    found = _search(ws.free, table, hmul, w, s, t, succ, hmode, float(weight), bool(corner_cutting),
+                    bool(reopen), ws.g, ws.parent, ws.stamp, ws.hf, ws.hg, ws.hn, ws.hpos, ws.succ, ws.succ_g,
+                    gen, ws.counts, bool(trace), exp_mask, touch_mask)
     if found:
-        chain, path, ndiag, nstraight = _extract(ws.iws[0], t, w)
+        chain, path, ndiag, nstraight = _extract(ws.parent, t, w)
         if succ != SUCC_JPS:
             chain = turning_points(path)
     elapsed = time.perf_counter() - t0
     expanded, generated, touched = (int(x) for x in ws.counts)
     if not found:
         empty = np.zeros((0, 2), dtype=np.int64)
-        return PlanResult(name, False, empty, empty.copy(), math.inf, math.inf, expanded, generated, touched,
-                          elapsed, UNREACHABLE)
-    cost = ndiag * SQRT2 + nstraight
-    return PlanResult(name, True, path, chain, cost, cost * grid.resolution_m, expanded, generated, touched,
-                      elapsed)
+        res = PlanResult(name, False, empty, empty.copy(), math.inf, math.inf, expanded, generated, touched,
+                         elapsed, UNREACHABLE)
+    else:
+        cost = ndiag * SQRT2 + nstraight
+        res = PlanResult(name, True, path, chain, cost, cost * grid.resolution_m, expanded, generated,
+                         touched, elapsed)
+    if trace:
+        return res, ws.unpad(exp_mask), ws.unpad(touch_mask)
+    return res
 
 
 # -------------------------------------------------------------------- validation
