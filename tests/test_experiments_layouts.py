@@ -36,18 +36,64 @@ def _bfs_reachable(occ: np.ndarray, start) -> np.ndarray:
     return seen
 
 
+def _one_region(occ: np.ndarray) -> bool:
+    free = np.argwhere(~occ)
+    return len(free) > 0 and bool((_bfs_reachable(occ, tuple(free[0])) == ~occ).all())
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.integers(24, 56), st.integers(24, 56))
-def test_layout_free_space_is_one_reachable_region(seed, rows, cols):
+def test_layout_free_space_is_one_reachable_region_raw_and_inflated(seed, rows, cols):
     g = generate_home(seed, rows, cols)
     occ = g.occupied
     assert occ.shape == (rows, cols)
     assert occ[0].all() and occ[-1].all() and occ[:, 0].all() and occ[:, -1].all()
-    free = np.argwhere(~occ)
-    assert len(free) > 0.4 * rows * cols  # a home, not a solid block
-    assert is_connected(occ)
-    reach = _bfs_reachable(occ, tuple(free[0]))
-    assert (reach == ~occ).all()
+    assert (~occ).sum() > 0.4 * rows * cols  # a home, not a solid block
+    assert is_connected(occ) and _one_region(occ)
+    # the planning grid (inflated by the robot radius) is one region too, and a real share of the home
+    infl = g.inflated(0.15).occupied
+    assert _one_region(infl)
+    assert (~infl).sum() > 0.15 * rows * cols
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 5), st.integers(0, 2), st.sampled_from([0.0, 0.1, 0.15, 0.3]))
+def test_connectivity_holds_for_any_door_width_and_inflation(seed, lo, extra, inflation):
+    # even doorways too narrow for the inflation (1-2 cells at 0.15 m) end up connected: the repair
+    # opens wider doorways, and what it cannot reach is filled
+    g = generate_home(seed, door_width_cells=(lo, lo + extra), inflation_m=inflation)
+    assert _one_region(g.occupied)
+    assert _one_region(g.inflated(inflation).occupied)
+    assert (~g.occupied).sum() > 0.4 * 40 * 40
+
+
+def _runs(line: np.ndarray) -> list[int]:
+    """Lengths of the free runs strictly inside a wall line (between two occupied cells)."""
+    out, n, inside = [], 0, False
+    for v in line:
+        if v:
+            if inside and n:
+                out.append(n)
+            inside, n = True, 0
+        else:
+            n += 1
+    return out
+
+
+def test_corridor_and_doorways_are_at_least_the_minimum_width():
+    # without furniture, a row/column mostly occupied is a wall line and every free run inside it is a
+    # doorway (or a room's width): >= 3 cells (the repair, too, opens 3-cell doorways at 0.15 m)
+    for seed in range(30):
+        g = generate_home(seed, furniture_per_room=(0, 0))
+        occ = g.occupied
+        lines = [occ[r, 1:-1] for r in range(1, g.rows - 1) if occ[r, 1:-1].mean() > 0.6]
+        lines += [occ[1:-1, c] for c in range(1, g.cols - 1) if occ[1:-1, c].mean() > 0.6]
+        assert lines, seed
+        for line in lines:
+            for n in _runs(line):
+                assert n >= 3, (seed, n)
+    g = generate_home(4, door_width_cells=(5, 6), inflation_m=0.0)
+    assert is_connected(g.occupied)
 
 
 def test_same_seed_same_layout_and_seeds_differ():
@@ -79,6 +125,27 @@ def test_queries_are_free_distinct_far_and_seeded():
         assert g.distance_field_m()[s] >= 0.2
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 5000))
+def test_queries_are_valid_and_reachable_on_the_planning_grid(seed):
+    from homenav.search import make_planner
+
+    # a map with a region reachable raw but not once inflated: a room behind a 2-cell doorway
+    occ = np.zeros((20, 30), bool)
+    occ[0] = occ[-1] = occ[:, 0] = occ[:, -1] = True
+    occ[1:-1, 15] = True
+    occ[9:11, 15] = False
+    g = GridMap(occ, 0.2)
+    plan = g.inflated(0.15)
+    for s, t in choose_queries(g, 5, seed=seed, clearance_m=0.3):
+        for c in (s, t):
+            assert not plan.occupied[c] and g.distance_field_m()[c] >= 0.3
+        assert make_planner("jps").plan(plan, s, t).found
+        assert (s[1] < 15) == (t[1] < 15)  # same side: the doorway is closed on the planning grid
+    raw = choose_queries(g, 30, seed=seed, clearance_m=0.0, inflation_m=0.0)
+    assert all(make_planner("jps").plan(g, s, t).found for s, t in raw)
+
+
 def test_obstacle_paths_cross_the_path():
     g = GridMap(np.pad(np.zeros((30, 30), bool), 1, constant_values=True), 0.2)
     path = np.array([[0.5, 3.1], [5.5, 3.1]])
@@ -90,6 +157,17 @@ def test_obstacle_paths_cross_the_path():
         for x, y in ((x0, y0), (x1, y1)):
             r, c = g.world_to_cell((x, y))
             assert g.distance_field_m()[r, c] >= 0.25
+
+
+def test_bad_layout_parameters_are_refused():
+    import pytest
+
+    from homenav.errors import InvalidParameterError
+
+    for kw in ({"door_width_cells": (0, 3)}, {"door_width_cells": (4, 3)}, {"corridor_width_cells": "wide"},
+               {"inflation_m": -0.1}):
+        with pytest.raises(InvalidParameterError):
+            generate_home(1, **kw)
 
 
 def test_coarsen_is_conservative():
@@ -118,14 +196,20 @@ def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
 
     g = generate_home(seed)
     (s, t), = choose_queries(g, 1, seed=seed, clearance_m=0.3)
-    path = g.cell_to_world(make_planner("jps").plan(g, s, t).path)
+    plan = make_planner("jps").plan(g.inflated(0.15), s, t)
+    assert plan.found  # the query is reachable on the planning grid
+    path = g.cell_to_world(plan.path)
+    ends = [tuple(g.cell_to_world(s)), tuple(g.cell_to_world(t))]
     segs = crossing_obstacle_paths(g, path, count=2, clearance_m=0.22,
-                                   distance_fn=lambda xy: grid_distance(g, xy, cap=1.0))
-    assert len(segs) == 2
+                                   distance_fn=lambda xy: grid_distance(g, xy, cap=1.0),
+                                   avoid_xy_m=ends, avoid_m=0.45)
+    assert len(segs) >= 1
     for a, b in segs:
         a, b = np.array(a), np.array(b)
         for end in (a, b):
             assert grid_distance(g, end, cap=1.0) >= 0.22
+        # the segment keeps its distance from the robot's start and goal
+        assert all(_dist_to_polyline(np.array(q), np.array([a, b])) >= 0.45 - 1e-9 for q in ends)
         # the segment passes through the path: its midpoint region touches the polyline
         pts = a + np.linspace(0, 1, 41)[:, None] * (b - a)
         assert min(_dist_to_polyline(p, path) for p in pts) < 0.05

@@ -1,21 +1,28 @@
 """Seeded home layouts, and seeded queries and obstacle paths on any map (the "beyond one map" runs).
 
 :func:`generate_home` draws a home floor plan on a grid: an outer wall, a corridor across the
-house (3-4 cells wide), the two sides split recursively into rooms (binary space partition) by
-1-cell walls, every wall given a doorway (2-4 cells), every room touching the corridor given a
-door onto it, and furniture rectangles along walls and in the middle of rooms. Default 40 x 40
-cells at 0.2 m (an 8 m x 8 m home, like the paper's map); size and resolution are parameters.
+house (``corridor_width_cells``, default 3-4 cells), the two sides split recursively into rooms
+(binary space partition) by 1-cell walls, every wall given a doorway (``door_width_cells``, default
+3-4 cells, i.e. 0.6-0.8 m at 0.2 m), every room touching the corridor given a door onto it, and
+furniture rectangles along walls and in the middle of rooms. Default 40 x 40 cells at 0.2 m (an
+8 m x 8 m home, like the paper's map); size and resolution are parameters. Why 3 cells at least:
+navigation plans on the map inflated by the robot radius (0.15 m = a 3 x 3 dilation at 0.2 m), which
+closes a 2-cell doorway and leaves one cell of a 3-cell one.
 
-Guarantee: the free space of the result is one connected region under the planners' move rule
-(8-connected without corner cutting; that is the same reachability as 4-connectivity, since a
-legal diagonal step can always be replaced by its two orthogonal steps). Furniture that would
-split it is not placed; walls that would are given extra doorways; pockets that remain
-unreachable are filled. So any two free cells form a reachable query.
+Guarantee, on the raw grid and on the planning grid ``grid.inflated(inflation_m)`` alike: the free
+space is one connected region under the planners' move rule (8-connected without corner cutting;
+the same reachability as 4-connectivity, since a legal diagonal step can always be replaced by its
+two orthogonal steps). Later walls avoid the cells in front of doorways; furniture that would split
+either grid is not placed; a split that remains gets an extra doorway wide enough for the inflated
+grid; pockets that still remain unreachable are filled. So any two free cells of the planning grid
+form a reachable navigation query, and any two free cells of the raw grid a reachable search query.
 
-:func:`choose_queries` draws seeded start/goal pairs from free cells with room for the robot, far
-apart; :func:`crossing_obstacle_paths` lays moving-obstacle segments across a global path.
+:func:`choose_queries` draws seeded start/goal pairs from cells free on the planning grid, with room
+for the robot, far apart; :func:`crossing_obstacle_paths` lays moving-obstacle segments across a
+global path, their ends clear of the walls and, optionally, of the robot's start and goal.
 
-Cost: O(rows x cols) per connectivity check (scipy.ndimage.label); a 40 x 40 layout takes a few ms.
+Cost: O(rows x cols) per connectivity check (scipy.ndimage.label / binary_dilation); a 40 x 40
+layout takes a few ms.
 """
 
 from __future__ import annotations
@@ -49,6 +56,37 @@ def is_connected(occupied: np.ndarray) -> bool:
     return free_components(occupied)[1] == 1
 
 
+def planning_free(occupied: np.ndarray, resolution_m: float, inflation_m: float) -> np.ndarray:
+    """Free cells of the planning grid: ``occupied`` inflated by ``inflation_m`` (GridMap.inflated)."""
+    if inflation_m <= 0:
+        return ~np.asarray(occupied, dtype=bool)
+    return ~GridMap(np.asarray(occupied, dtype=bool), resolution_m).inflated(inflation_m).occupied
+
+
+def _footprint_cells(resolution_m: float, inflation_m: float) -> int:
+    """Half-width in cells of the inflation footprint (1 for 0.15 m at 0.2 m: a 3 x 3 dilation)."""
+    if inflation_m <= 0:
+        return 0
+    p = 2 * int(np.ceil(inflation_m / resolution_m)) + 4
+    occ = np.zeros((2 * p + 1, 2 * p + 1), dtype=bool)
+    occ[p, p] = True
+    column = GridMap(occ, resolution_m).inflated(inflation_m).occupied[:, p]
+    m = 0
+    while column[p + m + 1]:  # the run through the centre (the map edge's inflation is far away)
+        m += 1
+    return m
+
+
+def _check_range(name: str, v) -> tuple[int, int]:
+    try:
+        lo, hi = (int(x) for x in v)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{name} must be a (min, max) pair of cell counts, got {v!r}") from None
+    if lo < 1 or hi < lo:
+        raise InvalidParameterError(f"{name} must satisfy 1 <= min <= max, got {v!r}")
+    return lo, hi
+
+
 def generate_home(
     seed: int,
     rows: int = 40,
@@ -58,8 +96,16 @@ def generate_home(
     min_room_cells: int = 5,
     furniture_per_room: tuple[int, int] = (1, 3),
     name: str | None = None,
+    door_width_cells: tuple[int, int] = (3, 4),
+    corridor_width_cells: tuple[int, int] = (3, 4),
+    inflation_m: float = 0.15,
 ) -> GridMap:
-    """A seeded home floor plan (see the module docstring); same seed, same map."""
+    """A seeded home floor plan (see the module docstring); same seed, same map.
+
+    ``door_width_cells`` / ``corridor_width_cells``: inclusive (min, max) widths drawn per doorway /
+    for the corridor. ``inflation_m``: the planning inflation (robot radius) under which the free
+    space must stay connected too (0: the raw grid only).
+    """
     if rows < 12 or cols < 12:
         raise InvalidParameterError(f"a home layout needs at least 12 x 12 cells, got {rows} x {cols}")
     if min_room_cells < 3 or max_room_cells < 2 * min_room_cells + 1:
@@ -67,19 +113,30 @@ def generate_home(
             f"need min_room_cells >= 3 and max_room_cells >= 2*min_room_cells+1, got "
             f"{min_room_cells}, {max_room_cells}"
         )
+    d_lo, d_hi = _check_range("door_width_cells", door_width_cells)
+    c_lo, c_hi = _check_range("corridor_width_cells", corridor_width_cells)
+    if inflation_m < 0 or not np.isfinite(inflation_m):
+        raise InvalidParameterError(f"inflation_m must be >= 0, got {inflation_m!r}")
+    m = _footprint_cells(resolution_m, inflation_m)
     rng = np.random.default_rng(seed)
     occ = np.zeros((rows, cols), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
-    doors = np.zeros_like(occ)  # cells kept free: doorways and the cells in front of them
+    # cells kept free of later walls and furniture: doorways and the cells in front of them, as wide
+    # as the inflation footprint, so a doorway stays open on the planning grid
+    doors = np.zeros_like(occ)
 
     def open_door(cells: list[tuple[int, int]], normal: tuple[int, int]) -> None:
+        lateral = (normal[1], normal[0])
         for r, c in cells:
             occ[r, c] = False
-            doors[r, c] = True
-            for s in (-1, 1):
-                rr, cc = r + s * normal[0], c + s * normal[1]
-                if 0 <= rr < rows and 0 <= cc < cols:
-                    doors[rr, cc] = True
+            for s in range(-(m + 1), m + 2):
+                for j in range(-m, m + 1):
+                    rr, cc = r + s * normal[0] + j * lateral[0], c + s * normal[1] + j * lateral[1]
+                    if 0 <= rr < rows and 0 <= cc < cols:
+                        doors[rr, cc] = True
+
+    def door_width(span: int) -> int:
+        return int(min(span - 1, rng.integers(d_lo, d_hi + 1)))
 
     def wall_with_door(horizontal: bool, line: int, lo: int, hi: int) -> None:
         """Wall on row/col ``line`` spanning [lo, hi), with one doorway."""
@@ -88,17 +145,27 @@ def generate_home(
         else:
             occ[lo:hi, line] = True
         span = hi - lo
-        width = int(min(span - 1, rng.integers(2, 5)))
+        width = door_width(span)
         if width < 1:
             return
         start = lo + int(rng.integers(0, span - width + 1))
         cells = [(line, k) if horizontal else (k, line) for k in range(start, start + width)]
         open_door(cells, (1, 0) if horizontal else (0, 1))
 
+    def pick_line(horizontal: bool, lo_line: int, hi_line: int, lo: int, hi: int) -> int:
+        """A wall line in [lo_line, hi_line) whose cells avoid every doorway's front, if one exists."""
+        cands = np.arange(lo_line, hi_line)
+        rng.shuffle(cands)
+        for line in cands:
+            cells = doors[line, lo:hi] if horizontal else doors[lo:hi, line]
+            if not cells.any():
+                return int(line)
+        return int(cands[0])
+
     # corridor across the house, away from the outer wall
     horizontal = bool(rng.integers(0, 2))
     extent = rows if horizontal else cols
-    cw = int(rng.integers(3, 5))
+    cw = int(rng.integers(c_lo, c_hi + 1))
     lo_ok, hi_ok = min_room_cells + 1, extent - 1 - min_room_cells - cw - 1
     corridor = hi_ok >= lo_ok and extent >= 2 * min_room_cells + cw + 4
     regions: list[tuple[int, int, int, int]] = []  # interior boxes (r0, r1, c0, c1), half-open
@@ -128,12 +195,12 @@ def generate_home(
         if not cut_rows and w < 2 * min_room_cells + 1:
             cut_rows = True
         if cut_rows:
-            line = int(rng.integers(r0 + min_room_cells, r1 - min_room_cells))
+            line = pick_line(True, r0 + min_room_cells, r1 - min_room_cells, c0, c1)
             wall_with_door(True, line, c0, c1)
             split((r0, line, c0, c1))
             split((line + 1, r1, c0, c1))
         else:
-            line = int(rng.integers(c0 + min_room_cells, c1 - min_room_cells))
+            line = pick_line(False, c0 + min_room_cells, c1 - min_room_cells, r0, r1)
             wall_with_door(False, line, r0, r1)
             split((r0, r1, c0, line))
             split((r0, r1, line + 1, c1))
@@ -145,15 +212,19 @@ def generate_home(
     for r0, r1, c0, c1 in rooms:
         for wl in corridor_walls:
             if horizontal and wl in (r0 - 1, r1):
-                width = int(min(c1 - c0, rng.integers(2, 5)))
+                width = door_width(c1 - c0 + 1)
                 s = c0 + int(rng.integers(0, c1 - c0 - width + 1))
                 open_door([(wl, k) for k in range(s, s + width)], (1, 0))
             elif not horizontal and wl in (c0 - 1, c1):
-                width = int(min(r1 - r0, rng.integers(2, 5)))
+                width = door_width(r1 - r0 + 1)
                 s = r0 + int(rng.integers(0, r1 - r0 - width + 1))
                 open_door([(k, wl) for k in range(s, s + width)], (0, 1))
 
-    _connect(occ, doors, rng)
+    def connected(o: np.ndarray) -> bool:
+        return is_connected(o) and free_components(~planning_free(o, resolution_m, inflation_m))[1] == 1
+
+    _connect(occ, rng, m, lambda o: planning_free(o, resolution_m, inflation_m))
+    occ = _settle(occ, resolution_m, inflation_m)
 
     # furniture: rectangles against a wall or free-standing, never on doorways, never splitting
     lo_n, hi_n = furniture_per_room
@@ -176,61 +247,96 @@ def generate_home(
                     continue
                 trial = occ.copy()
                 trial[block] = True
-                if is_connected(trial):
+                if connected(trial):
                     occ = trial
                     break
 
-    occ |= ~largest_free_component(occ)
+    occ = _settle(occ, resolution_m, inflation_m)
     return GridMap(occ, resolution_m, (0.0, 0.0), name or f"layout-{seed}")
 
 
-def _connect(occ: np.ndarray, doors: np.ndarray, rng: np.random.Generator) -> None:
-    """Open extra 1-cell doorways in walls until the free space is one region (in place)."""
+def _settle(occ: np.ndarray, resolution_m: float, inflation_m: float) -> np.ndarray:
+    """Fill what is unreachable: raw free cells outside the region holding the planning grid's largest
+    component, and planning-free cells outside that component; repeated until nothing changes (filling
+    a cell inflates its neighbours, which can cut off more)."""
+    occ = occ.copy()
+    for _ in range(100):
+        plan_free = planning_free(occ, resolution_m, inflation_m)
+        main_plan = largest_free_component(~plan_free)
+        labels, _n = free_components(occ)
+        keep_label = labels[main_plan][0] if main_plan.any() else (
+            np.argmax(np.bincount(labels.ravel())[1:]) + 1 if labels.max() > 0 else 0)
+        fill = (~occ & (labels != keep_label)) | (plan_free & ~main_plan)
+        if not fill.any():
+            return occ
+        occ |= fill
+    return occ  # pragma: no cover - occupancy only grows, so this converges long before
+
+
+def _connect(occ: np.ndarray, rng: np.random.Generator, m: int, plan_free_fn) -> None:
+    """Open extra doorways (2m + 1 cells wide, m the inflation footprint's half-width) in 1-cell walls
+    until the planning grid's free space is one region (in place); leftovers are filled by the caller."""
+    rows, cols = occ.shape
+    k = m + 1
     for _ in range(64):
-        labels, n = free_components(occ)
+        labels, n = free_components(~plan_free_fn(occ))
         if n <= 1:
             return
         main = labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1
         other = (labels > 0) & ~main
-        # wall cells with main on one side and another component on the opposite side
         cands = []
-        rows, cols = occ.shape
         for dr, dc in ((1, 0), (0, 1)):
-            a = np.zeros_like(occ)
-            b = np.zeros_like(occ)
-            a[dr:rows, dc:cols] = main[: rows - dr, : cols - dc]  # neighbour before
-            b[: rows - dr, : cols - dc] = other[dr:rows, dc:cols]  # neighbour after
-            a2 = np.zeros_like(occ)
-            b2 = np.zeros_like(occ)
-            a2[: rows - dr, : cols - dc] = main[dr:rows, dc:cols]
-            b2[dr:rows, dc:cols] = other[: rows - dr, : cols - dc]
-            cands.append(np.argwhere(occ & ((a & b) | (a2 & b2))))
-        cand = np.concatenate(cands)
-        if len(cand) == 0:
-            return  # nothing to open with one cell; leftover pockets get filled by the caller
-        r, c = cand[int(rng.integers(0, len(cand)))]
-        occ[r, c] = False
-        doors[r, c] = True
+            # wall cell w with main at w - k*d and another component at w + k*d (or the reverse)
+            before_main = np.zeros_like(occ)
+            after_other = np.zeros_like(occ)
+            before_other = np.zeros_like(occ)
+            after_main = np.zeros_like(occ)
+            sr, sc = k * dr, k * dc
+            before_main[sr:, sc:] = main[: rows - sr, : cols - sc]
+            before_other[sr:, sc:] = other[: rows - sr, : cols - sc]
+            after_main[: rows - sr, : cols - sc] = main[sr:, sc:]
+            after_other[: rows - sr, : cols - sc] = other[sr:, sc:]
+            hit = occ & ((before_main & after_other) | (before_other & after_main))
+            lat = (dc, dr)
+            for r, c in np.argwhere(hit):
+                cells = [(r + j * lat[0], c + j * lat[1]) for j in range(-m, m + 1)]
+                if all(1 <= rr < rows - 1 and 1 <= cc < cols - 1 for rr, cc in cells):
+                    cands.append(cells)
+        if not cands:
+            return
+        for r, c in cands[int(rng.integers(0, len(cands)))]:
+            occ[r, c] = False
 
 
-def query_cells(grid: GridMap, clearance_m: float = 0.2) -> np.ndarray:
-    """Free cells of the largest region whose centre is at least ``clearance_m`` from any obstacle."""
-    region = largest_free_component(grid.occupied)
+def query_cells(grid: GridMap, clearance_m: float = 0.2, inflation_m: float = 0.15) -> np.ndarray:
+    """Cells of the largest free region of the planning grid ``grid.inflated(inflation_m)`` whose
+    centre is at least ``clearance_m`` from any obstacle (``inflation_m = 0``: the raw grid)."""
+    region = largest_free_component(~planning_free(grid.occupied, grid.resolution_m, inflation_m))
     ok = region & (grid.distance_field_m() >= clearance_m)
     return np.argwhere(ok)
 
 
 def choose_queries(
-    grid: GridMap, n: int, seed: int, clearance_m: float = 0.2, min_separation_m: float | None = None
+    grid: GridMap,
+    n: int,
+    seed: int,
+    clearance_m: float = 0.2,
+    min_separation_m: float | None = None,
+    inflation_m: float = 0.15,
 ) -> list[tuple[tuple[int, int], tuple[int, int]]]:
     """``n`` seeded start/goal cell pairs, reachable from each other, at least ``min_separation_m`` apart.
 
-    The default separation is 40 % of the free region's diameter-ish extent (the bounding-box
-    diagonal of the candidate cells), so the queries cross the map rather than a room.
+    Both cells are free on the planning grid ``grid.inflated(inflation_m)`` (the robot's radius:
+    navigation plans there) and in its largest region, so the pair is reachable as planned; pass
+    ``inflation_m=0`` for queries of a search on the raw grid. The default separation is 40 % of the
+    candidate cells' bounding-box diagonal, so the queries cross the map rather than a room.
     """
-    cells = query_cells(grid, clearance_m)
+    cells = query_cells(grid, clearance_m, inflation_m)
     if len(cells) < 2:
-        raise QueryError(f"map '{grid.name}' has fewer than two free cells with {clearance_m} m clearance")
+        raise QueryError(
+            f"map '{grid.name}' has fewer than two free cells with {clearance_m} m clearance on the "
+            f"grid inflated by {inflation_m} m"
+        )
     if min_separation_m is None:
         span = (cells.max(0) - cells.min(0)).astype(float)
         min_separation_m = 0.4 * float(np.hypot(*span)) * grid.resolution_m
@@ -254,6 +360,8 @@ def crossing_obstacle_paths(
     clearance_m: float = 0.22,
     half_length_m: tuple[float, float] = (0.3, 1.6),
     distance_fn=None,
+    avoid_xy_m=(),
+    avoid_m: float = 0.0,
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """``count`` moving-obstacle segments (start, end in metres), each crossing the global path.
 
@@ -265,6 +373,9 @@ def crossing_obstacle_paths(
     its middle 70 %) to the nearest wider place; failing that, the segment runs along the path.
     ``distance_fn(xy) -> metres`` measures the distance to the nearest wall; the default is a
     conservative bound from the distance field (cell-centre distance minus a cell diagonal).
+    Every segment keeps ``avoid_m`` from each point of ``avoid_xy_m`` (pass the robot's start and
+    goal with obstacle radius + robot radius + a margin: an obstacle must not start on the robot,
+    nor sweep over the place it starts from or must stop at).
     Deterministic: depends only on map and path.
     """
     p = np.asarray(path_xy_m, dtype=float)
@@ -285,6 +396,7 @@ def crossing_obstacle_paths(
             return float(dist[r, c]) - slack if grid.in_bounds((r, c)) else -1.0
 
     step = grid.resolution_m / 4
+    avoid = [np.asarray(q, dtype=float) for q in avoid_xy_m]
 
     def clear(xy) -> bool:
         return distance_fn(xy) >= clearance_m
@@ -311,7 +423,9 @@ def crossing_obstacle_paths(
                     d -= step
                 reach.append(d if clear(centre + sign * d * axis) else -1.0)
             if min(reach) >= half_length_m[0] / 2 and sum(reach) >= 2 * half_length_m[0]:
-                return centre + reach[0] * axis, centre - reach[1] * axis
+                a, b = centre + reach[0] * axis, centre - reach[1] * axis
+                if all(_point_segment_m(q, a, b) >= avoid_m for q in avoid):
+                    return a, b
         return None
 
     out = []
@@ -328,6 +442,13 @@ def crossing_obstacle_paths(
             a, b = found
             out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     return out
+
+
+def _point_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    den = float(np.dot(ab, ab))
+    t = 0.0 if den == 0 else float(np.clip(np.dot(q - a, ab) / den, 0.0, 1.0))
+    return float(np.hypot(*(a + t * ab - q)))
 
 
 def _search(crossing, s0: float, total: float, along: bool):
