@@ -10,6 +10,12 @@ Scopes of the global tables (T4, T5, T9): ``fixed`` (the map's fixed start/goal;
 repeats of one query) and ``pairs`` (``reps`` seeded random start/goal pairs; seed = pair index).
 With several maps (``--maps``), T9-T11 run on each map; the report adds a pooled scope.
 
+Table 11 has an extra scope ``spec-dwa`` on the main map: the same three policies with
+``DWAConfig.spec()`` (SPEC section 4 read literally) instead of the study's defaults, so readers see
+what the literal reading gives. Every other episode uses the Scenario defaults (global path planned
+on the map inflated by the robot radius; ``DWAConfig()``), so a change of those defaults is picked up
+by the next run.
+
 Settings the paper fixes (SPEC §8, Table 8): alpha 0.25, window 5, D_b 1.2 m. Table 6 sweeps D_b
 with the fixed-weight DWA, since its D_b = 1.2 m row (7 switches, 16.74 s) is the paper's Table 10
 look-ahead / Table 11 fixed-weight row; Table 7's nominal row (15.24 s, 0.92) is the Table 11 fuzzy
@@ -48,6 +54,12 @@ PLANNERS_T9 = (
     ("adaptive-jps", "adaptive-jps", {"alpha": ALPHA, "window": WINDOW}),
     ("weighted-astar (adaptive, w=1.5)", "weighted-astar", {"weight": 1.5, "heuristic": "adaptive"}),
 )
+
+
+#: DWA presets an episode job can name instead of the defaults: "spec" = ``DWAConfig.spec()``
+DWA_PRESETS = ("spec",)
+#: Table 11's extra scope: the three policies with SPEC section 4's literal DWA, on the main map only
+SPEC_DWA_SCOPE = "spec-dwa"
 
 
 @dataclass(frozen=True)
@@ -109,12 +121,23 @@ def plan_config(map_id: str, query: str, n_pairs: int, planner: str, params: dic
 
 
 def episode_config(
-    map_id: str, strategy: str, base_distance_m: float | None, policy: str, perturb_seed: int | None = None
+    map_id: str,
+    strategy: str,
+    base_distance_m: float | None,
+    policy: str,
+    perturb_seed: int | None = None,
+    dwa: str | None = None,
 ) -> dict:
+    """An episode job: map, waypoint strategy, weight policy; everything else is the Scenario default
+    (planning inflation = robot radius, ``DWAConfig()``). ``dwa="spec"``: ``DWAConfig.spec()`` instead."""
     sp = {"base_distance_m": base_distance_m} if strategy == "look-ahead" else {}
     cfg = {"map": map_id, "strategy": strategy, "strategy_params": sp, "policy": policy}
     if perturb_seed is not None:
         cfg["perturb"] = {"seed": perturb_seed, "fraction": PERTURB_FRACTION}
+    if dwa is not None:
+        if dwa not in DWA_PRESETS:
+            raise InvalidParameterError(f"unknown DWA preset '{dwa}'; valid: {', '.join(DWA_PRESETS)}")
+        cfg["dwa"] = dwa
     return cfg
 
 
@@ -137,6 +160,11 @@ def build_rows(only: tuple[str, ...], reps: int, maps: tuple[str, ...] = ("home"
             else:
                 for label, cfg in _sim_rows(table, m):
                     rows.append(Row(table, "episodes", m, label, "episode", cfg, seeds))
+        if table == "T11":
+            # what SPEC section 4 read literally gives (our defaults depart from it: docs/dwa_study.md)
+            for p in ("fixed", "fuzzy", "pso"):
+                cfg = episode_config(main, "look-ahead", BASE_DISTANCE, p, dwa="spec")
+                rows.append(Row(table, SPEC_DWA_SCOPE, main, p, "episode", cfg, seeds))
     return rows
 
 

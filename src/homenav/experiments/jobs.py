@@ -63,7 +63,9 @@ def resolve_map(map_id: str) -> MapInfo:
         return MapInfo(map_id, g, "home", None, s, t, tuple(b.start_xy_m), tuple(b.goal_xy_m))
     grid = _load_other(map_id)
     spec = _materialise(map_id, grid)
-    ((s, t),) = choose_queries(grid, 1, seed=configs.PAIRS_SEED + 1, clearance_m=QUERY_CLEARANCE_M)
+    # the fixed query is navigated (T10, T11): both ends free on the planning grid, reachable there
+    ((s, t),) = choose_queries(grid, 1, seed=configs.PAIRS_SEED + 1, clearance_m=QUERY_CLEARANCE_M,
+                               inflation_m=robot_radius_m())
     sxy = tuple(float(v) for v in grid.cell_to_world(s))
     gxy = tuple(float(v) for v in grid.cell_to_world(t))
     return MapInfo(map_id, grid, spec, grid.resolution_m, s, t, sxy, gxy)
@@ -111,7 +113,8 @@ def _materialise(map_id: str, grid: GridMap) -> str:
 def query_pairs(map_id: str, n: int) -> tuple:
     """The ``n`` seeded random start/goal pairs of ``map_id`` (query index = seed of a pairs job)."""
     info = resolve_map(map_id)
-    return tuple(choose_queries(info.grid, n, seed=configs.PAIRS_SEED, clearance_m=0.0))
+    # searched on the raw grid, as the paper's Table 9
+    return tuple(choose_queries(info.grid, n, seed=configs.PAIRS_SEED, clearance_m=0.0, inflation_m=0.0))
 
 
 @functools.lru_cache(maxsize=64)
@@ -171,18 +174,29 @@ def map_obstacles(map_id: str) -> tuple:
 
     if map_id == "home":
         return tuple(PAPER_OBSTACLES)
-    info = resolve_map(map_id)
-    r = _planner("adaptive-jps", (("alpha", configs.ALPHA), ("window", configs.WINDOW))).plan(
-        info.grid, info.fixed_start, info.fixed_goal
-    )
+    from homenav.sim.episode import planning_grid
     from homenav.sim.geometry import grid_distance
 
+    info = resolve_map(map_id)
+    # the path the episode will plan: on the grid inflated by the robot radius
+    plan_grid = planning_grid(info.grid, robot_radius_m(), info.fixed_start, info.fixed_goal)
+    r = _planner("adaptive-jps", (("alpha", configs.ALPHA), ("window", configs.WINDOW))).plan(
+        plan_grid, info.fixed_start, info.fixed_goal
+    )
     radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m
     segs = crossing_obstacle_paths(
         info.grid, info.grid.cell_to_world(r.path), count=2, clearance_m=radius + 0.02,
         distance_fn=lambda xy: grid_distance(info.grid, xy, cap=1.0),
+        avoid_xy_m=(info.start_xy_m, info.goal_xy_m), avoid_m=radius + robot_radius_m() + 0.1,
     )
     return tuple(ObstacleSpec(a, b, radius_m=radius) for a, b in segs)
+
+
+def robot_radius_m() -> float:
+    """The robot radius of the scenarios (the planning inflation by default)."""
+    from homenav.local.robot import RobotConfig
+
+    return RobotConfig().radius_m
 
 
 def build_scenario(cfg: dict, seed: int):
@@ -196,6 +210,14 @@ def build_scenario(cfg: dict, seed: int):
             "perturb_seed": int(cfg["perturb"]["seed"]),
             "perturb_fraction": float(cfg["perturb"]["fraction"]),
         }
+    dwa_params: dict = {}
+    if cfg.get("dwa") == "spec":
+        from homenav.local.dwa import DWAConfig
+
+        # every field of the literal reading, so nothing falls back to the (different) defaults
+        dwa_params = {f.name: getattr(DWAConfig.spec(), f.name) for f in dataclasses.fields(DWAConfig)}
+    elif cfg.get("dwa") is not None:
+        raise HomenavError(f"unknown DWA preset {cfg['dwa']!r} in episode job")
     base = Scenario()
     return dataclasses.replace(
         base,
@@ -211,6 +233,7 @@ def build_scenario(cfg: dict, seed: int):
         strategy_params=dict(cfg["strategy_params"]),
         policy=cfg["policy"],
         policy_params=policy_params,
+        dwa_params=dwa_params,
         seed=int(seed),
     )
 

@@ -18,7 +18,7 @@ import re
 from pathlib import Path
 
 from homenav.experiments import paper
-from homenav.experiments.configs import Row, map_label
+from homenav.experiments.configs import SPEC_DWA_SCOPE, Row, map_label
 from homenav.experiments.runner import Job, canonical
 from homenav.experiments.stats import McNemar, Summary
 from homenav.experiments.tables import (
@@ -217,7 +217,9 @@ def build_markdown(
         scope = {
             "fixed": "home map's fixed start/goal; seeds are timing repeats of one query",
             "pairs": "seeded random start/goal pairs, paired across configurations by pair",
-            "episodes": "episodes paired by seed across configurations",
+            "episodes": "episodes paired by seed across configurations (our default DWA)",
+            SPEC_DWA_SCOPE: "**SPEC-literal DWA** (`DWAConfig.spec()`, not our default), episodes on the "
+            "same seeds as the default rows",
         }.get(sec.scope, sec.scope)
         L.append(f"### {sec.title} — map {sec.map}, {scope}")
         L.append("")
@@ -264,6 +266,8 @@ def build_markdown(
             L.append(f"![{name}]({p.as_posix()})")
     L.append("")
     L += DIFFERENCES
+    L += dwa_section()
+    L += MORE_DIFFERENCES
     L.append("")
     L += RECOMPUTE
     return "\n".join(L) + "\n"
@@ -299,17 +303,30 @@ DIFFERENCES = _unwrap("""
 ## How our setup differs from the paper's
 
 - **Map.** The paper's 40 × 40 home map is not published. We use homenav's own 40 × 40, 0.2 m home
-  map (living room, kitchen, bedrooms, corridor, doorways, furniture) and its fixed query
-  (0.5, 0.5) → (7.5, 7.1) m. Absolute costs, lengths and node counts therefore differ; compare the
-  direction and size of changes.
+  map (living room, kitchen, bedrooms, corridor, doorways, furniture; docs/home_map.md) and its fixed
+  query (0.5, 0.5) → (7.5, 7.1) m. Absolute costs, lengths and node counts therefore differ; compare
+  the direction and size of changes.
 - **Moving obstacles.** The paper gives no obstacle paths. Ours: two discs (radius 0.2 m) shuttling
   across the global path, speed redrawn uniformly in [0.5, 1.0] m/s every second from the episode
-  seed (SPEC §7). On other maps the two segments cross the adaptive-JPS path at 1/3 and 2/3 of its
-  length, perpendicular to it, as far as the free space allows (at most 1.6 m each way).
-- **Other maps.** Generated layouts are regenerated from their seed; ROS maps are coarsened to 0.2 m
-  (a coarse cell is blocked if any fine cell is; unknown space is blocked) and HouseExpo renders
-  rasterised at 0.2 m; only the largest free region is used. Their fixed query is a seeded pair of
-  free cells with 0.3 m clearance, far apart.
+  seed (SPEC §7); on the home map one crosses the living room, one the top-right room. On other maps
+  the two segments cross the path the episode plans (adaptive JPS on the inflated grid) near 1/3 and
+  2/3 of its length, perpendicular to it as far as the free space allows (at most 1.6 m each way),
+  ends at least the obstacle radius + 2 cm from the walls and every segment at least 0.45 m (obstacle
+  + robot radius + 0.1 m) from the robot's start and goal.
+- **Planning grid.** Navigation episodes (Tables 6, 7, 10, 11 and Figures 6-10) plan the global path
+  on the map inflated by the robot radius (0.15 m; `Scenario.plan_inflation_m`), so the path keeps
+  the robot's body off the walls, as any robot navigation stack does. The global-search tables
+  (4, 5, 9) and Figure 5 search the raw grid, as the paper's Table 9 does (paths of 55.6-cell cost
+  hug the walls).
+- **Other maps.** Generated layouts (`homenav.experiments.layouts.generate_home`) are regenerated from
+  their seed: 3-4-cell (0.6-0.8 m) doorways and corridors, free space connected on the raw and on
+  the inflated grid. ROS maps are coarsened to 0.2 m (a coarse cell is blocked if any fine cell is;
+  unknown space is blocked) and HouseExpo renders rasterised at 0.2 m; only the largest free region
+  is used. Their fixed (navigated) query is a seeded pair of cells far apart, free on the inflated
+  grid and in its largest region, with 0.3 m clearance; the random search pairs are free raw cells.
+- **Adaptive JPS.** Closed nodes whose cost improves are reopened (`reopen=True`, the default), so
+  the cost bound (1 + α)·C* is proved; docs/adaptive_jps.md measures reopening on and off on the
+  Moving AI benchmarks. The paper does not say.
 - **Readings SPEC settles.** No corner cutting; the density window counts the map edge as
   occupied; look-ahead D_p clamped to [D_min, D_b]; fixed-weight DWA ratio 0.05 : 0.2 : 0.1 (the
   classic MATLAB example); PSO-DWA is an online swarm per control step with its own objective
@@ -317,6 +334,69 @@ DIFFERENCES = _unwrap("""
   60 s. Table 6 sweeps D_b with the fixed-weight DWA (its 1.2 m row is the paper's Table 10
   look-ahead row, 7 switches and 16.74 s); Table 7's nominal row is the fuzzy DWA (15.24 s, 0.92,
   the paper's Table 11 fuzzy row).
+""")
+
+#: what each DWA departure from SPEC section 4 means (homenav.local.dwa's docstring has the why)
+DWA_FIELD_READINGS = {
+    "arrival_radius_m": "heading judged at arrival for a rollout that reaches the waypoint (SPEC: at the "
+    "rollout's end)",
+    "dist_cap_m": "clearance term saturates at this safety margin (SPEC: at the sensing range)",
+    "vel_saturation": "velocity term saturates at the speed from which the waypoint can still be turned "
+    "onto (SPEC: v / v_max)",
+    "stall_recovery": "a standing robot whose best sample keeps it standing takes the best forward "
+    "sample, or turns in place (SPEC: none)",
+    "stationary_sample": "whether the (0, 0) sample is kept",
+    "normalisation": "normalisation of the three terms",
+    "horizon_s": "rollout horizon",
+}
+
+
+def dwa_departures() -> list[tuple[str, object, object, str]]:
+    """``(field, our default, SPEC-literal value, reading)`` for every field where ``DWAConfig()`` and
+    ``DWAConfig.spec()`` differ, read from the code now (so a new departure shows up by itself)."""
+    import dataclasses
+
+    from homenav.local.dwa import DWAConfig
+
+    ours, lit = DWAConfig(), DWAConfig.spec()
+    out = []
+    for f in dataclasses.fields(DWAConfig):
+        a, b = getattr(ours, f.name), getattr(lit, f.name)
+        if a != b:
+            reading = DWA_FIELD_READINGS.get(f.name, "see the homenav.local.dwa module docstring")
+            out.append((f.name, a, b, reading))
+    return out
+
+
+def dwa_section() -> list[str]:
+    deps = dwa_departures()
+    L = [
+        "- **DWA: our defaults depart from SPEC §4 read literally.** With the literal reading the robot "
+        "rarely reached the goal even without moving obstacles (it stalled in front of waypoints at "
+        "corners, orbited close waypoints, overshot corridor turns). The defaults were chosen by a "
+        "functional criterion (static success, then time, on training queries of the home map and "
+        "generated layouts; reported on disjoint test seeds), never by the paper's tables: see "
+        "docs/dwa_study.md for the study and the `homenav.local.dwa` module docstring for each "
+        "reason. The fuzzy sets and rules, the fixed weights and the robot limits are unchanged. "
+        "Fields where `DWAConfig()` (ours) differs from `DWAConfig.spec()` (SPEC literal), read "
+        "from the code of this run:",
+        "",
+        "| DWAConfig field | ours (default) | SPEC literal | reading |",
+        "|---|---|---|---|",
+    ]
+    L += [f"| `{n}` | `{a!r}` | `{b!r}` | {r} |" for n, a, b, r in deps]
+    if not deps:
+        L.append("| (none) | | | the defaults equal SPEC's literal reading |")
+    L += [
+        "",
+        "Table 11's *SPEC-literal DWA* section runs the three policies with `DWAConfig.spec()` on the "
+        "same seeds, so the effect of these departures is visible beside our default rows.",
+        "",
+    ]
+    return L
+
+
+MORE_DIFFERENCES = _unwrap("""
 - **Times.** The paper's are MATLAB R2021a milliseconds; ours are numba-compiled milliseconds of
   the search alone, measured after a warm-up call, on a shared 2-core machine with other jobs
   running in parallel. Compare ratios (e.g. adaptive JPS / JPS), not absolute values; sub-0.1 ms

@@ -8,6 +8,8 @@ yet in ``results.jsonl`` (:mod:`.runner`, on processes or Dask); draw the figure
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 import time
 from dataclasses import dataclass
@@ -29,6 +31,26 @@ class Reproduction:
     figures: dict[str, Path]
     skipped_figures: dict[str, str]
     wall_s: float
+
+
+#: modules that only present results (report, statistics, figures, CLI): editing them does not change
+#: a job's record, so they are left out of the code digest
+_PRESENTATION = ("experiments/report.py", "experiments/tables.py", "experiments/stats.py",
+                 "experiments/paper.py", "experiments/figures.py", "cli/", "plotting/")
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 (first 16 hex digits) of the homenav sources that decide the jobs' results, computed
+    once per process."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        rel = p.relative_to(root).as_posix()
+        if rel.startswith(_PRESENTATION):
+            continue
+        h.update(rel.encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def default_workers() -> int:
@@ -58,9 +80,10 @@ def reproduce(
         raise InvalidParameterError(f"scheduler address must look like tcp://HOST:PORT, got {scheduler!r}")
     from homenav import __version__
 
-    # the code version is part of the fingerprint: results of another version are not mixed in
+    # the code is part of the fingerprint: results of other code (a new DWA default, say) are not
+    # mixed in; a rerun into the same folder is refused until --force, then everything reruns
     options = {"reps": reps, "only": list(names), "maps": [configs.map_label(m) for m in map_ids],
-               "homenav": __version__}
+               "homenav": __version__, "code": code_digest()}
     out_dir = prepare_output(out, options, force=force)
     rows = configs.build_rows(names, reps, map_ids)
     # cheap planner queries first, then episodes: the bar's ETA settles on the long part
