@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from homenav.maps.grid import GridMap, validate_window
 from homenav.search import core
 from homenav.search.result import PlanResult
@@ -47,7 +49,14 @@ class AdaptiveJPSPlanner:
         """The suboptimality factor: cost <= bound * optimal."""
         return 1.0 + self.alpha
 
+    def _search_args(self) -> dict:
+        return dict(name=self.name, succ=core.SUCC_JPS, hmode=core.H_ADAPTIVE, alpha=self.alpha,
+                    window=self.window, density_outside=self.density_outside,
+                    corner_cutting=self.corner_cutting, reopen=self.reopen)
+
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, name=self.name, succ=core.SUCC_JPS, hmode=core.H_ADAPTIVE,
-                           alpha=self.alpha, window=self.window, density_outside=self.density_outside,
-                           corner_cutting=self.corner_cutting, reopen=self.reopen)
+        return core.search(grid, start, goal, **self._search_args())
+
+    def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
+        """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
+        return core.search(grid, start, goal, trace=True, **self._search_args())

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from homenav.maps.grid import GridMap
 from homenav.search import core
 from homenav.search.result import PlanResult
@@ -25,6 +27,13 @@ class DijkstraPlanner:
     def __post_init__(self) -> None:
         core.check_flag("corner_cutting", self.corner_cutting)
 
+    def _search_args(self) -> dict:
+        return dict(name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=core.H_ZERO,
+                    corner_cutting=self.corner_cutting)
+
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=core.H_ZERO,
-                           corner_cutting=self.corner_cutting)
+        return core.search(grid, start, goal, **self._search_args())
+
+    def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
+        """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
+        return core.search(grid, start, goal, trace=True, **self._search_args())

@@ -34,6 +34,9 @@ class RefResult:
     expanded: int
     generated: int
     touched: int
+    #: the cells expanded and the cells touched (each once; out-of-map cells a scan ran into included)
+    expanded_cells: frozenset = frozenset()
+    touched_cells: frozenset = frozenset()
 
 
 def _sign(x: int) -> int:
@@ -75,6 +78,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
         return (o1 or o2) if cc else (o1 and o2)
 
     touched = 0
+    touched_cells: set = set()
 
     def jump_straight(r, c, dr, dc):
         nonlocal touched
@@ -82,6 +86,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
         while True:
             br, bc = r + dr, c + dc
             touched += 1
+            touched_cells.add((br, bc))
             if not free(br, bc):
                 return None
             if (br, bc) == goal:
@@ -99,6 +104,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
         while True:
             br, bc = r + dr, c + dc
             touched += 1
+            touched_cells.add((br, bc))
             if not free(br, bc) or not diagonal_ok(r, c, dr, dc):
                 return None
             if (br, bc) == goal:
@@ -143,6 +149,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
     closed: set = set()
     heap = [(weight * h(start), -0.0, start[0], start[1])]
     expanded, generated = 0, 1
+    expanded_cells: set = set()
     found = False
 
     def relax(m, n, ng) -> None:
@@ -172,11 +179,13 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             break
         closed.add(n)
         expanded += 1
+        expanded_cells.add(n)
         gn = g[n]
         if not jps:
             for dr, dc in DIRS:
                 m = (r + dr, c + dc)
                 touched += 1
+                touched_cells.add(m)
                 if not free(*m):
                     continue
                 if dr and dc:
@@ -195,7 +204,8 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             mn = min(ar, ac)
             relax(m, n, gn + (mn * SQRT2 + (max(ar, ac) - mn)))
     if not found:
-        return RefResult(False, [], [], math.inf, expanded, generated, touched)
+        return RefResult(False, [], [], math.inf, expanded, generated, touched, frozenset(expanded_cells),
+                         frozenset(touched_cells))
     chain = [goal]
     while parent[chain[-1]] is not None:
         chain.append(parent[chain[-1]])
@@ -218,7 +228,8 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
         ndiag += nd
         nstraight += ns
     jumps = chain if jps else turning_points(path)
-    return RefResult(True, path, jumps, ndiag * SQRT2 + nstraight, expanded, generated, touched)
+    return RefResult(True, path, jumps, ndiag * SQRT2 + nstraight, expanded, generated, touched,
+                     frozenset(expanded_cells), frozenset(touched_cells))
 
 
 def turning_points(path: list[tuple[int, int]]) -> list[tuple[int, int]]:

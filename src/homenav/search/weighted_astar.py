@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from homenav.errors import InvalidParameterError
 from homenav.maps.grid import GridMap, validate_window
 from homenav.search import core
@@ -51,9 +53,15 @@ class WeightedAStarPlanner:
         """The suboptimality factor this planner guarantees."""
         return self.weight * (1.0 + self.alpha if self.heuristic == "adaptive" else 1.0)
 
-    def plan(self, grid: GridMap, start, goal) -> PlanResult:
+    def _search_args(self) -> dict:
         hmode = core.H_ADAPTIVE if self.heuristic == "adaptive" else core.H_OCTILE
-        return core.search(grid, start, goal, name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=hmode,
-                           weight=self.weight, alpha=self.alpha, window=self.window,
-                           density_outside=self.density_outside, corner_cutting=self.corner_cutting,
-                           reopen=self.reopen)
+        return dict(name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=hmode, weight=self.weight,
+                    alpha=self.alpha, window=self.window, density_outside=self.density_outside,
+                    corner_cutting=self.corner_cutting, reopen=self.reopen)
+
+    def plan(self, grid: GridMap, start, goal) -> PlanResult:
+        return core.search(grid, start, goal, **self._search_args())
+
+    def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
+        """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
+        return core.search(grid, start, goal, trace=True, **self._search_args())
