@@ -15,8 +15,10 @@ Prints markdown tables:
    machine and given in the project's issue), with the ratio;
 3. JIT warm-up: a fresh interpreter's import time and first ``plan()`` call (numba compile) with an
    empty on-disk cache, and again with the cache filled;
-4. memory: peak RSS above an interpreter that has imported numpy, for a 512 x 512 map (imports and
-   compiled code, then map + workspace + queries), and the tracemalloc peak of the map + queries.
+4. memory above an interpreter that has imported numpy, for a 512 x 512 map, in two parts: the
+   numba runtime (importing numba, and its JIT engine starting when the first cached kernel loads)
+   and homenav's data (map + workspace + jump table + queries; also as a tracemalloc peak), plus
+   homenav's modules and kernels and the process peak.
 
 Timing notes: every planner runs once on each map before timing (building the per-map workspace,
 which is reported as the first call). python-pathfinding's per-query grid reset (``cleanup()``,
@@ -206,18 +208,17 @@ import numpy as np
 base = status("VmRSS")
 mode, map_path, sr, sc, gr, gc = sys.argv[1], sys.argv[2], *map(int, sys.argv[3:7])
 parts = {}
-if mode == "mem":  # attribute the import footprint, heaviest dependencies first
-    prev = base
-    for mod in ("numba", "scipy.ndimage", "matplotlib.path"):
-        __import__(mod)
-        now = status("VmRSS")
-        parts[mod] = now - prev
-        prev = now
+if mode == "mem":  # numba's own import, before homenav's
+    import numba
+    parts["numba_import"] = status("VmRSS") - base
 t1 = time.perf_counter()
 import homenav.search as S
 from homenav.maps import load_map
 t2 = time.perf_counter()
 out = {"import_s": t2 - t1}
+if mode == "mem":
+    parts["homenav_modules"] = status("VmRSS") - base - parts["numba_import"]
+    out["loaded"] = [m for m in ("scipy", "scipy.ndimage", "matplotlib") if m in sys.modules]
 if mode == "jit":
     p = S.make_planner("jps")
     grid = load_map(map_path)
@@ -226,7 +227,14 @@ if mode == "jit":
         t = time.perf_counter(); p.plan(grid, (sr, sc), (gr, gc)); out[key] = time.perf_counter() - t
 else:
     import tracemalloc
+    from homenav.search import core
+    import numpy as np
+    before = status("VmRSS")
+    core.turning_points(np.zeros((3, 2), dtype=np.int64))  # the first kernel: numba's JIT engine starts
+    parts["numba_engine"] = status("VmRSS") - before
+    before = status("VmRSS")
     S.warmup()
+    parts["homenav_kernels"] = status("VmRSS") - before
     after_import = status("VmRSS")
     out["rss_parts"] = parts
     tracemalloc.start()
@@ -269,21 +277,31 @@ def bench_jit_and_memory(map_path, q):
     print_table(["numba cache", "import homenav.search s", "warmup() s (compile or cache load)",
                  "first plan ms (incl. workspace)", "second plan ms", "whole process s"], rows)
     mb = 1024 * 1024
-    print("\n### Memory, 512 x 512 map (8room_000), above an interpreter with numpy imported\n")
+    p = mem["rss_parts"]
+    runtime = p["numba_import"] + p["numba_engine"]
+    data = mem["rss_final"] - mem["rss_imports"]
+    print("\n### Memory, 512 x 512 map (8room_000), RSS above an interpreter with numpy imported\n")
     print_table(
         ["measure", "MB"],
-        [["RSS after importing homenav.search + loading compiled kernels", f"{mem['rss_imports'] / mb:.1f}"],
-         *[[f"... of which importing {mod}", f"{v / mb:.1f}"] for mod, v in mem["rss_parts"].items()],
-         ["... of which homenav itself + compiled kernels",
-          f"{(mem['rss_imports'] - sum(mem['rss_parts'].values())) / mb:.1f}"],
-         ["RSS after map + 4 planners' queries (total above numpy)", f"{mem['rss_final'] / mb:.1f}"],
-         ["peak RSS (VmHWM) above numpy", f"{mem['rss_peak'] / mb:.1f}"],
-         ["of which map + workspace + queries (RSS)", f"{(mem['rss_final'] - mem['rss_imports']) / mb:.1f}"],
-         ["tracemalloc peak of map + queries (Python + numpy allocations)",
-          f"{mem['tracemalloc_peak'] / mb:.1f}"],
+        [["**numba runtime** (import numba + llvmlite; JIT engine start on the first cached kernel)",
+          f"**{runtime / mb:.1f}**"],
+         ["... import numba", f"{p['numba_import'] / mb:.1f}"],
+         ["... JIT engine start (first kernel loaded from the on-disk cache)",
+          f"{p['numba_engine'] / mb:.1f}"],
+         ["homenav modules (import homenav.search + homenav.maps; numba itself imports scipy; loaded: "
+          f"{', '.join(mem['loaded']) or 'no scipy / matplotlib'})", f"{p['homenav_modules'] / mb:.1f}"],
+         ["homenav's remaining compiled kernels", f"{p['homenav_kernels'] / mb:.1f}"],
+         ["**data**: map + workspace + jump table + jps/adaptive-jps/astar/dijkstra queries",
+          f"**{data / mb:.1f}**"],
+         ["... same, tracemalloc peak (Python + numpy allocations)", f"{mem['tracemalloc_peak'] / mb:.1f}"],
+         ["total RSS after the queries", f"{mem['rss_final'] / mb:.1f}"],
+         ["peak RSS (VmHWM)", f"{mem['rss_peak'] / mb:.1f}"],
          ["interpreter + numpy baseline RSS (for scale)", f"{mem['rss_base'] / mb:.1f}"]],
     )
-    print("\nTarget: at most 50 MB above the interpreter with numpy.")
+    print(f"\nTarget: at most 50 MB above the interpreter with numpy. Data: {data / mb:.1f} MB "
+          f"({'met' if data <= 50 * mb else 'NOT met'}); with the numba runtime the process is "
+          f"{mem['rss_peak'] / mb:.1f} MB above it ({'met' if mem['rss_peak'] <= 50 * mb else 'NOT met'}: "
+          f"numba's runtime alone is {runtime / mb:.1f} MB).")
     return cold, warm, mem
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive
 
@@ -167,6 +166,7 @@ class GridMap:
             if not self.occupied.any():
                 d = np.full(self.shape, np.inf)
             else:
+                from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
                 d = ndimage.distance_transform_edt(~self.occupied) * self.resolution_m
             d.setflags(write=False)
             self._cache["edt"] = d
@@ -181,6 +181,7 @@ class GridMap:
             if not self.occupied.any():
                 idx = np.full((2, *self.shape), -1, dtype=np.int64)
             else:
+                from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
                 _, idx = ndimage.distance_transform_edt(~self.occupied, return_indices=True)
                 idx = idx.astype(np.int64)
             idx.setflags(write=False)
@@ -206,6 +207,7 @@ class GridMap:
                 d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
                 foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
                 padded = np.pad(self.occupied, k, constant_values=True)
+                from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
                 occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
                 self._cache[key] = self.with_occupied(occ | self.occupied)
         return self._cache[key]
