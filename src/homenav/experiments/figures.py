@@ -83,13 +83,14 @@ def make_figures(names: tuple[str, ...], out: Path) -> tuple[dict[str, Path], di
                 else:
                     runs = [ep("look-ahead", p) for p in ("fixed", "fuzzy", "pso")]
                     labels = ["fixed-weight DWA", "fuzzy DWA", "PSO-DWA"]
-                labels = [f"{lab} ({r.outcome})" for lab, r in zip(labels, runs, strict=True)]
-                if name in ("F6", "F8"):
+                if name in ("F6", "F8"):  # the trajectory helper adds each run's outcome itself
                     fig = nav.trajectory_figure(grid, runs, labels)
-                elif name == "F9":
-                    fig = nav.weights_figure([runs[1]], [labels[1]])
                 else:
-                    fig = nav.velocity_figure(runs, labels)
+                    labels = [f"{lab} ({r.outcome})" for lab, r in zip(labels, runs, strict=True)]
+                    if name == "F9":
+                        fig = nav.weights_figure([runs[1]], [labels[1]])
+                    else:
+                        fig = nav.velocity_figure(runs, labels)
                 _save(fig, path)
             done[name] = path
         except (ImportError, AttributeError, TypeError) as exc:

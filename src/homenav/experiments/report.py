@@ -97,12 +97,15 @@ def fmt(x: float, digits: int = 3) -> str:
     return f"{x:.2e}"
 
 
-def _cell(s: Summary) -> str:
+def _cell(s: Summary, full_n: int | None = None) -> str:
+    """``mean ± sd``; ``(n = k)`` added where the cell has fewer values than the table's rows (a
+    success-only metric), so a mean of 3 arrivals is not read as one of 50 episodes."""
     if s.n == 0:
         return "–"
+    few = f" (n = {s.n})" if full_n is not None and s.n < full_n else ""
     if s.n == 1 or math.isnan(s.sd):
-        return fmt(s.mean)
-    return f"{fmt(s.mean)} ± {fmt(s.sd)}"
+        return fmt(s.mean) + few
+    return f"{fmt(s.mean)} ± {fmt(s.sd)}{few}"
 
 
 def _p(p: float) -> str:
@@ -129,11 +132,13 @@ def _table_md(sec) -> list[str]:
             head.append(f"{m} (paper)")
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + "---|" * len(head))
+    full_n = max((sec.cells[(lab, m)].n for lab in sec.labels for m in metric_cols), default=0)
     for lab in sec.labels:
         row = [lab]
         pr = _paper_row(sec.table, lab)
+        row_n = max(sec.cells[(lab, m)].n for m in metric_cols)
         for m in metric_cols:
-            row.append(_cell(sec.cells[(lab, m)]))
+            row.append(_cell(sec.cells[(lab, m)], row_n if row_n < full_n else full_n))
             if any(m in _paper_row(sec.table, x) for x in sec.labels):
                 row.append(fmt(float(pr[m])) if m in pr else "")
         out.append("| " + " | ".join(row) + " |")
@@ -148,10 +153,45 @@ def _table_md(sec) -> list[str]:
         if parts:
             cis.append(f"{lab}: " + "; ".join(parts))
     out.append("")
-    out.append(f"n per cell: {', '.join(map(str, ns))}. 95 % confidence intervals (t-based):")
+    few = " (cells with fewer say so: success-only metrics average the arrivals)" if len(ns) > 1 else ""
+    out.append(f"n per cell: {ns[-1] if ns else 0}{few}. 95 % confidence intervals (t-based):")
     out.append("")
     out += [f"- {c}" for c in cis]
     return out
+
+
+def outcome_counts(lst: list[dict]) -> dict[str, int]:
+    """How episodes ended: reached, hit a moving obstacle, hit a wall, timed out, no path."""
+    out = {"reached": 0, "hit a moving obstacle": 0, "hit a wall": 0, "timed out": 0, "no path": 0}
+    for x in lst:
+        o = x.get("outcome")
+        if o == "reached":
+            out["reached"] += 1
+        elif o == "collision":
+            moving = "moving obstacle" in str(x.get("reason", ""))
+            out["hit a moving obstacle" if moving else "hit a wall"] += 1
+        elif o == "timeout":
+            out["timed out"] += 1
+        elif o is not None:
+            out["no path"] += 1
+    return out
+
+
+def _outcomes_md(sec, samp: dict[tuple, list[dict]]) -> list[str]:
+    if sec.scope == "fixed" or sec.scope == "pairs":
+        return []
+    parts = []
+    for lab in sec.labels:
+        lst = [x for (t, sc, m, la), v in samp.items()
+               if t == sec.table and sc == sec.scope and la == lab and sec.map in ("pooled", map_label(m))
+               for x in v]
+        if not lst:
+            continue
+        c = outcome_counts(lst)
+        parts.append(f"{lab}: " + ", ".join(f"{v} {k}" for k, v in c.items() if v))
+    if not parts:
+        return []
+    return ["", "Episode outcomes: " + "; ".join(parts) + "."]
 
 
 def _cmp_row(c: Comparison) -> str:
@@ -163,7 +203,10 @@ def _cmp_row(c: Comparison) -> str:
     else:
         test = "–"
     pp = "" if cl.paper_p is None else f", p = {cl.paper_p:g}"
-    note = f" ({c.note})" if c.note else ""
+    notes = [c.note] if c.note else []
+    if c.verdict == "partly":
+        notes.insert(0, "the claimed direction, not significant")
+    note = f" ({'; '.join(notes)})" if notes else ""
     means = f"{fmt(c.base_mean)} → {fmt(c.treat_mean)}"
     return (
         f"| {cl.cid} | {cl.text} | {c.scope} / {c.map} | {cl.metric} | {means}"
@@ -224,6 +267,7 @@ def build_markdown(
         L.append(f"### {sec.title} — map {sec.map}, {scope}")
         L.append("")
         L += _table_md(sec)
+        L += _outcomes_md(sec, samp)
     rb = robustness(samp)
     if rb:
         L.append("")
@@ -232,7 +276,7 @@ def build_markdown(
         L.append(
             f"The paper: every perturbed set within 3 % navigation time and 3 percentage points success of "
             f"the nominal controller. Ours: largest time deviation {fmt(rb.max_time_dev_pct)} %, largest "
-            f"success deviation {fmt(rb.max_success_dev_pp)} points → **{rb.verdict}**."
+            f"success deviation {fmt(rb.max_success_dev_pp)} points → **{rb.verdict}**. {rb.note}"
         )
         L.append("")
         for lab, dt, ds in rb.per_set:
@@ -316,8 +360,8 @@ DIFFERENCES = _unwrap("""
 - **Planning grid.** Navigation episodes (Tables 6, 7, 10, 11 and Figures 6-10) plan the global path
   on the map inflated by the robot radius (0.15 m; `Scenario.plan_inflation_m`), so the path keeps
   the robot's body off the walls, as any robot navigation stack does. The global-search tables
-  (4, 5, 9) and Figure 5 search the raw grid, as the paper's Table 9 does (paths of 55.6-cell cost
-  hug the walls).
+  (4, 5, 9) and Figure 5 search the raw grid, as the paper's Table 9 does (the cost the paper reports
+  implies a path along the walls).
 - **Other maps.** Generated layouts (`homenav.experiments.layouts.generate_home`) are regenerated from
   their seed: 3-4-cell (0.6-0.8 m) doorways and corridors, free space connected on the raw and on
   the inflated grid. ROS maps are coarsened to 0.2 m (a coarse cell is blocked if any fine cell is;

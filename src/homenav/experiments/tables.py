@@ -260,14 +260,24 @@ def _mean(x: np.ndarray) -> float:
     return float(x.mean()) if len(x) else math.nan
 
 
+#: fewest arrivals per set for Table 7's time deviation to be judged (a mean of 2 arrivals is noise)
+MIN_ARRIVALS = 10
+
+
 @dataclass
 class Robustness:
-    """Table 7's robustness statement: every perturbed set within 3 % time and 3 points success."""
+    """Table 7's robustness statement: every perturbed set within 3 % time and 3 points success.
+
+    Time deviations (over successful episodes) are judged only where the nominal set and every
+    perturbed set have at least :data:`MIN_ARRIVALS` arrivals; otherwise the verdict rests on
+    success alone and ``note`` says so.
+    """
 
     max_time_dev_pct: float
     max_success_dev_pp: float
     per_set: list[tuple[str, float, float]]
     verdict: str
+    note: str = ""
 
 
 def robustness(samp: dict[tuple, list[dict]], map_id: str = "home") -> Robustness | None:
@@ -277,17 +287,30 @@ def robustness(samp: dict[tuple, list[dict]], map_id: str = "home") -> Robustnes
     t0 = _mean(values(nominal, "navigation_time_s"))
     s0 = _mean(values(nominal, "success"))
     per = []
+    arrivals = [len(values(nominal, "navigation_time_s"))]
     for (t, _sc, m, lab), lst in samp.items():
         if t == "T7" and m == map_id and lab != "nominal" and lst:
             dt = paper.pct_change(t0, _mean(values(lst, "navigation_time_s")))
             ds = 100.0 * (_mean(values(lst, "success")) - s0)
             per.append((lab, float(dt), float(ds)))
+            arrivals.append(len(values(lst, "navigation_time_s")))
     if not per:
         return None
-    if any(math.isnan(x[1]) for x in per) or math.isnan(t0):
-        return Robustness(math.nan, max(abs(x[2]) for x in per), per, "untested (no successful episodes)")
-    mt = max(abs(x[1]) for x in per)
     ms = max(abs(x[2]) for x in per)
-    ok_t, ok_s = mt <= 3.0, ms <= 3.0
+    ok_s = ms <= 3.0
+    one = 100.0 / len(nominal)
+    note = f"With {len(nominal)} episodes per set one episode is {fmt_pp(one)} success points."
+    if min(arrivals) < MIN_ARRIVALS or math.isnan(t0):
+        finite = [abs(x[1]) for x in per if not math.isnan(x[1])]
+        mt = max(finite) if finite else math.nan
+        note = (f"Times not judged: the fewest arrivals in a set is {min(arrivals)} (< {MIN_ARRIVALS}); "
+                f"the verdict rests on success alone. " + note)
+        return Robustness(mt, ms, per, "holds (success only)" if ok_s else "does not hold (success)", note)
+    mt = max(abs(x[1]) for x in per)
+    ok_t = mt <= 3.0
     v = "holds" if ok_t and ok_s else ("partly" if ok_t or ok_s else "does not hold")
-    return Robustness(mt, ms, per, v)
+    return Robustness(mt, ms, per, v, note)
+
+
+def fmt_pp(x: float) -> str:
+    return f"{x:.3g}"
