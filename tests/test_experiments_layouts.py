@@ -170,6 +170,20 @@ def test_bad_layout_parameters_are_refused():
             generate_home(1, **kw)
 
 
+def test_crossings_are_transversal_where_possible():
+    # an L-shaped path in an open room: a segment perpendicular to one leg near the corner would run
+    # along the other leg; the chosen ones cross the path once (<= 1 m of path within 0.35 m)
+    g = GridMap(np.pad(np.zeros((38, 38), bool), 1, constant_values=True), 0.2)
+    path = np.array([[0.5, 0.5], [4.0, 0.5], [4.0, 7.5]])
+    segs = crossing_obstacle_paths(g, path, count=2)
+    assert len(segs) == 2
+    dense = np.concatenate([np.linspace(path[0], path[1], 71), np.linspace(path[1], path[2], 141)])
+    for a, b in segs:
+        seg = np.array([a, b])
+        near = sum(_dist_to_polyline(q, seg) < 0.35 for q in dense) * 0.05
+        assert near <= 1.0 + 0.1
+
+
 def test_coarsen_is_conservative():
     occ = np.zeros((8, 8), bool)
     occ[1, 1] = True
@@ -210,6 +224,10 @@ def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
             assert grid_distance(g, end, cap=1.0) >= 0.22
         # the segment keeps its distance from the robot's start and goal
         assert all(_dist_to_polyline(np.array(q), np.array([a, b])) >= 0.45 - 1e-9 for q in ends)
+    if len(segs) == 2:  # two obstacles never share one track
+        (a, b), (c, d) = (np.array(x) for x in segs[0]), (np.array(x) for x in segs[1])
+        pts = a + np.linspace(0, 1, 101)[:, None] * (b - a)
+        assert min(_dist_to_polyline(q, np.array([c, d])) for q in pts) >= 0.7 - 0.02
         # the segment passes through the path: its midpoint region touches the polyline
         pts = a + np.linspace(0, 1, 41)[:, None] * (b - a)
         assert min(_dist_to_polyline(p, path) for p in pts) < 0.05

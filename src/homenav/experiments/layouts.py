@@ -362,6 +362,8 @@ def crossing_obstacle_paths(
     distance_fn=None,
     avoid_xy_m=(),
     avoid_m: float = 0.0,
+    band_m: float = 0.35,
+    max_shared_path_m: float = 1.0,
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """``count`` moving-obstacle segments (start, end in metres), each crossing the global path.
 
@@ -376,6 +378,12 @@ def crossing_obstacle_paths(
     Every segment keeps ``avoid_m`` from each point of ``avoid_xy_m`` (pass the robot's start and
     goal with obstacle radius + robot radius + a margin: an obstacle must not start on the robot,
     nor sweep over the place it starts from or must stop at).
+    Each segment keeps ``2 * band_m`` from the segments laid before it. Crossings are preferred
+    *transversal*: at most ``max_shared_path_m`` of the path lies within
+    ``band_m`` (obstacle + robot radius) of the segment, so the robot meets the obstacle at one
+    crossing it can time, not along a stretch where the obstacle shuttles on its track (a corridor
+    junction swept lengthwise). Failing that anywhere in the search range, any perpendicular
+    crossing, then one along the path.
     Deterministic: depends only on map and path.
     """
     p = np.asarray(path_xy_m, dtype=float)
@@ -397,6 +405,14 @@ def crossing_obstacle_paths(
 
     step = grid.resolution_m / 4
     avoid = [np.asarray(q, dtype=float) for q in avoid_xy_m]
+    dense_step = 0.05
+    ts = np.arange(0.0, total, dense_step)
+    idx = np.clip(np.searchsorted(cum, ts, side="right") - 1, 0, len(seg) - 1)
+    frac = np.where(seglen[idx] > 0, (ts - cum[idx]) / np.where(seglen[idx] > 0, seglen[idx], 1.0), 0.0)
+    dense = p[idx] + frac[:, None] * seg[idx]
+
+    def shared_path_m(a: np.ndarray, b: np.ndarray) -> float:
+        return float((_points_segment_m(dense, a, b) < band_m).sum()) * dense_step
 
     def clear(xy) -> bool:
         return distance_fn(xy) >= clearance_m
@@ -406,7 +422,8 @@ def crossing_obstacle_paths(
         # planned path hugs a wall, and a person crossing there brushes past it
         return distance_fn(xy) > 0.0
 
-    def crossing(s: float, along: bool):
+    def crossing(s: float, mode: str):
+        along = mode == "along"
         i = int(min(max(np.searchsorted(cum, s, side="right") - 1, 0), len(seg) - 1))
         t = (s - cum[i]) / seglen[i] if seglen[i] > 0 else 0.0
         centre = p[i] + t * seg[i]
@@ -424,24 +441,27 @@ def crossing_obstacle_paths(
                 reach.append(d if clear(centre + sign * d * axis) else -1.0)
             if min(reach) >= half_length_m[0] / 2 and sum(reach) >= 2 * half_length_m[0]:
                 a, b = centre + reach[0] * axis, centre - reach[1] * axis
+                if mode == "transversal" and shared_path_m(a, b) > max_shared_path_m:
+                    continue
+                if any(_segments_apart_m(a, b, a0, b0) < 2 * band_m for a0, b0 in out):
+                    continue  # two obstacles on one track would act as one
                 if all(_point_segment_m(q, a, b) >= avoid_m for q in avoid):
                     return a, b
         return None
 
-    out = []
+    out: list = []
     for k in range(count):
         s0 = total * (k + 1) / (count + 1)
         found = None
-        # first look for a perpendicular crossing near s0; failing that (a narrow corridor all along)
-        # accept one running along the path there, head-on
-        for along in (False, True):
-            found = _search(crossing, s0, total, along)
+        # first a transversal crossing near s0, then any perpendicular one; failing that (a narrow
+        # corridor all along) accept one running along the path there, head-on
+        for mode in ("transversal", "perpendicular", "along"):
+            found = _search(crossing, s0, total, mode)
             if found is not None:
                 break
         if found is not None:
-            a, b = found
-            out.append(((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
-    return out
+            out.append((np.asarray(found[0], dtype=float), np.asarray(found[1], dtype=float)))
+    return [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in out]
 
 
 def _point_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -451,12 +471,27 @@ def _point_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.hypot(*(a + t * ab - q)))
 
 
-def _search(crossing, s0: float, total: float, along: bool):
+def _segments_apart_m(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> float:
+    """Distance between segments ab and cd, sampled finely enough for obstacle spacing (2 cm)."""
+    n = int(max(np.hypot(*(b - a)), np.hypot(*(d - c))) / 0.02) + 2
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    one = _points_segment_m(a + t * (b - a), c, d).min()
+    return float(min(one, _points_segment_m(c + t * (d - c), a, b).min()))
+
+
+def _points_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    den = float(np.dot(ab, ab))
+    t = np.zeros(len(q)) if den == 0 else np.clip((q - a) @ ab / den, 0.0, 1.0)
+    return np.hypot(*(a + t[:, None] * ab - q).T)
+
+
+def _search(crossing, s0: float, total: float, mode: str):
     for j in range(0, 400):
         for sign in (1,) if j == 0 else (1, -1):
             s = s0 + sign * j * total / 400
             if 0.15 * total < s < 0.85 * total:  # not on top of the robot's start or the goal
-                found = crossing(s, along)
+                found = crossing(s, mode)
                 if found is not None:
                     return found
     return None
