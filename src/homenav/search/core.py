@@ -35,9 +35,18 @@ bumps the generation instead of clearing the arrays, so repeated queries on one 
 O(rows x cols) reset; the workspace is cached on the GridMap (not thread-safe: one query at a time
 per map).
 
+Tracing. With ``trace`` the kernel also sets, in two preallocated padded masks, every node it
+expands and every cell its successor generator touches (for JPS: each cell a jump scan passes,
+including the blocked cell it stops at); untraced searches only test the flag.
+
+Speed. The kernel is one function: only scalar helpers are inlined, because a numba helper that
+takes arrays (inlined or called) makes the loop take and drop array references (NRT
+incref/decref calls), which cost several times the search itself.
+
 Complexity: O(E log V) for the neighbour searches (E <= 8V); JPS expands only jump points but
-scans up to O(V) cells per query. Memory: 40 bytes per cell of workspace, plus 16 for the JPS
-jump table (15 MB at 512 x 512).
+scans up to O(V) cells per query. Memory: 40 bytes per cell of workspace (g, heap keys float64;
+parent, stamp, heap slots int32), plus 16 for the JPS jump table and 8 for an adaptive factor per
+(alpha, window) used: about 17 MB at 512 x 512 with both.
 """
 
 from __future__ import annotations
