@@ -355,8 +355,10 @@ DIFFERENCES = _unwrap("""
   seed (SPEC §7); on the home map one crosses the living room, one the top-right room. On other maps
   the two segments cross the path the episode plans (adaptive JPS on the inflated grid) near 1/3 and
   2/3 of its length, perpendicular to it as far as the free space allows (at most 1.6 m each way),
-  ends at least the obstacle radius + 2 cm from the walls and every segment at least 0.45 m (obstacle
-  + robot radius + 0.1 m) from the robot's start and goal.
+  ends at least the obstacle radius + 2 cm from the walls, every segment at least 0.45 m (obstacle
+  + robot radius + 0.1 m) from the robot's start and goal and 0.7 m from the other segment. Crossings
+  where at most 1 m of the path lies within 0.35 m of the segment (one crossing the robot can time)
+  are preferred; only where none exists may a segment sweep a stretch of the path.
 - **Planning grid.** Navigation episodes (Tables 6, 7, 10, 11 and Figures 6-10) plan the global path
   on the map inflated by the robot radius (0.15 m; `Scenario.plan_inflation_m`), so the path keeps
   the robot's body off the walls, as any robot navigation stack does. The global-search tables
