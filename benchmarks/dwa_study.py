@@ -8,7 +8,13 @@ on the two ROS maps (turtlebot3_world, aws_small_house) as a sanity check, and -
 only -- on the same test queries with the scenario's moving obstacles (two obstacles laid across
 each global path by :func:`homenav.experiments.layouts.crossing_obstacle_paths`).
 
-Run: ``.venv/bin/python benchmarks/dwa_study.py [--quick] [--configs NAME,...] [--test] [--moving]``.
+Moving obstacles (``--dynamic``, docs/dwa_study.md "Moving obstacles"): success WITH the moving
+obstacles on a TRAINING set -- the paper's scenario on the home map (seeds 1000-1049) and the training
+queries with two crossing obstacles (query k: seed 1000 + k) -- then on the TEST set (seeds 2000+);
+``--static`` re-runs the static sets beside it.
+
+Run: ``.venv/bin/python benchmarks/dwa_study.py [--quick] [--configs NAME,...] [--test] [--moving]``;
+``... --dynamic [--static] [--test] --configs default,escape+dyn0.5``.
 One process, sequential (the machine is shared).
 """
 
@@ -65,6 +71,16 @@ CONFIGS: dict[str, tuple[dict, dict]] = {
                                                "vel_saturation": "reachable", "stall_recovery": True,
                                                "dist_cap_m": 0.15, "stationary_sample": "exclude"}, {}),
     "default": ({}, {}),
+    # Moving-obstacle levers, each on top of the static defaults (docs/dwa_study.md, "Moving obstacles").
+    "escape": ({"fallback": "escape"}, {}),
+    "dyn0.3": ({"dynamic_dist_cap_m": 0.3}, {}),
+    "dyn0.5": ({"dynamic_dist_cap_m": 0.5}, {}),
+    "escape+dyn0.3": ({"fallback": "escape", "dynamic_dist_cap_m": 0.3}, {}),
+    "escape+dyn0.5": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5}, {}),
+    "escape+dyn1.0": ({"fallback": "escape", "dynamic_dist_cap_m": 1.0}, {}),
+    "maxclear+dyn0.5": ({"fallback": "max-clearance", "dynamic_dist_cap_m": 0.5}, {}),
+    "escape+dyn0.5+oh1": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5, "obstacle_horizon_s": 1.0}, {}),
+    "escape+swept0.5": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5, "dynamic_clearance": "swept"}, {}),
 }
 
 
@@ -149,23 +165,85 @@ def _moving(spec, res, start, goal):
     return tuple(out)
 
 
-def run_set(qs, config: str, policy: str, strategy: str, moving: bool = False) -> dict:
+@functools.cache
+def _moving_cached(spec, res, start, goal):
+    return _moving(spec, res, start, goal)
+
+
+def run_set(qs, config: str, policy: str, strategy: str, moving: bool = False,
+            first_seed: int = 0) -> dict:
+    """Run every query once. Static: seed 0 (nothing random but PSO). ``moving``: two crossing
+    obstacles per query, query k with seed ``first_seed + k`` (the obstacles' speeds)."""
     dwa, strat = CONFIGS[config]
-    ok, times, coll, recov, n = 0, [], 0, 0, 0
-    for spec, res, start, goal in qs:
-        obstacles = _moving(spec, res, start, goal) if moving else ()
+    ok, times, coll, tout, recov, n = 0, [], 0, 0, 0, 0
+    for k, (spec, res, start, goal) in enumerate(qs):
+        obstacles = _moving_cached(spec, res, start, goal) if moving else ()
         s = Scenario(name="study", map=spec, map_resolution_m=res, start_xy_m=start, goal_xy_m=goal,
                      obstacles=obstacles, policy=policy, strategy=strategy, strategy_params=dict(strat),
                      dwa_params=_dwa_params(dwa))
-        m = run_episode(s, seed=0).metrics
+        m = run_episode(s, seed=first_seed + k if moving else 0).metrics
         n += 1
         ok += m.success
         coll += m.outcome == "collision"
+        tout += m.outcome == "timeout"
         recov += getattr(m, "recovery_steps", 0)
         if m.success:
             times.append(m.navigation_time_s)
     return {"n": n, "ok": ok, "time": statistics.mean(times) if times else float("nan"), "coll": coll,
-            "recov": recov}
+            "timeout": tout, "recov": recov}
+
+
+def run_paper(seeds, config: str, policy: str, strategy: str) -> dict:
+    """The paper's scenario on the home map (its two moving obstacles) once per seed."""
+    dwa, strat = CONFIGS[config]
+    ok, times, coll, tout = 0, [], 0, 0
+    for seed in seeds:
+        s = Scenario(policy=policy, strategy=strategy, strategy_params=dict(strat),
+                     dwa_params=_dwa_params(dwa))
+        m = run_episode(s, seed=seed).metrics
+        ok += m.success
+        coll += m.outcome == "collision"
+        tout += m.outcome == "timeout"
+        if m.success:
+            times.append(m.navigation_time_s)
+    return {"n": len(seeds), "ok": ok, "time": statistics.mean(times) if times else float("nan"),
+            "coll": coll, "timeout": tout}
+
+
+def moving_study(a, train, test) -> int:
+    """``--dynamic``: success WITH moving obstacles. Train: the paper scenario, seeds 1000-1049 (1000-1009
+    with --quick), plus the training queries with two crossing obstacles; test: the same from 2000+.
+    Static success of the training (and test) queries is re-run beside it."""
+    n_paper = 10 if a.quick else 50
+    cols = ["config", "policy", "strategy", "paper train ok", "coll", "tout", "t_s",
+            "query train ok", "coll", "tout", "t_s", "static train ok"]
+    if test:
+        cols += ["paper test ok", "coll", "tout", "t_s", "query test ok", "coll", "tout", "t_s",
+                 "static test ok"]
+    cols += ["wall_s"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + "---|" * len(cols))
+
+    def cells(r):
+        return [f"{r['ok']}/{r['n']}", str(r["coll"]), str(r["timeout"]), f"{r['time']:.1f}"]
+
+    for config in a.configs.split(","):
+        for policy in a.policies.split(","):
+            for strategy in a.strategies.split(","):
+                t0 = time.perf_counter()
+                row = [config, policy, strategy]
+                row += cells(run_paper(range(1000, 1000 + n_paper), config, policy, strategy))
+                row += cells(run_set(train, config, policy, strategy, moving=True, first_seed=1000))
+                st = run_set(train, config, policy, strategy) if a.static else None
+                row += [f"{st['ok']}/{st['n']}" if st else "-"]
+                if test:
+                    row += cells(run_paper(range(2000, 2000 + n_paper), config, policy, strategy))
+                    row += cells(run_set(test, config, policy, strategy, moving=True, first_seed=2000))
+                    st = run_set(test, config, policy, strategy) if a.static else None
+                    row += [f"{st['ok']}/{st['n']}" if st else "-"]
+                row += [f"{time.perf_counter() - t0:.0f}"]
+                print("| " + " | ".join(row) + " |", flush=True)
+    return 0
 
 
 def main(argv=None) -> int:
@@ -177,10 +255,16 @@ def main(argv=None) -> int:
     ap.add_argument("--test", action="store_true", help="also the TEST set (seeds 2000+) and the ROS maps")
     ap.add_argument("--moving", action="store_true", help="also the TEST set with moving obstacles")
     ap.add_argument("--data", default="/work/shared/data", help="the shared data folder (ROS maps)")
+    ap.add_argument("--dynamic", action="store_true",
+                    help="the moving-obstacle study: success WITH moving obstacles (train; --test adds test)")
+    ap.add_argument("--static", action="store_true", help="with --dynamic: also re-run the static sets")
     a = ap.parse_args(argv)
     nh, nl = (4, 4) if a.quick else (10, 20)
     train = queries(1000, nh, nl)
     test = queries(2000, nh, nl) if (a.test or a.moving) else []
+    if a.dynamic:
+        run_episode(dataclasses.replace(Scenario(), time_limit_s=0.5))  # compile first
+        return moving_study(a, train, test)
     ros = ros_queries(Path(a.data)) if a.test and Path(a.data).is_dir() else []
     run_episode(dataclasses.replace(Scenario(), time_limit_s=0.5))  # compile first
     cols = ["config", "policy", "strategy", "train ok", "train t_s", "coll"]

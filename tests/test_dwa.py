@@ -260,6 +260,9 @@ def test_spec_preset_is_section_4_literally_and_defaults_are_the_study_choice():
     d = DWAConfig()
     assert (d.arrival_radius_m, d.dist_cap_m, d.vel_saturation, d.stall_recovery) == (
         0.3, 0.1, "reachable", True)
+    assert (s.fallback, s.dynamic_dist_cap_m, s.obstacle_horizon_s, s.dynamic_clearance) == (
+        "stop", None, None, "predicted")
+    assert d.fallback == "escape" and d.dynamic_dist_cap_m is None
     assert DWAConfig.spec(horizon_s=3.0).horizon_s == 3.0
     for bad in ({"vel_saturation": "fast"}, {"stationary_sample": "drop"}, {"stall_recovery": 1},
                 {"stall_speed_mps": 0.0}):
@@ -332,3 +335,88 @@ def test_stationary_sample_exclusion_drops_only_the_zero_sample():
     still = (ev.v_mps == 0) & (ev.omega_radps == 0)
     assert still.sum() == 1 and not ev.admissible[still].any()
     assert ev.admissible[~still].all()
+
+
+# ------------------------------------------------- moving obstacles (docs/dwa_study.md, "Moving obstacles")
+@pytest.mark.parametrize("kw", [dict(), dict(obstacle_horizon_s=0.7), dict(dynamic_clearance="swept"),
+                                dict(obstacle_prediction="frozen")])
+def test_kernel_matches_reference_on_static_dynamic_minima_and_collision_time(kw):
+    d = DWA(DWAConfig.spec(v_samples=4, omega_samples=5, keep_trajectories=True, **kw))
+    for st in (RobotState(1.0, 1.0, 0.5, 0.4, 0.1), RobotState(2.7, 2.6, -2.0, 0.8, -0.3),
+               RobotState(2.9, 3.2, 1.0, 0.2, 0.0), RobotState(4.6, 6.0, 0.0, 0.5, 0.0)):
+        a = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
+        b = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO, reference=True)
+        tol = 1e-5 if kw.get("dynamic_clearance") == "swept" else 1e-9  # reference: 2,001 points on it
+        np.testing.assert_allclose(a.min_static_clearance_m, b.min_static_clearance_m, atol=1e-9)
+        np.testing.assert_allclose(a.min_dynamic_clearance_m, b.min_dynamic_clearance_m, atol=tol)
+        np.testing.assert_array_equal(a.collision_time_s, b.collision_time_s)
+        np.testing.assert_allclose(a.min_clearance_m, np.minimum(
+            a.min_static_clearance_m, a.min_clearance_m), atol=0)  # the clearance is the joint minimum
+        if "dynamic_clearance" not in kw:
+            np.testing.assert_allclose(np.minimum(a.min_static_clearance_m, a.min_dynamic_clearance_m),
+                                       a.min_clearance_m, atol=1e-9)
+        hit = np.isfinite(a.collision_time_s)
+        assert np.array_equal(hit, a.min_clearance_m <= 0)
+
+
+def test_collision_time_is_the_first_colliding_check():
+    d = DWA(DWAConfig.spec(v_samples=1, omega_samples=1))
+    # The one sample from rest is v = 0.04 m/s (the window's middle), straight, away from a disc
+    # 1.275 m behind that comes at 0.54 m/s: surfaces touch at t = (1.275 - 0.35) / 0.5 = 1.85 s.
+    st = RobotState(2.0, 5.0, math.pi)
+    snap = ObstacleSnapshot(np.array([[3.275, 5.0]]), np.array([[-0.54, 0.0]]), np.array([0.2]))
+    ev = d.evaluate(st, (0.5, 5.0), FREE, snap)
+    assert ev.v_mps[0] == pytest.approx(0.04)
+    assert ev.collision_time_s[0] == pytest.approx(1.9)  # the first check after contact
+    held = DWA(DWAConfig.spec(v_samples=1, omega_samples=1, obstacle_horizon_s=1.0))
+    ev2 = held.evaluate(st, (0.5, 5.0), FREE, snap)
+    assert np.isinf(ev2.collision_time_s[0])  # held from t = 1 s on; the robot drives on away
+    assert ev2.min_dynamic_clearance_m[0] == pytest.approx(1.275 - 0.5 - 0.35)
+
+
+def test_dynamic_dist_cap_saturates_disc_clearance_separately():
+    d = DWA(DWAConfig(dynamic_dist_cap_m=0.5))
+    st = RobotState(1.0, 1.0, 0.5, 0.4, 0.1)
+    ev = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
+    want = np.minimum(np.clip(ev.min_static_clearance_m, 0, 0.1) / 0.1,
+                      np.clip(ev.min_dynamic_clearance_m, 0, 0.5) / 0.5)
+    np.testing.assert_allclose(ev.dist, want)
+    # a disc 0.3 m off the robot's surface lowers dist under the 0.5 m cap but not under one 0.1 m cap
+    snap = ObstacleSnapshot(np.array([[5.0, 5.0 + 0.15 + 0.2 + 0.3]]), np.zeros((1, 2)), np.array([0.2]))
+    one = DWA(DWAConfig(v_samples=1, omega_samples=1)).evaluate(RobotState(5.0, 5.0, 0.0), (8, 5), FREE, snap)
+    two = DWA(DWAConfig(v_samples=1, omega_samples=1, dynamic_dist_cap_m=0.5)).evaluate(
+        RobotState(5.0, 5.0, 0.0), (8, 5), FREE, snap)
+    assert one.dist[0] == pytest.approx(1.0) and two.dist[0] == pytest.approx(0.3 / 0.5, abs=1e-3)
+    for bad in ({"dynamic_dist_cap_m": 0.0}, {"obstacle_horizon_s": -1.0}, {"dynamic_clearance": "wide"}):
+        with pytest.raises(InvalidParameterError):
+            DWAConfig(**bad)
+
+
+def test_escape_fallback_drives_out_of_a_lane_instead_of_stopping_in_it():
+    """A disc comes along the robot's lane faster than the robot can leave it: every sample is
+    predicted to collide. 'stop' brakes where it will be hit; 'escape' takes the latest collision."""
+    st = RobotState(5.0, 5.0, math.pi / 2)  # standing in the lane y = 5, facing out of it
+    snap = ObstacleSnapshot(np.array([[6.5, 5.0]]), np.array([[-1.0, 0.0]]), np.array([0.2]))
+    stop = DWA(DWAConfig(fallback="stop"))
+    ev = stop.evaluate(st, (5.0, 8.0), FREE, snap)
+    assert not ev.admissible.any() and np.isfinite(ev.collision_time_s).all()
+    c_stop = stop.choose(ev, W)
+    esc = DWA(DWAConfig(fallback="escape"))
+    ev_e = esc.evaluate(st, (5.0, 8.0), FREE, snap)
+    c = esc.choose(ev_e, W)
+    assert c.fallback
+    k = int(np.flatnonzero((ev_e.v_mps == c.v_mps) & (ev_e.omega_radps == c.omega_radps))[0])
+    assert ev_e.collision_time_s[k] == ev_e.collision_time_s.max()
+    assert c.v_mps > c_stop.v_mps
+    # closed loop against the real (non-reacting) disc: escaping survives, stopping is hit
+    def run(d):
+        s, p = st, np.array([6.5, 5.0])
+        for _ in range(30):
+            o = ObstacleSnapshot(p[None].copy(), np.array([[-1.0, 0.0]]), np.array([0.2]))
+            cmd = d.step(s, (5.0, 8.0), FREE, o, W)
+            s = step(s, cmd.v_mps, cmd.omega_radps, 0.1)
+            p = p + np.array([-0.1, 0.0])
+            if math.hypot(s.x_m - p[0], s.y_m - p[1]) < 0.35:
+                return False
+        return True
+    assert run(esc) and not run(stop)

@@ -294,3 +294,11 @@ def test_default_dwa_reaches_the_home_goal_without_moving_obstacles(strategy, po
     assert m.final_goal_distance_m <= s.goal_tolerance_m and m.clearance_min_m > 0
     assert m.recovery_steps == int(r.log.recovery.sum())
     assert not (r.log.recovery & r.log.fallback).any()
+
+
+# ------------------------------ functional: moving obstacles (docs/dwa_study.md, "Moving obstacles")
+def test_default_dwa_reaches_the_home_goal_past_the_moving_obstacles_in_most_seeds():
+    """The paper's scenario with its two moving discs, default pipeline (look-ahead, fuzzy): the study
+    measured 7 of these 10 seeds reached (34/50 and 34/50 on its train/test seeds); a majority must."""
+    outcomes = [run_episode(Scenario(), seed=seed).metrics.outcome for seed in range(10)]
+    assert outcomes.count("reached") >= 6, outcomes

@@ -23,7 +23,8 @@ Each control step:
 6. No admissible sample (``fallback="stop"``, SPEC): brake as hard as the window allows (v = 0 when
    ``v_t <= a_max dt``; an instant stop from higher speed would break the acceleration limit) and turn
    toward the waypoint within the window; ``Command.fallback`` is True so the caller can count it.
-   ``fallback="max-clearance"`` instead takes the sample with the largest minimum clearance.
+   ``fallback="max-clearance"`` instead takes the sample with the largest minimum clearance;
+   ``fallback="escape"`` (the default) the one whose first predicted collision comes latest.
 
 Departures from SPEC section 4 (defaults; ``DWAConfig.spec()`` restores the literal reading). They were
 chosen by a functional criterion -- static success rate, then time, over training queries on the home map
@@ -49,6 +50,17 @@ and generated layouts (seeds 1000-1999), reported on disjoint test seeds -- neve
 * optional, off by default: ``stationary_sample = "exclude"`` drops the (0, 0) sample while another is
   admissible (ROS base_local_planner rejects trajectories below its minimum speeds); the study found
   no difference once stall recovery is on.
+* with no admissible sample, ``fallback = "escape"`` (SPEC: stop and turn): take the sample whose first
+  predicted collision comes latest, ties to the larger clearance. Chosen by the moving-obstacle study
+  (success WITH the scenario's moving discs on training seeds 1000+, reported on 2000+; static success
+  unchanged). Why: the discs do not react and the robot cannot reverse; stopping inside a disc's lane
+  when every forward sample is predicted to collide is what ended most moving-obstacle episodes,
+  while driving on usually leaves the lane before the disc arrives.
+* tried for moving discs and left off by default (the study found no gain over "escape" alone):
+  ``dynamic_dist_cap_m`` (disc clearance saturated at its own, larger margin; the kernel keeps the
+  static and the moving-disc minima apart, ``DWAEvaluation.min_static_clearance_m`` /
+  ``min_dynamic_clearance_m``), ``obstacle_horizon_s`` (discs held after a shorter prediction time),
+  ``dynamic_clearance = "swept"`` (clearance to the segment a disc may sweep if it turns back).
 
 Cost per step: O(samples x horizon/dt x (static candidates + obstacles)) in one numba call, then
 O(samples) numpy. Reference: D. Fox, W. Burgard, S. Thrun, "The dynamic window approach to
@@ -80,6 +92,7 @@ OBSTACLE_PREDICTIONS = ("constant-velocity", "frozen")
 FALLBACKS = ("stop", "max-clearance", "escape")
 STATIONARY = ("keep", "exclude")
 VEL_SATURATIONS = ("none", "reachable")
+DYNAMIC_CLEARANCES = ("predicted", "swept")
 
 _EMPTY_TRAJ = np.zeros((0, 0, 3))
 _STALL_OMEGA = 0.05
@@ -105,7 +118,12 @@ class DWAConfig:
       (:func:`reachable_speed_mps`), so speed the robot cannot use to reach it is not rewarded;
     * ``stall_recovery`` (True; SPEC: none): a standing robot whose best sample keeps it standing takes
       the best forward-moving admissible sample instead (or turns in place), ``Command.recovery``;
-    * ``stationary_sample="exclude"`` drops the (0, 0) sample while another is admissible (off by default).
+    * ``stationary_sample="exclude"`` drops the (0, 0) sample while another is admissible (off by default);
+    * ``fallback="escape"`` (SPEC ``"stop"``): with no admissible sample, the sample whose first
+      predicted collision comes latest (``DWAEvaluation.collision_time_s``), not a stop in a disc's way;
+    * for moving discs, options the moving-obstacle study tried and left off: ``dynamic_dist_cap_m``
+      (own clearance saturation), ``obstacle_horizon_s`` (prediction held after it),
+      ``dynamic_clearance="swept"`` (clearance to the lane a disc may sweep turning back).
 
     ``rollout_dt_s=None`` uses the robot's control period.
     """
@@ -116,7 +134,10 @@ class DWAConfig:
     sensing_range_m: float = 3.0
     normalisation: str = "sum"
     obstacle_prediction: str = "constant-velocity"
-    fallback: str = "stop"
+    #: No admissible sample: ``"escape"`` (default) takes the sample whose first predicted collision
+    #: comes latest; ``"stop"`` (SPEC) brakes and turns toward the waypoint. Why: the moving discs do
+    #: not yield, so a robot that stops where one is predicted to pass is hit (docs/dwa_study.md).
+    fallback: str = "escape"
     arrival_radius_m: float = 0.3
     dist_cap_m: float | None = 0.1
     #: Saturation of the clearance to *moving* discs (None: ``dist_cap_m``, one saturation for both).
@@ -129,6 +150,11 @@ class DWAConfig:
     #: Moving discs are predicted at constant velocity up to this time, then held where they are
     #: (None: the whole rollout horizon).
     obstacle_horizon_s: float | None = None
+    #: The moving-disc clearance of the dist term: to the predicted disc (``"predicted"``), or to
+    #: the segment it sweeps if it may turn back along its line of motion (``"swept"``, ``p +- v t``).
+    #: Collisions and admissibility always use the prediction. Why: a shuttling disc reverses at its
+    #: ends and its speed is redrawn, so a lane it just left is not free.
+    dynamic_clearance: str = "predicted"
     stationary_sample: str = "keep"
     vel_saturation: str = "reachable"
     stall_recovery: bool = True
@@ -140,9 +166,13 @@ class DWAConfig:
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
         """SPEC section 4 read literally: heading at the rollout's end (no arrival rule), dist capped
-        at the sensing range only, sum normalisation, the stationary sample kept, no stall recovery."""
+        at the sensing range only (one cap for walls and discs), sum normalisation, the stationary
+        sample kept, no stall recovery, discs predicted over the whole horizon, and with no admissible
+        sample: stop and turn toward the waypoint."""
         kw = dict(arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
-                  vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21)
+                  vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21,
+                  fallback="stop", dynamic_dist_cap_m=None, obstacle_horizon_s=None,
+                  dynamic_clearance="predicted")
         kw.update(overrides)
         return cls(**kw)
 
@@ -164,6 +194,8 @@ class DWAConfig:
             raise unknown_name("DWA normalisation", self.normalisation, NORMALISATIONS)
         if self.obstacle_prediction not in OBSTACLE_PREDICTIONS:
             raise unknown_name("DWA obstacle prediction", self.obstacle_prediction, OBSTACLE_PREDICTIONS)
+        if self.dynamic_clearance not in DYNAMIC_CLEARANCES:
+            raise unknown_name("DWA dynamic_clearance", self.dynamic_clearance, DYNAMIC_CLEARANCES)
         if self.fallback not in FALLBACKS:
             raise unknown_name("DWA fallback", self.fallback, FALLBACKS)
         if self.stationary_sample not in STATIONARY:
@@ -350,11 +382,12 @@ class DWA:
         cap = cfg.sensing_range_m
         predict = cfg.obstacle_prediction == "constant-velocity"
         t_obs = math.inf if cfg.obstacle_horizon_s is None else float(cfg.obstacle_horizon_s)
+        swept = cfg.dynamic_clearance == "swept"
         use_ref = reference or not cfg.use_numba
         if use_ref:
             min_clear, min_s, min_d, t_hit, end, head_pose, traj = rollout_reference(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m, t_obs,
+                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m, t_obs, swept,
             )
             if not cfg.keep_trajectories:
                 traj = None
@@ -364,7 +397,7 @@ class DWA:
             min_clear, min_s, min_d, t_hit, end, head_pose = rollout_kernel(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
                 ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine,
-                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m, t_obs,
+                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m, t_obs, swept,
             )
             traj = traj_buf if cfg.keep_trajectories else None
 
