@@ -19,7 +19,7 @@ import pytest
 from homenav.maps import read_map, read_scen, scen_map_path
 from homenav.search import make_planner
 
-pytestmark = pytest.mark.shared_data
+pytestmark = [pytest.mark.shared_data, pytest.mark.slow]
 
 FILES = [
     "dao/arena.map.scen", "dao/arena2.map.scen", "dao/den312d.map.scen", "dao/lak303d.map.scen",
