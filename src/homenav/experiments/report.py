@@ -392,6 +392,11 @@ DWA_FIELD_READINGS = {
     "stall_recovery": "a standing robot whose best sample keeps it standing takes the best forward "
     "sample, or turns in place (SPEC: none)",
     "stationary_sample": "whether the (0, 0) sample is kept",
+    "fallback": "with no admissible sample: take the sample whose first predicted collision comes latest "
+    "(SPEC: stop and turn toward the waypoint)",
+    "dynamic_dist_cap_m": "clearance to moving discs saturates at its own margin",
+    "obstacle_horizon_s": "moving discs predicted only this long, then held",
+    "dynamic_clearance": "how clearance to a moving disc is measured",
     "normalisation": "normalisation of the three terms",
     "horizon_s": "rollout horizon",
 }
@@ -419,9 +424,10 @@ def dwa_section() -> list[str]:
     L = [
         "- **DWA: our defaults depart from SPEC §4 read literally.** With the literal reading the robot "
         "rarely reached the goal even without moving obstacles (it stalled in front of waypoints at "
-        "corners, orbited close waypoints, overshot corridor turns). The defaults were chosen by a "
-        "functional criterion (static success, then time, on training queries of the home map and "
-        "generated layouts; reported on disjoint test seeds), never by the paper's tables: see "
+        "corners, orbited close waypoints, overshot corridor turns). The defaults were chosen by "
+        "functional criteria (success, then time, on training queries of the home map and generated "
+        "layouts, without and with moving obstacles; reported on disjoint test seeds), never by the "
+        "paper's tables: see "
         "docs/dwa_study.md for the study and the `homenav.local.dwa` module docstring for each "
         "reason. The fuzzy sets and rules, the fixed weights and the robot limits are unchanged. "
         "Fields where `DWAConfig()` (ours) differs from `DWAConfig.spec()` (SPEC literal), read "
