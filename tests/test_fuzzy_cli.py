@@ -22,6 +22,28 @@ def test_single_point_json(capsys):
     assert norm == pytest.approx(np.array(raw) / sum(raw), abs=1e-15)
     assert sum(norm) == pytest.approx(1.0)
     assert rec["heading"] == 0.3 and rec["distance"] == 1.0
+    assert (rec["heading_used"], rec["distance_used"], rec["clipped"]) == (0.3, 1.0, False)
+
+
+def _strict_json(line: str) -> dict:
+    def refuse(token):
+        raise AssertionError(f"non-standard JSON token {token}")
+    return json.loads(line, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("heading, distance, used", [
+    ("9", "-2", (math.pi, 0.0)), ("inf", "1.5", (math.pi, 1.5)), ("-0.5", "inf", (0.0, 3.0)),
+    ("-inf", "7", (0.0, 3.0)),
+])
+def test_out_of_range_inputs_are_clipped_and_the_json_stays_strict(capsys, heading, distance, used):
+    # "--heading=-inf": argparse takes a bare "-inf" (not a negative-number pattern) for an option
+    assert main(["fuzzy", f"--heading={heading}", f"--distance={distance}", "--json"]) == 0
+    rec = _strict_json(capsys.readouterr().out)
+    assert rec["clipped"] is True and (rec["heading_used"], rec["distance_used"]) == used
+    for key, given in (("heading", float(heading)), ("distance", float(distance))):
+        assert rec[key] == (given if math.isfinite(given) else None)
+    raw = paper_controller().infer(*used)
+    assert [rec["raw"][k] for k in ("alpha", "beta", "gamma")] == pytest.approx(raw, abs=1e-15)
 
 
 def test_single_point_text_and_clipping(capsys):
@@ -29,6 +51,7 @@ def test_single_point_text_and_clipping(capsys):
     text = capsys.readouterr().out
     raw = paper_controller().infer(math.pi, 0.0)
     assert "raw" in text and "normalised" in text
+    assert "clipped into the universes: heading 3.14159 rad, distance 0 m" in text
     assert f"{raw[0]:10.6f}" in text
 
 
@@ -42,7 +65,7 @@ def test_surface_json_lines(capsys):
     assert main(["fuzzy", "--surface", "5", "--json"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 25
-    recs = [json.loads(s) for s in lines]
+    recs = [_strict_json(s) for s in lines]
     headings = sorted({r["heading"] for r in recs})
     distances = sorted({r["distance"] for r in recs})
     assert headings == pytest.approx(np.linspace(0, math.pi, 5))
@@ -98,3 +121,15 @@ def test_plot_functions_return_written_paths(tmp_path):
     assert m == tmp_path / "m.png" and s == [tmp_path / "all.png"]
     assert m.stat().st_size > 1000 and s[0].stat().st_size > 1000
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary files left
+
+
+def test_surface_view_puts_the_high_side_away_from_the_camera():
+    from homenav.plotting.fuzzy import surface_grid, view_azimuth
+
+    E, D, raw = surface_grid(paper_controller(), 21)
+    # the azimuth points from the plot to the camera: a surface rising along e (the x axis) or d
+    # (the y axis) must be seen from that axis' low end
+    for z, component, sign in ((E, math.cos, -1), (-E, math.cos, 1), (D, math.sin, -1), (-D, math.sin, 1)):
+        assert np.sign(component(math.radians(view_azimuth(E, D, z)))) == sign
+    # the paper's surfaces: alpha rises with e, beta falls with d, gamma rises with d
+    assert [view_azimuth(E, D, raw[:, :, k]) for k in range(3)] == [-130.0, 50.0, -130.0]

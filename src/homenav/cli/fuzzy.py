@@ -5,7 +5,10 @@
     homenav fuzzy --plot DIR                             Figures 3 and 4 as PNGs in DIR
 
 ``--perturbed SEED`` uses a Table 7 perturbed controller instead; ``--resolution`` sets the
-output sampling. Inputs outside [0, π] rad and [0, 3] m are clipped; NaN is an error.
+output sampling. Inputs outside [0, π] rad and [0, 3] m are clipped (``inf`` counts as the
+universe's top); NaN is an error. The JSON record of one input gives the values as given
+(``heading``, ``distance``; ``null`` for ±inf, so the line stays strict JSON), the values the
+controller used (``heading_used``, ``distance_used``) and ``clipped`` (true if they differ).
 """
 
 from __future__ import annotations
@@ -94,7 +97,7 @@ def run(args) -> int:
                 r = raw[i, j].tolist()
                 if args.json:
                     rec = {"heading": float(E[i, j]), "distance": float(D[i, j]), **_record(r)}
-                    print(json.dumps(rec), file=out)
+                    print(json.dumps(rec, allow_nan=False), file=out)
                 else:
                     s = sum(r)
                     print(f"{E[i, j]:10.6f} {D[i, j]:10.6f} " + " ".join(f"{v:10.6f}" for v in r) + " "
@@ -103,10 +106,19 @@ def run(args) -> int:
 
     raw = c.infer(args.heading, args.distance)
     rec = _record(raw)
+    e_var, d_var = c.engine.inputs
+    e_used = min(max(args.heading, e_var.lo), e_var.hi)
+    d_used = min(max(args.distance, d_var.lo), d_var.hi)
+    clipped = (e_used, d_used) != (args.heading, args.distance)
     if args.json:
-        print(json.dumps({"heading": args.heading, "distance": args.distance, **rec}), file=out)
+        given = {k: (v if math.isfinite(v) else None)
+                 for k, v in (("heading", args.heading), ("distance", args.distance))}
+        used = {"heading_used": e_used, "distance_used": d_used, "clipped": clipped}
+        print(json.dumps({**given, **used, **rec}, allow_nan=False), file=out)
     else:
         print(f"controller {c.name}: heading {args.heading:g} rad, distance {args.distance:g} m", file=out)
+        if clipped:
+            print(f"clipped into the universes: heading {e_used:g} rad, distance {d_used:g} m", file=out)
         print(f"{'':>12}" + "".join(f"{k:>10}" for k in OUTPUT_NAMES), file=out)
         for key in ("raw", "normalised"):
             print(f"{key:>12}" + "".join(f"{rec[key][k]:10.6f}" for k in OUTPUT_NAMES), file=out)

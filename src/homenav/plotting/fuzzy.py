@@ -87,6 +87,27 @@ def surface_grid(controller: FuzzyController, n: int) -> tuple[np.ndarray, np.nd
     return E, D, raw
 
 
+#: the two viewpoints a surface is drawn from: MATLAB's default 3-D view (az -37.5, el 30, which
+#: ``gensurf`` and so presumably the paper's Figure 4 use) and the one opposite it
+VIEW_AZIMUTHS = (-130.0, 50.0)
+
+
+def view_azimuth(E: np.ndarray, D: np.ndarray, z: np.ndarray) -> float:
+    """The azimuth of :data:`VIEW_AZIMUTHS` from which ``z`` rises away from the viewer.
+
+    Why: seen from its high side a surface hides its low part behind a wall (beta, high where
+    obstacles are near, was unreadable from MATLAB's default view). The surface's mean slope on
+    axes scaled to the unit square decides; matplotlib's azimuth points from the plot towards the
+    camera.
+    """
+    ze = float(np.mean(z[-1, :]) - np.mean(z[0, :]))  # rise along e (axis 0 of the grid)
+    zd = float(np.mean(z[:, -1]) - np.mean(z[:, 0]))  # rise along d
+    def towards_camera(az: float) -> float:
+        a = math.radians(az)
+        return math.cos(a) * ze + math.sin(a) * zd
+    return min(VIEW_AZIMUTHS, key=towards_camera)
+
+
 def plot_surfaces(controller: FuzzyController, path_or_dir: str | os.PathLike, n: int = 61) -> list[Path]:
     """Draw the control surfaces alpha(e, d), beta(e, d), gamma(e, d) (raw centroids).
 
@@ -103,7 +124,7 @@ def plot_surfaces(controller: FuzzyController, path_or_dir: str | os.PathLike, n
         ax.set_ylabel(LABELS["d"], fontsize=8)
         ax.set_zlabel(LABELS.get(names[k], names[k]), fontsize=8)
         ax.set_zlim(0, 1)
-        ax.view_init(elev=28, azim=-130)
+        ax.view_init(elev=28, azim=view_azimuth(E, D, raw[:, :, k]))
 
     if target.suffix.lower() == ".png":
         fig = Figure(figsize=(15, 4.8), layout="constrained")
