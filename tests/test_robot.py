@@ -53,3 +53,31 @@ def test_nan_state_refused():
         args[kw] = float("nan")
         with pytest.raises(InvalidParameterError, match=kw):
             RobotState(**args)
+
+
+@pytest.mark.parametrize("kwargs, what", [
+    (dict(v_max_mps=0.0), "v_max_mps"), (dict(v_max_mps=-0.8), "v_max_mps"),
+    (dict(v_max_mps=math.nan), "v_max_mps"), (dict(v_max_mps=math.inf), "v_max_mps"),
+    (dict(v_min_mps=math.nan), "v_min_mps"), (dict(v_min_mps=1.0), "v_min_mps"),
+    (dict(omega_max_radps=0.0), "omega_max_radps"), (dict(omega_max_radps=math.nan), "omega_max_radps"),
+    (dict(accel_max_mps2=-1.0), "accel_max_mps2"), (dict(accel_max_mps2=math.nan), "accel_max_mps2"),
+    (dict(angular_accel_max_radps2=0.0), "angular_accel_max_radps2"),
+    (dict(dt_s=0.0), "dt_s"), (dict(dt_s=-0.1), "dt_s"), (dict(dt_s=math.nan), "dt_s"),
+    (dict(radius_m=-0.01), "radius_m"), (dict(radius_m=math.nan), "radius_m"),
+])
+def test_bad_limits_are_refused_naming_the_field(kwargs, what):
+    with pytest.raises(InvalidParameterError, match=what):
+        RobotConfig(**kwargs)
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.1, math.nan, math.inf])
+def test_step_refuses_a_non_positive_or_nan_dt(dt):
+    with pytest.raises(InvalidParameterError, match="dt"):
+        step(RobotState(0.0, 0.0, 0.0), 0.5, 0.1, dt)
+
+
+def test_step_refuses_a_nan_command():
+    with pytest.raises(InvalidParameterError, match="command v"):
+        step(RobotState(0.0, 0.0, 0.0), math.nan, 0.1, 0.1)
+    with pytest.raises(InvalidParameterError, match="command omega"):
+        step(RobotState(0.0, 0.0, 0.0), 0.5, math.inf, 0.1)

@@ -77,6 +77,9 @@ def arc_step(
 
 
 def step(state: RobotState, v: float, omega: float, dt: float) -> RobotState:
-    """The state after applying command ``(v, omega)`` for ``dt`` seconds."""
+    """The state after applying command ``(v, omega)`` for ``dt`` seconds (``dt > 0``)."""
+    check_positive("step dt", dt)
+    check_finite("step command v", v)
+    check_finite("step command omega", omega)
     x, y, th = arc_step(state.x_m, state.y_m, state.theta_rad, v, omega, dt)
     return RobotState(x, y, th, v, omega)
