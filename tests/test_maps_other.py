@@ -308,3 +308,43 @@ def test_read_image_pillow_modes(tmp_path, mode):
         im = base.convert(mode)
     im.save(tmp_path / "m.png")
     assert read_image(tmp_path / "m.png").occupied.tolist() == [[True, False, False], [False, True, False]]
+
+
+def _png_declaring(width: int, height: int) -> bytes:
+    """A PNG whose header declares width x height; it carries no real pixel data."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    idat = chunk(b"IDAT", zlib.compress(b"\0"))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + idat + chunk(b"IEND", b"")
+
+
+# 8500^2 is above MAX_CELLS but below Pillow's bomb warning; 10^4 squared triggers the warning,
+# 10^5 squared Pillow's DecompressionBombError: all three must give the same homenav error
+@pytest.mark.parametrize("side", [8500, 10_000, 100_000])
+def test_huge_png_header_refused_before_allocating(tmp_path, side):
+    import tracemalloc
+    import warnings
+
+    from homenav.maps.grid import MAX_CELLS
+
+    assert side * side > MAX_CELLS
+    p = tmp_path / "big.png"
+    p.write_bytes(_png_declaring(side, side))
+    readers = [read_image, read_houseexpo_png, load_map]
+    tracemalloc.start()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # Pillow's DecompressionBombWarning must not leak
+            for reader in readers:
+                with pytest.raises(MapFormatError, match="exceeds the limit") as e:
+                    reader(p)
+                assert str(e.value).startswith(f"{p}: ") and str(e.value).count("big.png") == 1
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 5_000_000

@@ -161,7 +161,9 @@ def read_houseexpo_png(
 
     ``resolution_m * px_per_m`` must be a whole number of pixels per cell.
     """
-    from PIL import Image, UnidentifiedImageError
+    from PIL import UnidentifiedImageError
+
+    from homenav.maps.ros import open_pillow
 
     path = Path(path)
     res = check_positive("resolution_m", resolution_m)
@@ -172,12 +174,14 @@ def read_houseexpo_png(
             f"{1 / px_per_m:g} m per pixel"
         )
     try:
-        with Image.open(path) as im:
+        with open_pillow(path) as im:
             if im.mode not in ("L", "P", "RGB", "RGBA", "LA", "1"):
                 raise MapFormatError(path, f"unsupported image mode {im.mode!r} for a HouseExpo render")
             px = np.asarray(im.convert("L"))
     except FileNotFoundError:
         raise MapFormatError(path, "file not found") from None
+    except MapFormatError:
+        raise
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
         raise MapFormatError(path, f"cannot read image: {e}") from None
     plan = px != PNG_PAD
@@ -207,10 +211,11 @@ def downsample_free(
 
 def is_houseexpo_render(path) -> bool:
     """True if ``path`` looks like a HouseExpo render: greyscale, canvas padding 128 in the corners."""
-    from PIL import Image
+    from homenav.maps.ros import open_pillow
 
     try:
-        with Image.open(path) as im:
+        # an oversized image is not a render; the plain reader then reports its size
+        with open_pillow(path) as im:
             if im.mode != "L":
                 return False
             w, h = im.size

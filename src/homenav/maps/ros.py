@@ -187,14 +187,37 @@ def read_image_array(path) -> tuple[np.ndarray, np.ndarray | None]:
     return _read_pillow(path)
 
 
+def open_pillow(path):
+    """``PIL.Image.open(path)`` with homenav's size limit checked on the header, before decoding.
+
+    Pillow's own decompression-bomb guard (a warning above about 89 M pixels, an exception above
+    twice that) is replaced by :data:`MAX_CELLS`, so every oversized image gives the same
+    MapFormatError naming the file instead of a Pillow traceback or warning. Use it as a context
+    manager, like ``Image.open``.
+    """
+    from PIL import Image
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+        try:
+            im = Image.open(path)
+        except Image.DecompressionBombError:
+            # raised on the header's size alone, before any pixel data is read
+            raise MapFormatError(
+                path, f"declared image size exceeds the limit of {MAX_CELLS} cells"
+            ) from None
+    w, h = im.size
+    if w * h > MAX_CELLS:
+        im.close()
+        raise MapFormatError(path, f"image size {w} x {h} exceeds the limit of {MAX_CELLS} cells")
+    return im
+
+
 def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    from PIL import Image, UnidentifiedImageError
+    from PIL import UnidentifiedImageError
 
     try:
-        with Image.open(path) as im:
-            w, h = im.size
-            if w * h > MAX_CELLS:
-                raise MapFormatError(path, f"image size {w} x {h} exceeds the limit of {MAX_CELLS} cells")
+        with open_pillow(path) as im:
             im.load()
             mode = im.mode
             if mode.startswith("I;16"):
@@ -208,6 +231,8 @@ def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 im = im.convert("RGBA")
                 mode = "RGBA"
                 a = np.asarray(im)
+    except MapFormatError:
+        raise
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
         raise MapFormatError(path, f"cannot read image: {e}") from None
     if mode == "1":
