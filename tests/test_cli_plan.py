@@ -10,6 +10,7 @@ from __future__ import annotations
 import heapq
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -290,3 +291,117 @@ def test_weighted_astar_adaptive_heuristic(capsys):
     rc2, out2, _ = run_cli(capsys, "--planner", "dijkstra", "--json")
     opt = json.loads(out2)["cost"]
     assert opt - 1e-9 <= json.loads(out)["cost"] <= 1.2 * 1.1 * opt + 1e-9
+
+
+# ----------------------------------------------------------------------------- unreachable goal
+def test_unreachable_goal_is_a_result_with_its_reason(tmp_path, capsys):
+    write_map(tmp_path / "split.map", ["..@..", "..@..", "..@.."])
+    argv = ["--map", str(tmp_path / "split.map"), "--start", "0,1", "--goal", "4,1"]
+    rc, out, err = run_cli(capsys, *argv, "--compare", "dijkstra,jps,adaptive-jps")
+    assert rc == 0, err
+    rows = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln.split()}
+    for name in ("dijkstra", "jps", "adaptive-jps"):
+        assert rows[name][1] == "no" and rows[name][2] == "-"
+        assert f"{name}: no path: goal unreachable from start" in out
+    assert rows["dijkstra"][4] == "6"  # every free cell left of the wall was expanded
+    rc, out, err = run_cli(capsys, *argv, "--planner", "jps", "--json")
+    assert rc == 0, err
+    obj = json.loads(out)
+    assert obj["found"] is False and obj["cost"] is None and obj["reason"] == "goal unreachable from start"
+    assert obj["jump_points"] == []
+
+
+# ----------------------------------------------------------------------------- bad files (issue 2, section 7)
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG whose header declares width x height (no real pixel data)."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    idat = chunk(b"IDAT", zlib.compress(b"\0"))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + idat + chunk(b"IEND", b"")
+
+
+ROS_YAML = "image: {image}\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n"
+
+# (files to write {name: bytes}, argv (FILE = the first file), what the one-line error must contain)
+BAD_FILES = {
+    "map bad terrain": ({"m.map": b"type octile\nheight 2\nwidth 3\nmap\n...\n.X.\n"}, "map",
+                        ["m.map, line 6", "unknown terrain character 'X'"]),
+    "map short row": ({"m.map": b"type octile\nheight 2\nwidth 3\nmap\n...\n..\n"}, "map",
+                      ["m.map, line 6", "expected width 3"]),
+    "map bad header": ({"m.map": b"type octile\nheight two\nwidth 3\nmap\n"}, "map",
+                       ["m.map, line 2", "height"]),
+    "map huge header": ({"m.map": b"type octile\nheight 1000000\nwidth 1000000\nmap\n.\n"}, "map",
+                        ["m.map, line 2", "exceeds the limit"]),
+    "scen bad field": ({"s.scen": b"version 1\n0\tm.map\t3\t2\t0\tx\t1\t0\t1.0\n"}, "scen",
+                       ["s.scen, line 2", "start_y"]),
+    "scen few fields": ({"s.scen": b"version 1\n0\tm.map\t3\t2\t0\t0\t1\n"}, "scen",
+                        ["s.scen, line 2", "expected 9"]),
+    "yaml syntax": ({"r.yaml": b"image: m.pgm\nresolution: [0.1\norigin: [0, 0, 0]\n"}, "map",
+                    ["r.yaml, line", "not valid YAML"]),
+    "yaml missing key": ({"r.yaml": b"resolution: 0.1\norigin: [0, 0, 0]\n"}, "map",
+                         ["r.yaml, key 'image'", "missing"]),
+    "yaml bad value": ({"r.yaml": b"image: m.pgm\nresolution: -1\norigin: [0, 0, 0]\n",
+                        "m.pgm": b"P5\n3 2\n255\n" + bytes(6)}, "map", ["r.yaml, key 'resolution'"]),
+    "yaml image truncated": ({"r.yaml": ROS_YAML.format(image="m.pgm").encode(),
+                              "m.pgm": b"P5\n3 2\n255\n\0"}, "map", ["m.pgm", "truncated"]),
+    "yaml huge pgm": ({"r.yaml": ROS_YAML.format(image="m.pgm").encode(),
+                       "m.pgm": b"P5\n100000 100000\n255\n"}, "map", ["m.pgm", "exceeds the limit"]),
+    "yaml huge png": ({"r.yaml": ROS_YAML.format(image="m.png").encode(), "m.png": _png_header(10**5, 10**5)},
+                      "map", ["m.png", "exceeds the limit"]),
+    "image not an image": ({"i.png": b"not an image"}, "map", ["i.png", "cannot read image"]),
+    "image huge png": ({"i.png": _png_header(10**5, 10**5)}, "map", ["i.png", "exceeds the limit"]),
+    "image png above the limit": ({"i.png": _png_header(8500, 8500)}, "map",
+                                  ["i.png", "8500 x 8500 exceeds the limit"]),
+    "image huge pgm": ({"i.pgm": b"P5\n100000 100000\n255\n"}, "map", ["i.pgm", "exceeds the limit"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_bad_files_give_one_line_errors_naming_file_and_place(tmp_path, capsys, case):
+    files, flag, needles = BAD_FILES[case]
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    write_map(tmp_path / "m_ok.map", ["...", "..."])
+    first = str(tmp_path / next(iter(files)))
+    argv = ["--scen", first, "--map", str(tmp_path / "m_ok.map")] if flag == "scen" else \
+        ["--map", first, "--start", "0,0", "--goal", "1,0"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no Pillow warning may leak either
+        rc, out, err = run_cli(capsys, *argv)
+    assert rc == 2, (out, err)
+    assert err.startswith("homenav: error: ") and len(err.strip().splitlines()) == 1, err
+    for needle in needles:
+        assert needle in err, err
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--window", "0"], "window must be an odd positive integer, got 0"),
+        (["--window", "-3"], "window must be an odd positive integer, got -3"),
+        (["--alpha", "-0.1"], "alpha must be in [0, 0.414214]"),
+        (["--alpha", "0.4143"], "alpha must be in [0, 0.414214]"),
+        (["--alpha", "nan"], "alpha must be finite"),
+        (["--start", "-1,0"], "start (x -1, y 0) (row 0, col -1) is outside the 40 x 40 map"),
+        (["--goal", "3,-2"], "goal (x 3, y -2) (row -2, col 3) is outside"),
+        (["--goal", "2,0"], "goal (x 2, y 0) (row 0, col 2) is in an obstacle"),
+        (["--planner", "weighted-astar", "--weight", "0.5"], "weight must be >= 1"),
+    ],
+)
+def test_bad_parameters_and_cells_are_one_line_errors(capsys, argv, needle):
+    rc, out, err = run_cli(capsys, *argv)
+    assert rc == 2 and out == ""
+    assert err.startswith("homenav: error: ") and needle in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_sqrt2_minus_1_is_the_largest_alpha_accepted(capsys):
+    rc, out, err = run_cli(capsys, "--alpha", repr(math.sqrt(2) - 1), "--json")
+    assert rc == 0, err
+    rc2, out2, _ = run_cli(capsys, "--planner", "dijkstra", "--json")
+    assert json.loads(out)["cost"] <= math.sqrt(2) * json.loads(out2)["cost"] + 1e-9

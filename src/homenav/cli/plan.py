@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import statistics
 import sys
 from dataclasses import dataclass
@@ -27,12 +28,18 @@ from homenav.errors import HomenavError, InvalidParameterError, ScenarioError, u
 from homenav.maps.grid import GridMap
 
 DEFAULT_PLANNER = "adaptive-jps"
+UNREACHABLE = "goal unreachable from start"
 
 EPILOG = """\
 coordinates:
   X,Y are grid cells in Moving AI order: X = column, Y = row, with row 0 the first line of the
   map file (the top of the map as drawn). Example: --start 2,37 is row 37, column 2.
   With --map home (the default) and no --start/--goal, the built-in map's default query is used.
+
+unreachable goal:
+  not an error: the planner's row says found "no" and a line below the table gives the reason
+  (JSON: "found": false, "cost": null, "reason"); the exit status is 0. A start or goal outside
+  the map or in an obstacle is an error (exit status 2).
 
 examples:
   homenav plan                                    # adaptive JPS on the built-in home map
@@ -76,6 +83,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--sample", type=int, default=None, metavar="N",
                    help="with --scen: run a random sample of N queries (seeded by --seed)")
     p.add_argument("--seed", type=int, default=0, help="seed of --sample (default 0)")
+    # argparse takes "-1,0" for an option (only "-1" or "-1.5" count as numbers); let a negative
+    # X,Y reach parse_xy so that it is reported as outside the map. No option here starts with
+    # a digit, so this cannot hide one.
+    p._negative_number_matcher = re.compile(r"^-\d+(\.\d*)?(,-?\d+)?$|^-\.\d+$")
     return p
 
 
@@ -219,6 +230,9 @@ def _run_query(args) -> int:
         print(f"map {grid.name or args.map}: {grid.rows} x {grid.cols} cells at {grid.resolution_m:g} m; "
               f"start x,y {start[1]},{start[0]}  goal x,y {goal[1]},{goal[0]}")
         print(format_table(RESULT_HEADERS, [result_row(r, grid) for r in results]))
+        for res in results:
+            if not res.found:
+                print(f"{res.planner}: no path: {res.reason or UNREACHABLE}")
     if args.plot:
         from homenav.plotting.planning import save_plan_figure
 
