@@ -115,12 +115,27 @@ def test_plan_figure_one_panel_per_planner(grid):
     fig = plan_figure(grid, results, (1, 1), (3, 3))
     visible = [ax for ax in fig.axes if ax.axison]
     assert [ax.get_title().split(":")[0] for ax in visible] == ["dijkstra", "astar", "jps", "adaptive-jps"]
-    assert len(fig.axes) == 6  # 2 x 3 grid, last two blank
+    assert len(fig.axes) == 4  # 2 x 2, the paper's Fig. 5 (a)-(d)
+    rows = sorted({round(ax.get_position().y0, 3) for ax in visible})
+    cols = sorted({round(ax.get_position().x0, 3) for ax in visible})
+    assert len(rows) == 2 and len(cols) == 2
     (legend,) = fig.legends  # one legend for all panels
     texts = {t.get_text() for t in legend.get_texts()}
     assert texts == {"path", "jump points", "turning points", "start", "goal"}
     with pytest.raises(ValueError):
         plan_figure(grid, [], (1, 1), (3, 3))
+
+
+@pytest.mark.parametrize(("n", "max_cols", "shape"), [(1, 3, (1, 1)), (2, 3, (1, 2)), (3, 3, (1, 3)),
+                                                      (4, 3, (2, 2)), (5, 3, (2, 3)), (6, 3, (2, 3)),
+                                                      (7, 3, (3, 3)), (4, 4, (1, 4)), (3, 1, (3, 1))])
+def test_plan_figure_layout_is_balanced(grid, n, max_cols, shape):
+    results = [make_result(f"p{i}") for i in range(n)]
+    fig = plan_figure(grid, results, (1, 1), (3, 3), max_cols=max_cols)
+    assert len(fig.axes) == shape[0] * shape[1]
+    assert sum(ax.axison for ax in fig.axes) == n
+    gs = fig.axes[0].get_subplotspec().get_gridspec()
+    assert (gs.nrows, gs.ncols) == shape
 
 
 def test_save_plan_figure_is_atomic(grid, tmp_path, monkeypatch):

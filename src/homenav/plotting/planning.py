@@ -76,13 +76,19 @@ def _default_title(result: PlanResult) -> str:
 
 def plan_figure(grid: GridMap, results: Sequence[PlanResult], start_cell, goal_cell,
                 masks: Masks | None = None, max_cols: int = 3) -> Figure:
-    """A figure with one panel per result (side by side, wrapping after ``max_cols``)."""
+    """A figure with one panel per result, side by side in as few rows as ``max_cols`` allows.
+
+    The rows are then filled evenly (4 panels: 2 x 2, as the paper's Fig. 5 (a)-(d); 5: 3 + 2),
+    so no row is left with a single panel beside empty ones when a balanced layout exists.
+    """
     if not results:
         raise ValueError("plan_figure needs at least one result")
+    if max_cols < 1:
+        raise ValueError(f"max_cols must be >= 1, got {max_cols}")
     masks = masks or {}
     n = len(results)
-    ncols = min(n, max_cols)
-    nrows = math.ceil(n / ncols)
+    nrows = math.ceil(n / max_cols)
+    ncols = math.ceil(n / nrows)
     aspect = grid.rows / grid.cols
     panel = 4.2
     fig = Figure(figsize=(panel * ncols, panel * aspect * nrows + 0.7 * nrows + 0.5), layout="constrained")
