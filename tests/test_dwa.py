@@ -79,11 +79,17 @@ def test_rollout_is_exact_arc_and_clearance_is_its_minimum():
     assert ev.horizon_s == pytest.approx(2.0)
 
 
-def test_terms_and_sum_normalisation():
+# every sample admissible / some samples inadmissible (the normalisation must skip those)
+ALL_ADMISSIBLE = RobotState(1.0, 1.0, 0.5, 0.4, 0.1)
+MIXED = RobotState(1.6, 6.69, 0.25, 0.38, -0.06)
+
+
+@pytest.mark.parametrize("st, mixed", [(ALL_ADMISSIBLE, False), (MIXED, True)])
+def test_terms_and_sum_normalisation(st, mixed):
     d = DWA(DWAConfig.spec())
-    ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
+    ev = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
     adm = ev.admissible
-    assert adm.any() and not adm.all() or adm.all()
+    assert adm.any() and (not adm.all()) == mixed
     for raw, norm in ((ev.head, ev.head_norm), (ev.dist, ev.dist_norm), (ev.vel, ev.vel_norm)):
         assert np.all((raw >= 0) & (raw <= 1))
         assert norm[adm].sum() == pytest.approx(1.0)
@@ -96,17 +102,24 @@ def test_terms_and_sum_normalisation():
     x, y, th = ev.end_poses[k]
     err = abs(math.remainder(th - math.atan2(HOME.goal_xy_m[1] - y, HOME.goal_xy_m[0] - x), 2 * math.pi))
     assert ev.head[k] == pytest.approx(1 - err / math.pi)
+    bearing = np.arctan2(HOME.goal_xy_m[1] - ev.end_poses[:, 1], HOME.goal_xy_m[0] - ev.end_poses[:, 0])
+    err_all = np.abs(np.remainder(ev.end_poses[:, 2] - bearing + np.pi, 2 * np.pi) - np.pi)
+    np.testing.assert_allclose(ev.head, 1 - err_all / np.pi, atol=1e-12)
     g = scores(ev, W)
     assert np.all(np.isneginf(g[~adm]))
     np.testing.assert_allclose(score_matrix(ev, np.array([W.as_tuple()]))[0], g)
 
 
-def test_minmax_normalisation():
+@pytest.mark.parametrize("st", [ALL_ADMISSIBLE, MIXED])
+def test_minmax_normalisation(st):
     d = DWA(DWAConfig.spec(normalisation="minmax"))
-    ev = d.evaluate(RobotState(1.0, 1.0, 0.5, 0.4, 0.1), HOME.goal_xy_m, HOME.grid, TWO)
-    for norm in (ev.head_norm, ev.dist_norm, ev.vel_norm):
-        a = norm[ev.admissible]
-        assert a.min() == pytest.approx(0.0) and a.max() == pytest.approx(1.0)
+    ev = d.evaluate(st, HOME.goal_xy_m, HOME.grid, TWO)
+    adm = ev.admissible
+    for raw, norm in ((ev.head, ev.head_norm), (ev.dist, ev.dist_norm), (ev.vel, ev.vel_norm)):
+        lo, hi = raw[adm].min(), raw[adm].max()
+        assert hi > lo  # a constant term would normalise to 0 and test nothing here
+        np.testing.assert_allclose(norm[adm], (raw[adm] - lo) / (hi - lo), atol=1e-12)
+        assert np.all(norm[~adm] == 0)
 
 
 def test_braking_admissibility():
@@ -172,8 +185,13 @@ def test_fallback_when_boxed_in():
     # moving fast: brakes at the acceleration limit instead of an impossible instant stop
     c2 = d.choose(d.evaluate(RobotState(0.9, 0.9, 0.0, 0.5, 0.0), (0.9, 0.5), grid, None), W)
     assert c2.fallback and c2.v_mps == pytest.approx(0.42) and c2.omega_radps < 0
-    c3 = DWA(DWAConfig.spec(fallback="max-clearance")).choose(ev, W)
-    assert c3.fallback
+    # the fallback mode travels with the evaluation, so evaluate with the max-clearance DWA
+    mc = DWA(DWAConfig.spec(fallback="max-clearance"))
+    ev3 = mc.evaluate(st, (0.9, 1.5), grid, None)
+    c3 = mc.choose(ev3, W)
+    k = int(np.argmax(ev3.min_clearance_m))
+    assert c3.fallback and (c3.v_mps, c3.omega_radps) == (ev3.v_mps[k], ev3.omega_radps[k])
+    assert (c3.v_mps, c3.omega_radps) != (c.v_mps, c.omega_radps)  # here it is not the stop command
 
 
 def test_policy_context_fields():
@@ -215,6 +233,10 @@ def test_bad_state_and_inputs_refused():
         RobotState(float("nan"), 0.0, 0.0)
     with pytest.raises(InvalidParameterError, match="empty dynamic window"):
         d.evaluate(RobotState(1, 1, 0, 2.0, 0.0), (2, 2), FREE)  # far above v_max: no window
+    # omega beyond omega_max + one step of angular acceleration
+    with pytest.raises(InvalidParameterError, match=r"empty dynamic window: robot state v=0.3 m/s, omega"):
+        d.window(RobotState(1, 1, 0, 0.3, 0.6))
+    assert d.window(RobotState(1, 1, 0, 0.8 + 1e-12, 0.0))[1] == pytest.approx(0.8)  # rounding: kept
     with pytest.raises(InvalidParameterError):
         d.evaluate(RobotState(1, 1, 0), (float("nan"), 2), FREE)
     with pytest.raises(InvalidParameterError):
