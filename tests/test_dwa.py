@@ -442,3 +442,26 @@ def test_escape_fallback_drives_out_of_a_lane_instead_of_stopping_in_it():
                 return False
         return True
     assert run(esc) and not run(stop)
+
+
+def test_the_docstrings_list_exactly_the_fields_where_the_defaults_leave_spec():
+    """docs/dwa_study.md's choice as the code has it: every field where ``DWAConfig()`` differs from
+    ``DWAConfig.spec()`` is named in the module docstring's departure count and in both departure lists
+    (module and class docstring), and the count names no field that does not differ."""
+    import dataclasses
+    import re
+
+    import homenav.local.dwa as dwa_module
+
+    default, spec = DWAConfig(), DWAConfig.spec()
+    differ = {f.name for f in dataclasses.fields(DWAConfig)
+              if getattr(default, f.name) != getattr(spec, f.name)}
+    doc = dwa_module.__doc__
+    head = doc[doc.index("Departures from SPEC section 4"):doc.index("They were\nchosen")]
+    counted = set(re.findall(r"``(\w+)``", head)) - {"DWAConfig"}
+    assert counted == differ
+    assert re.search(rf"\b{['one', 'two', 'three', 'four', 'five', 'six', 'seven'][len(differ) - 1]}\b", head)
+    departures = doc[doc.index("Departures from SPEC section 4"):doc.index("Readings of points SPEC")]
+    for name in differ:
+        assert f"``{name}" in departures, name
+        assert f"``{name}" in DWAConfig.__doc__, name

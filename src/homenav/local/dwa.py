@@ -26,7 +26,9 @@ Each control step:
    ``fallback="max-clearance"`` instead takes the sample with the largest minimum clearance;
    ``fallback="escape"`` (the default) the one whose first predicted collision comes latest.
 
-Departures from SPEC section 4 (defaults; ``DWAConfig.spec()`` restores the literal reading). They were
+Departures from SPEC section 4 (defaults; ``DWAConfig.spec()`` restores the literal reading). Exactly
+five fields differ between ``DWAConfig()`` and ``DWAConfig.spec()``: ``arrival_radius_m``, ``dist_cap_m``,
+``vel_saturation``, ``stall_recovery`` and ``fallback`` (a test checks this list against the code). They were
 chosen by a functional criterion -- static success rate, then time, over training queries on the home map
 and generated layouts (seeds 1000-1999), reported on disjoint test seeds -- never the paper's tables;
 ``benchmarks/dwa_study.py`` regenerates the study, docs/dwa_study.md holds its tables:
@@ -61,6 +63,20 @@ and generated layouts (seeds 1000-1999), reported on disjoint test seeds -- neve
   static and the moving-disc minima apart, ``DWAEvaluation.min_static_clearance_m`` /
   ``min_dynamic_clearance_m``), ``obstacle_horizon_s`` (discs held after a shorter prediction time),
   ``dynamic_clearance = "swept"`` (clearance to the segment a disc may sweep if it turns back).
+
+Readings of points SPEC section 4 leaves open or cannot mean literally; they hold in ``DWAConfig.spec()``
+too:
+
+* ``fallback="stop"`` brakes at the acceleration limit (``v = max(v_min, v_t - a_max dt)``, see step 6),
+  not an instant ``v = 0``, which from above ``a_max dt`` = 0.08 m/s would leave the dynamic window;
+* collisions and clearances are checked at ``t = dt, 2 dt, ..., horizon`` on the exact arc (SPEC: "rolled
+  out ... step dt"), not between checks (at 0.8 m/s they are 8 cm apart);
+* static obstacles are the occupied cells' squares, and the map edge is a wall (:mod:`.clearance`);
+  the braking speed ``sqrt(2 clearance a_max)`` uses the rollout's minimum clearance to both kinds;
+* the heading error is measured against the bearing from the rollout's end position (not its start);
+* a term that is 0 on every admissible sample (``sum``) or constant on them (``minmax``) normalises to 0;
+* the sampling grid is 11 x 21 (v x omega, both ends included; SPEC gives no number), and a window
+  axis narrower than 1e-12 (e.g. v when v_min = v_max) is sampled once.
 
 Cost per step: O(samples x horizon/dt x (static candidates + obstacles)) in one numba call, then
 O(samples) numpy. Reference: D. Fox, W. Burgard, S. Thrun, "The dynamic window approach to
