@@ -139,3 +139,24 @@ def test_generation_stamp_wraparound_resets_cleanly():
     after = make_planner("astar").plan(g, s, t)
     assert ws.gen == 1
     assert (after.cost_cells, after.expanded) == (before.cost_cells, before.expanded)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_a_query_writes_only_the_workspace_cells_it_searches(name):
+    """No O(rows x cols) reset per query: after a long query has dirtied most of a 200 x 200
+    workspace, a query between neighbouring cells changes only a handful of its entries."""
+    occ = np.zeros((200, 200), dtype=bool)
+    occ[50:150, 100] = True
+    g = GridMap(occ, 1.0)
+    p = make_planner(name)
+    p.plan(g, (0, 0), (199, 199))  # builds the workspace and any per-map table (jumps, density)
+    make_planner("dijkstra").plan(g, (0, 0), (199, 199))  # the shared workspace: dirties every cell
+    ws = workspace(g)
+    assert np.count_nonzero(ws.stamp) > 0.9 * 200 * 200
+    before = {k: getattr(ws, k).copy() for k in ("g", "parent", "stamp", "hpos", "hf", "hg", "hn")}
+    r = p.plan(g, (120, 20), (121, 21))
+    assert r.found and r.cost_cells == pytest.approx(math.sqrt(2))
+    for k, old in before.items():
+        changed = int(np.count_nonzero(getattr(ws, k) != old))
+        # each written entry belongs to a generated node (or its heap slot); well below 200 * 200
+        assert changed <= 4 * (r.generated + 8), (k, changed, r.generated)
