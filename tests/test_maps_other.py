@@ -348,3 +348,76 @@ def test_huge_png_header_refused_before_allocating(tmp_path, side):
     finally:
         tracemalloc.stop()
     assert peak < 5_000_000
+
+
+def test_home_map_page_matches_the_map_and_an_independent_search():
+    """docs/home_map.md: its drawing, areas, furniture, doorways and default-query numbers."""
+    import re
+    from importlib import resources
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "home_map.md").read_text()
+    flat = " ".join(doc.split())  # prose without its line breaks
+    b = load_builtin("home")
+    g = b.grid
+    text = (resources.files("homenav.maps") / "data" / "home.map").read_text()
+    chars = np.array([list(row) for row in text.split("map\n", 1)[1].split()])  # '@' wall, 'T' furniture
+    assert chars.shape == (40, 40) and np.array_equal(chars != ".", g.occupied)
+
+    drawn = re.findall(r"^ *(\d+)  ([@.TSG]{40})$", doc, re.M)
+    assert [int(r) for r, _ in drawn] == list(range(40))
+    picture = np.array([list(row) for _, row in drawn])
+    assert np.array_equal(np.where(np.isin(picture, ["S", "G"]), ".", picture), chars)
+    start, goal = (tuple(int(v) for v in np.argwhere(picture == m)[0]) for m in "SG")
+    assert start == tuple(int(v) for v in g.world_to_cell(b.start_xy_m))
+    assert goal == tuple(int(v) for v in g.world_to_cell(b.goal_xy_m))
+
+    rows = [ln.split("|")[1:-1] for ln in doc.splitlines() if re.match(r"\| \w.* \| \d+–\d+, \d+–\d+ \|", ln)]
+    assert len(rows) == 5
+    boxes = 0
+    for area, cells, world, contents in rows:
+        r0, r1, c0, c1 = (int(v) for v in re.findall(r"\d+", cells))
+        x0, x1, y0, y1 = (float(v) for v in re.findall(r"[\d.]+", world))
+        assert (x0, x1) == pytest.approx((c0 * 0.2, (c1 + 1) * 0.2))  # cell edges, y up
+        assert (y0, y1) == pytest.approx(((40 - r1 - 1) * 0.2, (40 - r0) * 0.2))
+        for m in re.finditer(r"\((\d+)–?(\d+)?, (\d+)–(\d+)(?:; (\d+)–(\d+), (\d+)–(\d+))?\)", contents):
+            nums = [int(v) if v else None for v in m.groups()]
+            for a, bb, c, d in (nums[:4], nums[4:]):
+                if a is None:
+                    continue
+                bb = a if bb is None else bb
+                assert r0 <= a <= bb <= r1 and c0 <= c <= d <= c1, (area, m.group(0))
+                box = chars[a:bb + 1, c:d + 1] == "T"
+                # the stated box is the cluster's tight bounding box, and no furniture touches it
+                assert box.any(1)[[0, -1]].all() and box.any(0)[[0, -1]].all(), (area, m.group(0))
+                ring = chars[a - 1:bb + 2, c - 1:d + 2] == "T"
+                assert ring.sum() == box.sum(), (area, m.group(0))
+                boxes += 1
+    assert boxes == 16
+    corridor = g.occupied[1:18, 17:20]
+    assert not corridor.any() and g.occupied[1:18, 16].sum() >= 12 and g.occupied[1:18, 20].sum() >= 12
+
+    doors = re.findall(r"\((col|row) (\d+), (?:rows|cols) (\d+)–(\d+)(?:: ([\d.]+) m)?", flat)
+    assert len(doors) == 6
+    for kind, k, a, bb, width in doors:
+        k, a, bb = int(k), int(a), int(bb)
+        line = g.occupied[k, :] if kind == "row" else g.occupied[:, k]
+        assert not line[a:bb + 1].any() and line[a - 1] and line[bb + 1], (kind, k, a, bb)
+        assert (bb - a + 1) * 0.2 == pytest.approx(float(width) if width else 0.8)
+
+    cost, path = shortest_path(g.occupied, start, goal)
+    straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    rho = g.density(5)
+    m = re.search(r"costs ([\d.]+) cells = ([\d.]+) m against a straight line of ([\d.]+) cells "
+                  r"\(path efficiency ([\d.]+)\)", flat)
+    assert m, "default-query sentence not found"
+    assert float(m.group(1)) == pytest.approx(cost, abs=0.005)
+    assert float(m.group(2)) == pytest.approx(cost * 0.2, abs=0.005)
+    assert float(m.group(3)) == pytest.approx(straight, abs=0.005)
+    assert float(m.group(4)) == pytest.approx(straight / cost, abs=0.005)
+    assert min(rho[c] for c in path) == 0.0
+    assert re.search(r"ρ up to ([\d.]+)", flat).group(1) == f"{max(rho[c] for c in path):.2f}"
+    # the described route: the corridor's mouth, up the corridor to row 13, the corridor-kitchen door
+    assert {(18, c) for c in range(17, 20)} & set(path)
+    assert min(r for r, c in path if 17 <= c <= 19) == 13
+    assert {(r, 20) for r in range(10, 14)} & set(path)
+    assert "Row 30 is an open aisle across the whole flat" in flat and not g.occupied[30, 1:-1].any()
