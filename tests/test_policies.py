@@ -192,13 +192,45 @@ def test_offline_tuning_finds_target_on_train_seeds_only():
                                swarm_size=12, iterations=20, seed=0)
     assert np.allclose(w.as_tuple(), target, atol=0.05)
     assert set(seen) == {100, 101}
-    assert tune_fixed_weights_pso(episode, [100, 101], swarm_size=12, iterations=20, seed=0) == w
-    with pytest.raises(InvalidParameterError, match="overlap"):
+    assert tune_fixed_weights_pso(episode, [100, 101], [7], swarm_size=12, iterations=20, seed=0) == w
+    with pytest.raises(InvalidParameterError, match=r"overlap the evaluation seeds \[3\]"):
         tune_fixed_weights_pso(episode, train_seeds=[3, 60], exclude_seeds=range(50))
+    with pytest.raises(InvalidParameterError, match="evaluation seeds"):
+        tune_fixed_weights_pso(episode, train_seeds=[100], exclude_seeds=[])
     with pytest.raises(InvalidParameterError):
-        tune_fixed_weights_pso(episode, train_seeds=[])
+        tune_fixed_weights_pso(episode, train_seeds=[], exclude_seeds=[1])
     with pytest.raises(InvalidParameterError):
-        tune_fixed_weights_pso(lambda w, s: float("nan"), train_seeds=[1], swarm_size=2, iterations=1)
+        tune_fixed_weights_pso(lambda w, s: float("nan"), [1], [2], swarm_size=2, iterations=1)
+
+
+def test_offline_pso_by_name_tunes_once_and_refuses_evaluation_seeds():
+    target = np.array([0.6, 0.1, 0.3])
+    calls = []
+
+    def episode(w, seed):
+        calls.append(seed)
+        return -float(np.sum((np.array(w.as_tuple()) - target) ** 2))
+
+    pol = make_policy("pso", mode="offline", episode_fn=episode, train_seeds=range(1000, 1003),
+                      eval_seeds=range(50), seed=3, swarm_size=12, iterations=20)
+    assert set(calls) == {1000, 1001, 1002} and len(calls) == 12 * 21 * 3
+    assert np.allclose(pol.tuned.as_tuple(), target, atol=0.05)
+    n = len(calls)
+    assert pol.weights(_ctx(STATES[0])) == pol.tuned == pol.weights(_ctx(STATES[1]))
+    assert len(calls) == n  # no episodes at run time
+    again = make_policy("pso", mode="offline", episode_fn=episode, train_seeds=range(1000, 1003),
+                        eval_seeds=range(50), seed=3, swarm_size=12, iterations=20)
+    assert again.tuned == pol.tuned  # seeded
+    with pytest.raises(InvalidParameterError, match="overlap"):
+        make_policy("pso", mode="offline", episode_fn=episode, train_seeds=[10, 1000], eval_seeds=range(50))
+    with pytest.raises(InvalidParameterError, match="evaluation seeds"):
+        make_policy("pso", mode="offline", episode_fn=episode, train_seeds=[1000])
+    with pytest.raises(InvalidParameterError, match="episode_fn"):
+        make_policy("pso", mode="offline", train_seeds=[1000], eval_seeds=[1])
+    with pytest.raises(InvalidParameterError, match="offline"):
+        make_policy("pso", train_seeds=[1000])
+    with pytest.raises(InvalidParameterError, match="offline, online"):
+        make_policy("pso", mode="batch")
 
 
 def test_normalised_weights_with_a_zero_component_stay_valid():

@@ -1,6 +1,7 @@
 """Weight policies: plain objects with ``weights(ctx: PolicyContext) -> Weights``, chosen by name.
 
-``fixed`` (SPEC section 4), ``fuzzy`` (section 5), ``pso`` (section 6, online PSO each step).
+``fixed`` (SPEC section 4), ``fuzzy`` (section 5), ``pso`` (section 6: online PSO each step by default;
+``mode="offline"`` tunes fixed weights once on training seeds disjoint from the required ``eval_seeds``).
 ``make_policy(name, **params)`` builds one; an unknown name raises listing the valid ones.
 """
 

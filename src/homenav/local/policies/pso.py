@@ -21,9 +21,12 @@ Cost per step: O(iterations x swarm x admissible samples): a numba kernel (about
 defaults), with the numpy loop beside it as the reference (``use_numba=False``; the tests check
 that both give the same weights from the same seed).
 
-Offline (:func:`tune_fixed_weights_pso`): the same swarm over fixed weights, each particle's
-fitness the mean of a caller's ``episode_fn(weights, seed)`` over training seeds, which must be
-disjoint from the evaluation seeds (``exclude_seeds``; an overlap is refused).
+Offline (:func:`tune_fixed_weights_pso`, or by name: ``make_policy("pso", mode="offline",
+episode_fn=..., train_seeds=..., eval_seeds=...)``): the same swarm over fixed weights, each
+particle's fitness the mean of a caller's ``episode_fn(weights, seed)`` over training seeds, which
+must be disjoint from the evaluation seeds (``exclude_seeds`` / ``eval_seeds``, required: an
+overlap, or no evaluation seeds at all, is refused). The offline policy tunes once, when built,
+and then returns those fixed weights every step.
 """
 
 from __future__ import annotations
@@ -33,7 +36,13 @@ from collections.abc import Callable, Iterable
 import numba
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_finite, check_non_negative, check_positive
+from homenav.errors import (
+    InvalidParameterError,
+    check_finite,
+    check_non_negative,
+    check_positive,
+    unknown_name,
+)
 from homenav.local.policies.fixed import default_weights
 from homenav.local.types import PolicyContext, Weights
 
@@ -188,14 +197,23 @@ def _weights_from(row: np.ndarray) -> Weights:
     return Weights.normalised(*row.tolist())
 
 
+PSO_MODES = ("online", "offline")
+
+
 class PSOPolicy:
-    """Online PSO weights, one swarm run per control step (see the module docstring)."""
+    """PSO weights (see the module docstring): ``mode="online"`` (default) runs a swarm every control
+    step; ``mode="offline"`` tunes fixed weights once, when built, with :func:`tune_fixed_weights_pso`
+    on ``episode_fn`` over ``train_seeds``, refusing any overlap with ``eval_seeds`` (required)."""
 
     name = "pso"
 
     def __init__(
         self,
         seed: int = 0,
+        mode: str = "online",
+        episode_fn: Callable[[Weights, int], float] | None = None,
+        train_seeds: Iterable[int] = (),
+        eval_seeds: Iterable[int] = (),
         swarm_size: int = 20,
         iterations: int = 10,
         inertia: float = 0.7,
@@ -219,6 +237,22 @@ class PSOPolicy:
         self.use_numba = bool(use_numba)
         self._rng = np.random.default_rng(self.seed)
         self._last: np.ndarray | None = None
+        if mode not in PSO_MODES:
+            raise unknown_name("PSO mode", mode, PSO_MODES)
+        self.mode = mode
+        self.tuned: Weights | None = None
+        train_seeds, eval_seeds = list(train_seeds), list(eval_seeds)
+        if mode == "online":
+            if episode_fn is not None or train_seeds or eval_seeds:
+                raise InvalidParameterError(
+                    "PSO episode_fn / train_seeds / eval_seeds are for mode='offline' only")
+        else:
+            if episode_fn is None:
+                raise InvalidParameterError("offline PSO needs episode_fn(weights, seed) -> fitness")
+            self.tuned = tune_fixed_weights_pso(
+                episode_fn, train_seeds, eval_seeds, seed=self.seed, swarm_size=self.swarm.size,
+                iterations=self.swarm.iterations, inertia=self.swarm.inertia, c1=self.swarm.c1,
+                c2=self.swarm.c2, max_speed=self.swarm.max_speed)
 
     def reset(self) -> None:
         """Back to the seeded start (a new episode)."""
@@ -240,6 +274,8 @@ class PSOPolicy:
                 - self.smoothness_weight * smooth)
 
     def weights(self, ctx: PolicyContext) -> Weights:
+        if self.tuned is not None:
+            return self.tuned
         ev = ctx.evaluation
         if ev is None or not hasattr(ev, "terms_norm"):
             raise InvalidParameterError("PSO policy needs ctx.evaluation (a DWAEvaluation)")
@@ -256,13 +292,16 @@ class PSOPolicy:
 
     def __repr__(self) -> str:
         s = self.swarm
+        if self.tuned is not None:
+            w = self.tuned
+            return f"PSOPolicy(offline, seed={self.seed}: {w.alpha:.4f}, {w.beta:.4f}, {w.gamma:.4f})"
         return f"PSOPolicy(seed={self.seed}, swarm={s.size}, iterations={s.iterations})"
 
 
 def tune_fixed_weights_pso(
     episode_fn: Callable[[Weights, int], float],
     train_seeds: Iterable[int],
-    exclude_seeds: Iterable[int] = (),
+    exclude_seeds: Iterable[int],
     *,
     seed: int = 0,
     swarm_size: int = 10,
@@ -277,13 +316,18 @@ def tune_fixed_weights_pso(
 
     ``episode_fn`` runs one training episode and returns its fitness (higher is better; e.g.
     success minus a time penalty — the simulation layer decides). ``exclude_seeds`` are the seeds
-    used for evaluation; any overlap with ``train_seeds`` is refused (tuning on test episodes would
-    bias the comparison). Cost: ``swarm_size x (iterations + 1) x len(train_seeds)`` episodes.
+    used for evaluation (required, non-empty); any overlap with ``train_seeds`` is refused (tuning on
+    test episodes would bias the comparison).
+    Cost: ``swarm_size x (iterations + 1) x len(train_seeds)`` episodes.
     """
     train = [int(s) for s in train_seeds]
     if not train:
         raise InvalidParameterError("tune_fixed_weights_pso needs at least one training seed")
-    overlap = sorted(set(train) & {int(s) for s in exclude_seeds})
+    excluded = {int(s) for s in exclude_seeds}
+    if not excluded:
+        raise InvalidParameterError(
+            "tune_fixed_weights_pso needs the evaluation seeds (exclude_seeds) to keep training off them")
+    overlap = sorted(set(train) & excluded)
     if overlap:
         raise InvalidParameterError(
             f"training seeds overlap the evaluation seeds {overlap[:10]}"
