@@ -143,3 +143,27 @@ def test_bad_perturbation_arguments(kwargs):
 def test_bad_resolution():
     with pytest.raises(InvalidParameterError, match="resolution"):
         paper_controller(0)
+
+
+@pytest.mark.parametrize("seed, fraction", [(0, 0.10), (7, 0.10), (123, 0.25)])
+def test_perturbation_follows_its_documented_draw(seed, fraction):
+    """Oracle from the docstring: draws in the order e, d, alpha, beta, gamma, sets in order, three
+    per set; v -> lo + (v - lo)(1 + u), u ~ U(-f, f), vertices on the universe's edge kept, then
+    clipped and sorted. Before sorting every moved vertex is within f of its own original."""
+    rng = np.random.default_rng(seed)
+    p = perturbed_controller(seed, fraction)
+    for var, (lo, hi, sets) in zip(p.engine.inputs + p.engine.outputs, [
+            (0.0, math.pi, HEADING_SETS), (0.0, 3.0, DISTANCE_SETS),
+            *[(0.0, 1.0, WEIGHT_SETS)] * 3], strict=True):
+        for (label, ms), (label0, orig) in zip(var.sets, sets.items(), strict=True):
+            assert label == label0
+            u = rng.uniform(-fraction, fraction, size=3)
+            moved = []
+            for v, ui in zip(orig, u, strict=True):
+                if v in (lo, hi):
+                    moved.append(v)
+                    continue
+                m = lo + (v - lo) * (1 + ui)
+                assert abs(m - v) <= fraction * abs(v - lo) + 1e-12
+                moved.append(min(max(m, lo), hi))
+            assert ms.vertices == pytest.approx(tuple(sorted(moved)), abs=1e-15)
