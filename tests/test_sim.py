@@ -1,4 +1,4 @@
-"""World, moving obstacles, scenarios (files and validation) and episodes. Runtime: ~20 s."""
+"""World, moving obstacles, scenarios (files and validation) and episodes. Runtime: ~25 s."""
 
 from __future__ import annotations
 
@@ -24,6 +24,8 @@ from homenav.sim import (
     run_episode,
     scenario_to_dict,
 )
+from homenav.sim.episode import planning_grid
+from homenav.sim.geometry import point_polyline_distance, segment_grid_distance_py
 
 SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed")
 
@@ -98,17 +100,24 @@ def _segments_intersect(p, q, a, b) -> bool:
 def test_default_scenario_file_equals_dataclass_and_obstacles_cross_the_path():
     s = Scenario()
     assert load_scenario(default_scenario_path()) == s
-    grid = s.load_grid()
-    start = tuple(grid.world_to_cell(s.start_xy_m))
-    goal = tuple(grid.world_to_cell(s.goal_xy_m))
-    res = make_planner(s.planner).plan(grid, start, goal)
-    assert res.found
-    path = grid.cell_to_world(res.path)
-    for o in s.obstacles:
-        assert any(_segments_intersect(path[i], path[i + 1], o.start_xy_m, o.end_xy_m)
-                   for i in range(len(path) - 1)), o
     assert len(s.obstacles) == 2
     s.validate()
+    # The path the episode follows: planned on the grid inflated by the robot radius.
+    grid = s.load_grid()
+    start = tuple(int(v) for v in grid.world_to_cell(s.start_xy_m))
+    goal = tuple(int(v) for v in grid.world_to_cell(s.goal_xy_m))
+    res = make_planner(s.planner).plan(planning_grid(grid, s.inflation_m, start, goal), start, goal)
+    path = run_episode(dataclasses.replace(s, time_limit_s=0.1)).path_xy_m
+    assert res.found and np.array_equal(grid.cell_to_world(res.path)[1:-1], path[1:-1])
+    # Every track sweeps its disc over the path (0.2 m radius, the track sampled every 1 mm) ...
+    for o in s.obstacles:
+        track = np.linspace(o.start_xy_m, o.end_xy_m, int(o.length_m / 1e-3) + 1)
+        assert point_polyline_distance(track, path).min() < o.radius_m, o
+    # ... and the living-room one crosses it transversally. (The second meets the path at its
+    # track's end (6.65, 5.9): it blocks the path at each turn rather than crossing it.)
+    o = s.obstacles[0]
+    assert any(_segments_intersect(path[i], path[i + 1], o.start_xy_m, o.end_xy_m)
+               for i in range(len(path) - 1))
 
 
 def test_toml_and_yaml_scenarios_agree(tmp_path):
@@ -203,9 +212,50 @@ def test_validation_of_names_and_limits():
                 dataclasses.replace(s, **{key: bad})
     with pytest.raises(ScenarioError, match="needs a start"):
         Scenario(map="/tmp/x.map", start_xy_m=None).resolved()
+    # unknown parameters of a chosen piece are homenav errors, not bare TypeErrors
+    for kw in ({"strategy_params": {"nonsense": 1}}, {"planner_params": {"nonsense": 1}},
+               {"policy_params": {"nonsense": 1}}, {"dwa_params": {"nonsense": 1}}):
+        with pytest.raises(InvalidParameterError, match="nonsense"):
+            dataclasses.replace(s, **kw).validate()
+
+
+@pytest.mark.parametrize("text, key", [
+    ("strategy: teleport\n", "strategy"),
+    ("strategy: {name: look-ahead, base_distance_m: 0}\n", "strategy"),
+    ("strategy: {name: look-ahead, nonsense: 1}\n", "strategy"),
+    ("planner: {name: rrt}\n", "planner"),
+    ("policy: {name: fuzzy, bogus: 1}\n", "policy"),
+    ("dwa: {horizon_s: -1}\n", "dwa"),
+    ("plan_inflation_m: -1\n", "plan_inflation_m"),
+    ("obstacle_redraw_period_s: 0\n", "obstacle_redraw_period_s"),
+    ("robot: {v_max_mps: 0}\n", "robot"),
+    ("limits: {sensing_range_m: -3}\n", "limits.sensing_range_m"),
+])
+def test_bad_choices_and_limits_in_files_name_the_key(tmp_path, text, key):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(MapFormatError) as e:
+        load_scenario(p)
+    assert e.value.key == key and "bad.yaml" in str(e.value)
 
 
 # ------------------------------------------------------------------- episodes
+@pytest.mark.parametrize("policy", ["fixed", "fuzzy", "pso"])
+def test_same_seed_identical_episode_bit_for_bit(policy):
+    """Every array and metric equal (``array_equal``, not approx); PSO draws from the seed too."""
+    s = dataclasses.replace(SHORT, policy=policy, time_limit_s=4.0)
+    a, b = run_episode(s, seed=11), run_episode(s, seed=11)
+    assert len(a.log) > 0
+    for f in a.log.columns():
+        assert np.array_equal(getattr(a.log, f), getattr(b.log, f)), f
+    for f in ("trajectory_xy_m", "obstacle_xy_m", "path_xy_m", "waypoints_xy_m"):
+        assert np.array_equal(getattr(a, f), getattr(b, f)), f
+    assert a.final_state == b.final_state
+    assert dataclasses.replace(a.metrics, plan_time_s=0.0) == dataclasses.replace(b.metrics, plan_time_s=0.0)
+    c = run_episode(s, seed=12)
+    assert not np.array_equal(a.obstacle_xy_m, c.obstacle_xy_m)
+
+
 def test_same_seed_identical_episode_and_picklable():
     a = run_episode(SHORT, seed=5)
     b = run_episode(SHORT, seed=5)
@@ -241,6 +291,59 @@ def test_episode_metrics_are_consistent_with_the_log():
     assert r.obstacle_xy_m.shape == (len(log) + 1, 2, 2)
 
 
+@pytest.mark.parametrize("strategy", ["all-jump-points", "look-ahead"])
+def test_metrics_equal_brute_force_recomputation(strategy):
+    """SPEC section 7 metrics recomputed independently from the trajectory and obstacle tracks."""
+    s = dataclasses.replace(SHORT, strategy=strategy, time_limit_s=12.0)
+    r = run_episode(s, seed=2)
+    m, grid, rad = r.metrics, s.load_grid(), s.robot.radius_m
+    traj, obs = r.trajectory_xy_m, r.obstacle_xy_m
+    assert len(traj) == m.steps + 1 and m.steps > 20
+    # clearance at every pose held, start to end: robot surface to the nearest static square
+    # (pure-Python reference, every occupied cell) or moving disc, capped at the sensing range
+    cl = []
+    for k, p in enumerate(traj):
+        static = segment_grid_distance_py(grid, p, p, s.sensing_range_m)
+        moving = np.hypot(*(obs[k] - p).T) - r.obstacle_radii_m
+        cl.append(min(static, moving.min(), s.sensing_range_m) - rad)
+    assert m.clearance_mean_m == pytest.approx(np.mean(cl), abs=1e-9)
+    assert m.clearance_min_m == pytest.approx(np.min(cl), abs=1e-9)
+    # tracking error: mean over the same poses of the distance to the global path polyline,
+    # against a polyline sampled every ~0.5 mm
+    path = r.path_xy_m
+    dense = np.concatenate([a + np.linspace(0, 1, max(2, int(math.dist(a, b) / 5e-4)))[:, None] * (b - a)
+                            for a, b in zip(path[:-1], path[1:], strict=True)])
+    brute = np.array([np.hypot(*(dense - p).T).min() for p in traj])
+    assert m.tracking_error_m == pytest.approx(brute.mean(), abs=1e-4)
+    # path length: distance travelled on the exact arcs, so at least the chord sum and at most
+    # v_max * time; navigation time is steps * dt
+    chords = np.hypot(*np.diff(traj, axis=0).T).sum()
+    assert chords - 1e-9 <= m.path_length_m <= s.robot.v_max_mps * m.navigation_time_s + 1e-9
+    assert m.path_length_m == pytest.approx(np.abs(r.log.v_mps).sum() * s.robot.dt_s)
+    assert m.navigation_time_s == pytest.approx(m.steps * s.robot.dt_s)
+    # waypoint switches: changes of the selected index, starting from index 0 (SPEC section 3)
+    idx = np.concatenate([[0], r.log.waypoint_index])
+    assert m.waypoint_switches == int(np.count_nonzero(np.diff(idx)))
+    assert m.waypoint_switches > 0
+
+
+def test_look_ahead_switches_never_exceed_the_waypoints_passed():
+    """Each look-ahead switch moves forward by >= 1 index, so switches <= final index."""
+    r = run_episode(dataclasses.replace(Scenario(), obstacles=()))
+    idx = r.log.waypoint_index
+    assert r.metrics.outcome == "reached"
+    assert r.metrics.waypoint_switches <= int(idx[-1]) == len(r.waypoints_xy_m) - 1
+
+
+def test_progress_is_reported_every_step():
+    seen = []
+    r = run_episode(dataclasses.replace(SHORT, time_limit_s=1.5),
+                    progress=lambda t, lim: seen.append((t, lim)))
+    assert len(seen) == r.metrics.steps == 15
+    assert [t for t, _ in seen] == pytest.approx([0.1 * (k + 1) for k in range(15)])
+    assert {lim for _, lim in seen} == {1.5}
+
+
 def test_collision_outcome_when_an_obstacle_runs_into_the_robot():
     # A fast obstacle heading straight at the robot, which cannot reverse (v_min = 0).
     obs = (ObstacleSpec((1.3, 0.5), (0.5, 0.5), speed_min_mps=1.0, speed_max_mps=1.0),)
@@ -263,17 +366,25 @@ def test_timeout_and_no_path(tmp_path):
     assert r.metrics.outcome == "no-path" and r.metrics.steps == 0 and not r.metrics.plan_found
 
 
-def test_reached_in_an_open_room(tmp_path):
+@pytest.mark.parametrize("strategy", ["all-jump-points", "look-ahead", "fixed-interval"])
+def test_reached_in_an_open_room(tmp_path, strategy):
     lines = ["type octile", "height 20", "width 20", "map", "@" * 20, *["@" + "." * 18 + "@"] * 18, "@" * 20]
     (tmp_path / "room.map").write_text("\n".join(lines) + "\n")
     s = Scenario(map=str(tmp_path / "room.map"), map_resolution_m=0.2, start_xy_m=(0.6, 0.6),
                  goal_xy_m=(3.0, 3.0), obstacles=(), policy="fixed", time_limit_s=40,
-                 robot=RobotConfig())
+                 robot=RobotConfig(), strategy=strategy)
     r = run_episode(s)
-    assert r.metrics.outcome in ("reached", "timeout")
-    if r.metrics.outcome == "reached":
-        assert r.metrics.success and r.metrics.final_goal_distance_m <= 0.2
-    assert r.metrics.clearance_min_m > 0
+    m = r.metrics
+    assert m.outcome == "reached" and m.success, m.reason
+    assert m.final_goal_distance_m <= s.goal_tolerance_m and m.clearance_min_m > 0
+    # An empty room: the cell path is within adaptive JPS's (1 + alpha) bound of the straight
+    # diagonal (the query cells' centres are exactly 12 diagonal steps apart); driving takes at
+    # least the straight distance.
+    straight = math.dist(s.start_xy_m, s.goal_xy_m)
+    assert straight - 1e-9 <= m.plan_length_m <= 1.25 * straight + 1e-9
+    assert m.path_length_m >= straight - s.goal_tolerance_m - 1e-9
+    assert m.navigation_time_s >= (straight - s.goal_tolerance_m) / s.robot.v_max_mps
+    assert m.tracking_error_m < 0.1  # nothing to swerve round
 
 
 def test_run_episode_rejects_bad_arguments():

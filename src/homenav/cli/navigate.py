@@ -23,6 +23,7 @@ import io
 import itertools
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -70,7 +71,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="write into an existing non-empty output folder")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object on stdout")
     p.add_argument("--no-animation", action="store_true", help="skip the animation (faster)")
+    # Metre coordinates are often negative (ROS map origins): "--start -1.5,-0.5" must read as a
+    # value, not as an unknown option. argparse (< 3.13) only treats "-1" / "-1.5" so.
+    p._negative_number_matcher = _NEGATIVE_VALUE
+    p.error = _one_line_error
     return p
+
+
+_NEGATIVE_VALUE = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e-?\d+)?,\s*-?[\d.]+(e-?\d+)?$")
+
+
+def _one_line_error(message: str):
+    """Usage errors as one ``homenav: error:`` line with exit status 2, like every other bad input."""
+    print(f"homenav: error: {message} (see homenav navigate --help)", file=sys.stderr)
+    raise SystemExit(2)
 
 
 def parse_compare(specs: list[str] | None) -> list[list[tuple[str, str]]]:
@@ -112,7 +126,7 @@ def build_scenarios(args):
         from homenav.sim.scenario import _load_grid
 
         _load_grid(m if Path(m).exists() else args.map, None)  # a bad map fails here, with its own message
-        repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=Path(args.map).stem)
+        repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=_map_label(args.map))
     if args.start is not None:
         repl["start_xy_m"] = args.start
     if args.goal is not None:
@@ -141,6 +155,12 @@ def build_scenarios(args):
         label = ",".join(f"{k}={v}" for k, v in combo)
         runs.append((label, dataclasses.replace(base, **change).validate()))
     return base, runs
+
+
+def _map_label(spec: str) -> str:
+    """A readable name for a map spec: ROS maps are mostly ``<world>/map.yaml``, so say the world."""
+    p = Path(spec)
+    return p.parent.name if p.stem == "map" and p.parent.name else p.stem
 
 
 def check_out_dir(out: Path, force: bool) -> None:

@@ -59,13 +59,45 @@ def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = No
     ax.add_patch(Circle(t[-1], result.scenario.robot.radius_m, color=color, alpha=0.7, zorder=6))
 
 
+def view_limits(grid, results: Sequence, pad_m: float = 0.5) -> tuple[float, float, float, float]:
+    """``(left, right, bottom, top)`` in metres: the map's free cells and everything the episodes
+    visited, padded by ``pad_m`` and clipped to the map.
+
+    ROS maps are mostly unknown space around a small explored area (a 20 m x 20 m TurtleBot3 map
+    holds a world about 5 m wide), which would shrink the run to a few pixels; built-in and
+    HouseExpo maps are free up to their walls, so their view stays the whole map.
+    """
+    left, right, bottom, top = grid.extent_m()
+    pts = [np.asarray(r.trajectory_xy_m, dtype=float).reshape(-1, 2) for r in results]
+    for r in results:
+        pts.append(np.array([r.scenario.start_xy_m, r.scenario.goal_xy_m], dtype=float))
+        pts.append(np.asarray(r.path_xy_m, dtype=float).reshape(-1, 2))
+        for o in r.scenario.obstacles:
+            pts.append(np.array([o.start_xy_m, o.end_xy_m], dtype=float))
+    free = np.argwhere(~grid.occupied)
+    if len(free):
+        corners = grid.cell_to_world(np.array([free.min(axis=0), free.max(axis=0)]))
+        half = grid.resolution_m / 2
+        pts.append(np.vstack([corners - half, corners + half]))
+    xy = np.vstack(pts)
+    return (max(left, float(xy[:, 0].min()) - pad_m), min(right, float(xy[:, 0].max()) + pad_m),
+            max(bottom, float(xy[:, 1].min()) - pad_m), min(top, float(xy[:, 1].max()) + pad_m))
+
+
 def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = None,
                       title: str | None = None) -> Figure:
-    """Map, global path, jump points, tracked waypoints, robot and obstacle paths (paper Figs 6/8)."""
+    """Map, global path, jump points, tracked waypoints, robot and obstacle paths (paper Figs 6/8).
+
+    ``grid`` is drawn as given: pass the raw map, not the inflated grid the path was planned on.
+    The legend sits outside the map so that it hides none of it.
+    """
     labels = _labels(results, labels)
-    fig = Figure(figsize=(7.5, 7.0), constrained_layout=True)
+    fig = Figure(figsize=(10.5, 7.0), constrained_layout=True)
     ax = fig.add_subplot()
     draw_grid(ax, grid)
+    left, right, bottom, top = view_limits(grid, results)
+    ax.set_xlim(left, right)
+    ax.set_ylim(bottom, top)
     for i, (r, lab) in enumerate(zip(results, labels, strict=True)):
         draw_episode(ax, r, _RUN_COLORS[i % len(_RUN_COLORS)], lab if len(results) > 1 else None,
                      show_plan=i == 0, show_obstacles=i == 0)
@@ -73,7 +105,8 @@ def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = No
     ax.scatter(*r0.scenario.start_xy_m, marker="^", s=110, c=COLORS["start"], zorder=7, label="start")
     ax.scatter(*r0.scenario.goal_xy_m, marker="*", s=170, c=COLORS["goal"], zorder=7, label="goal",
                edgecolors="black", linewidths=0.5)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    handles, names = ax.get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside right upper", fontsize=8)
     ax.set_title(title or f"{r0.scenario.name}: trajectory")
     return fig
 
@@ -139,6 +172,9 @@ def save_animation(grid, result, path, fps: int = 10, max_frames: int = 200, siz
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.1, 0.08, 0.86, 0.84))
     draw_grid(ax, grid)
+    left, right, bottom, top = view_limits(grid, [result])
+    ax.set_xlim(left, right)
+    ax.set_ylim(bottom, top)
     if len(result.path_xy_m):
         ax.plot(result.path_xy_m[:, 0], result.path_xy_m[:, 1], "--", color=COLORS["path"], lw=1.2)
         jp = result.jump_points_xy_m

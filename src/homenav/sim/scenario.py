@@ -198,7 +198,7 @@ class Scenario:
                     f"obstacle {k} starts at {_fmt(o.start_xy_m)}, overlapping the robot at the start "
                     f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
                 )
-        make_strategy(s.strategy, **s.strategy_params)
+        _make_strategy(s.strategy, s.strategy_params)
         _make_planner(s.planner, s.planner_params)
         _make_policy(s.policy, s.policy_params)
         _make_dwa_config(s.dwa_params)
@@ -209,6 +209,10 @@ def _make_planner(name: str, params: dict):
     from homenav.search import make_planner
 
     return _with_params("planner", name, make_planner, params)
+
+
+def _make_strategy(name: str, params: dict):
+    return _with_params("waypoint strategy", name, make_strategy, params)
 
 
 def _make_policy(name: str, params: dict):
@@ -385,6 +389,19 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
             if k not in _LIMIT_KEYS:
                 raise bad(f"limits.{k}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
             kw[_LIMIT_KEYS[k]] = try_field.positive(f"limits.{k}", v)
+    # Names and parameters need no map: check them here, so that the error names the key.
+    checks = (("planner", _make_planner), ("strategy", _make_strategy), ("policy", _make_policy))
+    for key, make in checks:
+        if key in kw:
+            try:
+                make(kw[key], kw[f"{key}_params"])
+            except HomenavError as exc:
+                raise bad(key, str(exc)) from None
+    if "dwa_params" in kw:
+        try:
+            _make_dwa_config(kw["dwa_params"])
+        except HomenavError as exc:
+            raise bad("dwa", str(exc)) from None
     try:
         return Scenario(**kw)
     except HomenavError as exc:
