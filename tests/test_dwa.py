@@ -444,6 +444,33 @@ def test_escape_fallback_drives_out_of_a_lane_instead_of_stopping_in_it():
     assert run(esc) and not run(stop)
 
 
+def test_escape_never_picks_a_rollout_into_a_wall():
+    """Escaping a disc must not mean driving into the static map: with a wall right ahead, every
+    sample also predicted to hit a disc, 'escape' takes only wall-free rollouts, and with none
+    it brakes and turns as 'stop' does."""
+    occ = np.zeros((50, 50), dtype=bool)
+    occ[:, 29:] = True  # a wall from x = 5.8 m on
+    grid = GridMap(occ, 0.2)
+    st = RobotState(5.3, 5.0, 0.0, 0.3)  # facing the wall, 0.35 m from its surface
+    snap = ObstacleSnapshot(np.array([[5.3, 3.6]]), np.array([[0.0, 1.0]]), np.array([0.2]))
+    esc = DWA(DWAConfig(fallback="escape"))
+    ev = esc.evaluate(st, (5.3, 8.0), grid, snap)
+    assert not ev.admissible.any()
+    c = esc.choose(ev, W)
+    k = int(np.flatnonzero((ev.v_mps == c.v_mps) & (ev.omega_radps == c.omega_radps))[0])
+    wall_free = ev.min_static_clearance_m > 0
+    if wall_free.any():
+        assert wall_free[k]
+        assert ev.collision_time_s[k] == ev.collision_time_s[wall_free].max()
+    else:
+        assert c == DWA(DWAConfig(fallback="stop")).choose(ev, W)
+    # boxed in against walls on every rollout: the same command as 'stop'
+    boxed = DWA(DWAConfig(fallback="escape")).evaluate(RobotState(5.7, 5.0, 0.0, 0.8), (5.3, 8.0), grid, snap)
+    if not (boxed.min_static_clearance_m > 0).any():
+        assert DWA(DWAConfig(fallback="escape")).choose(boxed, W) == DWA(
+            DWAConfig(fallback="stop")).choose(boxed, W)
+
+
 def test_the_docstrings_list_exactly_the_fields_where_the_defaults_leave_spec():
     """docs/dwa_study.md's choice as the code has it: every field where ``DWAConfig()`` differs from
     ``DWAConfig.spec()`` is named in the module docstring's departure count and in both departure lists

@@ -512,14 +512,21 @@ class DWA:
         the sample with the largest minimum clearance (``max-clearance``), or the sample whose first
         predicted collision comes latest, ties to the larger clearance (``escape``): when a disc
         that does not yield is predicted to run into every sample, stopping where it will hit is the
-        worst choice and driving on out of its lane the best one."""
+        worst choice and driving on out of its lane the best one. ``escape`` considers only samples
+        whose rollout stays clear of the static map; with none it brakes and turns as ``stop``."""
         ev = evaluation
         if ev.fallback_mode == "max-clearance" and len(ev):
             k = int(np.argmax(ev.min_clearance_m))
             return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
         if ev.fallback_mode == "escape" and len(ev) and ev.collision_time_s is not None:
-            k = int(np.lexsort((ev.min_clearance_m, ev.collision_time_s))[-1])
-            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
+            # Escaping a disc must not mean driving into a wall: only rollouts that stay clear of
+            # the static map qualify; with none, brake and turn as "stop" does.
+            clear_of_walls = (ev.min_static_clearance_m > 0.0 if ev.min_static_clearance_m is not None
+                              else np.ones(len(ev), dtype=bool))
+            if clear_of_walls.any():
+                idx = np.flatnonzero(clear_of_walls)
+                k = int(idx[np.lexsort((ev.min_clearance_m[idx], ev.collision_time_s[idx]))[-1]])
+                return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
         v_lo, _, w_lo, w_hi = evaluation.window
         st = evaluation.state
         wx, wy = evaluation.waypoint_xy_m
