@@ -125,9 +125,9 @@ def _run_exit(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["--strategy", "greedy"], "valid waypoint strategys: all-jump-points, fixed-interval, look-ahead"),
-    (["--planner", "rrt"], "valid planners: adaptive-jps, astar, astar-euclidean, dijkstra, jps"),
-    (["--policy", "neural"], "valid weight policys: fixed, fuzzy, pso"),
+    (["--strategy", "greedy"], "valid waypoint strategy names: all-jump-points, fixed-interval, look-ahead"),
+    (["--planner", "rrt"], "valid planner names: adaptive-jps, astar, astar-euclidean, dijkstra, jps"),
+    (["--policy", "neural"], "valid weight policy names: fixed, fuzzy, pso"),
     (["--start", "0.1,0.1"], "start (0.1, 0.1) m is in an obstacle"),
     (["--start", "-1,0.5"], "start (-1, 0.5) m is outside the map"),
     (["--start", "0.3,0.5"], "closer than the robot radius"),
@@ -158,9 +158,9 @@ SCENARIO_ERRORS = [
     ("obstacles:\n  - {start: [0.6, 0.6], end: [2.0, 0.6]}\n", "overlapping the robot at the start"),
     ("goal: [3.3, 5.9]\n", "goal (3.3, 5.9) m is in an obstacle"),
     ("start: [-2, 0.5]\n", "start (-2, 0.5) m is outside the map"),
-    ("planner: {name: rrt}\n", "key 'planner': unknown planner 'rrt'; valid planners: adaptive-jps"),
+    ("planner: {name: rrt}\n", "key 'planner': unknown planner 'rrt'; valid planner names: adaptive-jps"),
     ("strategy: greedy\n", "key 'strategy': unknown waypoint strategy 'greedy'; valid"),
-    ("policy: neural\n", "key 'policy': unknown weight policy 'neural'; valid weight policys: fixed"),
+    ("policy: neural\n", "key 'policy': unknown weight policy 'neural'; valid weight policy names: fixed"),
     ("limits: {time_s: 0}\n", "key 'limits.time_s': must be > 0"),
     ("limits: {goal_tolerance_m: -0.2}\n", "key 'limits.goal_tolerance_m': must be > 0"),
     ("robot: {v_max_mps: 0}\n", "key 'robot': v_max_mps must be > 0"),

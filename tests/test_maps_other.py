@@ -284,7 +284,7 @@ def test_builtin_home_map():
 
 
 def test_builtin_unknown_name():
-    with pytest.raises(InvalidParameterError, match="valid built-in maps: home"):
+    with pytest.raises(InvalidParameterError, match="valid built-in map names: home"):
         load_builtin("office")
 
 

@@ -198,7 +198,7 @@ def test_validation_of_positions():
 
 def test_validation_of_names_and_limits():
     s = Scenario()
-    with pytest.raises(InvalidParameterError, match="valid waypoint strategys: all-jump-points"):
+    with pytest.raises(InvalidParameterError, match="valid waypoint strategy names: all-jump-points"):
         dataclasses.replace(s, strategy="greedy")
     with pytest.raises(InvalidParameterError, match="adaptive-jps"):
         dataclasses.replace(s, planner="rrt").validate()

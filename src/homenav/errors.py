@@ -48,7 +48,7 @@ class OutputExistsError(HomenavError):
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> InvalidParameterError:
     """The error for an unknown planner/strategy/policy name; it lists the valid ones."""
-    return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind}s: {', '.join(sorted(valid))}")
+    return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind} names: {', '.join(sorted(valid))}")
 
 
 def check_finite(name: str, value: float) -> float:
