@@ -1,13 +1,15 @@
 """The ``homenav`` command line: one module per subcommand, each with ``add_parser`` and ``run``.
 
-Errors a user causes (:class:`homenav.errors.HomenavError`) print as one ``homenav: error:``
-line and exit with status 2; nothing else is caught.
+Errors a user causes (:class:`homenav.errors.HomenavError`, and argparse's usage errors) print
+as one ``homenav: error:`` line and exit with status 2; a closed pipe (``homenav ... | head``)
+ends quietly. Nothing else is caught.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from homenav import __version__
@@ -39,7 +41,19 @@ def build_parser() -> argparse.ArgumentParser:
             continue
         p = mod.add_parser(sub)
         p.set_defaults(_run=mod.run)
+        _one_line_errors(p)
+    _one_line_errors(parser)
     return parser
+
+
+def _one_line_errors(parser: argparse.ArgumentParser) -> None:
+    """Usage errors as one ``homenav: error:`` line with exit status 2, like every other bad input."""
+
+    def error(message: str):
+        print(f"homenav: error: {message} (see {parser.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+    parser.error = error
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,3 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("homenav: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (``| head``): stop writing; Python would otherwise complain again
+        # when it flushes stdout at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0

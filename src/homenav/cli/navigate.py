@@ -74,17 +74,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     # Metre coordinates are often negative (ROS map origins): "--start -1.5,-0.5" must read as a
     # value, not as an unknown option. argparse (< 3.13) only treats "-1" / "-1.5" so.
     p._negative_number_matcher = _NEGATIVE_VALUE
-    p.error = _one_line_error
     return p
 
 
 _NEGATIVE_VALUE = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+(e-?\d+)?,\s*-?[\d.]+(e-?\d+)?$")
-
-
-def _one_line_error(message: str):
-    """Usage errors as one ``homenav: error:`` line with exit status 2, like every other bad input."""
-    print(f"homenav: error: {message} (see homenav navigate --help)", file=sys.stderr)
-    raise SystemExit(2)
 
 
 def parse_compare(specs: list[str] | None) -> list[list[tuple[str, str]]]:
