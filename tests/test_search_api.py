@@ -157,6 +157,9 @@ def test_a_query_writes_only_the_workspace_cells_it_searches(name):
     r = p.plan(g, (120, 20), (121, 21))
     assert r.found and r.cost_cells == pytest.approx(math.sqrt(2))
     for k, old in before.items():
-        changed = int(np.count_nonzero(getattr(ws, k) != old))
+        new = getattr(ws, k)
+        # np.empty workspaces may hold NaN garbage in never-written entries: NaN != NaN is no change
+        same = (new == old) | (np.isnan(new) & np.isnan(old)) if new.dtype.kind == "f" else new == old
+        changed = int(np.count_nonzero(~same))
         # each written entry belongs to a generated node (or its heap slot); well below 200 * 200
         assert changed <= 4 * (r.generated + 8), (k, changed, r.generated)
