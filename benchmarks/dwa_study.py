@@ -71,6 +71,11 @@ CONFIGS: dict[str, tuple[dict, dict]] = {
                                                "vel_saturation": "reachable", "stall_recovery": True,
                                                "dist_cap_m": 0.15, "stationary_sample": "exclude"}, {}),
     "default": ({}, {}),
+    # The defaults before the escape fallback (the rows labelled 'default' in the static study and
+    # the first moving-obstacle tables of docs/dwa_study.md), and the disc margins on top of them.
+    "static-default": ({"fallback": "stop"}, {}),
+    "static-default+dyn0.3": ({"fallback": "stop", "dynamic_dist_cap_m": 0.3}, {}),
+    "static-default+dyn0.5": ({"fallback": "stop", "dynamic_dist_cap_m": 0.5}, {}),
     # Moving-obstacle levers, each on top of the static defaults (docs/dwa_study.md, "Moving obstacles").
     "escape": ({"fallback": "escape"}, {}),
     "dyn0.3": ({"dynamic_dist_cap_m": 0.3}, {}),
