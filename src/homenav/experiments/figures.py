@@ -63,16 +63,18 @@ def make_figures(names: tuple[str, ...], out: Path) -> tuple[dict[str, Path], di
                 from homenav.search import make_planner
 
                 info = resolve_map("home")
-                res = [
-                    make_planner(p, **kw).plan(info.grid, info.fixed_start, info.fixed_goal)
-                    for p, kw in (
-                        ("dijkstra", {}),
-                        ("astar-euclidean", {}),
-                        ("jps", {}),
-                        ("adaptive-jps", {"alpha": configs.ALPHA, "window": configs.WINDOW}),
-                    )
-                ]
-                save_plan_figure(path, info.grid, res, info.fixed_start, info.fixed_goal)
+                res, masks = [], {}
+                for p, kw in (
+                    ("dijkstra", {}),
+                    ("astar-euclidean", {}),
+                    ("jps", {}),
+                    ("adaptive-jps", {"alpha": configs.ALPHA, "window": configs.WINDOW}),
+                ):
+                    r, expanded, touched = make_planner(p, **kw).plan_traced(
+                        info.grid, info.fixed_start, info.fixed_goal)
+                    res.append(r)
+                    masks[r.planner] = (expanded, touched)
+                save_plan_figure(path, info.grid, res, info.fixed_start, info.fixed_goal, masks=masks)
             else:
                 from homenav.plotting import navigation as nav
 
