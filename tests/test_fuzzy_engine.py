@@ -3,11 +3,13 @@ the no-rule-fired result. Runtime: a few seconds."""
 
 from __future__ import annotations
 
+import bisect
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
@@ -184,9 +186,104 @@ def random_controllers(draw):
     return MamdaniController([x], [u], rules, resolution=draw(st.sampled_from([2, 3, 17, 101, 1001])))
 
 
+# 5e-324 and 1e-310 give subnormal firing strengths
+TINY_INPUTS = [6e-53, 1e-300, 1e-9, 0.5 - 1e-12, 1 - 1e-15, 5e-324, 1e-310]
+
+
+def _three_rule_controller(sets, consequents, resolution=3) -> MamdaniController:
+    """The shape :func:`random_controllers` draws: rules a, b, c -> the given output sets."""
+    x_sets = (("a", Triangle(0, 0, 0.5)), ("b", Triangle(0, 0.5, 1)), ("c", Triangle(0.5, 1, 1)))
+    x = Variable("x", 0.0, 1.0, x_sets)
+    u = Variable("u", 0.0, 1.0, tuple((f"s{i}", s) for i, s in enumerate(sets)))
+    rules = [rule({"x": label}, {"u": f"s{c}"}) for label, c in zip("abc", consequents, strict=True)]
+    return MamdaniController([x], [u], rules, resolution=resolution)
+
+
+# Tiny cut levels on a falling edge, 3 output samples (found by hypothesis); each exact centroid
+# at the input named is 0.5.
+TINY_LEVEL_CASES = {
+    # 0.5 - 1e-12 cuts s0 at 2e-12: the kernel interpolated the set at its falling-edge corner
+    # (0.48 + slope·(x - 0.5), ~4 digits left) and was off by 4.6e-6
+    "kernel-corner-value": _three_rule_controller(
+        [Triangle(0.0, 0.4375, 0.90625), Triangle(0, 0.25, 0.5), Triangle(0, 0, 0)], (0, 1, 0)),
+    # the same, but there the reference's np.interp was the one off by 4.6e-6
+    "reference-corner-value": _three_rule_controller(
+        [Triangle(0.0, 0.0625, 0.90625), Triangle(0.5, 0.75, 1.0)], (0, 1, 0)),
+    # 6e-53 cuts s2 at 1.2e-52: the falling-edge corner rounds onto the last sample, both dropped
+    # it and agreed on 0.389; 1e-9 (level 2e-9) put the reference off by 2.4e-9
+    "corner-on-sample": _three_rule_controller(
+        [Triangle(0.5, 0.75, 1.0), Triangle(0, 0, 0), Trapezoid(0, 0.625, 0.75, 1.0), Trapezoid(0, 0, 0, 0)],
+        (0, 2, 0)),
+    # 5e-324 cuts s2 at 1e-323 (two bits): the kernel's weight-times-level products rounded in the
+    # subnormals to 0.333
+    "subnormal-level": _three_rule_controller(
+        [Triangle(0.0, 0.25, 0.5), Trapezoid(0, 0, 0, 0), Trapezoid(0, 0, 0, 1.0)], (0, 2, 0)),
+}
+
+
+def _exact_centroid(m: MamdaniController, x: float) -> Fraction | None:
+    """The centroid of the documented polyline in exact arithmetic (one input, output 0): the
+    sampled sets and the float firing strengths taken as exact rationals, the crossing points of
+    each set with its cut level exact. None when nothing fires."""
+    mu = [float(ms.membership(np.clip([x], 0.0, 1.0))[0]) for _, ms in m.inputs[0].sets]
+    n_sets = len(m.outputs[0].sets)
+    cuts = [Fraction(0)] * n_sets
+    for r in range(len(m.rules)):
+        t = m._rule_cons[r, 0]
+        cuts[t] = max(cuts[t], Fraction(mu[m._rule_ante[r, 0]]))
+    grid = [Fraction(float(g)) for g in m.output_universe(0)]
+    tabs = [[Fraction(float(y)) for y in m._out_tab[0, t]] for t in range(n_sets)]
+    pts = set(grid)
+    for w, tab in zip(cuts, tabs, strict=True):
+        for i in range(len(grid) - 1):
+            if w > 0 and (tab[i] - w) * (tab[i + 1] - w) < 0:
+                pts.add(grid[i] + (w - tab[i]) * (grid[i + 1] - grid[i]) / (tab[i + 1] - tab[i]))
+    pts = sorted(pts)
+
+    def value(x):
+        i = min(bisect.bisect_right(grid, x) - 1, len(grid) - 2)
+        y = Fraction(0)
+        for w, tab in zip(cuts, tabs, strict=True):
+            y = max(y, min(w, tab[i] + (tab[i + 1] - tab[i]) * (x - grid[i]) / (grid[i + 1] - grid[i])))
+        return y
+
+    ys = [value(p) for p in pts]
+    area = moment = Fraction(0)
+    for x1, x2, y1, y2 in zip(pts[:-1], pts[1:], ys[:-1], ys[1:], strict=True):
+        h = x2 - x1
+        area += h * (y1 + y2) / 2
+        moment += h * h * (y1 + 2 * y2) / 6 + h * x1 * (y1 + y2) / 2
+    return moment / area if area else None
+
+
+def _assert_exact(m: MamdaniController, xs, atol=1e-12):
+    exact = [_exact_centroid(m, x) for x in xs]
+    exact = np.array([[m.outputs[0].empty_result if e is None else float(e)] for e in exact])
+    np.testing.assert_allclose(m.infer_many(xs), exact, rtol=0, atol=atol)
+    np.testing.assert_allclose(m.infer_reference(xs), exact, rtol=0, atol=atol)
+
+
+@pytest.mark.parametrize("name", sorted(TINY_LEVEL_CASES))
+def test_tiny_cut_levels_give_the_exact_centroid(name):
+    """Kernel and reference against exact rational arithmetic on the same sampled universe."""
+    m = TINY_LEVEL_CASES[name]
+    _assert_exact(m, [0.0, *TINY_INPUTS])
+
+
+@settings(max_examples=60, deadline=None)
+@given(m=random_controllers(), xs=st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=5))
+def test_kernel_and_reference_equal_exact_arithmetic_on_random_controllers(m, xs):
+    if m.resolution > 101:
+        m = MamdaniController(m.inputs, m.outputs, m.rules, resolution=17)
+    _assert_exact(m, [*xs, *TINY_INPUTS])
+
+
 @settings(max_examples=200, deadline=None)
 @given(m=random_controllers(), xs=st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=20))
+@example(m=TINY_LEVEL_CASES["kernel-corner-value"], xs=[0.0])
+@example(m=TINY_LEVEL_CASES["reference-corner-value"], xs=[0.0])
+@example(m=TINY_LEVEL_CASES["subnormal-level"], xs=[5e-324])
 def test_kernel_equals_reference_on_random_controllers(m, xs):
     # tiny inputs give tiny firing strengths: the centroid must stay exact relative to them
-    xs = [*xs, 6e-53, 1e-300, 1e-9, 0.5 - 1e-12, 1 - 1e-15]
+    xs = [*xs, *TINY_INPUTS]
     np.testing.assert_allclose(m.infer_many(xs), m.infer_reference(xs), rtol=0, atol=1e-9)

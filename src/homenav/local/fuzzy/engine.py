@@ -19,7 +19,12 @@ Each output universe is sampled at ``resolution`` evenly spaced points (1,001 on
 default). A set's membership is its sampled values, linearly interpolated between samples. The
 aggregate is evaluated at the samples and at every point where a set's interpolated membership
 crosses its cut level (so the flat tops of the cuts are exact), and its centroid is that of the
-piecewise-linear curve through these points (trapezoid moments, exact for that curve).
+piecewise-linear curve through these points (trapezoid moments, exact for that curve). At its own
+crossing point a set is its cut level (not its interpolated value, which for a tiny level on a
+falling edge keeps only a few digits), and a crossing point that rounds onto a sample is kept
+there. Aggregates below 2^-256 are scaled by 2^512 (exactly; the centroid does not change) so that
+subnormal levels keep their digits. The tests check kernel and reference against exact rational
+arithmetic on the same samples.
 
 This is precisely what scikit-fuzzy's ``ControlSystemSimulation`` (``defuzzify_method='centroid'``,
 AND = ``np.fmin``, accumulation = ``np.fmax``, consequent weight 1) computes on the same output
@@ -32,7 +37,10 @@ scikit-fuzzy, all deliberate:
   (``EmptyMembershipError``) or, when lenient, silently omits the output; here the output is its
   variable's ``empty_value`` (default: the universe midpoint), and :meth:`MamdaniController.fired`
   tells whether that happened;
-- NaN inputs are refused (scikit-fuzzy propagates them).
+- NaN inputs are refused (scikit-fuzzy propagates them);
+- at tiny firing strengths (below ~1e-8) scikit-fuzzy interpolates each set at its crossing
+  points and drops those that round onto a sample, which costs it digits (seen in the tests'
+  cases: off by 4.6e-6 at a level of 2e-12, by 0.5 at 1.2e-52); here they stay exact to ~1e-15.
 
 Complexity
 ----------
@@ -260,6 +268,11 @@ def rule(when: Mapping[str, str], then: Mapping[str, str]) -> Rule:
 #   sums of those weights times each sampled set.
 
 
+#: aggregates whose top level is below _TINY_LEVEL are scaled by _TINY_SCALE (see _infer_row)
+_TINY_LEVEL = 2.0**-256
+_TINY_SCALE = 2.0**512
+
+
 @numba.njit(cache=True)
 def _trap(x, a, b, c, d):
     if x < a or x > d:
@@ -279,11 +292,19 @@ def _seg_moments(x1, x2, y1, y2):
 
 
 @numba.njit(cache=True)
-def _agg_at(x, i, o, grid, out_tab, cut, active, n_act):
-    """The aggregate at ``x`` inside segment ``i``, interpolating the sampled sets (as np.interp)."""
-    y = 0.0
+def _agg_at(x, i, o, grid, out_tab, cut, active, n_act, own):
+    """The aggregate at ``x`` inside segment ``i``, where set ``own`` crosses its cut level.
+
+    Set ``own`` is its cut level there by definition. Interpolating it instead would cancel
+    catastrophically for a tiny level on a falling edge (``0.8 + slope·(x - x_i)`` ~ 1e-12 keeps
+    only ~4 digits), and the flat top running up to that point would inherit the error. The other
+    sets are interpolated (as np.interp).
+    """
+    y = cut[o, own]
     for k in range(n_act):
         t = active[k]
+        if t == own:
+            continue
         f0 = out_tab[o, t, i]
         slope = (out_tab[o, t, i + 1] - f0) / (grid[i + 1] - grid[i])
         y = max(y, min(cut[o, t], slope * (x - grid[i]) + f0))
@@ -300,8 +321,8 @@ def _agg_sample(i, o, out_tab, cut, active, n_act):
 
 
 @numba.njit(cache=True)
-def _tab_sum(q, o, t, i0, i1, pw, pt, out_tab):
-    """sum over samples i0..i1 of weight_q[i]·tab_t[i] (q: 0 area, 1 moment)."""
+def _tab_sum(q, o, t, i0, i1, pw, pt, out_tab, sc):
+    """sum over samples i0..i1 of weight_q[i]·sc·tab_t[i] (q: 0 area, 1 moment)."""
     if i1 < i0:
         return 0.0
     if i1 - i0 < 32:
@@ -309,26 +330,26 @@ def _tab_sum(q, o, t, i0, i1, pw, pt, out_tab):
         # few tiny samples below a tiny cut level; long runs below the level are never tiny
         s = 0.0
         for i in range(i0, i1 + 1):
-            s += pw[2 + q, i] * out_tab[o, t, i]
+            s += pw[2 + q, i] * (sc * out_tab[o, t, i])
         return s
-    return pt[o, t, q, i1 + 1] - pt[o, t, q, i0]
+    return sc * (pt[o, t, q, i1 + 1] - pt[o, t, q, i0])
 
 
 @numba.njit(cache=True)
-def _clipped_sum(q, o, t, w, i0, i1, plat, pw, pt, out_tab):
-    """sum over samples i0..i1 of weight_q[i]·min(w, tab_t[i]), by prefix sums (q: 0 area, 1 moment)."""
+def _clipped_sum(q, o, t, w, i0, i1, plat, pw, pt, out_tab, sc):
+    """sum over samples i0..i1 of weight_q[i]·sc·min(w, tab_t[i]), by prefix sums (q: 0 area, 1 moment)."""
     a = max(i0, plat[t, 0])
     b = min(i1, plat[t, 1])
     if a > b:
-        return _tab_sum(q, o, t, i0, i1, pw, pt, out_tab)
+        return _tab_sum(q, o, t, i0, i1, pw, pt, out_tab, sc)
     # where the set is at or above its cut level (samples a..b) it counts as w
-    return (_tab_sum(q, o, t, i0, a - 1, pw, pt, out_tab) + w * (pw[q, b + 1] - pw[q, a])
-            + _tab_sum(q, o, t, b + 1, i1, pw, pt, out_tab))
+    return (_tab_sum(q, o, t, i0, a - 1, pw, pt, out_tab, sc) + (sc * w) * (pw[q, b + 1] - pw[q, a])
+            + _tab_sum(q, o, t, b + 1, i1, pw, pt, out_tab, sc))
 
 
 @numba.njit(cache=True)
 def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt, empty,
-               res, fired, mu, cut, active, plat, cross_x, cross_i, bounds):
+               res, fired, mu, cut, active, plat, cross_x, cross_i, cross_t, bounds):
     """One input vector ``x`` -> ``res`` and ``fired`` (n_outputs,); the rest is scratch space."""
     n_in = x.shape[0]
     n_rules = rule_ante.shape[0]
@@ -361,6 +382,15 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 n_act += 1
         if n_act == 0:
             continue
+        # The centroid is unchanged by scaling the aggregate. Below 2^-256 the products of levels
+        # and sample weights (h/2, h²/6, ...) head for the subnormals, where they keep only a few
+        # bits (a level of 1e-323 has two): such aggregates are scaled by 2^512, exactly.
+        sc = 1.0
+        top = 0.0
+        for k in range(n_act):
+            top = max(top, cut[o, active[k]])
+        if top < _TINY_LEVEL:
+            sc = _TINY_SCALE
         n_cross = 0
         n_bounds = 0
         for k in range(n_act):
@@ -377,7 +407,10 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
             # The samples at or above the cut level form one run [L, R] (sampled convex sets rise
             # on [s0, p0] and fall on [p1, s1]); one binary search per side finds its ends. Where the
             # interpolated set crosses the level (the corners of the cut's flat top) scikit-fuzzy adds
-            # a point; so do we, with the same formula.
+            # a point; so do we, with the same formula. A corner that rounds onto a sample is kept
+            # (the segment beyond it has zero width): for a tiny level on a falling edge the corner
+            # lies within an ulp of the next sample, and dropping it would turn the flat top over
+            # that segment into a slope (centroid off by ~0.1 at a level of 1e-52).
             lo, hi = s0, p0  # first i in [s0, p0] with tab[i] >= w
             while lo < hi:
                 mid = (lo + hi) // 2
@@ -390,10 +423,10 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 i = lo - 1
                 y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
                 px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
-                if px > grid[i] and px < grid[i + 1]:
-                    cross_x[n_cross] = px
-                    cross_i[n_cross] = i
-                    n_cross += 1
+                cross_x[n_cross] = min(max(px, grid[i]), grid[i + 1])
+                cross_i[n_cross] = i
+                cross_t[n_cross] = t
+                n_cross += 1
             lo, hi = p1, s1  # last j in [p1, s1] with tab[j] >= w
             while lo < hi:
                 mid = (lo + hi + 1) // 2
@@ -406,10 +439,10 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
                 i = lo
                 y0, y1 = out_tab[o, t, i], out_tab[o, t, i + 1]
                 px = grid[i] + (w - y0) * (grid[i + 1] - grid[i]) / (y1 - y0)
-                if px > grid[i] and px < grid[i + 1]:
-                    cross_x[n_cross] = px
-                    cross_i[n_cross] = i
-                    n_cross += 1
+                cross_x[n_cross] = min(max(px, grid[i]), grid[i + 1])
+                cross_i[n_cross] = i
+                cross_t[n_cross] = t
+                n_cross += 1
         # Area and moment of the polyline through the sampled aggregate are sample-weighted sums.
         # Split the samples at the active sets' support ends: where one set alone is non-zero its
         # clipped sum comes from prefix sums; only where supports overlap is the max taken per sample.
@@ -437,36 +470,40 @@ def _infer_row(x, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out
             if n_cov == 0:
                 continue
             if n_cov == 1:
-                sum_a += _clipped_sum(0, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab)
-                sum_m += _clipped_sum(1, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab)
+                sum_a += _clipped_sum(0, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab, sc)
+                sum_m += _clipped_sum(1, o, only, cut[o, only], u, v - 1, plat, pw, pt, out_tab, sc)
                 continue
             for i in range(u, v):
-                y = _agg_sample(i, o, out_tab, cut, active, n_act)
+                y = sc * _agg_sample(i, o, out_tab, cut, active, n_act)
                 sum_a += pw[2, i] * y
                 sum_m += pw[3, i] * y
         # ... then each segment holding crossing points is replaced by its pieces through them
         for m in range(1, n_cross):  # insertion sort: at most two points per set
             vx = cross_x[m]
             vi = cross_i[m]
+            vt = cross_t[m]
             j = m - 1
-            while j >= 0 and cross_x[j] > vx:
+            # by segment, then position: a corner clamped onto a sample must stay with its segment
+            while j >= 0 and (cross_i[j] > vi or (cross_i[j] == vi and cross_x[j] > vx)):
                 cross_x[j + 1] = cross_x[j]
                 cross_i[j + 1] = cross_i[j]
+                cross_t[j + 1] = cross_t[j]
                 j -= 1
             cross_x[j + 1] = vx
             cross_i[j + 1] = vi
+            cross_t[j + 1] = vt
         k = 0
         while k < n_cross:
             i = cross_i[k]
-            ya = _agg_sample(i, o, out_tab, cut, active, n_act)
-            yend = _agg_sample(i + 1, o, out_tab, cut, active, n_act)
+            ya = sc * _agg_sample(i, o, out_tab, cut, active, n_act)
+            yend = sc * _agg_sample(i + 1, o, out_tab, cut, active, n_act)
             a, mom = _seg_moments(grid[i], grid[i + 1], ya, yend)
             sum_a -= a
             sum_m -= mom
             xa = grid[i]
             while k < n_cross and cross_i[k] == i:
                 xb = cross_x[k]
-                yb = _agg_at(xb, i, o, grid, out_tab, cut, active, n_act)
+                yb = sc * _agg_at(xb, i, o, grid, out_tab, cut, active, n_act, cross_t[k])
                 a, mom = _seg_moments(xa, xb, ya, yb)
                 sum_a += a
                 sum_m += mom
@@ -492,10 +529,12 @@ def _infer_kernel(xs, in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab,
     plat = np.zeros((n_terms, 2), dtype=np.int64)
     cross_x = np.zeros(2 * n_terms)
     cross_i = np.zeros(2 * n_terms, dtype=np.int64)
+    cross_t = np.zeros(2 * n_terms, dtype=np.int64)
     bounds = np.zeros(2 * n_terms, dtype=np.int64)
     for r in range(xs.shape[0]):
         _infer_row(xs[r], in_vert, in_nsets, in_lohi, rule_ante, rule_cons, out_tab, out_idx, grid, pw, pt,
-                   empty, res[r], fired[r], mu, cut, active, plat, cross_x, cross_i, bounds)
+                   empty, res[r], fired[r], mu, cut, active, plat, cross_x, cross_i, cross_t,
+                   bounds)
 
 
 @numba.njit(cache=True)
@@ -709,8 +748,10 @@ class MamdaniController:
     def infer_reference(self, *arrays) -> np.ndarray:
         """The same result as :meth:`infer_many`, computed with plain numpy (slow; for tests).
 
-        It builds, per input and output, the union of the samples and the cut-crossing points,
-        evaluates the aggregate there by interpolation and takes the trapezoid-rule centroid.
+        It builds, per input and output, the samples and the cut-crossing points in order (a
+        crossing that rounds onto a sample is kept as a second point there), evaluates the aggregate
+        there by interpolation (a set at its own crossing is its cut level) and takes the
+        trapezoid-rule centroid.
         """
         xs = self._as_matrix(arrays)
         n = xs.shape[0]
@@ -734,8 +775,10 @@ class MamdaniController:
                 t = self._rule_cons[r, o]
                 if t >= 0:
                     cuts[:, t] = np.maximum(cuts[:, t], firing[:, r])
+            samples = np.arange(grid.size, dtype=np.float64)
             for row in range(n):
-                extra = []
+                # crossing points: (x, segment + 0.5 to sort them after its first sample, set)
+                cx, ckey, cset = [grid], [samples], [np.full(grid.size, -1)]
                 for t, tab in enumerate(tabs):
                     w = cuts[row, t]
                     if w <= 0:
@@ -743,12 +786,22 @@ class MamdaniController:
                     above = tab >= w
                     idx = np.flatnonzero(above[1:] != above[:-1])
                     step = (grid[idx + 1] - grid[idx]) / (tab[idx + 1] - tab[idx])
-                    extra.append(grid[idx] + (w - tab[idx]) * step)
-                pts = np.union1d(grid, np.concatenate(extra)) if extra else grid
+                    # a corner that rounds onto (or past) a sample stays, in its segment
+                    cx.append(np.clip(grid[idx] + (w - tab[idx]) * step, grid[idx], grid[idx + 1]))
+                    ckey.append(idx + 0.5)
+                    cset.append(np.full(idx.size, t))
+                pts, key, owner = np.concatenate(cx), np.concatenate(ckey), np.concatenate(cset)
+                order = np.lexsort((pts, key))
+                pts, owner = pts[order], owner[order]
                 agg = np.zeros_like(pts)
                 for t, tab in enumerate(tabs):
                     if cuts[row, t] > 0:
-                        agg = np.maximum(agg, np.minimum(cuts[row, t], np.interp(pts, grid, tab)))
+                        y = np.minimum(cuts[row, t], np.interp(pts, grid, tab))
+                        # at its own crossing a set is its cut level (interpolating there cancels)
+                        y[owner == t] = cuts[row, t]
+                        agg = np.maximum(agg, y)
+                if agg.max() < _TINY_LEVEL:
+                    agg = agg * _TINY_SCALE  # exact; keeps subnormal levels' digits (as the kernel)
                 x1, x2, y1, y2 = pts[:-1], pts[1:], agg[:-1], agg[1:]
                 area = 0.5 * (x2 - x1) * (y1 + y2)
                 if area.sum() <= 0:
