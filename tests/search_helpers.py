@@ -1,10 +1,13 @@
-"""Independent oracles for the planner tests: scipy shortest paths, reachability, path legality."""
+"""Independent oracles for the planner and map tests: scipy shortest paths, a plain heapq
+Dijkstra with its path, reachability, path legality, and a hypothesis strategy of random queries."""
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
+from hypothesis import strategies as st
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -71,3 +74,47 @@ def check_path(occ: np.ndarray, result, start, goal, corner_cutting: bool = Fals
     assert tuple(jp[0]) == tuple(start) and tuple(jp[-1]) == tuple(goal)
     on_path = {tuple(p) for p in path}
     assert all(tuple(p) in on_path for p in jp)
+
+
+def heap_shortest_path(occ: np.ndarray, start, goal):
+    """Plain heapq Dijkstra (no corner cutting): ``(cost, path cells)``, ``(inf, [])`` if unreachable."""
+    rows, cols = occ.shape
+    dist, prev, pq = {start: 0.0}, {}, [(0.0, start)]
+    while pq:
+        d, u = heapq.heappop(pq)
+        if u == goal:
+            path = [u]
+            while path[-1] != start:
+                path.append(prev[path[-1]])
+            return d, path[::-1]
+        if d > dist[u]:
+            continue
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                v = (u[0] + dr, u[1] + dc)
+                if (dr, dc) == (0, 0) or not (0 <= v[0] < rows and 0 <= v[1] < cols) or occ[v]:
+                    continue
+                if dr and dc and (occ[u[0] + dr, u[1]] or occ[u[0], u[1] + dc]):
+                    continue
+                nd = d + (SQRT2 if dr and dc else 1.0)
+                if nd < dist.get(v, math.inf):
+                    dist[v], prev[v] = nd, u
+                    heapq.heappush(pq, (nd, v))
+    return math.inf, []
+
+
+@st.composite
+def queries(draw, max_side: int = 30):
+    """A random grid (obstacle density 0-0.45) with a free start and goal: ``(occ, start, goal)``."""
+    rows = draw(st.integers(1, max_side))
+    cols = draw(st.integers(1, max_side))
+    density = draw(st.floats(0.0, 0.45))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    occ = rng.random((rows, cols)) < density
+    free = np.argwhere(~occ)
+    if len(free) == 0:
+        occ[0, 0] = False
+        free = np.argwhere(~occ)
+    i = draw(st.integers(0, len(free) - 1))
+    j = draw(st.integers(0, len(free) - 1))
+    return occ, tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import heapq
 import math
 import tracemalloc
 from pathlib import Path
@@ -16,31 +15,7 @@ from homenav.errors import MapFormatError
 from homenav.maps import GridMap, read_map, read_scen, scen_map_path, write_map, write_scen
 from homenav.maps.grid import MAX_CELLS
 from homenav.maps.movingai import TOL_MOVINGAI, format_map
-
-
-def dijkstra_no_corner_cutting(occ: np.ndarray, start, goal) -> float:
-    """Independent oracle: 8-connected, diagonal sqrt 2 only if both orthogonal cells are free."""
-    rows, cols = occ.shape
-    dist = {start: 0.0}
-    pq = [(0.0, start)]
-    while pq:
-        d, u = heapq.heappop(pq)
-        if u == goal:
-            return d
-        if d > dist[u]:
-            continue
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                v = (u[0] + dr, u[1] + dc)
-                if (dr, dc) == (0, 0) or not (0 <= v[0] < rows and 0 <= v[1] < cols) or occ[v]:
-                    continue
-                if dr and dc and (occ[u[0] + dr, u[1]] or occ[u[0], u[1] + dc]):
-                    continue
-                nd = d + (math.sqrt(2) if dr and dc else 1.0)
-                if nd < dist.get(v, math.inf):
-                    dist[v] = nd
-                    heapq.heappush(pq, (nd, v))
-    return math.inf
+from search_helpers import heap_shortest_path
 
 
 def write(tmp_path: Path, name: str, text: str | bytes) -> Path:
@@ -97,7 +72,7 @@ def test_shared_scen_lengths_match_an_oracle_within_tolerance(shared_data):
         qs = read_scen(shared_data / "movingai" / scen)
         g = read_map(scen_map_path(shared_data / "movingai" / scen, qs))
         for q in qs[:: max(1, len(qs) // 15)]:
-            cost = dijkstra_no_corner_cutting(g.occupied, q.start_cell, q.goal_cell)
+            cost = heap_shortest_path(g.occupied, q.start_cell, q.goal_cell)[0]
             assert q.matches(cost), (scen, q.line)
 
 
@@ -123,7 +98,7 @@ def test_tiny_scen_both_dialects_match_oracle(fixtures_dir, name):
     assert {q.dialect for q in qs} == {"movingai" if name == "tiny.map.scen" else "hog2"}
     g = read_map(scen_map_path(fixtures_dir / name, qs))
     for q in qs:
-        assert q.matches(dijkstra_no_corner_cutting(g.occupied, q.start_cell, q.goal_cell)), q
+        assert q.matches(heap_shortest_path(g.occupied, q.start_cell, q.goal_cell)[0]), q
         assert not q.matches(q.optimal_length + 2 * q.tolerance)
     assert qs[0].start_xy == (0, 0) and qs[0].goal_xy == (6, 4) and qs[0].goal_cell == (4, 6)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import heapq
 import json
 import math
 from pathlib import Path
@@ -23,33 +22,7 @@ from homenav.maps import (
     write_map,
 )
 from homenav.maps.houseexpo import rasterise_polygon
-
-
-def shortest_path(occ: np.ndarray, start, goal):
-    """Independent Dijkstra (no corner cutting) returning (cost, path cells)."""
-    rows, cols = occ.shape
-    dist, prev, pq = {start: 0.0}, {}, [(0.0, start)]
-    while pq:
-        d, u = heapq.heappop(pq)
-        if u == goal:
-            path = [u]
-            while path[-1] != start:
-                path.append(prev[path[-1]])
-            return d, path[::-1]
-        if d > dist[u]:
-            continue
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                v = (u[0] + dr, u[1] + dc)
-                if (dr, dc) == (0, 0) or not (0 <= v[0] < rows and 0 <= v[1] < cols) or occ[v]:
-                    continue
-                if dr and dc and (occ[u[0] + dr, u[1]] or occ[u[0], u[1] + dc]):
-                    continue
-                nd = d + (math.sqrt(2) if dr and dc else 1.0)
-                if nd < dist.get(v, math.inf):
-                    dist[v], prev[v] = nd, u
-                    heapq.heappush(pq, (nd, v))
-    return math.inf, []
+from search_helpers import heap_shortest_path
 
 
 # ------------------------------------------------------------------------------- plain image
@@ -102,7 +75,7 @@ def test_thin_slit_wall_still_blocks():
     occ = rasterise_polygon(verts, 20, 20, 0.1, (0.0, 0.0))
     assert occ[:15, 9:11].any(axis=1).all()  # every row above y = 0.5 is cut
     assert not occ[15:, :].any()  # the gap below stays open
-    cost, _ = shortest_path(occ, (0, 0), (0, 19))
+    cost, _ = heap_shortest_path(occ, (0, 0), (0, 19))
     assert cost > 25  # must go round through the gap, not straight across
 
 
@@ -275,7 +248,7 @@ def test_builtin_home_map():
     start = g.check_free(g.world_to_cell(b.start_xy_m), "start")
     goal = g.check_free(g.world_to_cell(b.goal_xy_m), "goal")
     assert b.start_xy_m == (0.5, 0.5) and b.goal_xy_m == (7.5, 7.1)
-    cost, path = shortest_path(g.occupied, start, goal)
+    cost, path = heap_shortest_path(g.occupied, start, goal)
     assert 45 < cost < 60  # about 10.5 m: the paper's own map gave 55.6 cells (11.12 m)
     rho = g.density(5)
     along = [rho[c] for c in path]
@@ -404,7 +377,7 @@ def test_home_map_page_matches_the_map_and_an_independent_search():
         assert not line[a:bb + 1].any() and line[a - 1] and line[bb + 1], (kind, k, a, bb)
         assert (bb - a + 1) * 0.2 == pytest.approx(float(width) if width else 0.8)
 
-    cost, path = shortest_path(g.occupied, start, goal)
+    cost, path = heap_shortest_path(g.occupied, start, goal)
     straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
     rho = g.density(5)
     m = re.search(r"costs ([\d.]+) cells = ([\d.]+) m against a straight line of ([\d.]+) cells "

@@ -11,33 +11,16 @@ from hypothesis import strategies as st
 from homenav.maps.grid import GridMap
 from homenav.search import make_planner
 from homenav.search.reference import reference_search
-from search_helpers import check_path, oracle_cost, reachable
+from search_helpers import check_path, oracle_cost, queries, reachable
 
 SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-@st.composite
-def queries(draw):
-    rows = draw(st.integers(1, 30))
-    cols = draw(st.integers(1, 30))
-    density = draw(st.floats(0.0, 0.45))
-    seed = draw(st.integers(0, 2**32 - 1))
-    rng = np.random.default_rng(seed)
-    occ = rng.random((rows, cols)) < density
-    free = np.argwhere(~occ)
-    if len(free) == 0:
-        occ[0, 0] = False
-        free = np.argwhere(~occ)
-    i = draw(st.integers(0, len(free) - 1))
-    j = draw(st.integers(0, len(free) - 1))
-    return occ, tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
 
 
 OPTIMAL = ("dijkstra", "astar", "astar-euclidean", "jps")
 
 
 @SETTINGS
-@given(queries(), st.booleans())
+@given(queries(30), st.booleans())
 def test_optimal_planners_match_scipy_dijkstra_and_paths_are_legal(q, corner_cutting):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
@@ -54,7 +37,7 @@ def test_optimal_planners_match_scipy_dijkstra_and_paths_are_legal(q, corner_cut
 
 
 @SETTINGS
-@given(queries(), st.floats(0.0, math.sqrt(2) - 1), st.sampled_from([3, 5, 7]), st.booleans(),
+@given(queries(30), st.floats(0.0, math.sqrt(2) - 1), st.sampled_from([3, 5, 7]), st.booleans(),
        st.sampled_from(["occupied", "ignore"]))
 def test_bounded_planners_stay_within_their_bounds(q, alpha, window, reopen, outside):
     occ, s, t = q
@@ -100,7 +83,7 @@ def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool) -> t
 
 
 @SETTINGS
-@given(queries(), st.sampled_from(["dijkstra", "astar", "astar-euclidean", "jps", "weighted-astar",
+@given(queries(30), st.sampled_from(["dijkstra", "astar", "astar-euclidean", "jps", "weighted-astar",
                                    "adaptive-jps"]),
        st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans())
 def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting):
@@ -118,7 +101,7 @@ def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corn
 
 
 @settings(max_examples=40, deadline=None)
-@given(queries())
+@given(queries(30))
 def test_repeated_queries_on_one_grid_give_identical_results(q):
     occ, s, t = q
     grid = GridMap(occ, 1.0)

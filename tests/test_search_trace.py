@@ -12,24 +12,9 @@ from homenav.maps.builtin import load_builtin
 from homenav.maps.grid import GridMap
 from homenav.search import PLANNER_NAMES, make_planner
 from homenav.search.reference import reference_search
+from search_helpers import queries
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-@st.composite
-def queries(draw):
-    rows = draw(st.integers(1, 25))
-    cols = draw(st.integers(1, 25))
-    density = draw(st.floats(0.0, 0.45))
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    occ = rng.random((rows, cols)) < density
-    free = np.argwhere(~occ)
-    if len(free) == 0:
-        occ[0, 0] = False
-        free = np.argwhere(~occ)
-    i = draw(st.integers(0, len(free) - 1))
-    j = draw(st.integers(0, len(free) - 1))
-    return occ, tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
 
 
 def _in_map(cells, shape) -> set:
@@ -54,7 +39,7 @@ def _ring_of(mask: np.ndarray) -> np.ndarray:
 
 
 @SETTINGS
-@given(queries(), st.sampled_from(PLANNER_NAMES), st.booleans())
+@given(queries(25), st.sampled_from(PLANNER_NAMES), st.booleans())
 def test_traced_search_is_the_same_search_and_its_masks_are_consistent(q, name, corner_cutting):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
@@ -89,7 +74,7 @@ def test_traced_search_is_the_same_search_and_its_masks_are_consistent(q, name, 
 
 
 @SETTINGS
-@given(queries(), st.sampled_from(["jps", "adaptive-jps", "astar"]), st.booleans())
+@given(queries(25), st.sampled_from(["jps", "adaptive-jps", "astar"]), st.booleans())
 def test_masks_equal_the_plain_python_reference_sets(q, name, corner_cutting):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
