@@ -113,8 +113,19 @@ def _trapezoid_np(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.n
     return y
 
 
+class _SetOps:
+    """What triangles and trapezoids share: both are evaluated as trapezoids."""
+
+    def with_vertices(self, vertices: Sequence[float]):
+        return type(self)(*(float(v) for v in vertices))
+
+    def membership(self, x) -> np.ndarray:
+        """Membership degree of each ``x`` (array in, array out)."""
+        return _trapezoid_np(x, *self.as_trapezoid())
+
+
 @dataclass(frozen=True)
-class Triangle:
+class Triangle(_SetOps):
     """Triangular membership set with feet ``a``, ``c`` and peak ``b`` (``a <= b <= c``).
 
     ``a == b`` or ``b == c`` gives a shoulder (membership 1 at the shared vertex).
@@ -134,16 +145,9 @@ class Triangle:
     def as_trapezoid(self) -> tuple[float, float, float, float]:
         return (float(self.a), float(self.b), float(self.b), float(self.c))
 
-    def with_vertices(self, vertices: Sequence[float]) -> Triangle:
-        return Triangle(*(float(v) for v in vertices))
-
-    def membership(self, x) -> np.ndarray:
-        """Membership degree of each ``x`` (array in, array out)."""
-        return _trapezoid_np(x, *self.as_trapezoid())
-
 
 @dataclass(frozen=True)
-class Trapezoid:
+class Trapezoid(_SetOps):
     """Trapezoidal membership set: 0 outside [a, d], 1 on [b, c], linear between (``a<=b<=c<=d``)."""
 
     a: float
@@ -160,13 +164,6 @@ class Trapezoid:
 
     def as_trapezoid(self) -> tuple[float, float, float, float]:
         return (float(self.a), float(self.b), float(self.c), float(self.d))
-
-    def with_vertices(self, vertices: Sequence[float]) -> Trapezoid:
-        return Trapezoid(*(float(v) for v in vertices))
-
-    def membership(self, x) -> np.ndarray:
-        """Membership degree of each ``x`` (array in, array out)."""
-        return _trapezoid_np(x, *self.as_trapezoid())
 
 
 MembershipSet = Triangle | Trapezoid
