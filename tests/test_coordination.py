@@ -13,11 +13,11 @@ from homenav.coordination import STRATEGY_NAMES, WaypointContext, look_ahead_dis
 from homenav.coordination.fixed_interval import resample_polyline
 from homenav.errors import InvalidParameterError
 from homenav.maps import GridMap, load_builtin
-from homenav.sim.geometry import (
-    grid_distance,
+from homenav.maps.distance import (
     point_polyline_distance,
-    segment_grid_distance,
-    segment_grid_distance_py,
+    segment_clearance_kernel,
+    segment_clearance_m,
+    segment_clearance_reference,
 )
 
 HOME = load_builtin("home").grid
@@ -28,22 +28,30 @@ coord = st.floats(0.0, 8.0, allow_nan=False)
 @given(coord, coord, coord, coord, st.floats(0.0, 1.0))
 def test_segment_distance_kernel_matches_reference(x0, y0, x1, y1, cap):
     g = HOME
-    k = segment_grid_distance(g.occupied, g.resolution_m, *g.origin_xy_m, x0, y0, x1, y1, cap)
-    ref = segment_grid_distance_py(g, (x0, y0), (x1, y1), cap)
+    k = segment_clearance_kernel(g.occupied, g.resolution_m, *g.origin_xy_m, x0, y0, x1, y1, cap)
+    ref = segment_clearance_reference(g, (x0, y0), (x1, y1), cap)
     assert k == pytest.approx(ref, abs=1e-12)
 
 
 def test_segment_distance_known_values():
-    occ = np.zeros((5, 5), dtype=bool)
-    occ[2, 2] = True  # square x in [2, 3], y in [2, 3] at 1 m cells
+    occ = np.zeros((9, 9), dtype=bool)
+    occ[4, 4] = True  # square x in [4, 5], y in [4, 5] at 1 m cells; the map edge is 0 / 9 m
     g = GridMap(occ, 1.0)
-    assert grid_distance(g, (0.5, 2.5), cap=5) == pytest.approx(1.5)
-    assert grid_distance(g, (0.5, 0.5), cap=5) == pytest.approx(math.hypot(1.5, 1.5))
-    assert grid_distance(g, (0.5, 2.5), (4.5, 2.5), cap=5) == 0.0  # passes through
-    assert grid_distance(g, (0.5, 3.5), (4.5, 3.5), cap=5) == pytest.approx(0.5)
+    assert segment_clearance_m(g, (2.5, 4.5), cap_m=5) == pytest.approx(1.5)
+    assert segment_clearance_m(g, (2.5, 2.5), cap_m=5) == pytest.approx(math.hypot(1.5, 1.5))
+    assert segment_clearance_m(g, (2.5, 4.5), (6.5, 4.5), cap_m=5) == 0.0  # passes through
+    assert segment_clearance_m(g, (2.5, 5.5), (6.5, 5.5), cap_m=5) == pytest.approx(0.5)
     # a diagonal through the square's corner touches it
-    assert grid_distance(g, (1.0, 4.0), (4.0, 1.0), cap=5) == pytest.approx(0.0, abs=1e-12)
-    assert grid_distance(g, (0.5, 0.5), cap=1.0) == 1.0  # capped
+    assert segment_clearance_m(g, (3.0, 6.0), (6.0, 3.0), cap_m=5) == pytest.approx(0.0, abs=1e-12)
+    assert segment_clearance_m(g, (2.5, 2.5), cap_m=1.0) == 1.0  # capped
+
+
+def test_segment_distance_counts_the_map_edge_as_a_wall():
+    g = GridMap(np.zeros((9, 9), dtype=bool), 1.0)  # no obstacle at all
+    assert segment_clearance_m(g, (0.5, 4.5), cap_m=5) == pytest.approx(0.5)
+    assert segment_clearance_m(g, (1.0, 0.25), (7.0, 0.25), cap_m=5) == pytest.approx(0.25)
+    assert segment_clearance_m(g, (4.5, 4.5), cap_m=9) == pytest.approx(4.5)
+    assert segment_clearance_m(g, (-1.0, 4.5), (4.5, 4.5), cap_m=5) == 0.0  # leaves the map
 
 
 def test_point_polyline_distance_brute_force():
@@ -116,7 +124,7 @@ def test_look_ahead_matches_oracle_and_never_goes_back(seed, v, idx):
     exp = _oracle(ctx)
     # The sampled oracle can miss a grazing corner touch; it never sees a blocked segment as clear.
     if got != exp:
-        seg_d = grid_distance(HOME, robot, wp[exp], cap=0.05)
+        seg_d = segment_clearance_m(HOME, robot, wp[exp], cap_m=0.05)
         assert seg_d <= 1e-9, (got, exp)
 
 

@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as hst
 
 from homenav.errors import InvalidParameterError
-from homenav.local.clearance import static_clearance_m
 from homenav.local.dwa import (
     DWA,
     DWAConfig,
@@ -23,6 +22,7 @@ from homenav.local.dwa import (
 from homenav.local.robot import RobotConfig, RobotState, step
 from homenav.local.types import ObstacleSnapshot, Weights
 from homenav.maps import load_builtin
+from homenav.maps.distance import static_clearance_m
 from homenav.maps.grid import GridMap
 
 HOME = load_builtin("home")

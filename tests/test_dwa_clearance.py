@@ -10,14 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.local.clearance import (
-    obstacle_clearance_m,
+from homenav.maps import load_builtin
+from homenav.maps.distance import (
+    disc_clearance_m,
     static_clearance_m,
     static_clearance_many,
     static_clearance_reference,
 )
-from homenav.local.types import ObstacleSnapshot
-from homenav.maps import load_builtin
 from homenav.maps.grid import GridMap
 
 HOME = load_builtin("home").grid
@@ -81,11 +80,11 @@ def test_square_not_centre_and_edge_is_a_wall():
     assert static_clearance_m(free, (1.5, 1.5)) == pytest.approx(1.5)
 
 
-def test_obstacle_clearance_to_disc_surface():
-    obs = ObstacleSnapshot(np.array([[0.0, 0.0], [5.0, 0.0]]), np.zeros((2, 2)), np.array([0.5, 1.0]))
-    assert obstacle_clearance_m((2.0, 0.0), obs) == pytest.approx(1.5)
-    assert obstacle_clearance_m((0.1, 0.0), obs) == 0.0
-    assert obstacle_clearance_m((0.0, 0.0), ObstacleSnapshot()) == math.inf
+def test_disc_clearance_to_disc_surface():
+    centres, radii = np.array([[0.0, 0.0], [5.0, 0.0]]), np.array([0.5, 1.0])
+    assert disc_clearance_m((2.0, 0.0), centres, radii) == pytest.approx(1.5)
+    assert disc_clearance_m((0.1, 0.0), centres, radii) == 0.0
+    assert disc_clearance_m((0.0, 0.0), np.zeros((0, 2)), np.zeros(0)) == math.inf
 
 
 def test_bad_points_refused():

@@ -205,8 +205,8 @@ def _dist_to_polyline(pt, poly):
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 5000))
 def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
+    from homenav.maps.distance import segment_clearance_m
     from homenav.search import make_planner
-    from homenav.sim.geometry import grid_distance
 
     g = generate_home(seed)
     (s, t), = choose_queries(g, 1, seed=seed, clearance_m=0.3)
@@ -215,13 +215,13 @@ def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
     path = g.cell_to_world(plan.path)
     ends = [tuple(g.cell_to_world(s)), tuple(g.cell_to_world(t))]
     segs = crossing_obstacle_paths(g, path, count=2, clearance_m=0.22,
-                                   distance_fn=lambda xy: grid_distance(g, xy, cap=1.0),
+                                   distance_fn=lambda xy: segment_clearance_m(g, xy, cap_m=1.0),
                                    avoid_xy_m=ends, avoid_m=0.45)
     assert len(segs) >= 1
     for a, b in segs:
         a, b = np.array(a), np.array(b)
         for end in (a, b):
-            assert grid_distance(g, end, cap=1.0) >= 0.22
+            assert segment_clearance_m(g, end, cap_m=1.0) >= 0.22
         # the segment keeps its distance from the robot's start and goal
         assert all(_dist_to_polyline(np.array(q), np.array([a, b])) >= 0.45 - 1e-9 for q in ends)
     if len(segs) == 2:  # two obstacles never share one track

@@ -12,6 +12,7 @@ import pytest
 from homenav.errors import InvalidParameterError, MapFormatError, QueryError, ScenarioError
 from homenav.local.robot import RobotConfig
 from homenav.maps import GridMap
+from homenav.maps.distance import point_polyline_distance, segment_clearance_reference
 from homenav.search import make_planner
 from homenav.sim import (
     OUTCOMES,
@@ -25,7 +26,6 @@ from homenav.sim import (
     scenario_to_dict,
 )
 from homenav.sim.episode import planning_grid
-from homenav.sim.geometry import point_polyline_distance, segment_grid_distance_py
 
 SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed")
 
@@ -83,7 +83,8 @@ def test_world_collision_against_brute_force():
     for xy in rng.uniform(0.0, 1.0, (300, 2)):
         ex = max(0.4 - xy[0], 0, xy[0] - 0.6)
         ey = max(0.4 - xy[1], 0, xy[1] - 0.6)
-        wall = math.hypot(ex, ey) < 0.1
+        edge = min(xy[0], 1.0 - xy[0], xy[1], 1.0 - xy[1])  # the map edge is a wall
+        wall = math.hypot(ex, ey) < 0.1 or edge < 0.1
         disc = math.dist(xy, mo.positions_xy_m[0]) < 0.3
         assert bool(w.collision(xy)) == (wall or disc), xy
     assert "left the map" in w.collision((1.2, 0.5))
@@ -303,7 +304,7 @@ def test_metrics_equal_brute_force_recomputation(strategy):
     # (pure-Python reference, every occupied cell) or moving disc, capped at the sensing range
     cl = []
     for k, p in enumerate(traj):
-        static = segment_grid_distance_py(grid, p, p, s.sensing_range_m)
+        static = segment_clearance_reference(grid, p, p, s.sensing_range_m)
         moving = np.hypot(*(obs[k] - p).T) - r.obstacle_radii_m
         cl.append(min(static, moving.min(), s.sensing_range_m) - rad)
     assert m.clearance_mean_m == pytest.approx(np.mean(cl), abs=1e-9)

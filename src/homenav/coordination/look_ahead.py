@@ -10,7 +10,7 @@ cell; ``D_min`` defaults to the larger of one cell and the reach tolerance). Eac
    grid; if there is none, keep the current (next) waypoint. The index never goes backward.
 
 Line of sight is exact: the segment must keep more than ``los_margin_m`` from every occupied cell
-square (:mod:`homenav.sim.geometry`). The default margin is 0 -- the segment may not touch an
+square (:mod:`homenav.maps.distance`). The default margin is 0 -- the segment may not touch an
 occupied cell -- and not the robot radius, on purpose: jump points sit at obstacle corners (a jump
 point cell is diagonal to the corner it turns around, its centre 0.14 m from it at 0.2 m cells),
 so a radius-inflated test would reject almost every jump point and the strategy would degrade to
@@ -27,7 +27,7 @@ import numpy as np
 from homenav.coordination.all_jump_points import _drop_start
 from homenav.coordination.base import WaypointContext, advance_reached
 from homenav.errors import check_non_negative, check_positive
-from homenav.sim.geometry import segment_grid_distance
+from homenav.maps.distance import segment_clearance_kernel
 
 
 def look_ahead_distance(v_mps: float, v_max_mps: float, density: float, base_distance_m: float,
@@ -74,7 +74,8 @@ class LookAhead:
             i = i0 + int(k)
             if i == i0:
                 break
-            dist = segment_grid_distance(occ, res, ox, oy, x, y, wp[i, 0], wp[i, 1], self.los_margin_m + res)
+            dist = segment_clearance_kernel(occ, res, ox, oy, x, y, wp[i, 0], wp[i, 1],
+                                            self.los_margin_m + res)
             if dist > self.los_margin_m:
                 return i
         return i0

@@ -174,8 +174,8 @@ def map_obstacles(map_id: str) -> tuple:
 
     if map_id == "home":
         return tuple(PAPER_OBSTACLES)
+    from homenav.maps.distance import segment_clearance_m
     from homenav.sim.episode import planning_grid
-    from homenav.sim.geometry import grid_distance
 
     info = resolve_map(map_id)
     # the path the episode will plan: on the grid inflated by the robot radius
@@ -186,7 +186,7 @@ def map_obstacles(map_id: str) -> tuple:
     radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m
     segs = crossing_obstacle_paths(
         info.grid, info.grid.cell_to_world(r.path), count=2, clearance_m=radius + 0.02,
-        distance_fn=lambda xy: grid_distance(info.grid, xy, cap=1.0),
+        distance_fn=lambda xy: segment_clearance_m(info.grid, xy, cap_m=1.0),
         avoid_xy_m=(info.start_xy_m, info.goal_xy_m), avoid_m=radius + robot_radius_m() + 0.1,
     )
     return tuple(ObstacleSpec(a, b, radius_m=radius) for a, b in segs)

@@ -30,8 +30,8 @@ import math
 import numba
 import numpy as np
 
-from homenav.local.clearance import static_clearance_reference
 from homenav.local.robot import arc_step
+from homenav.maps.distance import static_clearance_reference
 
 
 @numba.njit(cache=True)

@@ -1,7 +1,7 @@
 """The simulated world: the static grid plus moving obstacles, with exact collision and sensing.
 
 * Robot-vs-static: the robot disc (radius r) collides if its centre is closer than r to an occupied
-  cell square, or leaves the map (exact, :mod:`homenav.sim.geometry`).
+  cell square, or leaves the map (exact, :mod:`homenav.maps.distance`).
 * Robot-vs-moving: discs collide if their centres are closer than the sum of the radii.
 * Sensing: the robot perceives the moving obstacles whose surface is within ``sensing_range_m``
   of its centre; clearances are capped at the sensing range. The static map is known in full
@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from homenav.local.types import ObstacleSnapshot
+from homenav.maps.distance import segment_clearance_kernel
 from homenav.maps.grid import GridMap
-from homenav.sim.geometry import segment_grid_distance
 from homenav.sim.obstacles import MovingObstacles
 
 
@@ -35,7 +35,7 @@ class World:
         """Distance from point ``xy`` to the nearest occupied cell square (capped)."""
         c = self.sensing_range_m if cap is None else cap
         x, y = float(xy[0]), float(xy[1])
-        return segment_grid_distance(self._occ, self._res, self._ox, self._oy, x, y, x, y, c)
+        return segment_clearance_kernel(self._occ, self._res, self._ox, self._oy, x, y, x, y, c)
 
     def moving_distances_m(self, xy) -> np.ndarray:
         """Distance from point ``xy`` to each moving obstacle's surface (may be negative)."""

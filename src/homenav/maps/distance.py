@@ -1,11 +1,14 @@
-"""Clearance: exact distance from world points to the nearest obstacle surface.
+"""Distances to obstacles: the one module every layer measures clearance and line of sight with.
 
 Static obstacles are the occupied cells' **squares** (not their centres), so a point 0.05 m in front
-of a wall face is 0.05 m from it. The map edge counts as a wall: every cell outside the map is
-treated as occupied, so a point inside the map is never farther from an obstacle than from the edge,
-and a point outside the map (or inside an occupied cell) has clearance 0.
+of a wall face is 0.05 m from it. **The map edge is a wall** everywhere: every cell outside the map
+counts as occupied, so a point inside the map is never farther from an obstacle than from the edge,
+and a point outside the map (or inside an occupied cell) has clearance 0. (This is also how the
+local obstacle density counts the outside, and how ROS treats the space beyond a map.) The DWA's
+rollouts, the simulator's collisions, the clearance metrics, the scenario checks and the look-ahead
+line-of-sight test all use this module, so they agree on every point.
 
-Method (exact, not an approximation of a distance transform):
+Points -- exact, by a per-grid candidate index (not an approximation of a distance transform):
 
 1. Pad the grid with one ring of occupied cells (the edge wall). Only *boundary* occupied cells
    (those with a free 4-neighbour) can hold the nearest point of the obstacle union to a free point,
@@ -20,12 +23,21 @@ Method (exact, not an approximation of a distance transform):
    ``[D, U + sqrt 2]`` around the cell (``D`` = its EDT value: no boundary centre is nearer).
 3. A query locates its cell and returns the minimum exact point–square distance over the list.
 
-Complexity: index build O(sum over free cells of U) once per grid (cached per GridMap; a few ms
-for the 40 x 40 home map); a query O(candidates). Moving obstacles are discs:
-:func:`obstacle_clearance_m` is the distance to the nearest disc surface.
+Segments (line of sight, swept discs): the distance from segment P0-P1 to a square is 0 if they
+intersect (Liang-Barsky clipping), otherwise the minimum of the endpoint-to-square distances and
+the square-corner-to-segment distances (for two disjoint convex sets in the plane the closest pair
+involves a vertex of one of them). Only the cells in the segment's bounding box widened by the cap
+are visited: O((L/res + 2 cap/res)^2). The map edge: the map is a convex rectangle, so the
+distance of a segment inside it to the outside is the smaller of its endpoints' (0 if an endpoint is
+outside).
 
-The numba kernels here are checked in the tests against :func:`static_clearance_reference`, a
-brute force over every occupied square and the map edge.
+Moving obstacles are discs (:func:`disc_clearance_m`). :func:`point_polyline_distance` measures
+the distance of points to a polyline (the global path: tracking error, path critics).
+
+Complexity: index build O(sum over free cells of U) once per grid (cached per GridMap; a few ms
+for the 40 x 40 home map); a point query O(candidates). The numba kernels here are checked in the
+tests against brute-force references (:func:`static_clearance_reference`,
+:func:`segment_clearance_reference`) over every occupied square and the map edge.
 """
 
 from __future__ import annotations
@@ -39,7 +51,6 @@ import numpy as np
 from scipy import ndimage
 
 from homenav.errors import InvalidParameterError
-from homenav.local.types import ObstacleSnapshot
 from homenav.maps.grid import GridMap
 
 
@@ -60,6 +71,11 @@ class ClearanceIndex:
     affine: np.ndarray  # (r0, ry, c0, cx)
     resolution_m: float
 
+
+#: Distances within this of a bound count as on it (m): a start or goal exactly one robot radius
+#: from a wall is allowed whatever the last bits of its coordinates, a robot in contact may move
+#: away, and a collision needs a penetration deeper than this.
+CONTACT_TOLERANCE_M = 1e-6
 
 _INDEX_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -281,15 +297,234 @@ def static_clearance_reference(grid: GridMap, xy) -> float:
     return float(min(edge, np.sqrt(dx * dx + dy * dy).min()))
 
 
-def obstacle_clearance_m(xy, obstacles: ObstacleSnapshot) -> float:
-    """Distance (m) from world point ``xy`` to the nearest moving-obstacle disc surface.
+def disc_clearance_m(xy, centres_xy_m, radii_m) -> float:
+    """Distance (m) from world point ``xy`` to the nearest disc surface (moving obstacles).
 
-    0 inside a disc; ``inf`` with no obstacles.
+    0 inside a disc; ``inf`` with no discs. ``centres_xy_m`` is ``(m, 2)``, ``radii_m`` ``(m,)``.
     """
     p = _as_points(xy)[0]
-    if len(obstacles) == 0:
+    pos = np.asarray(centres_xy_m, dtype=np.float64).reshape(-1, 2)
+    if len(pos) == 0:
         return math.inf
-    pos = np.asarray(obstacles.positions_xy_m, dtype=np.float64).reshape(-1, 2)
-    r = np.asarray(obstacles.radii_m, dtype=np.float64).reshape(-1)
+    r = np.asarray(radii_m, dtype=np.float64).reshape(-1)
     d = np.hypot(pos[:, 0] - p[0], pos[:, 1] - p[1]) - r
     return float(max(0.0, d.min()))
+
+
+# ------------------------------------------------------------------ segments
+@numba.njit(cache=True)
+def _point_segment_dist(px, py, x0, y0, x1, y1):
+    dx = x1 - x0
+    dy = y1 - y0
+    L2 = dx * dx + dy * dy
+    t = 0.0
+    if L2 > 0.0:
+        t = ((px - x0) * dx + (py - y0) * dy) / L2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    qx = x0 + t * dx - px
+    qy = y0 + t * dy - py
+    return math.sqrt(qx * qx + qy * qy)
+
+
+@numba.njit(cache=True)
+def _point_box_dist(px, py, xl, xh, yl, yh):
+    ex = 0.0
+    if px < xl:
+        ex = xl - px
+    elif px > xh:
+        ex = px - xh
+    ey = 0.0
+    if py < yl:
+        ey = yl - py
+    elif py > yh:
+        ey = py - yh
+    return math.sqrt(ex * ex + ey * ey)
+
+
+@numba.njit(cache=True)
+def _segment_hits_box(x0, y0, x1, y1, xl, xh, yl, yh):
+    # Liang-Barsky: clip the parameter interval [0, 1] against the four slabs.
+    t0 = 0.0
+    t1 = 1.0
+    dx = x1 - x0
+    dy = y1 - y0
+    ps = (-dx, dx, -dy, dy)
+    qs = (x0 - xl, xh - x0, y0 - yl, yh - y0)
+    for k in range(4):
+        p = ps[k]
+        q = qs[k]
+        if p == 0.0:
+            if q < 0.0:
+                return False
+        else:
+            t = q / p
+            if p < 0.0:
+                if t > t1:
+                    return False
+                if t > t0:
+                    t0 = t
+            else:
+                if t < t0:
+                    return False
+                if t < t1:
+                    t1 = t
+    return True
+
+
+@numba.njit(cache=True)
+def _segment_box_dist(x0, y0, x1, y1, xl, xh, yl, yh):
+    if _segment_hits_box(x0, y0, x1, y1, xl, xh, yl, yh):
+        return 0.0
+    d = min(_point_box_dist(x0, y0, xl, xh, yl, yh), _point_box_dist(x1, y1, xl, xh, yl, yh))
+    d = min(d, _point_segment_dist(xl, yl, x0, y0, x1, y1))
+    d = min(d, _point_segment_dist(xl, yh, x0, y0, x1, y1))
+    d = min(d, _point_segment_dist(xh, yl, x0, y0, x1, y1))
+    d = min(d, _point_segment_dist(xh, yh, x0, y0, x1, y1))
+    return d
+
+
+@numba.njit(cache=True)
+def _edge_dist(x, y, left, right, bottom, top):
+    if x < left or x > right or y < bottom or y > top:
+        return 0.0
+    return min(x - left, right - x, y - bottom, top - y)
+
+
+@numba.njit(cache=True)
+def segment_clearance_kernel(occ, res, ox, oy, x0, y0, x1, y1, cap):
+    """Distance from segment (x0,y0)-(x1,y1) to the occupied squares and the map edge, <= ``cap``."""
+    rows = occ.shape[0]
+    cols = occ.shape[1]
+    best = min(cap, _edge_dist(x0, y0, ox, ox + cols * res, oy, oy + rows * res),
+               _edge_dist(x1, y1, ox, ox + cols * res, oy, oy + rows * res))
+    if best <= 0.0:
+        return 0.0
+    xmin = min(x0, x1) - best
+    xmax = max(x0, x1) + best
+    ymin = min(y0, y1) - best
+    ymax = max(y0, y1) + best
+    c_lo = max(0, int(math.floor((xmin - ox) / res)))
+    c_hi = min(cols - 1, int(math.floor((xmax - ox) / res)))
+    r_lo = max(0, rows - 1 - int(math.floor((ymax - oy) / res)))
+    r_hi = min(rows - 1, rows - 1 - int(math.floor((ymin - oy) / res)))
+    for r in range(r_lo, r_hi + 1):
+        yl = oy + (rows - 1 - r) * res
+        yh = yl + res
+        for c in range(c_lo, c_hi + 1):
+            if not occ[r, c]:
+                continue
+            xl = ox + c * res
+            d = _segment_box_dist(x0, y0, x1, y1, xl, xl + res, yl, yh)
+            if d < best:
+                best = d
+                if best == 0.0:
+                    return 0.0
+    return best
+
+
+def segment_clearance_m(grid: GridMap, p0, p1=None, cap_m: float = 3.0) -> float:
+    """Distance in metres from point ``p0`` (or segment ``p0``-``p1``) to the nearest occupied
+    square or the map edge, at most ``cap_m``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    p0, p1 : (x, y)
+        The segment's ends in world metres (``p1`` omitted: the point ``p0``).
+    cap_m : float
+        Largest value returned (the search is bounded by it).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from homenav.maps import GridMap
+    >>> occ = np.zeros((10, 10), dtype=bool); occ[:, 5] = True   # a wall x in [0.5, 0.6] m
+    >>> round(segment_clearance_m(GridMap(occ, 0.1), (0.2, 0.5), (0.2, 0.8)), 12)  # wall 0.3, edge 0.2
+    0.2
+    """
+    if p1 is None:
+        p1 = p0
+    return float(segment_clearance_kernel(
+        grid.occupied, grid.resolution_m, grid.origin_xy_m[0], grid.origin_xy_m[1],
+        float(p0[0]), float(p0[1]), float(p1[0]), float(p1[1]), float(cap_m)))
+
+
+def segment_clearance_reference(grid: GridMap, p0, p1, cap_m: float) -> float:
+    """Pure-Python reference of :func:`segment_clearance_m`: every occupied square, no pruning."""
+    (x0, y0), (x1, y1) = (float(v) for v in p0), (float(v) for v in p1)
+    left, right, bottom, top = grid.extent_m()
+
+    def edge(x, y):
+        if not (left <= x <= right and bottom <= y <= top):
+            return 0.0
+        return min(x - left, right - x, y - bottom, top - y)
+
+    best = min(float(cap_m), edge(x0, y0), edge(x1, y1))
+    res = grid.resolution_m
+    ox, oy = grid.origin_xy_m
+    for r, c in zip(*np.nonzero(grid.occupied), strict=True):
+        xl = float(ox + int(c) * res)
+        yl = float(oy + (grid.rows - 1 - int(r)) * res)
+        xh, yh = xl + res, yl + res
+        if _clip_py(x0, y0, x1, y1, xl, xh, yl, yh):
+            return 0.0
+        ds = [_pbox_py(x0, y0, xl, xh, yl, yh), _pbox_py(x1, y1, xl, xh, yl, yh)]
+        ds += [_pseg_py(cx, cy, x0, y0, x1, y1) for cx in (xl, xh) for cy in (yl, yh)]
+        best = min(best, *ds)
+    return max(best, 0.0)
+
+
+def _pseg_py(px, py, x0, y0, x1, y1):
+    dx, dy = x1 - x0, y1 - y0
+    L2 = dx * dx + dy * dy
+    t = 0.0 if L2 == 0 else min(1.0, max(0.0, ((px - x0) * dx + (py - y0) * dy) / L2))
+    return math.hypot(x0 + t * dx - px, y0 + t * dy - py)
+
+
+def _pbox_py(px, py, xl, xh, yl, yh):
+    return math.hypot(max(xl - px, 0.0, px - xh), max(yl - py, 0.0, py - yh))
+
+
+def _clip_py(x0, y0, x1, y1, xl, xh, yl, yh):
+    t0, t1 = 0.0, 1.0
+    for p, q in ((x0 - x1, x0 - xl), (x1 - x0, xh - x0), (y0 - y1, y0 - yl), (y1 - y0, yh - y0)):
+        if p == 0:
+            if q < 0:
+                return False
+            continue
+        t = q / p
+        if p < 0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+        if t0 > t1:
+            return False
+    return True
+
+
+# ------------------------------------------------------------------ polylines
+def point_polyline_distance(points_xy: np.ndarray, polyline_xy: np.ndarray) -> np.ndarray:
+    """Distance of each of ``points_xy`` (n, 2) to the polyline ``polyline_xy`` (k, 2); vectorised."""
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    q = np.asarray(polyline_xy, dtype=float).reshape(-1, 2)
+    if len(q) == 1:
+        return np.hypot(*(p - q[0]).T)
+    a, b = q[:-1], q[1:]
+    ab = b - a
+    L2 = np.einsum("ij,ij->i", ab, ab)
+    out = np.full(len(p), np.inf)
+    # Chunk over points so that memory stays O(chunk x segments).
+    for s in range(0, len(p), 512):
+        pp = p[s:s + 512, None, :]
+        t = np.einsum("nij,ij->ni", pp - a[None], ab) / np.where(L2 > 0, L2, 1.0)
+        t = np.clip(t, 0.0, 1.0)
+        proj = a[None] + t[..., None] * ab[None]
+        out[s:s + 512] = np.sqrt(((pp - proj) ** 2).sum(-1)).min(axis=1)
+    return out
