@@ -21,6 +21,7 @@ SUBCOMMANDS = {
     "fuzzy": "fuzzy",
     "navigate": "navigate",
     "reproduce": "reproduce",
+    "evaluate": "evaluate",
 }
 
 

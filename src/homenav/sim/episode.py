@@ -29,8 +29,8 @@ from homenav.coordination import WaypointContext, make_strategy
 from homenav.errors import InvalidParameterError
 from homenav.local.robot import RobotState, step, wrap_angle
 from homenav.local.types import Command
+from homenav.maps.distance import point_polyline_distance
 from homenav.maps.grid import GridMap
-from homenav.sim.geometry import point_polyline_distance
 from homenav.sim.metrics import EpisodeMetrics
 from homenav.sim.obstacles import MovingObstacles
 from homenav.sim.scenario import Scenario, _make_dwa_config, _make_planner, _make_policy
@@ -131,6 +131,29 @@ def planning_grid(grid: GridMap, inflation_m: float, *keep_free) -> GridMap:
     return inflated.with_occupied(occ)
 
 
+def plan_path(scenario: Scenario, planner=None):
+    """The global plan an episode of ``scenario`` follows: ``(PlanResult, path_xy_m)``.
+
+    Planned on :func:`planning_grid` (the map inflated by ``scenario.inflation_m``) from the start's
+    cell to the goal's; ``path_xy_m`` holds the cell centres with the first and last replaced by
+    the exact start and goal (empty when no path was found).
+    """
+    grid = scenario.load_grid()
+    if planner is None:
+        planner = _make_planner(scenario.planner, scenario.planner_params)
+    start_xy = np.array(scenario.start_xy_m, dtype=float)
+    goal_xy = np.array(scenario.goal_xy_m, dtype=float)
+    start_cell = tuple(int(v) for v in grid.world_to_cell(start_xy))
+    goal_cell = tuple(int(v) for v in grid.world_to_cell(goal_xy))
+    plan_grid = planning_grid(grid, scenario.inflation_m, start_cell, goal_cell)
+    plan = planner.plan(plan_grid, start_cell, goal_cell)
+    if not plan.found:
+        return plan, np.zeros((0, 2))
+    path_xy = grid.cell_to_world(plan.path)
+    path_xy[0], path_xy[-1] = start_xy, goal_xy
+    return plan, path_xy
+
+
 def run_episode(scenario: Scenario, seed: int | None = None,
                 progress: Callable[[float, float], None] | None = None) -> EpisodeResult:
     """Run ``scenario`` (with ``seed``, default ``scenario.seed``) to its end.
@@ -161,9 +184,7 @@ def run_episode(scenario: Scenario, seed: int | None = None,
 
     start_xy = np.array(s.start_xy_m, dtype=float)
     goal_xy = np.array(s.goal_xy_m, dtype=float)
-    start_cell = tuple(int(v) for v in grid.world_to_cell(start_xy))
-    goal_cell = tuple(int(v) for v in grid.world_to_cell(goal_xy))
-    plan = planner.plan(planning_grid(grid, s.inflation_m, start_cell, goal_cell), start_cell, goal_cell)
+    plan, _ = plan_path(s, planner)
 
     obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss), s.obstacle_redraw_period_s)
     world = World(grid, obstacles, robot.radius_m, s.sensing_range_m)

@@ -70,8 +70,8 @@ from homenav.errors import (
     unknown_name,
 )
 from homenav.local.robot import RobotConfig
+from homenav.maps.distance import segment_clearance_m
 from homenav.maps.grid import GridMap
-from homenav.sim.geometry import grid_distance
 from homenav.sim.obstacles import ObstacleSpec
 
 #: The paper-scenario obstacles on the home map (metres): living room, top-right room.
@@ -86,7 +86,8 @@ class Scenario:
     """Everything one navigation episode needs (all positions in world metres)."""
 
     name: str = "paper-home"
-    map: str = "home"
+    #: a built-in map name, a map file path, or a :class:`GridMap` itself
+    map: str | GridMap = "home"
     map_resolution_m: float | None = None
     start_xy_m: tuple[float, float] | None = (0.5, 0.5)
     goal_xy_m: tuple[float, float] | None = (7.5, 7.1)
@@ -110,9 +111,11 @@ class Scenario:
     plan_inflation_m: float | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.map, str | os.PathLike) or not os.fspath(self.map):
-            raise ScenarioError(f"scenario map must be a built-in name or a file path, got {self.map!r}")
-        object.__setattr__(self, "map", os.fspath(self.map))
+        if not isinstance(self.map, GridMap):
+            if not isinstance(self.map, str | os.PathLike) or not os.fspath(self.map):
+                raise ScenarioError(
+                    f"scenario map must be a built-in name, a file path or a GridMap, got {self.map!r}")
+            object.__setattr__(self, "map", os.fspath(self.map))
         for key in ("start_xy_m", "goal_xy_m"):
             v = getattr(self, key)
             if v is not None:
@@ -155,8 +158,17 @@ class Scenario:
 
     # ------------------------------------------------------------------ map
     def load_grid(self) -> GridMap:
-        """The scenario's map (loaded once per process per map spec)."""
+        """The scenario's map (loaded once per process per map spec; a GridMap as given)."""
+        if isinstance(self.map, GridMap):
+            return self.map
         return _load_grid(self.map, self.map_resolution_m)
+
+    @property
+    def map_label(self) -> str:
+        """The map as text: its spec, or a GridMap's name."""
+        if isinstance(self.map, GridMap):
+            return self.map.name or f"<{self.map.rows} x {self.map.cols} grid>"
+        return self.map
 
     def resolved(self) -> Scenario:
         """This scenario with the start and goal filled in from the built-in map's defaults if missing."""
@@ -164,10 +176,10 @@ class Scenario:
             return self
         from homenav.maps import BUILTIN_NAMES, load_builtin
 
-        if self.map not in BUILTIN_NAMES:
+        if isinstance(self.map, GridMap) or self.map not in BUILTIN_NAMES:
             missing = "start" if self.start_xy_m is None else "goal"
             raise ScenarioError(
-                f"scenario on map '{self.map}' needs a {missing} (only built-in maps have defaults)"
+                f"scenario on map '{self.map_label}' needs a {missing} (only built-in maps have defaults)"
             )
         b = load_builtin(self.map)
         return dataclasses.replace(self, start_xy_m=self.start_xy_m or b.start_xy_m,
@@ -180,7 +192,7 @@ class Scenario:
         r = s.robot.radius_m
         for what, xy in (("start", s.start_xy_m), ("goal", s.goal_xy_m)):
             _check_point(grid, xy, what)
-        if r > 0 and grid_distance(grid, s.start_xy_m, cap=r) < r:
+        if r > 0 and segment_clearance_m(grid, s.start_xy_m, cap_m=r) < r:
             raise ScenarioError(
                 f"start {_fmt(s.start_xy_m)} is closer than the robot radius {r:g} m to a wall"
             )
@@ -188,7 +200,7 @@ class Scenario:
             for end in ("start", "end"):
                 xy = getattr(o, f"{end}_xy_m")
                 _check_point(grid, xy, f"obstacle {k} {end}", err=ScenarioError)
-                if grid_distance(grid, xy, cap=o.radius_m) < o.radius_m:
+                if segment_clearance_m(grid, xy, cap_m=o.radius_m) < o.radius_m:
                     raise ScenarioError(
                         f"obstacle {k} {end} {_fmt(xy)} is closer than its radius {o.radius_m:g} m to a wall"
                     )
@@ -489,7 +501,7 @@ def _read_choice(key: str, v, path: Path) -> tuple[str, dict]:
 def scenario_to_dict(s: Scenario) -> dict:
     """The file layout of :func:`load_scenario` for ``s`` (for metrics records and round trips)."""
     out = {
-        "name": s.name, "map": s.map, "start": list(s.start_xy_m) if s.start_xy_m else None,
+        "name": s.name, "map": s.map_label, "start": list(s.start_xy_m) if s.start_xy_m else None,
         "goal": list(s.goal_xy_m) if s.goal_xy_m else None, "seed": s.seed,
         "obstacles": [{"start": list(o.start_xy_m), "end": list(o.end_xy_m), "radius_m": o.radius_m,
                        "speed_mps": [o.speed_min_mps, o.speed_max_mps]} for o in s.obstacles],

@@ -1,0 +1,192 @@
+"""homenav evaluate: the navigation benchmark -- arrival rate and failure causes on your maps.
+
+Runs one episode per (map, seeded start/goal pair, configuration, policy), diagnoses every
+failure (stall, oscillation, wall or mover collision, timeout while progressing, no path, refused)
+and prints per map group and configuration the arrival rate with a 95 % confidence interval, the
+mean time and speed of the arrivals, travelled over planned length, the minimum clearance and the
+count per cause. Writes into ``--out``: ``episodes.csv`` (one row per episode), ``summary.md`` and
+``summary.csv``, ``pairs.csv`` (the pairs used: pass it back with ``--pairs-file`` to rerun the
+same queries) and ``failures/`` (one trajectory figure per failed episode, the failure point
+marked and the moving obstacles where they were at that moment).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+from pathlib import Path
+
+from homenav.errors import InvalidParameterError
+from homenav.fileio import atomic_write_text
+
+EPILOG = """map names:
+  FILE               a map file (.yaml ROS map, .map Moving AI, .json/.png HouseExpo, image)
+  home               the built-in home map
+  ros, houseexpo     every shared ROS map / HouseExpo plan under $HOMENAV_DATA (../shared/data)
+  paper              the paper scenario: home map, fixed query, two shuttling obstacles (--pairs = seeds)
+  layouts:N, layouts:A-B   generated home layouts with seeds 0..N-1 or A..B, one pair each
+
+examples:
+  homenav evaluate --map ros --pairs 20 --seed 0 --workers 2
+  homenav evaluate --map houseexpo --pairs 3 --config paper,default --policy fixed,fuzzy
+  homenav evaluate --map paper --pairs 100 --out eval-paper
+  homenav evaluate --map layouts:50 --obstacles 2
+  homenav evaluate --pairs-file eval/pairs.csv --config default --out rerun
+"""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "evaluate",
+        help="navigation benchmark: arrival rate and failure causes over seeded start/goal pairs",
+        description=(__doc__ or "").split("\n\n")[0],
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--map", action="append", default=None, metavar="NAME|FILE",
+                   help="map(s) to evaluate on (repeatable, or comma-separated); see below")
+    p.add_argument("--pairs", type=int, default=10, metavar="N",
+                   help="start/goal pairs per map (seeds for 'paper'; layouts take one each); default 10")
+    p.add_argument("--pairs-file", default=None, metavar="CSV",
+                   help="run exactly the pairs of this file (written as pairs.csv by an earlier run)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pairs and of the episodes (default 0)")
+    p.add_argument("--obstacles", type=int, default=0, metavar="K",
+                   help="shuttling obstacles laid across each pair's global path (default 0)")
+    p.add_argument("--config", default="default", metavar="NAMES",
+                   help="configuration(s), comma-separated: default, paper (default: default)")
+    p.add_argument("--policy", default="fuzzy", metavar="NAMES",
+                   help="weight policy/policies, comma-separated: fixed, fuzzy, pso (default fuzzy)")
+    p.add_argument("--time-limit", default="auto", metavar="S|auto",
+                   help="episode time limit in seconds; auto = max(60, 4 x plan length / v_max)")
+    p.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
+    p.add_argument("--out", default="homenav-eval", metavar="DIR",
+                   help="output folder (default homenav-eval)")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty output folder")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the failure figures")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON lines on stdout")
+    return p
+
+
+def _names(text: str, what: str, valid) -> list[str]:
+    from homenav.errors import unknown_name
+
+    names = [t.strip() for t in text.split(",")]
+    if not all(names):
+        raise InvalidParameterError(f"--{what} {text!r}: empty name")
+    for n in names:
+        if n not in valid:
+            raise unknown_name(what, n, valid)
+    return list(dict.fromkeys(names))
+
+
+def _time_limit(text: str) -> float | None:
+    if text == "auto":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise InvalidParameterError(
+            f"--time-limit must be a number of seconds or 'auto', got {text!r}") from None
+    if not math.isfinite(v) or v <= 0 or v > 86_400:
+        raise InvalidParameterError(f"--time-limit must be in (0, 86400] s, got {text!r}")
+    return v
+
+
+def _check(args) -> None:
+    if args.pairs < 1:
+        raise InvalidParameterError(f"--pairs must be >= 1, got {args.pairs}")
+    if args.pairs > 100_000:
+        raise InvalidParameterError(f"--pairs must be <= 100000, got {args.pairs}")
+    if args.seed < 0:
+        raise InvalidParameterError(f"--seed must be >= 0, got {args.seed}")
+    if not 0 <= args.obstacles <= 20:
+        raise InvalidParameterError(f"--obstacles must be in [0, 20], got {args.obstacles}")
+    if args.workers < 1:
+        raise InvalidParameterError(f"--workers must be >= 1, got {args.workers}")
+    if args.map is None and args.pairs_file is None:
+        raise InvalidParameterError("give --map (e.g. --map ros) or --pairs-file")
+
+
+def run(args) -> int:
+    from homenav.cli.navigate import check_out_dir
+    from homenav.experiments import evaluate as ev
+    from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs
+    from homenav.local.policies import POLICY_NAMES
+    from homenav.sim.presets import CONFIG_NAMES
+
+    _check(args)
+    configs = _names(args.config, "configuration", CONFIG_NAMES)
+    policies = _names(args.policy, "policy", POLICY_NAMES)
+    limit = _time_limit(args.time_limit)
+    out = Path(args.out)
+    check_out_dir(out, args.force)
+
+    specs = [s for m in (args.map or []) for s in m.split(",")]
+    entries = ev.expand_maps(specs) if specs else []
+    pairs = None
+    if args.pairs_file is not None:
+        pairs = read_pairs(args.pairs_file)
+        for i, p in enumerate(pairs):
+            grid = ev.load_entry_grid(p.map)
+            check_pair_on_map(p, grid, f"{args.pairs_file}, pair {i + 1}")
+    tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
+                           pairs=pairs)
+
+    fig_dir = out / "failures"
+    figures: list[Path] = []
+
+    def on_failure(task, row):
+        from homenav.plotting.failures import failure_figure_path, save_failure_figure
+
+        p = failure_figure_path(fig_dir, task)
+        save_failure_figure(row["result"], row, p)
+        figures.append(p)
+
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), unit="episode", desc="evaluate", file=sys.stderr, leave=False)
+    try:
+        rows = ev.run_tasks(tasks, args.workers, progress=bar.update if bar else None,
+                            on_failure=None if args.no_figures else on_failure)
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = ev.summarise(rows)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "episodes.csv", _csv(rows, ev.EPISODE_COLUMNS))
+    atomic_write_text(out / "summary.csv", _csv(summary, list(summary[0]) if summary else []))
+    table = ev.format_summary(summary)
+    atomic_write_text(out / "summary.md", table + "\n")
+    atomic_write_text(out / "pairs.csv", format_pairs(ev.suite_pairs(tasks)))
+    if args.json:
+        import json
+
+        for s in summary:
+            print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                              for k, v in s.items()}))
+    else:
+        print(table)
+        n_fail = sum(1 for r in rows if r["cause"] != "reached")
+        print(f"{len(rows)} episodes, {n_fail} failed; wrote episodes.csv, summary.md, summary.csv, pairs.csv"
+              + (f" and {len(figures)} failure figures" if figures else "") + f" to {out}/")
+    return 0
+
+
+def _csv(rows: list[dict], cols) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in cols])
+    return buf.getvalue()
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else repr(v)
+    return "" if v is None else str(v)

@@ -1,0 +1,201 @@
+"""Seeded start/goal pairs for navigation benchmarks, and the pairs file that makes runs comparable.
+
+A pair is drawn among the cell centres that are free on the *planning grid* (the map inflated by
+the robot radius, as navigation plans) and lie in its largest connected region, so every pair is
+connected as planned. Cell centres exactly one robot radius from a wall are included on purpose:
+a robot may be put there, and on 0.1 m grids 5-18 % of the free planning cells sit at that
+distance. Start and goal are at least ``min_separation_m`` apart (straight line).
+
+Pairs file (CSV, one header line, ``#`` comment lines allowed)::
+
+    map,start_x_m,start_y_m,goal_x_m,goal_y_m
+    home,0.5,0.5,7.5,7.1
+
+``map`` is the map spec the pair belongs to (a built-in name or a file path as given to
+``homenav evaluate --map``); metres are world coordinates. Numbers are written with ``repr`` so a
+pair read back is bit-identical.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from homenav.errors import InvalidParameterError, MapFormatError, QueryError
+from homenav.maps.grid import GridMap
+
+PAIRS_HEADER = ("map", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m")
+
+
+@dataclass(frozen=True)
+class NavPair:
+    """One navigation query: a map spec and a start and goal in world metres."""
+
+    map: str
+    start_xy_m: tuple[float, float]
+    goal_xy_m: tuple[float, float]
+
+    @property
+    def distance_m(self) -> float:
+        """Straight-line distance from start to goal."""
+        return math.hypot(self.goal_xy_m[0] - self.start_xy_m[0], self.goal_xy_m[1] - self.start_xy_m[1])
+
+
+def connected_free_cells(grid: GridMap, inflation_m: float) -> np.ndarray:
+    """``(n, 2)`` cells free on ``grid.inflated(inflation_m)`` in its largest connected region."""
+    from homenav.experiments.layouts import largest_free_component
+
+    plan = grid.inflated(inflation_m)
+    return np.argwhere(largest_free_component(plan.occupied))
+
+
+def sample_pairs(grid: GridMap, n: int, seed: int, inflation_m: float, map_spec: str = "",
+                 min_separation_m: float = 1.0) -> list[NavPair]:
+    """``n`` seeded pairs of connected free planning cells (their centres), ``min_separation_m`` apart.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The raw map.
+    n : int
+        Number of pairs, >= 1.
+    seed : int
+        Seed of the draw (with the same grid the same seed gives the same pairs).
+    inflation_m : float
+        The planning inflation (the robot radius).
+    map_spec : str
+        Stored in each pair's ``map`` field.
+    min_separation_m : float
+        Smallest straight-line start-goal distance; shrunk to what the region allows when it is
+        smaller than that (a tiny map).
+
+    Returns
+    -------
+    list of NavPair
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        ``n`` is not a positive integer or ``seed`` not a non-negative one.
+    homenav.errors.QueryError
+        The map has no two connected free planning cells.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from homenav.maps import GridMap
+    >>> g = GridMap(np.zeros((20, 20), dtype=bool), resolution_m=0.1)
+    >>> pairs = sample_pairs(g, 3, seed=0, inflation_m=0.15)
+    >>> len(pairs), all(p.distance_m >= 1.0 for p in pairs)
+    (3, True)
+    """
+    n = _positive_int("number of pairs", n)
+    seed = _non_negative_int("seed", seed)
+    cells = connected_free_cells(grid, inflation_m)
+    if len(cells) < 2:
+        raise QueryError(
+            f"map '{map_spec or grid.name}' has no two connected free cells for a robot of radius "
+            f"{inflation_m:g} m"
+        )
+    xy = grid.cell_to_world(cells)
+    span = float(np.hypot(*(xy.max(0) - xy.min(0))))
+    sep = min(float(min_separation_m), 0.5 * span)
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        i, j = (int(v) for v in rng.integers(0, len(cells), size=2))
+        if i == j or math.hypot(*(xy[i] - xy[j])) < sep:
+            continue
+        out.append(NavPair(map_spec, (float(xy[i, 0]), float(xy[i, 1])), (float(xy[j, 0]), float(xy[j, 1]))))
+    return out
+
+
+def format_pairs(pairs: list[NavPair]) -> str:
+    """The pairs file text of ``pairs``."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(PAIRS_HEADER)
+    for p in pairs:
+        w.writerow([p.map, repr(p.start_xy_m[0]), repr(p.start_xy_m[1]), repr(p.goal_xy_m[0]),
+                    repr(p.goal_xy_m[1])])
+    return buf.getvalue()
+
+
+def read_pairs(path: str | os.PathLike) -> list[NavPair]:
+    """The pairs of a pairs file; a malformed line raises a :class:`MapFormatError` naming it.
+
+    Raises
+    ------
+    homenav.errors.MapFormatError
+        The file is missing, has no header, or a line has the wrong number of fields or a value
+        that is not a finite number.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MapFormatError(path, "pairs file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MapFormatError(path, f"cannot read pairs file: {exc}") from None
+    out: list[NavPair] = []
+    header_seen = False
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        try:
+            fields = next(csv.reader([line]))
+        except csv.Error as exc:
+            raise MapFormatError(path, f"malformed CSV: {exc}", line=lineno) from None
+        fields = [f.strip() for f in fields]
+        if not header_seen:
+            if tuple(fields) != PAIRS_HEADER:
+                raise MapFormatError(path, f"expected the header {','.join(PAIRS_HEADER)}", line=lineno)
+            header_seen = True
+            continue
+        if len(fields) != len(PAIRS_HEADER):
+            raise MapFormatError(path, f"expected {len(PAIRS_HEADER)} fields, got {len(fields)}", line=lineno)
+        if not fields[0]:
+            raise MapFormatError(path, "empty map field", line=lineno)
+        vals = []
+        for name, f in zip(PAIRS_HEADER[1:], fields[1:], strict=True):
+            try:
+                v = float(f)
+            except ValueError:
+                raise MapFormatError(path, f"{name} {f!r} is not a number", line=lineno) from None
+            if not math.isfinite(v):
+                raise MapFormatError(path, f"{name} {f!r} is not finite", line=lineno)
+            vals.append(v)
+        out.append(NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3])))
+    if not header_seen:
+        raise MapFormatError(path, "empty pairs file (no header)")
+    if not out:
+        raise MapFormatError(path, "no pairs in the file")
+    return out
+
+
+def check_pair_on_map(pair: NavPair, grid: GridMap, where: str) -> None:
+    """A :class:`QueryError` naming ``where`` (file and line) if an end lies outside ``grid`` or in a wall."""
+    for what, xy in (("start", pair.start_xy_m), ("goal", pair.goal_xy_m)):
+        r, c = (int(v) for v in grid.world_to_cell(xy))
+        if not grid.in_bounds((r, c)):
+            raise QueryError(f"{where}: {what} ({xy[0]:g}, {xy[1]:g}) m is outside map '{pair.map}'")
+        if grid.occupied[r, c]:
+            raise QueryError(f"{where}: {what} ({xy[0]:g}, {xy[1]:g}) m is in a wall of map '{pair.map}'")
+
+
+def _positive_int(name: str, v) -> int:
+    if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+        raise InvalidParameterError(f"{name} must be an integer >= 1, got {v!r}")
+    return int(v)
+
+
+def _non_negative_int(name: str, v) -> int:
+    if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+        raise InvalidParameterError(f"{name} must be an integer >= 0, got {v!r}")
+    return int(v)
