@@ -1,6 +1,10 @@
 """Dynamic Window Approach (Fox, Burgard & Thrun 1997), as settled in SPEC section 4.
 
-Each control step:
+The DWA is a trajectory generator (:mod:`homenav.local.trajectories`: the dynamic window, its
+samples and their rollouts) plus a list of critics (:mod:`homenav.local.critics`), the shape of
+Nav2's DWB: the paper's ``heading``, ``clearance`` and ``velocity`` critics, weighed by the weight
+policy's (alpha, beta, gamma), and any extra critics named in ``DWAConfig.critics``, each with its
+own fixed weight. Each control step:
 
 1. Dynamic window ``V_d``: ``v in [max(v_min, v_t - a_max dt), min(v_max, v_t + a_max dt)]``,
    ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t + alpha_max dt)]``, sampled on a
@@ -15,11 +19,15 @@ Each control step:
    punished speed itself and the robot crawled. ``arrival_radius_m=0`` is SPEC's literal reading.
    ``dist = min clearance along the rollout (robot surface to static squares and moving discs),
    capped at the sensing range (or ``dist_cap_m`` if smaller), / that cap``; ``vel = v / v_max``.
-4. Inadmissible: clearance <= 0 anywhere on the rollout, or ``v > sqrt(2 clearance a_max)``.
+4. Inadmissible: clearance <= 0 anywhere on the rollout, or ``v > sqrt(2 clearance a_max)``. A robot
+   already in contact (clearance within ``CONTACT_TOLERANCE_M`` of 0, e.g. started exactly one radius
+   from a wall) may take any rollout that gets no closer than it is: otherwise every sample, standing
+   still included, would be inadmissible and the robot could never leave the wall.
 5. Each term normalised over the admissible samples (``sum``: divide by the sum, as the classic
    MATLAB DWA example; ``minmax``: (t - min) / (max - min); a term that is all zero or constant
-   normalises to 0). Score ``G = alpha head + beta dist + gamma vel``; the best admissible sample wins
-   (ties: the first in sample order, v-major ascending).
+   normalises to 0). Score ``G = alpha head + beta dist + gamma vel + sum_k w_k term_k`` (the extra
+   critics, normalised the same way); the best admissible sample wins (ties: the first in sample
+   order, v-major ascending).
 6. No admissible sample (``fallback="stop"``, SPEC): brake as hard as the window allows (v = 0 when
    ``v_t <= a_max dt``; an instant stop from higher speed would break the acceleration limit) and turn
    toward the waypoint within the window; ``Command.fallback`` is True so the caller can count it.
@@ -86,7 +94,7 @@ collision avoidance", IEEE Robotics & Automation Magazine 4(1), 1997.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -97,10 +105,18 @@ from homenav.errors import (
     check_positive,
     unknown_name,
 )
-from homenav.local.clearance import clearance_index, obstacle_clearance_m, static_clearance_m
-from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
+from homenav.local.critics import (
+    ClearanceCritic,
+    Critic,
+    CriticInput,
+    HeadingCritic,
+    VelocityCritic,
+    make_critic,
+)
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
+from homenav.local.trajectories import TrajectoryGenerator, sample_axis
 from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
+from homenav.maps.distance import CONTACT_TOLERANCE_M, disc_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
 
 NORMALISATIONS = ("sum", "minmax")
@@ -110,14 +126,50 @@ STATIONARY = ("keep", "exclude")
 VEL_SATURATIONS = ("none", "reachable")
 DYNAMIC_CLEARANCES = ("predicted", "swept")
 
-_EMPTY_TRAJ = np.zeros((0, 0, 3))
 _STALL_OMEGA = 0.05
+# the old private name, kept for the tests that sample an axis directly
+_axis = sample_axis
 
 
 def _check_count(name: str, value: object) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise InvalidParameterError(f"DWA {name} must be an integer >= 1, got {value!r}")
     return int(value)
+
+
+@dataclass(frozen=True)
+class CriticSpec:
+    """An extra critic of a DWA: its registry ``name``, fixed ``weight`` (>= 0) and ``params``."""
+
+    name: str
+    weight: float
+    params: tuple[tuple[str, object], ...] = ()
+
+    @classmethod
+    def coerce(cls, item) -> CriticSpec:
+        """From a CriticSpec, ``(name, weight)``, ``(name, weight, {params})`` or
+        ``{"name": ..., "weight": ..., **params}``."""
+        if isinstance(item, CriticSpec):
+            return item
+        if isinstance(item, dict):
+            d = dict(item)
+            if "name" not in d:
+                raise InvalidParameterError(f"a DWA critic needs a 'name', got {item!r}")
+            name, weight = d.pop("name"), d.pop("weight", 1.0)
+            params = d
+        elif isinstance(item, tuple | list) and len(item) in (2, 3):
+            name, weight = item[0], item[1]
+            params = dict(item[2]) if len(item) == 3 else {}
+        else:
+            raise InvalidParameterError(
+                f"a DWA critic is (name, weight), (name, weight, params) or a mapping, got {item!r}")
+        if not isinstance(name, str):
+            raise InvalidParameterError(f"DWA critic name must be a string, got {name!r}")
+        w = check_non_negative(f"DWA critic '{name}' weight", weight)
+        return cls(name, w, tuple(sorted(params.items())))
+
+    def build(self) -> Critic:
+        return make_critic(self.name, **dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -141,6 +193,8 @@ class DWAConfig:
       (own clearance saturation), ``obstacle_horizon_s`` (prediction held after it),
       ``dynamic_clearance="swept"`` (clearance to the lane a disc may sweep turning back).
 
+    ``critics``: extra critics beside the paper's three, each ``(name, weight)`` or ``(name, weight,
+    params)`` (see :mod:`homenav.local.critics`); none by default (the paper's DWA).
     ``rollout_dt_s=None`` uses the robot's control period.
     """
 
@@ -178,6 +232,7 @@ class DWAConfig:
     rollout_dt_s: float | None = None
     keep_trajectories: bool = False
     use_numba: bool = True
+    critics: tuple[CriticSpec, ...] = field(default=())
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -222,6 +277,12 @@ class DWAConfig:
             raise InvalidParameterError(
                 f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
         check_positive("DWA stall_speed_mps", self.stall_speed_mps)
+        if isinstance(self.critics, str | dict) or not hasattr(self.critics, "__iter__"):
+            raise InvalidParameterError(f"DWA critics must be a list of critics, got {self.critics!r}")
+        specs = tuple(CriticSpec.coerce(c) for c in self.critics)
+        for c in specs:
+            c.build()  # an unknown name or parameter fails here, naming the valid ones
+        object.__setattr__(self, "critics", specs)
 
     @property
     def n_samples(self) -> int:
@@ -232,12 +293,14 @@ class DWAConfig:
 class DWAEvaluation:
     """Every sample of one DWA step (arrays of length ``n`` samples, v-major order).
 
-    ``head``/``dist``/``vel`` are the raw terms in [0, 1]; ``*_norm`` normalised over the admissible
-    samples (0 where inadmissible). ``min_clearance_m``: robot surface to the nearest obstacle surface
-    along the rollout, capped at the sensing range; <= 0 means a collision. ``end_poses`` ``(n, 3)``
-    ``(x, y, theta)`` at the horizon; ``trajectories`` ``(n, steps, 3)`` if kept, else None.
-    ``window`` is ``(v_lo, v_hi, omega_lo, omega_hi)``. ``heading_error_rad`` / ``clearance_m`` are
-    the robot's now (for the weight policies); the limits used are kept for scaling.
+    ``head``/``dist``/``vel`` are the paper critics' raw terms in [0, 1]; ``*_norm`` normalised over
+    the admissible samples (0 where inadmissible). ``extra_terms`` maps each extra critic's name to
+    its ``(raw, normalised)`` terms and ``extra_score`` is their weighted sum (0 without extra
+    critics), added to every weighting's score. ``min_clearance_m``: robot surface to the nearest
+    obstacle surface along the rollout, capped at the sensing range; <= 0 means a collision.
+    ``end_poses`` ``(n, 3)`` ``(x, y, theta)`` at the horizon; ``trajectories`` ``(n, steps, 3)`` if
+    kept, else None. ``window`` is ``(v_lo, v_hi, omega_lo, omega_hi)``. ``heading_error_rad`` /
+    ``clearance_m`` are the robot's now (for the weight policies); the limits used are kept for scaling.
     """
 
     state: RobotState
@@ -269,6 +332,9 @@ class DWAEvaluation:
     min_static_clearance_m: np.ndarray | None = None
     min_dynamic_clearance_m: np.ndarray | None = None
     collision_time_s: np.ndarray | None = None
+    extra_terms: dict = field(default_factory=dict)
+    extra_score: np.ndarray | None = None
+    rollouts: object | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -277,6 +343,11 @@ class DWAEvaluation:
     def terms_norm(self) -> np.ndarray:
         """``(n, 3)`` normalised (head, dist, vel)."""
         return np.stack([self.head_norm, self.dist_norm, self.vel_norm], axis=1)
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The extra critics' weighted score of every sample (zeros without extra critics)."""
+        return np.zeros(len(self)) if self.extra_score is None else self.extra_score
 
     @property
     def any_admissible(self) -> bool:
@@ -297,12 +368,6 @@ def _normalise(term: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
         if hi > lo:
             out[mask] = (t - lo) / (hi - lo)
     return out
-
-
-def _axis(lo: float, hi: float, n: int) -> np.ndarray:
-    if n == 1 or hi - lo <= 1e-12:
-        return np.array([0.5 * (lo + hi)])
-    return np.linspace(lo, hi, n)
 
 
 def check_obstacles(obstacles: ObstacleSnapshot | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -329,7 +394,8 @@ def check_obstacles(obstacles: ObstacleSnapshot | None) -> tuple[np.ndarray, np.
 
 
 class DWA:
-    """The DWA local planner for one robot. Stateless between steps; see the module docstring."""
+    """The DWA local planner for one robot: a trajectory generator plus critics. Stateless between
+    steps; see the module docstring."""
 
     def __init__(self, config: DWAConfig | None = None, robot: RobotConfig | None = None):
         self.config = DWAConfig() if config is None else config
@@ -338,36 +404,27 @@ class DWA:
             raise InvalidParameterError(f"config must be a DWAConfig, got {type(self.config).__name__}")
         if not isinstance(self.robot, RobotConfig):
             raise InvalidParameterError(f"robot must be a RobotConfig, got {type(self.robot).__name__}")
-        self.dt_s = self.config.rollout_dt_s or self.robot.dt_s
-        self.n_steps = max(1, int(math.ceil(self.config.horizon_s / self.dt_s - 1e-9)))
+        cfg = self.config
+        self.generator = TrajectoryGenerator(self.robot, cfg.v_samples, cfg.omega_samples, cfg.horizon_s,
+                                             cfg.rollout_dt_s)
+        self.dt_s = self.generator.dt_s
+        self.n_steps = self.generator.n_steps
+        cap = cfg.sensing_range_m
+        dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
+        mcap = None if cfg.dynamic_dist_cap_m is None else min(cfg.dynamic_dist_cap_m, cap)
+        self.heading = HeadingCritic()
+        self.clearance = ClearanceCritic(dcap, mcap)
+        self.velocity = VelocityCritic(cfg.vel_saturation)
+        self.extra_critics: list[tuple[Critic, float]] = [(c.build(), c.weight) for c in cfg.critics]
 
     # ------------------------------------------------------------------ window
     def window(self, state: RobotState) -> tuple[float, float, float, float]:
         """``(v_lo, v_hi, omega_lo, omega_hi)`` reachable within one control period from ``state``."""
-        rb = self.robot
-        dt = rb.dt_s
-        v_lo = max(rb.v_min_mps, state.v_mps - rb.accel_max_mps2 * dt)
-        v_hi = min(rb.v_max_mps, state.v_mps + rb.accel_max_mps2 * dt)
-        w_lo = max(-rb.omega_max_radps, state.omega_radps - rb.angular_accel_max_radps2 * dt)
-        w_hi = min(rb.omega_max_radps, state.omega_radps + rb.angular_accel_max_radps2 * dt)
-        # A state marginally beyond a limit (rounding in a simulator) still has a window.
-        tol = 1e-9
-        if v_lo > v_hi + tol or w_lo > w_hi + tol:
-            raise InvalidParameterError(
-                f"empty dynamic window: robot state v={state.v_mps!r} m/s, omega={state.omega_radps!r} rad/s "
-                f"cannot reach v in [{rb.v_min_mps}, {rb.v_max_mps}], omega in "
-                f"[{-rb.omega_max_radps}, {rb.omega_max_radps}] within one step"
-            )
-        return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
+        return self.generator.window(state)
 
     def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
-        v_lo, v_hi, w_lo, w_hi = self.window(state)
-        vs = _axis(v_lo, v_hi, self.config.v_samples)
-        ws = _axis(w_lo, w_hi, self.config.omega_samples)
-        v = np.repeat(vs, len(ws))
-        w = np.tile(ws, len(vs))
-        return v, w
+        return self.generator.samples(state)
 
     # ---------------------------------------------------------------- evaluate
     def evaluate(
@@ -378,8 +435,14 @@ class DWA:
         obstacles: ObstacleSnapshot | None = None,
         *,
         reference: bool = False,
+        guide=None,
+        last_command: Command | None = None,
     ) -> DWAEvaluation:
-        """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel."""
+        """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel.
+
+        ``guide`` (a :class:`homenav.local.guide.Guide`) and ``last_command`` are what the extra
+        critics may need; the paper's critics use neither.
+        """
         if not isinstance(state, RobotState):
             raise InvalidParameterError(f"state must be a RobotState, got {type(state).__name__}")
         for name in ("x_m", "y_m", "theta_rad", "v_mps", "omega_radps"):
@@ -394,60 +457,51 @@ class DWA:
         check_finite("waypoint y", wy)
         pos, vel, rad = check_obstacles(obstacles)
         cfg, rb = self.config, self.robot
-        v, w = self.samples(state)
         cap = cfg.sensing_range_m
-        predict = cfg.obstacle_prediction == "constant-velocity"
-        t_obs = math.inf if cfg.obstacle_horizon_s is None else float(cfg.obstacle_horizon_s)
-        swept = cfg.dynamic_clearance == "swept"
-        use_ref = reference or not cfg.use_numba
-        if use_ref:
-            min_clear, min_s, min_d, t_hit, end, head_pose, traj = rollout_reference(
-                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                grid, pos, vel, rad, predict, wx, wy, cfg.arrival_radius_m, t_obs, swept,
-            )
-            if not cfg.keep_trajectories:
-                traj = None
-        else:
-            ix = clearance_index(grid)
-            traj_buf = np.empty((len(v), self.n_steps, 3)) if cfg.keep_trajectories else _EMPTY_TRAJ
-            min_clear, min_s, min_d, t_hit, end, head_pose = rollout_kernel(
-                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
-                ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine,
-                ix.resolution_m, pos, vel, rad, predict, traj_buf, wx, wy, cfg.arrival_radius_m, t_obs, swept,
-            )
-            traj = traj_buf if cfg.keep_trajectories else None
-
-        bearing = np.arctan2(wy - head_pose[:, 1], wx - head_pose[:, 0])
-        err = np.abs((head_pose[:, 2] - bearing + np.pi) % (2 * np.pi) - np.pi)
-        head = 1.0 - err / np.pi
-        dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
-        if cfg.dynamic_dist_cap_m is None:
-            dist = np.clip(min_clear, 0.0, dcap) / dcap
-        else:
-            mcap = min(cfg.dynamic_dist_cap_m, cap)
-            dist = np.minimum(np.clip(min_s, 0.0, dcap) / dcap, np.clip(min_d, 0.0, mcap) / mcap)
-        velt = v / rb.v_max_mps
-        if cfg.vel_saturation == "reachable":
-            velt = np.minimum(velt, reachable_speed_mps(state, wx, wy, rb.omega_max_radps) / rb.v_max_mps)
-        brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
-        admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
-        if cfg.stationary_sample == "exclude":
-            still = (np.abs(v) < 1e-9) & (np.abs(w) < 1e-9)
-            if (admissible & ~still).any():
-                admissible &= ~still
-        mode = cfg.normalisation
+        ro = self.generator.roll(
+            state, (wx, wy), grid, pos, vel, rad, cap_m=cap,
+            predict=cfg.obstacle_prediction == "constant-velocity", arrival_radius_m=cfg.arrival_radius_m,
+            obstacle_horizon_s=math.inf if cfg.obstacle_horizon_s is None else float(cfg.obstacle_horizon_s),
+            swept=cfg.dynamic_clearance == "swept", keep_trajectories=cfg.keep_trajectories,
+            reference=reference or not cfg.use_numba,
+        )
+        inp = CriticInput(ro, grid, (pos, vel, rad), rb, guide, last_command)
+        head = self.heading.score(inp)
+        dist = self.clearance.score(inp)
+        velt = self.velocity.score(inp)
+        v, w, min_clear = ro.v_mps, ro.omega_radps, ro.min_clearance_m
 
         heading_now = abs(wrap_angle(state.theta_rad - math.atan2(wy - state.y_m, wx - state.x_m)))
         if wx == state.x_m and wy == state.y_m:
             heading_now = 0.0
         clear_now = max(0.0, min(
             static_clearance_m(grid, state.xy),
-            obstacle_clearance_m(state.xy, ObstacleSnapshot(pos, vel, rad)) if len(rad) else math.inf,
+            disc_clearance_m(state.xy, pos, rad) if len(rad) else math.inf,
         ) - rb.radius_m)
+        brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
+        if clear_now > CONTACT_TOLERANCE_M:
+            admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
+        else:
+            # in contact: any rollout that gets no closer is admissible (standing, turning, leaving)
+            admissible = (min_clear > clear_now - CONTACT_TOLERANCE_M) & (v <= brake + 1e-12)
+        if cfg.stationary_sample == "exclude":
+            still = (np.abs(v) < 1e-9) & (np.abs(w) < 1e-9)
+            if (admissible & ~still).any():
+                admissible &= ~still
+        mode = cfg.normalisation
+        extra_terms: dict = {}
+        extra_score = None
+        if self.extra_critics:
+            extra_score = np.zeros(len(v))
+            for critic, weight in self.extra_critics:
+                raw = critic.score(inp)
+                norm = _normalise(raw, admissible, mode)
+                extra_terms[critic.name] = (raw, norm)
+                extra_score = extra_score + weight * norm
         return DWAEvaluation(
             state=state,
             waypoint_xy_m=(wx, wy),
-            window=self.window(state),
+            window=ro.window,
             v_mps=v,
             omega_radps=w,
             head=head,
@@ -458,8 +512,8 @@ class DWA:
             vel_norm=_normalise(velt, admissible, mode),
             admissible=admissible,
             min_clearance_m=min_clear,
-            end_poses=end,
-            trajectories=traj,
+            end_poses=ro.end_poses,
+            trajectories=ro.trajectories,
             dt_s=self.dt_s,
             horizon_s=self.n_steps * self.dt_s,
             heading_error_rad=heading_now,
@@ -469,9 +523,12 @@ class DWA:
             v_max_mps=rb.v_max_mps,
             omega_max_radps=rb.omega_max_radps,
             sensing_range_m=cap,
-            min_static_clearance_m=min_s,
-            min_dynamic_clearance_m=min_d,
-            collision_time_s=t_hit,
+            min_static_clearance_m=ro.min_static_clearance_m,
+            min_dynamic_clearance_m=ro.min_dynamic_clearance_m,
+            collision_time_s=ro.collision_time_s,
+            extra_terms=extra_terms,
+            extra_score=extra_score,
+            rollouts=ro,
         )
 
     # ------------------------------------------------------------------ choose
@@ -563,23 +620,6 @@ class DWA:
         return self.choose(ev, wts), wts, ev
 
 
-def reachable_speed_mps(state: RobotState, wx: float, wy: float, omega_max_radps: float) -> float:
-    """The highest speed at which the robot can still drive onto the waypoint with ``|omega| <=
-    omega_max``: ``omega_max * R`` with ``R = d / (2 sin e)`` the radius of the arc that leaves the
-    robot along its heading and passes through the waypoint (d its distance, e the bearing error);
-    for ``e >= pi/2`` (waypoint behind) the tightest useful arc, ``R = d / 2``. ``inf`` when facing it.
-    The same curvature rule as Regulated Pure Pursuit's speed regulation (Macenski et al. 2023)."""
-    dx, dy = wx - state.x_m, wy - state.y_m
-    d = math.hypot(dx, dy)
-    if d == 0.0:
-        return 0.0
-    e = abs(wrap_angle(math.atan2(dy, dx) - state.theta_rad))
-    s = 1.0 if e >= 0.5 * math.pi else math.sin(e)
-    if s <= 1e-12:
-        return math.inf
-    return omega_max_radps * d / (2.0 * s)
-
-
 def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:
     """``G`` of every sample; ``-inf`` where inadmissible."""
     g = (
@@ -587,12 +627,16 @@ def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:
         + weights.beta * evaluation.dist_norm
         + weights.gamma * evaluation.vel_norm
     )
+    if evaluation.extra_score is not None:
+        g = g + evaluation.extra_score
     return np.where(evaluation.admissible, g, -np.inf)
 
 
 def score_matrix(evaluation: DWAEvaluation, weight_rows: np.ndarray) -> np.ndarray:
     """``G`` for many weight vectors at once: ``(p, 3) -> (p, n)``; ``-inf`` where inadmissible."""
     g = np.asarray(weight_rows, dtype=np.float64) @ evaluation.terms_norm.T
+    if evaluation.extra_score is not None:
+        g = g + evaluation.extra_score[None, :]
     return np.where(evaluation.admissible[None, :], g, -np.inf)
 
 

@@ -1,0 +1,173 @@
+"""The DWA's trajectory generator: the dynamic window, its samples, and their rollouts.
+
+Dynamic window ``V_d`` (SPEC section 4): ``v in [max(v_min, v_t - a_max dt), min(v_max, v_t + a_max
+dt)]``, ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t + alpha_max dt)]``, sampled on a
+``v_samples x omega_samples`` grid (both ends included; an axis narrower than 1e-12 is sampled once).
+Every sample is rolled out for the horizon with constant (v, omega) on exact arcs and checked every
+rollout step (:mod:`homenav.local.dwa_kernels`: clearances, first collision, arrival pose).
+
+:class:`Rollouts` is what the critics score: per sample the command, the clearance minima, the
+time of the first predicted collision, the end pose, the pose the heading is judged at, and (on
+first access) every checked pose. Cost: one numba call, O(samples x steps x (static candidates +
+discs)).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from homenav.errors import InvalidParameterError
+from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
+from homenav.local.robot import RobotConfig, RobotState
+from homenav.maps.distance import clearance_index
+from homenav.maps.grid import GridMap
+
+_EMPTY_TRAJ = np.zeros((0, 0, 3))
+
+
+def sample_axis(lo: float, hi: float, n: int) -> np.ndarray:
+    """``n`` evenly spaced values from ``lo`` to ``hi`` (one, their middle, if the range is < 1e-12)."""
+    if n == 1 or hi - lo <= 1e-12:
+        return np.array([0.5 * (lo + hi)])
+    return np.linspace(lo, hi, n)
+
+
+def dynamic_window(robot: RobotConfig, state: RobotState) -> tuple[float, float, float, float]:
+    """``(v_lo, v_hi, omega_lo, omega_hi)`` reachable within one control period from ``state``."""
+    dt = robot.dt_s
+    v_lo = max(robot.v_min_mps, state.v_mps - robot.accel_max_mps2 * dt)
+    v_hi = min(robot.v_max_mps, state.v_mps + robot.accel_max_mps2 * dt)
+    w_lo = max(-robot.omega_max_radps, state.omega_radps - robot.angular_accel_max_radps2 * dt)
+    w_hi = min(robot.omega_max_radps, state.omega_radps + robot.angular_accel_max_radps2 * dt)
+    # A state marginally beyond a limit (rounding in a simulator) still has a window.
+    tol = 1e-9
+    if v_lo > v_hi + tol or w_lo > w_hi + tol:
+        raise InvalidParameterError(
+            f"empty dynamic window: robot state v={state.v_mps!r} m/s, omega={state.omega_radps!r} rad/s "
+            f"cannot reach v in [{robot.v_min_mps}, {robot.v_max_mps}], omega in "
+            f"[{-robot.omega_max_radps}, {robot.omega_max_radps}] within one step"
+        )
+    return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
+
+
+def arc_poses(x0: float, y0: float, th0: float, v: np.ndarray, w: np.ndarray, dt: float,
+              n_steps: int) -> np.ndarray:
+    """``(n, n_steps, 3)`` exact poses at ``t = dt .. n_steps dt`` of constant-(v, omega) arcs (numpy)."""
+    t = dt * np.arange(1, n_steps + 1)[None, :]
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(w, dtype=float)[:, None]
+    th = th0 + w * t
+    straight = np.abs(w) < 1e-9
+    r = np.divide(v, w, out=np.zeros_like(v), where=~straight)
+    s0, c0 = math.sin(th0), math.cos(th0)
+    x = np.where(straight, x0 + v * t * c0, x0 + r * (np.sin(th) - s0))
+    y = np.where(straight, y0 + v * t * s0, y0 - r * (np.cos(th) - c0))
+    th = (th + math.pi) % (2 * math.pi) - math.pi
+    return np.stack([x, y, th], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class Rollouts:
+    """Every sample of one step, rolled out (arrays of length ``n``, v-major sample order).
+
+    ``min_clearance_m``: robot surface to the nearest obstacle surface over the rollout's checks,
+    capped at ``cap_m`` (<= 0: a collision); ``min_static_clearance_m`` / ``min_dynamic_clearance_m``
+    the same to static squares / moving discs only; ``collision_time_s`` the time of the first check
+    with clearance <= 0 (``inf``: none). Without kept trajectories the kernel stops a sample at its
+    first collision, so its minima are those up to it. ``end_poses`` ``(n, 3)`` at the horizon;
+    ``head_poses`` ``(n, 3)`` where the heading is judged (the last check before the rollout comes
+    within ``arrival_radius_m`` of the waypoint, else the end).
+    """
+
+    state: RobotState
+    waypoint_xy_m: tuple[float, float]
+    window: tuple[float, float, float, float]
+    v_mps: np.ndarray
+    omega_radps: np.ndarray
+    min_clearance_m: np.ndarray
+    min_static_clearance_m: np.ndarray
+    min_dynamic_clearance_m: np.ndarray
+    collision_time_s: np.ndarray
+    end_poses: np.ndarray
+    head_poses: np.ndarray
+    dt_s: float
+    n_steps: int
+    cap_m: float
+    trajectories: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.v_mps)
+
+    @property
+    def horizon_s(self) -> float:
+        return self.n_steps * self.dt_s
+
+    @functools.cached_property
+    def poses(self) -> np.ndarray:
+        """``(n, n_steps, 3)`` pose at every check (the kept trajectories, or computed in closed form)."""
+        if self.trajectories is not None:
+            return self.trajectories
+        st = self.state
+        return arc_poses(st.x_m, st.y_m, st.theta_rad, self.v_mps, self.omega_radps, self.dt_s, self.n_steps)
+
+
+class TrajectoryGenerator:
+    """Samples the dynamic window and rolls every sample out (module docstring).
+
+    Parameters
+    ----------
+    robot : RobotConfig
+    v_samples, omega_samples : int
+        The sampling grid (SPEC gives no number; 11 x 21 by default in :class:`DWAConfig`).
+    horizon_s : float
+        Rollout length; checks every ``dt_s`` (default: the robot's control period).
+    """
+
+    def __init__(self, robot: RobotConfig, v_samples: int, omega_samples: int, horizon_s: float,
+                 dt_s: float | None = None):
+        self.robot = robot
+        self.v_samples = v_samples
+        self.omega_samples = omega_samples
+        self.dt_s = dt_s or robot.dt_s
+        self.n_steps = max(1, int(math.ceil(horizon_s / self.dt_s - 1e-9)))
+
+    def window(self, state: RobotState) -> tuple[float, float, float, float]:
+        return dynamic_window(self.robot, state)
+
+    def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
+        v_lo, v_hi, w_lo, w_hi = self.window(state)
+        vs = sample_axis(v_lo, v_hi, self.v_samples)
+        ws = sample_axis(w_lo, w_hi, self.omega_samples)
+        return np.repeat(vs, len(ws)), np.tile(ws, len(vs))
+
+    def roll(self, state: RobotState, waypoint_xy_m: tuple[float, float], grid: GridMap, pos: np.ndarray,
+             vel: np.ndarray, rad: np.ndarray, *, cap_m: float, predict: bool, arrival_radius_m: float,
+             obstacle_horizon_s: float, swept: bool, keep_trajectories: bool = False,
+             reference: bool = False) -> Rollouts:
+        """Roll out every sample from ``state`` (discs ``pos``/``vel``/``rad``: checked arrays)."""
+        wx, wy = waypoint_xy_m
+        v, w = self.samples(state)
+        rb = self.robot
+        if reference:
+            min_clear, min_s, min_d, t_hit, end, head, traj = rollout_reference(
+                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
+                grid, pos, vel, rad, predict, wx, wy, arrival_radius_m, obstacle_horizon_s, swept,
+            )
+            if not keep_trajectories:
+                traj = None
+        else:
+            ix = clearance_index(grid)
+            buf = np.empty((len(v), self.n_steps, 3)) if keep_trajectories else _EMPTY_TRAJ
+            min_clear, min_s, min_d, t_hit, end, head = rollout_kernel(
+                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
+                ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, pos, vel, rad,
+                predict, buf, wx, wy, arrival_radius_m, obstacle_horizon_s, swept,
+            )
+            traj = buf if keep_trajectories else None
+        return Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,
+                        self.dt_s, self.n_steps, cap_m, traj)
