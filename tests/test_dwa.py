@@ -10,12 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as hst
 
 from homenav.errors import InvalidParameterError
+from homenav.local.critics import reachable_speed_mps
 from homenav.local.dwa import (
     DWA,
     DWAConfig,
     best_index,
     policy_context,
-    reachable_speed_mps,
     score_matrix,
     scores,
 )

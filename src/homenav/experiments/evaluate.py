@@ -271,9 +271,9 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
             row["result"] = None
         return row
     m = res.metrics
-    gd = _goal_distances(res)
+    gd = res.goal_distance_m
     t = np.arange(len(res.trajectory_xy_m)) * s.robot.dt_s
-    d = diagnose(m.outcome, m.reason, t, res.trajectory_xy_m, gd)
+    d = diagnose(m.outcome, m.reason, t, res.trajectory_xy_m, gd, collision_kind=m.collision_with or None)
     plan_len = m.plan_length_m if m.plan_found else math.nan
     reached = m.outcome == "reached"
     row.update(
@@ -290,21 +290,6 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
     if keep_result:
         row["result"] = res
     return row
-
-
-def _goal_distances(res) -> np.ndarray:
-    from homenav.sim.diagnosis import goal_distance_field, sample_field
-    from homenav.sim.episode import planning_grid
-
-    s = res.scenario
-    grid = s.load_grid()
-    if not res.plan.found:
-        return np.full(len(res.trajectory_xy_m), np.inf)
-    start = tuple(int(v) for v in grid.world_to_cell(s.start_xy_m))
-    goal = tuple(int(v) for v in grid.world_to_cell(s.goal_xy_m))
-    pg = planning_grid(grid, s.inflation_m, start, goal)
-    field = goal_distance_field(pg, goal)
-    return sample_field(grid, field, res.trajectory_xy_m)
 
 
 # ------------------------------------------------------------------ running

@@ -125,6 +125,7 @@ FALLBACKS = ("stop", "max-clearance", "escape")
 STATIONARY = ("keep", "exclude")
 VEL_SATURATIONS = ("none", "reachable")
 DYNAMIC_CLEARANCES = ("predicted", "swept")
+BRAKINGS = ("min-clearance", "along-rollout")
 
 _STALL_OMEGA = 0.05
 # the old private name, kept for the tests that sample an axis directly
@@ -233,6 +234,12 @@ class DWAConfig:
     keep_trajectories: bool = False
     use_numba: bool = True
     critics: tuple[CriticSpec, ...] = field(default=())
+    #: The braking-speed rule of admissibility: ``"min-clearance"`` (SPEC: ``v <= sqrt(2 a c)``,
+    #: c the rollout's minimum clearance, so a robot driving along a wall is held to a crawl) or
+    #: ``"along-rollout"`` (Fox et al. 1997: the robot must be able to stop within the free distance
+    #: along its own arc; a rollout checked free over the whole horizon always allows that, as the
+    #: stopping distance ``v^2 / 2a`` is shorter than ``v T`` for ``v < 2 a T``).
+    braking: str = "min-clearance"
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -271,6 +278,8 @@ class DWAConfig:
             raise unknown_name("DWA fallback", self.fallback, FALLBACKS)
         if self.stationary_sample not in STATIONARY:
             raise unknown_name("DWA stationary_sample", self.stationary_sample, STATIONARY)
+        if self.braking not in BRAKINGS:
+            raise unknown_name("DWA braking", self.braking, BRAKINGS)
         if self.vel_saturation not in VEL_SATURATIONS:
             raise unknown_name("DWA vel_saturation", self.vel_saturation, VEL_SATURATIONS)
         if not isinstance(self.stall_recovery, bool):
@@ -437,11 +446,13 @@ class DWA:
         reference: bool = False,
         guide=None,
         last_command: Command | None = None,
+        clearance_m: float | None = None,
     ) -> DWAEvaluation:
         """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel.
 
         ``guide`` (a :class:`homenav.local.guide.Guide`) and ``last_command`` are what the extra
-        critics may need; the paper's critics use neither.
+        critics may need; the paper's critics use neither. ``clearance_m``: the robot's clearance
+        now (surface to surface, >= 0) if the caller has already measured it.
         """
         if not isinstance(state, RobotState):
             raise InvalidParameterError(f"state must be a RobotState, got {type(state).__name__}")
@@ -474,11 +485,18 @@ class DWA:
         heading_now = abs(wrap_angle(state.theta_rad - math.atan2(wy - state.y_m, wx - state.x_m)))
         if wx == state.x_m and wy == state.y_m:
             heading_now = 0.0
-        clear_now = max(0.0, min(
-            static_clearance_m(grid, state.xy),
-            disc_clearance_m(state.xy, pos, rad) if len(rad) else math.inf,
-        ) - rb.radius_m)
-        brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
+        if clearance_m is None:
+            clear_now = max(0.0, min(
+                static_clearance_m(grid, state.xy),
+                disc_clearance_m(state.xy, pos, rad) if len(rad) else math.inf,
+            ) - rb.radius_m)
+        else:
+            clear_now = max(0.0, float(clearance_m))
+        if cfg.braking == "min-clearance":
+            brake = np.sqrt(2.0 * np.maximum(min_clear, 0.0) * rb.accel_max_mps2)
+        else:
+            # free along the whole rollout: stopping takes v^2 / 2a, at most the arc length v T
+            brake = np.full(len(v), 2.0 * rb.accel_max_mps2 * ro.horizon_s)
         if clear_now > CONTACT_TOLERANCE_M:
             admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
         else:
@@ -640,6 +658,14 @@ def score_matrix(evaluation: DWAEvaluation, weight_rows: np.ndarray) -> np.ndarr
     return np.where(evaluation.admissible[None, :], g, -np.inf)
 
 
+def density_at(grid: GridMap, xy, window: int = 5) -> float:
+    """Local obstacle density rho at the cell containing ``xy`` (1 outside the map)."""
+    cell = grid.world_to_cell(np.asarray(xy, dtype=float))
+    if grid.in_bounds(cell):
+        return float(grid.density(window)[int(cell[0]), int(cell[1])])
+    return 1.0
+
+
 def best_index(evaluation: DWAEvaluation, weights: Weights) -> int:
     """Index of the best admissible sample, or -1 if none is admissible."""
     if not isinstance(weights, Weights):
@@ -650,15 +676,16 @@ def best_index(evaluation: DWAEvaluation, weights: Weights) -> int:
 
 
 def policy_context(
-    evaluation: DWAEvaluation, grid: GridMap, last_command: Command | None = None, density_window: int = 5
+    evaluation: DWAEvaluation, grid: GridMap, last_command: Command | None = None, density_window: int = 5,
+    density: float | None = None,
 ) -> PolicyContext:
-    """The :class:`PolicyContext` of a step (density at the robot's cell; 1 outside the map)."""
+    """The :class:`PolicyContext` of a step (density at the robot's cell, 1 outside the map, unless
+    the caller already has it as ``density``)."""
     st = evaluation.state
-    cell = grid.world_to_cell(np.array(st.xy))
-    if grid.in_bounds(cell):
-        rho = float(grid.density(density_window)[int(cell[0]), int(cell[1])])
+    if density is not None:
+        rho = float(density)
     else:
-        rho = 1.0
+        rho = density_at(grid, st.xy, density_window)
     if last_command is None:
         last_command = Command(st.v_mps, st.omega_radps)
     return PolicyContext(

@@ -79,3 +79,74 @@ def bilinear(grid: GridMap, field: np.ndarray, xy) -> np.ndarray:
         cn = np.where(b < 0.5, c0, c1)
         out = np.where(bad, field[rn, cn], out)
     return out
+
+
+class PathTracker:
+    """Where along the global path the robot is, and the point a fixed distance further on.
+
+    The robot's position is projected on the path polyline; the search covers the path from the
+    last projection back ``back_m`` to ``ahead_m`` further on, so a path that doubles back on itself
+    (a U-turn round a shelf) is not skipped. ``carrot(xy, distance_m)`` is the path point
+    ``distance_m`` of arc length beyond the projection (the goal at most) -- the target of the
+    rotation shim and of path alignment, as Nav2's controllers use a look-ahead point on the path.
+    """
+
+    def __init__(self, path_xy_m: np.ndarray, back_m: float = 0.5, ahead_m: float = 3.0):
+        p = np.asarray(path_xy_m, dtype=float).reshape(-1, 2)
+        if len(p) == 0:
+            raise ValueError("PathTracker needs a path with at least one point")
+        if len(p) == 1:
+            p = np.vstack([p, p])
+        self.path = p
+        seg = np.diff(p, axis=0)
+        self._seg = seg
+        self._len = np.hypot(seg[:, 0], seg[:, 1])
+        self.cum = np.concatenate([[0.0], np.cumsum(self._len)])
+        self.length_m = float(self.cum[-1])
+        self.s_m = 0.0
+        self.back_m = back_m
+        self.ahead_m = ahead_m
+
+    def update(self, xy) -> float:
+        """Project ``xy`` onto the path near the last projection; returns the arc length."""
+        x = np.asarray(xy, dtype=float)
+        lo = int(np.searchsorted(self.cum, self.s_m - self.back_m, side="right")) - 1
+        hi = int(np.searchsorted(self.cum, self.s_m + self.ahead_m, side="right"))
+        lo, hi = max(lo, 0), min(max(hi, lo + 1), len(self._seg))
+        a = self.path[lo:hi]
+        ab = self._seg[lo:hi]
+        L2 = self._len[lo:hi] ** 2
+        t = np.clip(np.einsum("ij,ij->i", x - a, ab) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+        proj = a + t[:, None] * ab
+        d = np.hypot(*(proj - x).T)
+        k = int(np.argmin(d))
+        self.s_m = float(self.cum[lo + k] + t[k] * self._len[lo + k])
+        return self.s_m
+
+    def point_at(self, s_m: float) -> np.ndarray:
+        """The path point at arc length ``s_m`` (clamped to the path)."""
+        s = min(max(s_m, 0.0), self.length_m)
+        i = int(min(max(np.searchsorted(self.cum, s, side="right") - 1, 0), len(self._seg) - 1))
+        t = (s - self.cum[i]) / self._len[i] if self._len[i] > 0 else 0.0
+        return self.path[i] + t * self._seg[i]
+
+    def carrot(self, xy, distance_m: float, grid: GridMap | None = None,
+               clearance_m: float = 0.0) -> np.ndarray:
+        """The path point ``distance_m`` beyond ``xy``'s projection -- or, given ``grid``, the
+        farthest point up to there that the robot can drive to in a straight line (the segment keeps
+        ``clearance_m``, the robot radius, from every wall), so that a target round a doorway's frame
+        does not turn the robot toward the frame."""
+        s0 = self.update(xy)
+        target = self.point_at(s0 + distance_m)
+        if grid is None:
+            return target
+        from homenav.maps.distance import segment_clearance_m
+
+        step = max(grid.resolution_m / 2, 1e-3)
+        s = s0 + distance_m
+        while s > s0 + step:
+            p = self.point_at(s)
+            if segment_clearance_m(grid, xy, p, cap_m=clearance_m + step) >= clearance_m:
+                return p
+            s -= step
+        return self.point_at(min(s0 + step, self.length_m))

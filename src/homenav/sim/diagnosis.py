@@ -58,6 +58,18 @@ class Diagnosis:
         return self.cause != "reached"
 
 
+def fill_unreachable(field: np.ndarray, resolution_m: float) -> np.ndarray:
+    """``field`` with each non-finite cell set to the nearest finite cell's value plus the distance
+    to it (so a pose inside the planning inflation still has a cost-to-go); all-inf stays inf."""
+    from scipy import ndimage
+
+    finite = np.isfinite(field)
+    if finite.all() or not finite.any():
+        return field
+    dist, (ir, ic) = ndimage.distance_transform_edt(~finite, return_indices=True)
+    return np.where(finite, field, field[ir, ic] + dist * resolution_m)
+
+
 def goal_distance_field(planning_grid: GridMap, goal_cell) -> np.ndarray:
     """Cost-to-go (metres) to ``goal_cell`` over ``planning_grid``, defined on every cell.
 
@@ -65,17 +77,9 @@ def goal_distance_field(planning_grid: GridMap, goal_cell) -> np.ndarray:
     the value of the nearest reachable cell plus the distance to it; cells with no reachable cell
     at all stay ``inf``.
     """
-    from scipy import ndimage
-
     from homenav.search.cost_to_go import cost_to_go
 
-    d = cost_to_go(planning_grid, goal_cell)
-    finite = np.isfinite(d)
-    if finite.all() or not finite.any():
-        return d
-    dist, (ir, ic) = ndimage.distance_transform_edt(~finite, return_indices=True)
-    filled = d[ir, ic] + dist * planning_grid.resolution_m
-    return np.where(finite, d, filled)
+    return fill_unreachable(cost_to_go(planning_grid, goal_cell), planning_grid.resolution_m)
 
 
 def sample_field(grid: GridMap, field: np.ndarray, xy: np.ndarray) -> np.ndarray:

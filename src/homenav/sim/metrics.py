@@ -44,8 +44,16 @@ class EpisodeMetrics:
     plan_time_s: float
     jump_points: int
     waypoints: int
-    #: steps whose command came from the DWA's stall recovery (not counted in ``fallback_steps``)
+    #: steps whose command came from the DWA's stall recovery or a recovery behaviour (not counted
+    #: in ``fallback_steps``)
     recovery_steps: int = 0
+    #: what a collision hit: ``"wall"`` (static obstacle, map edge) or ``"mover"``; ``""`` otherwise
+    collision_with: str = ""
+    #: global replans and recovery behaviours started (the navigator's recovery sequence)
+    replans: int = 0
+    recoveries: int = 0
+    #: the named navigation configuration the episode ran (:mod:`homenav.sim.presets`)
+    config: str = ""
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (NaN/inf become None)."""

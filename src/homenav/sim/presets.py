@@ -1,11 +1,15 @@
 """The named navigation configurations: ``paper`` and ``default``.
 
-* ``paper`` -- the paper's method as SPEC settles it, with only the departures it needs to run at
-  all (the five DWA readings of :mod:`homenav.local.dwa`, each documented there).
-* ``default`` -- everything that makes the robot arrive (documented in docs/navigation.md).
+* ``paper`` -- the paper's method as SPEC settles it: adaptive JPS, look-ahead waypoints, the DWA
+  with the paper's three critics weighed by the policy, and only the departures it needs to run at
+  all (the five DWA readings listed in :mod:`homenav.local.dwa`, each documented there). The
+  reproduction of the paper's tables runs this.
+* ``default`` -- everything that makes the robot arrive: the paper's method plus the path critics,
+  the costmap, the rotation shim and the recovery behaviours, chosen by the navigation benchmark
+  (docs/navigation.md).
 
-A configuration fills the navigation-stack fields of a :class:`~homenav.sim.scenario.Scenario`
-that the scenario left at their defaults; a field the scenario sets explicitly wins.
+A configuration fills the DWA and navigator parameters that a scenario's ``dwa_params`` /
+``navigator_params`` leave unset (the scenario's own values win).
 """
 
 from __future__ import annotations
@@ -14,16 +18,17 @@ import dataclasses
 
 from homenav.errors import unknown_name
 
-#: scenario field overrides of each configuration
+#: per configuration: ``dwa`` (DWAConfig fields), ``navigator`` (NavigatorConfig fields) and
+#: ``strategy`` (per waypoint-strategy name, its parameters)
 PRESETS: dict[str, dict] = {
-    "paper": {},
-    "default": {},
+    "paper": {"dwa": {}, "navigator": {}},
+    "default": {"dwa": {}, "navigator": {}},
 }
 CONFIG_NAMES = tuple(PRESETS)
 
 
 def apply_config(scenario, name: str):
-    """``scenario`` with configuration ``name`` applied (see the module docstring)."""
+    """``scenario`` set to run configuration ``name``."""
     if name not in PRESETS:
         raise unknown_name("configuration", name, CONFIG_NAMES)
-    return dataclasses.replace(scenario, **PRESETS[name])
+    return dataclasses.replace(scenario, config=name)

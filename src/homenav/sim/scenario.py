@@ -70,7 +70,7 @@ from homenav.errors import (
     unknown_name,
 )
 from homenav.local.robot import RobotConfig
-from homenav.maps.distance import segment_clearance_m
+from homenav.maps.distance import CONTACT_TOLERANCE_M, segment_clearance_m
 from homenav.maps.grid import GridMap
 from homenav.sim.obstacles import ObstacleSpec
 
@@ -109,6 +109,12 @@ class Scenario:
     #: The global path is planned on the map inflated by this radius (None: the robot's radius), so
     #: that it keeps the robot's body off the walls; 0 plans on the raw grid, as the paper's Table 9.
     plan_inflation_m: float | None = None
+    #: The named navigation configuration (:mod:`homenav.sim.presets`): ``"default"`` (everything
+    #: that makes the robot arrive) or ``"paper"`` (the paper's method); it fills the DWA and
+    #: navigator parameters that ``dwa_params`` / ``navigator_params`` leave unset.
+    config: str = "default"
+    #: :class:`homenav.sim.navigator.NavigatorConfig` fields (rotation shim, recovery, guide).
+    navigator_params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.map, GridMap):
@@ -132,7 +138,11 @@ class Scenario:
         for key in ("planner", "strategy", "policy"):
             if not isinstance(getattr(self, key), str):
                 raise ScenarioError(f"scenario {key} must be a name, got {getattr(self, key)!r}")
-        for key in ("planner_params", "strategy_params", "policy_params", "dwa_params"):
+        from homenav.sim.presets import PRESETS
+
+        if self.config not in PRESETS:
+            raise unknown_name("configuration", self.config, PRESETS)
+        for key in ("planner_params", "strategy_params", "policy_params", "dwa_params", "navigator_params"):
             v = getattr(self, key)
             if not isinstance(v, dict):
                 raise ScenarioError(f"scenario {key} must be a mapping, got {v!r}")
@@ -150,6 +160,26 @@ class Scenario:
         if self.plan_inflation_m is not None:
             infl = check_non_negative("plan_inflation_m", self.plan_inflation_m)
             object.__setattr__(self, "plan_inflation_m", infl)
+
+    def effective_dwa_params(self) -> dict:
+        """The DWA parameters the episode uses: the configuration's, overridden by ``dwa_params``."""
+        from homenav.sim.presets import PRESETS
+
+        return {**PRESETS[self.config].get("dwa", {}), **self.dwa_params}
+
+    def effective_strategy_params(self) -> dict:
+        """The waypoint strategy's parameters: the configuration's for this strategy, overridden by
+        ``strategy_params``."""
+        from homenav.sim.presets import PRESETS
+
+        return {**PRESETS[self.config].get("strategy", {}).get(self.strategy, {}), **self.strategy_params}
+
+    def effective_navigator_params(self) -> dict:
+        """The navigator parameters the episode uses: the configuration's, overridden by
+        ``navigator_params``."""
+        from homenav.sim.presets import PRESETS
+
+        return {**PRESETS[self.config].get("navigator", {}), **self.navigator_params}
 
     @property
     def inflation_m(self) -> float:
@@ -192,15 +222,21 @@ class Scenario:
         r = s.robot.radius_m
         for what, xy in (("start", s.start_xy_m), ("goal", s.goal_xy_m)):
             _check_point(grid, xy, what)
-        if r > 0 and segment_clearance_m(grid, s.start_xy_m, cap_m=r) < r:
+        tol = CONTACT_TOLERANCE_M
+        d_start = segment_clearance_m(grid, s.start_xy_m, cap_m=r + 1.0)
+        if r > 0 and d_start < r - tol:
             raise ScenarioError(
-                f"start {_fmt(s.start_xy_m)} is closer than the robot radius {r:g} m to a wall"
+                f"start {_fmt(s.start_xy_m)} is {d_start:.3f} m from the nearest wall, closer than the "
+                f"robot radius {r:g} m: the robot would start inside the wall"
             )
+        d_goal = segment_clearance_m(grid, s.goal_xy_m, cap_m=r + 1.0)
+        if r > 0 and d_goal < r - tol:
+            _check_goal_reachable(s, grid, d_goal)
         for k, o in enumerate(s.obstacles):
             for end in ("start", "end"):
                 xy = getattr(o, f"{end}_xy_m")
                 _check_point(grid, xy, f"obstacle {k} {end}", err=ScenarioError)
-                if segment_clearance_m(grid, xy, cap_m=o.radius_m) < o.radius_m:
+                if segment_clearance_m(grid, xy, cap_m=o.radius_m) < o.radius_m - tol:
                     raise ScenarioError(
                         f"obstacle {k} {end} {_fmt(xy)} is closer than its radius {o.radius_m:g} m to a wall"
                     )
@@ -210,11 +246,29 @@ class Scenario:
                     f"obstacle {k} starts at {_fmt(o.start_xy_m)}, overlapping the robot at the start "
                     f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
                 )
-        _make_strategy(s.strategy, s.strategy_params)
+        _make_strategy(s.strategy, s.effective_strategy_params())
         _make_planner(s.planner, s.planner_params)
         _make_policy(s.policy, s.policy_params)
-        _make_dwa_config(s.dwa_params)
+        _make_dwa_config(s.effective_dwa_params())
+        _make_navigator_config(s.effective_navigator_params())
         return s
+
+
+def _check_goal_reachable(s: Scenario, grid: GridMap, d_goal: float) -> None:
+    """A goal closer than the robot radius to a wall: accepted if a position the robot's centre may
+    hold (free on the planning grid) lies within the goal tolerance of it, else refused with the
+    distances (the episode then plans to the nearest such cell, :mod:`homenav.sim.episode`)."""
+    from homenav.sim.episode import goal_cells_within
+
+    near = goal_cells_within(grid, grid.inflated(s.inflation_m), s.goal_xy_m, s.goal_tolerance_m)
+    if near:
+        return
+    r = s.robot.radius_m
+    raise ScenarioError(
+        f"goal {_fmt(s.goal_xy_m)} is {d_goal:.3f} m from the nearest wall, closer than the robot radius "
+        f"{r:g} m, and no position the robot's centre can hold lies within the goal tolerance "
+        f"{s.goal_tolerance_m:g} m of it"
+    )
 
 
 def _make_planner(name: str, params: dict):
@@ -240,6 +294,15 @@ def _make_dwa_config(params: dict):
         return DWAConfig(**params)
     except TypeError as exc:
         raise InvalidParameterError(f"bad dwa parameters {params!r}: {exc}") from None
+
+
+def _make_navigator_config(params: dict):
+    from homenav.sim.navigator import NavigatorConfig
+
+    try:
+        return NavigatorConfig(**params)
+    except TypeError as exc:
+        raise InvalidParameterError(f"bad navigator parameters {params!r}: {exc}") from None
 
 
 def _with_params(kind: str, name: str, factory, params: dict):
@@ -287,7 +350,7 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
     "obstacles", "obstacle_redraw_period_s", "robot", "planner", "strategy", "policy", "dwa", "limits",
-    "plan_inflation_m",
+    "plan_inflation_m", "config", "navigator",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
                "sensing_range_m": "sensing_range_m"}
@@ -393,6 +456,23 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
         if not isinstance(d, dict):
             raise bad("dwa", f"must be a mapping of DWA parameters, got {d!r}")
         kw["dwa_params"] = dict(d)
+    if "config" in data:
+        from homenav.sim.presets import CONFIG_NAMES
+
+        c = data["config"]
+        if c not in CONFIG_NAMES:
+            raise bad("config", f"unknown configuration {c!r}; valid configuration names: "
+                      f"{', '.join(sorted(CONFIG_NAMES))}")
+        kw["config"] = c
+    if "navigator" in data:
+        d = data["navigator"]
+        if not isinstance(d, dict):
+            raise bad("navigator", f"must be a mapping of navigator parameters, got {d!r}")
+        try:
+            _make_navigator_config(d)
+        except HomenavError as exc:
+            raise bad("navigator", str(exc)) from None
+        kw["navigator_params"] = dict(d)
     if "limits" in data:
         lim = data["limits"]
         if not isinstance(lim, dict):
@@ -511,9 +591,12 @@ def scenario_to_dict(s: Scenario) -> dict:
         "strategy": {"name": s.strategy, **s.strategy_params},
         "policy": {"name": s.policy, **s.policy_params},
         "dwa": dict(s.dwa_params),
+        "config": s.config,
         "limits": {"time_s": s.time_limit_s, "goal_tolerance_m": s.goal_tolerance_m,
                    "sensing_range_m": s.sensing_range_m},
     }
+    if s.navigator_params:
+        out["navigator"] = dict(s.navigator_params)
     if s.map_resolution_m is not None:
         out["map_resolution_m"] = s.map_resolution_m
     if s.plan_inflation_m is not None:

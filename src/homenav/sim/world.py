@@ -1,21 +1,46 @@
 """The simulated world: the static grid plus moving obstacles, with exact collision and sensing.
 
-* Robot-vs-static: the robot disc (radius r) collides if its centre is closer than r to an occupied
-  cell square, or leaves the map (exact, :mod:`homenav.maps.distance`).
+* Robot-vs-static: the robot disc (radius r) collides if its centre is closer than
+  ``r - CONTACT_TOLERANCE_M`` to an occupied cell square or to the map edge (the edge is a wall,
+  :mod:`homenav.maps.distance`); touching is not a collision.
 * Robot-vs-moving: discs collide if their centres are closer than the sum of the radii.
 * Sensing: the robot perceives the moving obstacles whose surface is within ``sensing_range_m``
   of its centre; clearances are capped at the sensing range. The static map is known in full
   (the paper's setting: global planning on a known map).
+
+:meth:`World.measure` computes, once per step, the distances every consumer needs (the clearance
+metric, the DWA's clearance now, collision).
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from homenav.local.types import ObstacleSnapshot
-from homenav.maps.distance import segment_clearance_kernel
+from homenav.maps.distance import CONTACT_TOLERANCE_M, static_clearance_m
 from homenav.maps.grid import GridMap
 from homenav.sim.obstacles import MovingObstacles
+
+
+@dataclass(frozen=True)
+class Distances:
+    """Distances of the robot's centre at one instant (metres, uncapped).
+
+    ``static_m``: to the nearest occupied square or the map edge (0 inside one or outside);
+    ``movers_m``: to each moving disc's surface (may be negative).
+    """
+
+    static_m: float
+    movers_m: np.ndarray
+
+    def nearest_m(self, cap_m: float = math.inf) -> float:
+        d = self.static_m
+        if len(self.movers_m):
+            d = min(d, float(self.movers_m.min()))
+        return min(d, cap_m)
 
 
 class World:
@@ -25,34 +50,32 @@ class World:
         self.obstacles = obstacles
         self.robot_radius_m = float(robot_radius_m)
         self.sensing_range_m = float(sensing_range_m)
-        self._occ = grid.occupied
-        self._res = grid.resolution_m
-        self._ox, self._oy = grid.origin_xy_m
         left, right, bottom, top = grid.extent_m()
         self._bounds = (left, right, bottom, top)
 
     def static_distance_m(self, xy, cap: float | None = None) -> float:
-        """Distance from point ``xy`` to the nearest occupied cell square (capped)."""
+        """Distance from point ``xy`` to the nearest occupied cell square or the map edge (capped)."""
         c = self.sensing_range_m if cap is None else cap
-        x, y = float(xy[0]), float(xy[1])
-        return segment_clearance_kernel(self._occ, self._res, self._ox, self._oy, x, y, x, y, c)
+        return min(static_clearance_m(self.grid, xy), c)
 
     def moving_distances_m(self, xy) -> np.ndarray:
         """Distance from point ``xy`` to each moving obstacle's surface (may be negative)."""
         p = self.obstacles.positions_xy_m
         return np.hypot(p[:, 0] - xy[0], p[:, 1] - xy[1]) - self.obstacles.radii_m
 
-    def clearance_m(self, xy) -> float:
-        """Distance from the robot's surface to the nearest obstacle surface, capped at the sensing range."""
-        d = self.static_distance_m(xy)
-        md = self.moving_distances_m(xy)
-        if len(md):
-            d = min(d, float(md.min()))
-        return min(d, self.sensing_range_m) - self.robot_radius_m
+    def measure(self, xy) -> Distances:
+        """The robot centre's distances now (static and to every mover), computed once."""
+        return Distances(static_clearance_m(self.grid, xy), self.moving_distances_m(xy))
 
-    def perceive(self, xy) -> ObstacleSnapshot:
+    def clearance_m(self, xy, distances: Distances | None = None) -> float:
+        """Distance from the robot's surface to the nearest obstacle surface, capped at the sensing range."""
+        d = self.measure(xy) if distances is None else distances
+        return d.nearest_m(self.sensing_range_m) - self.robot_radius_m
+
+    def perceive(self, xy, distances: Distances | None = None) -> ObstacleSnapshot:
         """The moving obstacles within sensing range of ``xy``."""
-        keep = self.moving_distances_m(xy) <= self.sensing_range_m
+        md = self.moving_distances_m(xy) if distances is None else distances.movers_m
+        keep = md <= self.sensing_range_m
         snap = self.obstacles.snapshot()
         if keep.all():
             return snap
@@ -60,20 +83,24 @@ class World:
 
     def collision(self, xy) -> str:
         """Why the robot disc at ``xy`` is in collision, or ``""`` if it is not."""
+        return self.collision_kind(xy)[1]
+
+    def collision_kind(self, xy) -> tuple[str, str]:
+        """``(kind, reason)``: kind ``"wall"`` (a static obstacle, the map edge or outside the map),
+        ``"mover"`` or ``""`` (no collision)."""
         x, y = float(xy[0]), float(xy[1])
         r = self.robot_radius_m
         left, right, bottom, top = self._bounds
         if not (left <= x <= right and bottom <= y <= top):
-            return f"robot left the map at ({x:.2f}, {y:.2f})"
-        if r > 0 and self.static_distance_m(xy, cap=r) < r:
+            return "wall", f"robot left the map at ({x:.2f}, {y:.2f})"
+        if r > 0 and static_clearance_m(self.grid, (x, y)) < r - CONTACT_TOLERANCE_M:
             cell = self.grid.world_to_cell((x, y))
-            return f"robot hit a wall near ({x:.2f}, {y:.2f}) m, cell (row {cell[0]}, col {cell[1]})"
+            return "wall", f"robot hit a wall near ({x:.2f}, {y:.2f}) m, cell (row {cell[0]}, col {cell[1]})"
         if r == 0 and self.grid.occupied[tuple(self.grid.world_to_cell((x, y)))]:
-            return f"robot entered an occupied cell at ({x:.2f}, {y:.2f}) m"
+            return "wall", f"robot entered an occupied cell at ({x:.2f}, {y:.2f}) m"
         md = self.moving_distances_m(xy)
         hit = np.nonzero(md < r)[0]
         if len(hit):
             k = int(hit[0])
-            return f"robot hit moving obstacle {k} at ({x:.2f}, {y:.2f}) m"
-        return ""
-
+            return "mover", f"robot hit moving obstacle {k} at ({x:.2f}, {y:.2f}) m"
+        return "", ""

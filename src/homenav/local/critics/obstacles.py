@@ -1,8 +1,10 @@
 """Critics about obstacles beyond the paper's clearance term.
 
-* ``costmap``: ``1 - mean cost / 252`` over the rollout's checked poses, on the costmap's graded
-  inflation (:mod:`homenav.maps.costmap`; Nav2 DWB's BaseObstacle critic sums the same costs):
-  rollouts through the middle of a doorway beat rollouts along its frame;
+* ``costmap``: ``1 - mean cost / 252`` over the rollout's checked poses, the cost being the
+  costmap's graded inflation (:mod:`homenav.maps.costmap`; Nav2 DWB's BaseObstacle critic sums
+  the same costs) evaluated at each pose's *exact* distance to the walls rather than looked up per
+  cell: in a doorway a few centimetres wider than the robot every cell inside it has the same cost,
+  but the middle is where the robot fits;
 * ``movers``: the minimum clearance to the moving discs over the rollout, saturated at
   ``margin_m`` (default 0.5 m) and divided by it. A wall stays where it is, so the paper's
   clearance term may saturate at 0.1 m; a person's predicted position is uncertain and they do not
@@ -26,12 +28,17 @@ class CostmapCritic:
     name = "costmap"
 
     def score(self, inp: CriticInput) -> np.ndarray:
+        from homenav.maps.costmap import inflation_cost
+        from homenav.maps.distance import static_clearance_many
+
         ro = inp.rollouts
         cm = None if inp.guide is None else inp.guide.costmap
         if cm is None:
             return np.ones(len(ro))
         poses = ro.poses
-        cost = cm.cost_at(poses[..., :2].reshape(-1, 2)).reshape(poses.shape[:2]).astype(np.float64)
+        d = static_clearance_many(inp.grid, poses[..., :2].reshape(-1, 2))
+        cost = inflation_cost(d, cm.inscribed_radius_m, cm.inflation_radius_m, cm.cost_scaling_factor)
+        cost = cost.reshape(poses.shape[:2]).astype(np.float64)
         return 1.0 - np.minimum(cost.mean(axis=1), MAX_NON_OBSTACLE) / MAX_NON_OBSTACLE
 
 

@@ -1,0 +1,159 @@
+"""The navigation study: which levers make the robot arrive? (docs/navigation.md holds its tables)
+
+Runs candidate navigation configurations through the navigation benchmark
+(:mod:`homenav.experiments.evaluate`) on a TRAIN or a TEST set and prints one summary table per set.
+Candidates are named overrides of the ``paper`` configuration (DWA and navigator fields), listed in
+CANDIDATES below; a candidate is registered as a configuration for the run only.
+
+Sets (maps and seeds disjoint between train and test):
+
+* ``train``: every other shared HouseExpo render (sorted by id, even positions), the first two
+  HouseExpo JSON plans, the TurtleBot3 and AWS small-house ROS maps; pairs seed 1000; generated
+  layouts 1000-1049 with two crossing movers; the paper scenario with seeds 1000-1049.
+* ``test``: the other HouseExpo renders and plans, the Nav2 depot and Willow Garage maps, seed 0;
+  layouts 0-99; paper seeds 0-99. (The final report of the benchmark runs every shared map at
+  seed 0: ``homenav evaluate --map ros --map houseexpo ...``, see benchmarks/README.md.)
+
+Usage::
+
+    .venv/bin/python benchmarks/nav_study.py --set train --candidates paper,A,B --parts static --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from homenav.experiments import evaluate as ev
+from homenav.maps.shared_data import shared_data_dir
+from homenav.sim import presets
+
+DEG = math.pi / 180
+
+#: candidate -> {"dwa": {...}, "navigator": {...}} (overrides of the paper configuration)
+CANDIDATES: dict[str, dict] = {
+    "paper": {},
+    "A": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05))},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True}},
+    # A + the look-ahead's line of sight keeps the robot's body (radius minus half a 0.1 m cell) off walls
+    "B": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05))},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # B + global paths planned with safety margins where the map allows
+    "C": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05))},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "plan_margins_m": (0.15, 0.1, 0.05)},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # C + Fox's braking rule (free distance along the rollout, not its minimum clearance)
+    "D": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05)), "braking": "along-rollout"},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "plan_margins_m": (0.15, 0.1, 0.05)},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # D with the route's least-cost course over the costmap (a 1 m tube) instead of safety margins
+    "E": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05)), "braking": "along-rollout"},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "refine_tube_m": 1.0},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+}
+
+
+def static_maps(which: str) -> list[ev.MapEntry]:
+    root = shared_data_dir()
+    pngs = sorted((root / "houseexpo" / "png").glob("*.png"))
+    jsons = sorted((root / "houseexpo" / "json").glob("*.json"))
+    ros = {p.parent.name: p for p in sorted((root / "ros").glob("*/*.yaml"))}
+    if which == "train":
+        hx = pngs[0::2] + jsons[:2]
+        rs = [ros["turtlebot3_world"], ros["aws_small_house"]]
+    else:
+        hx = pngs[1::2] + jsons[2:]
+        rs = [ros["nav2_depot"], ros["willow_garage"]]
+    return ([ev.MapEntry(str(p), p.stem[:8], "houseexpo") for p in hx]
+            + [ev.MapEntry(str(p), p.parent.name, p.parent.name) for p in rs])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--set", choices=("train", "test"), default="train")
+    ap.add_argument("--candidates", default="paper,A")
+    ap.add_argument("--policies", default="fuzzy")
+    ap.add_argument("--parts", default="static,paper,layouts")
+    ap.add_argument("--pairs", type=int, default=3, help="pairs per HouseExpo map (ROS maps: 4x)")
+    ap.add_argument("--paper-seeds", type=int, default=50)
+    ap.add_argument("--layouts", type=int, default=50)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=None, help="folder for episodes CSVs")
+    args = ap.parse_args(argv)
+    seed = 1000 if args.set == "train" else 0
+    cands = args.candidates.split(",")
+    for c in cands:
+        if c not in CANDIDATES:
+            raise SystemExit(f"unknown candidate {c!r}; known: {', '.join(CANDIDATES)}")
+        presets.PRESETS[f"study-{c}"] = {k: dict(CANDIDATES[c].get(k, {}))
+                                         for k in ("dwa", "navigator", "strategy")}
+    configs = [f"study-{c}" for c in cands]
+    policies = args.policies.split(",")
+    tasks: list[ev.Task] = []
+    parts = args.parts.split(",")
+    if "static" in parts:
+        maps = static_maps(args.set)
+        for e in maps:
+            n = args.pairs * (4 if e.group != "houseexpo" else 1)
+            grid = ev.load_entry_grid(e.spec)
+            for i, p in enumerate(ev.sample_pairs(grid, n, seed, 0.15, map_spec=e.spec)):
+                for cfg in configs:
+                    for pol in policies:
+                        tasks.append(ev.Task(e, i, p, seed + i, cfg, pol, 0, None))
+    if "paper" in parts:
+        e = ev.MapEntry("home", "paper", "paper")
+        for k in range(args.paper_seeds):
+            for cfg in configs:
+                for pol in policies:
+                    tasks.append(ev.Task(e, k, None, seed + k, cfg, pol, -1, None))
+    if "layouts" in parts:
+        lo = 1000 if args.set == "train" else 0
+        for s_ in range(lo, lo + args.layouts):
+            e = ev.MapEntry(f"layout:{s_}", f"layout-{s_}", "layouts")
+            grid = ev.load_entry_grid(e.spec)
+            (p,) = ev.sample_pairs(grid, 1, seed, 0.15, map_spec=e.spec)
+            for cfg in configs:
+                for pol in policies:
+                    tasks.append(ev.Task(e, 0, p, seed, cfg, pol, 2, None))
+    t0 = time.time()
+    done = [0]
+
+    def tick(n):
+        done[0] += n
+        if done[0] % 50 == 0 or done[0] == len(tasks):
+            print(f"  {done[0]}/{len(tasks)} episodes, {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
+
+    rows = ev.run_tasks(tasks, args.workers, progress=tick)
+    for r in rows:
+        r["group"] = "houseexpo" if r["group"] == "houseexpo" else r["group"]
+    print(f"\n### {args.set} set ({len(rows)} episodes, {time.time() - t0:.0f} s)\n")
+    print(ev.format_summary(ev.summarise(rows)))
+    fails = [r for r in rows if r["cause"] != "reached"]
+    if fails:
+        print("\nfailures:")
+        for r in fails[:60]:
+            print(f"  {r['config']:>14} {r['policy']:>6} {r['map']:>18} pair {r['pair']:>2} {r['cause']:>16} "
+                  f"t={r['cause_t_s']:.1f} ({r['cause_x_m']:.2f}, {r['cause_y_m']:.2f}) {r['detail'][:70]}")
+    if args.out:
+        from homenav.cli.evaluate import _csv
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"{args.set}-episodes.csv").write_text(_csv(rows, ev.EPISODE_COLUMNS))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
