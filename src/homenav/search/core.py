@@ -674,6 +674,8 @@ def search(grid: GridMap, start, goal, *, name: str, succ: int, hmode: int, weig
     else:
         exp_mask = touch_mask = _NO_MASK
     gen = ws.next_gen()
+    # thread CPU time beside wall time: time other processes take from this core is not counted
+    c0 = time.thread_time()
     t0 = time.perf_counter()
     found = _search(ws.free, table, hmul, w, s, t, succ, hmode, float(weight), bool(corner_cutting),
                     bool(reopen), ws.g, ws.parent, ws.stamp, ws.hf, ws.hg, ws.hn, ws.hpos, ws.succ, ws.succ_g,
@@ -683,15 +685,16 @@ def search(grid: GridMap, start, goal, *, name: str, succ: int, hmode: int, weig
         if succ != SUCC_JPS:
             chain = turning_points(path)
     elapsed = time.perf_counter() - t0
+    cpu = time.thread_time() - c0
     expanded, generated, touched = (int(x) for x in ws.counts)
     if not found:
         empty = np.zeros((0, 2), dtype=np.int64)
         res = PlanResult(name, False, empty, empty.copy(), math.inf, math.inf, expanded, generated, touched,
-                         elapsed, UNREACHABLE)
+                         elapsed, UNREACHABLE, cpu_time_s=cpu)
     else:
         cost = ndiag * SQRT2 + nstraight
         res = PlanResult(name, True, path, chain, cost, cost * grid.resolution_m, expanded, generated,
-                         touched, elapsed)
+                         touched, elapsed, cpu_time_s=cpu)
     if trace:
         return res, ws.unpad(exp_mask), ws.unpad(touch_mask)
     return res

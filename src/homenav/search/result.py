@@ -29,6 +29,8 @@ class PlanResult:
             the honest work measure across planners.
         time_s: wall time of the search proper (not the per-map preprocessing).
         reason: empty if found, else why not (e.g. "goal unreachable from start").
+        cpu_time_s: thread CPU time of the same span as ``time_s`` (nan if not measured); what
+            timing comparisons use, since it excludes time the thread spends descheduled.
     """
 
     planner: str
@@ -42,6 +44,7 @@ class PlanResult:
     touched: int
     time_s: float
     reason: str = ""
+    cpu_time_s: float = float("nan")
 
     def efficiency(self, grid: GridMap | None = None) -> float:
         """Straight-line start-goal distance / path length (paper Table 9); nan if not found."""
