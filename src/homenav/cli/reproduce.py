@@ -53,6 +53,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="discard results of another configuration in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--no-figures", action="store_true", help="skip Figures 3-10")
+    p.add_argument(
+        "--timing-rounds",
+        type=int,
+        default=None,
+        metavar="K",
+        help="interleaved rounds per planner timing job; each planner's time on a query is its "
+        "minimum over them (default 20, at least 2)",
+    )
     return p
 
 
@@ -71,6 +79,7 @@ def run(args) -> int:
         progress=not args.no_progress,
         connect_timeout_s=args.connect_timeout,
         figures=not args.no_figures,
+        **({} if args.timing_rounds is None else {"timing_rounds": args.timing_rounds}),
     )
     print(
         f"{res.stats.ran} jobs run, {res.stats.skipped} resumed from {res.out / 'results.jsonl'}; "

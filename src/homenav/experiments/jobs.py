@@ -8,15 +8,23 @@ so paths stay free at the fine scale; the robot is 0.3 m wide, so finer grids on
 Non-built-in maps are written once per process to a temporary Moving AI file so a
 :class:`homenav.sim.scenario.Scenario` can name them.
 
-Planner timing: every planner is run once on the query before the timed call (numba compiles on
-first use per process); ``time_ms`` is the median of the planner's own ``time_s`` over
-:data:`TIMED_CALLS` identical calls (node counts are the same in every call).
+Planner timing is a job of its own (:func:`timing_job`), one per table, scope, map and seed, so the
+planners a table compares are timed in the same process on the same query, interleaved: after two
+warm-up calls each (numba compiles on first use per process), :data:`TIMING_ROUNDS` rounds run every
+planner once, in the table's order on even rounds and in reverse on odd ones (ABC CBA ...), so
+slow drifts of the machine and position in the round fall alike on all of them. A call's time is
+its thread CPU time (``PlanResult.cpu_time_s``: the search proper, without the time the thread
+spends descheduled by other processes); a planner's ``time_ms`` is its minimum over the rounds (the
+noise on a shared machine only ever adds time). The minima over the first and over the second
+half of the rounds (``time_ms_a``, ``time_ms_b``) are kept too: the report states how far a
+comparison moves between them. :func:`plan_job` records the counts, path and optimality only.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import gc
 import hashlib
 import tempfile
 import time
@@ -34,8 +42,8 @@ from homenav.maps.grid import GridMap
 WORK_RESOLUTION_M = 0.2
 #: clearance of the generated start/goal cells: robot radius 0.15 m plus a margin
 QUERY_CLEARANCE_M = 0.3
-#: searches per timing repeat (the recorded time is their median)
-TIMED_CALLS = 5
+#: interleaved rounds of a timing job (each planner's time is its minimum over them)
+TIMING_ROUNDS = 20
 
 
 @dataclass(frozen=True)
@@ -130,20 +138,20 @@ def _optimal_cost(map_id: str, s: tuple, t: tuple) -> float:
     return float(r.cost_cells)
 
 
-def plan_job(job: Job) -> dict:
-    cfg = job.config
+def _query(cfg: dict, seed: int) -> tuple[MapInfo, tuple, tuple]:
     info = resolve_map(cfg["map"])
     if cfg["query"] == "fixed":
-        s, t = info.fixed_start, info.fixed_goal
-    else:
-        s, t = query_pairs(cfg["map"], int(cfg["n_pairs"]))[job.seed]
+        return info, info.fixed_start, info.fixed_goal
+    s, t = query_pairs(cfg["map"], int(cfg["n_pairs"]))[seed]
+    return info, s, t
+
+
+def plan_job(job: Job) -> dict:
+    """One planner query: counts, path cost and optimality (timing: :func:`timing_job`)."""
+    cfg = job.config
+    info, s, t = _query(cfg, job.seed)
     planner = _planner(cfg["planner"], tuple(sorted(cfg["params"].items())))
-    planner.plan(info.grid, s, t)  # warm-up: numba compilation and caches are not search time
-    # one timing repeat = the median of TIMED_CALLS identical searches: single microsecond-scale
-    # calls on a shared machine are dominated by scheduler noise
-    runs = [planner.plan(info.grid, s, t) for _ in range(TIMED_CALLS)]
-    r = runs[0]
-    time_s = float(np.median([x.time_s for x in runs]))
+    r = planner.plan(info.grid, s, t)
     opt = _optimal_cost(cfg["map"], s, t)
     return {
         "start_row": s[0],
@@ -161,7 +169,115 @@ def plan_job(job: Job) -> dict:
         "optimal_cost_cells": opt,
         "suboptimality": float(r.cost_cells / opt) if opt > 0 else 1.0,
         "optimal": bool(abs(r.cost_cells - opt) <= 1e-9 * max(1.0, opt)),
-        "time_ms": time_s * 1e3,
+    }
+
+
+@dataclass(frozen=True)
+class TimingGroup:
+    """The planners of one table, scope and map, timed together: one timing job per seed."""
+
+    table: str
+    scope: str
+    map: str
+    labels: tuple[str, ...]
+    jobs: tuple[Job, ...]
+
+
+def timing_groups(rows, rounds: int = TIMING_ROUNDS) -> list[TimingGroup]:
+    """One :class:`TimingGroup` per (table, scope, map) of the planner rows in ``rows``.
+
+    Parameters
+    ----------
+    rows : list of homenav.experiments.configs.Row
+        The reproduction's rows; those of kind ``plan`` are grouped, in row order.
+    rounds : int
+        Interleaved rounds per timing job (at least 2: the noise estimate needs two halves).
+
+    Returns
+    -------
+    list of TimingGroup
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``rounds`` is below 2, or rows of one group differ in map, query or seeds.
+
+    Examples
+    --------
+    >>> from homenav.experiments.configs import build_rows
+    >>> g = timing_groups(build_rows(("T9",), 2))[0]
+    >>> g.table, g.scope, g.labels[:2], len(g.jobs)
+    ('T9', 'fixed', ('dijkstra', 'astar-euclidean'), 2)
+    """
+    from homenav.errors import InvalidParameterError
+
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 2:
+        raise InvalidParameterError(f"timing rounds must be an integer >= 2, got {rounds!r}")
+    grouped: dict[tuple, list] = {}
+    for r in rows:
+        if r.kind == "plan":
+            grouped.setdefault((r.table, r.scope, r.map), []).append(r)
+    out = []
+    for (table, scope, map_id), rs in grouped.items():
+        first = rs[0]
+        for r in rs[1:]:
+            same = (r.config["map"], r.config["query"], r.config["n_pairs"], r.seeds) == (
+                first.config["map"], first.config["query"], first.config["n_pairs"], first.seeds)
+            if not same:
+                raise InvalidParameterError(
+                    f"rows of {table}/{scope}/{map_id} differ in map, query or seeds; cannot time together")
+        cfg = {
+            "table": table,
+            "scope": scope,
+            "map": first.config["map"],
+            "query": first.config["query"],
+            "n_pairs": first.config["n_pairs"],
+            "planners": [[r.label, r.config["planner"], r.config["params"]] for r in rs],
+            "rounds": rounds,
+        }
+        jobs = tuple(Job.make("timing", cfg, s) for s in first.seeds)
+        out.append(TimingGroup(table, scope, map_id, tuple(r.label for r in rs), jobs))
+    return out
+
+
+def timing_job(job: Job) -> dict:
+    """Time a table's planners on one query, interleaved, on thread CPU time (see module docstring).
+
+    Returns ``{"time_ms": {label: min}, "time_ms_a": {...}, "time_ms_b": {...}, "expanded": {...},
+    "rounds": k}``; the halves are the first ``k // 2`` rounds and the rest.
+    """
+    cfg = job.config
+    info, s, t = _query(cfg, job.seed)
+    labels = [lab for lab, _, _ in cfg["planners"]]
+    planners = [_planner(name, tuple(sorted(params.items()))) for _, name, params in cfg["planners"]]
+    k = int(cfg["rounds"])
+    expanded = {}
+    for lab, p in zip(labels, planners, strict=True):
+        p.plan(info.grid, s, t)
+        expanded[lab] = int(p.plan(info.grid, s, t).expanded)
+    times = np.empty((k, len(planners)))
+    order = list(range(len(planners)))
+    # a collection inside one call would be charged to that planner
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for r in range(k):
+            for i in (order if r % 2 == 0 else order[::-1]):
+                times[r, i] = planners[i].plan(info.grid, s, t).cpu_time_s
+    finally:
+        if was_enabled:
+            gc.enable()
+    half = k // 2
+
+    def minima(block: np.ndarray) -> dict:
+        return {lab: float(block[:, i].min()) * 1e3 for i, lab in enumerate(labels)}
+
+    return {
+        "time_ms": minima(times),
+        "time_ms_a": minima(times[:half]),
+        "time_ms_b": minima(times[half:]),
+        "expanded": expanded,
+        "rounds": k,
     }
 
 
@@ -263,8 +379,10 @@ def execute(job: Job) -> dict:
         return plan_job(job)
     if job.kind == "episode":
         return episode_job(job)
+    if job.kind == "timing":
+        return timing_job(job)
     raise HomenavError(f"unknown job kind '{job.kind}'")
 
 
 #: result columns that measure wall-clock time (excluded when comparing runs for equality)
-TIMING_COLUMNS = ("time_ms", "wall_s", "plan_time_s")
+TIMING_COLUMNS = ("time_ms", "time_ms_a", "time_ms_b", "wall_s", "plan_time_s")

@@ -31,7 +31,10 @@ TABLE5 = {
     "window=7": {"time_ms": 28.5, "expanded": 53, "length_m": 11.12},
 }
 
-#: Table 6, base look-ahead distance D_b (fuzzy DWA, look-ahead strategy).
+#: Table 6, base look-ahead distance D_b (look-ahead strategy). The paper varies one parameter at a
+#: time with the others at their defaults and does not name the weight policy; its D_b = 1.2 m row
+#: (7 switches, 16.74 s) is its fixed-weight DWA row of Tables 10 and 11, so the sweep is read as,
+#: and run with, the fixed-weight DWA.
 TABLE6 = {
     "D_b=0.5": {"waypoint_switches": 16, "navigation_time_s": 19.97},
     "D_b=0.8": {"waypoint_switches": 13, "navigation_time_s": 18.64},
@@ -156,7 +159,19 @@ CLAIMS = (
           "(all jump points + fixed DWA)"),
     Claim("C20", "FULL", "navigation_time_s", "baseline", "full", -23.95, -1, None, True,
           "full method arrives sooner than the baseline fusion"),
+    # §3.2's reading of Tables 4 and 5 (no p-values given)
+    Claim("C21", "T4", "expanded", "alpha=0.10", "alpha=0.40", -40.48, -1, None, False,
+          "a larger alpha (0.40 vs 0.10) expands fewer nodes"),
+    Claim("C22", "T4", "time_ms", "alpha=0.10", "alpha=0.40", -32.39, -1, None, False,
+          "a larger alpha (0.40 vs 0.10) searches faster"),
+    Claim("C23", "T5", "time_ms", "window=5", "window=7", 18.75, 1, None, False,
+          "the 7 x 7 density window searches slower than 5 x 5"),
+    Claim("C24", "T5", "expanded", "window=5", "window=7", 76.67, 1, None, False,
+          "the 7 x 7 density window expands more nodes than 5 x 5"),
 )
+
+#: the claims whose metric is a measured time (judged on the interleaved thread-CPU timing jobs)
+TIMING_CLAIMS = tuple(c.cid for c in CLAIMS if c.metric == "time_ms")
 
 #: The paper's values behind the full-method headline (Table 10 traditional vs Table 11 fuzzy).
 FULL = {

@@ -1,10 +1,14 @@
 """The reproduction report: ``results.csv``, ``report.md`` and a self-contained ``report.html``.
 
 For every table our numbers (mean ± sd, 95 % CI, n) sit beside the paper's (from
-:mod:`homenav.experiments.paper`, always labelled as the paper's); then every claim of the paper
-with our change, the paired test, the effect size and a plain verdict; the four headline changes
-computed from our results; how our setup differs; and how to recompute every number from the CSV.
-Verdicts come from the statistics alone (stats.verdict); nothing is adjusted toward the paper.
+:mod:`homenav.experiments.paper`, always labelled as the paper's, and only where the paper's
+experiment is the one in the section: its home map, its fixed query or its episodes); then every
+claim of the paper with our change and its CI, the paired tests, the equivalence test, Holm's
+adjustment and the verdict by the rule printed in the report (:func:`homenav.experiments.stats.verdict`);
+how the planner times were measured and how much they move between the two halves of the timing
+rounds; Table 7's statement judged by tests; the figures, with the rule that picked each
+episode; how our setup differs; and how to recompute every number from the CSV. Verdicts come
+from the statistics alone; nothing is adjusted toward the paper.
 """
 
 from __future__ import annotations
@@ -14,37 +18,53 @@ import csv
 import html
 import json
 import math
+import os
 import re
 from pathlib import Path
 
 from homenav.experiments import paper
 from homenav.experiments.configs import SPEC_DWA_SCOPE, Row, map_label
-from homenav.experiments.runner import Job, canonical
-from homenav.experiments.stats import McNemar, Summary
+from homenav.experiments.runner import canonical
+from homenav.experiments.stats import (
+    ALPHA,
+    EQUIVALENCE_MARGIN_PCT,
+    EQUIVALENCE_PAPER_FRACTION,
+    McNemar,
+    Summary,
+)
 from homenav.experiments.tables import (
     PERTURBED_POOL,
+    ROBUST_SUCCESS_PP,
+    ROBUST_TIME_PCT,
     Comparison,
     comparisons,
+    holm_family_size,
     robustness,
+    row_result,
     samples,
     sections,
+    timing_index,
 )
 from homenav.fileio import atomic_open, atomic_write_text
 
 ID_COLUMNS = ("table", "scope", "map", "label", "kind", "seed", "config")
+#: the paper's own map: its numbers are shown beside ours only in sections on this map
+PAPER_MAP = "home"
 
 
 def write_csv(path: Path, rows: list[Row], records: dict[str, dict]) -> int:
-    """One line per (table, scope, map, label, seed): the configuration, the seed and every result."""
+    """One line per (table, scope, map, label, seed): the configuration, the seed and every result
+    (a planner row's ``time_ms`` from its table's timing job)."""
     cols: list[str] = []
     lines = []
+    timing = timing_index(records)
     for r in rows:
         for s in r.seeds:
-            rec = records.get(Job.make(r.kind, r.config, s).key)
-            if rec is None:
+            result = row_result(r, s, records, timing)
+            if result is None:
                 continue
             # a result key equal to an id column (an episode's own "seed") gets a prefix, not a clash
-            res = {(f"result_{k}" if k in ID_COLUMNS else k): v for k, v in rec["result"].items()}
+            res = {(f"result_{k}" if k in ID_COLUMNS else k): v for k, v in result.items()}
             for k in res:
                 if k not in cols:
                     cols.append(k)
@@ -109,40 +129,57 @@ def _cell(s: Summary, full_n: int | None = None) -> str:
 
 
 def _p(p: float) -> str:
-    if math.isnan(p):
+    if p is None or math.isnan(p):
         return "–"
     return "< 1e-4" if p < 1e-4 else f"{p:.4f}"
 
 
-def _paper_row(table: str, label: str) -> dict:
-    if table == "T9" and label == "astar (octile)":
+def _peq(p: float) -> str:
+    """``= 0.0123`` / ``< 1e-4`` / ``= –``: a p-value after a name."""
+    text = _p(p)
+    return text if text.startswith("<") else f"= {text}"
+
+
+def paper_applies(sec) -> bool:
+    """Whether the paper's numbers describe the experiment of section ``sec``: the paper's map, and
+    its fixed query (Tables 4, 5, 9) or its episodes (Tables 6, 7, 10, 11)."""
+    return sec.map == PAPER_MAP and sec.scope in ("fixed", "episodes", SPEC_DWA_SCOPE)
+
+
+def _paper_row(sec, label: str) -> dict:
+    if not paper_applies(sec):
         return {}
-    if table == "T7" and label not in ("nominal", PERTURBED_POOL):
+    if sec.table == "T9" and label == "astar (octile)":
         return {}
-    return paper.TABLES[table].get(label, {})
+    if sec.table == "T7" and label not in ("nominal", PERTURBED_POOL):
+        return {}
+    return paper.TABLES[sec.table].get(label, {})
 
 
 def _table_md(sec) -> list[str]:
     out = []
     metric_cols = list(sec.metrics)
+    with_paper = {m for m in metric_cols if any(m in _paper_row(sec, lab) for lab in sec.labels)}
     head = ["configuration"]
     for m in metric_cols:
         head.append(f"{m} (ours)")
-        if any(m in _paper_row(sec.table, lab) for lab in sec.labels):
+        if m in with_paper:
             head.append(f"{m} (paper)")
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + "---|" * len(head))
-    full_n = max((sec.cells[(lab, m)].n for lab in sec.labels for m in metric_cols), default=0)
+    # the pooled perturbed row of Table 7 holds every set's episodes: not the table's n
+    own = [lab for lab in sec.labels if lab != PERTURBED_POOL]
+    full_n = max((sec.cells[(lab, m)].n for lab in own for m in metric_cols), default=0)
     for lab in sec.labels:
         row = [lab]
-        pr = _paper_row(sec.table, lab)
+        pr = _paper_row(sec, lab)
         row_n = max(sec.cells[(lab, m)].n for m in metric_cols)
         for m in metric_cols:
-            row.append(_cell(sec.cells[(lab, m)], row_n if row_n < full_n else full_n))
-            if any(m in _paper_row(sec.table, x) for x in sec.labels):
+            own_n = row_n if row_n < full_n or lab == PERTURBED_POOL else full_n
+            row.append(_cell(sec.cells[(lab, m)], own_n))
+            if m in with_paper:
                 row.append(fmt(float(pr[m])) if m in pr else "")
         out.append("| " + " | ".join(row) + " |")
-    ns = sorted({sec.cells[(lab, m)].n for lab in sec.labels for m in metric_cols})
     cis = []
     for lab in sec.labels:
         parts = []
@@ -153,8 +190,21 @@ def _table_md(sec) -> list[str]:
         if parts:
             cis.append(f"{lab}: " + "; ".join(parts))
     out.append("")
+    ns = sorted({sec.cells[(lab, m)].n for lab in own for m in metric_cols})
     few = " (cells with fewer say so: success-only metrics average the arrivals)" if len(ns) > 1 else ""
-    out.append(f"n per cell: {ns[-1] if ns else 0}{few}. 95 % confidence intervals (t-based):")
+    pool = ""
+    if PERTURBED_POOL in sec.labels:
+        pn = max(sec.cells[(PERTURBED_POOL, m)].n for m in metric_cols)
+        pool = f"; the row *{PERTURBED_POOL}* pools every set's episodes ({pn})"
+    unit = {"fixed": "timing repeats of the one query", "pairs": "query pairs"}.get(sec.scope, "episodes")
+    out.append(f"n per cell: {full_n} {unit}{pool}{few}. 95 % confidence intervals (t-based):")
+    if with_paper:
+        out.insert(0, "")
+        out.insert(0, "Columns *(paper)*: the paper's numbers for its own home map (SPEC §8), not ours.")
+    elif sec.map == PAPER_MAP and sec.scope == "pairs":
+        out.insert(0, "")
+        out.insert(0, "The paper has no random-pair experiment; its numbers stand beside the fixed-query "
+                   "section.")
     out.append("")
     out += [f"- {c}" for c in cis]
     return out
@@ -194,25 +244,134 @@ def _outcomes_md(sec, samp: dict[tuple, list[dict]]) -> list[str]:
     return ["", "Episode outcomes: " + "; ".join(parts) + "."]
 
 
+def section_heading(sec) -> str:
+    """The heading of a table section: the table, the map and what its seeds are."""
+    where = "each map's" if sec.map == "pooled" else f"the {sec.map} map's"
+    scope = {
+        "fixed": f"{where} fixed start/goal; seeds are timing repeats of one query",
+        "pairs": "seeded random start/goal pairs, paired across configurations by pair",
+        "episodes": "episodes paired by seed across configurations (our default DWA)",
+        SPEC_DWA_SCOPE: "**SPEC-literal DWA** (`DWAConfig.spec()`, not our default), episodes on the "
+        "same seeds as the default rows",
+    }.get(sec.scope, sec.scope)
+    return f"### {sec.title} — map {sec.map}, {scope}"
+
+
+def _ci_text(c: Comparison) -> str:
+    lo, hi = c.ci_pct
+    return f"{fmt(c.change_pct)} % [{fmt(lo)}, {fmt(hi)}]"
+
+
 def _cmp_row(c: Comparison) -> str:
     cl = c.claim
     if isinstance(c.test, McNemar):
-        test = f"McNemar exact p = {_p(c.test.p)} (discordant {c.test.n10}↓/{c.test.n01}↑)"
+        test = (f"McNemar exact p {_peq(c.test.p)}, Holm {_peq(c.p_adj)} "
+                f"(discordant {c.test.n10}↓/{c.test.n01}↑)")
     elif c.test is not None:
-        test = f"paired t = {fmt(c.test.t)}, p = {_p(c.test.p)}"
+        test = f"paired t = {fmt(c.test.t)}, p {_peq(c.test.p)}, Holm {_peq(c.p_adj)}"
     else:
         test = "–"
+    eq = "–" if c.equiv is None else f"p {_peq(c.equiv.p)}, Holm {_peq(c.p_equiv_adj)}"
     pp = "" if cl.paper_p is None else f", p = {cl.paper_p:g}"
-    notes = [c.note] if c.note else []
-    if c.verdict == "partly":
-        notes.insert(0, "the claimed direction, not significant")
-    note = f" ({'; '.join(notes)})" if notes else ""
+    note = f" ({c.note})" if c.note else ""
     means = f"{fmt(c.base_mean)} → {fmt(c.treat_mean)}"
     return (
         f"| {cl.cid} | {cl.text} | {c.scope} / {c.map} | {cl.metric} | {means}"
-        f" | {fmt(c.change_pct)} % | {cl.paper_change_pct:+.2f} %{pp} | {test} | {fmt(c.dz)} | {c.n} |"
-        f" **{c.verdict}**{note} |"
+        f" | {_ci_text(c)} | {cl.paper_change_pct:+.2f} %{pp} | ±{fmt(c.margin_pct)} % | {test} | {eq}"
+        f" | {fmt(c.dz)} | {c.n} | **{c.verdict}**{note} | {c.agrees} |"
     )
+
+
+def verdict_rule_md(n_tests: int) -> list[str]:
+    """The verdict rule, as the report prints it (the numbers come from homenav.experiments.stats)."""
+    frac = f"{EQUIVALENCE_PAPER_FRACTION:g}"
+    return _unwrap(f"""
+Verdict rule (α = {ALPHA:g}, applied in this order). Our effect is the change of the treatment
+  against the baseline in per cent of our baseline mean, paired by seed; its 95 % CI is the paired-t
+  CI of the mean difference (Newcombe's paired score interval for success and other 0/1 metrics) on
+  the same scale. The difference test is the paper's paired t-test (scipy.stats.ttest_rel; McNemar's
+  exact test for 0/1 metrics); the equivalence test is TOST (two one-sided paired t-tests; for 0/1
+  metrics the Newcombe interval) with margin ±{EQUIVALENCE_MARGIN_PCT:g} % of our baseline mean, or
+  ±{frac} × the paper's change where that is smaller, so that *no effect* always excludes the
+  paper's effect (±{EQUIVALENCE_MARGIN_PCT:g} % for the paper's "no difference" claims). Holm's
+  step-down adjustment runs over all {n_tests} tests of this section at once (each comparison's
+  difference test and its equivalence test); the verdict uses the adjusted p-values.
+
+1. **no effect**: equivalence shown (a difference may also be significant; it is then inside the
+  margin).
+2. If the difference is significant: **opposite** if our effect has the other sign than the paper's;
+  **reproduces** if the paper's change lies inside our 95 % CI; **same direction, smaller** if our
+  whole CI lies between 0 and the paper's change; **same direction, larger** if it lies beyond it.
+  For a claim that there is no difference, a significant difference is **differs**.
+3. Otherwise **inconclusive**: neither a difference nor equivalence is shown (too few or too noisy
+  pairs). A non-significant difference never counts as "no difference".
+
+*agrees*: **yes** (reproduces, or no effect for a no-difference claim), **direction only** (same
+  direction, smaller or larger), **no** (no effect for a claimed change, opposite, differs), – (inconclusive).
+  On the fixed query the search is deterministic: node counts are identical in every repeat, the CI
+  is a point and the tests decide exactly.
+""")
+
+
+def timing_md(comps: list[Comparison]) -> list[str]:
+    """How planner times were measured, and the noise: each timing comparison's change from the
+    first and from the second half of the timing rounds."""
+    tc = [c for c in comps if c.halves_pct is not None]
+    L = ["## Timing: how the planner times were measured, and their noise", ""]
+    L += _unwrap("""
+Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in one process:
+  after two warm-up calls each, the planners run in interleaved rounds, in the table's order on
+  even rounds and in reverse on odd ones (ABC CBA ABC ...), so a drift of the machine's speed falls
+  alike on all of them. A call's time is the thread CPU time of the search proper
+  (`PlanResult.cpu_time_s`, which excludes the time the thread is descheduled); a planner's
+  `time_ms` on a query is its minimum over the rounds, since noise only adds time. The minima over
+  the first and over the second half of the rounds are two measurements of the same thing; the
+  table below gives each timing comparison's change computed from each half and their difference,
+  the noise of our timing. Node counts are recorded by the separate planner jobs (they do not depend
+  on timing).
+""")
+    if not tc:
+        return L
+    diffs = [abs(c.halves_pct[0] - c.halves_pct[1]) for c in tc]
+    L += ["", "| id | scope / map | change, all rounds | first half | second half | difference (points) |",
+          "|---|---|---|---|---|---|"]
+    for c, d in zip(tc, diffs, strict=True):
+        a, b = c.halves_pct
+        L.append(f"| {c.claim.cid} | {c.scope} / {c.map} | {fmt(c.change_pct)} % | {fmt(a)} % | {fmt(b)} % "
+                 f"| {fmt(d)} |")
+    L += ["", f"Largest half-to-half difference: {fmt(max(diffs))} percentage points (median "
+          f"{fmt(sorted(diffs)[len(diffs) // 2])}). A timing verdict closer than that to a margin or to "
+          "the paper's change could go either way on a rerun."]
+    return L
+
+
+def robustness_md(rb) -> list[str]:
+    L = ["", "### Table 7 robustness statement", ""]
+    L += _unwrap(f"""
+The paper: under every perturbed set the navigation time deviates from the nominal controller's
+  by no more than {ROBUST_TIME_PCT:g} % and the success rate by no more than {ROBUST_SUCCESS_PP:g}
+  percentage points. Judged here by tests on every set, paired by seed with the nominal controller:
+  a set is *within* if TOST shows its time within ±{ROBUST_TIME_PCT:g} % of the nominal mean and its
+  success within ±{ROBUST_SUCCESS_PP:g} points (Newcombe interval); *outside* if a test shows a
+  deviation beyond a tolerance (Holm over the sets' tests); *undecided* otherwise. The statement
+  **holds** if every set is within (a claim about every set is an intersection-union test: each
+  TOST at α = {ALPHA:g}, no adjustment needed), **does not hold** if some set is outside, and is
+  **inconclusive** otherwise. Point estimates alone decide nothing.
+""")
+    L += ["", f"Verdict: **{rb.verdict}** (largest deviations by point estimate: time "
+          f"{fmt(rb.max_time_dev_pct)} %, success {fmt(rb.max_success_dev_pp)} points). {rb.note}", "",
+          "| set | time change % [95 % CI] (n) | time TOST p | success change, points [95 % CI] (n) "
+          "| success TOST p | outside p (Holm): time / success | status |",
+          "|---|---|---|---|---|---|---|"]
+    for c in rb.sets:
+        L.append(
+            f"| {c.label} | {fmt(c.time_pct)} [{fmt(c.time_ci_pct[0])}, {fmt(c.time_ci_pct[1])}] "
+            f"({c.n_time}) "
+            f"| {_p(c.time_equiv_p)} | {fmt(c.success_pp)} [{fmt(c.success_ci_pp[0])}, "
+            f"{fmt(c.success_ci_pp[1])}] ({c.n_success}) | {_p(c.success_equiv_p)} "
+            f"| {_p(c.time_outside_p)} / {_p(c.success_outside_p)} | {c.status} |"
+        )
+    return L
 
 
 def build_markdown(
@@ -221,6 +380,7 @@ def build_markdown(
     options: dict,
     figures: dict[str, Path],
     timing: dict | None = None,
+    captions: dict[str, str] | None = None,
 ) -> str:
     samp = samples(rows, records)
     secs = sections(rows, samp)
@@ -230,8 +390,10 @@ def build_markdown(
     L.append("")
     L.append(
         "Our numbers are measured by homenav; the paper's (SPEC §8) stand beside them in columns "
-        "marked *(paper)*. Nothing was tuned toward the paper. The paper's times are MATLAB "
-        "milliseconds; ours are compiled (numba) milliseconds: compare ratios, not absolute times."
+        "marked *(paper)*, only in sections that repeat the paper's experiment on its map (the home "
+        "map; ours, since the paper's is not published). Nothing was tuned toward the paper. The "
+        "paper's times are MATLAB milliseconds; ours are compiled (numba) milliseconds of thread CPU "
+        "time: compare ratios, not absolute times."
     )
     L.append("")
     L.append(f"Options: `{canonical(options)}`.")
@@ -245,61 +407,44 @@ def build_markdown(
     if heads:
         L.append("## Headline claims, computed from our results")
         L.append("")
-        L.append("| claim | scope / map | ours | paper | verdict |")
-        L.append("|---|---|---|---|---|")
+        L.append("Verdicts by the rule under *Every comparison the paper makes* (Holm-adjusted).")
+        L.append("")
+        L.append("| claim | scope / map | ours: change [95 % CI] (baseline → treatment) "
+                 "| paper (its home map) | verdict | agrees |")
+        L.append("|---|---|---|---|---|---|")
         for c in heads:
             L.append(
-                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {fmt(c.change_pct)} % "
+                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {_ci_text(c)} "
                 f"({fmt(c.base_mean)} → {fmt(c.treat_mean)}) | {c.claim.paper_change_pct:+.2f} % | "
-                f"**{c.verdict}** |"
+                f"**{c.verdict}** | {c.agrees} |"
             )
         L.append("")
     L.append("## Tables")
     for sec in secs:
         L.append("")
-        scope = {
-            "fixed": "home map's fixed start/goal; seeds are timing repeats of one query",
-            "pairs": "seeded random start/goal pairs, paired across configurations by pair",
-            "episodes": "episodes paired by seed across configurations (our default DWA)",
-            SPEC_DWA_SCOPE: "**SPEC-literal DWA** (`DWAConfig.spec()`, not our default), episodes on the "
-            "same seeds as the default rows",
-        }.get(sec.scope, sec.scope)
-        L.append(f"### {sec.title} — map {sec.map}, {scope}")
+        L.append(section_heading(sec))
         L.append("")
         L += _table_md(sec)
         L += _outcomes_md(sec, samp)
     rb = robustness(samp)
     if rb:
-        L.append("")
-        L.append("### Table 7 robustness statement")
-        L.append("")
-        L.append(
-            f"The paper: every perturbed set within 3 % navigation time and 3 percentage points success of "
-            f"the nominal controller. Ours: largest time deviation {fmt(rb.max_time_dev_pct)} %, largest "
-            f"success deviation {fmt(rb.max_success_dev_pp)} points → **{rb.verdict}**. {rb.note}"
-        )
-        L.append("")
-        for lab, dt, ds in rb.per_set:
-            L.append(f"- {lab}: time {fmt(dt)} %, success {fmt(ds)} points")
+        L += robustness_md(rb)
     if comps:
         L.append("")
         L.append("## Every comparison the paper makes")
         L.append("")
-        L.append(
-            "Verdict rule (α = 0.05): a claimed increase/decrease *holds* if the paired test is significant "
-            "in that direction, is *partly* there if the mean moves that way without significance, and "
-            "*does not hold* otherwise; a claimed absence of difference holds if the test is not "
-            "significant. Success uses McNemar's exact test; other metrics the paired t-test "
-            "(scipy.stats.ttest_rel); d_z = mean difference / sd of differences. On the fixed query the "
-            "search is deterministic, so node counts are identical in every repeat (noted as such)."
-        )
+        L += verdict_rule_md(holm_family_size(comps))
         L.append("")
         L.append(
-            "| id | claim | scope / map | metric | ours (baseline → treatment) | ours change | paper change"
-            " | test | d_z | n | verdict |"
+            "| id | claim | scope / map | metric | ours (baseline → treatment) | ours change [95 % CI]"
+            " | paper change (its home map) | equivalence margin | difference test | equivalence test (TOST)"
+            " | d_z | n | verdict | agrees |"
         )
-        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         L += [_cmp_row(c) for c in comps]
+    if any(c.claim.metric == "time_ms" for c in comps) or any(s.table in ("T4", "T5", "T9") for s in secs):
+        L.append("")
+        L += timing_md(comps)
     if figures:
         L.append("")
         L.append("## Figures")
@@ -308,6 +453,9 @@ def build_markdown(
             L.append(f"### {name}: {FIGURE_TITLES.get(name, '')}")
             L.append("")
             L.append(f"![{name}]({p.as_posix()})")
+            if captions and captions.get(name):
+                L.append("")
+                L.append(captions[name])
     L.append("")
     L += DIFFERENCES
     L += dwa_section()
@@ -450,9 +598,9 @@ def dwa_section() -> list[str]:
 
 MORE_DIFFERENCES = _unwrap("""
 - **Times.** The paper's are MATLAB R2021a milliseconds; ours are numba-compiled milliseconds of
-  the search alone, measured after a warm-up call, on a shared 2-core machine with other jobs
-  running in parallel. Compare ratios (e.g. adaptive JPS / JPS), not absolute values; sub-0.1 ms
-  times are dominated by noise.
+  thread CPU time of the search alone, the minimum over interleaved rounds in which the planners
+  of a table are timed together (see *Timing*), on a shared 2-core machine with other jobs running
+  in parallel. Compare ratios (e.g. adaptive JPS / JPS), not absolute values.
 - **Repetitions.** On the fixed query the global search is deterministic: the paper's 50
   repetitions can only vary the time. We therefore also run every global table on seeded random
   start/goal pairs, paired across planners, where node counts vary and tests are meaningful.
@@ -460,8 +608,8 @@ MORE_DIFFERENCES = _unwrap("""
   that reached the goal (comparisons pair the seeds where both configurations succeeded; the
   all-episode time is shown as `navigation_time_s_all`): a collision after 5 s is not a fast
   arrival. Clearance and tracking error are averaged over all episodes. The paper does not say.
-  Confidence intervals of 0/1 metrics (success, optimal) are t-based as for every metric, clipped
-  to [0, 1].
+  In the tables, confidence intervals of 0/1 metrics (success, optimal) are t-based as for every
+  metric, clipped to [0, 1]; the comparisons use Newcombe's paired score interval for them.
 """)
 
 RECOMPUTE = _unwrap("""
@@ -472,8 +620,10 @@ RECOMPUTE = _unwrap("""
   over the lines with that `table, scope, map, label`; a comparison pairs two labels' lines by
   `seed` (and `map` for pooled). `results.jsonl` holds the same records keyed by job (a
   configuration shared by several tables is one job there, and appears under each table in the
-  CSV). `navigation_time_s` and `path_length_m` are taken over lines with `success` = 1 only. For
-  example:
+  CSV). `navigation_time_s` and `path_length_m` are taken over lines with `success` = 1 only. A
+  planner line's `time_ms` (and `time_ms_a`, `time_ms_b`, the two halves) comes from its table's
+  timing job for that seed (kind `timing` in `results.jsonl`). A comparison's effect is
+  `mean(b - a) / mean(a)` over the paired lines. For example:
 
 ```python
 import csv, collections, scipy.stats as st
@@ -489,6 +639,26 @@ print(sum(b[s] for s in seeds) / sum(a[s] for s in seeds) - 1,
 """)
 
 
+def figure_links(figures: dict[str, Path], out: Path) -> dict[str, Path]:
+    """Figure paths relative to the report folder ``out``, whatever ``out`` and the working folder
+    are (report.md links and report.html embeds resolve against the report's own folder).
+
+    Examples
+    --------
+    >>> figure_links({"F5": Path("runs/r1/figures/F5.png")}, Path("runs/r1"))["F5"].as_posix()
+    'figures/F5.png'
+    """
+    base = Path(os.path.abspath(out))
+    rel = {}
+    for k, p in figures.items():
+        ap = Path(os.path.abspath(p))
+        try:
+            rel[k] = ap.relative_to(base)
+        except ValueError:
+            rel[k] = Path(os.path.relpath(ap, base))
+    return rel
+
+
 def write_report(
     out: Path,
     rows: list[Row],
@@ -496,25 +666,35 @@ def write_report(
     options: dict,
     figures: dict[str, Path],
     timing: dict | None = None,
+    captions: dict[str, str] | None = None,
 ) -> dict[str, Path]:
-    """Write results.csv, report.md and report.html into ``out``; return their paths."""
+    """Write results.csv, report.md, report.html and summary.json into ``out``; return their paths.
+
+    Figure links in report.md are relative to ``out``; report.html embeds the images.
+    """
     out = Path(out)
     csv_path = out / "results.csv"
     write_csv(csv_path, rows, records)
-    rel = {k: p.relative_to(out) if p.is_absolute() and out in p.parents else p for k, p in figures.items()}
-    md = build_markdown(rows, records, options, rel, timing)
+    md = build_markdown(rows, records, options, figure_links(figures, out), timing, captions)
     atomic_write_text(out / "report.md", md)
     atomic_write_text(out / "report.html", markdown_to_html(md, out))
     atomic_write_text(
-        out / "summary.json", json.dumps(_summary_json(rows, records), indent=1, sort_keys=True)
+        out / "summary.json", json.dumps(summary_json(rows, records), indent=1, sort_keys=True)
     )
-    return {"csv": csv_path, "md": out / "report.md", "html": out / "report.html"}
+    return {"csv": csv_path, "md": out / "report.md", "html": out / "report.html",
+            "summary": out / "summary.json"}
 
 
-def _summary_json(rows, records) -> dict:
+def _num(x):
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else x
+
+
+def summary_json(rows, records) -> dict:
+    """Every comparison (effect, CI, tests, Holm, verdict) and Table 7's statement, as plain data."""
     samp = samples(rows, records)
-    out = {"comparisons": []}
-    for c in comparisons(rows, samp):
+    comps = comparisons(rows, samp)
+    out: dict = {"comparisons": [], "holm_family_size": holm_family_size(comps)}
+    for c in comps:
         out["comparisons"].append(
             {
                 "id": c.claim.cid,
@@ -522,14 +702,24 @@ def _summary_json(rows, records) -> dict:
                 "map": c.map,
                 "metric": c.claim.metric,
                 "n": c.n,
-                "baseline_mean": c.base_mean,
-                "treatment_mean": c.treat_mean,
-                "change_pct": c.change_pct,
-                "p": None if c.test is None else c.test.p,
+                "baseline_mean": _num(c.base_mean),
+                "treatment_mean": _num(c.treat_mean),
+                "change_pct": _num(c.change_pct),
+                "ci_pct": [_num(c.ci_pct[0]), _num(c.ci_pct[1])],
+                "margin_pct": _num(c.margin_pct),
+                "p": None if c.test is None else _num(c.test.p),
+                "p_holm": _num(c.p_adj),
+                "p_equivalence": None if c.equiv is None else _num(c.equiv.p),
+                "p_equivalence_holm": _num(c.p_equiv_adj),
                 "verdict": c.verdict,
+                "agrees": c.agrees,
                 "paper_change_pct": c.claim.paper_change_pct,
+                "timing_halves_pct": None if c.halves_pct is None else list(c.halves_pct),
             }
         )
+    rb = robustness(samp)
+    if rb is not None:
+        out["table7"] = {"verdict": rb.verdict, "sets": {c.label: c.status for c in rb.sets}}
     return out
 
 
@@ -543,8 +733,11 @@ def markdown_to_html(md: str, base: Path) -> str:
         '<!doctype html><html><head><meta charset="utf-8"><title>homenav reproduction</title><style>',
         "body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;"
         "line-height:1.4}",
-        "table{border-collapse:collapse;margin:.5em 0;font-size:.85em}td,th{border:1px solid #bbb;"
-        "padding:2px 6px;text-align:left}th{background:#eee}img{max-width:100%}pre{background:#f4f4f4;"
+        # wide tables scroll inside their own box instead of running off the page; cells wrap
+        ".tw{overflow-x:auto;max-width:100%;margin:.5em 0}"
+        "table{border-collapse:collapse;font-size:.85em}td,th{border:1px solid #bbb;"
+        "padding:2px 6px;text-align:left;vertical-align:top;overflow-wrap:anywhere;min-width:3.5em}"
+        "th{background:#eee}img{max-width:100%}pre{background:#f4f4f4;"
         "padding:.6em;overflow:auto}code{background:#f4f4f4}",
         "</style></head><body>",
     ]
@@ -567,14 +760,14 @@ def markdown_to_html(md: str, base: Path) -> str:
             while i < len(lines) and lines[i].startswith("|"):
                 rows.append(lines[i])
                 i += 1
-            out.append("<table>")
+            out.append('<div class="tw"><table>')
             for k, r in enumerate(rows):
                 if k == 1 and set(r.replace("|", "").strip()) <= {"-"}:
                     continue
                 cells = [c.strip() for c in r.strip().strip("|").split("|")]
                 tag = "th" if k == 0 else "td"
                 out.append("<tr>" + "".join(f"<{tag}>{_inline(c, base)}</{tag}>" for c in cells) + "</tr>")
-            out.append("</table>")
+            out.append("</table></div>")
             continue
         if line.startswith("- "):
             if not in_list:

@@ -2,7 +2,16 @@
 
 Everything here is recomputable from ``results.csv`` alone: a table cell is the mean (sd, 95 % CI)
 of one metric over the rows of the CSV with that ``table, scope, map, label``; a comparison pairs
-two labels' rows by ``seed`` (and ``map``, for the pooled scope).
+two labels' rows by ``seed`` (and ``map``, for the pooled scope). Planner times (``time_ms``) come
+from the table's timing jobs (:func:`homenav.experiments.jobs.timing_job`: every planner of the
+table timed interleaved on the same query in one process) and are written into the planner rows.
+
+Comparisons: the effect is relative to our baseline mean (``100 · mean(b - a) / mean(a)``); its 95 %
+CI is the paired-t CI of the mean difference (Newcombe's interval for 0/1 metrics) on the same
+scale; the difference test is the paired t-test (McNemar exact for 0/1 metrics); the equivalence
+test is TOST with :func:`homenav.experiments.stats.equivalence_margin_pct`. Holm's adjustment runs
+over every test of the report at once (each comparison's difference test and its equivalence
+test), then :func:`homenav.experiments.stats.verdict` decides.
 """
 
 from __future__ import annotations
@@ -17,12 +26,21 @@ from homenav.experiments import paper
 from homenav.experiments.configs import Row, map_label
 from homenav.experiments.runner import Job
 from homenav.experiments.stats import (
+    ALPHA,
+    Equivalence,
     McNemar,
     PairedTest,
     Summary,
+    agreement,
     describe,
+    equivalence_margin_pct,
+    holm,
     mcnemar_exact,
+    newcombe_paired_ci,
     paired_ttest,
+    relative_pct,
+    tost_paired,
+    tost_paired_binary,
     verdict,
 )
 
@@ -65,15 +83,43 @@ TITLES = {
 }
 
 
+TIMING_KEYS = ("time_ms", "time_ms_a", "time_ms_b")
+
+
+def timing_index(records: dict[str, dict]) -> dict[tuple, dict]:
+    """``(table, scope, map id, seed) -> timing result`` of every timing job in ``records``."""
+    out = {}
+    for rec in records.values():
+        if rec.get("kind") == "timing":
+            cfg = rec["config"]
+            out[(cfg["table"], cfg["scope"], cfg["map"], int(rec["seed"]))] = rec["result"]
+    return out
+
+
+def row_result(row: Row, seed: int, records: dict[str, dict], timing: dict[tuple, dict]) -> dict | None:
+    """The record of ``row`` at ``seed``, with its planner's times from the table's timing job."""
+    rec = records.get(Job.make(row.kind, row.config, seed).key)
+    if rec is None:
+        return None
+    res = dict(rec["result"])
+    if row.kind == "plan":
+        tim = timing.get((row.table, row.scope, row.map, seed))
+        for k in TIMING_KEYS:
+            if tim is not None and row.label in tim.get(k, {}):
+                res[k] = tim[k][row.label]
+    return res
+
+
 def samples(rows: list[Row], records: dict[str, dict]) -> dict[tuple, list[dict]]:
     """``(table, scope, map, label) -> [result dict per seed, in seed order]`` (seed added as a key)."""
+    timing = timing_index(records)
     out: dict[tuple, list[dict]] = {}
     for r in rows:
         lst = []
         for s in r.seeds:
-            rec = records.get(Job.make(r.kind, r.config, s).key)
-            if rec is not None:
-                lst.append(_derived({**rec["result"], "seed": s}))
+            res = row_result(r, s, records, timing)
+            if res is not None:
+                lst.append(_derived({**res, "seed": s}))
         out[(r.table, r.scope, r.map, r.label)] = lst
     return out
 
@@ -164,6 +210,14 @@ def _add_perturbed_pool(sec: Section, lists: list[list[dict]]) -> None:
 
 @dataclass
 class Comparison:
+    """One claim in one scope and map: our effect, its tests, and (after Holm) the verdict.
+
+    Effects are in per cent of our baseline mean: ``change_pct`` and its 95 % CI ``ci_pct``;
+    ``margin_pct`` is the equivalence margin. ``p_adj`` / ``p_equiv_adj`` are Holm-adjusted over the
+    report (set by :func:`comparisons`). ``halves_pct``: for a timing comparison, the change computed
+    from the minima of the first and of the second half of the timing rounds (the noise).
+    """
+
     claim: paper.Claim
     scope: str
     map: str
@@ -175,6 +229,17 @@ class Comparison:
     dz: float
     verdict: str
     note: str = ""
+    ci_pct: tuple[float, float] = (math.nan, math.nan)
+    margin_pct: float = math.nan
+    equiv: Equivalence | None = None
+    p_adj: float = math.nan
+    p_equiv_adj: float = math.nan
+    agrees: str = "–"
+    halves_pct: tuple[float, float] | None = None
+
+    @property
+    def p(self) -> float:
+        return math.nan if self.test is None else self.test.p
 
 
 def _paired(a_list: list[dict], b_list: list[dict], metric: str) -> tuple[np.ndarray, np.ndarray]:
@@ -185,43 +250,81 @@ def _paired(a_list: list[dict], b_list: list[dict], metric: str) -> tuple[np.nda
     return np.array([float(a[k]) for k in keys]), np.array([float(b[k]) for k in keys])
 
 
+def paired_effect(xa: np.ndarray, xb: np.ndarray, binary: bool, margin_pct: float):
+    """Our effect of ``b`` against ``a``: ``(change %, CI %, difference test, equivalence test, d_z)``.
+
+    The equivalence margin is ``margin_pct`` of the baseline mean (of the baseline rate for 0/1
+    metrics); with a zero baseline there is no relative margin and the equivalence is untested.
+    """
+    ma = float(xa.mean())
+    pt = paired_ttest(xa, xb)
+    margin = abs(ma) * margin_pct / 100.0
+    if binary:
+        test: PairedTest | McNemar = mcnemar_exact(xa, xb)
+        lo, hi = newcombe_paired_ci(xa, xb)
+        eq = tost_paired_binary(xa, xb, margin) if margin > 0 else None
+    else:
+        test = pt
+        lo, hi = pt.ci_low, pt.ci_high
+        if len(xa) < 2:
+            lo = hi = math.nan
+        eq = tost_paired(xa, xb, margin) if margin > 0 else None
+    diff = float(xb.mean() - ma)
+    ci = (relative_pct(lo, ma), relative_pct(hi, ma))
+    return relative_pct(diff, ma), ci, test, eq, pt.dz
+
+
 def compare(
     claim: paper.Claim, a_list: list[dict], b_list: list[dict], scope: str, map_name: str
 ) -> Comparison:
+    """Our effect for ``claim`` on paired seeds (verdict ``pending`` until :func:`comparisons`)."""
     xa, xb = _paired(a_list, b_list, claim.metric)
     n = len(xa)
     if n == 0:
         why = "no seed where both reached the goal" if claim.metric in SUCCESS_ONLY else "no paired data"
-        return Comparison(
-            claim,
-            scope,
-            map_name,
-            0,
-            math.nan,
-            math.nan,
-            math.nan,
-            None,
-            math.nan,
-            "untested",
-            why,
-        )
+        return Comparison(claim, scope, map_name, 0, math.nan, math.nan, math.nan, None, math.nan,
+                          "untested", why)
     ma, mb = float(xa.mean()), float(xb.mean())
-    change = paper.pct_change(ma, mb)
-    pt = paired_ttest(xa, xb)
-    if claim.metric in BINARY:
-        test: PairedTest | McNemar = mcnemar_exact(xa, xb)
-        note = test.note
-    else:
-        test = pt
-        note = pt.note
-    v = verdict(claim.direction, test, mb - ma)
+    margin = equivalence_margin_pct(claim.direction, claim.paper_change_pct)
+    binary = claim.metric in BINARY
+    change, ci, test, eq, dz = paired_effect(xa, xb, binary, margin)
+    notes = [test.note] if test.note else []
+    if eq is None:
+        notes.append("baseline mean 0: no relative equivalence margin")
     if claim.metric in SUCCESS_ONLY:
-        note = "; ".join(x for x in (note, "seeds where both reached the goal") if x)
-    return Comparison(claim, scope, map_name, n, ma, mb, change, test, pt.dz, v, note)
+        notes.append("seeds where both reached the goal")
+    halves = None
+    if claim.metric == "time_ms":
+        ha = [_paired(a_list, b_list, k) for k in ("time_ms_a", "time_ms_b")]
+        if all(len(x) == n and len(x) > 0 for x, _ in ha):
+            halves = tuple(relative_pct(float(y.mean() - x.mean()), float(x.mean())) for x, y in ha)
+    return Comparison(claim, scope, map_name, n, ma, mb, change, test, dz, "pending", "; ".join(notes),
+                      ci, margin, eq, halves_pct=halves)
+
+
+def apply_holm(comps: list[Comparison], alpha: float = ALPHA) -> None:
+    """Holm over every difference test and every equivalence test of ``comps``; then the verdicts."""
+    raw = [c.p for c in comps] + [math.nan if c.equiv is None else c.equiv.p for c in comps]
+    adj = holm(raw)
+    m = len(comps)
+    for i, c in enumerate(comps):
+        if c.verdict == "untested" and c.test is None:
+            continue
+        c.p_adj, c.p_equiv_adj = float(adj[i]), float(adj[m + i])
+        c.verdict = verdict(c.claim.direction, c.claim.paper_change_pct, c.change_pct, c.ci_pct,
+                            c.p_adj, c.p_equiv_adj, alpha)
+        c.agrees = agreement(c.claim.direction, c.verdict)
+
+
+def holm_family_size(comps: list[Comparison]) -> int:
+    """How many tests Holm's adjustment ran over."""
+    return sum(1 for c in comps if not math.isnan(c.p)) + sum(
+        1 for c in comps if c.equiv is not None and not math.isnan(c.equiv.p))
 
 
 def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparison]:
-    """Every paper claim in every (scope, map) where both rows ran, plus pooled over maps."""
+    """Every paper claim in every (scope, map) where both rows ran, plus pooled over maps; verdicts
+    after Holm over all of them."""
     by: dict[tuple, dict[str, list[dict]]] = {}
     for (t, sc, m, lab), lst in samp.items():
         tagged = [{**x, "_map": m} for x in lst]
@@ -253,6 +356,7 @@ def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparis
                 a = [x for p in pairs for x in p[0]]
                 b = [x for p in pairs for x in p[1]]
                 out.append(compare(claim, a, b, sc, "pooled"))
+    apply_holm(out)
     return out
 
 
@@ -260,56 +364,147 @@ def _mean(x: np.ndarray) -> float:
     return float(x.mean()) if len(x) else math.nan
 
 
-#: fewest arrivals per set for Table 7's time deviation to be judged (a mean of 2 arrivals is noise)
-MIN_ARRIVALS = 10
+#: the paper's robustness tolerances for Table 7 (its text: "no more than 3 %" of the nominal
+#: navigation time, "no more than three percentage points" of success)
+ROBUST_TIME_PCT = 3.0
+ROBUST_SUCCESS_PP = 3.0
+
+
+@dataclass
+class SetCheck:
+    """One perturbed set against the nominal controller, paired by seed.
+
+    ``time_*``: navigation time on seeds where both arrived, in per cent of the nominal mean;
+    ``success_*``: success difference in percentage points. ``*_equiv_p``: TOST within the paper's
+    tolerance; ``*_outside_p``: the test that the deviation exceeds it (two-sided, Holm-adjusted over
+    the sets by :func:`robustness`). ``status``: ``within``, ``outside`` or ``undecided``.
+    """
+
+    label: str
+    n_time: int
+    time_pct: float
+    time_ci_pct: tuple[float, float]
+    time_equiv_p: float
+    time_outside_p: float
+    n_success: int
+    success_pp: float
+    success_ci_pp: tuple[float, float]
+    success_equiv_p: float
+    success_outside_p: float
+    status: str = ""
 
 
 @dataclass
 class Robustness:
-    """Table 7's robustness statement: every perturbed set within 3 % time and 3 points success.
+    """Table 7's robustness statement judged by tests on every perturbed set.
 
-    Time deviations (over successful episodes) are judged only where the nominal set and every
-    perturbed set have at least :data:`MIN_ARRIVALS` arrivals; otherwise the verdict rests on
-    success alone and ``note`` says so.
+    ``verdict``: **holds** if every set is shown within both tolerances (each TOST at α; a claim
+    about *every* set is an intersection-union test, which needs no multiplicity adjustment);
+    **does not hold** if some set is shown outside a tolerance (Holm over the sets' tests);
+    **inconclusive** otherwise.
     """
 
-    max_time_dev_pct: float
-    max_success_dev_pp: float
-    per_set: list[tuple[str, float, float]]
+    sets: list[SetCheck]
     verdict: str
+    n_nominal: int
     note: str = ""
+    time_margin_pct: float = ROBUST_TIME_PCT
+    success_margin_pp: float = ROBUST_SUCCESS_PP
+
+    @property
+    def max_time_dev_pct(self) -> float:
+        finite = [abs(c.time_pct) for c in self.sets if not math.isnan(c.time_pct)]
+        return max(finite) if finite else math.nan
+
+    @property
+    def max_success_dev_pp(self) -> float:
+        finite = [abs(c.success_pp) for c in self.sets if not math.isnan(c.success_pp)]
+        return max(finite) if finite else math.nan
 
 
-def robustness(samp: dict[tuple, list[dict]], map_id: str = "home") -> Robustness | None:
+def _outside_p_t(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
+    """Two-sided p of "the mean difference lies beyond ±margin" (paired t, one-sided per side x 2)."""
+    from scipy import stats as st
+
+    if len(xa) < 2 or margin <= 0:
+        return math.nan
+    d = xb - xa
+    if np.all(d == d[0]):
+        return 0.0 if abs(float(d[0])) > margin else 1.0
+    hi = float(st.ttest_rel(xb - margin, xa, alternative="greater").pvalue)
+    lo = float(st.ttest_rel(xb + margin, xa, alternative="less").pvalue)
+    return min(1.0, 2.0 * min(hi, lo))
+
+
+def _outside_p_binary(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
+    """Two-sided p of "the success difference lies beyond ±margin" by the Newcombe interval."""
+    from homenav.experiments.stats import _ci_p, _counts, _newcombe_at
+
+    if len(xa) < 2:
+        return math.nan
+    counts = _counts(xa.astype(bool), xb.astype(bool))
+
+    def at(conf):
+        return _newcombe_at(counts, conf)
+
+    hi = _ci_p(at, lambda ci: ci[0] > margin)
+    lo = _ci_p(at, lambda ci: ci[1] < -margin)
+    return min(1.0, 2.0 * min(hi, lo))
+
+
+def robustness(samp: dict[tuple, list[dict]], map_id: str = "home", alpha: float = ALPHA
+               ) -> Robustness | None:
+    """Table 7's statement on the perturbed sets of ``map_id`` (None if the table did not run)."""
     nominal = samp.get(("T7", "episodes", map_id, "nominal"))
     if not nominal:
         return None
-    t0 = _mean(values(nominal, "navigation_time_s"))
-    s0 = _mean(values(nominal, "success"))
-    per = []
-    arrivals = [len(values(nominal, "navigation_time_s"))]
+    nom = [{**x, "_map": map_id} for x in nominal]
+    checks = []
     for (t, _sc, m, lab), lst in samp.items():
-        if t == "T7" and m == map_id and lab != "nominal" and lst:
-            dt = paper.pct_change(t0, _mean(values(lst, "navigation_time_s")))
-            ds = 100.0 * (_mean(values(lst, "success")) - s0)
-            per.append((lab, float(dt), float(ds)))
-            arrivals.append(len(values(lst, "navigation_time_s")))
-    if not per:
+        if t != "T7" or m != map_id or lab == "nominal" or not lst:
+            continue
+        other = [{**x, "_map": map_id} for x in lst]
+        ta, tb = _paired(nom, other, "navigation_time_s")
+        sa, sb = _paired(nom, other, "success")
+        if len(ta):
+            base = float(ta.mean())
+            tm = ROBUST_TIME_PCT / 100.0 * base
+            pt = paired_ttest(ta, tb)
+            t_pct = relative_pct(float(tb.mean() - base), base)
+            t_ci = (relative_pct(pt.ci_low, base), relative_pct(pt.ci_high, base))
+            t_eq = tost_paired(ta, tb, tm).p if tm > 0 else math.nan
+            t_out = _outside_p_t(ta, tb, tm)
+        else:
+            t_pct, t_ci, t_eq, t_out = math.nan, (math.nan, math.nan), math.nan, math.nan
+        sm = ROBUST_SUCCESS_PP / 100.0
+        if len(sa):
+            s_pp = 100.0 * float(sb.mean() - sa.mean())
+            lo, hi = newcombe_paired_ci(sa, sb)
+            s_ci = (100.0 * lo, 100.0 * hi)
+            s_eq = tost_paired_binary(sa, sb, sm).p
+            s_out = _outside_p_binary(sa, sb, sm)
+        else:
+            s_pp, s_ci, s_eq, s_out = math.nan, (math.nan, math.nan), math.nan, math.nan
+        checks.append(SetCheck(lab, len(ta), t_pct, t_ci, t_eq, t_out, len(sa), s_pp, s_ci, s_eq, s_out))
+    if not checks:
         return None
-    ms = max(abs(x[2]) for x in per)
-    ok_s = ms <= 3.0
+    outs = holm([c.time_outside_p for c in checks] + [c.success_outside_p for c in checks])
+    k = len(checks)
+    for i, c in enumerate(checks):
+        within = c.time_equiv_p < alpha and c.success_equiv_p < alpha
+        outside = outs[i] < alpha or outs[k + i] < alpha
+        c.time_outside_p, c.success_outside_p = float(outs[i]), float(outs[k + i])
+        c.status = "outside" if outside else ("within" if within else "undecided")
+    if all(c.status == "within" for c in checks):
+        v = "holds"
+    elif any(c.status == "outside" for c in checks):
+        v = "does not hold"
+    else:
+        v = "inconclusive"
     one = 100.0 / len(nominal)
-    note = f"With {len(nominal)} episodes per set one episode is {fmt_pp(one)} success points."
-    if min(arrivals) < MIN_ARRIVALS or math.isnan(t0):
-        finite = [abs(x[1]) for x in per if not math.isnan(x[1])]
-        mt = max(finite) if finite else math.nan
-        note = (f"Times not judged: the fewest arrivals in a set is {min(arrivals)} (< {MIN_ARRIVALS}); "
-                f"the verdict rests on success alone. " + note)
-        return Robustness(mt, ms, per, "holds (success only)" if ok_s else "does not hold (success)", note)
-    mt = max(abs(x[1]) for x in per)
-    ok_t = mt <= 3.0
-    v = "holds" if ok_t and ok_s else ("partly" if ok_t or ok_s else "does not hold")
-    return Robustness(mt, ms, per, v, note)
+    note = (f"With {len(nominal)} episodes per set one episode is {fmt_pp(one)} success points; times are "
+            "paired over the seeds where both the nominal and the perturbed controller arrived.")
+    return Robustness(checks, v, len(nominal), note)
 
 
 def fmt_pp(x: float) -> str:
