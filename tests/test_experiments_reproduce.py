@@ -14,6 +14,7 @@ from homenav.experiments import configs
 from homenav.experiments.jobs import TIMING_COLUMNS
 from homenav.experiments.reproduce import reproduce
 from homenav.experiments.runner import RESULTS
+from homenav.experiments.stats import VERDICTS
 
 ONLY = "T9,T10"
 
@@ -43,8 +44,8 @@ def test_small_reproduction_writes_tables_csv_and_report(tmp_path):
     head = md.split("## Headline claims", 1)[1].split("## Tables", 1)[0]
     verdict_rows = [x for x in head.splitlines() if x.startswith("| adaptive JPS")]
     assert len(verdict_rows) == 4  # expanded and time, fixed query and random pairs
-    ends = ("**holds**", "**does not hold**", "**partly**")
-    assert all(x.rstrip(" |").endswith(ends) for x in verdict_rows)
+    verdicts = {x.split("**")[1] for x in verdict_rows}
+    assert verdicts <= set(VERDICTS) and "Holm" in md and "TOST" in md
     assert "-68.09 %" in head and "-52.94 %" in head
     assert "How our setup differs" in md and "Recomputing every number" in md
     html = res.files["html"].read_text()
@@ -84,6 +85,9 @@ def test_beyond_one_map_reports_per_map_and_pooled(tmp_path):
     assert {r["map"] for r in rows} == {"home", "layout-0", "layout-1"}
     md = res.files["md"].read_text()
     assert "map pooled" in md and "map layout-1" in md
+    for part in md.split("### ")[1:]:
+        if part.startswith("Table 9") and "map layout-" in part.splitlines()[0]:
+            assert "home map" not in part.splitlines()[0] and "(paper)" not in part
 
 
 @pytest.mark.shared_data
@@ -96,3 +100,36 @@ def test_real_home_maps_in_the_shared_data(shared_data, tmp_path):
     assert all(r["found"] == "1" for r in rows if r["table"] == "T9")
     # every map's episodes ran (a scenario error would have stopped the run)
     assert len([r for r in rows if r["table"] == "T10"]) == 4 * 2
+
+
+def test_relative_out_embeds_every_figure(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = reproduce("rel/out", reps=1, only="T9,F5,F6", workers=1, progress=False)
+    md = (tmp_path / "rel/out/report.md").read_text()
+    html = (tmp_path / "rel/out/report.html").read_text()
+    assert set(res.figures) == {"F5", "F6"}
+    for name in ("F5", "F6"):
+        assert f"![{name}](figures/{name}.png)" in md
+        assert (tmp_path / "rel/out/figures" / f"{name}.png").is_file()
+    assert "missing figure" not in html and html.count("data:image/png;base64,") == 2
+    # F6 says which seed it shows and why, from the recorded Table 10 episodes
+    f6 = md.split("### F6", 1)[1].split("###", 1)[0]
+    assert "Seed 0" in f6 and "chosen by rule" in f6
+
+
+def _verdicts(path) -> list[tuple]:
+    s = json.loads(path.read_text())
+    return [(c["id"], c["scope"], c["map"], c["verdict"]) for c in s["comparisons"]]
+
+
+def test_two_runs_give_the_same_verdicts(tmp_path):
+    # Table 9 at 10 repetitions: node counts are deterministic, and the planner times (interleaved,
+    # thread CPU, min of k, two passes) must not move a verdict between two runs
+    a = reproduce(tmp_path / "a", reps=10, only="T9", workers=1, progress=False, figures=False)
+    b = reproduce(tmp_path / "b", reps=10, only="T9", workers=2, progress=False, figures=False)
+    va, vb = _verdicts(a.files["summary"]), _verdicts(b.files["summary"])
+    assert va == vb
+    assert {v[0] for v in va} >= {"C1", "C2", "C3", "C4", "C5"}
+    timing = [c for c in json.loads(a.files["summary"].read_text())["comparisons"] if c["id"] == "C2"]
+    assert timing and all(c["timing_halves_pct"] is not None for c in timing)
+    assert "pass-to-pass difference" in a.files["md"].read_text()

@@ -8,16 +8,19 @@ so paths stay free at the fine scale; the robot is 0.3 m wide, so finer grids on
 Non-built-in maps are written once per process to a temporary Moving AI file so a
 :class:`homenav.sim.scenario.Scenario` can name them.
 
-Planner timing is a job of its own (:func:`timing_job`), one per table, scope, map and seed, so the
-planners a table compares are timed in the same process on the same query, interleaved: after two
-warm-up calls each (numba compiles on first use per process), :data:`TIMING_ROUNDS` rounds run every
-planner once, in the table's order on even rounds and in reverse on odd ones (ABC CBA ...), so
-slow drifts of the machine and position in the round fall alike on all of them. A call's time is
-its thread CPU time (``PlanResult.cpu_time_s``: the search proper, without the time the thread
-spends descheduled by other processes); a planner's ``time_ms`` is its minimum over the rounds (the
-noise on a shared machine only ever adds time). The minima over the first and over the second
-half of the rounds (``time_ms_a``, ``time_ms_b``) are kept too: the report states how far a
-comparison moves between them. :func:`plan_job` records the counts, path and optimality only.
+Planner timing is a job of its own (:func:`timing_job`), one per table, scope, map, seed and pass,
+so the planners a table compares are timed in the same process on the same query, interleaved:
+after two warm-up calls each (numba compiles on first use per process), :data:`TIMING_ROUNDS`
+rounds run every planner once, in the table's order on even rounds and in reverse on odd ones
+(ABC CBA ...), so slow drifts of the machine and position in the round fall alike on all of them.
+A call's time is its thread CPU time (``PlanResult.cpu_time_s``: the search proper, without the
+time the thread spends descheduled by other processes); a planner's time in a job is its minimum
+over the rounds (the noise on a shared machine only ever adds time). Every timing job runs in
+:data:`TIMING_PASSES` = 2 passes, scheduled apart (the reproduction runs pass 0 before the episodes
+and pass 1 after them, possibly in another worker process): a planner row's ``time_ms`` is the
+smaller of the two passes' minima, and ``time_ms_a`` / ``time_ms_b`` are the passes themselves, two
+repeated measurements whose difference the report states as the noise. :func:`plan_job` records
+the counts, path and optimality only.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ WORK_RESOLUTION_M = 0.2
 QUERY_CLEARANCE_M = 0.3
 #: interleaved rounds of a timing job (each planner's time is its minimum over them)
 TIMING_ROUNDS = 20
+#: repeated passes of every timing job (their difference is the reported noise)
+TIMING_PASSES = 2
 
 
 @dataclass(frozen=True)
@@ -180,7 +185,8 @@ class TimingGroup:
     scope: str
     map: str
     labels: tuple[str, ...]
-    jobs: tuple[Job, ...]
+    jobs: tuple[Job, ...]  #: pass 0, one per seed
+    repeats: tuple[Job, ...]  #: pass 1, one per seed
 
 
 def timing_groups(rows, rounds: int = TIMING_ROUNDS) -> list[TimingGroup]:
@@ -206,8 +212,8 @@ def timing_groups(rows, rounds: int = TIMING_ROUNDS) -> list[TimingGroup]:
     --------
     >>> from homenav.experiments.configs import build_rows
     >>> g = timing_groups(build_rows(("T9",), 2))[0]
-    >>> g.table, g.scope, g.labels[:2], len(g.jobs)
-    ('T9', 'fixed', ('dijkstra', 'astar-euclidean'), 2)
+    >>> g.table, g.scope, g.labels[:2], len(g.jobs), g.repeats[1].config["pass"]
+    ('T9', 'fixed', ('dijkstra', 'astar-euclidean'), 2, 1)
     """
     from homenav.errors import InvalidParameterError
 
@@ -235,16 +241,16 @@ def timing_groups(rows, rounds: int = TIMING_ROUNDS) -> list[TimingGroup]:
             "planners": [[r.label, r.config["planner"], r.config["params"]] for r in rs],
             "rounds": rounds,
         }
-        jobs = tuple(Job.make("timing", cfg, s) for s in first.seeds)
-        out.append(TimingGroup(table, scope, map_id, tuple(r.label for r in rs), jobs))
+        passes = [tuple(Job.make("timing", {**cfg, "pass": k}, s) for s in first.seeds)
+                  for k in range(TIMING_PASSES)]
+        out.append(TimingGroup(table, scope, map_id, tuple(r.label for r in rs), *passes))
     return out
 
 
 def timing_job(job: Job) -> dict:
     """Time a table's planners on one query, interleaved, on thread CPU time (see module docstring).
 
-    Returns ``{"time_ms": {label: min}, "time_ms_a": {...}, "time_ms_b": {...}, "expanded": {...},
-    "rounds": k}``; the halves are the first ``k // 2`` rounds and the rest.
+    Returns ``{"time_ms": {label: minimum over the rounds}, "expanded": {label: count}, "rounds": k}``.
     """
     cfg = job.config
     info, s, t = _query(cfg, job.seed)
@@ -267,15 +273,8 @@ def timing_job(job: Job) -> dict:
     finally:
         if was_enabled:
             gc.enable()
-    half = k // 2
-
-    def minima(block: np.ndarray) -> dict:
-        return {lab: float(block[:, i].min()) * 1e3 for i, lab in enumerate(labels)}
-
     return {
-        "time_ms": minima(times),
-        "time_ms_a": minima(times[:half]),
-        "time_ms_b": minima(times[half:]),
+        "time_ms": {lab: float(times[:, i].min()) * 1e3 for i, lab in enumerate(labels)},
         "expanded": expanded,
         "rounds": k,
     }

@@ -314,8 +314,8 @@ Verdict rule (α = {ALPHA:g}, applied in this order). Our effect is the change o
 
 
 def timing_md(comps: list[Comparison]) -> list[str]:
-    """How planner times were measured, and the noise: each timing comparison's change from the
-    first and from the second half of the timing rounds."""
+    """How planner times were measured, and the noise: each timing comparison's change from each
+    of the two timing passes alone."""
     tc = [c for c in comps if c.halves_pct is not None]
     L = ["## Timing: how the planner times were measured, and their noise", ""]
     L += _unwrap("""
@@ -323,25 +323,26 @@ Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in 
   after two warm-up calls each, the planners run in interleaved rounds, in the table's order on
   even rounds and in reverse on odd ones (ABC CBA ABC ...), so a drift of the machine's speed falls
   alike on all of them. A call's time is the thread CPU time of the search proper
-  (`PlanResult.cpu_time_s`, which excludes the time the thread is descheduled); a planner's
-  `time_ms` on a query is its minimum over the rounds, since noise only adds time. The minima over
-  the first and over the second half of the rounds are two measurements of the same thing; the
-  table below gives each timing comparison's change computed from each half and their difference,
-  the noise of our timing. Node counts are recorded by the separate planner jobs (they do not depend
-  on timing).
+  (`PlanResult.cpu_time_s`, which excludes the time the thread is descheduled); a planner's time in
+  a job is its minimum over the rounds, since noise only adds time. Every timing job runs twice, in
+  two passes scheduled apart (the first before the episodes, the second after them, possibly in
+  another worker process); `time_ms` is the smaller of the two. The table below gives each timing
+  comparison's change computed from each pass alone and their difference: the noise of our timing
+  between two repeated measurements. Node counts are recorded by the separate planner jobs (they do
+  not depend on timing).
 """)
     if not tc:
         return L
     diffs = [abs(c.halves_pct[0] - c.halves_pct[1]) for c in tc]
-    L += ["", "| id | scope / map | change, all rounds | first half | second half | difference (points) |",
+    L += ["", "| id | scope / map | change, both passes | pass 1 | pass 2 | difference (points) |",
           "|---|---|---|---|---|---|"]
     for c, d in zip(tc, diffs, strict=True):
         a, b = c.halves_pct
         L.append(f"| {c.claim.cid} | {c.scope} / {c.map} | {fmt(c.change_pct)} % | {fmt(a)} % | {fmt(b)} % "
                  f"| {fmt(d)} |")
-    L += ["", f"Largest half-to-half difference: {fmt(max(diffs))} percentage points (median "
-          f"{fmt(sorted(diffs)[len(diffs) // 2])}). A timing verdict closer than that to a margin or to "
-          "the paper's change could go either way on a rerun."]
+    L += ["", f"Largest pass-to-pass difference: {fmt(max(diffs))} percentage points (median "
+          f"{fmt(sorted(diffs)[len(diffs) // 2])}). A timing verdict whose CI ends closer than that to "
+          "an equivalence margin, to zero or to the paper's change could go the other way on a rerun."]
     return L
 
 
@@ -621,8 +622,8 @@ RECOMPUTE = _unwrap("""
   `seed` (and `map` for pooled). `results.jsonl` holds the same records keyed by job (a
   configuration shared by several tables is one job there, and appears under each table in the
   CSV). `navigation_time_s` and `path_length_m` are taken over lines with `success` = 1 only. A
-  planner line's `time_ms` (and `time_ms_a`, `time_ms_b`, the two halves) comes from its table's
-  timing job for that seed (kind `timing` in `results.jsonl`). A comparison's effect is
+  planner line's `time_ms` comes from its table's two timing jobs for that seed (kind `timing` in
+  `results.jsonl`): the smaller of `time_ms_a` (pass 1) and `time_ms_b` (pass 2). A comparison's effect is
   `mean(b - a) / mean(a)` over the paired lines. For example:
 
 ```python

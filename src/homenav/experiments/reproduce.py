@@ -122,9 +122,11 @@ def reproduce(
     fig_rows = source_rows(names, reps, map_ids[0]) if figures else []
     # cheap planner queries first, then the timing jobs, then episodes: the bar's ETA settles on the
     # long part (the runner runs each distinct job once, so figure rows equal to table rows are free)
+    # the second timing pass runs last, apart in time (and often in another process) from the first
     jobs = [Job.make(r.kind, r.config, s) for r in rows if r.kind == "plan" for s in r.seeds]
     jobs += [j for g in groups for j in g.jobs]
     jobs += [Job.make(r.kind, r.config, s) for r in rows + fig_rows if r.kind != "plan" for s in r.seeds]
+    jobs += [j for g in groups for j in g.repeats]
     records, stats = run_jobs(
         jobs,
         execute,

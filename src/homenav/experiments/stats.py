@@ -133,6 +133,13 @@ def _pair(a, b) -> tuple[np.ndarray, np.ndarray]:
     return xa, xb
 
 
+def constant_difference(d: np.ndarray, xa: np.ndarray, xb: np.ndarray) -> bool:
+    """Whether every paired difference is the same up to rounding of the inputs (then the tests
+    decide exactly instead of dividing by a variance made of rounding errors)."""
+    scale = max(1.0, float(np.max(np.abs(xa))), float(np.max(np.abs(xb))))
+    return float(np.ptp(d)) <= 1e-12 * scale
+
+
 def _binary_pair(a, b) -> tuple[np.ndarray, np.ndarray]:
     xa = np.asarray(a).astype(bool).ravel()
     xb = np.asarray(b).astype(bool).ravel()
@@ -215,8 +222,8 @@ def paired_ttest(a, b, confidence: float = CONFIDENCE) -> PairedTest:
         return PairedTest(n, float(xa.mean()) if n else nan, float(xb.mean()) if n else nan,
                           float(d.mean()) if n else nan, nan, nan, nan, f"n = {n}: no test")
     md = float(d.mean())
-    if np.all(d == d[0]):
-        if d[0] == 0:
+    if constant_difference(d, xa, xb):
+        if abs(md) <= 1e-12 * max(1.0, float(np.max(np.abs(xa)))):
             return PairedTest(n, float(xa.mean()), float(xb.mean()), 0.0, 0.0, 1.0, 0.0,
                               "identical in every pair", 0.0, 0.0)
         inf = math.copysign(math.inf, md)
@@ -371,8 +378,8 @@ def tost_paired(a, b, margin: float) -> Equivalence:
     if n < 2:
         return Equivalence(n, m, nan, nan, nan, f"n = {n}: no test")
     d = xb - xa
-    if np.all(d == d[0]):
-        inside = abs(float(d[0])) < m
+    if constant_difference(d, xa, xb):
+        inside = abs(float(d.mean())) < m
         p = 0.0 if inside else 1.0
         return Equivalence(n, m, p, p, p, "constant difference in every pair")
     lower = _st.ttest_rel(xb + m, xa, alternative="greater")  # H1: mean difference > -margin

@@ -32,6 +32,7 @@ from homenav.experiments.stats import (
     PairedTest,
     Summary,
     agreement,
+    constant_difference,
     describe,
     equivalence_margin_pct,
     holm,
@@ -87,17 +88,27 @@ TIMING_KEYS = ("time_ms", "time_ms_a", "time_ms_b")
 
 
 def timing_index(records: dict[str, dict]) -> dict[tuple, dict]:
-    """``(table, scope, map id, seed) -> timing result`` of every timing job in ``records``."""
-    out = {}
+    """``(table, scope, map id, seed) -> {"time_ms_a": {label: ms}, "time_ms_b": ..., "time_ms": ...}``
+    from the timing jobs in ``records`` (pass 0 gives ``_a``, pass 1 ``_b``; ``time_ms`` is the
+    smaller of the two, or the one present)."""
+    passes: dict[tuple, dict[int, dict]] = {}
     for rec in records.values():
         if rec.get("kind") == "timing":
             cfg = rec["config"]
-            out[(cfg["table"], cfg["scope"], cfg["map"], int(rec["seed"]))] = rec["result"]
+            key = (cfg["table"], cfg["scope"], cfg["map"], int(rec["seed"]))
+            passes.setdefault(key, {})[int(cfg.get("pass", 0))] = rec["result"]["time_ms"]
+    out = {}
+    for key, by_pass in passes.items():
+        labels = set().union(*(set(v) for v in by_pass.values()))
+        entry = {"time_ms": {lab: min(v[lab] for v in by_pass.values() if lab in v) for lab in labels}}
+        if 0 in by_pass and 1 in by_pass:
+            entry["time_ms_a"], entry["time_ms_b"] = by_pass[0], by_pass[1]
+        out[key] = entry
     return out
 
 
 def row_result(row: Row, seed: int, records: dict[str, dict], timing: dict[tuple, dict]) -> dict | None:
-    """The record of ``row`` at ``seed``, with its planner's times from the table's timing job."""
+    """The record of ``row`` at ``seed``, with its planner's times from the table's timing jobs."""
     rec = records.get(Job.make(row.kind, row.config, seed).key)
     if rec is None:
         return None
@@ -215,7 +226,7 @@ class Comparison:
     Effects are in per cent of our baseline mean: ``change_pct`` and its 95 % CI ``ci_pct``;
     ``margin_pct`` is the equivalence margin. ``p_adj`` / ``p_equiv_adj`` are Holm-adjusted over the
     report (set by :func:`comparisons`). ``halves_pct``: for a timing comparison, the change computed
-    from the minima of the first and of the second half of the timing rounds (the noise).
+    from each of the two timing passes alone (their difference is the noise).
     """
 
     claim: paper.Claim
@@ -429,8 +440,8 @@ def _outside_p_t(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
     if len(xa) < 2 or margin <= 0:
         return math.nan
     d = xb - xa
-    if np.all(d == d[0]):
-        return 0.0 if abs(float(d[0])) > margin else 1.0
+    if constant_difference(d, xa, xb):
+        return 0.0 if abs(float(d.mean())) > margin else 1.0
     hi = float(st.ttest_rel(xb - margin, xa, alternative="greater").pvalue)
     lo = float(st.ttest_rel(xb + margin, xa, alternative="less").pvalue)
     return min(1.0, 2.0 * min(hi, lo))
