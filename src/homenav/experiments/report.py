@@ -414,10 +414,11 @@ def build_markdown(
                  "| paper (its home map) | verdict | agrees |")
         L.append("|---|---|---|---|---|---|")
         for c in heads:
+            ours = (f"{_ci_text(c)} ({fmt(c.base_mean)} → {fmt(c.treat_mean)})" if c.n else
+                    f"– ({c.note})")
             L.append(
-                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {_ci_text(c)} "
-                f"({fmt(c.base_mean)} → {fmt(c.treat_mean)}) | {c.claim.paper_change_pct:+.2f} % | "
-                f"**{c.verdict}** | {c.agrees} |"
+                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {ours} "
+                f"| {c.claim.paper_change_pct:+.2f} % | **{c.verdict}** | {c.agrees} |"
             )
         L.append("")
     L.append("## Tables")
