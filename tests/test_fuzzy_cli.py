@@ -121,15 +121,3 @@ def test_plot_functions_return_written_paths(tmp_path):
     assert m == tmp_path / "m.png" and s == [tmp_path / "all.png"]
     assert m.stat().st_size > 1000 and s[0].stat().st_size > 1000
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary files left
-
-
-def test_surface_view_puts_the_high_side_away_from_the_camera():
-    from homenav.plotting.fuzzy import surface_grid, view_azimuth
-
-    E, D, raw = surface_grid(paper_controller(), 21)
-    # the azimuth points from the plot to the camera: a surface rising along e (the x axis) or d
-    # (the y axis) must be seen from that axis' low end
-    for z, component, sign in ((E, math.cos, -1), (-E, math.cos, 1), (D, math.sin, -1), (-D, math.sin, 1)):
-        assert np.sign(component(math.radians(view_azimuth(E, D, z)))) == sign
-    # the paper's surfaces: alpha rises with e, beta falls with d, gamma rises with d
-    assert [view_azimuth(E, D, raw[:, :, k]) for k in range(3)] == [-130.0, 50.0, -130.0]

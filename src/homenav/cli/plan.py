@@ -229,7 +229,7 @@ def _run_query(args) -> int:
     else:
         print(f"map {grid.name or args.map}: {grid.rows} x {grid.cols} cells at {grid.resolution_m:g} m; "
               f"start x,y {start[1]},{start[0]}  goal x,y {goal[1]},{goal[0]}")
-        print(format_table(RESULT_HEADERS, [result_row(r, grid) for r in results]))
+        print(format_table(result_headers(results), [result_row(r, grid, results) for r in results]))
         for res in results:
             if not res.found:
                 print(f"{res.planner}: no path: {res.reason or UNREACHABLE}")
@@ -272,8 +272,29 @@ RESULT_HEADERS = ["planner", "found", "cost cells", "length m", "expanded", "gen
                   "time ms", "jump points", "efficiency"]
 
 
-def result_row(res, grid: GridMap) -> list[str]:
+def point_columns(results) -> list[str]:
+    """The path-point columns the table needs, named as the figures name them: "jump points" for
+    JPS planners, "turning points" for the others (:func:`homenav.plotting.names.point_label`)."""
+    from homenav.plotting.names import JUMP_POINTS, TURNING_POINTS, point_label
+
+    kinds = {point_label(r.planner) for r in results}
+    return [k for k in (JUMP_POINTS, TURNING_POINTS) if k in kinds]
+
+
+def result_headers(results) -> list[str]:
+    """:data:`RESULT_HEADERS` with the point column(s) of :func:`point_columns`."""
+    i = RESULT_HEADERS.index("jump points")
+    return RESULT_HEADERS[:i] + point_columns(results) + RESULT_HEADERS[i + 1:]
+
+
+def result_row(res, grid: GridMap, results=None) -> list[str]:
+    """One table row; ``results`` (default: this one alone) decides the point columns, a row whose
+    points are of the other kind shows "-" in that column."""
+    from homenav.plotting.names import point_label
+
     eff = res.efficiency(grid)
+    points = [str(len(res.jump_points)) if point_label(res.planner) == col else "-"
+              for col in point_columns(results if results is not None else [res])]
     return [
         res.planner,
         "yes" if res.found else "no",
@@ -283,13 +304,15 @@ def result_row(res, grid: GridMap) -> list[str]:
         str(res.generated),
         str(res.touched),
         f"{res.time_s * 1e3:.3f}",
-        str(len(res.jump_points)),
+        *points,
         f"{eff:.3f}" if math.isfinite(eff) else "-",
     ]
 
 
 def result_json(res, grid: GridMap, start, goal) -> dict:
     """One result as JSON-ready data; cells as Moving AI ``[x, y]``."""
+    from homenav.plotting.names import point_label
+
     found = bool(res.found)
     return {
         "planner": res.planner,
@@ -304,6 +327,7 @@ def result_json(res, grid: GridMap, start, goal) -> dict:
         "time_s": float(res.time_s),
         "efficiency": _finite_or_none(res.efficiency(grid)),
         "jump_points": [cell_to_xy(c) for c in res.jump_points],
+        "point_kind": point_label(res.planner),  # what the table and figures call them
         "reason": res.reason,
     }
 

@@ -46,12 +46,26 @@ def _draw_variable(ax, var: Variable, title: str) -> None:
         ax.set_xticks(ticks, ["0", "π/6", "π/3", "π/2", "2π/3", "5π/6", "π"])
 
 
-def plot_memberships(controller: FuzzyController, path: str | os.PathLike) -> Path:
-    """Draw every variable's membership functions into one PNG at ``path``; returns the path.
+def memberships_figure(controller: FuzzyController) -> Figure:
+    """Every variable's membership functions, one panel each (paper Figure 3).
 
     Outputs with identical sets (as in the paper) share one panel.
+
+    Parameters
+    ----------
+    controller : FuzzyController
+        The controller to draw (e.g. :func:`homenav.local.fuzzy.paper_controller`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from homenav.local.fuzzy import paper_controller
+    >>> len(memberships_figure(paper_controller()).axes)  # e, d, and the three shared outputs
+    3
     """
-    path = Path(path)
     engine = controller.engine
     panels: list[tuple[Variable, str]] = [(v, LABELS.get(v.name, v.name)) for v in engine.inputs]
     groups: list[tuple[Variable, list[str]]] = []
@@ -71,6 +85,13 @@ def plot_memberships(controller: FuzzyController, path: str | os.PathLike) -> Pa
     for ax, (var, title) in zip(axes, panels, strict=True):
         _draw_variable(ax, var, title)
     fig.suptitle(f"Membership functions ({controller.name})")
+    return fig
+
+
+def plot_memberships(controller: FuzzyController, path: str | os.PathLike) -> Path:
+    """Write :func:`memberships_figure` to the PNG ``path`` atomically; returns the path."""
+    path = Path(path)
+    fig = memberships_figure(controller)
     atomic_save(path, lambda tmp: fig.savefig(tmp, dpi=120))
     return path
 
@@ -87,57 +108,85 @@ def surface_grid(controller: FuzzyController, n: int) -> tuple[np.ndarray, np.nd
     return E, D, raw
 
 
-#: the two viewpoints a surface is drawn from: MATLAB's default 3-D view (az -37.5, el 30, which
-#: ``gensurf`` and so presumably the paper's Figure 4 use) and the one opposite it
-VIEW_AZIMUTHS = (-130.0, 50.0)
+#: ``(elevation, azimuth)`` in degrees of every surface panel. One viewpoint for all three, so that
+#: the panels compare at a glance (the axes lie the same way in each). Why this one: beta falls and
+#: gamma rises with d, so a camera on the d axis sees one of them from its high side, a wall hiding
+#: the rest; this camera looks across both axes from the corner of large e and small d, from where
+#: the low and the high part of all three surfaces show.
+SURFACE_VIEW = (30.0, -40.0)
 
 
-def view_azimuth(E: np.ndarray, D: np.ndarray, z: np.ndarray) -> float:
-    """The azimuth of :data:`VIEW_AZIMUTHS` from which ``z`` rises away from the viewer.
+def surfaces_figure(controller: FuzzyController, n: int = 61, outputs: tuple[str, ...] | None = None
+                    ) -> Figure:
+    """The control surfaces alpha(e, d), beta(e, d), gamma(e, d) (raw centroids; paper Figure 4).
 
-    Why: seen from its high side a surface hides its low part behind a wall (beta, high where
-    obstacles are near, was unreadable from MATLAB's default view). The surface's mean slope on
-    axes scaled to the unit square decides; matplotlib's azimuth points from the plot towards the
-    camera.
+    All panels share :data:`SURFACE_VIEW`; each axes is zoomed out a little so that its z label
+    stays inside the canvas (3-D axes are not laid out by constrained layout).
+
+    Parameters
+    ----------
+    controller : FuzzyController
+        The controller to draw.
+    n : int
+        Grid points per input axis (>= 2).
+    outputs : tuple of str, optional
+        The outputs to draw, one panel each (default: all of them).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``n`` is not an integer >= 2 or an output name is unknown.
+
+    Examples
+    --------
+    >>> from homenav.local.fuzzy import paper_controller
+    >>> fig = surfaces_figure(paper_controller(), n=5)
+    >>> {(ax.elev, ax.azim) for ax in fig.axes} == {SURFACE_VIEW}
+    True
     """
-    ze = float(np.mean(z[-1, :]) - np.mean(z[0, :]))  # rise along e (axis 0 of the grid)
-    zd = float(np.mean(z[:, -1]) - np.mean(z[:, 0]))  # rise along d
-    def towards_camera(az: float) -> float:
-        a = math.radians(az)
-        return math.cos(a) * ze + math.sin(a) * zd
-    return min(VIEW_AZIMUTHS, key=towards_camera)
-
-
-def plot_surfaces(controller: FuzzyController, path_or_dir: str | os.PathLike, n: int = 61) -> list[Path]:
-    """Draw the control surfaces alpha(e, d), beta(e, d), gamma(e, d) (raw centroids).
-
-    If ``path_or_dir`` ends in ``.png`` all three go into that one figure; otherwise it is a
-    directory and each surface gets its own file (:data:`SURFACE_FILES`). Returns the paths.
-    """
-    target = Path(path_or_dir)
     E, D, raw = surface_grid(controller, n)
-    names = controller.engine.output_names
-
-    def draw(ax, k: int) -> None:
+    names = list(controller.engine.output_names)
+    outputs = tuple(names) if outputs is None else tuple(outputs)
+    for name in outputs:
+        if name not in names:
+            raise InvalidParameterError(f"unknown fuzzy output '{name}'; valid: {', '.join(names)}")
+    fig = Figure(figsize=(5.0 * len(outputs), 4.2), layout="constrained")
+    for i, name in enumerate(outputs):
+        k = names.index(name)
+        ax = fig.add_subplot(1, len(outputs), i + 1, projection="3d")
         ax.plot_surface(E, D, raw[:, :, k], cmap="viridis", linewidth=0, antialiased=True)
         ax.set_xlabel(LABELS["e"], fontsize=8)
         ax.set_ylabel(LABELS["d"], fontsize=8)
-        ax.set_zlabel(LABELS.get(names[k], names[k]), fontsize=8)
+        ax.set_zlabel(LABELS.get(name, name), fontsize=8)
         ax.set_zlim(0, 1)
-        ax.view_init(elev=28, azim=view_azimuth(E, D, raw[:, :, k]))
+        ax.view_init(elev=SURFACE_VIEW[0], azim=SURFACE_VIEW[1])
+        ax.set_box_aspect(None, zoom=0.9)
+        if len(outputs) > 1:
+            ax.set_title(f"{name}(e, d)", fontsize=9)
+    title = "Control surfaces" if len(outputs) > 1 else f"{outputs[0]}(e, d)"
+    fig.suptitle(f"{title} ({controller.name})")
+    return fig
 
-    if target.suffix.lower() == ".png":
-        fig = Figure(figsize=(15, 4.8), layout="constrained")
-        for k in range(len(names)):
-            draw(fig.add_subplot(1, len(names), k + 1, projection="3d"), k)
-        fig.suptitle(f"Control surfaces ({controller.name})")
+
+def plot_surfaces(controller: FuzzyController, path_or_dir: str | os.PathLike, n: int = 61) -> list[Path]:
+    """Write :func:`surfaces_figure`: one figure of all three surfaces, or one file each.
+
+    If ``path_or_dir`` ends in ``.png`` and is not an existing folder, all three go into that
+    one file; otherwise it is a folder and each surface gets its own file
+    (:data:`SURFACE_FILES`). Returns the paths written.
+    """
+    target = Path(path_or_dir)
+    if target.suffix.lower() == ".png" and not target.is_dir():
+        fig = surfaces_figure(controller, n)
         atomic_save(target, lambda tmp: fig.savefig(tmp, dpi=120))
         return [target]
     written = []
-    for k, name in enumerate(names):
-        fig = Figure(figsize=(6, 4.8), layout="constrained")
-        draw(fig.add_subplot(1, 1, 1, projection="3d"), k)
-        fig.suptitle(f"{name}(e, d) ({controller.name})")
+    for name in controller.engine.output_names:
+        fig = surfaces_figure(controller, n, outputs=(name,))
         path = target / SURFACE_FILES.get(name, f"fuzzy_surface_{name}.png")
         atomic_save(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=120))
         written.append(path)

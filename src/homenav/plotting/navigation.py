@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from homenav.fileio import atomic_save
-from homenav.plotting.style import COLORS, draw_grid
+from homenav.plotting.style import COLORS, draw_grid, layout_map_figure, point_label
 
 _RUN_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 
@@ -31,32 +31,64 @@ def _labels(results, labels):
     return list(labels)
 
 
+def _end_label(result) -> str:
+    return f"{result.metrics.outcome}, {result.metrics.navigation_time_s:.1f} s"
+
+
 def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = None,
-                 show_plan: bool = True, show_obstacles: bool = True) -> None:
-    """Draw one episode on ``ax`` (the map must already be drawn)."""
+                 show_plan: bool = True, show_obstacles: bool = True, show_end: bool = True) -> None:
+    """Draw one episode on ``ax`` (the map must already be drawn).
+
+    ``show_plan``: the global path and its jump (or turning) points; ``show_obstacles``: the
+    obstacles' lanes; ``show_end``: the robot and every obstacle where they were when the episode
+    ended -- at the collision for a collision, at the arrival for an arrival -- edged in
+    ``color`` so that several runs' end moments can be told apart (obstacles do not wait for the
+    robot, so each run ends with them elsewhere).
+    """
     if show_plan and len(result.path_xy_m):
         p = result.path_xy_m
         ax.plot(p[:, 0], p[:, 1], "--", color=COLORS["path"], lw=1.5, zorder=3, label="global path")
         j = result.jump_points_xy_m
-        ax.scatter(j[:, 0], j[:, 1], s=26, c=COLORS["jump_points"], zorder=4, label="jump points",
-                   edgecolors="white", linewidths=0.5)
+        ax.scatter(j[:, 0], j[:, 1], s=26, c=COLORS["jump_points"], zorder=4,
+                   label=point_label(result.scenario.planner), edgecolors="white", linewidths=0.5)
     if show_obstacles:
         for k, spec in enumerate(result.scenario.obstacles):
-            track = result.obstacle_xy_m[:, k]
             ax.plot([spec.start_xy_m[0], spec.end_xy_m[0]], [spec.start_xy_m[1], spec.end_xy_m[1]],
                     color="#777777", lw=5, alpha=0.25, zorder=2, solid_capstyle="round",
                     label="obstacle paths" if k == 0 else None)
-            ax.add_patch(Circle(track[-1], result.obstacle_radii_m[k], color="#777777", alpha=0.6, zorder=4))
     used = np.unique(result.log.waypoint_index) if len(result.log) else np.zeros(0, dtype=int)
     if len(used):
         w = result.waypoints_xy_m[used]
         ax.scatter(w[:, 0], w[:, 1], s=70, facecolors="none", edgecolors=color, linewidths=1.5, zorder=5,
-                   label=f"waypoints tracked ({label})" if label else "waypoints tracked")
+                   label="waypoints tracked")
     t = result.trajectory_xy_m
-    outcome = result.metrics.outcome
     ax.plot(t[:, 0], t[:, 1], color=color, lw=2, zorder=6,
-            label=f"robot: {label} ({outcome})" if label else f"robot ({outcome})")
-    ax.add_patch(Circle(t[-1], result.scenario.robot.radius_m, color=color, alpha=0.7, zorder=6))
+            label=f"robot: {label} ({_end_label(result)})" if label else f"robot ({_end_label(result)})")
+    if not show_end:
+        return
+    obstacles = np.asarray(result.obstacle_xy_m)
+    for k, xy in enumerate(obstacles[-1] if obstacles.size else np.zeros((0, 2))):
+        ax.add_patch(Circle(xy, result.obstacle_radii_m[k], facecolor="#777777", alpha=0.55, zorder=4,
+                            edgecolor=color, linewidth=1.6, linestyle="--"))
+    ax.add_patch(Circle(t[-1], result.scenario.robot.radius_m, color=color, alpha=0.75, zorder=6))
+    ax.annotate(f"{result.metrics.navigation_time_s:.1f} s", t[-1], xytext=(6, -10),
+                textcoords="offset points", fontsize=7, color=color, zorder=8, clip_on=True,
+                annotation_clip=True)
+
+
+def _legend_handles(ax, n_runs: int) -> list:
+    """The axes' labelled artists, each label once, plus a key to the end-moment discs."""
+    from matplotlib.lines import Line2D
+
+    handles, names = ax.get_legend_handles_labels()
+    seen: dict = {}
+    for h, n in zip(handles, names, strict=True):
+        if n == "waypoints tracked" and n_runs > 1:
+            h = Line2D([], [], ls="none", marker="o", mfc="none", mec="black", ms=7, label=n)
+        seen.setdefault(n, h)
+    seen["end"] = Line2D([], [], ls="none", marker="o", ms=11, mfc="#777777", mec="black", alpha=0.6,
+                         mew=1.2, label="obstacles (grey) and robot at the run's end")
+    return list(seen.values())
 
 
 def view_limits(grid, results: Sequence, pad_m: float = 0.5) -> tuple[float, float, float, float]:
@@ -89,13 +121,16 @@ def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = No
     """Map, global path, jump points, tracked waypoints, robot and obstacle paths (paper Figs 6/8).
 
     ``grid`` is drawn as given: pass the raw map, not the inflated grid the path was planned on.
-    The legend sits outside the map so that it hides none of it.
+    Each run's robot and the obstacles are drawn where they were when that run ended (its
+    collision or arrival), edged in the run's colour and marked with the time. The legend sits
+    under the map, in as many columns as fit, and the figure is cut to the map's aspect so that
+    no band of the canvas is left empty.
     """
     labels = _labels(results, labels)
-    fig = Figure(figsize=(10.5, 7.0), constrained_layout=True)
+    left, right, bottom, top = view_limits(grid, results)
+    fig = Figure()
     ax = fig.add_subplot()
     draw_grid(ax, grid)
-    left, right, bottom, top = view_limits(grid, results)
     ax.set_xlim(left, right)
     ax.set_ylim(bottom, top)
     for i, (r, lab) in enumerate(zip(results, labels, strict=True)):
@@ -105,9 +140,8 @@ def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = No
     ax.scatter(*r0.scenario.start_xy_m, marker="^", s=110, c=COLORS["start"], zorder=7, label="start")
     ax.scatter(*r0.scenario.goal_xy_m, marker="*", s=170, c=COLORS["goal"], zorder=7, label="goal",
                edgecolors="black", linewidths=0.5)
-    handles, names = ax.get_legend_handles_labels()
-    fig.legend(handles, names, loc="outside right upper", fontsize=8)
     ax.set_title(title or f"{r0.scenario.name}: trajectory")
+    layout_map_figure(fig, ax, _legend_handles(ax, len(results)), map_width_in=6.5)
     return fig
 
 
@@ -155,22 +189,15 @@ def save_figure(fig: Figure, path, dpi: int = 120) -> Path:
     return path
 
 
-def save_animation(grid, result, path, fps: int = 10, max_frames: int = 200, size_px: int = 480) -> Path:
-    """Animate ``result`` (robot, its trail, obstacles, the tracked waypoint) into ``path``.
-
-    The static background (map, global path, jump points) is rendered once with Matplotlib; frames
-    are drawn on copies of it with Pillow, which is two orders of magnitude faster than re-rendering
-    a figure per frame. ``.gif`` is written by Pillow; ``.mp4`` pipes the frames to ``ffmpeg`` (an
-    :class:`~homenav.errors.InvalidParameterError` if it is not installed). Long episodes are
-    subsampled to at most ``max_frames`` frames. Written atomically.
-    """
+def animation_background(grid, result, size_px: int = 480):
+    """The animation's static frame: ``(figure, axes)`` with the map, the global path, its points
+    and the obstacle lanes, on a square canvas of ``size_px`` pixels (constrained layout, so the
+    axis labels stay on it)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image, ImageDraw
 
-    path = Path(path)
-    fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.1, 0.08, 0.86, 0.84))
+    fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     draw_grid(ax, grid)
     left, right, bottom, top = view_limits(grid, [result])
     ax.set_xlim(left, right)
@@ -183,6 +210,23 @@ def save_animation(grid, result, path, fps: int = 10, max_frames: int = 200, siz
         ax.plot([spec.start_xy_m[0], spec.end_xy_m[0]], [spec.start_xy_m[1], spec.end_xy_m[1]],
                 color="#777777", lw=4, alpha=0.25)
     ax.set_title(f"{result.scenario.name}: {result.scenario.strategy} / {result.scenario.policy}", fontsize=9)
+    return fig, ax
+
+
+def save_animation(grid, result, path, fps: int = 10, max_frames: int = 200, size_px: int = 480) -> Path:
+    """Animate ``result`` (robot, its trail, obstacles, the tracked waypoint) into ``path``.
+
+    The static background (map, global path, jump points) is rendered once with Matplotlib; frames
+    are drawn on copies of it with Pillow, which is two orders of magnitude faster than re-rendering
+    a figure per frame. ``.gif`` is written by Pillow; ``.mp4`` pipes the frames to ``ffmpeg`` (an
+    :class:`~homenav.errors.InvalidParameterError` if it is not installed). Long episodes are
+    subsampled to at most ``max_frames`` frames. Written atomically.
+    """
+    from PIL import Image, ImageDraw
+
+    path = Path(path)
+    fig, ax = animation_background(grid, result, size_px)
+    canvas = fig.canvas
     canvas.draw()
     bg = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     height = bg.size[1]

@@ -18,12 +18,15 @@ from homenav.fileio import atomic_save
 from homenav.maps.grid import GridMap
 from homenav.plotting.style import (
     COLORS,
+    JUMP_POINTS,
     draw_cells,
     draw_grid,
     draw_path,
     draw_points,
     draw_start_goal,
+    fit_legend,
 )
+from homenav.plotting.style import point_label as _point_label
 from homenav.search.result import PlanResult
 
 #: ``{planner name: (expanded mask or None, touched mask or None)}``, masks of ``grid.shape``
@@ -50,7 +53,7 @@ def plot_plan(ax, grid: GridMap, result: PlanResult, start_cell, goal_cell, *, e
         handles.append(draw_path(ax, grid, result.path, label="path"))
         if len(result.jump_points):
             label = point_label(result)
-            marker = "o" if label == "jump points" else "s"
+            marker = "o" if label == JUMP_POINTS else "s"
             handles.append(draw_points(ax, grid, result.jump_points, marker=marker, size=22, label=label))
     handles.extend(draw_start_goal(ax, grid, start_cell, goal_cell))
     if title is None:
@@ -62,8 +65,8 @@ def plot_plan(ax, grid: GridMap, result: PlanResult, start_cell, goal_cell, *, e
 
 
 def point_label(result: PlanResult) -> str:
-    """JPS planners return jump points; the others their path's turning points (PlanResult docs)."""
-    return "jump points" if "jps" in result.planner else "turning points"
+    """What ``result.jump_points`` are called (:func:`homenav.plotting.style.point_label`)."""
+    return _point_label(result.planner)
 
 
 def _default_title(result: PlanResult) -> str:
@@ -101,8 +104,7 @@ def plan_figure(grid: GridMap, results: Sequence[PlanResult], start_cell, goal_c
             labels.setdefault(h.get_label(), h)
     for ax in axes[n:]:
         ax.set_axis_off()
-    fig.legend(handles=list(labels.values()), loc="outside lower center", ncols=len(labels), fontsize=8,
-               frameon=False)
+    fit_legend(fig, list(labels.values()), loc="outside lower center", fontsize=8)
     title = grid.name or "map"
     fig.suptitle(f"{title}: {grid.rows} x {grid.cols} cells at {grid.resolution_m:g} m", fontsize=10)
     return fig
