@@ -61,10 +61,10 @@ def test_trajectory_legend_names_points_by_the_planner():
     assert TURNING_POINTS in labels and JUMP_POINTS not in labels
 
 
-@pytest.mark.parametrize("module", ["names", "style", "planning", "navigation", "fuzzy"])
+@pytest.mark.parametrize("module", ["names", "style", "planning", "navigation", "fuzzy", "view", "viewer"])
 def test_docstring_examples_run(module):
     mod = importlib.import_module(f"homenav.plotting.{module}")
     failed, attempted = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert failed == 0
-    if module in ("names", "style", "fuzzy"):
+    if module in ("names", "style", "fuzzy", "view", "viewer"):
         assert attempted > 0

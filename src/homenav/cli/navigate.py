@@ -4,11 +4,13 @@ With no arguments it runs the paper's full method (adaptive JPS, look-ahead wayp
 on the built-in home map's default scenario, prints the metrics and writes into ``homenav-out/``:
 ``trajectory.png`` (map, global path, jump points, tracked waypoints, robot and obstacle paths;
 paper Figures 6/8), ``velocity.png`` (Figures 7/10), ``weights.png`` (Figure 9),
-``animation.gif`` (and ``animation.mp4`` where ffmpeg exists), ``steps.csv`` (per-step log) and
+``animation.gif`` (and ``animation.mp4`` where ffmpeg exists), ``viewer.html`` (the episode
+replayed in a browser: open the file, nothing else needed), ``steps.csv`` (per-step log) and
 ``metrics.json``. An existing non-empty output folder is refused without ``--force``; every file
 is written atomically.
 
-``--compare KEY=V1,V2`` runs one configuration per value on the same seed and draws them together;
+``--compare KEY=V1,V2`` runs one configuration per value on the same seed and draws them together
+(in ``viewer.html`` as layers that can be switched on and off);
 KEY is ``planner``, ``strategy`` or ``policy``; ``--compare strategy=a,strategy=b`` is the same as
 ``strategy=a,b``; repeating ``--compare`` takes every combination (``--compare strategy=a,b
 --compare policy=fixed,fuzzy`` runs four).
@@ -269,6 +271,11 @@ def write_outputs(out: Path, base, runs, results, animation: bool = True) -> lis
         save_figure(velocity_figure(results, labels), out / "velocity.png"),
         save_figure(weights_figure(results, labels), out / "weights.png"),
     ]
+    from homenav.plotting.viewer import run_from_episode, write_viewer
+
+    # one page for all runs: --compare's runs are layers that can be switched on and off
+    files.append(write_viewer(out / "viewer.html", [run_from_episode(r, lab) for r, lab in zip(
+        results, labels, strict=True)], grid, grid.inflated(base.inflation_m)))
     for (label, _), r in zip(runs, results, strict=True):
         suffix = "" if single else f"_{_slug(label)}"
         p = out / f"steps{suffix}.csv"

@@ -21,6 +21,7 @@ from matplotlib.patches import Circle
 
 from homenav.fileio import atomic_save
 from homenav.plotting.style import COLORS, draw_grid, layout_map_figure, point_label
+from homenav.plotting.view import view_limits_of
 
 _RUN_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 
@@ -93,27 +94,14 @@ def _legend_handles(ax, n_runs: int) -> list:
 
 def view_limits(grid, results: Sequence, pad_m: float = 0.5) -> tuple[float, float, float, float]:
     """``(left, right, bottom, top)`` in metres: the map's free cells and everything the episodes
-    visited, padded by ``pad_m`` and clipped to the map.
-
-    ROS maps are mostly unknown space around a small explored area (a 20 m x 20 m TurtleBot3 map
-    holds a world about 5 m wide), which would shrink the run to a few pixels; built-in and
-    HouseExpo maps are free up to their walls, so their view stays the whole map.
-    """
-    left, right, bottom, top = grid.extent_m()
-    pts = [np.asarray(r.trajectory_xy_m, dtype=float).reshape(-1, 2) for r in results]
+    visited (:func:`homenav.plotting.view.view_limits_of`)."""
+    pts = []
     for r in results:
-        pts.append(np.array([r.scenario.start_xy_m, r.scenario.goal_xy_m], dtype=float))
-        pts.append(np.asarray(r.path_xy_m, dtype=float).reshape(-1, 2))
+        pts += [r.trajectory_xy_m, np.array([r.scenario.start_xy_m, r.scenario.goal_xy_m], dtype=float),
+                r.path_xy_m]
         for o in r.scenario.obstacles:
             pts.append(np.array([o.start_xy_m, o.end_xy_m], dtype=float))
-    free = np.argwhere(~grid.occupied)
-    if len(free):
-        corners = grid.cell_to_world(np.array([free.min(axis=0), free.max(axis=0)]))
-        half = grid.resolution_m / 2
-        pts.append(np.vstack([corners - half, corners + half]))
-    xy = np.vstack(pts)
-    return (max(left, float(xy[:, 0].min()) - pad_m), min(right, float(xy[:, 0].max()) + pad_m),
-            max(bottom, float(xy[:, 1].min()) - pad_m), min(top, float(xy[:, 1].max()) + pad_m))
+    return view_limits_of(grid, pts, pad_m)
 
 
 def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = None,
