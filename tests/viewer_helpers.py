@@ -174,8 +174,8 @@ class Chromium:
             time.sleep(0.02)
         raise CDPError(f"timed out waiting for {expression!r}")
 
-    def screenshot(self, path: Path) -> Path:
-        data = self.call("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True},
+    def screenshot(self, path: Path, whole_page: bool = True) -> Path:
+        data = self.call("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": whole_page},
                          session=True)["data"]
         Path(path).write_bytes(base64.b64decode(data))
         return Path(path)

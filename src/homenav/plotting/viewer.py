@@ -22,6 +22,11 @@ points differ by a few centimetres, so a value fits a byte), and thinned (every 
 chosen one always kept) when they would exceed ``max_sample_bytes``; the page says so. A map of
 more than ``max_map_cells`` cells is shown downsampled by an integer factor (a block is occupied if
 any of its cells is), with a note; robot, paths and obstacles keep full precision.
+
+Cost: writing is linear in steps x obstacles + map cells + rollout points, dominated by zlib
+(``benchmarks/bench_viewer.py``: 0.4 s CPU and 0.7 MB for a 60 s episode with every sample, 2 ms
+and 55 kB without). The page draws one frame in O(visible runs x (path + obstacles + samples of
+the step)); the map is one pre-rendered image scaled without smoothing.
 """
 
 from __future__ import annotations
