@@ -190,7 +190,7 @@ def run(args) -> int:
     for label, sc in runs:
         cb, close = _progress(label, sc.time_limit_s)
         try:
-            results.append(run_episode(sc, progress=cb))
+            results.append(run_episode(sc, progress=cb, record_samples=True))
         finally:
             close()
         if not args.json and not sys.stderr.isatty() and len(runs) > 1:

@@ -139,7 +139,8 @@ def run_from_episode(result, label: str | None = None, samples=None) -> ViewerRu
         The DWA's samples, one entry per step: a :class:`StepSamples`, or a pair
         ``(rollouts (n_samples, n_points, >=2), chosen_index)``, or a
         :class:`homenav.local.dwa.DWAEvaluation` kept with ``keep_trajectories=True`` together
-        with its chosen index as such a pair.
+        with its chosen index as such a pair. Default: the samples the episode recorded
+        (``run_episode(..., record_samples=True)``), if any.
 
     Returns
     -------
@@ -162,6 +163,9 @@ def run_from_episode(result, label: str | None = None, samples=None) -> ViewerRu
     s = result.scenario
     log = result.log
     n = len(log)
+    if samples is None and getattr(result, "samples", None) is not None:
+        samples = [StepSamples(np.zeros((0, 1, 2)), -1, None) if rec is None else StepSamples(*rec)
+                   for rec in result.samples]
     theta = np.append(np.asarray(log.theta_rad, dtype=float), float(result.final_state.theta_rad))
     return ViewerRun(
         label=label if label is not None else f"{s.strategy} / {s.policy}",

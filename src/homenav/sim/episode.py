@@ -109,8 +109,9 @@ class EpisodeResult:
         plan: the planner's :class:`~homenav.search.result.PlanResult`.
         goal_distance_m: ``(n + 1,)`` distance left to the goal along the planning grid at each pose
             of ``trajectory_xy_m`` (``inf`` without a plan).
-        samples: with ``record_samples``, per step ``(xy float32 (n_samples, k, 2), chosen index,
-            admissible mask)`` of the DWA's rollouts (None for steps without a DWA evaluation).
+        samples: with ``record_samples``, per step ``(xy float32 (n_samples, steps, 2), chosen index
+            (-1: the command was not a sample), admissible mask)`` of the DWA's rollouts (None for
+            steps without a DWA evaluation: a recovery behaviour or an external command).
     """
 
     scenario: Scenario
@@ -557,9 +558,7 @@ def _sample_record(dec: Decision):
     ev = dec.evaluation
     if ev is None or ev.rollouts is None:
         return None
-    poses = ev.rollouts.poses
-    stride = max(1, poses.shape[1] // 5)
-    xy = np.ascontiguousarray(poses[:, stride - 1::stride, :2], dtype=np.float32)
+    xy = np.ascontiguousarray(ev.rollouts.poses[..., :2], dtype=np.float32)
     match = np.nonzero((ev.v_mps == dec.command.v_mps) & (ev.omega_radps == dec.command.omega_radps))[0]
     return xy, int(match[0]) if len(match) else -1, ev.admissible.copy()
 
