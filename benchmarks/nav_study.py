@@ -62,6 +62,13 @@ CANDIDATES: dict[str, dict] = {
           "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
                         "refine_tube_m": 1.0},
           "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # E + movers predicted on their learned lanes, a 1 s hold check, a 0.5 m margin critic for movers
+    "F": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
+                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp"},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "refine_tube_m": 1.0, "prediction": "lane"},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
 }
 
 
@@ -123,7 +130,7 @@ def main(argv=None) -> int:
         for s_ in range(lo, lo + args.layouts):
             e = ev.MapEntry(f"layout:{s_}", f"layout-{s_}", "layouts")
             grid = ev.load_entry_grid(e.spec)
-            (p,) = ev.sample_pairs(grid, 1, seed, 0.15, map_spec=e.spec)
+            (p,) = ev.entry_pairs(e, grid, 1, seed, 0.15)
             for cfg in configs:
                 for pol in policies:
                     tasks.append(ev.Task(e, 0, p, seed, cfg, pol, 2, None))

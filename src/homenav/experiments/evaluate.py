@@ -9,7 +9,10 @@ A *suite* is a list of episodes, one per (map, start/goal pair or seed, configur
 * the **paper scenario** (map ``paper``): the built-in home map's fixed query with the paper's two
   shuttling obstacles, one episode per seed;
 * **generated layouts** (map ``layouts:N`` or ``layouts:A-B``): seeded home layouts
-  (:func:`homenav.experiments.layouts.generate_home`), one pair each.
+  (:func:`homenav.experiments.layouts.generate_home`), one pair each, its ends at least 40 % of
+  the free area's diagonal apart (as the reproduction's layout queries,
+  :func:`homenav.experiments.layouts.choose_queries`): the pair crosses the home, so movers laid
+  across its path at one and two thirds of it cross it apart from each other and from its ends.
 
 Every episode ends in one cause of :mod:`homenav.sim.diagnosis` (reached, stall, oscillation,
 wall/mover collision, timeout while progressing, no path, refused). Per map group and
@@ -176,11 +179,21 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
             for k in range(pairs_per_map):
                 add(entry, k, None, seed + k)
             continue
-        n = 1 if entry.group == "layouts" else pairs_per_map
         grid = load_entry_grid(entry.spec)
-        for i, p in enumerate(sample_pairs(grid, n, seed, inflation_m, map_spec=entry.spec)):
+        for i, p in enumerate(entry_pairs(entry, grid, pairs_per_map, seed, inflation_m)):
             add(entry, i, p, seed + i)
     return out
+
+
+def entry_pairs(entry: MapEntry, grid: GridMap, n: int, seed: int, inflation_m: float) -> list[NavPair]:
+    """The seeded pairs of one map of a suite (a generated layout: one pair across the home)."""
+    if entry.group == "layouts":
+        from homenav.experiments.pairs import connected_free_cells
+
+        xy = grid.cell_to_world(connected_free_cells(grid, inflation_m))
+        diag = float(np.hypot(*(xy.max(0) - xy.min(0)))) if len(xy) else 0.0
+        return sample_pairs(grid, 1, seed, inflation_m, map_spec=entry.spec, min_separation_m=0.4 * diag)
+    return sample_pairs(grid, n, seed, inflation_m, map_spec=entry.spec)
 
 
 def suite_pairs(tasks: list[Task]) -> list[NavPair]:

@@ -114,7 +114,7 @@ from homenav.local.critics import (
     make_critic,
 )
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
-from homenav.local.trajectories import TrajectoryGenerator, sample_axis
+from homenav.local.trajectories import TrajectoryGenerator, dynamic_window, sample_axis
 from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
 from homenav.maps.distance import CONTACT_TOLERANCE_M, disc_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
@@ -240,6 +240,22 @@ class DWAConfig:
     #: along its own arc; a rollout checked free over the whole horizon always allows that, as the
     #: stopping distance ``v^2 / 2a`` is shorter than ``v T`` for ``v < 2 a T``).
     braking: str = "min-clearance"
+    #: With predicted mover segments: a rollout must also leave the robot clear of every mover if it
+    #: stopped at the rollout's end and stood there this much longer. Why: the rollout is checked
+    #: for 2 s only, and a robot that ends it inside a mover's lane is hit just after -- the mover
+    #: does not yield (0: no such check, the paper's DWA).
+    mover_hold_s: float = 0.0
+    #: Margin kept from a shuttling mover's lane by the end of every rollout (with lanes given).
+    lane_margin_m: float = 0.05
+    #: With predicted mover segments: a rollout that does not end in a safe place to stop (clear of
+    #: lanes, clear for ``mover_hold_s``) is still admissible if, driving on straight at its end
+    #: speed, the robot would leave every lane within this long without meeting a mover or a wall
+    #: -- so two lanes side by side can be crossed in one go (0: no such continuation).
+    mover_commit_s: float = 0.0
+    #: ``"constant"`` (SPEC: each sample rolled out at constant (v, omega), sampled in one control
+    #: period's window) or ``"ramp"`` (Trajectory Rollout: targets reachable within the horizon,
+    #: each rollout accelerating toward its target; :mod:`homenav.local.trajectories`).
+    rollout_model: str = "constant"
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -278,6 +294,8 @@ class DWAConfig:
             raise unknown_name("DWA fallback", self.fallback, FALLBACKS)
         if self.stationary_sample not in STATIONARY:
             raise unknown_name("DWA stationary_sample", self.stationary_sample, STATIONARY)
+        if self.rollout_model not in ("constant", "ramp"):
+            raise unknown_name("DWA rollout_model", self.rollout_model, ("constant", "ramp"))
         if self.braking not in BRAKINGS:
             raise unknown_name("DWA braking", self.braking, BRAKINGS)
         if self.vel_saturation not in VEL_SATURATIONS:
@@ -286,6 +304,9 @@ class DWAConfig:
             raise InvalidParameterError(
                 f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
         check_positive("DWA stall_speed_mps", self.stall_speed_mps)
+        check_non_negative("DWA mover_hold_s", self.mover_hold_s)
+        check_non_negative("DWA lane_margin_m", self.lane_margin_m)
+        check_non_negative("DWA mover_commit_s", self.mover_commit_s)
         if isinstance(self.critics, str | dict) or not hasattr(self.critics, "__iter__"):
             raise InvalidParameterError(f"DWA critics must be a list of critics, got {self.critics!r}")
         specs = tuple(CriticSpec.coerce(c) for c in self.critics)
@@ -344,9 +365,19 @@ class DWAEvaluation:
     extra_terms: dict = field(default_factory=dict)
     extra_score: np.ndarray | None = None
     rollouts: object | None = None
+    #: the command each sample applies this step (None: ``v_mps`` / ``omega_radps`` themselves; a
+    #: ``ramp`` rollout's first step otherwise)
+    command_v_mps: np.ndarray | None = None
+    command_omega_radps: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
+
+    def command(self, k: int, fallback: bool = False, recovery: bool = False) -> Command:
+        """The command sample ``k`` applies now."""
+        if self.command_v_mps is None:
+            return Command(float(self.v_mps[k]), float(self.omega_radps[k]), fallback, recovery)
+        return Command(float(self.command_v_mps[k]), float(self.command_omega_radps[k]), fallback, recovery)
 
     @property
     def terms_norm(self) -> np.ndarray:
@@ -361,6 +392,69 @@ class DWAEvaluation:
     @property
     def any_admissible(self) -> bool:
         return bool(self.admissible.any())
+
+
+def _after_horizon_ok(ro, grid: GridMap, seg: np.ndarray, lanes: np.ndarray, rad: np.ndarray,
+                      robot_radius_m: float, margin_m: float, dt_s: float, n_hold: int,
+                      n_commit: int) -> np.ndarray:
+    """Rollouts that leave the robot safe after the horizon (:class:`DWAConfig` ``mover_hold_s``,
+    ``lane_margin_m``, ``mover_commit_s``): either *stop* -- the end keeps clear of every shuttle
+    lane's strip (or gets out of a strip the robot is in) and of the predicted discs for ``n_hold``
+    more checks -- or *drive on* straight at the end speed and be out of every strip within
+    ``n_commit`` checks, meeting no predicted disc and no wall on the way. ``seg``: the predicted
+    segments ``(m, k, 4)`` for the checks after the horizon."""
+    from homenav.maps.distance import static_clearance_many
+
+    n = len(ro)
+    end = ro.end_poses
+    here = np.array(ro.state.xy, dtype=float)
+    reach = rad + robot_radius_m + margin_m
+    live = [j for j in range(len(lanes)) if np.isfinite(lanes[j]).all()]
+
+    def strip_free(p: np.ndarray) -> np.ndarray:  # p (n, 2): outside every lane strip
+        ok = np.ones(len(p), dtype=bool)
+        for j in live:
+            ok &= _points_segment(p, lanes[j, :2], lanes[j, 2:]) >= reach[j]
+        return ok
+
+    def movers_clear(p: np.ndarray, k: int) -> np.ndarray:  # p (n, 2) vs predicted discs at check k
+        ok = np.ones(len(p), dtype=bool)
+        for j in range(len(rad)):
+            ok &= _points_segment(p, seg[j, k, :2], seg[j, k, 2:]) > rad[j] + robot_radius_m
+        return ok
+
+    # stop at the end and stand there
+    stop = np.ones(n, dtype=bool)
+    for j in live:
+        a, b = lanes[j, :2], lanes[j, 2:]
+        d_end = _points_segment(end[:, :2], a, b)
+        d_now = float(_points_segment(here[None], a, b)[0])
+        stop &= (d_end >= reach[j]) | ((d_now < reach[j]) & (d_end > d_now + 1e-9))
+    for k in range(min(n_hold, seg.shape[1])):
+        stop &= movers_clear(end[:, :2], k)
+    if n_commit <= 0:
+        return stop
+    # drive on straight at the end speed until out of every strip
+    v_end = ro.v_mps if ro.v_profile is None else ro.v_profile[:, -1]
+    heading = np.stack([np.cos(end[:, 2]), np.sin(end[:, 2])], axis=1)
+    alive = ~stop
+    out = np.zeros(n, dtype=bool)
+    for k in range(min(n_commit, seg.shape[1])):
+        if not alive.any():
+            break
+        p = end[:, :2] + heading * (v_end * dt_s * (k + 1))[:, None]
+        alive &= movers_clear(p, k) & (static_clearance_many(grid, p) > robot_radius_m)
+        free = alive & strip_free(p)
+        out |= free
+        alive &= ~free
+    return stop | out
+
+
+def _points_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    ll = float(ab @ ab)
+    t = np.zeros(len(p)) if ll == 0 else np.clip((p - a) @ ab / ll, 0.0, 1.0)
+    return np.hypot(*(p - a - t[:, None] * ab).T)
 
 
 def _normalise(term: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
@@ -415,7 +509,7 @@ class DWA:
             raise InvalidParameterError(f"robot must be a RobotConfig, got {type(self.robot).__name__}")
         cfg = self.config
         self.generator = TrajectoryGenerator(self.robot, cfg.v_samples, cfg.omega_samples, cfg.horizon_s,
-                                             cfg.rollout_dt_s)
+                                             cfg.rollout_dt_s, cfg.rollout_model)
         self.dt_s = self.generator.dt_s
         self.n_steps = self.generator.n_steps
         cap = cfg.sensing_range_m
@@ -426,10 +520,16 @@ class DWA:
         self.velocity = VelocityCritic(cfg.vel_saturation)
         self.extra_critics: list[tuple[Critic, float]] = [(c.build(), c.weight) for c in cfg.critics]
 
+    def hold_times(self) -> np.ndarray:
+        """The instants a predictor is asked for: the rollout's checks, then the hold checks."""
+        after = max(self.config.mover_hold_s, self.config.mover_commit_s)
+        n_hold = int(math.ceil(after / self.dt_s - 1e-9))
+        return self.dt_s * np.arange(1, self.n_steps + n_hold + 1)
+
     # ------------------------------------------------------------------ window
     def window(self, state: RobotState) -> tuple[float, float, float, float]:
         """``(v_lo, v_hi, omega_lo, omega_hi)`` reachable within one control period from ``state``."""
-        return self.generator.window(state)
+        return dynamic_window(self.robot, state)
 
     def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
@@ -447,12 +547,20 @@ class DWA:
         guide=None,
         last_command: Command | None = None,
         clearance_m: float | None = None,
+        obstacle_segments: np.ndarray | None = None,
+        obstacle_lanes: np.ndarray | None = None,
     ) -> DWAEvaluation:
         """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel.
 
         ``guide`` (a :class:`homenav.local.guide.Guide`) and ``last_command`` are what the extra
         critics may need; the paper's critics use neither. ``clearance_m``: the robot's clearance
         now (surface to surface, >= 0) if the caller has already measured it.
+        ``obstacle_segments`` (``(m, n_steps + n_hold, 4)``, optional): the predicted segment of each
+        perceived disc per check instant (:meth:`hold_times` gives the instants), replacing the
+        constant-velocity prediction (:mod:`homenav.local.prediction`). ``obstacle_lanes``
+        (``(m, 4)``, NaN rows ignored): the lanes of shuttling discs; no rollout may end within
+        the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is in,
+        (:func:`_lane_ok`).
         """
         if not isinstance(state, RobotState):
             raise InvalidParameterError(f"state must be a RobotState, got {type(state).__name__}")
@@ -469,13 +577,21 @@ class DWA:
         pos, vel, rad = check_obstacles(obstacles)
         cfg, rb = self.config, self.robot
         cap = cfg.sensing_range_m
+        seg = None
+        if obstacle_segments is not None and len(rad):
+            seg = np.asarray(obstacle_segments, dtype=np.float64)
+            if seg.ndim != 3 or seg.shape[0] != len(rad) or seg.shape[1] < self.n_steps or seg.shape[2] != 4:
+                raise InvalidParameterError(
+                    f"obstacle_segments must have shape ({len(rad)}, >= {self.n_steps}, 4), got {seg.shape}")
         ro = self.generator.roll(
             state, (wx, wy), grid, pos, vel, rad, cap_m=cap,
             predict=cfg.obstacle_prediction == "constant-velocity", arrival_radius_m=cfg.arrival_radius_m,
             obstacle_horizon_s=math.inf if cfg.obstacle_horizon_s is None else float(cfg.obstacle_horizon_s),
             swept=cfg.dynamic_clearance == "swept", keep_trajectories=cfg.keep_trajectories,
             reference=reference or not cfg.use_numba,
+            segments=None if seg is None else seg[:, : self.n_steps],
         )
+
         inp = CriticInput(ro, grid, (pos, vel, rad), rb, guide, last_command)
         head = self.heading.score(inp)
         dist = self.clearance.score(inp)
@@ -502,6 +618,13 @@ class DWA:
         else:
             # in contact: any rollout that gets no closer is admissible (standing, turning, leaving)
             admissible = (min_clear > clear_now - CONTACT_TOLERANCE_M) & (v <= brake + 1e-12)
+        if seg is not None and (seg.shape[1] > self.n_steps or obstacle_lanes is not None):
+            lanes = (np.full((len(rad), 4), np.nan) if obstacle_lanes is None
+                     else np.asarray(obstacle_lanes, dtype=float).reshape(-1, 4))
+            admissible &= _after_horizon_ok(
+                ro, grid, seg[:, self.n_steps:], lanes, rad, rb.radius_m, cfg.lane_margin_m, self.dt_s,
+                int(math.ceil(cfg.mover_hold_s / self.dt_s - 1e-9)),
+                int(math.ceil(cfg.mover_commit_s / self.dt_s - 1e-9)))
         if cfg.stationary_sample == "exclude":
             still = (np.abs(v) < 1e-9) & (np.abs(w) < 1e-9)
             if (admissible & ~still).any():
@@ -519,7 +642,7 @@ class DWA:
         return DWAEvaluation(
             state=state,
             waypoint_xy_m=(wx, wy),
-            window=ro.window,
+            window=dynamic_window(rb, state),
             v_mps=v,
             omega_radps=w,
             head=head,
@@ -547,6 +670,8 @@ class DWA:
             extra_terms=extra_terms,
             extra_score=extra_score,
             rollouts=ro,
+            command_v_mps=None if ro.v_profile is None else ro.command_v_mps,
+            command_omega_radps=None if ro.v_profile is None else ro.command_omega_radps,
         )
 
     # ------------------------------------------------------------------ choose
@@ -562,7 +687,7 @@ class DWA:
         if stall > 0 and ev.v_mps[k] < stall and ev.state.v_mps < stall \
                 and abs(ev.omega_radps[k]) < _STALL_OMEGA and abs(ev.state.omega_radps) < _STALL_OMEGA:
             return self.recovery_command(ev, weights)
-        return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), False)
+        return ev.command(k)
 
     def recovery_command(self, evaluation: DWAEvaluation, weights: Weights) -> Command:
         """Stall recovery: the robot stands and the best sample keeps it standing. Take the best
@@ -574,7 +699,7 @@ class DWA:
         if fwd.any():
             g = np.where(fwd, scores(ev, weights), -np.inf)
             k = int(np.argmax(g))
-            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), False, True)
+            return ev.command(k, recovery=True)
         v_lo, _, w_lo, w_hi = ev.window
         st = ev.state
         wx, wy = ev.waypoint_xy_m
@@ -592,7 +717,7 @@ class DWA:
         ev = evaluation
         if ev.fallback_mode == "max-clearance" and len(ev):
             k = int(np.argmax(ev.min_clearance_m))
-            return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
+            return ev.command(k, fallback=True)
         if ev.fallback_mode == "escape" and len(ev) and ev.collision_time_s is not None:
             # Escaping a disc must not mean driving into a wall: only rollouts that stay clear of
             # the static map qualify; with none, brake and turn as "stop" does.
@@ -601,7 +726,7 @@ class DWA:
             if clear_of_walls.any():
                 idx = np.flatnonzero(clear_of_walls)
                 k = int(idx[np.lexsort((ev.min_clearance_m[idx], ev.collision_time_s[idx]))[-1]])
-                return Command(float(ev.v_mps[k]), float(ev.omega_radps[k]), True)
+                return ev.command(k, fallback=True)
         v_lo, _, w_lo, w_hi = evaluation.window
         st = evaluation.state
         wx, wy = evaluation.waypoint_xy_m

@@ -43,7 +43,7 @@ def _wrap(a: float) -> float:
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
     occ, offsets, cand_centres, affine, resolution_m,
-    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_t_max, swept,
+    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_t_max, swept, obs_seg, v_prof, w_prof,
 ):
     """Return ``(min_clear, min_static, min_dynamic, t_hit)`` (each ``(n,)``), ``end (n, 3)`` and
     ``head (n, 3)``; if ``traj.shape[0] == n`` also fill ``traj (n, steps, 3)``. ``head`` is the pose
@@ -51,6 +51,9 @@ def rollout_kernel(
     ``arrive_r`` of ``(wx, wy)``, else the end pose."""
     n = v.shape[0]
     m = obs_r.shape[0]
+    use_seg = obs_seg.shape[0] == m and m > 0
+    # ramp: each sample's velocity changes every step (profiles (n, n_steps)); integrated arc by arc
+    ramp = v_prof.shape[0] == n
     min_clear = np.empty(n)
     min_static = np.empty(n)
     min_dynamic = np.empty(n)
@@ -81,15 +84,33 @@ def rollout_kernel(
         px = x0
         py = y0
         pth = th0
+        rx = x0
+        ry = y0
+        rth = th0
         for step in range(1, n_steps + 1):
             t = step * dt
-            ct, st = ct * cw - st * sw, st * cw + ct * sw
-            if straight:
-                x = x0 + vk * t * c0
-                y = y0 + vk * t * s0
+            if ramp:
+                vs = v_prof[k, step - 1]
+                ws = w_prof[k, step - 1]
+                if abs(ws) < 1e-9:
+                    rx += vs * dt * math.cos(rth)
+                    ry += vs * dt * math.sin(rth)
+                else:
+                    th1 = rth + ws * dt
+                    rr = vs / ws
+                    rx += rr * (math.sin(th1) - math.sin(rth))
+                    ry -= rr * (math.cos(th1) - math.cos(rth))
+                    rth = th1
+                x = rx
+                y = ry
             else:
-                x = x0 + r * (st - s0)
-                y = y0 - r * (ct - c0)
+                ct, st = ct * cw - st * sw, st * cw + ct * sw
+                if straight:
+                    x = x0 + vk * t * c0
+                    y = y0 + vk * t * s0
+                else:
+                    x = x0 + r * (st - s0)
+                    y = y0 - r * (ct - c0)
             if not arrived:
                 if (x - wx) ** 2 + (y - wy) ** 2 <= arrive_r2:
                     arrived = True
@@ -99,11 +120,11 @@ def rollout_kernel(
                 else:
                     px = x
                     py = y
-                    pth = th0 + wk * t
+                    pth = rth if ramp else th0 + wk * t
             if keep:
                 traj[k, step - 1, 0] = x
                 traj[k, step - 1, 1] = y
-                traj[k, step - 1, 2] = _wrap(th0 + wk * t)
+                traj[k, step - 1, 2] = _wrap(rth if ramp else th0 + wk * t)
             # static_clearance_kernel, written out: as a call (even inlined) numba runs it ~2x slower.
             pr = affine[0] + affine[1] * y
             pc = affine[2] + affine[3] * x
@@ -125,6 +146,20 @@ def rollout_kernel(
             cd = cap_m
             to = min(t, obs_t_max)
             for o in range(m):
+                if use_seg:
+                    # the disc anywhere on the predicted segment of its line at this instant
+                    ax = obs_seg[o, step - 1, 0]
+                    ay = obs_seg[o, step - 1, 1]
+                    sx = obs_seg[o, step - 1, 2] - ax
+                    sy = obs_seg[o, step - 1, 3] - ay
+                    ll = sx * sx + sy * sy
+                    s_ = 0.0 if ll == 0.0 else max(0.0, min(1.0, ((x - ax) * sx + (y - ay) * sy) / ll))
+                    d = math.sqrt((x - ax - s_ * sx) ** 2 + (y - ay - s_ * sy) ** 2) - robot_radius_m - obs_r[o]
+                    if d < c:
+                        c = d
+                    if d < cd:
+                        cd = d
+                    continue
                 ox = obs_pos[o, 0]
                 oy = obs_pos[o, 1]
                 ux = 0.0
@@ -149,20 +184,25 @@ def rollout_kernel(
                 best = c
             if c <= 0.0 and t_hit[k] == np.inf:
                 t_hit[k] = t
-                if not keep:
+                if not keep and not ramp:
                     break  # collides: inadmissible; the end pose is computed exactly below
         min_clear[k] = best
         min_static[k] = best_s
         min_dynamic[k] = best_d
         t = n_steps * dt
         th_t = th0 + wk * t
-        if straight:
+        if ramp:
+            end[k, 0] = rx
+            end[k, 1] = ry
+            end[k, 2] = _wrap(rth)
+        elif straight:
             end[k, 0] = x0 + vk * t * c0
             end[k, 1] = y0 + vk * t * s0
         else:
             end[k, 0] = x0 + r * (math.sin(th_t) - s0)
             end[k, 1] = y0 - r * (math.cos(th_t) - c0)
-        end[k, 2] = _wrap(th_t)
+        if not ramp:
+            end[k, 2] = _wrap(th_t)
         if not arrived:
             head[k, 0] = end[k, 0]
             head[k, 1] = end[k, 1]
@@ -174,7 +214,7 @@ def rollout_kernel(
 
 def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, grid,
                       obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0, obs_t_max=math.inf,
-                      swept=False):
+                      swept=False, obs_seg=None, v_prof=None, w_prof=None):
     """Plain-Python :func:`rollout_kernel`: iterated exact arcs, brute-force clearance.
 
     Returns ``(min_clear, min_static, min_dynamic, t_hit, end (n, 3), head (n, 3),
@@ -195,7 +235,10 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
         head_pose = None
         for step in range(1, n_steps + 1):
             prev = (x, y, th)
-            x, y, th = arc_step(x, y, th, float(v[k]), float(w[k]), dt)
+            if v_prof is not None:
+                x, y, th = arc_step(x, y, th, float(v_prof[k, step - 1]), float(w_prof[k, step - 1]), dt)
+            else:
+                x, y, th = arc_step(x, y, th, float(v[k]), float(w[k]), dt)
             if head_pose is None and math.hypot(x - wx, y - wy) <= arrive_r:
                 head_pose = prev
             traj[k, step - 1] = (x, y, th)
@@ -204,6 +247,14 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
             c, cd = cs, cap_m
             to = min(t, obs_t_max) if predict else 0.0
             for o in range(len(obs_r)):
+                if obs_seg is not None and len(obs_seg) == len(obs_r):
+                    a = np.asarray(obs_seg[o, step - 1, :2], dtype=float)
+                    b = np.asarray(obs_seg[o, step - 1, 2:], dtype=float)
+                    s_ = np.linspace(0.0, 1.0, 2001)
+                    d = float(np.min(np.hypot(x - a[0] - s_ * (b[0] - a[0]), y - a[1] - s_ * (b[1] - a[1])))) \
+                        - robot_radius_m - obs_r[o]
+                    c, cd = min(c, d), min(cd, d)
+                    continue
                 p = np.asarray(obs_pos[o], dtype=float)
                 u = np.asarray(obs_vel[o], dtype=float) * to
                 d = math.hypot(x - p[0] - u[0], y - p[1] - u[1]) - robot_radius_m - obs_r[o]

@@ -6,6 +6,13 @@ dt)]``, ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t + alpha_max 
 Every sample is rolled out for the horizon with constant (v, omega) on exact arcs and checked every
 rollout step (:mod:`homenav.local.dwa_kernels`: clearances, first collision, arrival pose).
 
+``model="ramp"`` is the Trajectory Rollout variant (Gerkey & Konolige 2008; ROS base_local_planner
+with ``use_dwa: false``): samples are *target* velocities anywhere the robot can reach within the
+horizon, and each rollout accelerates toward its target at the robot's limits, step by step. A
+robot standing still then also considers driving off at speed, not just the 0.08 m/s one control
+period allows -- what it needs to cross a person's lane in one go. The command of a sample is its
+rollout's first step (always inside the one-period dynamic window).
+
 :class:`Rollouts` is what the critics score: per sample the command, the clearance minima, the
 time of the first predicted collision, the end pose, the pose the heading is judged at, and (on
 first access) every checked pose. Cost: one numba call, O(samples x steps x (static candidates +
@@ -27,6 +34,8 @@ from homenav.maps.distance import clearance_index
 from homenav.maps.grid import GridMap
 
 _EMPTY_TRAJ = np.zeros((0, 0, 3))
+_NO_SEGMENTS = np.zeros((0, 0, 4))
+_NO_PROFILE = np.zeros((0, 0))
 
 
 def sample_axis(lo: float, hi: float, n: int) -> np.ndarray:
@@ -70,6 +79,37 @@ def arc_poses(x0: float, y0: float, th0: float, v: np.ndarray, w: np.ndarray, dt
     return np.stack([x, y, th], axis=-1)
 
 
+def profile_poses(x0: float, y0: float, th0: float, v_prof: np.ndarray, w_prof: np.ndarray,
+                  dt: float) -> np.ndarray:
+    """``(n, k, 3)`` poses after each step of velocity profiles ``(n, k)``, exact arc per step."""
+    n, k = v_prof.shape
+    out = np.empty((n, k, 3))
+    x = np.full(n, float(x0))
+    y = np.full(n, float(y0))
+    th = np.full(n, float(th0))
+    for j in range(k):
+        v, w = v_prof[:, j], w_prof[:, j]
+        straight = np.abs(w) < 1e-9
+        th1 = th + w * dt
+        r = np.divide(v, w, out=np.zeros_like(v), where=~straight)
+        x = np.where(straight, x + v * dt * np.cos(th), x + r * (np.sin(th1) - np.sin(th)))
+        y = np.where(straight, y + v * dt * np.sin(th), y - r * (np.cos(th1) - np.cos(th)))
+        th = np.where(straight, th, th1)
+        out[:, j, 0], out[:, j, 1] = x, y
+        out[:, j, 2] = (th + math.pi) % (2 * math.pi) - math.pi
+    return out
+
+
+def ramp_profiles(v0: float, w0: float, v_target: np.ndarray, w_target: np.ndarray, accel: float,
+                  ang_accel: float, dt: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(n, n_steps)`` velocities stepping from ``(v0, w0)`` toward each target by at most
+    ``accel dt`` / ``ang_accel dt`` per step."""
+    steps = np.arange(1, n_steps + 1)[None, :]
+    dv = np.clip(v_target[:, None] - v0, -accel * dt * steps, accel * dt * steps)
+    dw = np.clip(w_target[:, None] - w0, -ang_accel * dt * steps, ang_accel * dt * steps)
+    return v0 + dv, w0 + dw
+
+
 @dataclass(frozen=True, eq=False)
 class Rollouts:
     """Every sample of one step, rolled out (arrays of length ``n``, v-major sample order).
@@ -98,6 +138,13 @@ class Rollouts:
     n_steps: int
     cap_m: float
     trajectories: np.ndarray | None = None
+    #: the command each sample applies now (its first step); equal to ``v_mps`` / ``omega_radps``
+    #: for constant-velocity rollouts, the first step toward the target for ``ramp`` ones
+    command_v_mps: np.ndarray | None = None
+    command_omega_radps: np.ndarray | None = None
+    #: ``(n, n_steps)`` velocity profiles of ``ramp`` rollouts (None: constant)
+    v_profile: np.ndarray | None = None
+    omega_profile: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -112,6 +159,8 @@ class Rollouts:
         if self.trajectories is not None:
             return self.trajectories
         st = self.state
+        if self.v_profile is not None:
+            return profile_poses(st.x_m, st.y_m, st.theta_rad, self.v_profile, self.omega_profile, self.dt_s)
         return arc_poses(st.x_m, st.y_m, st.theta_rad, self.v_mps, self.omega_radps, self.dt_s, self.n_steps)
 
 
@@ -128,15 +177,32 @@ class TrajectoryGenerator:
     """
 
     def __init__(self, robot: RobotConfig, v_samples: int, omega_samples: int, horizon_s: float,
-                 dt_s: float | None = None):
+                 dt_s: float | None = None, model: str = "constant"):
         self.robot = robot
         self.v_samples = v_samples
         self.omega_samples = omega_samples
         self.dt_s = dt_s or robot.dt_s
         self.n_steps = max(1, int(math.ceil(horizon_s / self.dt_s - 1e-9)))
+        if model not in ("constant", "ramp"):
+            raise InvalidParameterError(f"rollout model must be 'constant' or 'ramp', got {model!r}")
+        self.model = model
 
     def window(self, state: RobotState) -> tuple[float, float, float, float]:
-        return dynamic_window(self.robot, state)
+        """The sampled velocity range: one control period's dynamic window, or for ``ramp`` what
+        the robot can reach within the horizon."""
+        if self.model == "constant":
+            return dynamic_window(self.robot, state)
+        rb, T = self.robot, self.n_steps * self.dt_s
+        v_lo = max(rb.v_min_mps, min(state.v_mps, rb.v_max_mps) - rb.accel_max_mps2 * T)
+        v_hi = min(rb.v_max_mps, max(state.v_mps, rb.v_min_mps) + rb.accel_max_mps2 * T)
+        w_lo = max(-rb.omega_max_radps, min(state.omega_radps, rb.omega_max_radps) - rb.angular_accel_max_radps2 * T)
+        w_hi = min(rb.omega_max_radps, max(state.omega_radps, -rb.omega_max_radps)
+                   + rb.angular_accel_max_radps2 * T)
+        return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
+
+    def check_times(self) -> np.ndarray:
+        """The instants ``dt .. n_steps dt`` every rollout is checked at."""
+        return self.dt_s * np.arange(1, self.n_steps + 1)
 
     def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
@@ -148,15 +214,27 @@ class TrajectoryGenerator:
     def roll(self, state: RobotState, waypoint_xy_m: tuple[float, float], grid: GridMap, pos: np.ndarray,
              vel: np.ndarray, rad: np.ndarray, *, cap_m: float, predict: bool, arrival_radius_m: float,
              obstacle_horizon_s: float, swept: bool, keep_trajectories: bool = False,
-             reference: bool = False) -> Rollouts:
-        """Roll out every sample from ``state`` (discs ``pos``/``vel``/``rad``: checked arrays)."""
+             reference: bool = False, segments: np.ndarray | None = None) -> Rollouts:
+        """Roll out every sample from ``state`` (discs ``pos``/``vel``/``rad``: checked arrays).
+
+        ``segments`` (``(m, n_steps, 4)``, optional): per disc and check, the segment of positions
+        it may hold then (:mod:`homenav.local.prediction`); it replaces ``pos + vel t``.
+        """
+        seg = _NO_SEGMENTS if segments is None else np.ascontiguousarray(segments, dtype=np.float64)
         wx, wy = waypoint_xy_m
         v, w = self.samples(state)
         rb = self.robot
+        vp = wp = None
+        if self.model == "ramp":
+            vp, wp = ramp_profiles(state.v_mps, state.omega_radps, v, w, rb.accel_max_mps2,
+                                   rb.angular_accel_max_radps2, rb.dt_s, self.n_steps)
+            vp = np.ascontiguousarray(vp)
+            wp = np.ascontiguousarray(wp)
         if reference:
             min_clear, min_s, min_d, t_hit, end, head, traj = rollout_reference(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
                 grid, pos, vel, rad, predict, wx, wy, arrival_radius_m, obstacle_horizon_s, swept,
+                None if segments is None else seg, vp, wp,
             )
             if not keep_trajectories:
                 traj = None
@@ -166,8 +244,10 @@ class TrajectoryGenerator:
             min_clear, min_s, min_d, t_hit, end, head = rollout_kernel(
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
                 ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, pos, vel, rad,
-                predict, buf, wx, wy, arrival_radius_m, obstacle_horizon_s, swept,
+                predict, buf, wx, wy, arrival_radius_m, obstacle_horizon_s, swept, seg,
+                _NO_PROFILE if vp is None else vp, _NO_PROFILE if wp is None else wp,
             )
             traj = buf if keep_trajectories else None
+        cv, cw = (v, w) if vp is None else (vp[:, 0].copy(), wp[:, 0].copy())
         return Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,
-                        self.dt_s, self.n_steps, cap_m, traj)
+                        self.dt_s, self.n_steps, cap_m, traj, cv, cw, vp, wp)

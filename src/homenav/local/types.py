@@ -51,14 +51,23 @@ class Weights:
 
 @dataclass(frozen=True, eq=False)
 class ObstacleSnapshot:
-    """Moving obstacles as perceived now: discs with positions, velocities and radii (metres, m/s)."""
+    """Moving obstacles as perceived now: discs with positions, velocities and radii (metres, m/s).
+
+    ``ids`` (optional, ``(m,)`` int) identify each disc across steps, as a tracker would, so that a
+    predictor can learn from its history; None means ``0 .. m-1``.
+    """
 
     positions_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     velocities_xy_mps: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     radii_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ids: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.radii_m)
+
+    @property
+    def track_ids(self) -> np.ndarray:
+        return np.arange(len(self)) if self.ids is None else np.asarray(self.ids, dtype=np.int64)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from homenav.coordination import WaypointContext
-from homenav.errors import InvalidParameterError, check_non_negative, check_positive
+from homenav.errors import InvalidParameterError, check_non_negative, check_positive, unknown_name
 from homenav.local.dwa import DWA, DWAEvaluation, density_at, policy_context
 from homenav.local.guide import Guide, PathTracker
 from homenav.local.recovery import BackUp, ProgressChecker, RecoveryConfig, Spin, Wait
@@ -31,6 +31,7 @@ from homenav.local.rotation import RotationShim
 from homenav.local.types import Command, ObstacleSnapshot, Weights
 from homenav.maps.grid import GridMap
 
+PREDICTIONS = ("constant-velocity", "lane")
 #: what produced a step's command (the ``mode`` column of the step log)
 MODES = ("dwa", "rotate", "spin", "backup", "wait", "external")
 
@@ -63,6 +64,9 @@ class NavigatorConfig:
     refine_tube_m : float or None
         Follow the planned route by its least-cost course over the costmap within this distance of
         it (:func:`homenav.search.navfn.refine_in_tube`); None: the planner's path as it is.
+    prediction : {"constant-velocity", "lane"}
+        How the DWA predicts the movers: the paper's ``p + v t`` (the DWA's own setting), or the
+        segment of its line each can reach, learned from its track (:mod:`homenav.local.prediction`).
     """
 
     guide: bool = False
@@ -75,6 +79,7 @@ class NavigatorConfig:
     recovery: RecoveryConfig | None = None
     plan_margins_m: tuple[float, ...] = ()
     refine_tube_m: float | None = None
+    prediction: str = "constant-velocity"
 
     def refiner(self, robot_radius_m: float):
         """The path refinement of :func:`homenav.sim.episode.plan_path` (None when off)."""
@@ -87,6 +92,8 @@ class NavigatorConfig:
         return _Refine(planner, self.refine_tube_m)
 
     def __post_init__(self) -> None:
+        if self.prediction not in PREDICTIONS:
+            raise unknown_name("navigator prediction", self.prediction, PREDICTIONS)
         if self.refine_tube_m is not None:
             check_positive("navigator refine_tube_m", self.refine_tube_m)
         margins = tuple(check_non_negative("navigator plan margin", m) for m in self.plan_margins_m)
@@ -157,6 +164,12 @@ class Navigator:
                      if config.rotate_threshold_rad is not None else None)
         rc = config.recovery
         self.progress = ProgressChecker(rc.progress_m, rc.window_s) if rc is not None else None
+        self.predictor = None
+        if config.prediction == "lane":
+            from homenav.local.prediction import LanePredictor
+
+            self.predictor = LanePredictor()
+            self._times = dwa.hold_times()
         self.guide: Guide | None = None
         self.goal_field: np.ndarray | None = None
         self.tracker: PathTracker | None = None
@@ -207,6 +220,12 @@ class Navigator:
         gd = math.nan
         if self.guide is not None:
             gd = float(self.guide.goal_distance_at(np.array((x, y))))
+        segments = lanes = None
+        if self.predictor is not None:
+            self.predictor.observe(snapshot)
+            if len(snapshot):
+                segments = self.predictor.segments(snapshot, self._times)
+                lanes = self.predictor.lanes(snapshot)
 
         if self._behaviour is not None:
             cmd = self._behaviour.command(state)
@@ -218,7 +237,8 @@ class Navigator:
                 self.progress.reset(t_s, gd)
 
         ev = self.dwa.evaluate(state, wp, self.grid, snapshot, guide=self.guide, last_command=last_command,
-                               clearance_m=clearance_now_m)
+                               clearance_m=clearance_now_m, obstacle_segments=segments,
+                               obstacle_lanes=lanes)
         pctx = policy_context(ev, self.grid, last_command, density=rho)
         w = self.policy.weights(pctx)
         self._last_weights = w
@@ -230,8 +250,12 @@ class Navigator:
             if c is not None:
                 cmd, mode = c, "rotate"
         dec = Decision(cmd, w, new_idx, switched, rho, mode, wp, ev, gd)
-        if self.progress is not None and self.progress.update(t_s, gd):
-            self._start_recovery(t_s, state, snapshot, dec)
+        if self.progress is not None:
+            if _mover_near(state, snapshot, MOVER_NEAR_M):
+                # waiting for a person to pass is not a stall: no recovery while one is close
+                self.progress.reset(t_s, gd)
+            elif self.progress.update(t_s, gd):
+                self._start_recovery(t_s, state, snapshot, dec)
         return dec
 
     def _start_recovery(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot,
@@ -276,6 +300,18 @@ class Navigator:
 
     def reset_behaviour(self) -> None:
         self._behaviour = None
+
+
+#: a mover whose surface is this close to the robot's centre pauses the stall check
+MOVER_NEAR_M = 1.5
+
+
+def _mover_near(state: RobotState, snapshot: ObstacleSnapshot, within_m: float) -> bool:
+    if len(snapshot) == 0:
+        return False
+    p = np.asarray(snapshot.positions_xy_m, dtype=float).reshape(-1, 2)
+    d = np.hypot(p[:, 0] - state.x_m, p[:, 1] - state.y_m) - np.asarray(snapshot.radii_m, dtype=float)
+    return bool((d < within_m).any())
 
 
 def _nan_weights() -> Weights:

@@ -114,4 +114,5 @@ class MovingObstacles:
                 self._s[k], self._dir[k] = 2 * L - u, -1.0
 
     def snapshot(self) -> ObstacleSnapshot:
-        return ObstacleSnapshot(self.positions_xy_m, self.velocities_xy_mps, self.radii_m.copy())
+        return ObstacleSnapshot(self.positions_xy_m, self.velocities_xy_mps, self.radii_m.copy(),
+                                np.arange(len(self.specs)))

@@ -79,7 +79,8 @@ class World:
         snap = self.obstacles.snapshot()
         if keep.all():
             return snap
-        return ObstacleSnapshot(snap.positions_xy_m[keep], snap.velocities_xy_mps[keep], snap.radii_m[keep])
+        return ObstacleSnapshot(snap.positions_xy_m[keep], snap.velocities_xy_mps[keep], snap.radii_m[keep],
+                                snap.track_ids[keep])
 
     def collision(self, xy) -> str:
         """Why the robot disc at ``xy`` is in collision, or ``""`` if it is not."""

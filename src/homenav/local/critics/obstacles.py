@@ -4,7 +4,8 @@
   costmap's graded inflation (:mod:`homenav.maps.costmap`; Nav2 DWB's BaseObstacle critic sums
   the same costs) evaluated at each pose's *exact* distance to the walls rather than looked up per
   cell: in a doorway a few centimetres wider than the robot every cell inside it has the same cost,
-  but the middle is where the robot fits;
+  but the middle is where the robot fits. Within ``goal_release_m`` of the goal the cost fades
+  linearly to nothing, so a goal set close to a wall is still approached;
 * ``movers``: the minimum clearance to the moving discs over the rollout, saturated at
   ``margin_m`` (default 0.5 m) and divided by it. A wall stays where it is, so the paper's
   clearance term may saturate at 0.1 m; a person's predicted position is uncertain and they do not
@@ -27,6 +28,9 @@ class CostmapCritic:
 
     name = "costmap"
 
+    def __init__(self, goal_release_m: float = 0.6):
+        self.goal_release_m = check_non_negative("costmap goal_release_m", goal_release_m)
+
     def score(self, inp: CriticInput) -> np.ndarray:
         from homenav.maps.costmap import inflation_cost
         from homenav.maps.distance import static_clearance_many
@@ -36,9 +40,14 @@ class CostmapCritic:
         if cm is None:
             return np.ones(len(ro))
         poses = ro.poses
-        d = static_clearance_many(inp.grid, poses[..., :2].reshape(-1, 2))
+        xy = poses[..., :2].reshape(-1, 2)
+        d = static_clearance_many(inp.grid, xy)
         cost = inflation_cost(d, cm.inscribed_radius_m, cm.inflation_radius_m, cm.cost_scaling_factor)
-        cost = cost.reshape(poses.shape[:2]).astype(np.float64)
+        cost = cost.astype(np.float64)
+        if self.goal_release_m > 0:
+            gx, gy = inp.guide.goal_xy_m
+            cost *= np.clip(np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) / self.goal_release_m, 0.0, 1.0)
+        cost = cost.reshape(poses.shape[:2])
         return 1.0 - np.minimum(cost.mean(axis=1), MAX_NON_OBSTACLE) / MAX_NON_OBSTACLE
 
 
