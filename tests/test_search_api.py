@@ -153,11 +153,13 @@ def test_a_query_writes_only_the_workspace_cells_it_searches(name):
     make_planner("dijkstra").plan(g, (0, 0), (199, 199))  # the shared workspace: dirties every cell
     ws = workspace(g)
     assert np.count_nonzero(ws.stamp) > 0.9 * 200 * 200
-    before = {k: getattr(ws, k).copy() for k in ("g", "parent", "stamp", "hpos", "hf", "hg", "hn")}
+    views = lambda: dict(zip(("g", "parent", "stamp", "hf", "hg", "hn"),  # noqa: E731
+                             (ws.g, ws.parent, ws.stamp, *ws.heap_views()), strict=True))
+    before = {k: v.copy() for k, v in views().items()}
     r = p.plan(g, (120, 20), (121, 21))
     assert r.found and r.cost_cells == pytest.approx(math.sqrt(2))
-    for k, old in before.items():
-        new = getattr(ws, k)
+    for k, new in views().items():
+        old = before[k]
         # np.empty workspaces may hold NaN garbage in never-written entries: NaN != NaN is no change
         same = (new == old) | (np.isnan(new) & np.isnan(old)) if new.dtype.kind == "f" else new == old
         changed = int(np.count_nonzero(~same))

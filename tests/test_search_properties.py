@@ -26,8 +26,8 @@ def test_optimal_planners_match_scipy_dijkstra_and_paths_are_legal(q, corner_cut
     grid = GridMap(occ, 1.0)
     best = oracle_cost(occ, s, t, corner_cutting)
     assert math.isfinite(best) == reachable(occ, s, t)
-    for name in OPTIMAL:
-        r = make_planner(name, corner_cutting=corner_cutting).plan(grid, s, t)
+    for name, extra in [(n, {}) for n in OPTIMAL] + [("jps", {"prune": True})]:
+        r = make_planner(name, corner_cutting=corner_cutting, **extra).plan(grid, s, t)
         assert r.found == math.isfinite(best), name
         if r.found:
             assert math.isclose(r.cost_cells, best, rel_tol=1e-9, abs_tol=1e-9), (name, r.cost_cells, best)
@@ -46,6 +46,8 @@ def test_bounded_planners_stay_within_their_bounds(q, alpha, window, reopen, out
     planners = [
         (make_planner("adaptive-jps", alpha=alpha, window=window, reopen=True, density_outside=outside),
          1 + alpha),
+        (make_planner("adaptive-jps", alpha=alpha, window=window, reopen=True, density_outside=outside,
+                      prune=True), 1 + alpha),
         (make_planner("weighted-astar", weight=1.5), 1.5),
         (make_planner("weighted-astar", weight=1.3, heuristic="adaptive", alpha=alpha, window=window),
          1.3 * (1 + alpha)),
@@ -63,7 +65,8 @@ def test_bounded_planners_stay_within_their_bounds(q, alpha, window, reopen, out
         check_path(occ, r, s, t)
 
 
-def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool) -> tuple[dict, dict]:
+def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool, prune: bool = False
+                      ) -> tuple[dict, dict]:
     """(make_planner params, reference_search params) for the same search."""
     if name == "dijkstra":
         return {}, {"heuristic": "zero"}
@@ -72,24 +75,24 @@ def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool) -> t
     if name == "astar-euclidean":
         return {}, {"heuristic": "euclidean"}
     if name == "jps":
-        return {}, {"jps": True}
+        return {"prune": prune}, {"jps": True, "prune": prune}
     if name == "weighted-astar":
         return ({"weight": 1.7, "heuristic": "adaptive", "alpha": alpha, "reopen": reopen},
                 {"heuristic": "adaptive", "weight": 1.7, "alpha": alpha, "density": grid.density(5),
                  "reopen": reopen})
-    return ({"alpha": alpha, "reopen": reopen},
+    return ({"alpha": alpha, "reopen": reopen, "prune": prune},
             {"jps": True, "heuristic": "adaptive", "alpha": alpha, "density": grid.density(5),
-             "reopen": reopen})
+             "reopen": reopen, "prune": prune})
 
 
 @SETTINGS
 @given(queries(30), st.sampled_from(["dijkstra", "astar", "astar-euclidean", "jps", "weighted-astar",
                                    "adaptive-jps"]),
-       st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans())
-def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting):
+       st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans(), st.booleans())
+def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting, prune):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
-    params, ref_params = _reference_kwargs(name, grid, alpha, reopen)
+    params, ref_params = _reference_kwargs(name, grid, alpha, reopen, prune)
     r = make_planner(name, corner_cutting=corner_cutting, **params).plan(grid, s, t)
     ref = reference_search(occ, s, t, corner_cutting=corner_cutting, **ref_params)
     assert r.found == ref.found
@@ -106,6 +109,7 @@ def test_repeated_queries_on_one_grid_give_identical_results(q):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
     planners = [make_planner(n) for n in ("dijkstra", "astar", "jps", "adaptive-jps")]
+    planners.append(make_planner("jps", prune=True))
     first = [p.plan(grid, s, t) for p in planners]
     # interleave other queries that dirty the shared workspace, then repeat
     for p in planners:

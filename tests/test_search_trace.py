@@ -39,11 +39,12 @@ def _ring_of(mask: np.ndarray) -> np.ndarray:
 
 
 @SETTINGS
-@given(queries(25), st.sampled_from(PLANNER_NAMES), st.booleans())
-def test_traced_search_is_the_same_search_and_its_masks_are_consistent(q, name, corner_cutting):
+@given(queries(25), st.sampled_from(PLANNER_NAMES), st.booleans(), st.booleans())
+def test_traced_search_is_the_same_search_and_its_masks_are_consistent(q, name, corner_cutting, prune):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
-    planner = make_planner(name, corner_cutting=corner_cutting)
+    extra = {"prune": prune} if "jps" in name else {}
+    planner = make_planner(name, corner_cutting=corner_cutting, **extra)
     plain = planner.plan(grid, s, t)
     res, expanded, touched = planner.plan_traced(grid, s, t)
     assert (res.found, res.expanded, res.generated, res.touched) == (
@@ -74,12 +75,14 @@ def test_traced_search_is_the_same_search_and_its_masks_are_consistent(q, name, 
 
 
 @SETTINGS
-@given(queries(25), st.sampled_from(["jps", "adaptive-jps", "astar"]), st.booleans())
-def test_masks_equal_the_plain_python_reference_sets(q, name, corner_cutting):
+@given(queries(25), st.sampled_from(["jps", "adaptive-jps", "astar"]), st.booleans(), st.booleans())
+def test_masks_equal_the_plain_python_reference_sets(q, name, corner_cutting, prune):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
     ref_kw = {"jps": "jps" in name, "heuristic": "octile"}
     kw = {}
+    if "jps" in name:
+        ref_kw["prune"] = kw["prune"] = prune
     if name == "adaptive-jps":
         ref_kw.update(heuristic="adaptive", alpha=0.25, density=grid.density(5), reopen=True)
     res, expanded, touched = make_planner(name, corner_cutting=corner_cutting, **kw).plan_traced(grid, s, t)

@@ -1,13 +1,25 @@
 """Global planners on occupancy grids, chosen by name.
 
+>>> import numpy as np
+>>> from homenav.maps.grid import GridMap
 >>> from homenav.search import make_planner
->>> result = make_planner("jps").plan(grid, (row0, col0), (row1, col1))
+>>> occ = np.zeros((5, 7), dtype=bool); occ[1:4, 3] = True      # a wall with gaps above and below
+>>> grid = GridMap(occ, 0.5)
+>>> r = make_planner("jps").plan(grid, (2, 0), (2, 6))              # cells are (row, col)
+>>> r.found, round(r.cost_cells, 3), r.jump_points.tolist()
+(True, 7.657, [[2, 0], [0, 2], [0, 4], [2, 6]])
+>>> batch = make_planner("jps").plan_many(grid, [(2, 0), (0, 0)], [(2, 6), (4, 6)])
+>>> batch.found.tolist(), batch.cost_cells.round(3).tolist()
+([True, True], [7.657, 8.828])
 
 Names (``PLANNER_NAMES``): ``dijkstra``, ``astar`` (Octile), ``astar-euclidean``,
 ``weighted-astar`` (``weight`` default 1.5, ``heuristic`` "octile" default or "adaptive"),
 ``jps``, ``adaptive-jps`` (``alpha`` 0.25, ``window`` 5, ``density_outside`` "occupied",
-``reopen`` True). Every planner takes ``corner_cutting`` (default False: the Moving AI rule).
-All share one numba best-first kernel (:mod:`homenav.search.core`).
+``reopen`` True; both JPS planners take ``prune``, default False: intermediate pruning and the
+goal shortcut). Every planner takes ``corner_cutting`` (default False: the Moving AI rule). Every
+planner has ``plan(grid, start, goal)``, ``plan_traced`` and ``plan_many(grid, starts, goals)``
+(at most ``MAX_BATCH`` queries in one compiled loop). All share one numba best-first kernel
+(:mod:`homenav.search.core`).
 """
 
 from __future__ import annotations
@@ -16,10 +28,10 @@ from homenav.errors import InvalidParameterError, unknown_name
 from homenav.maps.grid import GridMap
 from homenav.search.adaptive_jps import AdaptiveJPSPlanner
 from homenav.search.astar import AStarPlanner
-from homenav.search.core import warmup
+from homenav.search.core import MAX_BATCH, warmup
 from homenav.search.dijkstra import DijkstraPlanner
 from homenav.search.jps import JPSPlanner
-from homenav.search.result import Planner, PlanResult
+from homenav.search.result import PlanBatch, Planner, PlanResult
 from homenav.search.weighted_astar import WeightedAStarPlanner
 
 _FACTORIES = {
@@ -57,16 +69,44 @@ def plan(grid: GridMap, start, goal, planner: str = "jps", **params) -> PlanResu
     return make_planner(planner, **params).plan(grid, start, goal)
 
 
+def plan_many(grid: GridMap, starts, goals, planner: str = "jps", **params) -> PlanBatch:
+    """Convenience: ``make_planner(planner, **params).plan_many(grid, starts, goals)``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    starts, goals : (n, 2) integer array-likes of ``(row, col)`` cells, ``n <= MAX_BATCH``.
+    planner : a name of ``PLANNER_NAMES``; ``params`` as for :func:`make_planner`.
+
+    Returns
+    -------
+    PlanBatch
+        per query found, cost, counts, and the jump points (``batch.jumps(i)``, ``batch.path(i)``).
+
+    Raises
+    ------
+    QueryError
+        starts and goals of different lengths, or a cell outside the map or in an obstacle (the
+        message names the index, e.g. ``goals[3]``).
+    InvalidParameterError
+        more than ``MAX_BATCH`` queries, or a bad planner name / parameter.
+    """
+    return make_planner(planner, **params).plan_many(grid, starts, goals)
+
+
 __all__ = [
+    "MAX_BATCH",
     "PLANNER_NAMES",
     "AStarPlanner",
     "AdaptiveJPSPlanner",
     "DijkstraPlanner",
     "JPSPlanner",
+    "PlanBatch",
     "PlanResult",
     "Planner",
     "WeightedAStarPlanner",
     "make_planner",
     "plan",
+    "plan_many",
     "warmup",
 ]

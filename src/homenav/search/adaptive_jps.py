@@ -25,7 +25,7 @@ import numpy as np
 
 from homenav.maps.grid import GridMap, validate_window
 from homenav.search import core
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class AdaptiveJPSPlanner:
     density_outside: str = "occupied"
     reopen: bool = True
     corner_cutting: bool = False
+    prune: bool = False
     name: str = "adaptive-jps"
 
     def __post_init__(self) -> None:
@@ -43,6 +44,8 @@ class AdaptiveJPSPlanner:
         core.check_outside(self.density_outside)
         core.check_flag("reopen", self.reopen)
         core.check_flag("corner_cutting", self.corner_cutting)
+        core.check_flag("prune", self.prune)
+        core.bind(self)
 
     @property
     def bound(self) -> float:
@@ -52,11 +55,16 @@ class AdaptiveJPSPlanner:
     def _search_args(self) -> dict:
         return dict(name=self.name, succ=core.SUCC_JPS, hmode=core.H_ADAPTIVE, alpha=self.alpha,
                     window=self.window, density_outside=self.density_outside,
-                    corner_cutting=self.corner_cutting, reopen=self.reopen)
+                    corner_cutting=self.corner_cutting, reopen=self.reopen, prune=self.prune)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, **self._search_args())
+        """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""
+        return self._call(grid, start, goal)
 
     def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
         """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
-        return core.search(grid, start, goal, trace=True, **self._search_args())
+        return self._call(grid, start, goal, trace=True)
+
+    def plan_many(self, grid: GridMap, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` in one compiled loop (:func:`homenav.search.core.search_many`)."""
+        return self._call.many(grid, starts, goals)

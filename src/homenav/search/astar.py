@@ -20,7 +20,7 @@ import numpy as np
 from homenav.errors import InvalidParameterError
 from homenav.maps.grid import GridMap
 from homenav.search import core
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanBatch, PlanResult
 
 _HEURISTICS = {"octile": core.H_OCTILE, "euclidean": core.H_EUCLIDEAN}
 
@@ -37,14 +37,20 @@ class AStarPlanner:
                 f"A* heuristic must be one of {', '.join(_HEURISTICS)}, got {self.heuristic!r}"
             )
         core.check_flag("corner_cutting", self.corner_cutting)
+        core.bind(self)
 
     def _search_args(self) -> dict:
         return dict(name=self.name, succ=core.SUCC_NEIGHBOURS, hmode=_HEURISTICS[self.heuristic],
                     corner_cutting=self.corner_cutting)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, **self._search_args())
+        """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""
+        return self._call(grid, start, goal)
 
     def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
         """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
-        return core.search(grid, start, goal, trace=True, **self._search_args())
+        return self._call(grid, start, goal, trace=True)
+
+    def plan_many(self, grid: GridMap, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` in one compiled loop (:func:`homenav.search.core.search_many`)."""
+        return self._call.many(grid, starts, goals)

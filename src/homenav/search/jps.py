@@ -24,24 +24,45 @@ import numpy as np
 
 from homenav.maps.grid import GridMap
 from homenav.search import core
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
 class JPSPlanner:
+    """JPS (Octile heuristic, optimal). ``prune=True``: intermediate pruning of diagonal jump
+    points and the goal shortcut (JPS "B+P", see :mod:`homenav.search.core`): fewer expansions,
+    the same cost; default False (classic JPS, whose jump points the coordination layer uses).
+
+    >>> import numpy as np
+    >>> from homenav.maps.grid import GridMap
+    >>> grid = GridMap(np.zeros((6, 9), dtype=bool), 1.0)
+    >>> classic = JPSPlanner().plan(grid, (0, 0), (5, 8))
+    >>> pruned = JPSPlanner(prune=True).plan(grid, (0, 0), (5, 8))
+    >>> classic.cost_cells == pruned.cost_cells, pruned.jump_points.tolist()
+    (True, [[0, 0], [5, 5], [5, 8]])
+    """
+
     corner_cutting: bool = False
+    prune: bool = False
     name: str = "jps"
 
     def __post_init__(self) -> None:
         core.check_flag("corner_cutting", self.corner_cutting)
+        core.check_flag("prune", self.prune)
+        core.bind(self)
 
     def _search_args(self) -> dict:
         return dict(name=self.name, succ=core.SUCC_JPS, hmode=core.H_OCTILE,
-                    corner_cutting=self.corner_cutting)
+                    corner_cutting=self.corner_cutting, prune=self.prune)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, **self._search_args())
+        """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""
+        return self._call(grid, start, goal)
 
     def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
         """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
-        return core.search(grid, start, goal, trace=True, **self._search_args())
+        return self._call(grid, start, goal, trace=True)
+
+    def plan_many(self, grid: GridMap, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` in one compiled loop (:func:`homenav.search.core.search_many`)."""
+        return self._call.many(grid, starts, goals)

@@ -2,11 +2,11 @@
 
 What it computes: the same search as :func:`homenav.search.core.search` - same successor order,
 same tie-breaking (pop least (f, -g, row, col)), parent changed only on strict improvement, same
-reopen rule, same diagonal rule, same online jump scans and the same ``touched`` count - so a test
-can demand equal cost, path, expansions and generations from the numba kernel. It uses
-``heapq`` with lazy deletion instead of the kernel's indexed heap (the pop order is the same
-because the key is a total order), and scans jumps cell by cell where the kernel uses its
-precomputed straight-jump table.
+reopen rule, same diagonal rule, same jump rules (successor directions in the same order; with ``prune``
+the goal shortcut and intermediate pruning) and the same ``touched`` count - so a test can demand
+equal cost, path, jump points, expansions and generations from the numba kernel. Both use a binary
+heap with lazy deletion (here ``heapq``) on the same total order; this one scans jumps cell by
+cell where the kernel reads 64 cells per word from bit sets.
 Complexity: as the kernel, with Python's constant factor (~100x slower).
 References: Hart, Nilsson, Raphael 1968 (A*); Harabor & Grastien 2011 / 2014 (JPS).
 """
@@ -45,11 +45,12 @@ def _sign(x: int) -> int:
 
 def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str = "octile",
                      weight: float = 1.0, alpha: float = 0.0, density=None, corner_cutting: bool = False,
-                     reopen: bool = False) -> RefResult:
+                     reopen: bool = False, prune: bool = False) -> RefResult:
     """Best-first search on bool grid ``occupied`` from ``start`` to ``goal`` ((row, col)).
 
     ``heuristic`` is ``zero``, ``octile``, ``euclidean`` or ``adaptive`` (needs ``density``, the
-    rows x cols rho array, and ``alpha``).
+    rows x cols rho array, and ``alpha``). ``prune`` (JPS only): intermediate pruning of diagonal
+    jump points and the goal shortcut, as the kernel's.
     """
     occ = np.asarray(occupied, dtype=bool)
     rows, cols = occ.shape
@@ -99,50 +100,87 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
                     return br, bc
             r, c = br, bc
 
-    def jump_diagonal(r, c, dr, dc):
+    def jump_diagonal(r, c, dr, dc, gn):
+        """The successors (cell, g) found along the diagonal ray from (r, c)."""
         nonlocal touched
+        out = []
+        i = 0
         while True:
             br, bc = r + dr, c + dc
+            i += 1
             touched += 1
             touched_cells.add((br, bc))
             if not free(br, bc) or not diagonal_ok(r, c, dr, dc):
-                return None
+                return out
             if (br, bc) == goal:
-                return br, bc
+                return out + [((br, bc), gn + i * SQRT2)]
             if cc and (
                 (not free(br, bc - dc) and free(br + dr, bc - dc))
                 or (not free(br - dr, bc) and free(br - dr, bc + dc))
             ):
-                return br, bc
-            if jump_straight(br, bc, dr, 0) is not None or jump_straight(br, bc, 0, dc) is not None:
-                return br, bc
+                return out + [((br, bc), gn + i * SQRT2)]
+            for sdr, sdc in ((dr, 0), (0, dc)):
+                m = jump_straight(br, bc, sdr, sdc)
+                if m is None:
+                    continue
+                if not prune:
+                    return out + [((br, bc), gn + i * SQRT2)]
+                k = abs(m[0] - br) + abs(m[1] - bc)
+                out.append((m, gn + (i * SQRT2 + k)))
             r, c = br, bc
 
     def jps_dirs(n, p):
+        """n's successor directions (natural and forced), in the order they are tried."""
         if p is None:
             return list(DIRS)
-        dr, dc = _sign(n[0] - p[0]), _sign(n[1] - p[1])
         r, c = n
-        if dr == 0 or dc == 0:
-            out = [(dr, dc)]
-            ur, uc = dc, dr
-            for sr, sc in ((ur, uc), (-ur, -uc)):
-                if cc:
-                    forced = not free(r + sr, c + sc) and free(r + sr + dr, c + sc + dc)
-                else:
-                    forced = not free(r - dr + sr, c - dc + sc) and free(r + sr, c + sc)
-                if forced:
-                    if not cc:
-                        out.append((sr, sc))
-                    out.append((dr + sr, dc + sc))
+        adr, adc = r - p[0], c - p[1]
+        if abs(adr) == abs(adc):
+            dr, dc = _sign(adr), _sign(adc)
+        elif abs(adr) > abs(adc):
+            dr, dc = _sign(adr), 0
+        else:
+            dr, dc = 0, _sign(adc)
+        if dr and dc:
+            out = [(dr, 0), (0, dc), (dr, dc)]
+            if cc:
+                if not free(r, c - dc) and free(r + dr, c - dc):
+                    out.append((dr, -dc))
+                if not free(r - dr, c) and free(r - dr, c + dc):
+                    out.append((-dr, dc))
             return out
-        out = [(dr, 0), (0, dc), (dr, dc)]
-        if cc:
-            if not free(r, c - dc) and free(r + dr, c - dc):
-                out.append((dr, -dc))
-            if not free(r - dr, c) and free(r - dr, c + dc):
-                out.append((-dr, dc))
+        out = [(dr, dc)]
+        ur, uc = dc, dr
+        for sr, sc in ((ur, uc), (-ur, -uc)):
+            if cc:
+                if not free(r + sr, c + sc) and free(r + sr + dr, c + sc + dc):
+                    out.append((dr + sr, dc + sc))
+            elif not free(r - dr + sr, c - dc + sc) and free(r + sr, c + sc):
+                out += [(sr, sc), (dr + sr, dc + sc)]
         return out
+
+    def goal_shortcut(n, gn):
+        """(goal, g) if the goal is reachable from n by a clear diagonal-then-straight run."""
+        nonlocal touched
+        r, c = n
+        tdr, tdc = _sign(gr - r), _sign(gc - c)
+        nd = min(abs(gr - r), abs(gc - c))
+        rest = max(abs(gr - r), abs(gc - c)) - nd
+        for _ in range(nd):
+            br, bc = r + tdr, c + tdc
+            touched += 1
+            touched_cells.add((br, bc))
+            if not free(br, bc) or not diagonal_ok(r, c, tdr, tdc):
+                return None
+            r, c = br, bc
+        sdr, sdc = (tdr, 0) if abs(gr - n[0]) > abs(gc - n[1]) else (0, tdc)
+        for _ in range(rest):
+            r, c = r + sdr, c + sdc
+            touched += 1
+            touched_cells.add((r, c))
+            if not free(r, c):
+                return None
+        return goal, gn + (nd * SQRT2 + rest)
 
     g = {start: 0.0}
     parent: dict = {start: None}
@@ -196,13 +234,22 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
                     ng = gn + 1.0
                 relax(m, n, ng)
             continue
-        for dr, dc in jps_dirs(n, parent[n]):
-            m = jump_straight(r, c, dr, dc) if (dr == 0 or dc == 0) else jump_diagonal(r, c, dr, dc)
-            if m is None:
+        dirs = jps_dirs(n, parent[n])
+        if prune and (_sign(gr - r), _sign(gc - c)) in dirs:
+            hit = goal_shortcut(n, gn)
+            if hit is not None:
+                relax(hit[0], n, hit[1])
                 continue
-            ar, ac = abs(m[0] - r), abs(m[1] - c)
-            mn = min(ar, ac)
-            relax(m, n, gn + (mn * SQRT2 + (max(ar, ac) - mn)))
+        succs = []
+        for dr, dc in dirs:
+            if dr == 0 or dc == 0:
+                m = jump_straight(r, c, dr, dc)
+                if m is not None:
+                    succs.append((m, gn + (abs(m[0] - r) + abs(m[1] - c))))
+            else:
+                succs.extend(jump_diagonal(r, c, dr, dc, gn))
+        for m, ng in succs:
+            relax(m, n, ng)
     if not found:
         return RefResult(False, [], [], math.inf, expanded, generated, touched, frozenset(expanded_cells),
                          frozenset(touched_cells))
@@ -227,7 +274,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             path.append((rr, cc_))
         ndiag += nd
         nstraight += ns
-    jumps = chain if jps else turning_points(path)
+    jumps = with_turning_cells(chain) if jps else turning_points(path)
     return RefResult(True, path, jumps, ndiag * SQRT2 + nstraight, expanded, generated, touched,
                      frozenset(expanded_cells), frozenset(touched_cells))
 
@@ -241,4 +288,16 @@ def turning_points(path: list[tuple[int, int]]) -> list[tuple[int, int]]:
         if (b[0] - a[0], b[1] - a[1]) != (c[0] - b[0], c[1] - b[1]):
             out.append(b)
     out.append(path[-1])
+    return out
+
+
+def with_turning_cells(chain: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The chain with the turning cell of every diagonal-then-straight segment inserted."""
+    out = list(chain[:1])
+    for a, b in zip(chain, chain[1:], strict=False):
+        dr, dc = b[0] - a[0], b[1] - a[1]
+        nd = min(abs(dr), abs(dc))
+        if nd and abs(dr) != abs(dc):
+            out.append((a[0] + nd * _sign(dr), a[1] + nd * _sign(dc)))
+        out.append(b)
     return out

@@ -7,7 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
-from homenav.maps.grid import GridMap
+_new = object.__new__
+_setattr = object.__setattr__
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,8 +20,9 @@ class PlanResult:
         found: False if the goal is unreachable from the start (then path is empty, cost inf).
         path: ``(k, 2)`` int array of every cell ``(row, col)`` from start to goal, each step an
             8-neighbour move.
-        jump_points: ``(m, 2)`` int array, start .. goal: JPS's jump points; for non-JPS planners the
-            turning points of ``path`` (cells where the move direction changes).
+        jump_points: ``(m, 2)`` int array, start .. goal: JPS's jump points (with the turning cell
+            of every diagonal-then-straight jump, so each segment is straight or diagonal); for
+            non-JPS planners the turning points of ``path`` (cells where the move direction changes).
         cost_cells: path cost in cells (straight 1, diagonal sqrt 2).
         length_m: ``cost_cells * resolution_m``.
         expanded: nodes popped from the open list and expanded.
@@ -29,6 +31,15 @@ class PlanResult:
             the honest work measure across planners.
         time_s: wall time of the search proper (not the per-map preprocessing).
         reason: empty if found, else why not (e.g. "goal unreachable from start").
+
+    ``path`` and ``jump_points`` of a result made by the search kernel are built from its search
+    tree on first access (see :mod:`homenav.search.core`); they are ordinary arrays after that.
+
+    >>> import numpy as np
+    >>> r = PlanResult("jps", True, np.array([[0, 0], [1, 1]]), np.array([[0, 0], [1, 1]]), 2 ** 0.5,
+    ...                0.2 * 2 ** 0.5, 1, 2, 3, 1e-6)
+    >>> round(r.efficiency(), 3)
+    1.0
     """
 
     planner: str
@@ -43,7 +54,39 @@ class PlanResult:
     time_s: float
     reason: str = ""
 
-    def efficiency(self, grid: GridMap | None = None) -> float:
+    @classmethod
+    def _fast(cls, planner, found, cost_cells, length_m, expanded, generated, touched, time_s, reason,
+              holder):
+        """A result whose path and jump points come later from ``holder`` (no dataclass __init__)."""
+        obj = _new(cls)
+        _setattr(obj, "__dict__", {"planner": planner, "found": found, "cost_cells": cost_cells,
+                                   "length_m": length_m, "expanded": expanded, "generated": generated,
+                                   "touched": touched, "time_s": time_s, "reason": reason, "_lazy": holder})
+        return obj
+
+    def __getattr__(self, name):
+        # only reached for attributes not in the instance dict: the lazy path and jump points
+        if name in ("path", "jump_points"):
+            holder = self.__dict__.get("_lazy")
+            if holder is not None:
+                if holder[0] is not None:
+                    self._materialise(holder)
+                d = self.__dict__
+                d["jump_points"], d["path"] = holder[4], holder[5]
+                del d["_lazy"]
+                return d[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __reduce__(self):
+        return (PlanResult, (self.planner, self.found, self.path, self.jump_points, self.cost_cells,
+                             self.length_m, self.expanded, self.generated, self.touched, self.time_s,
+                             self.reason))
+
+    @staticmethod
+    def _materialise(holder) -> None:  # replaced by homenav.search.core
+        raise RuntimeError("homenav.search.core is not loaded")
+
+    def efficiency(self, grid=None) -> float:
         """Straight-line start-goal distance / path length (paper Table 9); nan if not found."""
         if not self.found or len(self.path) == 0:
             return float("nan")
@@ -51,12 +94,65 @@ class PlanResult:
         return d / self.cost_cells if self.cost_cells > 0 else 1.0
 
 
+@dataclass(frozen=True, eq=False)
+class PlanBatch:
+    """The answers to many queries on one map (``Planner.plan_many``), as arrays.
+
+    Attributes:
+        planner: the registry name of the planner.
+        found: ``(n,)`` bool.
+        cost_cells, length_m: ``(n,)`` float (inf where not found).
+        expanded, generated, touched: ``(n,)`` int64, as in :class:`PlanResult`.
+        offsets: ``(n + 1,)`` int64; the jump points of query i are
+            ``jump_points[offsets[i]:offsets[i + 1]]`` (empty where not found).
+        jump_points: ``(offsets[-1], 2)`` int64 cells, as :attr:`PlanResult.jump_points` for JPS
+            (for the 8-neighbour planners: the search tree's chain, i.e. every path cell).
+        time_s: wall time of the whole batch inside the kernel.
+    """
+
+    planner: str
+    found: np.ndarray
+    cost_cells: np.ndarray
+    length_m: np.ndarray
+    expanded: np.ndarray
+    generated: np.ndarray
+    touched: np.ndarray
+    offsets: np.ndarray
+    jump_points: np.ndarray
+    time_s: float
+
+    def __len__(self) -> int:
+        return len(self.found)
+
+    def jumps(self, i: int) -> np.ndarray:
+        """Query ``i``'s jump points ``(m, 2)``."""
+        return self.jump_points[self.offsets[i]: self.offsets[i + 1]]
+
+    def path(self, i: int) -> np.ndarray:
+        """Query ``i``'s cells ``(k, 2)``, start to goal (empty if not found)."""
+        jp = self.jumps(i)
+        if len(jp) == 0:
+            return np.zeros((0, 2), dtype=np.int64)
+        cells = [jp[0]]
+        for a, b in zip(jp[:-1], jp[1:], strict=True):
+            n = int(np.abs(b - a).max())
+            step = np.sign(b - a)
+            cells.extend(a + step * k for k in range(1, n + 1))
+        return np.array(cells, dtype=np.int64)
+
+    @classmethod
+    def _empty(cls, planner: str, resolution_m: float) -> PlanBatch:
+        z = np.zeros(0, dtype=np.int64)
+        return cls(planner, np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0), z, z.copy(), z.copy(),
+                   np.zeros(1, dtype=np.int64), np.zeros((0, 2), dtype=np.int64), 0.0)
+
+
 class Planner(Protocol):
     """A global planner: a plain object with one method, chosen by name from the registry."""
 
     name: str
 
-    def plan(self, grid: GridMap, start: tuple[int, int], goal: tuple[int, int]) -> PlanResult:
+    def plan(self, grid, start: tuple[int, int], goal: tuple[int, int]) -> PlanResult:
         """Search ``grid`` from cell ``start`` to cell ``goal`` (both ``(row, col)``).
 
         Raises :class:`homenav.errors.QueryError` if start or goal is outside the map or blocked.

@@ -20,7 +20,7 @@ import numpy as np
 from homenav.errors import InvalidParameterError
 from homenav.maps.grid import GridMap, validate_window
 from homenav.search import core
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,7 @@ class WeightedAStarPlanner:
             object.__setattr__(self, "reopen", self.heuristic == "adaptive")
         core.check_flag("reopen", self.reopen)
         core.check_flag("corner_cutting", self.corner_cutting)
+        core.bind(self)
 
     @property
     def bound(self) -> float:
@@ -60,8 +61,13 @@ class WeightedAStarPlanner:
                     corner_cutting=self.corner_cutting, reopen=self.reopen)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, **self._search_args())
+        """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""
+        return self._call(grid, start, goal)
 
     def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
         """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
-        return core.search(grid, start, goal, trace=True, **self._search_args())
+        return self._call(grid, start, goal, trace=True)
+
+    def plan_many(self, grid: GridMap, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` in one compiled loop (:func:`homenav.search.core.search_many`)."""
+        return self._call.many(grid, starts, goals)

@@ -1,0 +1,789 @@
+"""The compiled best-first search every global planner runs on (numba; no Python objects inside).
+
+What it computes: a best-first (A*-family) search on an 8-connected occupancy grid, straight step
+cost 1, diagonal sqrt 2, f = g + weight * h, from a start to a goal cell. Planners differ only in
+the successor generator (``jps`` 0: the 8 neighbours; 1: jump point search) and the heuristic
+(``hmode``: 0 zero, 1 Octile, 2 Euclidean, 3 adaptive = Octile times a per-cell factor
+1 + alpha (1 - rho)). See :mod:`homenav.search.core` for the rules; this module is only the
+machine part, kept free of Python-level imports so that it loads fast.
+
+Memory layout (one ``uint8`` buffer per map, ``mem``; built by :class:`homenav.search.core.Workspace`).
+An int64 header (``H_*`` slots: sizes, byte offsets, the generation counter and the outputs of the
+last query), then per padded cell ``g`` (float64), ``parent`` (int32) and ``stamp`` (uint16: 0
+never seen, ``2 gen`` open, ``2 gen + 1`` closed in query ``gen``, ``BLOCKED`` an obstacle or the
+one-cell border), then two bit sets (1 = free) of the padded grid: rows (bit ``c`` of row ``r``)
+and columns (bit ``r`` of column ``c``), each with a zero guard word at both ends, and the
+successor buffer of one expansion. 14 bytes per cell plus 2 bits. The heap is a second buffer
+(entries f, g: float64; node: int32), grown by the caller when the kernel reports it full.
+A query bumps the generation instead of clearing the arrays (no O(cells) reset per query; a full
+reset every 32 766 queries when the uint16 stamp would wrap).
+
+Block-based jumps. A straight scan reads 64 cells per step from the bit sets: the row (or column)
+of the scan and its two neighbours; stop bits are the blocked cells and the forced cells (a side
+cell blocked behind and free here; with corner cutting, blocked here and free ahead), and the first
+stop is found with a count of trailing (or leading) zeros. Vertical scans use the column bit set,
+so they read consecutive words too (Harabor & Grastien 2014 "block-based symmetry breaking", as in
+warthog's online JPS).
+
+Only scalar helpers are inlined: a numba helper that takes arrays makes the loop take and drop
+array references (NRT incref / decref calls), which cost more than the search itself, so every
+array access is written out inside :func:`search_kernel`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
+
+SQRT2 = math.sqrt(2.0)
+BLOCKED = 65535
+GEN_LIMIT = 32766  # 2 * gen + 1 stays below BLOCKED
+
+# header slots (int64)
+H_ROWS, H_COLS, H_WIDTH, H_N, H_RW, H_CW = 0, 1, 2, 3, 4, 5
+H_OG, H_OP, H_OS, H_OR, H_OC, H_OSN, H_OSG, H_SCAP, H_NWORDS = 6, 7, 8, 9, 10, 11, 12, 13, 14
+H_GEN = 15
+# outputs of the last query
+H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = range(16, 25)
+HEADER = 32
+
+#: kernel status codes
+FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1
+START_OUTSIDE, START_BLOCKED, GOAL_OUTSIDE, GOAL_BLOCKED = -10, -11, -12, -13
+
+#: The fixed successor order (row step, col step): N, E, S, W, NE, SE, SW, NW.
+DIRS = ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1))
+_DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
+_DCT = (0, 1, 0, -1, 1, 1, -1, -1)
+ALL_DIRS = 255
+ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@numba.njit(cache=True, inline="always")
+def _dir_index(dr, dc):
+    """Index in DIRS of a unit step (dr, dc), both in {-1, 0, 1}, not both 0."""
+    if dr == -1:
+        if dc == 0:
+            return 0
+        return 4 if dc == 1 else 7
+    if dr == 1:
+        if dc == 0:
+            return 2
+        return 5 if dc == 1 else 6
+    return 1 if dc == 1 else 3
+
+
+@numba.njit(cache=True, inline="always")
+def _key_less(fa, ga, na, fb, gb, nb):
+    """The open list's order: least f, then greatest g, then least node id (= (row, col))."""
+    if fa != fb:
+        return fa < fb
+    if ga != gb:
+        return ga > gb
+    return na < nb
+
+
+@numba.njit(cache=True, inline="always")
+def _h(dr, dc, hmode):
+    """The base heuristic for a (row, col) offset: 0, Octile or Euclidean (the adaptive one is Octile)."""
+    if hmode == 0:
+        return 0.0
+    if dr < 0:
+        dr = -dr
+    if dc < 0:
+        dc = -dc
+    if hmode == 2:
+        return math.sqrt(dr * dr + dc * dc)
+    if dr > dc:
+        return dr + (SQRT2 - 1.0) * dc
+    return dc + (SQRT2 - 1.0) * dr
+
+
+@numba.njit(cache=True, inline="always")
+def _sign(x):
+    if x > 0:
+        return 1
+    if x < 0:
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
+def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc, reopen, prune, tracing):
+    """One query from (sr, sc) to (gr, gc) (unpadded cells). Returns a status code.
+
+    ``mem``: the map's buffer (module docstring); ``heap``: the open list's buffer (20 bytes per
+    entry); ``hbuf``: the adaptive factor table and per-cell codes (hmode 3) or a dummy;
+    ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
+    counts, the path's diagonal / straight steps and chain length into the header. Start and goal
+    are checked here (status < 0 names which is outside or blocked), so the caller need not.
+    """
+    hdr = mem[: HEADER * 8].view(np.int64)
+    rows = hdr[H_ROWS]
+    cols = hdr[H_COLS]
+    if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
+        return START_OUTSIDE
+    if gr < 0 or gr >= rows or gc < 0 or gc >= cols:
+        return GOAL_OUTSIDE
+    width = hdr[H_WIDTH]
+    n_cells = hdr[H_N]
+    g = mem[hdr[H_OG]: hdr[H_OG] + 8 * n_cells].view(np.float64)
+    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
+    stamp = mem[hdr[H_OS]: hdr[H_OS] + 2 * n_cells].view(np.uint16)
+    bits = mem[hdr[H_OR]: hdr[H_OR] + 8 * hdr[H_NWORDS]].view(np.uint64)
+    scap = hdr[H_SCAP]
+    succ = mem[hdr[H_OSN]: hdr[H_OSN] + 4 * scap].view(np.int32)
+    succ_g = mem[hdr[H_OSG]: hdr[H_OSG] + 8 * scap].view(np.float64)
+    rw = hdr[H_RW]
+    cw = hdr[H_CW]
+    cbase = hdr[H_OC]  # word offset of column 0 in bits
+    hcap = heap.shape[0] // 20
+    hf = heap[: 8 * hcap].view(np.float64)
+    hg = heap[8 * hcap: 16 * hcap].view(np.float64)
+    hn = heap[16 * hcap: 20 * hcap].view(np.int32)
+    ntab = 0
+    wide = False
+    if hmode == 3:
+        hh = hbuf[:16].view(np.int64)
+        ntab = hh[0]
+        wide = hh[1] == 2
+    htab = hbuf[16: 16 + 8 * ntab].view(np.float64)
+    hcode = hbuf[16 + 8 * ntab:]  # one byte per cell, or two (little-endian) when ``wide``
+    start = (sr + 1) * width + sc + 1
+    goal = (gr + 1) * width + gc + 1
+    if stamp[start] == BLOCKED:
+        return START_BLOCKED
+    if stamp[goal] == BLOCKED:
+        return GOAL_BLOCKED
+    exp_off = 0
+    touch_off = n_cells
+    # ---- a new generation (a full reset when the uint16 stamps would wrap)
+    gen = hdr[H_GEN] + 1
+    if gen > GEN_LIMIT:
+        for i in range(n_cells):
+            if stamp[i] != BLOCKED:
+                stamp[i] = 0
+        gen = 1
+    hdr[H_GEN] = gen
+    open_s = 2 * gen
+    closed_s = open_s + 1
+    pgr = gr + 1  # padded goal row / col
+    pgc = gc + 1
+    expanded = 0
+    generated = 1
+    touched = 0
+    g[start] = 0.0
+    parent[start] = -1
+    stamp[start] = open_s
+    h0 = _h(sr - gr, sc - gc, hmode)
+    if hmode == 3:
+        if wide:
+            ci = np.int64(hcode[2 * start]) + 256 * np.int64(hcode[2 * start + 1])
+        else:
+            ci = np.int64(hcode[start])
+        h0 = h0 * htab[ci]
+    hf[0] = weight * h0
+    hg[0] = 0.0
+    hn[0] = start
+    size = 1
+    peak = 1
+    status = NOT_FOUND
+    while size > 0:
+        n = hn[0]
+        gpop = hg[0]
+        # ---- pop the root: sift the last entry down from the top
+        size -= 1
+        fv = hf[size]
+        gv = hg[size]
+        nv = hn[size]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and _key_less(hf[c + 1], hg[c + 1], hn[c + 1], hf[c], hg[c], hn[c]):
+                c += 1
+            if _key_less(hf[c], hg[c], hn[c], fv, gv, nv):
+                hf[i] = hf[c]
+                hg[i] = hg[c]
+                hn[i] = hn[c]
+                i = c
+            else:
+                break
+        if size > 0:
+            hf[i] = fv
+            hg[i] = gv
+            hn[i] = nv
+        # lazy deletion: an entry is stale once its node is closed or has a smaller g
+        if stamp[n] != open_s or gpop != g[n]:
+            continue
+        if n == goal:
+            status = FOUND
+            break
+        stamp[n] = closed_s
+        expanded += 1
+        if tracing:
+            trace[exp_off + n] = 1
+        gn = g[n]
+        nr = n // width
+        nc = n - nr * width
+        ns = 0  # successors of n, generated first, then relaxed in order
+        if jps == 0:
+            for k in range(8):
+                dr = _DRT[k]
+                dc = _DCT[k]
+                m = n + dr * width + dc
+                touched += 1
+                if tracing:
+                    trace[touch_off + m] = 1
+                if stamp[m] == BLOCKED:
+                    continue
+                if dr != 0 and dc != 0:
+                    o1 = stamp[n + dr * width] != BLOCKED
+                    o2 = stamp[n + dc] != BLOCKED
+                    if cc:
+                        if not o1 and not o2:
+                            continue
+                    elif not (o1 and o2):
+                        continue
+                    succ_g[ns] = gn + SQRT2
+                else:
+                    succ_g[ns] = gn + 1.0
+                succ[ns] = m
+                ns += 1
+        else:
+            # ---- JPS: the successor directions of n (natural + forced), as a mask over DIRS
+            # (the order they are tried in, 4 bits per direction in ``seq``, and as a mask)
+            p = parent[n]
+            if p == -1:
+                mask = ALL_DIRS
+                seq = 0x76543210
+                cnt = 8
+            else:
+                pr = p // width
+                adr = nr - pr
+                adc = nc - (p - pr * width)
+                ar = adr if adr > 0 else -adr
+                ac = adc if adc > 0 else -adc
+                # the direction of arrival: diagonal if |dr| == |dc|, else the dominant axis (a
+                # pruned successor is reached by a diagonal then a straight run)
+                if ar == ac:
+                    pdr = _sign(adr)
+                    pdc = _sign(adc)
+                elif ar > ac:
+                    pdr = _sign(adr)
+                    pdc = 0
+                else:
+                    pdr = 0
+                    pdc = _sign(adc)
+                if pdr != 0 and pdc != 0:
+                    # vertical, horizontal, diagonal [, the corner-cutting forced diagonals]
+                    seq = _dir_index(pdr, 0) | (_dir_index(0, pdc) << 4) | (_dir_index(pdr, pdc) << 8)
+                    cnt = 3
+                    if cc:
+                        if stamp[n - pdc] == BLOCKED and stamp[n - pdc + pdr * width] != BLOCKED:
+                            seq |= _dir_index(pdr, -pdc) << (4 * cnt)
+                            cnt += 1
+                        if stamp[n - pdr * width] == BLOCKED and stamp[n - pdr * width + pdc] != BLOCKED:
+                            seq |= _dir_index(-pdr, pdc) << (4 * cnt)
+                            cnt += 1
+                else:
+                    # forward, then per side (perpendicular u) when forced: [side,] forward-side
+                    seq = _dir_index(pdr, pdc)
+                    cnt = 1
+                    d = pdr * width + pdc
+                    for side in range(2):
+                        ur = pdc if side == 0 else -pdc
+                        uc = pdr if side == 0 else -pdr
+                        u = ur * width + uc
+                        if cc:
+                            if stamp[n + u] == BLOCKED and stamp[n + u + d] != BLOCKED:
+                                seq |= _dir_index(pdr + ur, pdc + uc) << (4 * cnt)
+                                cnt += 1
+                        elif stamp[n - d + u] == BLOCKED and stamp[n + u] != BLOCKED:
+                            seq |= (_dir_index(ur, uc) | (_dir_index(pdr + ur, pdc + uc) << 4)) << (4 * cnt)
+                            cnt += 2
+                mask = 0
+                for k in range(cnt):
+                    mask |= 1 << ((seq >> (4 * k)) & 15)
+            # ---- goal shortcut: when the goal's direction is a successor direction and the goal
+            # is reachable by a clear diagonal-then-straight run, it is the only successor (no
+            # path through n can be shorter than g(n) + Octile)
+            tdr = _sign(pgr - nr)
+            tdc = _sign(pgc - nc)
+            if prune and mask & (1 << _dir_index(tdr, tdc)):
+                dgr = pgr - nr if pgr > nr else nr - pgr
+                dgc = pgc - nc if pgc > nc else nc - pgc
+                nd = min(dgr, dgc)
+                a = n
+                ok = True
+                for _ in range(nd):
+                    b = a + tdr * width + tdc
+                    touched += 1
+                    if tracing:
+                        trace[touch_off + b] = 1
+                    if stamp[b] == BLOCKED:
+                        ok = False
+                        break
+                    o1 = stamp[a + tdr * width] != BLOCKED
+                    o2 = stamp[a + tdc] != BLOCKED
+                    if cc:
+                        if not o1 and not o2:
+                            ok = False
+                            break
+                    elif not (o1 and o2):
+                        ok = False
+                        break
+                    a = b
+                rest = max(dgr, dgc) - nd
+                if ok and rest > 0:
+                    # a clear straight run of ``rest`` cells from a (first blocked cell beyond it?)
+                    if dgr > dgc:
+                        sdr = tdr
+                        sdc = 0
+                    else:
+                        sdr = 0
+                        sdc = tdc
+                    ar_ = a // width
+                    ac_ = a - ar_ * width
+                    if sdr == 0:
+                        lb = 1 + ar_ * rw
+                        p0 = ac_
+                        dirn = sdc
+                    else:
+                        lb = cbase + ac_ * cw
+                        p0 = ar_
+                        dirn = sdr
+                    q0 = p0 + dirn
+                    wq = q0 >> 6
+                    first = True
+                    while True:
+                        stop = ~bits[lb + wq]
+                        if dirn > 0:
+                            if first:
+                                stop &= ONES << np.uint64(q0 & 63)
+                            if stop != 0:
+                                pos = wq * 64 + np.int64(trailing_zeros(stop))
+                                kk = pos - p0
+                                break
+                            wq += 1
+                        else:
+                            if first:
+                                stop &= ONES >> np.uint64(63 - (q0 & 63))
+                            if stop != 0:
+                                pos = wq * 64 + 63 - np.int64(leading_zeros(stop))
+                                kk = p0 - pos
+                                break
+                            wq -= 1
+                        first = False
+                    seen = rest if rest < kk else kk
+                    touched += seen
+                    if tracing:
+                        step = sdr * width + sdc
+                        for t in range(1, seen + 1):
+                            trace[touch_off + a + t * step] = 1
+                    ok = kk > rest
+                if ok:
+                    succ[0] = goal
+                    succ_g[0] = gn + (nd * SQRT2 + rest)
+                    ns = 1
+                    cnt = 0
+            for kd in range(cnt):
+                k = (seq >> (4 * kd)) & 15
+                dr = _DRT[k]
+                dc = _DCT[k]
+                diagonal = dr != 0 and dc != 0
+                a = n
+                b = n
+                i = 0  # diagonal steps taken
+                while True:
+                    if diagonal:
+                        # one diagonal step a -> b; stop when it is illegal
+                        b = a + dr * width + dc
+                        i += 1
+                        touched += 1
+                        if tracing:
+                            trace[touch_off + b] = 1
+                        if stamp[b] == BLOCKED:
+                            break
+                        o1 = stamp[a + dr * width] != BLOCKED
+                        o2 = stamp[a + dc] != BLOCKED
+                        if cc:
+                            if not o1 and not o2:
+                                break
+                        elif not (o1 and o2):
+                            break
+                        if b == goal:
+                            succ[ns] = b
+                            succ_g[ns] = gn + i * SQRT2
+                            ns += 1
+                            break
+                        if cc and ((stamp[b - dc] == BLOCKED and stamp[b - dc + dr * width] != BLOCKED)
+                                   or (stamp[b - dr * width] == BLOCKED
+                                       and stamp[b - dr * width + dc] != BLOCKED)):
+                            succ[ns] = b
+                            succ_g[ns] = gn + i * SQRT2
+                            ns += 1
+                            break
+                    stop_walk = False
+                    br = b // width
+                    bc = b - br * width
+                    for sub in range(2 if diagonal else 1):
+                        # ---- one block-based straight scan from b along (sdr, sdc)
+                        if not diagonal:
+                            sdr = dr
+                            sdc = dc
+                        elif sub == 0:
+                            sdr = dr
+                            sdc = 0
+                        else:
+                            sdr = 0
+                            sdc = dc
+                        if sdr == 0:
+                            lb = 1 + br * rw  # the row's first word (after the leading guard)
+                            ls = rw
+                            p0 = bc
+                            dirn = sdc
+                            gon = br == pgr
+                            gpos = pgc
+                        else:
+                            lb = cbase + bc * cw
+                            ls = cw
+                            p0 = br
+                            dirn = sdr
+                            gon = bc == pgc
+                            gpos = pgr
+                        q0 = p0 + dirn
+                        wq = q0 >> 6
+                        first = True
+                        blocked = False
+                        while True:
+                            fw = bits[lb + wq]
+                            uw = bits[lb - ls + wq]
+                            dw = bits[lb + ls + wq]
+                            if dirn > 0:
+                                un = (uw >> np.uint64(1)) | (bits[lb - ls + wq + 1] << np.uint64(63))
+                                dn = (dw >> np.uint64(1)) | (bits[lb + ls + wq + 1] << np.uint64(63))
+                                up = (uw << np.uint64(1)) | (bits[lb - ls + wq - 1] >> np.uint64(63))
+                                dp = (dw << np.uint64(1)) | (bits[lb + ls + wq - 1] >> np.uint64(63))
+                                if cc:  # blocked here, free ahead
+                                    forced = (~uw & un) | (~dw & dn)
+                                else:  # blocked behind, free here
+                                    forced = (~up & uw) | (~dp & dw)
+                                stop = ~fw | forced
+                                if first:
+                                    stop &= ONES << np.uint64(q0 & 63)
+                                if stop != 0:
+                                    tz = np.int64(trailing_zeros(stop))
+                                    pos = wq * 64 + tz
+                                    kk = pos - p0
+                                    blocked = ((fw >> np.uint64(tz)) & np.uint64(1)) == 0
+                                    break
+                                wq += 1
+                            else:
+                                un = (uw >> np.uint64(1)) | (bits[lb - ls + wq + 1] << np.uint64(63))
+                                dn = (dw >> np.uint64(1)) | (bits[lb + ls + wq + 1] << np.uint64(63))
+                                up = (uw << np.uint64(1)) | (bits[lb - ls + wq - 1] >> np.uint64(63))
+                                dp = (dw << np.uint64(1)) | (bits[lb + ls + wq - 1] >> np.uint64(63))
+                                if cc:  # ahead is the lower bit
+                                    forced = (~uw & up) | (~dw & dp)
+                                else:  # behind is the higher bit
+                                    forced = (~un & uw) | (~dn & dw)
+                                stop = ~fw | forced
+                                if first:
+                                    stop &= ONES >> np.uint64(63 - (q0 & 63))
+                                if stop != 0:
+                                    tz = 63 - np.int64(leading_zeros(stop))
+                                    pos = wq * 64 + tz
+                                    kk = p0 - pos
+                                    blocked = ((fw >> np.uint64(tz)) & np.uint64(1)) == 0
+                                    break
+                                wq -= 1
+                            first = False
+                        hit = not blocked
+                        if gon:
+                            j = (gpos - p0) * dirn
+                            if 0 < j <= kk:
+                                kk = j
+                                hit = True
+                        touched += kk
+                        step = sdr * width + sdc
+                        if tracing:
+                            for t in range(1, kk + 1):
+                                trace[touch_off + b + t * step] = 1
+                        if not hit:
+                            continue
+                        if not diagonal:
+                            succ[ns] = b + kk * step
+                            succ_g[ns] = gn + kk
+                            ns += 1
+                        elif prune:
+                            # intermediate pruning: the straight jump point is n's successor,
+                            # reached by i diagonal steps then kk straight ones
+                            succ[ns] = b + kk * step
+                            succ_g[ns] = gn + (i * SQRT2 + kk)
+                            ns += 1
+                        else:
+                            succ[ns] = b
+                            succ_g[ns] = gn + i * SQRT2
+                            ns += 1
+                            stop_walk = True
+                            break
+                    if not diagonal or stop_walk:
+                        break
+                    a = b
+        # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
+        for k in range(ns):
+            m = succ[k]
+            ng = succ_g[k]
+            s = stamp[m]
+            if s == open_s:
+                if not ng < g[m]:
+                    continue
+            elif s == closed_s:
+                if not reopen or not ng < g[m]:
+                    continue
+                stamp[m] = open_s
+                generated += 1
+            else:
+                stamp[m] = open_s
+                generated += 1
+            g[m] = ng
+            parent[m] = n
+            if size == hcap:
+                hdr[H_STATUS] = HEAP_FULL
+                return HEAP_FULL
+            mr = m // width
+            hv = _h(mr - pgr, m - mr * width - pgc, hmode)
+            if hmode == 3:
+                if wide:
+                    ci = np.int64(hcode[2 * m]) + 256 * np.int64(hcode[2 * m + 1])
+                else:
+                    ci = np.int64(hcode[m])
+                hv = hv * htab[ci]
+            fv = ng + weight * hv
+            i = size
+            size += 1
+            if size > peak:
+                peak = size
+            while i > 0:
+                q = (i - 1) >> 1
+                if _key_less(fv, ng, m, hf[q], hg[q], hn[q]):
+                    hf[i] = hf[q]
+                    hg[i] = hg[q]
+                    hn[i] = hn[q]
+                    i = q
+                else:
+                    break
+            hf[i] = fv
+            hg[i] = ng
+            hn[i] = m
+    hdr[H_EXP] = expanded
+    hdr[H_GENR] = generated
+    hdr[H_TOUCH] = touched
+    hdr[H_HPEAK] = peak
+    hdr[H_GOAL] = goal
+    hdr[H_STATUS] = status
+    if status == FOUND:
+        # the path's step counts and the chain length (a diagonal-then-straight segment adds its
+        # turning cell to the jump points)
+        nd_tot = 0
+        ns_tot = 0
+        m = 0
+        v = goal
+        while True:
+            m += 1
+            p = parent[v]
+            if p == -1:
+                break
+            vr = v // width
+            prr = p // width
+            ar = vr - prr if vr > prr else prr - vr
+            vc = v - vr * width
+            pc = p - prr * width
+            ac = vc - pc if vc > pc else pc - vc
+            mn = min(ar, ac)
+            mx = max(ar, ac)
+            nd_tot += mn
+            ns_tot += mx - mn
+            if mn > 0 and mx > mn:
+                m += 1
+            v = p
+        hdr[H_NDIAG] = nd_tot
+        hdr[H_NSTR] = ns_tot
+        hdr[H_CHAIN] = m
+    return status
+
+
+@numba.njit(cache=True)
+def extract_kernel(mem, goal, jps):
+    """(jump points (m, 2), cells (k, 2)) of the last query's path to ``goal`` (padded id), unpadded.
+
+    For JPS the jump points are the search's chain plus the turning cell of every
+    diagonal-then-straight segment; otherwise the path's turning points.
+    """
+    hdr = mem[: HEADER * 8].view(np.int64)
+    width = hdr[H_WIDTH]
+    n_cells = hdr[H_N]
+    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
+    m = 0
+    v = goal
+    while v != -1:
+        m += 1
+        v = parent[v]
+    chain = np.empty((m, 2), dtype=np.int64)
+    v = goal
+    i = m - 1
+    while v != -1:
+        r = v // width
+        chain[i, 0] = r - 1
+        chain[i, 1] = v - r * width - 1
+        v = parent[v]
+        i -= 1
+    steps = 0
+    extra = 0
+    for i in range(1, m):
+        ar = abs(chain[i, 0] - chain[i - 1, 0])
+        ac = abs(chain[i, 1] - chain[i - 1, 1])
+        steps += max(ar, ac)
+        if min(ar, ac) > 0 and ar != ac:
+            extra += 1
+    path = np.empty((steps + 1, 2), dtype=np.int64)
+    jumps = np.empty((m + extra, 2), dtype=np.int64)
+    path[0, 0] = chain[0, 0]
+    path[0, 1] = chain[0, 1]
+    jumps[0, 0] = chain[0, 0]
+    jumps[0, 1] = chain[0, 1]
+    k = 1
+    kj = 1
+    for i in range(1, m):
+        dr = chain[i, 0] - chain[i - 1, 0]
+        dc = chain[i, 1] - chain[i - 1, 1]
+        sr = _sign(dr)
+        sc = _sign(dc)
+        ar = abs(dr)
+        ac = abs(dc)
+        nd = min(ar, ac)
+        r = chain[i - 1, 0]
+        c = chain[i - 1, 1]
+        for _ in range(nd):
+            r += sr
+            c += sc
+            path[k, 0] = r
+            path[k, 1] = c
+            k += 1
+        nst = max(ar, ac) - nd
+        if nd > 0 and nst > 0:
+            jumps[kj, 0] = r
+            jumps[kj, 1] = c
+            kj += 1
+        if ar > ac:
+            tr, tc = sr, 0
+        else:
+            tr, tc = 0, sc
+        for _ in range(nst):
+            r += tr
+            c += tc
+            path[k, 0] = r
+            path[k, 1] = c
+            k += 1
+        jumps[kj, 0] = chain[i, 0]
+        jumps[kj, 1] = chain[i, 1]
+        kj += 1
+    if not jps:
+        jumps = turning_points(path)
+    return jumps, path
+
+
+@numba.njit(cache=True)
+def turning_points(path):
+    """Start, every cell where the move direction changes, and goal, of an 8-neighbour path."""
+    k = path.shape[0]
+    if k <= 2:
+        return path.copy()
+    keep = np.zeros(k, dtype=np.bool_)
+    keep[0] = True
+    keep[k - 1] = True
+    for i in range(1, k - 1):
+        if (path[i, 0] - path[i - 1, 0] != path[i + 1, 0] - path[i, 0]) or (
+            path[i, 1] - path[i - 1, 1] != path[i + 1, 1] - path[i, 1]
+        ):
+            keep[i] = True
+    return path[keep]
+
+
+@numba.njit(cache=True)
+def batch_kernel(mem, heap, hbuf, trace, starts, goals, jps, hmode, weight, cc, reopen, prune, out_i, out_f,
+                 chain_buf):
+    """Run ``len(starts)`` queries in a row; per query ``out_i[q] = (status, expanded, generated,
+    touched, chain offset, chain length)`` and ``out_f[q] = cost``, the jump points appended to
+    ``chain_buf`` (rows of (row, col)). Stops early (returning the index) at the first query that
+    needs a larger heap or chain buffer, or whose start / goal is bad; else returns len(starts).
+    """
+    hdr = mem[: HEADER * 8].view(np.int64)
+    width = hdr[H_WIDTH]
+    n_cells = hdr[H_N]
+    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
+    nq = starts.shape[0]
+    used = 0
+    cap = chain_buf.shape[0]
+    for q in range(nq):
+        st = search_kernel(mem, heap, hbuf, trace, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1], jps,
+                           hmode, weight, cc, reopen, prune, False)
+        out_i[q, 0] = st
+        if st < 0:
+            return q
+        out_i[q, 1] = hdr[H_EXP]
+        out_i[q, 2] = hdr[H_GENR]
+        out_i[q, 3] = hdr[H_TOUCH]
+        out_i[q, 4] = used
+        if st == FOUND:
+            m = hdr[H_CHAIN]
+            out_f[q] = hdr[H_NDIAG] * SQRT2 + hdr[H_NSTR]
+            if used + m > cap:
+                out_i[q, 0] = HEAP_FULL - 1  # chain buffer full
+                return q
+            # the chain with the turning cells, written backwards from the goal
+            v = hdr[H_GOAL]
+            i = used + m - 1
+            while True:
+                r = v // width
+                c = v - r * width
+                chain_buf[i, 0] = r - 1
+                chain_buf[i, 1] = c - 1
+                i -= 1
+                p = parent[v]
+                if p == -1:
+                    break
+                pr = p // width
+                pc = p - pr * width
+                ar = r - pr if r > pr else pr - r
+                ac = c - pc if c > pc else pc - c
+                if min(ar, ac) > 0 and ar != ac:
+                    nd = min(ar, ac)
+                    chain_buf[i, 0] = pr - 1 + nd * _sign(r - pr)
+                    chain_buf[i, 1] = pc - 1 + nd * _sign(c - pc)
+                    i -= 1
+                v = p
+            out_i[q, 5] = m
+            used += m
+        else:
+            out_f[q] = np.inf
+            out_i[q, 5] = 0
+    return nq
+
+
+@numba.njit(cache=True)
+def build_bits(free, rows, cols, width, rw, cw, nwords):
+    """The row and column bit sets of the padded free mask ``free`` ((rows + 2) x width, uint8)."""
+    bits = np.zeros(nwords, dtype=np.uint64)
+    cbase = 1 + (rows + 2) * rw + 1
+    for r in range(rows + 2):
+        for c in range(width):
+            if free[r * width + c]:
+                bits[1 + r * rw + (c >> 6)] |= np.uint64(1) << np.uint64(c & 63)
+                bits[cbase + c * cw + (r >> 6)] |= np.uint64(1) << np.uint64(r & 63)
+    return bits
