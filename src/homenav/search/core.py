@@ -73,7 +73,8 @@ import numpy as np
 
 from homenav.search import kernels as K
 from homenav.search.kernels import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanResult, _set_mat
+from homenav.search.result import kernel_result as _kernel_result
 
 SQRT2 = math.sqrt(2.0)
 
@@ -94,6 +95,7 @@ _CACHE_KEY = "homenav.search.workspace"
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _NO_HBUF = np.zeros(16, dtype=np.uint8)
 _getrefcount = sys.getrefcount
+_FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _perf = time.perf_counter
 turning_points = K.turning_points
 
@@ -120,30 +122,44 @@ class Workspace:
                              ("succ", 4 * scap), ("stamp", 2 * n)):
             layout[name] = off
             off += (nbytes + 7) // 8 * 8
+        nst = 2 * (rows + 2) * rw + 2 * width * cw
+        layout["stops0"] = off
+        off += 8 * nst
         self.mem = np.zeros(off, dtype=np.uint8)
         hdr = self.mem[: 8 * K.HEADER].view(np.int64)
+        hdr[K.H_OST0], hdr[K.H_NST] = layout["stops0"], nst
         hdr[K.H_ROWS], hdr[K.H_COLS], hdr[K.H_WIDTH], hdr[K.H_N] = rows, cols, width, n
         hdr[K.H_RW], hdr[K.H_CW], hdr[K.H_NWORDS], hdr[K.H_SCAP] = rw, cw, nwords, scap
         hdr[K.H_OG], hdr[K.H_OP], hdr[K.H_OS] = layout["g"], layout["parent"], layout["stamp"]
         hdr[K.H_OR], hdr[K.H_OC] = layout["bits"], cbase
         hdr[K.H_OSN], hdr[K.H_OSG] = layout["succ"], layout["succ_g"]
-        self.hdr = hdr
-        self.g = self._view("g", np.float64, n)
-        self.parent = self._view("parent", np.int32, n)
-        self.stamp = self._view("stamp", np.uint16, n)
-        self.stamp[free.ravel() == 0] = K.BLOCKED
-        self.bits = self._view("bits", np.uint64, nwords)
-        self.bits[:] = K.build_bits(free.ravel(), rows, cols, width, rw, cw, nwords)
         self.rows, self.cols, self.width, self.n = rows, cols, width, n
+        self._refresh_views()
+        self.stamp[free.ravel() == 0] = K.BLOCKED
+        f2 = free.astype(bool)
+        self.bits[1: 1 + (rows + 2) * rw] = _pack(f2, rw, False)
+        self.bits[cbase: cbase + width * cw] = _pack(np.ascontiguousarray(f2.T), cw, False)
+        self._stop_view(0)[:] = build_stops(f2, rw, cw, False)
         self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)
         self._grid_density = grid.density
         self._hbuf: dict = {}
         #: the last query's lazy path holder, materialised before the next query overwrites the tree
         self.pending = None
 
-    def _view(self, name, dtype, count):
-        off = int(self.hdr[{"g": K.H_OG, "parent": K.H_OP, "stamp": K.H_OS, "bits": K.H_OR}[name]])
+    def _view(self, slot, dtype, count):
+        off = int(self.hdr[slot])
         return self.mem[off: off + np.dtype(dtype).itemsize * count].view(dtype)
+
+    def _refresh_views(self) -> None:
+        self.hdr = hdr = self.mem[: 8 * K.HEADER].view(np.int64)
+        n = self.n
+        self.g = self._view(K.H_OG, np.float64, n)
+        self.parent = self._view(K.H_OP, np.int32, n)
+        self.stamp = self._view(K.H_OS, np.uint16, n)
+        self.bits = self._view(K.H_OR, np.uint64, int(hdr[K.H_NWORDS]))
+
+    def _stop_view(self, cc: int) -> np.ndarray:
+        return self._view(K.H_OST1 if cc else K.H_OST0, np.uint64, int(self.hdr[K.H_NST]))
 
     @property
     def gen(self) -> int:
@@ -157,6 +173,23 @@ class Workspace:
     def nbytes(self) -> int:
         """Bytes held: the map buffer, the heap and every adaptive factor table."""
         return self.mem.nbytes + self.heap.nbytes + sum(b.nbytes for b in self._hbuf.values())
+
+    def stops(self, corner_cutting: bool) -> np.ndarray:
+        """The stop bit sets of a diagonal rule: per row E and W, per column S and N, a bit per cell
+        set where a straight scan in that direction stops - a blocked cell or a jump point (a side
+        cell blocked behind and free here; with corner cutting blocked here and free ahead). Half a
+        byte per cell; the no-corner-cutting ones are built with the workspace, the others on first
+        use (the buffer then grows by half a byte per cell)."""
+        if corner_cutting and self.hdr[K.H_OST1] == 0:
+            nst = int(self.hdr[K.H_NST])
+            mem = np.zeros(self.mem.nbytes + 8 * nst, dtype=np.uint8)
+            mem[: self.mem.nbytes] = self.mem
+            self.mem = mem
+            self._refresh_views()
+            self.hdr[K.H_OST1] = self.mem.nbytes - 8 * nst
+            free = (self.stamp != K.BLOCKED).reshape(self.rows + 2, self.width)
+            self._stop_view(1)[:] = build_stops(free, int(self.hdr[K.H_RW]), int(self.hdr[K.H_CW]), True)
+        return self._stop_view(int(bool(corner_cutting)))
 
     def heap_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The open list's entries as arrays: (f, g, node)."""
@@ -192,6 +225,34 @@ class Workspace:
     def unpad(self, flat: np.ndarray) -> np.ndarray:
         """A padded flat uint8 mask as a bool ``(rows, cols)`` array."""
         return flat.reshape(self.rows + 2, self.width)[1:-1, 1:-1].astype(bool)
+
+
+def _pack(lines: np.ndarray, words: int, fill: bool) -> np.ndarray:
+    """Bool lines ``(n, p)`` as ``n * words`` uint64 words, bit ``i`` of a line = position ``i``
+    (little-endian bit order), positions past ``p`` set to ``fill``."""
+    n_lines, n_pos = lines.shape
+    full = np.full((n_lines, 64 * words), fill, dtype=bool)
+    full[:, :n_pos] = lines
+    return np.packbits(full, axis=1, bitorder="little").view("<u8").astype(np.uint64).ravel()
+
+
+def build_stops(free: np.ndarray, rw: int, cw: int, corner_cutting: bool) -> np.ndarray:
+    """The four stop bit sets (rows E, rows W, columns S, columns N) of the padded free mask."""
+
+    def lines(fl: np.ndarray, words: int) -> list[np.ndarray]:
+        n_lines, n_pos = fl.shape
+        z = np.zeros((n_lines + 2, n_pos + 2), dtype=bool)  # beyond the map: blocked
+        z[1:-1, 1:-1] = fl
+        f, up, dn = z[1:-1, 1:-1], z[:-2, 1:-1], z[2:, 1:-1]
+        if corner_cutting:  # blocked here, free ahead
+            plus = ~f | (~up & z[:-2, 2:]) | (~dn & z[2:, 2:])
+            minus = ~f | (~up & z[:-2, :-2]) | (~dn & z[2:, :-2])
+        else:  # blocked behind, free here
+            plus = ~f | (~z[:-2, :-2] & up) | (~z[2:, :-2] & dn)
+            minus = ~f | (~z[:-2, 2:] & up) | (~z[2:, 2:] & dn)
+        return [_pack(plus, words, True), _pack(minus, words, True)]  # past the line's end: stop
+
+    return np.concatenate(lines(free, rw) + lines(np.ascontiguousarray(free.T), cw))
 
 
 def workspace(grid) -> Workspace:
@@ -231,13 +292,16 @@ class Call:
     ``call(grid, start, goal)`` is :func:`search` with these settings, on the fast path.
     """
 
-    __slots__ = ("name", "succ", "hmode", "weight", "alpha", "window", "outside", "cc", "reopen", "prune")
+    __slots__ = ("name", "succ", "hmode", "weight", "alpha", "window", "outside", "cc", "reopen", "prune",
+                 "cfg", "cfg_trace")
 
     def __init__(self, name, succ, hmode, weight=1.0, alpha=0.0, window=5, density_outside="occupied",
                  corner_cutting=False, reopen=False, prune=False):
         self.name, self.succ, self.hmode, self.weight = name, int(succ), int(hmode), float(weight)
         self.alpha, self.window, self.outside = float(alpha), int(window), density_outside
         self.cc, self.reopen, self.prune = bool(corner_cutting), bool(reopen), bool(prune)
+        self.cfg = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, False, self.weight)
+        self.cfg_trace = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, True, self.weight)
 
     def __call__(self, grid, start, goal, trace=False):
         ws = grid._cache.get(_CACHE_KEY)
@@ -245,8 +309,8 @@ class Call:
             warmup()
             ws = workspace(grid)
         pending = ws.pending
-        if pending is not None and pending[0] is not None and _getrefcount(pending) > 3:
-            _materialise(pending)
+        if pending is not None and _getrefcount(pending) > 3:
+            _materialise(pending)  # the previous result is still referenced: keep its path
         try:
             sr, sc = start
             gr, gc = goal
@@ -256,30 +320,32 @@ class Call:
             sr, sc = grid.check_free(start, "start")
             gr, gc = grid.check_free(goal, "goal")
         hbuf = ws.h_buffer(self.alpha, self.window, self.outside) if self.hmode == 3 else _NO_HBUF
-        tr = np.zeros(2 * ws.n, dtype=np.uint8) if trace else _NO_TRACE
+        if trace:
+            tr, cfg = np.zeros(2 * ws.n, dtype=np.uint8), self.cfg_trace
+        else:
+            tr, cfg = _NO_TRACE, self.cfg
+        if self.cc and ws.hdr[K.H_OST1] == 0:
+            ws.stops(True)
+        kernel = _entry[0] or _entry_point()
         while True:
             t0 = _perf()
-            status = K.search_kernel(ws.mem, ws.heap, hbuf, tr, sr, sc, gr, gc, self.succ, self.hmode,
-                                     self.weight, self.cc, self.reopen, self.prune, trace)
+            out = kernel(ws.mem, ws.heap, hbuf, tr, cfg, sr, sc, gr, gc)
             elapsed = _perf() - t0
-            if status != K.HEAP_FULL:
+            if out[0] != _HEAP_FULL:
                 break
             ws.grow_heap()
-        if status < 0:
+        if out[0] == _FOUND:
+            res = _kernel_result((self.name, grid.resolution_m, elapsed, ws, self.succ) + out)
+            ws.pending = res
+        elif out[0] == K.NOT_FOUND:
+            ws.pending = None
+            empty = np.zeros((0, 2), dtype=np.int64)
+            res = PlanResult(self.name, False, empty, empty.copy(), math.inf, math.inf, out[1], out[2],
+                             out[3], elapsed, UNREACHABLE)
+        else:
             grid.check_free((sr, sc), "start")
             grid.check_free((gr, gc), "goal")
-            raise AssertionError(f"search kernel status {status}")  # pragma: no cover
-        hdr = ws.hdr
-        if status == K.FOUND:
-            cost = int(hdr[K.H_NDIAG]) * SQRT2 + int(hdr[K.H_NSTR])
-            holder = [ws, int(hdr[K.H_GOAL]), self.succ, 0, None, None]
-            res = PlanResult._fast(self.name, True, cost, cost * grid.resolution_m, int(hdr[K.H_EXP]),
-                                   int(hdr[K.H_GENR]), int(hdr[K.H_TOUCH]), elapsed, "", holder)
-            ws.pending = holder
-        else:
-            empty = np.zeros((0, 2), dtype=np.int64)
-            res = PlanResult(self.name, False, empty, empty.copy(), math.inf, math.inf, int(hdr[K.H_EXP]),
-                             int(hdr[K.H_GENR]), int(hdr[K.H_TOUCH]), elapsed, UNREACHABLE)
+            raise AssertionError(f"search kernel status {out[0]}")  # pragma: no cover
         if trace:
             res.path  # noqa: B018  (materialise now: the masks belong to this search)
             return res, ws.unpad(tr[: ws.n]), ws.unpad(tr[ws.n:])
@@ -292,14 +358,34 @@ class Call:
                            prune=self.prune)
 
 
-def _materialise(holder) -> None:
-    """Fill a lazy result's (jump points, path) from the workspace's tree (holder[0] is the workspace)."""
-    ws, goal, succ = holder[0], holder[1], holder[2]
-    jumps, path = K.extract_kernel(ws.mem, goal, succ == SUCC_JPS)
-    holder[4], holder[5] = jumps, path
-    holder[0] = None
-    if ws.pending is holder:
+def _materialise(res) -> None:
+    """Build a lazy result's (jump points, path) from its workspace's search tree, which is still
+    the tree of that query (the workspace materialises its pending result before the next one)."""
+    t = res._t
+    ws = t[3]
+    _set_mat(res, K.extract_kernel(ws.mem, t[11], t[4] == SUCC_JPS))
+    if ws.pending is res:
         ws.pending = None
+
+
+_entry: list = [None]
+
+
+def config(succ, hmode, cc, reopen, prune, trace, weight) -> np.ndarray:
+    """The kernel's settings array (``kernels.C_*`` slots)."""
+    cfg = np.zeros(7, dtype=np.int64)
+    cfg[:6] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace))
+    cfg[K.C_WEIGHT:].view(np.float64)[0] = float(weight)
+    return cfg
+
+
+def _entry_point():
+    """The compiled search kernel's entry point (numba's wrapper for the one signature compiled,
+    without the dispatcher's type resolution); the dispatcher if there is not exactly one."""
+    warmup()
+    sigs = list(K.search_kernel.overloads.values())
+    _entry[0] = sigs[0].entry_point if len(sigs) == 1 else K.search_kernel
+    return _entry[0]
 
 
 PlanResult._materialise = staticmethod(_materialise)
@@ -372,10 +458,12 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     warmup()
     ws = workspace(grid)
     pending = ws.pending
-    if pending is not None and pending[0] is not None and _getrefcount(pending) > 3:
+    if pending is not None and _getrefcount(pending) > 3:
         _materialise(pending)
     ws.pending = None
     hbuf = ws.h_buffer(alpha, window, density_outside) if hmode == H_ADAPTIVE else _NO_HBUF
+    ws.stops(corner_cutting)
+    cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight)
     nq = len(s)
     out_i = np.zeros((nq, 6), dtype=np.int64)
     out_f = np.zeros(nq, dtype=np.float64)
@@ -384,8 +472,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     elapsed = 0.0
     while done < nq:
         t0 = _perf()
-        k = K.batch_kernel(ws.mem, ws.heap, hbuf, _NO_TRACE, s[done:], g[done:], int(succ), int(hmode),
-                           float(weight), bool(corner_cutting), bool(reopen), bool(prune), out_i[done:],
+        k = K.batch_kernel(ws.mem, ws.heap, hbuf, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
                            out_f[done:], chain[used:])
         elapsed += _perf() - t0
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]

@@ -48,6 +48,12 @@ H_OG, H_OP, H_OS, H_OR, H_OC, H_OSN, H_OSG, H_SCAP, H_NWORDS = 6, 7, 8, 9, 10, 1
 H_GEN = 15
 # outputs of the last query
 H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = range(16, 25)
+# the stop bit sets (byte offsets of the no-corner-cutting and corner-cutting ones, 0 if not built;
+# words per rule)
+H_OST0, H_OST1, H_NST = 25, 26, 27
+# the configuration array of a planner (int64): successor mode, heuristic, corner cutting, reopen,
+# prune, trace, and the weight's float64 bits
+C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT = range(7)
 HEADER = 32
 
 #: kernel status codes
@@ -112,22 +118,35 @@ def _sign(x):
 
 
 @numba.njit(cache=True)
-def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc, reopen, prune, tracing):
-    """One query from (sr, sc) to (gr, gc) (unpadded cells). Returns a status code.
+def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
+    """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
-    ``mem``: the map's buffer (module docstring); ``heap``: the open list's buffer (20 bytes per
+    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id)`` of
+    the path found (status ``FOUND``; ``NOT_FOUND``; ``HEAP_FULL``: grow the heap and run again;
+    negative: start or goal outside the map or blocked), also written into the header.
+
+    ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
+    use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
+    slots); ``heap``: the open list's buffer (20 bytes per
     entry); ``hbuf``: the adaptive factor table and per-cell codes (hmode 3) or a dummy;
     ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
     """
     hdr = mem[: HEADER * 8].view(np.int64)
+    jps = cfg[C_JPS]
+    hmode = cfg[C_HMODE]
+    cc = cfg[C_CC] != 0
+    reopen = cfg[C_REOPEN] != 0
+    prune = cfg[C_PRUNE] != 0
+    tracing = cfg[C_TRACE] != 0
+    weight = cfg[C_WEIGHT:].view(np.float64)[0]
     rows = hdr[H_ROWS]
     cols = hdr[H_COLS]
     if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
-        return START_OUTSIDE
+        return START_OUTSIDE, 0, 0, 0, 0, 0, 0
     if gr < 0 or gr >= rows or gc < 0 or gc >= cols:
-        return GOAL_OUTSIDE
+        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
     g = mem[hdr[H_OG]: hdr[H_OG] + 8 * n_cells].view(np.float64)
@@ -140,6 +159,10 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
     rw = hdr[H_RW]
     cw = hdr[H_CW]
     cbase = hdr[H_OC]  # word offset of column 0 in bits
+    srow = (rows + 2) * rw  # words of one row stop set
+    scol = width * cw  # words of one column stop set
+    ost = hdr[H_OST1] if cc else hdr[H_OST0]
+    stops = mem[ost: ost + 8 * hdr[H_NST]].view(np.uint64)
     hcap = heap.shape[0] // 20
     hf = heap[: 8 * hcap].view(np.float64)
     hg = heap[8 * hcap: 16 * hcap].view(np.float64)
@@ -155,9 +178,9 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if stamp[start] == BLOCKED:
-        return START_BLOCKED
+        return START_BLOCKED, 0, 0, 0, 0, 0, 0
     if stamp[goal] == BLOCKED:
-        return GOAL_BLOCKED
+        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0
     exp_off = 0
     touch_off = n_cells
     # ---- a new generation (a full reset when the uint16 stamps would wrap)
@@ -398,19 +421,26 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
                 diagonal = dr != 0 and dc != 0
                 a = n
                 b = n
+                br = nr
+                bc = nc
                 i = 0  # diagonal steps taken
                 while True:
                     if diagonal:
-                        # one diagonal step a -> b; stop when it is illegal
+                        # one diagonal step a -> b; stop when it is illegal (free bits of the rows)
                         b = a + dr * width + dc
                         i += 1
                         touched += 1
                         if tracing:
                             trace[touch_off + b] = 1
-                        if stamp[b] == BLOCKED:
+                        nbr = br + dr
+                        nbc = bc + dc
+                        rowb = bits[1 + nbr * rw + (nbc >> 6)] >> np.uint64(nbc & 63)
+                        if (rowb & np.uint64(1)) == 0:
                             break
-                        o1 = stamp[a + dr * width] != BLOCKED
-                        o2 = stamp[a + dc] != BLOCKED
+                        o1 = ((bits[1 + nbr * rw + (bc >> 6)] >> np.uint64(bc & 63)) & np.uint64(1)) != 0
+                        o2 = ((bits[1 + br * rw + (nbc >> 6)] >> np.uint64(nbc & 63)) & np.uint64(1)) != 0
+                        br = nbr
+                        bc = nbc
                         if cc:
                             if not o1 and not o2:
                                 break
@@ -429,8 +459,6 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
                             ns += 1
                             break
                     stop_walk = False
-                    br = b // width
-                    bc = b - br * width
                     for sub in range(2 if diagonal else 1):
                         # ---- one block-based straight scan from b along (sdr, sdc)
                         if not diagonal:
@@ -443,66 +471,37 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
                             sdr = 0
                             sdc = dc
                         if sdr == 0:
-                            lb = 1 + br * rw  # the row's first word (after the leading guard)
-                            ls = rw
+                            # stop set of the row, E (set 0) or W (set 1); free bits for the stop cell
+                            lb = (0 if sdc > 0 else srow) + br * rw
+                            fb = 1 + br * rw
                             p0 = bc
                             dirn = sdc
                             gon = br == pgr
                             gpos = pgc
                         else:
-                            lb = cbase + bc * cw
-                            ls = cw
+                            lb = (2 * srow if sdr > 0 else 2 * srow + scol) + bc * cw
+                            fb = cbase + bc * cw
                             p0 = br
                             dirn = sdr
                             gon = bc == pgc
                             gpos = pgr
                         q0 = p0 + dirn
                         wq = q0 >> 6
-                        first = True
-                        blocked = False
-                        while True:
-                            fw = bits[lb + wq]
-                            uw = bits[lb - ls + wq]
-                            dw = bits[lb + ls + wq]
-                            if dirn > 0:
-                                un = (uw >> np.uint64(1)) | (bits[lb - ls + wq + 1] << np.uint64(63))
-                                dn = (dw >> np.uint64(1)) | (bits[lb + ls + wq + 1] << np.uint64(63))
-                                up = (uw << np.uint64(1)) | (bits[lb - ls + wq - 1] >> np.uint64(63))
-                                dp = (dw << np.uint64(1)) | (bits[lb + ls + wq - 1] >> np.uint64(63))
-                                if cc:  # blocked here, free ahead
-                                    forced = (~uw & un) | (~dw & dn)
-                                else:  # blocked behind, free here
-                                    forced = (~up & uw) | (~dp & dw)
-                                stop = ~fw | forced
-                                if first:
-                                    stop &= ONES << np.uint64(q0 & 63)
-                                if stop != 0:
-                                    tz = np.int64(trailing_zeros(stop))
-                                    pos = wq * 64 + tz
-                                    kk = pos - p0
-                                    blocked = ((fw >> np.uint64(tz)) & np.uint64(1)) == 0
-                                    break
+                        if dirn > 0:
+                            w = stops[lb + wq] & (ONES << np.uint64(q0 & 63))
+                            while w == 0:
                                 wq += 1
-                            else:
-                                un = (uw >> np.uint64(1)) | (bits[lb - ls + wq + 1] << np.uint64(63))
-                                dn = (dw >> np.uint64(1)) | (bits[lb + ls + wq + 1] << np.uint64(63))
-                                up = (uw << np.uint64(1)) | (bits[lb - ls + wq - 1] >> np.uint64(63))
-                                dp = (dw << np.uint64(1)) | (bits[lb + ls + wq - 1] >> np.uint64(63))
-                                if cc:  # ahead is the lower bit
-                                    forced = (~uw & up) | (~dw & dp)
-                                else:  # behind is the higher bit
-                                    forced = (~un & uw) | (~dn & dw)
-                                stop = ~fw | forced
-                                if first:
-                                    stop &= ONES >> np.uint64(63 - (q0 & 63))
-                                if stop != 0:
-                                    tz = 63 - np.int64(leading_zeros(stop))
-                                    pos = wq * 64 + tz
-                                    kk = p0 - pos
-                                    blocked = ((fw >> np.uint64(tz)) & np.uint64(1)) == 0
-                                    break
+                                w = stops[lb + wq]
+                            tz = np.int64(trailing_zeros(w))
+                            kk = wq * 64 + tz - p0
+                        else:
+                            w = stops[lb + wq] & (ONES >> np.uint64(63 - (q0 & 63)))
+                            while w == 0:
                                 wq -= 1
-                            first = False
+                                w = stops[lb + wq]
+                            tz = 63 - np.int64(leading_zeros(w))
+                            kk = p0 - (wq * 64 + tz)
+                        blocked = ((bits[fb + wq] >> np.uint64(tz)) & np.uint64(1)) == 0
                         hit = not blocked
                         if gon:
                             j = (gpos - p0) * dirn
@@ -555,7 +554,7 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
             parent[m] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
-                return HEAP_FULL
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0
             mr = m // width
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
@@ -587,11 +586,11 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
     hdr[H_HPEAK] = peak
     hdr[H_GOAL] = goal
     hdr[H_STATUS] = status
+    nd_tot = 0
+    ns_tot = 0
     if status == FOUND:
         # the path's step counts and the chain length (a diagonal-then-straight segment adds its
         # turning cell to the jump points)
-        nd_tot = 0
-        ns_tot = 0
         m = 0
         v = goal
         while True:
@@ -615,7 +614,7 @@ def search_kernel(mem, heap, hbuf, trace, sr, sc, gr, gc, jps, hmode, weight, cc
         hdr[H_NDIAG] = nd_tot
         hdr[H_NSTR] = ns_tot
         hdr[H_CHAIN] = m
-    return status
+    return status, expanded, generated, touched, nd_tot, ns_tot, goal
 
 
 @numba.njit(cache=True)
@@ -716,8 +715,7 @@ def turning_points(path):
 
 
 @numba.njit(cache=True)
-def batch_kernel(mem, heap, hbuf, trace, starts, goals, jps, hmode, weight, cc, reopen, prune, out_i, out_f,
-                 chain_buf):
+def batch_kernel(mem, heap, hbuf, trace, cfg, starts, goals, out_i, out_f, chain_buf):
     """Run ``len(starts)`` queries in a row; per query ``out_i[q] = (status, expanded, generated,
     touched, chain offset, chain length)`` and ``out_f[q] = cost``, the jump points appended to
     ``chain_buf`` (rows of (row, col)). Stops early (returning the index) at the first query that
@@ -731,8 +729,8 @@ def batch_kernel(mem, heap, hbuf, trace, starts, goals, jps, hmode, weight, cc, 
     used = 0
     cap = chain_buf.shape[0]
     for q in range(nq):
-        st = search_kernel(mem, heap, hbuf, trace, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1], jps,
-                           hmode, weight, cc, reopen, prune, False)
+        st = search_kernel(mem, heap, hbuf, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0],
+                           goals[q, 1])[0]
         out_i[q, 0] = st
         if st < 0:
             return q
@@ -774,16 +772,3 @@ def batch_kernel(mem, heap, hbuf, trace, starts, goals, jps, hmode, weight, cc, 
             out_f[q] = np.inf
             out_i[q, 5] = 0
     return nq
-
-
-@numba.njit(cache=True)
-def build_bits(free, rows, cols, width, rw, cw, nwords):
-    """The row and column bit sets of the padded free mask ``free`` ((rows + 2) x width, uint8)."""
-    bits = np.zeros(nwords, dtype=np.uint64)
-    cbase = 1 + (rows + 2) * rw + 1
-    for r in range(rows + 2):
-        for c in range(width):
-            if free[r * width + c]:
-                bits[1 + r * rw + (c >> 6)] |= np.uint64(1) << np.uint64(c & 63)
-                bits[cbase + c * cw + (r >> 6)] |= np.uint64(1) << np.uint64(r & 63)
-    return bits

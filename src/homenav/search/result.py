@@ -32,8 +32,9 @@ class PlanResult:
         time_s: wall time of the search proper (not the per-map preprocessing).
         reason: empty if found, else why not (e.g. "goal unreachable from start").
 
-    ``path`` and ``jump_points`` of a result made by the search kernel are built from its search
-    tree on first access (see :mod:`homenav.search.core`); they are ordinary arrays after that.
+    A found result made by the search kernel is a read-only subclass whose ``path`` and
+    ``jump_points`` are built from the search tree on first access (see
+    :mod:`homenav.search.core`); the values are the same.
 
     >>> import numpy as np
     >>> r = PlanResult("jps", True, np.array([[0, 0], [1, 1]]), np.array([[0, 0], [1, 1]]), 2 ** 0.5,
@@ -54,36 +55,13 @@ class PlanResult:
     time_s: float
     reason: str = ""
 
-    @classmethod
-    def _fast(cls, planner, found, cost_cells, length_m, expanded, generated, touched, time_s, reason,
-              holder):
-        """A result whose path and jump points come later from ``holder`` (no dataclass __init__)."""
-        obj = _new(cls)
-        _setattr(obj, "__dict__", {"planner": planner, "found": found, "cost_cells": cost_cells,
-                                   "length_m": length_m, "expanded": expanded, "generated": generated,
-                                   "touched": touched, "time_s": time_s, "reason": reason, "_lazy": holder})
-        return obj
-
-    def __getattr__(self, name):
-        # only reached for attributes not in the instance dict: the lazy path and jump points
-        if name in ("path", "jump_points"):
-            holder = self.__dict__.get("_lazy")
-            if holder is not None:
-                if holder[0] is not None:
-                    self._materialise(holder)
-                d = self.__dict__
-                d["jump_points"], d["path"] = holder[4], holder[5]
-                del d["_lazy"]
-                return d[name]
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
     def __reduce__(self):
         return (PlanResult, (self.planner, self.found, self.path, self.jump_points, self.cost_cells,
                              self.length_m, self.expanded, self.generated, self.touched, self.time_s,
                              self.reason))
 
     @staticmethod
-    def _materialise(holder) -> None:  # replaced by homenav.search.core
+    def _materialise(result) -> None:  # replaced by homenav.search.core
         raise RuntimeError("homenav.search.core is not loaded")
 
     def efficiency(self, grid=None) -> float:
@@ -92,6 +70,54 @@ class PlanResult:
             return float("nan")
         d = float(np.hypot(*(self.path[-1] - self.path[0]).astype(float)))
         return d / self.cost_cells if self.cost_cells > 0 else 1.0
+
+
+_SQRT2 = 2.0 ** 0.5
+
+
+class _KernelResult(PlanResult):
+    """A found result straight from the search kernel: its fields are read from one tuple
+    ``_t = (planner, resolution_m, time_s, workspace, successor mode, status, expanded, generated,
+    touched, diagonal steps, straight steps, goal id)`` and its path / jump points are built on first
+    access (or by the workspace before the next query overwrites the search tree)."""
+
+    __slots__ = ("_t", "_mat")
+
+    planner = property(lambda self: self._t[0])
+    found = property(lambda self: True)
+    cost_cells = property(lambda self: self._t[9] * _SQRT2 + self._t[10])
+    length_m = property(lambda self: (self._t[9] * _SQRT2 + self._t[10]) * self._t[1])
+    expanded = property(lambda self: self._t[6])
+    generated = property(lambda self: self._t[7])
+    touched = property(lambda self: self._t[8])
+    time_s = property(lambda self: self._t[2])
+    reason = property(lambda self: "")
+
+    @property
+    def path(self):
+        return self._materialised()[1]
+
+    @property
+    def jump_points(self):
+        return self._materialised()[0]
+
+    def _materialised(self):
+        try:
+            return self._mat
+        except AttributeError:
+            self._materialise(self)
+            return self._mat
+
+
+_set_t = _KernelResult._t.__set__
+_set_mat = _KernelResult._mat.__set__
+
+
+def kernel_result(t) -> _KernelResult:
+    """The lazy result of one kernel tuple (see :class:`_KernelResult`)."""
+    obj = _new(_KernelResult)
+    _set_t(obj, t)
+    return obj
 
 
 @dataclass(frozen=True, eq=False)
