@@ -24,7 +24,9 @@ SUBCOMMANDS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or of ``only`` (then only that subcommand's module is
+    imported: ``homenav plan`` need not load the local planner's or the simulator's modules)."""
     parser = argparse.ArgumentParser(
         prog="homenav",
         description="Navigation for home service robots: adaptive-Octile JPS, look-ahead waypoints, "
@@ -32,7 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"homenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in SUBCOMMANDS.values():
+    for name, module in SUBCOMMANDS.items():
+        if only is not None and name != only:
+            continue
         try:
             mod = importlib.import_module(f"homenav.cli.{module}")
         except ModuleNotFoundError as exc:
@@ -57,7 +61,11 @@ def _one_line_errors(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    args_in = sys.argv[1:] if argv is None else argv
+    # a known subcommand first: build (and import) only its parser; anything else (help, version,
+    # a typo) gets the full parser and its usual message
+    only = args_in[0] if args_in and args_in[0] in SUBCOMMANDS else None
+    parser = build_parser(only)
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):
         parser.print_help()

@@ -71,8 +71,8 @@ import time
 
 import numpy as np
 
-from homenav.search import kernels as K
-from homenav.search.kernels import DIRS  # noqa: F401  (re-exported: the reference uses it)
+from homenav.search import layout as K
+from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
 from homenav.search.result import PlanResult, _set_mat
 from homenav.search.result import kernel_result as _kernel_result
 
@@ -97,7 +97,30 @@ _NO_HBUF = np.zeros(16, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _perf = time.perf_counter
-turning_points = K.turning_points
+_kern: list = [None]
+
+
+def kernels():
+    """The compiled kernels: the ahead-of-time built module (:mod:`homenav.search.aot`, built on
+    first use), or numba's JIT (:mod:`homenav.search.kernels`) with ``HOMENAV_JIT=1`` or when the
+    module cannot be built or loaded."""
+    mod = _kern[0]
+    if mod is None:
+        import os
+
+        if os.environ.get("HOMENAV_JIT", "") != "1":
+            from homenav.search import aot
+
+            mod = aot.ensure()
+        if mod is None:
+            from homenav.search import kernels as mod
+        _kern[0] = mod
+    return mod
+
+
+def turning_points(path: np.ndarray) -> np.ndarray:
+    """Start, every cell where the move direction changes, and goal, of an 8-neighbour path ``(k, 2)``."""
+    return kernels().turning_points(np.ascontiguousarray(path, dtype=np.int64))
 
 
 class Workspace:
@@ -363,7 +386,7 @@ def _materialise(res) -> None:
     the tree of that query (the workspace materialises its pending result before the next one)."""
     t = res._t
     ws = t[3]
-    _set_mat(res, K.extract_kernel(ws.mem, t[11], t[4] == SUCC_JPS))
+    _set_mat(res, kernels().extract_kernel(ws.mem, t[11], t[4] == SUCC_JPS))
     if ws.pending is res:
         ws.pending = None
 
@@ -383,8 +406,9 @@ def _entry_point():
     """The compiled search kernel's entry point (numba's wrapper for the one signature compiled,
     without the dispatcher's type resolution); the dispatcher if there is not exactly one."""
     warmup()
-    sigs = list(K.search_kernel.overloads.values())
-    _entry[0] = sigs[0].entry_point if len(sigs) == 1 else K.search_kernel
+    fn = kernels().search_kernel
+    sigs = list(getattr(fn, "overloads", {}).values())  # a numba dispatcher (JIT), not a built module
+    _entry[0] = sigs[0].entry_point if len(sigs) == 1 else fn
     return _entry[0]
 
 
@@ -472,7 +496,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     elapsed = 0.0
     while done < nq:
         t0 = _perf()
-        k = K.batch_kernel(ws.mem, ws.heap, hbuf, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
+        k = kernels().batch_kernel(ws.mem, ws.heap, hbuf, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
                            out_f[done:], chain[used:])
         elapsed += _perf() - t0
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]

@@ -38,30 +38,56 @@ import numba
 import numpy as np
 from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
-SQRT2 = math.sqrt(2.0)
-BLOCKED = 65535
-GEN_LIMIT = 32766  # 2 * gen + 1 stays below BLOCKED
+from homenav.search.layout import (  # noqa: F401  (the constants are part of this module's interface)
+    BLOCKED,
+    C_CC,
+    C_HMODE,
+    C_JPS,
+    C_PRUNE,
+    C_REOPEN,
+    C_TRACE,
+    C_WEIGHT,
+    DIRS,
+    FOUND,
+    GEN_LIMIT,
+    GOAL_BLOCKED,
+    GOAL_OUTSIDE,
+    H_CHAIN,
+    H_COLS,
+    H_CW,
+    H_EXP,
+    H_GEN,
+    H_GENR,
+    H_GOAL,
+    H_HPEAK,
+    H_N,
+    H_NDIAG,
+    H_NST,
+    H_NSTR,
+    H_NWORDS,
+    H_OC,
+    H_OG,
+    H_OP,
+    H_OR,
+    H_OS,
+    H_OSG,
+    H_OSN,
+    H_OST0,
+    H_OST1,
+    H_ROWS,
+    H_RW,
+    H_SCAP,
+    H_STATUS,
+    H_TOUCH,
+    H_WIDTH,
+    HEADER,
+    HEAP_FULL,
+    NOT_FOUND,
+    SQRT2,
+    START_BLOCKED,
+    START_OUTSIDE,
+)
 
-# header slots (int64)
-H_ROWS, H_COLS, H_WIDTH, H_N, H_RW, H_CW = 0, 1, 2, 3, 4, 5
-H_OG, H_OP, H_OS, H_OR, H_OC, H_OSN, H_OSG, H_SCAP, H_NWORDS = 6, 7, 8, 9, 10, 11, 12, 13, 14
-H_GEN = 15
-# outputs of the last query
-H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = range(16, 25)
-# the stop bit sets (byte offsets of the no-corner-cutting and corner-cutting ones, 0 if not built;
-# words per rule)
-H_OST0, H_OST1, H_NST = 25, 26, 27
-# the configuration array of a planner (int64): successor mode, heuristic, corner cutting, reopen,
-# prune, trace, and the weight's float64 bits
-C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT = range(7)
-HEADER = 32
-
-#: kernel status codes
-FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1
-START_OUTSIDE, START_BLOCKED, GOAL_OUTSIDE, GOAL_BLOCKED = -10, -11, -12, -13
-
-#: The fixed successor order (row step, col step): N, E, S, W, NE, SE, SW, NW.
-DIRS = ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1))
 _DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
 _DCT = (0, 1, 0, -1, 1, 1, -1, -1)
 ALL_DIRS = 255
@@ -213,7 +239,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
     hn[0] = start
     size = 1
     peak = 1
-    status = NOT_FOUND
+    status = np.int64(NOT_FOUND)
     while size > 0:
         n = hn[0]
         gpop = hg[0]
@@ -244,7 +270,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
         if stamp[n] != open_s or gpop != g[n]:
             continue
         if n == goal:
-            status = FOUND
+            status = np.int64(FOUND)
             break
         stamp[n] = closed_s
         expanded += 1
@@ -282,7 +308,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
             # (the order they are tried in, 4 bits per direction in ``seq``, and as a mask)
             p = parent[n]
             if p == -1:
-                mask = ALL_DIRS
+                mask = np.int64(ALL_DIRS)
                 seq = 0x76543210
                 cnt = 8
             else:

@@ -1,0 +1,31 @@
+"""The search kernel's memory layout and codes: plain constants, no numba (so the compiled kernels
+can be loaded without it; see :mod:`homenav.search.kernels` and :mod:`homenav.search.aot`)."""
+
+from __future__ import annotations
+
+import math
+
+SQRT2 = math.sqrt(2.0)
+BLOCKED = 65535
+GEN_LIMIT = 32766  # 2 * gen + 1 stays below BLOCKED
+
+# header slots (int64)
+H_ROWS, H_COLS, H_WIDTH, H_N, H_RW, H_CW = 0, 1, 2, 3, 4, 5
+H_OG, H_OP, H_OS, H_OR, H_OC, H_OSN, H_OSG, H_SCAP, H_NWORDS = 6, 7, 8, 9, 10, 11, 12, 13, 14
+H_GEN = 15
+# outputs of the last query
+H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = range(16, 25)
+# the stop bit sets (byte offsets of the no-corner-cutting and corner-cutting ones, 0 if not built;
+# words per rule)
+H_OST0, H_OST1, H_NST = 25, 26, 27
+# the configuration array of a planner (int64): successor mode, heuristic, corner cutting, reopen,
+# prune, trace, and the weight's float64 bits
+C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT = range(7)
+HEADER = 32
+
+#: kernel status codes
+FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1
+START_OUTSIDE, START_BLOCKED, GOAL_OUTSIDE, GOAL_BLOCKED = -10, -11, -12, -13
+
+#: The fixed successor order (row step, col step): N, E, S, W, NE, SE, SW, NW.
+DIRS = ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1))
