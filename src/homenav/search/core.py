@@ -93,7 +93,6 @@ MAX_BATCH = 1_000_000
 
 _CACHE_KEY = "homenav.search.workspace"
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
-_NO_HBUF = np.zeros(16, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _perf = time.perf_counter
@@ -138,7 +137,7 @@ class Workspace:
         cw = (rows + 2 + 63) // 64
         cbase = 1 + (rows + 2) * rw + 1
         nwords = cbase + width * cw + 1
-        scap = 16 + 8 * (rows + cols)
+        scap = 16 + 8 * min(rows, cols)  # a pruned expansion: <= 2 per diagonal step, 4 diagonals
         off = 8 * K.HEADER
         layout = {}
         for name, nbytes in (("g", 8 * n), ("bits", 8 * nwords), ("succ_g", 8 * scap), ("parent", 4 * n),
@@ -164,8 +163,6 @@ class Workspace:
         self.bits[cbase: cbase + width * cw] = _pack(np.ascontiguousarray(f2.T), cw, False)
         self._stop_view(0)[:] = build_stops(f2, rw, cw, False)
         self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)
-        self._grid_density = grid.density
-        self._hbuf: dict = {}
         #: the last query's lazy path holder, materialised before the next query overwrites the tree
         self.pending = None
 
@@ -194,8 +191,8 @@ class Workspace:
 
     @property
     def nbytes(self) -> int:
-        """Bytes held: the map buffer, the heap and every adaptive factor table."""
-        return self.mem.nbytes + self.heap.nbytes + sum(b.nbytes for b in self._hbuf.values())
+        """Bytes held: the map buffer and the heap."""
+        return self.mem.nbytes + self.heap.nbytes
 
     def stops(self, corner_cutting: bool) -> np.ndarray:
         """The stop bit sets of a diagonal rule: per row E and W, per column S and N, a bit per cell
@@ -223,27 +220,6 @@ class Workspace:
 
     def grow_heap(self) -> None:
         self.heap = np.zeros(2 * self.heap.nbytes, dtype=np.uint8)
-
-    def h_buffer(self, alpha: float, window: int, outside: str) -> np.ndarray:
-        """The adaptive heuristic's factors ``1 + alpha * (1 - rho)`` as a table of the distinct
-        values and a per-cell index (cached per map and (alpha, window, outside)).
-
-        The factors are computed by numpy with the same operations, in the same order, as the
-        plain-Python reference's ``octile * (1 + alpha * (1 - rho))``, so f is bit-identical.
-        """
-        key = (float(alpha), int(window), outside)
-        buf = self._hbuf.get(key)
-        if buf is None:
-            rho = self._grid_density(window, outside)
-            padded = np.ones((rho.shape[0] + 2, rho.shape[1] + 2), dtype=np.float64)
-            padded[1:-1, 1:-1] = 1.0 + key[0] * (1.0 - rho)
-            table, codes = np.unique(padded.ravel(), return_inverse=True)
-            wide = len(table) > 256
-            codes = codes.astype(np.uint16 if wide else np.uint8)
-            head = np.array([len(table), 2 if wide else 1], dtype=np.int64)
-            buf = np.concatenate([head.view(np.uint8), table.view(np.uint8), codes.view(np.uint8)])
-            self._hbuf[key] = buf
-        return buf
 
     def unpad(self, flat: np.ndarray) -> np.ndarray:
         """A padded flat uint8 mask as a bool ``(rows, cols)`` array."""
@@ -323,8 +299,10 @@ class Call:
         self.name, self.succ, self.hmode, self.weight = name, int(succ), int(hmode), float(weight)
         self.alpha, self.window, self.outside = float(alpha), int(window), density_outside
         self.cc, self.reopen, self.prune = bool(corner_cutting), bool(reopen), bool(prune)
-        self.cfg = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, False, self.weight)
-        self.cfg_trace = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, True, self.weight)
+        self.cfg = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, False, self.weight,
+                          self.alpha, self.window, self.outside)
+        self.cfg_trace = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, True, self.weight,
+                                self.alpha, self.window, self.outside)
 
     def __call__(self, grid, start, goal, trace=False):
         ws = grid._cache.get(_CACHE_KEY)
@@ -342,7 +320,6 @@ class Call:
         if not (type(sr) is int and type(sc) is int and type(gr) is int and type(gc) is int):
             sr, sc = grid.check_free(start, "start")
             gr, gc = grid.check_free(goal, "goal")
-        hbuf = ws.h_buffer(self.alpha, self.window, self.outside) if self.hmode == 3 else _NO_HBUF
         if trace:
             tr, cfg = np.zeros(2 * ws.n, dtype=np.uint8), self.cfg_trace
         else:
@@ -352,7 +329,7 @@ class Call:
         kernel = _entry[0] or _entry_point()
         while True:
             t0 = _perf()
-            out = kernel(ws.mem, ws.heap, hbuf, tr, cfg, sr, sc, gr, gc)
+            out = kernel(ws.mem, ws.heap, tr, cfg, sr, sc, gr, gc)
             elapsed = _perf() - t0
             if out[0] != _HEAP_FULL:
                 break
@@ -394,11 +371,14 @@ def _materialise(res) -> None:
 _entry: list = [None]
 
 
-def config(succ, hmode, cc, reopen, prune, trace, weight) -> np.ndarray:
-    """The kernel's settings array (``kernels.C_*`` slots)."""
-    cfg = np.zeros(7, dtype=np.int64)
+def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside) -> np.ndarray:
+    """The kernel's settings array (``layout.C_*`` slots)."""
+    cfg = np.zeros(10, dtype=np.int64)
     cfg[:6] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace))
     cfg[K.C_WEIGHT:].view(np.float64)[0] = float(weight)
+    cfg[K.C_ALPHA:].view(np.float64)[0] = float(alpha)
+    cfg[K.C_WINDOW] = int(window)
+    cfg[K.C_IGNORE] = outside == "ignore"
     return cfg
 
 
@@ -485,9 +465,8 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     if pending is not None and _getrefcount(pending) > 3:
         _materialise(pending)
     ws.pending = None
-    hbuf = ws.h_buffer(alpha, window, density_outside) if hmode == H_ADAPTIVE else _NO_HBUF
     ws.stops(corner_cutting)
-    cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight)
+    cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside)
     nq = len(s)
     out_i = np.zeros((nq, 6), dtype=np.int64)
     out_f = np.zeros(nq, dtype=np.float64)
@@ -496,7 +475,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     elapsed = 0.0
     while done < nq:
         t0 = _perf()
-        k = kernels().batch_kernel(ws.mem, ws.heap, hbuf, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
+        k = kernels().batch_kernel(ws.mem, ws.heap, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
                            out_f[done:], chain[used:])
         elapsed += _perf() - t0
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]

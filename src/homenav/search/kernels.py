@@ -40,13 +40,16 @@ from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
 from homenav.search.layout import (  # noqa: F401  (the constants are part of this module's interface)
     BLOCKED,
+    C_ALPHA,
     C_CC,
     C_HMODE,
+    C_IGNORE,
     C_JPS,
     C_PRUNE,
     C_REOPEN,
     C_TRACE,
     C_WEIGHT,
+    C_WINDOW,
     DIRS,
     FOUND,
     GEN_LIMIT,
@@ -143,8 +146,52 @@ def _sign(x):
     return 0
 
 
+M1 = np.uint64(0x5555555555555555)
+M2 = np.uint64(0x3333333333333333)
+M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+H01 = np.uint64(0x0101010101010101)
+
+
+@numba.njit(cache=True, inline="always")
+def _popcount(x):
+    x = x - ((x >> np.uint64(1)) & M1)
+    x = (x & M2) + ((x >> np.uint64(2)) & M2)
+    x = (x + (x >> np.uint64(4))) & M4
+    return np.int64((x * H01) >> np.uint64(56))
+
+
 @numba.njit(cache=True)
-def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
+def _density_factor(bits, rw, rows, cols, r, c, k, ignore, alpha):
+    """1 + alpha (1 - rho) at padded cell (r, c), rho the occupied share of the (2k+1)^2 window:
+    cells beyond the map count as occupied, or (``ignore``) are left out of both counts. The free
+    cells are counted from the row bit set; the float operations are those of
+    :meth:`homenav.maps.grid.GridMap.density` and the reference, so the factor is bit-identical."""
+    r0 = max(r - k, 1)
+    r1 = min(r + k, rows)
+    c0 = max(c - k, 1)
+    c1 = min(c + k, cols)
+    free = 0
+    for rr in range(r0, r1 + 1):
+        base = 1 + rr * rw
+        for wi in range(c0 >> 6, (c1 >> 6) + 1):
+            w = bits[base + wi]
+            lo = max(c0 - 64 * wi, 0)
+            hi = min(c1 - 64 * wi, 63)
+            w = w >> np.uint64(lo)
+            if hi - lo < 63:
+                w = w & ((np.uint64(1) << np.uint64(hi - lo + 1)) - np.uint64(1))
+            free += _popcount(w)
+    if ignore:
+        inmap = (r1 - r0 + 1) * (c1 - c0 + 1)
+        rho = np.float64(inmap - free) / np.float64(inmap)
+    else:
+        w2 = (2 * k + 1) * (2 * k + 1)
+        rho = np.float64(w2 - free) / np.float64(w2)
+    return 1.0 + alpha * (1.0 - rho)
+
+
+@numba.njit(cache=True)
+def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
     Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id)`` of
@@ -154,7 +201,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
     slots); ``heap``: the open list's buffer (20 bytes per
-    entry); ``hbuf``: the adaptive factor table and per-cell codes (hmode 3) or a dummy;
+    entry);
     ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
@@ -193,14 +240,9 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
     hf = heap[: 8 * hcap].view(np.float64)
     hg = heap[8 * hcap: 16 * hcap].view(np.float64)
     hn = heap[16 * hcap: 20 * hcap].view(np.int32)
-    ntab = 0
-    wide = False
-    if hmode == 3:
-        hh = hbuf[:16].view(np.int64)
-        ntab = hh[0]
-        wide = hh[1] == 2
-    htab = hbuf[16: 16 + 8 * ntab].view(np.float64)
-    hcode = hbuf[16 + 8 * ntab:]  # one byte per cell, or two (little-endian) when ``wide``
+    alpha = cfg[C_ALPHA:].view(np.float64)[0]
+    hk = cfg[C_WINDOW] // 2
+    ignore = cfg[C_IGNORE] != 0
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if stamp[start] == BLOCKED:
@@ -229,11 +271,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
     stamp[start] = open_s
     h0 = _h(sr - gr, sc - gc, hmode)
     if hmode == 3:
-        if wide:
-            ci = np.int64(hcode[2 * start]) + 256 * np.int64(hcode[2 * start + 1])
-        else:
-            ci = np.int64(hcode[start])
-        h0 = h0 * htab[ci]
+        h0 = h0 * _density_factor(bits, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
     hf[0] = weight * h0
     hg[0] = 0.0
     hn[0] = start
@@ -584,11 +622,7 @@ def search_kernel(mem, heap, hbuf, trace, cfg, sr, sc, gr, gc):
             mr = m // width
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
-                if wide:
-                    ci = np.int64(hcode[2 * m]) + 256 * np.int64(hcode[2 * m + 1])
-                else:
-                    ci = np.int64(hcode[m])
-                hv = hv * htab[ci]
+                hv = hv * _density_factor(bits, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
             fv = ng + weight * hv
             i = size
             size += 1
@@ -741,7 +775,7 @@ def turning_points(path):
 
 
 @numba.njit(cache=True)
-def batch_kernel(mem, heap, hbuf, trace, cfg, starts, goals, out_i, out_f, chain_buf):
+def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
     """Run ``len(starts)`` queries in a row; per query ``out_i[q] = (status, expanded, generated,
     touched, chain offset, chain length)`` and ``out_f[q] = cost``, the jump points appended to
     ``chain_buf`` (rows of (row, col)). Stops early (returning the index) at the first query that
@@ -755,8 +789,7 @@ def batch_kernel(mem, heap, hbuf, trace, cfg, starts, goals, out_i, out_f, chain
     used = 0
     cap = chain_buf.shape[0]
     for q in range(nq):
-        st = search_kernel(mem, heap, hbuf, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0],
-                           goals[q, 1])[0]
+        st = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])[0]
         out_i[q, 0] = st
         if st < 0:
             return q
