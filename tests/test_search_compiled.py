@@ -1,0 +1,92 @@
+"""The two compiled paths of the search kernels: numba's JIT and the ahead-of-time built module.
+
+Both run the same source (:mod:`homenav.search.kernels`); these tests demand the same outputs from
+both on random queries, and that a planning process on the AOT path imports neither numba nor
+llvmlite. The build takes tens of seconds the first time (then it is cached per source and numba).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from homenav.maps.grid import GridMap
+from homenav.search import aot, core
+from homenav.search import kernels as jit
+from search_helpers import queries
+
+SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def built():
+    mod = aot.ensure()
+    if mod is None:
+        pytest.fail("the ahead-of-time kernel module could not be built (needs numba.pycc and a C compiler)")
+    return mod
+
+
+def _run(mod, ws, cfg, s, t):
+    heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
+    out = mod.search_kernel(ws.mem, heap, core._NO_TRACE, cfg, s[0], s[1], t[0], t[1])
+    chain = mod.extract_kernel(ws.mem, out[6], bool(cfg[0])) if out[0] == 1 else None
+    return out, chain
+
+
+@SETTINGS
+@given(queries(25), st.sampled_from([(1, 1), (1, 3), (0, 1), (0, 0), (0, 2)]), st.booleans(), st.booleans(),
+       st.floats(0.0, 0.4142), st.sampled_from([3, 5, 7]), st.booleans())
+def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ignore):
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    ws = core.Workspace(grid)
+    ws.stops(cc)
+    cfg = core.config(mode[0], mode[1], cc, True, prune, False, 1.0, alpha, window,
+                      "ignore" if ignore else "occupied")
+    a_out, a_chain = _run(built, ws, cfg, s, t)
+    b_out, b_chain = _run(jit, ws, cfg, s, t)
+    assert a_out[:6] == b_out[:6]
+    if a_chain is not None:
+        assert all(np.array_equal(x, y) for x, y in zip(a_chain, b_chain, strict=True))
+
+
+def test_a_planning_process_on_the_aot_path_loads_no_numba(built, tmp_path):
+    code = (
+        "import sys, json\n"
+        "import numpy as np\n"
+        "from homenav.maps.grid import GridMap\n"
+        "from homenav.search import make_planner, core\n"
+        "g = GridMap(np.zeros((50, 50), dtype=bool), 1.0)\n"
+        "r = make_planner('adaptive-jps').plan(g, (0, 0), (49, 30))\n"
+        "print(json.dumps([r.cost_cells, core.kernels().__name__,"
+        " [m for m in ('numba', 'llvmlite') if m in sys.modules]]))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "HOMENAV_JIT"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    cost, module, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert module == aot.MODULE and loaded == []
+    assert cost == pytest.approx(30 * 2 ** 0.5 + 19)
+
+
+def test_jit_on_request(tmp_path):
+    code = "from homenav.search import core; print(core.kernels().__name__)"
+    env = dict(os.environ, HOMENAV_JIT="1")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "homenav.search.kernels"
+
+
+def test_an_unusable_cache_folder_falls_back_to_jit(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    code = "from homenav.search import core; print(core.kernels().__name__)"
+    env = {k: v for k, v in os.environ.items() if k != "HOMENAV_JIT"}
+    env["HOMENAV_KERNEL_DIR"] = str(blocker / "sub")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "homenav.search.kernels"
