@@ -1,29 +1,27 @@
-"""Global planner speed: homenav's planners beside python-pathfinding's A* on the same queries.
+"""Global planner speed and memory: homenav's JPS beside a native C++ JPS and python-pathfinding's A*.
 
-Run:  .venv/bin/python benchmarks/bench_search.py [--quick] [--queries N] [--pf-queries M] [--seed S]
+Run:  .venv/bin/python benchmarks/bench_search.py [--quick] [--warthog PATH] [--queries N] [--seed S]
+          [--pf-queries M] [--no-probes] [--cold]
 
-Prints markdown tables:
+Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per query the least of
+``--rounds`` interleaved rounds, then the median over the queries):
 
-1. per map (the built-in home map: its default query + seeded random pairs; the 512 x 512 Moving AI
-   maps 8room_000, random512-10-0, maze512-1-0, Berlin_0_512 and one small dao map: a seeded sample
-   of their .scen lines), per planner: median wall time per ``plan()`` call, median search time
-   (``PlanResult.time_s``), median expansions and touched cells, how many costs equal the file's
-   optimal length; and python-pathfinding's A* (``DiagonalMovement.only_when_no_obstacle``, the
-   same no-corner-cutting rule) on the first M of those queries, with the speed-up of each planner
-   over it on exactly those M queries;
-2. our JPS beside reference numbers of a native C++ JPS (NOT run here; measured on this class of
-   machine and given in the project's issue), with the ratio;
-3. JIT warm-up: a fresh interpreter's import time and first ``plan()`` call (numba compile) with an
-   empty on-disk cache, and again with the cache filled;
-4. memory above an interpreter that has imported numpy, for a 512 x 512 map, in two parts: the
-   numba runtime (importing numba, and its JIT engine starting when the first cached kernel loads)
-   and homenav's data (map + workspace + jump table + queries; also as a tracemalloc peak), plus
-   homenav's modules and kernels and the process peak.
-
-Timing notes: every planner runs once on each map before timing (building the per-map workspace,
-which is reported as the first call). python-pathfinding's per-query grid reset (``cleanup()``,
-O(cells)) and its Grid construction are kept outside its timing, which favours it. Queries are the
-same for all planners; pathfinding's costs are checked against the scenario's optimal length.
+1. JPS on every shared Moving AI map (a seeded sample of N ``.scen`` lines per map): homenav's
+   ``jps`` (classic) and ``jps`` with ``prune=True`` (intermediate pruning + goal shortcut), per
+   ``plan()`` call and per query of one ``plan_many`` batch, their expansions, and - if ``--warthog``
+   names a built ``warthog-jps`` binary (ShortestPathLab's warthog, not part of homenav) - warthog's
+   ``jps`` and ``jps2`` on exactly the same lines (its own per-query ``nanos``, least of the rounds,
+   then the median), with the ratios. Beside them the native figures quoted in the project's issue 12
+   (**not run here**). Every cost is checked against the scenario's optimal length.
+2. The per-map table of all planners on the home map and five maps (as before) with
+   python-pathfinding's A* on the first M queries, and the speed-up over it.
+3. Python overhead of one ``plan()`` call beyond the kernel: ``plan()`` minus the batch's per-query
+   time on the same queries, on the home map and on den312d.
+4. Memory and start-up, each in a fresh interpreter: bytes per cell of the workspace; RSS above an
+   interpreter that imported numpy for a process that plans 100 JPS queries on a 512 x 512 map, on
+   the ahead-of-time path (default) and on numba's JIT (``HOMENAV_JIT=1``); the process time of
+   ``homenav plan --map home`` warm on both paths; with ``--cold``, also cold (an empty kernel cache:
+   the AOT build, or numba's compile).
 """
 
 from __future__ import annotations
@@ -32,6 +30,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -46,20 +45,25 @@ from homenav.maps import load_builtin, load_map, read_scen
 from homenav.maps.shared_data import shared_data_dir
 from homenav.search import PLANNER_NAMES, make_planner, warmup
 
-MOVINGAI_MAPS = [
-    ("room/8room_000.map", "room/8room_000.map.scen"),
-    ("random/random512-10-0.map", "random/random512-10-0.map.scen"),
-    ("maze/maze512-1-0.map", "maze/maze512-1-0.map.scen"),
-    ("street/Berlin_0_512.map", "street/Berlin_0_512.map.scen"),
-    # the dao map closest in size (281 x 209) to the 247 x 167 one of the reference figure
-    ("dao/arena2.map", "dao/arena2.map.scen"),
+SCEN_FILES = [
+    "dao/arena.map.scen", "dao/arena2.map.scen", "dao/den312d.map.scen", "dao/lak303d.map.scen",
+    "mapf/room-32-32-4-random-1.scen", "mapf/room-64-64-8-random-1.scen", "maze/maze512-1-0.map.scen",
+    "random/random512-10-0.map.scen", "room/8room_000.map.scen", "room/16room_000.map.scen",
+    "room/32room_000.map.scen", "room/64room_000.map.scen", "street/Berlin_0_256.map.scen",
+    "street/Berlin_0_512.map.scen",
 ]
+PF_MAPS = ["room/8room_000.map.scen", "random/random512-10-0.map.scen", "maze/maze512-1-0.map.scen",
+           "street/Berlin_0_512.map.scen", "dao/arena2.map.scen"]
 
-#: Native C++ JPS medians per query (seconds) quoted in the project's issue; not measured here.
-REFERENCE_NATIVE_JPS_S = {
-    "8room_000": (0.5e-3, "8room_000"),
-    "random512-10-0": (0.5e-3, "random512-10-0"),
-    "arena2": (13e-6, "a 247 x 167 dao map"),
+#: Issue 12's native figures (µs per query, ranges over runs; warthog built -O3 on this class of
+#: machine, 200 seeded lines per map). Reference numbers, NOT run by this script.
+ISSUE_NATIVE_US = {
+    "8room_000": ((492, 747), (350, 465)),
+    "random512-10-0": ((477, 500), (328, 355)),
+    "maze512-1-0": ((1539, 2750), (1518, 2717)),
+    "arena2": ((8.1, 8.8), (7.7, 8.1)),
+    "den312d": ((2.4, 2.5), (2.0, 2.1)),
+    "Berlin_0_512": ((13.5, 14.2), (10.6, 10.9)),
 }
 
 SQRT2 = math.sqrt(2.0)
@@ -71,9 +75,51 @@ class Query:
     goal: tuple[int, int]
     optimal: float | None
     tolerance: float = 1e-6
+    line: str = ""
+
+
+def med(xs):
+    return statistics.median(xs) if len(xs) else float("nan")
+
+
+def fmt_us(s):
+    if not math.isfinite(s):
+        return "-"
+    us = s * 1e6
+    return f"{us:.2f}" if us < 10 else f"{us:.1f}" if us < 1000 else f"{us:,.0f}"
+
+
+def fmt_ratio(x):
+    return "-" if not math.isfinite(x) else f"{x:.2f}" if x < 10 else f"{x:.0f}"
+
+
+def print_table(headers, rows):
+    print("| " + " | ".join(headers) + " |")
+    print("|" + "|".join("---" for _ in headers) + "|")
+    for r in rows:
+        print("| " + " | ".join(str(c) for c in r) + " |")
 
 
 # ------------------------------------------------------------------------------------------- queries
+def scen_queries(rel: str, n: int, seed: int):
+    root = shared_data_dir() / "movingai"
+    path = root / rel
+    lines = read_scen(path)
+    grid = load_map(_map_of(path, lines))
+    rng = np.random.default_rng(seed)
+    idx = np.sort(rng.choice(len(lines), size=min(n, len(lines)), replace=False))
+    text = path.read_text().splitlines()
+    body = [t for t in text[1:] if t.strip()]
+    return grid, [Query(lines[i].start_cell, lines[i].goal_cell, lines[i].optimal_length, lines[i].tolerance,
+                        body[i]) for i in idx], text[0]
+
+
+def _map_of(path: Path, lines):
+    from homenav.maps import scen_map_path
+
+    return scen_map_path(path, lines)
+
+
 def home_queries(n_random: int, seed: int):
     b = load_builtin("home")
     grid = b.grid
@@ -86,44 +132,145 @@ def home_queries(n_random: int, seed: int):
     while len(qs) < n_random + 1:
         a, c = free[rng.choice(len(free), 2, replace=False)]
         s, g = (int(a[0]), int(a[1])), (int(c[0]), int(c[1]))
-        res = oracle.plan(grid, s, g)
-        if res.found:
+        if oracle.plan(grid, s, g).found:
             qs.append(Query(s, g, None))
-    for q in qs:  # Dijkstra is the optimality oracle on the home map
+    for q in qs:
         q.optimal = oracle.plan(grid, q.start, q.goal).cost_cells
     return grid, qs
 
 
-def scen_queries(map_rel: str, scen_rel: str, n: int, seed: int):
-    root = shared_data_dir() / "movingai"
-    grid = load_map(root / map_rel)
-    lines = read_scen(root / scen_rel)
-    rng = np.random.default_rng(seed)
-    idx = np.sort(rng.choice(len(lines), size=min(n, len(lines)), replace=False))
-    # shuffle the order of the timed queries so that the pathfinding subset (first M) spans buckets
-    idx = idx[rng.permutation(len(idx))]
-    return grid, [Query(lines[i].start_cell, lines[i].goal_cell, lines[i].optimal_length, lines[i].tolerance)
-                  for i in idx]
+# ------------------------------------------------------------------------------------------- timing
+def time_planners(grid, queries, planners: dict, rounds: int):
+    """Per planner: per-query least thread time over the rounds (planners interleaved per query),
+    the batch's per-query time (least over rounds), expansions, and how many costs are optimal."""
+    th = time.thread_time
+    for p in planners.values():
+        p.plan(grid, queries[0].start, queries[0].goal)
+    per = {k: np.full((rounds, len(queries)), np.inf) for k in planners}
+    batch = {k: math.inf for k in planners}
+    starts = np.array([q.start for q in queries])
+    goals = np.array([q.goal for q in queries])
+    info = {}
+    for r in range(rounds):
+        for i, q in enumerate(queries):
+            for k, p in planners.items():
+                t0 = th()
+                res = p.plan(grid, q.start, q.goal)
+                per[k][r, i] = th() - t0
+                if r == 0:
+                    info.setdefault(k, []).append(res)
+        for k, p in planners.items():
+            t0 = th()
+            p.plan_many(grid, starts, goals)
+            batch[k] = min(batch[k], (th() - t0) / len(queries))
+    out = {}
+    for k in planners:
+        res = info[k]
+        ok = sum(bool(x.found and q.optimal is not None and abs(x.cost_cells - q.optimal) <= q.tolerance)
+                 for x, q in zip(res, queries, strict=True))
+        out[k] = {"plan": med(per[k].min(axis=0)), "per_query": per[k].min(axis=0), "batch": batch[k],
+                  "expanded": med([x.expanded for x in res]), "touched": med([x.touched for x in res]),
+                  "optimal": ok}
+    return out
 
 
-# ------------------------------------------------------------------------------------------- running
-def run_ours(grid, queries, name):
-    planner = make_planner(name)
-    t0 = time.perf_counter()
-    planner.plan(grid, queries[0].start, queries[0].goal)  # builds the per-map workspace
-    first = time.perf_counter() - t0
-    wall, search, expanded, touched, matched = [], [], [], [], 0
-    for q in queries:
-        t0 = time.perf_counter()
-        res = planner.plan(grid, q.start, q.goal)
-        wall.append(time.perf_counter() - t0)
-        search.append(res.time_s)
-        expanded.append(res.expanded)
-        touched.append(res.touched)
-        ok = res.found and q.optimal is not None and abs(res.cost_cells - q.optimal) <= q.tolerance
-        matched += bool(ok)
-    return {"first": first, "wall": wall, "search": search, "expanded": expanded, "touched": touched,
-            "matched": matched}
+def run_warthog(binary: str, map_path: Path, header: str, queries, rounds: int):
+    """warthog's jps and jps2 on exactly these scenario lines: median over queries of the least per-query
+    nanos over the rounds, median expansions, and whether every cost equals the scenario's."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="bench-warthog-") as d:
+        scen = Path(d) / "q.scen"
+        scen.write_text(header + "\n" + "\n".join(q.line for q in queries) + "\n")
+        for alg in ("jps", "jps2"):
+            best = np.full(len(queries), np.inf)
+            exp, ok = [], True
+            for _ in range(rounds):
+                proc = subprocess.run([binary, "--alg", alg, "--scen", str(scen), "--map", str(map_path),
+                                       "--checkopt"], capture_output=True, text=True, check=False)
+                rows = [ln.split("\t") for ln in proc.stdout.splitlines() if ln[:1].isdigit()]
+                if proc.returncode != 0 or len(rows) != len(queries):
+                    raise RuntimeError(f"warthog {alg} failed on {map_path}: {proc.stderr[-500:]}")
+                best = np.minimum(best, [int(r[7]) * 1e-9 for r in rows])
+                exp = [int(r[2]) for r in rows]
+                ok = ok and all(abs(float(r[9]) - q.optimal) <= max(q.tolerance, 1e-4)
+                                for r, q in zip(rows, queries, strict=True))
+            out[alg] = {"time": med(best), "expanded": med(exp), "optimal": ok}
+    return out
+
+
+def bench_native(args, n):
+    print("\n## JPS on every shared Moving AI map, beside a native C++ JPS (warthog)\n")
+    print(f"{n} seeded lines per map (seed {args.seed}); thread CPU µs per query (least of "
+          f"{args.rounds} rounds, median over queries); `plan` = one `plan()` call, `batch` = per query "
+          "of one `plan_many` call; `+P` = `prune=True`. warthog: its own per-query nanos (wall time "
+          "inside its process, least of the rounds)" + (" - run here." if args.warthog else " - not run "
+                                                         "(no --warthog binary given)."))
+    headers = ["map", "jps plan", "jps batch", "jps+P plan", "jps+P batch", "exp jps / +P"]
+    if args.warthog:
+        headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps plan / w-jps",
+                    "jps+P plan / w-jps", "jps+P plan / w-jps2", "jps+P batch / w-jps2"]
+    headers += ["issue's native jps / jps2 (not run here)", "all optimal"]
+    rows, summary = [], []
+    for rel in SCEN_FILES:
+        grid, qs, header = scen_queries(rel, n, args.seed)
+        stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
+        planners = {"jps": make_planner("jps"), "jps+P": make_planner("jps", prune=True)}
+        t = time_planners(grid, qs, planners, args.rounds)
+        j, p = t["jps"], t["jps+P"]
+        row = [stem, fmt_us(j["plan"]), fmt_us(j["batch"]), fmt_us(p["plan"]), fmt_us(p["batch"]),
+               f"{j['expanded']:.0f} / {p['expanded']:.0f}"]
+        optimal = j["optimal"] == len(qs) and p["optimal"] == len(qs)
+        if args.warthog:
+            w = run_warthog(args.warthog, _map_of(shared_data_dir() / "movingai" / rel, read_scen(
+                shared_data_dir() / "movingai" / rel)), header, qs, args.rounds)
+            wj, w2 = w["jps"]["time"], w["jps2"]["time"]
+            row += [fmt_us(wj), fmt_us(w2), f"{w['jps']['expanded']:.0f} / {w['jps2']['expanded']:.0f}",
+                    fmt_ratio(j["plan"] / wj), fmt_ratio(p["plan"] / wj), fmt_ratio(p["plan"] / w2),
+                    fmt_ratio(p["batch"] / w2)]
+            optimal = optimal and w["jps"]["optimal"] and w["jps2"]["optimal"]
+            summary.append((stem, p["plan"] / wj, p["plan"] / w2, p["batch"] / wj, p["batch"] / w2,
+                            j["plan"] / wj))
+        ref = ISSUE_NATIVE_US.get(stem)
+        row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-",
+                "yes" if optimal else "NO"]
+        rows.append(row)
+        print(f"  ({stem} done)", file=sys.stderr)
+    print()
+    print_table(headers, rows)
+    if summary:
+        faster = [s for s, a, *_ in summary if a < 1.0]
+        within = [s for s, _, b, *_ in summary if b <= 1.2]
+        print(f"\nTarget (issue 12): JPS faster than warthog's jps on every map and within 1.2x of its jps2. "
+              f"jps+P plan(): faster than warthog jps on {len(faster)}/{len(summary)} maps, within 1.2x of "
+              f"jps2 on {len(within)}/{len(summary)}; classic jps plan() faster than warthog jps on "
+              f"{sum(s[5] < 1 for s in summary)}/{len(summary)}; jps+P batch within 1.2x of jps2 on "
+              f"{sum(s[4] <= 1.2 for s in summary)}/{len(summary)}.")
+
+
+def bench_all_planners(args, n, n_pf):
+    print("\n## All planners, and python-pathfinding's A* on the same queries\n")
+    grid, qs = home_queries(max(n // 2, 10), args.seed)
+    maps = [("home (40 x 40; optimum = Dijkstra's cost)", grid, qs)]
+    for rel in PF_MAPS:
+        g, q, _ = scen_queries(rel, n, args.seed)
+        maps.append((Path(rel).name.replace(".map.scen", ""), g, q))
+    for label, grid, qs in maps:
+        planners = {name: make_planner(name) for name in PLANNER_NAMES}
+        planners["jps+P"] = make_planner("jps", prune=True)
+        planners["adaptive-jps+P"] = make_planner("adaptive-jps", prune=True)
+        t = time_planners(grid, qs, planners, 1)
+        pf = run_pathfinding(grid, qs[:n_pf]) if n_pf else None
+        print(f"\n### {label} ({grid.rows} x {grid.cols}, {len(qs)} queries; pathfinding on {n_pf})\n")
+        rows = []
+        for k, r in t.items():
+            speed = med(pf["wall"]) / med(r["per_query"][:n_pf]) if pf else float("nan")
+            rows.append([k, fmt_us(r["plan"]), fmt_us(r["batch"]), f"{r['expanded']:.0f}",
+                         f"{r['touched']:.0f}", f"{r['optimal']}/{len(qs)}", fmt_ratio(speed)])
+        if pf:
+            rows.append(["python-pathfinding A*", fmt_us(med(pf["wall"])), "-", f"{med(pf['expanded']):.0f}",
+                         "-", f"{pf['matched']}/{n_pf}", "1"])
+        print_table(["planner", "plan() µs", "batch µs/query", "median expanded", "median touched", "optimal",
+                     "speed-up vs pathfinding A*"], rows)
 
 
 def run_pathfinding(grid, queries):
@@ -136,12 +283,12 @@ def run_pathfinding(grid, queries):
     wall, runs, matched = [], [], 0
     for q in queries:
         pg.cleanup()
-        pg.dirty = False  # reset done above, outside the timing
+        pg.dirty = False  # the O(cells) reset is kept outside the timing, which favours pathfinding
         s = pg.node(q.start[1], q.start[0])
         g = pg.node(q.goal[1], q.goal[0])
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         path, n = finder.find_path(s, g, pg)
-        wall.append(time.perf_counter() - t0)
+        wall.append(time.thread_time() - t0)
         runs.append(n)
         steps = zip(path, path[1:], strict=False)
         cost = sum(SQRT2 if (a.x != b.x and a.y != b.y) else 1.0 for a, b in steps)
@@ -149,215 +296,172 @@ def run_pathfinding(grid, queries):
     return {"wall": wall, "expanded": runs, "matched": matched}
 
 
-def med(xs):
-    return statistics.median(xs) if xs else float("nan")
+def bench_overhead(args):
+    print("\n## Python overhead of one plan() call beyond the kernel\n")
+    print("Per query: `plan()` (results dropped at once, or kept in a list: then the next call first "
+          "builds the kept result's path) and `plan_many` on the same queries; overhead = `plan()` − "
+          "batch per query. Least of 7 rounds of the whole set, per query.\n")
+    rows = []
+    data = shared_data_dir() / "movingai" / "dao/den312d.map.scen"
+    cases = [("home", *home_queries(200, args.seed))]
+    if data.is_file():
+        g, q, _ = scen_queries("dao/den312d.map.scen", 200, args.seed)
+        cases.append(("den312d", g, q))
+    th = time.thread_time
+    for label, grid, qs in cases:
+        starts = np.array([q.start for q in qs])
+        goals = np.array([q.goal for q in qs])
+        pairs = [(q.start, q.goal) for q in qs]
+        for name, params in (("jps", {}), ("jps", {"prune": True}), ("adaptive-jps", {})):
+            p = make_planner(name, **params)
+            plan = p.plan
+            plan(grid, *pairs[0])
+            drop, keep, batch = math.inf, math.inf, math.inf
+            for _ in range(7):
+                t0 = th()
+                for s, g in pairs:
+                    plan(grid, s, g)
+                drop = min(drop, (th() - t0) / len(pairs))
+                kept = []
+                t0 = th()
+                for s, g in pairs:
+                    kept.append(plan(grid, s, g))
+                keep = min(keep, (th() - t0) / len(pairs))
+                t0 = th()
+                p.plan_many(grid, starts, goals)
+                batch = min(batch, (th() - t0) / len(pairs))
+            label_p = name + ("+P" if params else "")
+            rows.append([label, label_p, fmt_us(batch), fmt_us(drop), fmt_us(drop - batch), fmt_us(keep),
+                         fmt_us(keep - batch)])
+    print_table(["map", "planner", "batch µs/query", "plan() µs (dropped)", "overhead µs",
+                 "plan() µs (kept)", "overhead µs (kept)"], rows)
+    print("\nTarget (issue 12): at most 1 µs beyond the kernel on a small map.")
 
 
-def fmt_ms(s):
-    if not math.isfinite(s):
-        return "-"
-    ms = s * 1e3
-    return f"{ms:.4f}" if ms < 0.1 else f"{ms:.3f}" if ms < 10 else f"{ms:.1f}"
-
-
-def fmt_ratio(x):
-    if not math.isfinite(x):
-        return "-"
-    return f"{x:.1f}x" if x < 10 else f"{x:.0f}x"
-
-
-def bench_map(label, grid, queries, n_pf, planners):
-    pf_q = queries[:n_pf]
-    print(f"\n### {label} ({grid.rows} x {grid.cols}, {len(queries)} queries; pathfinding on {len(pf_q)})\n")
-    pf = run_pathfinding(grid, pf_q) if pf_q else None
-    headers = ["planner", "median ms/query", "median search ms", "median expanded", "median touched",
-               "optimal", "first call ms", f"speed-up vs pathfinding A* ({len(pf_q)} q)"]
-    rows, ours = [], {}
-    for name in planners:
-        r = run_ours(grid, queries, name)
-        ours[name] = r
-        speedup = med(pf["wall"]) / med(r["wall"][: len(pf_q)]) if pf else float("nan")
-        rows.append([name, fmt_ms(med(r["wall"])), fmt_ms(med(r["search"])), f"{med(r['expanded']):.0f}",
-                     f"{med(r['touched']):.0f}", f"{r['matched']}/{len(queries)}", fmt_ms(r["first"]),
-                     fmt_ratio(speedup)])
-    if pf:
-        rows.append(["python-pathfinding A*", fmt_ms(med(pf["wall"])), "-", f"{med(pf['expanded']):.0f}", "-",
-                     f"{pf['matched']}/{len(pf_q)}", "-", "1x"])
-    print_table(headers, rows)
-    return ours, pf
-
-
-def print_table(headers, rows):
-    print("| " + " | ".join(headers) + " |")
-    print("|" + "|".join("---" for _ in headers) + "|")
-    for r in rows:
-        print("| " + " | ".join(str(c) for c in r) + " |")
-
-
-# ------------------------------------------------------------------------------ JIT and memory probes
-CHILD = r"""
-import json, sys, time
-def status(key):
+PROBE = r"""
+import json, resource, sys, time
+def rss(key):
     with open("/proc/self/status") as fh:
         for line in fh:
             if line.startswith(key + ":"):
                 return int(line.split()[1]) * 1024
-    return -1
-t0 = time.perf_counter()
 import numpy as np
-base = status("VmRSS")
-mode, map_path, sr, sc, gr, gc = sys.argv[1], sys.argv[2], *map(int, sys.argv[3:7])
-parts = {}
-if mode == "mem":  # numba's own import, before homenav's
-    import numba
-    parts["numba_import"] = status("VmRSS") - base
-t1 = time.perf_counter()
-import homenav.search as S
-from homenav.maps import load_map
-t2 = time.perf_counter()
-out = {"import_s": t2 - t1}
-if mode == "mem":
-    parts["homenav_modules"] = status("VmRSS") - base - parts["numba_import"]
-    out["loaded"] = [m for m in ("scipy", "scipy.ndimage", "matplotlib") if m in sys.modules]
-if mode == "jit":
-    p = S.make_planner("jps")
-    grid = load_map(map_path)
-    t = time.perf_counter(); S.warmup(); out["compile_s"] = time.perf_counter() - t
-    for key in ("first_plan_s", "second_plan_s"):
-        t = time.perf_counter(); p.plan(grid, (sr, sc), (gr, gc)); out[key] = time.perf_counter() - t
-else:
-    import tracemalloc
-    from homenav.search import core
-    import numpy as np
-    before = status("VmRSS")
-    core.turning_points(np.zeros((3, 2), dtype=np.int64))  # the first kernel: numba's JIT engine starts
-    parts["numba_engine"] = status("VmRSS") - before
-    before = status("VmRSS")
-    S.warmup()
-    parts["homenav_kernels"] = status("VmRSS") - before
-    after_import = status("VmRSS")
-    out["rss_parts"] = parts
-    tracemalloc.start()
-    grid = load_map(map_path)
-    for name in ("jps", "adaptive-jps", "astar", "dijkstra"):
-        S.make_planner(name).plan(grid, (sr, sc), (gr, gc))
-    out["tracemalloc_peak"] = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    out["rss_base"] = base
-    out["rss_imports"] = after_import - base
-    out["rss_final"] = status("VmRSS") - base
-    out["rss_peak"] = status("VmHWM") - base
-print(json.dumps(out))
+base = rss("VmRSS")
+t0 = time.process_time()
+from homenav.maps import load_map, read_scen
+from homenav.search import make_planner, core
+path, scen = sys.argv[1], sys.argv[2]
+grid = load_map(path)
+qs = read_scen(scen)[:100]
+p = make_planner("jps")
+for q in qs:
+    p.plan(grid, q.start_cell, q.goal_cell)
+ws = core.workspace(grid)
+print(json.dumps({"base": base, "peak": rss("VmHWM"), "final": rss("VmRSS"),
+                  "cpu_s": time.process_time() - t0, "kernels": core.kernels().__name__,
+                  "bytes_per_cell": ws.nbytes / grid.occupied.size, "numba": "numba" in sys.modules}))
+"""
+
+BASE = r"""
+import json
+def rss(key):
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) * 1024
+import numpy as np
+print(json.dumps({"peak": rss("VmHWM")}))
 """
 
 
-def child(mode, map_path, q, cache_dir):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
-    argv = [sys.executable, "-c", CHILD, mode, str(map_path), *map(str, (*q.start, *q.goal))]
-    t0 = time.perf_counter()
-    proc = subprocess.run(argv, env=env, capture_output=True, text=True, check=False)
-    total = time.perf_counter() - t0
+def _child(code, argv, env):
+    proc = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, env=env,
+                          check=False)
     if proc.returncode != 0:
-        raise RuntimeError(f"probe failed:\n{proc.stderr}")
-    out = json.loads(proc.stdout.strip().splitlines()[-1])
-    out["process_s"] = total
-    return out
+        raise RuntimeError(proc.stderr[-2000:])
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def bench_jit_and_memory(map_path, q):
-    print("\n### JIT warm-up (fresh interpreter; `jps` on 8room_000, one query)\n")
-    with tempfile.TemporaryDirectory(prefix="homenav-numba-") as cache:
-        cold = child("jit", map_path, q, cache)
-        warm = child("jit", map_path, q, cache)
-        mem = child("mem", map_path, q, cache)
-    rows = []
-    for label, r in (("empty numba cache (compile)", cold), ("on-disk cache filled", warm)):
-        rows.append([label, f"{r['import_s']:.2f}", f"{r['compile_s']:.2f}", fmt_ms(r["first_plan_s"]),
-                     fmt_ms(r["second_plan_s"]), f"{r['process_s']:.2f}"])
-    print_table(["numba cache", "import homenav.search s", "warmup() s (compile or cache load)",
-                 "first plan ms (incl. workspace)", "second plan ms", "whole process s"], rows)
+def _cli_cpu(env, runs=3):
+    """Least user + system CPU seconds of ``homenav plan --map home`` over ``runs`` processes."""
+    exe = Path(sys.executable).with_name("homenav")
+    best = math.inf
+    for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run([str(exe), "plan", "--map", "home"], capture_output=True, env=env, check=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best = min(best, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return best
+
+
+def bench_memory(args):
+    print("\n## Memory and start-up (fresh interpreters)\n")
+    root = shared_data_dir() / "movingai" / "room"
     mb = 1024 * 1024
-    p = mem["rss_parts"]
-    runtime = p["numba_import"] + p["numba_engine"]
-    data = mem["rss_final"] - mem["rss_imports"]
-    print("\n### Memory, 512 x 512 map (8room_000), RSS above an interpreter with numpy imported\n")
-    print_table(
-        ["measure", "MB"],
-        [["**numba runtime** (import numba + llvmlite; JIT engine start on the first cached kernel)",
-          f"**{runtime / mb:.1f}**"],
-         ["... import numba", f"{p['numba_import'] / mb:.1f}"],
-         ["... JIT engine start (first kernel loaded from the on-disk cache)",
-          f"{p['numba_engine'] / mb:.1f}"],
-         ["homenav modules (import homenav.search + homenav.maps; numba itself imports scipy; loaded: "
-          f"{', '.join(mem['loaded']) or 'no scipy / matplotlib'})", f"{p['homenav_modules'] / mb:.1f}"],
-         ["homenav's remaining compiled kernels", f"{p['homenav_kernels'] / mb:.1f}"],
-         ["**data**: map + workspace + jump table + jps/adaptive-jps/astar/dijkstra queries",
-          f"**{data / mb:.1f}**"],
-         ["... same, tracemalloc peak (Python + numpy allocations)", f"{mem['tracemalloc_peak'] / mb:.1f}"],
-         ["total RSS after the queries", f"{mem['rss_final'] / mb:.1f}"],
-         ["peak RSS (VmHWM)", f"{mem['rss_peak'] / mb:.1f}"],
-         ["interpreter + numpy baseline RSS (for scale)", f"{mem['rss_base'] / mb:.1f}"]],
-    )
-    print(f"\nTarget: at most 50 MB above the interpreter with numpy. Data: {data / mb:.1f} MB "
-          f"({'met' if data <= 50 * mb else 'NOT met'}); with the numba runtime the process is "
-          f"{mem['rss_peak'] / mb:.1f} MB above it ({'met' if mem['rss_peak'] <= 50 * mb else 'NOT met'}: "
-          f"numba's runtime alone is {runtime / mb:.1f} MB).")
-    return cold, warm, mem
+    env_aot = {k: v for k, v in os.environ.items() if k != "HOMENAV_JIT"}
+    env_jit = dict(env_aot, HOMENAV_JIT="1")
+    base = _child(BASE, [], env_aot)["peak"]
+    rows = []
+    for label, env in (("ahead-of-time module (default)", env_aot), ("numba JIT (HOMENAV_JIT=1)", env_jit)):
+        r = _child(PROBE, [str(root / "8room_000.map"), str(root / "8room_000.map.scen")], env)
+        rows.append([label, r["kernels"], "yes" if r["numba"] else "no", f"{r['bytes_per_cell']:.2f}",
+                     f"{(r['peak'] - base) / mb:.1f}", f"{r['cpu_s']:.2f}"])
+    print(f"Interpreter with numpy: peak RSS {base / mb:.1f} MB. A process loads 8room_000 (512 x 512) and "
+          "plans its first 100 scenario lines with `jps`:\n")
+    print_table(["kernels", "module", "numba imported", "workspace bytes / cell",
+                 "peak RSS above python+numpy MB", "CPU s (imports + 100 plans)"], rows)
+    print("\nTarget (issue 12): working memory <= 16 B per cell; <= 60 MB above python with numpy.")
+    rows = [["warm: ahead-of-time module", f"{_cli_cpu(env_aot):.2f}"],
+            ["warm: numba JIT, on-disk cache filled", f"{_cli_cpu(env_jit):.2f}"]]
+    if args.cold:
+        with tempfile.TemporaryDirectory(prefix="bench-kernels-") as d:
+            cold = _cli_cpu(dict(env_aot, HOMENAV_KERNEL_DIR=d), runs=1)
+            rows.append(["cold: ahead-of-time module built first (empty HOMENAV_KERNEL_DIR; incl. the build)",
+                         f"{cold:.2f}"])
+            rows.append(["cold: numba JIT compile (empty NUMBA_CACHE_DIR)",
+                         f"{_cli_cpu(dict(env_jit, NUMBA_CACHE_DIR=d), runs=1):.2f}"])
+    print("\n`homenav plan --map home`, process CPU time (user + system, least of 3 processes):\n")
+    print_table(["case", "CPU s"], rows)
+    print("\nTarget (issue 12): warm <= 0.5 s.")
 
 
-# ------------------------------------------------------------------------------------------------ main
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer queries (a smoke run of about a minute)")
-    ap.add_argument("--queries", type=int, default=None, help="scen lines per map (default 200, quick 30)")
-    ap.add_argument("--pf-queries", type=int, default=None,
-                    help="of those, how many python-pathfinding runs (default 20, quick 5)")
+    ap.add_argument("--quick", action="store_true", help="30 lines per map, 5 for pathfinding, 2 rounds")
+    ap.add_argument("--queries", type=int, default=None, help="scen lines per map (default 200)")
+    ap.add_argument("--pf-queries", type=int, default=None, help="python-pathfinding runs (default 20)")
+    ap.add_argument("--rounds", type=int, default=None, help="interleaved timing rounds (default 3)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--no-probes", action="store_true", help="skip the JIT and memory subprocesses")
+    ap.add_argument("--warthog", default=os.environ.get("WARTHOG_JPS"),
+                    help="path of a built warthog-jps binary to run on the same lines (env WARTHOG_JPS)")
+    ap.add_argument("--no-probes", action="store_true", help="skip the memory and start-up subprocesses")
+    ap.add_argument("--cold", action="store_true", help="also time cold starts (builds the kernels; slow)")
+    ap.add_argument("--only", choices=["native", "planners", "overhead", "memory"], default=None)
     args = ap.parse_args(argv)
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
-
+    args.rounds = args.rounds or (2 if args.quick else 3)
     from importlib.metadata import version
 
-    print("# bench_search\n")
-    print(f"python {sys.version.split()[0]}, numba {version('numba')}, pathfinding "
-          f"{version('pathfinding')}, {os.cpu_count()} CPUs, seed {args.seed}, "
-          f"{n} queries per map ({n_pf} for python-pathfinding)")
+    from homenav.search import core
+
     t0 = time.perf_counter()
     warmup()
-    print(f"kernel warm-up in this process: {time.perf_counter() - t0:.2f} s (not in any timing below)")
-
-    grid, qs = home_queries(n_random=max(n // 2, 10), seed=args.seed)
-    bench_map("home (default query + random pairs; optimal = Dijkstra's cost)", grid, qs, n_pf, PLANNER_NAMES)
-
-    data = shared_data_dir()
-    if not (data / "movingai").is_dir():
-        print(f"\nshared data not found at {data} (set HOMENAV_DATA); Moving AI maps skipped")
-        return 0
-    jps_median = {}
-    probe_query = None
-    for map_rel, scen_rel in MOVINGAI_MAPS:
-        grid, qs = scen_queries(map_rel, scen_rel, n, args.seed)
-        if probe_query is None:
-            probe_query = qs[0]
-        planners = [p for p in PLANNER_NAMES if p != "dijkstra"] + ["dijkstra"]
-        ours, _ = bench_map(Path(map_rel).stem, grid, qs, n_pf, planners)
-        jps_median[Path(map_rel).stem] = med(ours["jps"]["wall"])
-
-    print("\n### JPS beside a native C++ JPS (reference numbers, not run here)\n")
-    rows = []
-    for stem, (ref, what) in REFERENCE_NATIVE_JPS_S.items():
-        if stem in jps_median:
-            ours = jps_median[stem]
-            rows.append([stem, fmt_ms(ours), f"{fmt_ms(ref)} ({what})", f"{ours / ref:.1f}x"])
-    print_table(["map", "homenav jps median ms/query", "reference native C++ JPS ms", "homenav / reference"],
-                rows)
-    print("\nTarget: within 2x of the native JPS. The dao reference is for a 247 x 167 map not in the shared "
-          "data; arena2 (281 x 209) stands in for it.")
-
-    if not args.no_probes:
-        bench_jit_and_memory(data / "movingai" / MOVINGAI_MAPS[0][0], probe_query)
+    print("# bench_search\n")
+    print(f"python {sys.version.split()[0]}, numba {version('numba')}, kernels `{core.kernels().__name__}`, "
+          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, seed {args.seed}; kernel load "
+          f"{time.perf_counter() - t0:.2f} s (not timed below)")
+    have_data = (shared_data_dir() / "movingai").is_dir()
+    if not have_data:
+        print(f"\nshared data not found at {shared_data_dir()} (set HOMENAV_DATA); Moving AI parts skipped")
+    if have_data and args.only in (None, "native"):
+        bench_native(args, n)
+    if args.only in (None, "overhead"):
+        bench_overhead(args)
+    if have_data and args.only in (None, "planners"):
+        bench_all_planners(args, n, n_pf)
+    if have_data and not args.no_probes and args.only in (None, "memory"):
+        bench_memory(args)
     return 0
 
 

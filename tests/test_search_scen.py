@@ -1,6 +1,7 @@
 """Proof on the Moving AI benchmarks: every scenario line, the file's optimal length as oracle.
 
-JPS and adaptive JPS (default, reopening) run on every line of every .scen file; A* and the adaptive
+JPS (classic and with ``prune=True``) and adaptive JPS (default, reopening; and with
+``prune=True``) run on every line of every .scen file; A* and the adaptive
 JPS without reopening on every line too, except that on the 12 120-line maze file (where A* expands
 ~60 000 nodes per query) they run a seeded sample of 1 500 lines unless HOMENAV_FULL_PROOF=1;
 Dijkstra on a seeded sample of 200 lines per map. docs/adaptive_jps.md reports that the
@@ -58,6 +59,8 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
     queries, grid = _load(shared_data, rel)
     mine = queries[chunk::nchunks]
     jps = make_planner("jps")
+    jps_p = make_planner("jps", prune=True)
+    adaptive_p = make_planner("adaptive-jps", alpha=ALPHA, prune=True)
     astar = make_planner("astar")
     adaptive = make_planner("adaptive-jps", alpha=ALPHA)
     no_reopen = make_planner("adaptive-jps", alpha=ALPHA, reopen=False)
@@ -71,6 +74,13 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
         r = jps.plan(grid, q.start_cell, q.goal_cell)
         if not (r.found and q.matches(r.cost_cells)):
             bad.append(("jps", q.line, r.cost_cells, q.optimal_length))
+        r = jps_p.plan(grid, q.start_cell, q.goal_cell)
+        if not (r.found and q.matches(r.cost_cells)):
+            bad.append(("jps prune", q.line, r.cost_cells, q.optimal_length))
+        a = adaptive_p.plan(grid, q.start_cell, q.goal_cell)
+        if not (a.found and q.optimal_length - q.tolerance <= a.cost_cells
+                <= (1 + ALPHA) * q.optimal_length + q.tolerance):
+            bad.append(("adaptive-jps prune", q.line, a.cost_cells, q.optimal_length))
         a = adaptive.plan(grid, q.start_cell, q.goal_cell)
         if not (a.found and a.cost_cells <= (1 + ALPHA) * q.optimal_length + q.tolerance):
             bad.append(("adaptive-jps", q.line, a.cost_cells, q.optimal_length))

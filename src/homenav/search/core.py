@@ -41,19 +41,26 @@ least (f, -g, node id) - lowest f, then highest g, then lowest (row, col). A nod
 changes on a strict improvement of g; successors are generated in the fixed direction order.
 
 Workspace (:class:`Workspace`, per map, cached on the GridMap; not thread-safe: one query at a
-time per map): one byte buffer with g (float64), parent (int32) and a generation stamp (uint16) per
-padded cell and the row and column bit sets of the free cells (block-based jumps, 64 cells per
-word; :mod:`homenav.search.kernels`), 14 bytes per cell; the adaptive heuristic adds one byte per
-cell per (alpha, window, outside) used (an index into the few distinct factors 1 + alpha (1 - rho),
-two bytes when there are more than 256). The open list is a binary heap with lazy deletion in a
-second buffer (20 bytes per entry) that grows on demand. A query bumps the generation instead of
-clearing the arrays, so repeated queries cost no O(rows x cols) reset.
+time per map): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g (float64),
+parent (int32) and a generation stamp (uint16) per padded cell, the row and column bit sets of
+the free cells and the four stop bit sets of the diagonal rule in use (block-based jumps, 64 cells
+per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor 1 + alpha (1 - rho) is
+computed for each generated node by counting the free bits of its window (no per-cell table). The
+open list is a binary heap with lazy deletion in a second buffer (20 bytes per entry) that doubles
+when a query fills it. A query bumps the generation instead of clearing the arrays, so repeated
+queries cost no O(rows x cols) reset.
 
 Results. ``plan()`` runs the kernel and returns a :class:`PlanResult` whose ``path`` and
-``jump_points`` are materialised from the search tree on first access. The tree lives in the
-workspace until the next query on the same map; if the previous result is still referenced and
-not yet materialised, that query materialises it first, so a result is always valid. The batch
-call :func:`search_many` runs many queries in one compiled loop and returns arrays.
+``jump_points`` are built from the search tree on first access. The tree lives in the workspace
+until the next query on the same map; if the previous result is still referenced and not yet
+built, that query builds it first, so a result is always valid. The batch call
+:func:`search_many` runs many queries in one compiled loop and returns arrays
+(:class:`~homenav.search.result.PlanBatch`), at most :data:`MAX_BATCH` per call.
+
+Compiled paths. The kernels are numba functions (:mod:`homenav.search.kernels`); by default they
+run from a module built ahead of time from that source (:mod:`homenav.search.aot`: no numba in the
+planning process), else through numba's JIT (``HOMENAV_JIT=1``). :func:`kernels` returns the one
+in use.
 
 Tracing. With ``trace`` the kernel also sets, in two preallocated padded masks, every node it
 expands and every cell its successor generator touches (for JPS: each cell a jump scan passes,

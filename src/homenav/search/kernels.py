@@ -8,22 +8,24 @@ the successor generator (``jps`` 0: the 8 neighbours; 1: jump point search) and 
 machine part, kept free of Python-level imports so that it loads fast.
 
 Memory layout (one ``uint8`` buffer per map, ``mem``; built by :class:`homenav.search.core.Workspace`).
-An int64 header (``H_*`` slots: sizes, byte offsets, the generation counter and the outputs of the
-last query), then per padded cell ``g`` (float64), ``parent`` (int32) and ``stamp`` (uint16: 0
-never seen, ``2 gen`` open, ``2 gen + 1`` closed in query ``gen``, ``BLOCKED`` an obstacle or the
-one-cell border), then two bit sets (1 = free) of the padded grid: rows (bit ``c`` of row ``r``)
-and columns (bit ``r`` of column ``c``), each with a zero guard word at both ends, and the
-successor buffer of one expansion. 14 bytes per cell plus 2 bits. The heap is a second buffer
-(entries f, g: float64; node: int32), grown by the caller when the kernel reports it full.
-A query bumps the generation instead of clearing the arrays (no O(cells) reset per query; a full
-reset every 32 766 queries when the uint16 stamp would wrap).
+An int64 header (``H_*`` slots of :mod:`homenav.search.layout`: sizes, byte offsets, the
+generation counter and the outputs of the last query), then per padded cell ``g`` (float64),
+``parent`` (int32) and ``stamp`` (uint16: 0 never seen, ``2 gen`` open, ``2 gen + 1`` closed in
+query ``gen``, ``BLOCKED`` an obstacle or the one-cell border); two bit sets (1 = free) of the
+padded grid, rows (bit ``c`` of row ``r``) and columns (bit ``r`` of column ``c``), with zero guard
+words; the successor buffer of one expansion; and per diagonal rule four stop bit sets (rows E,
+rows W, columns S, columns N). 14 bytes per cell plus 6 bits. The heap is a second buffer (entries
+f, g: float64; node: int32), grown by the caller when the kernel reports it full. A query bumps
+the generation instead of clearing the arrays (a full reset every 32 766 queries, when the uint16
+stamp would wrap).
 
-Block-based jumps. A straight scan reads 64 cells per step from the bit sets: the row (or column)
-of the scan and its two neighbours; stop bits are the blocked cells and the forced cells (a side
-cell blocked behind and free here; with corner cutting, blocked here and free ahead), and the first
-stop is found with a count of trailing (or leading) zeros. Vertical scans use the column bit set,
-so they read consecutive words too (Harabor & Grastien 2014 "block-based symmetry breaking", as in
-warthog's online JPS).
+Block-based jumps. A straight scan reads 64 cells per word operation from the stop bit set of its
+direction, whose bits are the cells where such a scan stops: blocked cells and forced cells (a
+side cell blocked behind and free here; with corner cutting, blocked here and free ahead),
+precomputed once per map from the row and its two neighbours; the first stop is a count of
+trailing (or leading) zeros, and the free bit there tells a jump point from a wall. Vertical scans
+use the column sets, so they read consecutive words too (the block-based symmetry breaking of
+Harabor & Grastien 2014, as in warthog's online JPS; here with the stop bits precomputed).
 
 Only scalar helpers are inlined: a numba helper that takes arrays makes the loop take and drop
 array references (NRT incref / decref calls), which cost more than the search itself, so every
