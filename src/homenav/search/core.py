@@ -222,8 +222,8 @@ class Workspace:
         """The open list's entries as arrays: (f, g, node)."""
         cap = self.heap.nbytes // 20
         h = self.heap
-        f, g = h[: 8 * cap].view(np.float64), h[8 * cap: 16 * cap].view(np.float64)
-        return f, g, h[16 * cap:].view(np.int32)
+        fg = h[: 16 * cap].view(np.float64)
+        return fg[0::2], fg[1::2], h.view(np.int32)[4 * cap: 5 * cap]
 
     def grow_heap(self) -> None:
         self.heap = np.zeros(2 * self.heap.nbytes, dtype=np.uint8)
@@ -379,13 +379,10 @@ _entry: list = [None]
 
 
 def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside) -> np.ndarray:
-    """The kernel's settings array (``layout.C_*`` slots)."""
-    cfg = np.zeros(10, dtype=np.int64)
-    cfg[:6] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace))
-    cfg[K.C_WEIGHT:].view(np.float64)[0] = float(weight)
-    cfg[K.C_ALPHA:].view(np.float64)[0] = float(alpha)
-    cfg[K.C_WINDOW] = int(window)
-    cfg[K.C_IGNORE] = outside == "ignore"
+    """The kernel's settings array (float64, ``layout.C_*`` slots; integers and flags as exact floats)."""
+    cfg = np.zeros(10, dtype=np.float64)
+    cfg[:] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace), float(weight),
+              float(alpha), int(window), outside == "ignore")
     return cfg
 
 

@@ -163,7 +163,7 @@ def _popcount(x):
 
 
 @numba.njit(cache=True)
-def _density_factor(bits, rw, rows, cols, r, c, k, ignore, alpha):
+def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
     """1 + alpha (1 - rho) at padded cell (r, c), rho the occupied share of the (2k+1)^2 window:
     cells beyond the map count as occupied, or (``ignore``) are left out of both counts. The free
     cells are counted from the row bit set; the float operations are those of
@@ -174,7 +174,7 @@ def _density_factor(bits, rw, rows, cols, r, c, k, ignore, alpha):
     c1 = min(c + k, cols)
     free = 0
     for rr in range(r0, r1 + 1):
-        base = 1 + rr * rw
+        base = ob + 1 + rr * rw
         for wi in range(c0 >> 6, (c1 >> 6) + 1):
             w = bits[base + wi]
             lo = max(c0 - 64 * wi, 0)
@@ -208,14 +208,22 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
     """
-    hdr = mem[: HEADER * 8].view(np.int64)
-    jps = cfg[C_JPS]
-    hmode = cfg[C_HMODE]
-    cc = cfg[C_CC] != 0
-    reopen = cfg[C_REOPEN] != 0
-    prune = cfg[C_PRUNE] != 0
-    tracing = cfg[C_TRACE] != 0
-    weight = cfg[C_WEIGHT:].view(np.float64)[0]
+    # one view of the buffer per element type, indexed with offsets (each view costs a reference)
+    hdr = mem.view(np.int64)
+    f64 = mem.view(np.float64)
+    i32 = mem.view(np.int32)
+    u16 = mem.view(np.uint16)
+    u64 = mem.view(np.uint64)
+    jps = np.int64(cfg[C_JPS])
+    hmode = np.int64(cfg[C_HMODE])
+    cc = cfg[C_CC] != 0.0
+    reopen = cfg[C_REOPEN] != 0.0
+    prune = cfg[C_PRUNE] != 0.0
+    tracing = cfg[C_TRACE] != 0.0
+    weight = cfg[C_WEIGHT]
+    alpha = cfg[C_ALPHA]
+    hk = np.int64(cfg[C_WINDOW]) // 2
+    ignore = cfg[C_IGNORE] != 0.0
     rows = hdr[H_ROWS]
     cols = hdr[H_COLS]
     if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
@@ -224,32 +232,28 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
-    g = mem[hdr[H_OG]: hdr[H_OG] + 8 * n_cells].view(np.float64)
-    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
-    stamp = mem[hdr[H_OS]: hdr[H_OS] + 2 * n_cells].view(np.uint16)
-    bits = mem[hdr[H_OR]: hdr[H_OR] + 8 * hdr[H_NWORDS]].view(np.uint64)
-    scap = hdr[H_SCAP]
-    succ = mem[hdr[H_OSN]: hdr[H_OSN] + 4 * scap].view(np.int32)
-    succ_g = mem[hdr[H_OSG]: hdr[H_OSG] + 8 * scap].view(np.float64)
+    og = hdr[H_OG] // 8  # g (float64)
+    op = hdr[H_OP] // 4  # parent (int32)
+    os_ = hdr[H_OS] // 2  # stamp (uint16)
+    ob = hdr[H_OR] // 8  # free bits (uint64)
+    osn = hdr[H_OSN] // 4  # successor buffer: nodes (int32), g (float64)
+    osg = hdr[H_OSG] // 8
+    ost = (hdr[H_OST1] if cc else hdr[H_OST0]) // 8  # stop bits (uint64)
     rw = hdr[H_RW]
     cw = hdr[H_CW]
-    cbase = hdr[H_OC]  # word offset of column 0 in bits
+    cbase = hdr[H_OC]  # word offset of column 0 in the free bits
     srow = (rows + 2) * rw  # words of one row stop set
     scol = width * cw  # words of one column stop set
-    ost = hdr[H_OST1] if cc else hdr[H_OST0]
-    stops = mem[ost: ost + 8 * hdr[H_NST]].view(np.uint64)
+    # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
     hcap = heap.shape[0] // 20
-    hf = heap[: 8 * hcap].view(np.float64)
-    hg = heap[8 * hcap: 16 * hcap].view(np.float64)
-    hn = heap[16 * hcap: 20 * hcap].view(np.int32)
-    alpha = cfg[C_ALPHA:].view(np.float64)[0]
-    hk = cfg[C_WINDOW] // 2
-    ignore = cfg[C_IGNORE] != 0
+    hfv = heap[: 16 * hcap].view(np.float64)
+    hiv = heap.view(np.int32)
+    hn0 = 4 * hcap
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
-    if stamp[start] == BLOCKED:
+    if u16[os_ + start] == BLOCKED:
         return START_BLOCKED, 0, 0, 0, 0, 0, 0
-    if stamp[goal] == BLOCKED:
+    if u16[os_ + goal] == BLOCKED:
         return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0
     exp_off = 0
     touch_off = n_cells
@@ -257,8 +261,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     gen = hdr[H_GEN] + 1
     if gen > GEN_LIMIT:
         for i in range(n_cells):
-            if stamp[i] != BLOCKED:
-                stamp[i] = 0
+            if u16[os_ + i] != BLOCKED:
+                u16[os_ + i] = 0
         gen = 1
     hdr[H_GEN] = gen
     open_s = 2 * gen
@@ -268,55 +272,56 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     expanded = 0
     generated = 1
     touched = 0
-    g[start] = 0.0
-    parent[start] = -1
-    stamp[start] = open_s
+    f64[og + start] = 0.0
+    i32[op + start] = -1
+    u16[os_ + start] = open_s
     h0 = _h(sr - gr, sc - gc, hmode)
     if hmode == 3:
-        h0 = h0 * _density_factor(bits, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
-    hf[0] = weight * h0
-    hg[0] = 0.0
-    hn[0] = start
+        h0 = h0 * _density_factor(u64, ob, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
+    hfv[2 * 0] = weight * h0
+    hfv[2 * 0 + 1] = 0.0
+    hiv[hn0 + 0] = start
     size = 1
     peak = 1
     status = np.int64(NOT_FOUND)
     while size > 0:
-        n = hn[0]
-        gpop = hg[0]
+        n = hiv[hn0 + 0]
+        gpop = hfv[2 * 0 + 1]
         # ---- pop the root: sift the last entry down from the top
         size -= 1
-        fv = hf[size]
-        gv = hg[size]
-        nv = hn[size]
+        fv = hfv[2 * (size)]
+        gv = hfv[2 * (size) + 1]
+        nv = hiv[hn0 + size]
         i = 0
         while True:
             c = 2 * i + 1
             if c >= size:
                 break
-            if c + 1 < size and _key_less(hf[c + 1], hg[c + 1], hn[c + 1], hf[c], hg[c], hn[c]):
+            if c + 1 < size and _key_less(hfv[2 * c + 2], hfv[2 * c + 3], hiv[hn0 + c + 1],
+                                          hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c]):
                 c += 1
-            if _key_less(hf[c], hg[c], hn[c], fv, gv, nv):
-                hf[i] = hf[c]
-                hg[i] = hg[c]
-                hn[i] = hn[c]
+            if _key_less(hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c], fv, gv, nv):
+                hfv[2 * i] = hfv[2 * c]
+                hfv[2 * i + 1] = hfv[2 * c + 1]
+                hiv[hn0 + i] = hiv[hn0 + c]
                 i = c
             else:
                 break
         if size > 0:
-            hf[i] = fv
-            hg[i] = gv
-            hn[i] = nv
+            hfv[2 * i] = fv
+            hfv[2 * i + 1] = gv
+            hiv[hn0 + i] = nv
         # lazy deletion: an entry is stale once its node is closed or has a smaller g
-        if stamp[n] != open_s or gpop != g[n]:
+        if u16[os_ + n] != open_s or gpop != f64[og + n]:
             continue
         if n == goal:
             status = np.int64(FOUND)
             break
-        stamp[n] = closed_s
+        u16[os_ + n] = closed_s
         expanded += 1
         if tracing:
             trace[exp_off + n] = 1
-        gn = g[n]
+        gn = f64[og + n]
         nr = n // width
         nc = n - nr * width
         ns = 0  # successors of n, generated first, then relaxed in order
@@ -328,25 +333,25 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 touched += 1
                 if tracing:
                     trace[touch_off + m] = 1
-                if stamp[m] == BLOCKED:
+                if u16[os_ + m] == BLOCKED:
                     continue
                 if dr != 0 and dc != 0:
-                    o1 = stamp[n + dr * width] != BLOCKED
-                    o2 = stamp[n + dc] != BLOCKED
+                    o1 = u16[os_ + n + dr * width] != BLOCKED
+                    o2 = u16[os_ + n + dc] != BLOCKED
                     if cc:
                         if not o1 and not o2:
                             continue
                     elif not (o1 and o2):
                         continue
-                    succ_g[ns] = gn + SQRT2
+                    f64[osg + ns] = gn + SQRT2
                 else:
-                    succ_g[ns] = gn + 1.0
-                succ[ns] = m
+                    f64[osg + ns] = gn + 1.0
+                i32[osn + ns] = m
                 ns += 1
         else:
             # ---- JPS: the successor directions of n (natural + forced), as a mask over DIRS
             # (the order they are tried in, 4 bits per direction in ``seq``, and as a mask)
-            p = parent[n]
+            p = i32[op + n]
             if p == -1:
                 mask = np.int64(ALL_DIRS)
                 seq = 0x76543210
@@ -373,10 +378,11 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     seq = _dir_index(pdr, 0) | (_dir_index(0, pdc) << 4) | (_dir_index(pdr, pdc) << 8)
                     cnt = 3
                     if cc:
-                        if stamp[n - pdc] == BLOCKED and stamp[n - pdc + pdr * width] != BLOCKED:
+                        if u16[os_ + n - pdc] == BLOCKED and u16[os_ + n - pdc + pdr * width] != BLOCKED:
                             seq |= _dir_index(pdr, -pdc) << (4 * cnt)
                             cnt += 1
-                        if stamp[n - pdr * width] == BLOCKED and stamp[n - pdr * width + pdc] != BLOCKED:
+                        if (u16[os_ + n - pdr * width] == BLOCKED
+                                and u16[os_ + n - pdr * width + pdc] != BLOCKED):
                             seq |= _dir_index(-pdr, pdc) << (4 * cnt)
                             cnt += 1
                 else:
@@ -389,10 +395,10 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         uc = pdr if side == 0 else -pdr
                         u = ur * width + uc
                         if cc:
-                            if stamp[n + u] == BLOCKED and stamp[n + u + d] != BLOCKED:
+                            if u16[os_ + n + u] == BLOCKED and u16[os_ + n + u + d] != BLOCKED:
                                 seq |= _dir_index(pdr + ur, pdc + uc) << (4 * cnt)
                                 cnt += 1
-                        elif stamp[n - d + u] == BLOCKED and stamp[n + u] != BLOCKED:
+                        elif u16[os_ + n - d + u] == BLOCKED and u16[os_ + n + u] != BLOCKED:
                             seq |= (_dir_index(ur, uc) | (_dir_index(pdr + ur, pdc + uc) << 4)) << (4 * cnt)
                             cnt += 2
                 mask = 0
@@ -414,11 +420,11 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     touched += 1
                     if tracing:
                         trace[touch_off + b] = 1
-                    if stamp[b] == BLOCKED:
+                    if u16[os_ + b] == BLOCKED:
                         ok = False
                         break
-                    o1 = stamp[a + tdr * width] != BLOCKED
-                    o2 = stamp[a + tdc] != BLOCKED
+                    o1 = u16[os_ + a + tdr * width] != BLOCKED
+                    o2 = u16[os_ + a + tdc] != BLOCKED
                     if cc:
                         if not o1 and not o2:
                             ok = False
@@ -450,7 +456,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     wq = q0 >> 6
                     first = True
                     while True:
-                        stop = ~bits[lb + wq]
+                        stop = ~u64[ob + lb + wq]
                         if dirn > 0:
                             if first:
                                 stop &= ONES << np.uint64(q0 & 63)
@@ -476,8 +482,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                             trace[touch_off + a + t * step] = 1
                     ok = kk > rest
                 if ok:
-                    succ[0] = goal
-                    succ_g[0] = gn + (nd * SQRT2 + rest)
+                    i32[osn + 0] = goal
+                    f64[osg + 0] = gn + (nd * SQRT2 + rest)
                     ns = 1
                     cnt = 0
             for kd in range(cnt):
@@ -500,11 +506,11 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                             trace[touch_off + b] = 1
                         nbr = br + dr
                         nbc = bc + dc
-                        rowb = bits[1 + nbr * rw + (nbc >> 6)] >> np.uint64(nbc & 63)
+                        rowb = u64[ob + 1 + nbr * rw + (nbc >> 6)] >> np.uint64(nbc & 63)
                         if (rowb & np.uint64(1)) == 0:
                             break
-                        o1 = ((bits[1 + nbr * rw + (bc >> 6)] >> np.uint64(bc & 63)) & np.uint64(1)) != 0
-                        o2 = ((bits[1 + br * rw + (nbc >> 6)] >> np.uint64(nbc & 63)) & np.uint64(1)) != 0
+                        o1 = ((u64[ob + 1 + nbr * rw + (bc >> 6)] >> np.uint64(bc & 63)) & np.uint64(1)) != 0
+                        o2 = ((u64[ob + 1 + br * rw + (nbc >> 6)] >> np.uint64(nbc & 63)) & np.uint64(1)) != 0
                         br = nbr
                         bc = nbc
                         if cc:
@@ -513,15 +519,16 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         elif not (o1 and o2):
                             break
                         if b == goal:
-                            succ[ns] = b
-                            succ_g[ns] = gn + i * SQRT2
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
                             ns += 1
                             break
-                        if cc and ((stamp[b - dc] == BLOCKED and stamp[b - dc + dr * width] != BLOCKED)
-                                   or (stamp[b - dr * width] == BLOCKED
-                                       and stamp[b - dr * width + dc] != BLOCKED)):
-                            succ[ns] = b
-                            succ_g[ns] = gn + i * SQRT2
+                        if cc and ((u16[os_ + b - dc] == BLOCKED
+                                    and u16[os_ + b - dc + dr * width] != BLOCKED)
+                                   or (u16[os_ + b - dr * width] == BLOCKED
+                                       and u16[os_ + b - dr * width + dc] != BLOCKED)):
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
                             ns += 1
                             break
                     stop_walk = False
@@ -554,20 +561,20 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         q0 = p0 + dirn
                         wq = q0 >> 6
                         if dirn > 0:
-                            w = stops[lb + wq] & (ONES << np.uint64(q0 & 63))
+                            w = u64[ost + lb + wq] & (ONES << np.uint64(q0 & 63))
                             while w == 0:
                                 wq += 1
-                                w = stops[lb + wq]
+                                w = u64[ost + lb + wq]
                             tz = np.int64(trailing_zeros(w))
                             kk = wq * 64 + tz - p0
                         else:
-                            w = stops[lb + wq] & (ONES >> np.uint64(63 - (q0 & 63)))
+                            w = u64[ost + lb + wq] & (ONES >> np.uint64(63 - (q0 & 63)))
                             while w == 0:
                                 wq -= 1
-                                w = stops[lb + wq]
+                                w = u64[ost + lb + wq]
                             tz = 63 - np.int64(leading_zeros(w))
                             kk = p0 - (wq * 64 + tz)
-                        blocked = ((bits[fb + wq] >> np.uint64(tz)) & np.uint64(1)) == 0
+                        blocked = ((u64[ob + fb + wq] >> np.uint64(tz)) & np.uint64(1)) == 0
                         hit = not blocked
                         if gon:
                             j = (gpos - p0) * dirn
@@ -582,18 +589,18 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         if not hit:
                             continue
                         if not diagonal:
-                            succ[ns] = b + kk * step
-                            succ_g[ns] = gn + kk
+                            i32[osn + ns] = b + kk * step
+                            f64[osg + ns] = gn + kk
                             ns += 1
                         elif prune:
                             # intermediate pruning: the straight jump point is n's successor,
                             # reached by i diagonal steps then kk straight ones
-                            succ[ns] = b + kk * step
-                            succ_g[ns] = gn + (i * SQRT2 + kk)
+                            i32[osn + ns] = b + kk * step
+                            f64[osg + ns] = gn + (i * SQRT2 + kk)
                             ns += 1
                         else:
-                            succ[ns] = b
-                            succ_g[ns] = gn + i * SQRT2
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
                             ns += 1
                             stop_walk = True
                             break
@@ -602,29 +609,29 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     a = b
         # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
         for k in range(ns):
-            m = succ[k]
-            ng = succ_g[k]
-            s = stamp[m]
+            m = i32[osn + k]
+            ng = f64[osg + k]
+            s = u16[os_ + m]
             if s == open_s:
-                if not ng < g[m]:
+                if not ng < f64[og + m]:
                     continue
             elif s == closed_s:
-                if not reopen or not ng < g[m]:
+                if not reopen or not ng < f64[og + m]:
                     continue
-                stamp[m] = open_s
+                u16[os_ + m] = open_s
                 generated += 1
             else:
-                stamp[m] = open_s
+                u16[os_ + m] = open_s
                 generated += 1
-            g[m] = ng
-            parent[m] = n
+            f64[og + m] = ng
+            i32[op + m] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
                 return HEAP_FULL, 0, 0, 0, 0, 0, 0
             mr = m // width
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
-                hv = hv * _density_factor(bits, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
+                hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
             fv = ng + weight * hv
             i = size
             size += 1
@@ -632,16 +639,16 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 peak = size
             while i > 0:
                 q = (i - 1) >> 1
-                if _key_less(fv, ng, m, hf[q], hg[q], hn[q]):
-                    hf[i] = hf[q]
-                    hg[i] = hg[q]
-                    hn[i] = hn[q]
+                if _key_less(fv, ng, m, hfv[2 * q], hfv[2 * q + 1], hiv[hn0 + q]):
+                    hfv[2 * i] = hfv[2 * q]
+                    hfv[2 * i + 1] = hfv[2 * q + 1]
+                    hiv[hn0 + i] = hiv[hn0 + q]
                     i = q
                 else:
                     break
-            hf[i] = fv
-            hg[i] = ng
-            hn[i] = m
+            hfv[2 * i] = fv
+            hfv[2 * i + 1] = ng
+            hiv[hn0 + i] = m
     hdr[H_EXP] = expanded
     hdr[H_GENR] = generated
     hdr[H_TOUCH] = touched
@@ -657,7 +664,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         v = goal
         while True:
             m += 1
-            p = parent[v]
+            p = i32[op + v]
             if p == -1:
                 break
             vr = v // width

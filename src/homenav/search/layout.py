@@ -18,9 +18,9 @@ H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = ra
 # the stop bit sets (byte offsets of the no-corner-cutting and corner-cutting ones, 0 if not built;
 # words per rule)
 H_OST0, H_OST1, H_NST = 25, 26, 27
-# the configuration array of a planner (int64): successor mode, heuristic, corner cutting, reopen,
-# prune, trace, the weight's float64 bits, and for the adaptive heuristic alpha's float64 bits, the
-# density window and whether cells beyond the map are left out (``density_outside="ignore"``)
+# the configuration array of a planner (float64): successor mode, heuristic, corner cutting, reopen,
+# prune, trace, the weight, and for the adaptive heuristic alpha, the density window and whether
+# cells beyond the map are left out (``density_outside="ignore"``)
 C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE = range(10)
 HEADER = 32
 
