@@ -78,6 +78,16 @@ class Query:
     line: str = ""
 
 
+@dataclass
+class Summary:
+    """The numbers of one result (results themselves are dropped so that no path is built)."""
+
+    found: bool
+    cost_cells: float
+    expanded: int
+    touched: int
+
+
 def med(xs):
     return statistics.median(xs) if len(xs) else float("nan")
 
@@ -158,7 +168,9 @@ def time_planners(grid, queries, planners: dict, rounds: int):
                 res = p.plan(grid, q.start, q.goal)
                 per[k][r, i] = th() - t0
                 if r == 0:
-                    info.setdefault(k, []).append(res)
+                    info.setdefault(k, []).append(
+                        Summary(res.found, res.cost_cells, res.expanded, res.touched))
+                del res
         for k, p in planners.items():
             t0 = th()
             p.plan_many(grid, starts, goals)
@@ -174,77 +186,87 @@ def time_planners(grid, queries, planners: dict, rounds: int):
     return out
 
 
-def run_warthog(binary: str, map_path: Path, header: str, queries, rounds: int):
-    """warthog's jps and jps2 on exactly these scenario lines: median over queries of the least per-query
-    nanos over the rounds, median expansions, and whether every cost equals the scenario's."""
+def run_warthog(binary: str, map_path: Path, header: str, queries):
+    """One run of warthog's jps and of its jps2 on exactly these scenario lines: per query its own
+    nanos (s), the expansions, and whether every cost equals the scenario's (warthog prints six
+    significant digits)."""
     out = {}
     with tempfile.TemporaryDirectory(prefix="bench-warthog-") as d:
         scen = Path(d) / "q.scen"
         scen.write_text(header + "\n" + "\n".join(q.line for q in queries) + "\n")
         for alg in ("jps", "jps2"):
-            best = np.full(len(queries), np.inf)
-            exp, ok = [], True
-            for _ in range(rounds):
-                proc = subprocess.run([binary, "--alg", alg, "--scen", str(scen), "--map", str(map_path),
-                                       "--checkopt"], capture_output=True, text=True, check=False)
-                rows = [ln.split("\t") for ln in proc.stdout.splitlines() if ln[:1].isdigit()]
-                if proc.returncode != 0 or len(rows) != len(queries):
-                    raise RuntimeError(f"warthog {alg} failed on {map_path}: {proc.stderr[-500:]}")
-                best = np.minimum(best, [int(r[7]) * 1e-9 for r in rows])
-                exp = [int(r[2]) for r in rows]
-                ok = ok and all(abs(float(r[9]) - q.optimal) <= max(q.tolerance, 1e-4)
-                                for r, q in zip(rows, queries, strict=True))
-            out[alg] = {"time": med(best), "expanded": med(exp), "optimal": ok}
+            proc = subprocess.run([binary, "--alg", alg, "--scen", str(scen), "--map", str(map_path)],
+                                  capture_output=True, text=True, check=False)
+            rows = [ln.split("\t") for ln in proc.stdout.splitlines() if ln[:1].isdigit()]
+            if proc.returncode != 0 or len(rows) != len(queries):
+                raise RuntimeError(f"warthog {alg} failed on {map_path}: {proc.stderr[-500:]}")
+            ok = all(abs(float(r[9]) - q.optimal) <= 1e-5 * max(1.0, q.optimal)
+                     for r, q in zip(rows, queries, strict=True))
+            out[alg] = {"time": np.array([int(r[7]) * 1e-9 for r in rows]),
+                        "expanded": med([int(r[2]) for r in rows]), "optimal": ok}
     return out
 
 
 def bench_native(args, n):
     print("\n## JPS on every shared Moving AI map, beside a native C++ JPS (warthog)\n")
-    print(f"{n} seeded lines per map (seed {args.seed}); thread CPU µs per query (least of "
-          f"{args.rounds} rounds, median over queries); `plan` = one `plan()` call, `batch` = per query "
-          "of one `plan_many` call; `+P` = `prune=True`. warthog: its own per-query nanos (wall time "
-          "inside its process, least of the rounds)" + (" - run here." if args.warthog else " - not run "
-                                                         "(no --warthog binary given)."))
-    headers = ["map", "jps plan", "jps batch", "jps+P plan", "jps+P batch", "exp jps / +P"]
+    print(f"{n} seeded lines per map (seed {args.seed}); µs per query: homenav thread CPU time of one "
+          f"`plan()` call, warthog its own per-query nanos (wall time inside its process); per query the "
+          f"least of {args.rounds} rounds (homenav's and warthog's rounds alternate), then the median over "
+          "the queries. `+P` = `prune=True` (intermediate pruning and the goal shortcut, JPS B+P)"
+          + (". warthog run here (built -O3 outside the repository)." if args.warthog else
+             "; warthog not run (no --warthog binary given)."))
+    headers = ["map", "jps", "jps+P", "exp jps / +P"]
     if args.warthog:
-        headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps plan / w-jps",
-                    "jps+P plan / w-jps", "jps+P plan / w-jps2", "jps+P batch / w-jps2"]
+        headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps / w-jps", "jps+P / w-jps",
+                    "jps+P / w-jps2"]
     headers += ["issue's native jps / jps2 (not run here)", "all optimal"]
     rows, summary = [], []
+    th = time.thread_time
     for rel in SCEN_FILES:
+        path = shared_data_dir() / "movingai" / rel
         grid, qs, header = scen_queries(rel, n, args.seed)
         stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
         planners = {"jps": make_planner("jps"), "jps+P": make_planner("jps", prune=True)}
-        t = time_planners(grid, qs, planners, args.rounds)
-        j, p = t["jps"], t["jps+P"]
-        row = [stem, fmt_us(j["plan"]), fmt_us(j["batch"]), fmt_us(p["plan"]), fmt_us(p["batch"]),
-               f"{j['expanded']:.0f} / {p['expanded']:.0f}"]
-        optimal = j["optimal"] == len(qs) and p["optimal"] == len(qs)
+        best = {k: np.full(len(qs), np.inf) for k in planners}
+        wbest = {a: np.full(len(qs), np.inf) for a in ("jps", "jps2")}
+        res, wres = {}, None
+        for p in planners.values():
+            p.plan(grid, qs[0].start, qs[0].goal)
+        for _ in range(args.rounds):
+            for i, q in enumerate(qs):
+                for k, p in planners.items():
+                    t0 = th()
+                    r = p.plan(grid, q.start, q.goal)
+                    best[k][i] = min(best[k][i], th() - t0)
+                    # keep the numbers, drop the result (a kept result's path is built by the next call)
+                    res.setdefault(k, {})[i] = Summary(r.found, r.cost_cells, r.expanded, r.touched)
+                    del r
+            if args.warthog:
+                wres = run_warthog(args.warthog, _map_of(path, read_scen(path)), header, qs)
+                for a in wbest:
+                    wbest[a] = np.minimum(wbest[a], wres[a]["time"])
+        j, p = med(best["jps"]), med(best["jps+P"])
+        ok = all(r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
+                 for k in planners for r, q in zip(res[k].values(), qs, strict=True))
+        exp = {k: med([r.expanded for r in res[k].values()]) for k in planners}
+        row = [stem, fmt_us(j), fmt_us(p), f"{exp['jps']:.0f} / {exp['jps+P']:.0f}"]
         if args.warthog:
-            w = run_warthog(args.warthog, _map_of(shared_data_dir() / "movingai" / rel, read_scen(
-                shared_data_dir() / "movingai" / rel)), header, qs, args.rounds)
-            wj, w2 = w["jps"]["time"], w["jps2"]["time"]
-            row += [fmt_us(wj), fmt_us(w2), f"{w['jps']['expanded']:.0f} / {w['jps2']['expanded']:.0f}",
-                    fmt_ratio(j["plan"] / wj), fmt_ratio(p["plan"] / wj), fmt_ratio(p["plan"] / w2),
-                    fmt_ratio(p["batch"] / w2)]
-            optimal = optimal and w["jps"]["optimal"] and w["jps2"]["optimal"]
-            summary.append((stem, p["plan"] / wj, p["plan"] / w2, p["batch"] / wj, p["batch"] / w2,
-                            j["plan"] / wj))
+            wj, w2 = med(wbest["jps"]), med(wbest["jps2"])
+            row += [fmt_us(wj), fmt_us(w2), f"{wres['jps']['expanded']:.0f} / {wres['jps2']['expanded']:.0f}",
+                    fmt_ratio(j / wj), fmt_ratio(p / wj), fmt_ratio(p / w2)]
+            ok = ok and wres["jps"]["optimal"] and wres["jps2"]["optimal"]
+            summary.append((stem, j / wj, p / wj, p / w2))
         ref = ISSUE_NATIVE_US.get(stem)
-        row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-",
-                "yes" if optimal else "NO"]
+        row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-", "yes" if ok else "NO"]
         rows.append(row)
         print(f"  ({stem} done)", file=sys.stderr)
     print()
     print_table(headers, rows)
     if summary:
-        faster = [s for s, a, *_ in summary if a < 1.0]
-        within = [s for s, _, b, *_ in summary if b <= 1.2]
-        print(f"\nTarget (issue 12): JPS faster than warthog's jps on every map and within 1.2x of its jps2. "
-              f"jps+P plan(): faster than warthog jps on {len(faster)}/{len(summary)} maps, within 1.2x of "
-              f"jps2 on {len(within)}/{len(summary)}; classic jps plan() faster than warthog jps on "
-              f"{sum(s[5] < 1 for s in summary)}/{len(summary)}; jps+P batch within 1.2x of jps2 on "
-              f"{sum(s[4] <= 1.2 for s in summary)}/{len(summary)}.")
+        print(f"\nTarget (issue 12): faster than warthog's jps on every map and within 1.2x of its jps2. "
+              f"jps+P: faster than warthog jps on {sum(s[2] < 1 for s in summary)}/{len(summary)} maps, "
+              f"within 1.2x of jps2 on {sum(s[3] <= 1.2 for s in summary)}/{len(summary)}; classic jps "
+              f"faster than warthog jps on {sum(s[1] < 1 for s in summary)}/{len(summary)}.")
 
 
 def bench_all_planners(args, n, n_pf):

@@ -74,7 +74,6 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 
 import numpy as np
 
@@ -102,7 +101,6 @@ _CACHE_KEY = "homenav.search.workspace"
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
-_perf = time.perf_counter
 _kern: list = [None]
 
 
@@ -335,20 +333,18 @@ class Call:
             ws.stops(True)
         kernel = _entry[0] or _entry_point()
         while True:
-            t0 = _perf()
             out = kernel(ws.mem, ws.heap, tr, cfg, sr, sc, gr, gc)
-            elapsed = _perf() - t0
             if out[0] != _HEAP_FULL:
                 break
             ws.grow_heap()
         if out[0] == _FOUND:
-            res = _kernel_result((self.name, grid.resolution_m, elapsed, ws, self.succ) + out)
+            res = _kernel_result((self.name, grid.resolution_m, ws, self.succ) + out)
             ws.pending = res
         elif out[0] == K.NOT_FOUND:
             ws.pending = None
             empty = np.zeros((0, 2), dtype=np.int64)
             res = PlanResult(self.name, False, empty, empty.copy(), math.inf, math.inf, out[1], out[2],
-                             out[3], elapsed, UNREACHABLE)
+                             out[3], out[7] * 1e-9, UNREACHABLE)
         else:
             grid.check_free((sr, sc), "start")
             grid.check_free((gr, gc), "goal")
@@ -369,8 +365,8 @@ def _materialise(res) -> None:
     """Build a lazy result's (jump points, path) from its workspace's search tree, which is still
     the tree of that query (the workspace materialises its pending result before the next one)."""
     t = res._t
-    ws = t[3]
-    _set_mat(res, kernels().extract_kernel(ws.mem, t[11], t[4] == SUCC_JPS))
+    ws = t[2]
+    _set_mat(res, kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS))
     if ws.pending is res:
         ws.pending = None
 
@@ -478,10 +474,9 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     done = used = 0
     elapsed = 0.0
     while done < nq:
-        t0 = _perf()
         k = kernels().batch_kernel(ws.mem, ws.heap, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
                            out_f[done:], chain[used:])
-        elapsed += _perf() - t0
+        elapsed += int(ws.hdr[K.H_BNS]) * 1e-9
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]
         if k:
             used = int(out_i[done + k - 1, 4] + out_i[done + k - 1, 5])
@@ -490,6 +485,8 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
             if out_i[done, 0] == K.HEAP_FULL:
                 ws.grow_heap()
             else:  # the chain buffer is full: double it and redo this query
+                if len(chain) - used > 2 * ws.n + 2:  # pragma: no cover - one chain never needs this
+                    raise RuntimeError(f"batch kernel made no progress at query {done}")
                 bigger = np.empty((2 * len(chain), 2), dtype=np.int64)
                 bigger[: len(chain)] = chain
                 chain = bigger

@@ -38,6 +38,7 @@ import math
 
 import numba
 import numpy as np
+from numba import types
 from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
 from homenav.search.layout import (  # noqa: F401  (the constants are part of this module's interface)
@@ -57,6 +58,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     GEN_LIMIT,
     GOAL_BLOCKED,
     GOAL_OUTSIDE,
+    H_BNS,
     H_CHAIN,
     H_COLS,
     H_CW,
@@ -84,6 +86,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     H_SCAP,
     H_STATUS,
     H_TOUCH,
+    H_TS,
     H_WIDTH,
     HEADER,
     HEAP_FULL,
@@ -148,6 +151,9 @@ def _sign(x):
     return 0
 
 
+#: libc's clock_gettime(clock id, struct timespec *): the kernel times its own search
+_clock_gettime = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.intp))
+
 M1 = np.uint64(0x5555555555555555)
 M2 = np.uint64(0x3333333333333333)
 M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
@@ -196,9 +202,9 @@ def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
 def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
-    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id)`` of
-    the path found (status ``FOUND``; ``NOT_FOUND``; ``HEAP_FULL``: grow the heap and run again;
-    negative: start or goal outside the map or blocked), also written into the header.
+    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    nanoseconds of the search)`` (status ``FOUND``; ``NOT_FOUND``; ``HEAP_FULL``: grow the heap
+    and run again; negative: start or goal outside the map or blocked), also in the header.
 
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
@@ -227,9 +233,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     rows = hdr[H_ROWS]
     cols = hdr[H_COLS]
     if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
-        return START_OUTSIDE, 0, 0, 0, 0, 0, 0
+        return START_OUTSIDE, 0, 0, 0, 0, 0, 0, 0
     if gr < 0 or gr >= rows or gc < 0 or gc >= cols:
-        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0
+        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0, 0
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
     og = hdr[H_OG] // 8  # g (float64)
@@ -252,9 +258,13 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if u16[os_ + start] == BLOCKED:
-        return START_BLOCKED, 0, 0, 0, 0, 0, 0
+        return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0
     if u16[os_ + goal] == BLOCKED:
-        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0
+        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0
+    # the search's own clock (CLOCK_MONOTONIC), read into two header slots
+    tsp = mem.ctypes.data + 8 * H_TS
+    _clock_gettime(1, tsp)
+    t_start = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
     exp_off = 0
     touch_off = n_cells
     # ---- a new generation (a full reset when the uint16 stamps would wrap)
@@ -627,7 +637,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             i32[op + m] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
-                return HEAP_FULL, 0, 0, 0, 0, 0, 0
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0
             mr = m // width
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
@@ -683,7 +693,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         hdr[H_NDIAG] = nd_tot
         hdr[H_NSTR] = ns_tot
         hdr[H_CHAIN] = m
-    return status, expanded, generated, touched, nd_tot, ns_tot, goal
+    _clock_gettime(1, tsp)
+    elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
+    return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed
 
 
 @numba.njit(cache=True)
@@ -796,11 +808,15 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
     parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
     nq = starts.shape[0]
     used = 0
+    total_ns = 0
     cap = chain_buf.shape[0]
     for q in range(nq):
-        st = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])[0]
+        res = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
+        st = res[0]
+        total_ns += res[7]
         out_i[q, 0] = st
         if st < 0:
+            hdr[H_BNS] = total_ns
             return q
         out_i[q, 1] = hdr[H_EXP]
         out_i[q, 2] = hdr[H_GENR]
@@ -811,6 +827,7 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
             out_f[q] = hdr[H_NDIAG] * SQRT2 + hdr[H_NSTR]
             if used + m > cap:
                 out_i[q, 0] = HEAP_FULL - 1  # chain buffer full
+                hdr[H_BNS] = total_ns
                 return q
             # the chain with the turning cells, written backwards from the goal
             v = hdr[H_GOAL]
@@ -839,4 +856,5 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
         else:
             out_f[q] = np.inf
             out_i[q, 5] = 0
+    hdr[H_BNS] = total_ns
     return nq

@@ -29,7 +29,8 @@ class PlanResult:
         generated: nodes pushed onto the open list (including re-pushes on improvement).
         touched: cells visited by the successor generator (for JPS: every cell a jump scanned);
             the honest work measure across planners.
-        time_s: wall time of the search proper (not the per-map preprocessing).
+        time_s: wall time of the search proper, measured by the kernel (CLOCK_MONOTONIC; not the
+            per-map preprocessing, not the Python call).
         reason: empty if found, else why not (e.g. "goal unreachable from start").
 
     A found result made by the search kernel is a read-only subclass whose ``path`` and
@@ -77,20 +78,21 @@ _SQRT2 = 2.0 ** 0.5
 
 class _KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from one tuple
-    ``_t = (planner, resolution_m, time_s, workspace, successor mode, status, expanded, generated,
-    touched, diagonal steps, straight steps, goal id)`` and its path / jump points are built on first
-    access (or by the workspace before the next query overwrites the search tree)."""
+    ``_t = (planner, resolution_m, workspace, successor mode, status, expanded, generated,
+    touched, diagonal steps, straight steps, goal id, search nanoseconds)`` and its path / jump
+    points are built on first access (or by the workspace before the next query overwrites the
+    search tree)."""
 
     __slots__ = ("_t", "_mat")
 
     planner = property(lambda self: self._t[0])
     found = property(lambda self: True)
-    cost_cells = property(lambda self: self._t[9] * _SQRT2 + self._t[10])
-    length_m = property(lambda self: (self._t[9] * _SQRT2 + self._t[10]) * self._t[1])
-    expanded = property(lambda self: self._t[6])
-    generated = property(lambda self: self._t[7])
-    touched = property(lambda self: self._t[8])
-    time_s = property(lambda self: self._t[2])
+    cost_cells = property(lambda self: self._t[8] * _SQRT2 + self._t[9])
+    length_m = property(lambda self: (self._t[8] * _SQRT2 + self._t[9]) * self._t[1])
+    expanded = property(lambda self: self._t[5])
+    generated = property(lambda self: self._t[6])
+    touched = property(lambda self: self._t[7])
+    time_s = property(lambda self: self._t[11] * 1e-9)
     reason = property(lambda self: "")
 
     @property
