@@ -166,3 +166,17 @@ def test_workspace_is_at_most_16_bytes_per_cell(name):
     if "jps" in name:
         assert ws.nbytes / cells <= 16.0, ws.nbytes / cells
     assert ws.heap.nbytes < 2 * 20 * peak  # the heap doubles only when a query fills it
+
+
+@given(st.integers(3, 70_000), st.integers(1, 2**26))
+def test_row_multiplier_gives_the_exact_row_of_every_id(width, n):
+    from homenav.search.core import row_multiplier
+
+    m = row_multiplier(width, n)
+    ids = [0, 1, width - 1, width, width + 1, n - 1, n // 2, n // 3]
+    for x in (i for i in ids if 0 <= i < n):
+        if m:
+            assert (x * m) >> 40 == x // width
+            assert x * m < 2**64
+    if n * width <= 2**40 and n < 2**24:
+        assert m  # the fast path is used for every map homenav can load

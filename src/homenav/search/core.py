@@ -160,6 +160,7 @@ class Workspace:
         hdr[K.H_OG], hdr[K.H_OP], hdr[K.H_OS] = layout["g"], layout["parent"], layout["stamp"]
         hdr[K.H_OR], hdr[K.H_OC] = layout["bits"], cbase
         hdr[K.H_OSN], hdr[K.H_OSG] = layout["succ"], layout["succ_g"]
+        hdr[K.H_DIVM] = row_multiplier(width, n)
         self.rows, self.cols, self.width, self.n = rows, cols, width, n
         self._refresh_views()
         self.stamp[free.ravel() == 0] = K.BLOCKED
@@ -229,6 +230,13 @@ class Workspace:
     def unpad(self, flat: np.ndarray) -> np.ndarray:
         """A padded flat uint8 mask as a bool ``(rows, cols)`` array."""
         return flat.reshape(self.rows + 2, self.width)[1:-1, 1:-1].astype(bool)
+
+
+def row_multiplier(width: int, n: int) -> int:
+    """ceil(2^40 / width) if ``(x * m) >> 40 == x // width`` for every id ``0 <= x < n`` and ``x * m``
+    fits 64 bits, else 0. Exact because ``m * width - 2^40 < width`` and ``n * width <= 2^40``."""
+    m = (2**40 + width - 1) // width
+    return m if n * width <= 2**40 and n * m < 2**64 else 0
 
 
 def _pack(lines: np.ndarray, words: int, fill: bool) -> np.ndarray:
@@ -366,7 +374,9 @@ def _materialise(res) -> None:
     the tree of that query (the workspace materialises its pending result before the next one)."""
     t = res._t
     ws = t[2]
-    _set_mat(res, kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS))
+    k = t[8] + t[9] + 1  # path cells: diagonal + straight steps + the start
+    both = kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS, k)
+    _set_mat(res, (both[k:], both[:k]))
     if ws.pending is res:
         ws.pending = None
 

@@ -62,6 +62,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     H_CHAIN,
     H_COLS,
     H_CW,
+    H_DIVM,
     H_EXP,
     H_GEN,
     H_GENR,
@@ -140,6 +141,15 @@ def _h(dr, dc, hmode):
     if dr > dc:
         return dr + (SQRT2 - 1.0) * dc
     return dc + (SQRT2 - 1.0) * dr
+
+
+@numba.njit(cache=True, inline="always")
+def _row(x, divm, width):
+    """x // width for a padded id x >= 0: (x * divm) >> 40 when the workspace found that exact
+    (divm = ceil(2^40 / width), no overflow for its ids), else a division."""
+    if divm != 0:
+        return np.int64((np.uint64(x) * np.uint64(divm)) >> np.uint64(40))
+    return x // width
 
 
 @numba.njit(cache=True, inline="always")
@@ -238,6 +248,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0, 0
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
+    divm = hdr[H_DIVM]  # row of a padded id by a multiplication (0: divide)
     og = hdr[H_OG] // 8  # g (float64)
     op = hdr[H_OP] // 4  # parent (int32)
     os_ = hdr[H_OS] // 2  # stamp (uint16)
@@ -332,7 +343,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         if tracing:
             trace[exp_off + n] = 1
         gn = f64[og + n]
-        nr = n // width
+        nr = _row(n, divm, width)
         nc = n - nr * width
         ns = 0  # successors of n, generated first, then relaxed in order
         if jps == 0:
@@ -367,7 +378,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 seq = 0x76543210
                 cnt = 8
             else:
-                pr = p // width
+                pr = _row(p, divm, width)
                 adr = nr - pr
                 adc = nc - (p - pr * width)
                 ar = adr if adr > 0 else -adr
@@ -452,7 +463,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     else:
                         sdr = 0
                         sdc = tdc
-                    ar_ = a // width
+                    ar_ = _row(a, divm, width)
                     ac_ = a - ar_ * width
                     if sdr == 0:
                         lb = 1 + ar_ * rw
@@ -638,7 +649,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
                 return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0
-            mr = m // width
+            mr = _row(m, divm, width)
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
                 hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
@@ -677,8 +688,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             p = i32[op + v]
             if p == -1:
                 break
-            vr = v // width
-            prr = p // width
+            vr = _row(v, divm, width)
+            prr = _row(p, divm, width)
             ar = vr - prr if vr > prr else prr - vr
             vc = v - vr * width
             pc = p - prr * width
@@ -699,83 +710,99 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
 
 
 @numba.njit(cache=True)
-def extract_kernel(mem, goal, jps):
-    """(jump points (m, 2), cells (k, 2)) of the last query's path to ``goal`` (padded id), unpadded.
-
-    For JPS the jump points are the search's chain plus the turning cell of every
-    diagonal-then-straight segment; otherwise the path's turning points.
+def extract_kernel(mem, goal, jps, k):
+    """The last query's path to ``goal`` (padded id) and its jump points, in one array: rows
+    ``[0, k)`` are the ``k`` cells (row, col) from start to goal, the rows after them the jump
+    points. For JPS the jump points are the search's chain plus the turning cell of every
+    diagonal-then-straight segment; otherwise the path's turning points. One allocation.
     """
-    hdr = mem[: HEADER * 8].view(np.int64)
+    hdr = mem.view(np.int64)
     width = hdr[H_WIDTH]
-    n_cells = hdr[H_N]
-    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
-    m = 0
+    i32 = mem.view(np.int32)
+    op = hdr[H_OP] // 4
+    # the jump points, counted then written backwards from the goal
+    mj = 0
     v = goal
-    while v != -1:
-        m += 1
-        v = parent[v]
-    chain = np.empty((m, 2), dtype=np.int64)
-    v = goal
-    i = m - 1
-    while v != -1:
-        r = v // width
-        chain[i, 0] = r - 1
-        chain[i, 1] = v - r * width - 1
-        v = parent[v]
-        i -= 1
-    steps = 0
-    extra = 0
-    for i in range(1, m):
-        ar = abs(chain[i, 0] - chain[i - 1, 0])
-        ac = abs(chain[i, 1] - chain[i - 1, 1])
-        steps += max(ar, ac)
+    while True:
+        mj += 1
+        p = i32[op + v]
+        if p == -1:
+            break
+        vr = v // width
+        pr = p // width
+        ar = abs(vr - pr)
+        ac = abs((v - vr * width) - (p - pr * width))
         if min(ar, ac) > 0 and ar != ac:
-            extra += 1
-    path = np.empty((steps + 1, 2), dtype=np.int64)
-    jumps = np.empty((m + extra, 2), dtype=np.int64)
-    path[0, 0] = chain[0, 0]
-    path[0, 1] = chain[0, 1]
-    jumps[0, 0] = chain[0, 0]
-    jumps[0, 1] = chain[0, 1]
-    k = 1
-    kj = 1
-    for i in range(1, m):
-        dr = chain[i, 0] - chain[i - 1, 0]
-        dc = chain[i, 1] - chain[i - 1, 1]
-        sr = _sign(dr)
-        sc = _sign(dc)
-        ar = abs(dr)
-        ac = abs(dc)
+            mj += 1
+        v = p
+    if not jps:
+        mj = 0
+    out = np.empty((k + mj, 2), dtype=np.int64)
+    # the path, written backwards from the goal: each segment from its parent is diagonal first
+    v = goal
+    i = k - 1
+    j = k + mj - 1
+    while True:
+        vr = v // width
+        vc = v - vr * width
+        p = i32[op + v]
+        if jps:
+            out[j, 0] = vr - 1
+            out[j, 1] = vc - 1
+            j -= 1
+        if p == -1:
+            out[i, 0] = vr - 1
+            out[i, 1] = vc - 1
+            break
+        pr = p // width
+        pc = p - pr * width
+        sr = _sign(vr - pr)
+        sc = _sign(vc - pc)
+        ar = abs(vr - pr)
+        ac = abs(vc - pc)
         nd = min(ar, ac)
-        r = chain[i - 1, 0]
-        c = chain[i - 1, 1]
-        for _ in range(nd):
-            r += sr
-            c += sc
-            path[k, 0] = r
-            path[k, 1] = c
-            k += 1
         nst = max(ar, ac) - nd
-        if nd > 0 and nst > 0:
-            jumps[kj, 0] = r
-            jumps[kj, 1] = c
-            kj += 1
         if ar > ac:
             tr, tc = sr, 0
         else:
             tr, tc = 0, sc
+        r = vr
+        c = vc
         for _ in range(nst):
-            r += tr
-            c += tc
-            path[k, 0] = r
-            path[k, 1] = c
-            k += 1
-        jumps[kj, 0] = chain[i, 0]
-        jumps[kj, 1] = chain[i, 1]
-        kj += 1
-    if not jps:
-        jumps = turning_points(path)
-    return jumps, path
+            out[i, 0] = r - 1
+            out[i, 1] = c - 1
+            i -= 1
+            r -= tr
+            c -= tc
+        if jps and nd > 0 and nst > 0:
+            out[j, 0] = r - 1
+            out[j, 1] = c - 1
+            j -= 1
+        for _ in range(nd):
+            out[i, 0] = r - 1
+            out[i, 1] = c - 1
+            i -= 1
+            r -= sr
+            c -= sc
+        v = p
+    if jps:
+        return out
+    # the turning points of the path (start, every change of direction, goal)
+    keep = 0
+    for q in range(k):
+        if q == 0 or q == k - 1 or (out[q, 0] - out[q - 1, 0] != out[q + 1, 0] - out[q, 0]) or (
+                out[q, 1] - out[q - 1, 1] != out[q + 1, 1] - out[q, 1]):
+            keep += 1
+    res = np.empty((k + keep, 2), dtype=np.int64)
+    res[:k] = out
+    j = k
+    for q in range(k):
+        if q == 0 or q == k - 1 or (out[q, 0] - out[q - 1, 0] != out[q + 1, 0] - out[q, 0]) or (
+                out[q, 1] - out[q - 1, 1] != out[q + 1, 1] - out[q, 1]):
+            res[j, 0] = out[q, 0]
+            res[j, 1] = out[q, 1]
+            j += 1
+    return res
 
 
 @numba.njit(cache=True)

@@ -20,6 +20,8 @@ H_STATUS, H_EXP, H_GENR, H_TOUCH, H_NDIAG, H_NSTR, H_CHAIN, H_HPEAK, H_GOAL = ra
 H_OST0, H_OST1, H_NST = 25, 26, 27
 # the kernel's clock (a struct timespec: seconds, nanoseconds) and a batch's total search time (ns)
 H_TS, H_BNS = 28, 30
+# ceil(2^40 / width) when (id * it) >> 40 == id // width for every padded id (else 0)
+H_DIVM = 31
 # the configuration array of a planner (float64): successor mode, heuristic, corner cutting, reopen,
 # prune, trace, the weight, and for the adaptive heuristic alpha, the density window and whether
 # cells beyond the map are left out (``density_outside="ignore"``)
