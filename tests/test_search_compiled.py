@@ -36,8 +36,8 @@ def built():
 def _run(mod, ws, cfg, s, t):
     heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
     out = mod.search_kernel(ws.mem, heap, core._NO_TRACE, cfg, s[0], s[1], t[0], t[1])
-    chain = mod.extract_kernel(ws.mem, out[6], bool(cfg[0])) if out[0] == 1 else None
-    return out, chain
+    cells = mod.extract_kernel(ws.mem, out[6], bool(cfg[0]), out[4] + out[5] + 1) if out[0] == 1 else None
+    return out[:7], cells
 
 
 @SETTINGS
@@ -50,11 +50,12 @@ def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ign
     ws.stops(cc)
     cfg = core.config(mode[0], mode[1], cc, True, prune, False, 1.0, alpha, window,
                       "ignore" if ignore else "occupied")
-    a_out, a_chain = _run(built, ws, cfg, s, t)
-    b_out, b_chain = _run(jit, ws, cfg, s, t)
-    assert a_out[:6] == b_out[:6]
-    if a_chain is not None:
-        assert all(np.array_equal(x, y) for x, y in zip(a_chain, b_chain, strict=True))
+    a_out, a_cells = _run(built, ws, cfg, s, t)
+    b_out, b_cells = _run(jit, ws, cfg, s, t)
+    assert a_out == b_out  # (status, counts, steps, goal); the clock reading differs, of course
+    assert (a_cells is None) == (b_cells is None)
+    if a_cells is not None:
+        assert np.array_equal(a_cells, b_cells)
 
 
 def test_a_planning_process_on_the_aot_path_loads_no_numba(built, tmp_path):
