@@ -36,8 +36,12 @@ def built():
 def _run(mod, ws, cfg, s, t):
     heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
     out = mod.search_kernel(ws.mem, heap, core._NO_TRACE, cfg, s[0], s[1], t[0], t[1])
-    cells = mod.extract_kernel(ws.mem, out[6], bool(cfg[0]), out[4] + out[5] + 1) if out[0] == 1 else None
-    return out[:7], cells
+    if out[0] != 1:
+        return out[:7] + out[8:], None
+    path = np.empty((out[4] + out[5] + 1, 2), dtype=np.int64)
+    jumps = np.empty((out[8], 2), dtype=np.int64)
+    mod.extract_kernel(ws.mem, out[6], bool(cfg[0]), path, jumps)
+    return out[:7] + out[8:], (path, jumps)
 
 
 @SETTINGS
@@ -55,7 +59,7 @@ def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ign
     assert a_out == b_out  # (status, counts, steps, goal); the clock reading differs, of course
     assert (a_cells is None) == (b_cells is None)
     if a_cells is not None:
-        assert np.array_equal(a_cells, b_cells)
+        assert all(np.array_equal(x, y) for x, y in zip(a_cells, b_cells, strict=True))
 
 
 def test_a_planning_process_on_the_aot_path_loads_no_numba(built, tmp_path):

@@ -100,6 +100,8 @@ MAX_BATCH = 1_000_000
 _CACHE_KEY = "homenav.search.workspace"
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
+_empty = np.empty
+_INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _kern: list = [None]
 
@@ -375,8 +377,10 @@ def _materialise(res) -> None:
     t = res._t
     ws = t[2]
     k = t[8] + t[9] + 1  # path cells: diagonal + straight steps + the start
-    both = kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS, k)
-    _set_mat(res, (both[k:], both[:k]))
+    path = _empty((k, 2), _INT64)
+    jumps = _empty((t[12], 2), _INT64)
+    kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS, path, jumps)
+    _set_mat(res, (jumps, path))
     if ws.pending is res:
         ws.pending = None
 

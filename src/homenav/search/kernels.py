@@ -213,8 +213,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
     Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id,
-    nanoseconds of the search)`` (status ``FOUND``; ``NOT_FOUND``; ``HEAP_FULL``: grow the heap
-    and run again; negative: start or goal outside the map or blocked), also in the header.
+    nanoseconds of the search, number of jump points)`` (status ``FOUND``; ``NOT_FOUND``;
+    ``HEAP_FULL``: grow the heap and run again; negative: start or goal outside the map or
+    blocked), also in the header.
 
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
@@ -243,9 +244,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     rows = hdr[H_ROWS]
     cols = hdr[H_COLS]
     if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
-        return START_OUTSIDE, 0, 0, 0, 0, 0, 0, 0
+        return START_OUTSIDE, 0, 0, 0, 0, 0, 0, 0, 0
     if gr < 0 or gr >= rows or gc < 0 or gc >= cols:
-        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0, 0
+        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0, 0, 0
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
     divm = hdr[H_DIVM]  # row of a padded id by a multiplication (0: divide)
@@ -269,9 +270,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if u16[os_ + start] == BLOCKED:
-        return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0
+        return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
     if u16[os_ + goal] == BLOCKED:
-        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0
+        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
     # the search's own clock (CLOCK_MONOTONIC), read into two header slots
     tsp = mem.ctypes.data + 8 * H_TS
     _clock_gettime(1, tsp)
@@ -648,7 +649,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             i32[op + m] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
-                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             mr = _row(m, divm, width)
             hv = _h(mr - pgr, m - mr * width - pgc, hmode)
             if hmode == 3:
@@ -678,10 +679,14 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     hdr[H_STATUS] = status
     nd_tot = 0
     ns_tot = 0
+    njumps = 0
     if status == FOUND:
         # the path's step counts and the chain length (a diagonal-then-straight segment adds its
         # turning cell to the jump points)
+        # and, for the 8-neighbour planners (every node a path cell), the turning points
         m = 0
+        turns = 0
+        last = 0
         v = goal
         while True:
             m += 1
@@ -700,61 +705,52 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             ns_tot += mx - mn
             if mn > 0 and mx > mn:
                 m += 1
+            if v - p != last and last != 0:
+                turns += 1
+            last = v - p
             v = p
         hdr[H_NDIAG] = nd_tot
         hdr[H_NSTR] = ns_tot
         hdr[H_CHAIN] = m
+        njumps = m if jps else min(m, 2) + turns
     _clock_gettime(1, tsp)
     elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
-    return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed
+    return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed, njumps
 
 
 @numba.njit(cache=True)
-def extract_kernel(mem, goal, jps, k):
-    """The last query's path to ``goal`` (padded id) and its jump points, in one array: rows
-    ``[0, k)`` are the ``k`` cells (row, col) from start to goal, the rows after them the jump
-    points. For JPS the jump points are the search's chain plus the turning cell of every
-    diagonal-then-straight segment; otherwise the path's turning points. One allocation.
+def extract_kernel(mem, goal, jps, path, jumps):
+    """Write the last query's path to ``goal`` (padded id) into ``path`` ``(k, 2)``, the ``k``
+    cells (row, col) from start to goal, and its jump points into ``jumps`` ``(m, 2)``
+    (``search_kernel`` returns ``k - 1`` as its step counts and ``m``). For JPS the jump points
+    are the search's chain plus the turning cell of every diagonal-then-straight segment;
+    otherwise the path's turning points. The caller allocates both (an array made here costs
+    more to hand back to Python than to make there).
     """
     hdr = mem.view(np.int64)
     width = hdr[H_WIDTH]
     i32 = mem.view(np.int32)
     op = hdr[H_OP] // 4
-    # the jump points, counted then written backwards from the goal
-    mj = 0
-    v = goal
-    while True:
-        mj += 1
-        p = i32[op + v]
-        if p == -1:
-            break
-        vr = v // width
-        pr = p // width
-        ar = abs(vr - pr)
-        ac = abs((v - vr * width) - (p - pr * width))
-        if min(ar, ac) > 0 and ar != ac:
-            mj += 1
-        v = p
-    if not jps:
-        mj = 0
-    out = np.empty((k + mj, 2), dtype=np.int64)
-    # the path, written backwards from the goal: each segment from its parent is diagonal first
+    divm = hdr[H_DIVM]
+    k = path.shape[0]
+    # the path (and for JPS the jump points), written backwards from the goal: each segment from
+    # its parent is diagonal first
     v = goal
     i = k - 1
-    j = k + mj - 1
+    j = jumps.shape[0] - 1
     while True:
-        vr = v // width
+        vr = _row(v, divm, width)
         vc = v - vr * width
         p = i32[op + v]
         if jps:
-            out[j, 0] = vr - 1
-            out[j, 1] = vc - 1
+            jumps[j, 0] = vr - 1
+            jumps[j, 1] = vc - 1
             j -= 1
         if p == -1:
-            out[i, 0] = vr - 1
-            out[i, 1] = vc - 1
+            path[i, 0] = vr - 1
+            path[i, 1] = vc - 1
             break
-        pr = p // width
+        pr = _row(p, divm, width)
         pc = p - pr * width
         sr = _sign(vr - pr)
         sc = _sign(vc - pc)
@@ -769,40 +765,32 @@ def extract_kernel(mem, goal, jps, k):
         r = vr
         c = vc
         for _ in range(nst):
-            out[i, 0] = r - 1
-            out[i, 1] = c - 1
+            path[i, 0] = r - 1
+            path[i, 1] = c - 1
             i -= 1
             r -= tr
             c -= tc
         if jps and nd > 0 and nst > 0:
-            out[j, 0] = r - 1
-            out[j, 1] = c - 1
+            jumps[j, 0] = r - 1
+            jumps[j, 1] = c - 1
             j -= 1
         for _ in range(nd):
-            out[i, 0] = r - 1
-            out[i, 1] = c - 1
+            path[i, 0] = r - 1
+            path[i, 1] = c - 1
             i -= 1
             r -= sr
             c -= sc
         v = p
-    if jps:
-        return out
-    # the turning points of the path (start, every change of direction, goal)
-    keep = 0
-    for q in range(k):
-        if q == 0 or q == k - 1 or (out[q, 0] - out[q - 1, 0] != out[q + 1, 0] - out[q, 0]) or (
-                out[q, 1] - out[q - 1, 1] != out[q + 1, 1] - out[q, 1]):
-            keep += 1
-    res = np.empty((k + keep, 2), dtype=np.int64)
-    res[:k] = out
-    j = k
-    for q in range(k):
-        if q == 0 or q == k - 1 or (out[q, 0] - out[q - 1, 0] != out[q + 1, 0] - out[q, 0]) or (
-                out[q, 1] - out[q - 1, 1] != out[q + 1, 1] - out[q, 1]):
-            res[j, 0] = out[q, 0]
-            res[j, 1] = out[q, 1]
-            j += 1
-    return res
+    if not jps:
+        # the turning points of the path (start, every change of direction, goal)
+        j = 0
+        for q in range(k):
+            if q == 0 or q == k - 1 or (path[q, 0] - path[q - 1, 0] != path[q + 1, 0] - path[q, 0]) or (
+                    path[q, 1] - path[q - 1, 1] != path[q + 1, 1] - path[q, 1]):
+                jumps[j, 0] = path[q, 0]
+                jumps[j, 1] = path[q, 1]
+                j += 1
+    return k
 
 
 @numba.njit(cache=True)

@@ -79,7 +79,7 @@ _SQRT2 = 2.0 ** 0.5
 class _KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from one tuple
     ``_t = (planner, resolution_m, workspace, successor mode, status, expanded, generated,
-    touched, diagonal steps, straight steps, goal id, search nanoseconds)`` and its path / jump
+    touched, diagonal steps, straight steps, goal id, search nanoseconds, jump points)`` and its path / jump
     points are built on first access (or by the workspace before the next query overwrites the
     search tree)."""
 
