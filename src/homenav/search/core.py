@@ -79,8 +79,7 @@ import numpy as np
 
 from homenav.search import layout as K
 from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult, _set_mat
-from homenav.search.result import kernel_result as _kernel_result
+from homenav.search.result import PlanResult, _KernelResult, _set_mat, _set_t
 
 SQRT2 = math.sqrt(2.0)
 
@@ -101,6 +100,7 @@ _CACHE_KEY = "homenav.search.workspace"
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _empty = np.empty
+_new_result = object.__new__
 _INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _kern: list = [None]
@@ -348,7 +348,8 @@ class Call:
                 break
             ws.grow_heap()
         if out[0] == _FOUND:
-            res = _kernel_result((self.name, grid.resolution_m, ws, self.succ) + out)
+            res = _new_result(_KernelResult)
+            _set_t(res, (self.name, grid.resolution_m, ws, self.succ) + out)
             ws.pending = res
         elif out[0] == K.NOT_FOUND:
             ws.pending = None
