@@ -291,8 +291,8 @@ def bench_all_planners(args, n, n_pf):
         if pf:
             rows.append(["python-pathfinding A*", fmt_us(med(pf["wall"])), "-", f"{med(pf['expanded']):.0f}",
                          "-", f"{pf['matched']}/{n_pf}", "1"])
-        print_table(["planner", "plan() µs", "batch µs/query", "median expanded", "median touched", "optimal",
-                     "speed-up vs pathfinding A*"], rows)
+        print_table(["planner", "plan() µs (median)", "batch µs/query (mean)", "median expanded",
+                     "median touched", "optimal", "speed-up vs pathfinding A*"], rows)
 
 
 def run_pathfinding(grid, queries):
@@ -320,9 +320,9 @@ def run_pathfinding(grid, queries):
 
 def bench_overhead(args):
     print("\n## Python overhead of one plan() call beyond the kernel\n")
-    print("Per query: `plan()` (results dropped at once, or kept in a list: then the next call first "
-          "builds the kept result's path) and `plan_many` on the same queries; overhead = `plan()` − "
-          "batch per query. Least of 7 rounds of the whole set, per query.\n")
+    print("Mean per query over the same queries: `plan()` in a loop (results dropped at once, or kept "
+          "in a list: then each call first builds the kept previous result's path and jump points) and "
+          "one `plan_many` call; overhead = `plan()` − batch. Least of 7 rounds of the whole set.\n")
     rows = []
     data = shared_data_dir() / "movingai" / "dao/den312d.map.scen"
     cases = [("home", *home_queries(200, args.seed))]
