@@ -21,10 +21,14 @@ and the same side of b is free (then the side and the forward-side diagonal are 
 successors); a diagonal step is legal only when both orthogonal cells are free, and a diagonal
 jump stops where either of its two straight sub-jumps (vertical first) finds a jump point. With
 corner cutting the classic 2011 rules apply (forced neighbours ahead of a blocked side cell). A
-node's successor directions are its natural and forced ones, tried in the fixed order ``DIRS``;
-its direction of arrival is diagonal when the step from its parent is, else the dominant axis.
+node's successor directions are its natural and forced ones, tried in a fixed order: from the
+start the order of ``DIRS``; after a straight arrival forward, then per side (the perpendicular
+(u_r, u_c) = (d_c, d_r) first) the side and the forward-side diagonal; after a diagonal arrival
+vertical, horizontal, diagonal (then the corner-cutting forced diagonals). Its direction of
+arrival is diagonal when the step from its parent is, else the step's dominant axis.
 
-Two refinements of the 2014 paper, both on by default for JPS (``prune``):
+Two refinements, both off by default and on with ``prune=True`` (JPS "B+P", as warthog's
+``jps2``; the default keeps classic JPS's jump points, which the coordination layer uses):
 
 * intermediate pruning (JPS "B+P"): a diagonal jump does not stop at a cell whose straight
   sub-jump finds a jump point; that jump point becomes a successor of the expanded node directly
@@ -32,13 +36,15 @@ Two refinements of the 2014 paper, both on by default for JPS (``prune``):
   blocked. The turning cell is not a search node, but it is listed among the result's
   ``jump_points``, so every segment between two of them is still straight or diagonal.
   ``prune=False`` stops at the diagonal cell (classic JPS).
-* goal shortcut (both settings): when the goal lies in one of a node's successor directions and
-  the diagonal-then-straight run to it is clear, the goal is the node's only successor (no path
+* goal shortcut: when the goal lies in one of a node's successor directions and the
+  diagonal-then-straight run to it is clear, the goal is the node's only successor (no path
   through the node is shorter than g + Octile distance, so the others cannot improve on it).
 
 Tie-breaking (so the plain-Python reference reproduces expansions exactly): the open list pops the
 least (f, -g, node id) - lowest f, then highest g, then lowest (row, col). A node's parent only
-changes on a strict improvement of g; successors are generated in the fixed direction order.
+changes on a strict improvement of g; successors are generated in the fixed direction order. With
+``prune=False`` the search (expansions, jump points, paths) is exactly the one of the earlier
+table-based kernel.
 
 Workspace (:class:`Workspace`, per map, cached on the GridMap; not thread-safe: one query at a
 time per map): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g (float64),

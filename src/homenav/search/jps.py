@@ -9,8 +9,9 @@ Grastien 2014 (a straight jump stops beside a cell whose side is blocked behind 
 diagonal step needs both orthogonal cells free; a diagonal jump stops where a straight sub-jump
 finds a jump point). ``corner_cutting=True`` uses the classic 2011 rules (one blocked orthogonal
 may be passed). Details in :mod:`homenav.search.core`.
+``prune=True`` adds intermediate pruning and the goal shortcut (:mod:`homenav.search.core`).
 Complexity: expansions O(#jump points) with a binary heap; cells scanned (``touched``) up to O(V)
-per query; no per-map preprocessing besides the reused workspace.
+per query, 64 per word operation; per map, once, the workspace and its stop bit sets (O(V)).
 References: D. Harabor, A. Grastien, "Online graph pruning for pathfinding on grid maps", AAAI 2011;
 "Improving jump point search", ICAPS 2014; D. Harabor's warthog library.
 An unreachable goal gives ``found=False`` (reason "goal unreachable from start"), not an error.

@@ -29,7 +29,9 @@ Harabor & Grastien 2014, as in warthog's online JPS; here with the stop bits pre
 
 Only scalar helpers are inlined: a numba helper that takes arrays makes the loop take and drop
 array references (NRT incref / decref calls), which cost more than the search itself, so every
-array access is written out inside :func:`search_kernel`.
+array access of the hot loop is written out inside :func:`search_kernel` (one exception: the
+adaptive factor, one call per generated node). For the same reason the buffer has one view per
+element type, indexed with offsets.
 """
 
 from __future__ import annotations
