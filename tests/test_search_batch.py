@@ -32,11 +32,9 @@ def _pairs(grid: GridMap, n: int, seed: int = 1):
     return free[rng.integers(len(free), size=n)], free[rng.integers(len(free), size=n)]
 
 
-@pytest.mark.parametrize("name", PLANNER_NAMES)
-@pytest.mark.parametrize("prune", [False, True])
+@pytest.mark.parametrize(("name", "prune"), [(n, False) for n in PLANNER_NAMES]
+                         + [(n, True) for n in PLANNER_NAMES if "jps" in n])
 def test_batch_equals_one_call_per_query(name, prune):
-    if "jps" not in name and prune:
-        pytest.skip("prune is a JPS setting")
     grid = _grid()
     starts, goals = _pairs(grid, 40)
     params = {"prune": prune} if "jps" in name else {}
