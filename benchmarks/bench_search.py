@@ -321,8 +321,9 @@ def run_pathfinding(grid, queries):
 def bench_overhead(args):
     print("\n## Python overhead of one plan() call beyond the kernel\n")
     print("Mean per query over the same queries: `plan()` in a loop (results dropped at once, or kept "
-          "in a list: then each call first builds the kept previous result's path and jump points) and "
-          "one `plan_many` call; overhead = `plan()` − batch. Least of 7 rounds of the whole set.\n")
+          "in a list: then each call first builds the kept previous result's path and jump points), one "
+          "`plan_many` call, and the search time the kernel measures itself (`time_s`). Least of 7 rounds "
+          "of the whole set.\n")
     rows = []
     data = shared_data_dir() / "movingai" / "dao/den312d.map.scen"
     cases = [("home", *home_queries(200, args.seed))]
@@ -353,10 +354,16 @@ def bench_overhead(args):
                 p.plan_many(grid, starts, goals)
                 batch = min(batch, (th() - t0) / len(pairs))
             label_p = name + ("+P" if params else "")
-            rows.append([label, label_p, fmt_us(batch), fmt_us(drop), fmt_us(drop - batch), fmt_us(keep),
-                         fmt_us(keep - batch)])
-    print_table(["map", "planner", "batch µs/query", "plan() µs (dropped)", "overhead µs",
-                 "plan() µs (kept)", "overhead µs (kept)"], rows)
+            # the kernel's own clock (wall time: per query the least of 7 runs, then the mean)
+            clock = statistics.mean(min(plan(grid, s, g).time_s for _ in range(7)) for s, g in pairs)
+            rows.append([label, label_p, fmt_us(clock), fmt_us(batch), fmt_us(drop), fmt_us(drop - batch),
+                         fmt_us(drop - clock), fmt_us(keep), fmt_us(keep - batch)])
+    print_table(["map", "planner", "search µs (kernel's clock)", "batch µs/query", "plan() µs (dropped)",
+                 "overhead vs batch µs", "overhead vs kernel clock µs", "plan() µs (kept)",
+                 "overhead vs batch µs (kept)"], rows)
+    print("\nThe kernel's clock covers the search proper (not the call into the compiled module, its "
+          "argument checks and views, nor the Python around it); the batch time includes the batch's "
+          "own set-up (input checks, output arrays) spread over its queries.")
     print("\nTarget (issue 12): at most 1 µs beyond the kernel on a small map.")
 
 
