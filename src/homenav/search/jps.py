@@ -9,8 +9,9 @@ Grastien 2014 (a straight jump stops beside a cell whose side is blocked behind 
 diagonal step needs both orthogonal cells free; a diagonal jump stops where a straight sub-jump
 finds a jump point). ``corner_cutting=True`` uses the classic 2011 rules (one blocked orthogonal
 may be passed). Details in :mod:`homenav.search.core`.
+``prune=True`` adds intermediate pruning and the goal shortcut (:mod:`homenav.search.core`).
 Complexity: expansions O(#jump points) with a binary heap; cells scanned (``touched``) up to O(V)
-per query; no per-map preprocessing besides the reused workspace.
+per query, 64 per word operation; per map, once, the workspace and its stop bit sets (O(V)).
 References: D. Harabor, A. Grastien, "Online graph pruning for pathfinding on grid maps", AAAI 2011;
 "Improving jump point search", ICAPS 2014; D. Harabor's warthog library.
 An unreachable goal gives ``found=False`` (reason "goal unreachable from start"), not an error.
@@ -24,24 +25,45 @@ import numpy as np
 
 from homenav.maps.grid import GridMap
 from homenav.search import core
-from homenav.search.result import PlanResult
+from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
 class JPSPlanner:
+    """JPS (Octile heuristic, optimal). ``prune=True``: intermediate pruning of diagonal jump
+    points and the goal shortcut (JPS "B+P", see :mod:`homenav.search.core`): fewer expansions,
+    the same cost; default False (classic JPS, whose jump points the coordination layer uses).
+
+    >>> import numpy as np
+    >>> from homenav.maps.grid import GridMap
+    >>> grid = GridMap(np.zeros((6, 9), dtype=bool), 1.0)
+    >>> classic = JPSPlanner().plan(grid, (0, 0), (5, 8))
+    >>> pruned = JPSPlanner(prune=True).plan(grid, (0, 0), (5, 8))
+    >>> classic.cost_cells == pruned.cost_cells, pruned.jump_points.tolist()
+    (True, [[0, 0], [5, 5], [5, 8]])
+    """
+
     corner_cutting: bool = False
+    prune: bool = False
     name: str = "jps"
 
     def __post_init__(self) -> None:
         core.check_flag("corner_cutting", self.corner_cutting)
+        core.check_flag("prune", self.prune)
+        core.bind(self)
 
     def _search_args(self) -> dict:
         return dict(name=self.name, succ=core.SUCC_JPS, hmode=core.H_OCTILE,
-                    corner_cutting=self.corner_cutting)
+                    corner_cutting=self.corner_cutting, prune=self.prune)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
-        return core.search(grid, start, goal, **self._search_args())
+        """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""
+        return self._call(grid, start, goal)
 
     def plan_traced(self, grid: GridMap, start, goal) -> tuple[PlanResult, np.ndarray, np.ndarray]:
         """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of expanded and touched cells."""
-        return core.search(grid, start, goal, trace=True, **self._search_args())
+        return self._call(grid, start, goal, trace=True)
+
+    def plan_many(self, grid: GridMap, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` in one compiled loop (:func:`homenav.search.core.search_many`)."""
+        return self._call.many(grid, starts, goals)

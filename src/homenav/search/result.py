@@ -7,7 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
-from homenav.maps.grid import GridMap
+_new = object.__new__
+_setattr = object.__setattr__
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,18 +20,29 @@ class PlanResult:
         found: False if the goal is unreachable from the start (then path is empty, cost inf).
         path: ``(k, 2)`` int array of every cell ``(row, col)`` from start to goal, each step an
             8-neighbour move.
-        jump_points: ``(m, 2)`` int array, start .. goal: JPS's jump points; for non-JPS planners the
-            turning points of ``path`` (cells where the move direction changes).
+        jump_points: ``(m, 2)`` int array, start .. goal: JPS's jump points (with the turning cell
+            of every diagonal-then-straight jump, so each segment is straight or diagonal); for
+            non-JPS planners the turning points of ``path`` (cells where the move direction changes).
         cost_cells: path cost in cells (straight 1, diagonal sqrt 2).
         length_m: ``cost_cells * resolution_m``.
         expanded: nodes popped from the open list and expanded.
         generated: nodes pushed onto the open list (including re-pushes on improvement).
         touched: cells visited by the successor generator (for JPS: every cell a jump scanned);
             the honest work measure across planners.
-        time_s: wall time of the search proper (not the per-map preprocessing).
+        time_s: thread CPU time of the search proper, measured by the kernel
+            (CLOCK_THREAD_CPUTIME_ID, so time the thread spends descheduled on a shared machine is
+            not counted; not the per-map preprocessing, not the Python call).
         reason: empty if found, else why not (e.g. "goal unreachable from start").
-        cpu_time_s: thread CPU time of the same span as ``time_s`` (nan if not measured); what
-            timing comparisons use, since it excludes time the thread spends descheduled.
+
+    A found result made by the search kernel is a read-only subclass whose ``path`` and
+    ``jump_points`` are built from the search tree on first access (see
+    :mod:`homenav.search.core`); the values are the same.
+
+    >>> import numpy as np
+    >>> r = PlanResult("jps", True, np.array([[0, 0], [1, 1]]), np.array([[0, 0], [1, 1]]), 2 ** 0.5,
+    ...                0.2 * 2 ** 0.5, 1, 2, 3, 1e-6)
+    >>> round(r.efficiency(), 3)
+    1.0
     """
 
     planner: str
@@ -44,9 +56,22 @@ class PlanResult:
     touched: int
     time_s: float
     reason: str = ""
-    cpu_time_s: float = float("nan")
 
-    def efficiency(self, grid: GridMap | None = None) -> float:
+    @property
+    def cpu_time_s(self) -> float:
+        """The search's thread CPU time (``time_s``); what timing comparisons use."""
+        return self.time_s
+
+    def __reduce__(self):
+        return (PlanResult, (self.planner, self.found, self.path, self.jump_points, self.cost_cells,
+                             self.length_m, self.expanded, self.generated, self.touched, self.time_s,
+                             self.reason))
+
+    @staticmethod
+    def _materialise(result) -> None:  # replaced by homenav.search.core
+        raise RuntimeError("homenav.search.core is not loaded")
+
+    def efficiency(self, grid=None) -> float:
         """Straight-line start-goal distance / path length (paper Table 9); nan if not found."""
         if not self.found or len(self.path) == 0:
             return float("nan")
@@ -54,12 +79,114 @@ class PlanResult:
         return d / self.cost_cells if self.cost_cells > 0 else 1.0
 
 
+_SQRT2 = 2.0 ** 0.5
+
+
+class _KernelResult(PlanResult):
+    """A found result straight from the search kernel: its fields are read from one tuple
+    ``_t = (planner, resolution_m, workspace, successor mode, status, expanded, generated,
+    touched, diagonal steps, straight steps, goal id, search nanoseconds, jump points)`` and its path / jump
+    points are built on first access (or by the workspace before the next query overwrites the
+    search tree)."""
+
+    __slots__ = ("_t", "_mat")
+
+    planner = property(lambda self: self._t[0])
+    found = property(lambda self: True)
+    cost_cells = property(lambda self: self._t[8] * _SQRT2 + self._t[9])
+    length_m = property(lambda self: (self._t[8] * _SQRT2 + self._t[9]) * self._t[1])
+    expanded = property(lambda self: self._t[5])
+    generated = property(lambda self: self._t[6])
+    touched = property(lambda self: self._t[7])
+    time_s = property(lambda self: self._t[11] * 1e-9)
+    reason = property(lambda self: "")
+
+    @property
+    def path(self):
+        return self._materialised()[1]
+
+    @property
+    def jump_points(self):
+        return self._materialised()[0]
+
+    def _materialised(self):
+        try:
+            return self._mat
+        except AttributeError:
+            self._materialise(self)
+            return self._mat
+
+
+_set_t = _KernelResult._t.__set__
+_set_mat = _KernelResult._mat.__set__
+
+
+def kernel_result(t) -> _KernelResult:
+    """The lazy result of one kernel tuple (see :class:`_KernelResult`)."""
+    obj = _new(_KernelResult)
+    _set_t(obj, t)
+    return obj
+
+
+@dataclass(frozen=True, eq=False)
+class PlanBatch:
+    """The answers to many queries on one map (``Planner.plan_many``), as arrays.
+
+    Attributes:
+        planner: the registry name of the planner.
+        found: ``(n,)`` bool.
+        cost_cells, length_m: ``(n,)`` float (inf where not found).
+        expanded, generated, touched: ``(n,)`` int64, as in :class:`PlanResult`.
+        offsets: ``(n + 1,)`` int64; the jump points of query i are
+            ``jump_points[offsets[i]:offsets[i + 1]]`` (empty where not found).
+        jump_points: ``(offsets[-1], 2)`` int64 cells, as :attr:`PlanResult.jump_points` for JPS
+            (for the 8-neighbour planners: the search tree's chain, i.e. every path cell).
+        time_s: wall time of the whole batch inside the kernel.
+    """
+
+    planner: str
+    found: np.ndarray
+    cost_cells: np.ndarray
+    length_m: np.ndarray
+    expanded: np.ndarray
+    generated: np.ndarray
+    touched: np.ndarray
+    offsets: np.ndarray
+    jump_points: np.ndarray
+    time_s: float
+
+    def __len__(self) -> int:
+        return len(self.found)
+
+    def jumps(self, i: int) -> np.ndarray:
+        """Query ``i``'s jump points ``(m, 2)``."""
+        return self.jump_points[self.offsets[i]: self.offsets[i + 1]]
+
+    def path(self, i: int) -> np.ndarray:
+        """Query ``i``'s cells ``(k, 2)``, start to goal (empty if not found)."""
+        jp = self.jumps(i)
+        if len(jp) == 0:
+            return np.zeros((0, 2), dtype=np.int64)
+        cells = [jp[0]]
+        for a, b in zip(jp[:-1], jp[1:], strict=True):
+            n = int(np.abs(b - a).max())
+            step = np.sign(b - a)
+            cells.extend(a + step * k for k in range(1, n + 1))
+        return np.array(cells, dtype=np.int64)
+
+    @classmethod
+    def _empty(cls, planner: str, resolution_m: float) -> PlanBatch:
+        z = np.zeros(0, dtype=np.int64)
+        return cls(planner, np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0), z, z.copy(), z.copy(),
+                   np.zeros(1, dtype=np.int64), np.zeros((0, 2), dtype=np.int64), 0.0)
+
+
 class Planner(Protocol):
     """A global planner: a plain object with one method, chosen by name from the registry."""
 
     name: str
 
-    def plan(self, grid: GridMap, start: tuple[int, int], goal: tuple[int, int]) -> PlanResult:
+    def plan(self, grid, start: tuple[int, int], goal: tuple[int, int]) -> PlanResult:
         """Search ``grid`` from cell ``start`` to cell ``goal`` (both ``(row, col)``).
 
         Raises :class:`homenav.errors.QueryError` if start or goal is outside the map or blocked.

@@ -1,0 +1,880 @@
+"""The compiled best-first search every global planner runs on (numba; no Python objects inside).
+
+What it computes: a best-first (A*-family) search on an 8-connected occupancy grid, straight step
+cost 1, diagonal sqrt 2, f = g + weight * h, from a start to a goal cell. Planners differ only in
+the successor generator (``jps`` 0: the 8 neighbours; 1: jump point search) and the heuristic
+(``hmode``: 0 zero, 1 Octile, 2 Euclidean, 3 adaptive = Octile times a per-cell factor
+1 + alpha (1 - rho)). See :mod:`homenav.search.core` for the rules; this module is only the
+machine part, kept free of Python-level imports so that it loads fast.
+
+Memory layout (one ``uint8`` buffer per map, ``mem``; built by :class:`homenav.search.core.Workspace`).
+An int64 header (``H_*`` slots of :mod:`homenav.search.layout`: sizes, byte offsets, the
+generation counter and the outputs of the last query), then per padded cell ``g`` (float64),
+``parent`` (int32) and ``stamp`` (uint16: 0 never seen, ``2 gen`` open, ``2 gen + 1`` closed in
+query ``gen``, ``BLOCKED`` an obstacle or the one-cell border); two bit sets (1 = free) of the
+padded grid, rows (bit ``c`` of row ``r``) and columns (bit ``r`` of column ``c``), with zero guard
+words; the successor buffer of one expansion; and per diagonal rule four stop bit sets (rows E,
+rows W, columns S, columns N). 14 bytes per cell plus 6 bits. The heap is a second buffer (entries
+f, g: float64; node: int32), grown by the caller when the kernel reports it full. A query bumps
+the generation instead of clearing the arrays (a full reset every 32 766 queries, when the uint16
+stamp would wrap).
+
+Block-based jumps. A straight scan reads 64 cells per word operation from the stop bit set of its
+direction, whose bits are the cells where such a scan stops: blocked cells and forced cells (a
+side cell blocked behind and free here; with corner cutting, blocked here and free ahead),
+precomputed once per map from the row and its two neighbours; the first stop is a count of
+trailing (or leading) zeros, and the free bit there tells a jump point from a wall. Vertical scans
+use the column sets, so they read consecutive words too (the block-based symmetry breaking of
+Harabor & Grastien 2014, as in warthog's online JPS; here with the stop bits precomputed).
+
+Only scalar helpers are inlined: a numba helper that takes arrays makes the loop take and drop
+array references (NRT incref / decref calls), which cost more than the search itself, so every
+array access of the hot loop is written out inside :func:`search_kernel` (one exception: the
+adaptive factor, one call per generated node). For the same reason the buffer has one view per
+element type, indexed with offsets.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import types
+from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
+
+from homenav.search.layout import (  # noqa: F401  (the constants are part of this module's interface)
+    BLOCKED,
+    C_ALPHA,
+    C_CC,
+    C_HMODE,
+    C_IGNORE,
+    C_JPS,
+    C_PRUNE,
+    C_REOPEN,
+    C_TRACE,
+    C_WEIGHT,
+    C_WINDOW,
+    DIRS,
+    FOUND,
+    GEN_LIMIT,
+    GOAL_BLOCKED,
+    GOAL_OUTSIDE,
+    H_BNS,
+    H_CHAIN,
+    H_COLS,
+    H_CW,
+    H_DIVM,
+    H_EXP,
+    H_GEN,
+    H_GENR,
+    H_GOAL,
+    H_HPEAK,
+    H_N,
+    H_NDIAG,
+    H_NST,
+    H_NSTR,
+    H_NWORDS,
+    H_OC,
+    H_OG,
+    H_OP,
+    H_OR,
+    H_OS,
+    H_OSG,
+    H_OSN,
+    H_OST0,
+    H_OST1,
+    H_ROWS,
+    H_RW,
+    H_SCAP,
+    H_STATUS,
+    H_TOUCH,
+    H_TS,
+    H_WIDTH,
+    HEADER,
+    HEAP_FULL,
+    NOT_FOUND,
+    SQRT2,
+    START_BLOCKED,
+    START_OUTSIDE,
+)
+
+_DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
+_DCT = (0, 1, 0, -1, 1, 1, -1, -1)
+ALL_DIRS = 255
+ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@numba.njit(cache=True, inline="always")
+def _dir_index(dr, dc):
+    """Index in DIRS of a unit step (dr, dc), both in {-1, 0, 1}, not both 0."""
+    if dr == -1:
+        if dc == 0:
+            return 0
+        return 4 if dc == 1 else 7
+    if dr == 1:
+        if dc == 0:
+            return 2
+        return 5 if dc == 1 else 6
+    return 1 if dc == 1 else 3
+
+
+@numba.njit(cache=True, inline="always")
+def _key_less(fa, ga, na, fb, gb, nb):
+    """The open list's order: least f, then greatest g, then least node id (= (row, col))."""
+    if fa != fb:
+        return fa < fb
+    if ga != gb:
+        return ga > gb
+    return na < nb
+
+
+@numba.njit(cache=True, inline="always")
+def _h(dr, dc, hmode):
+    """The base heuristic for a (row, col) offset: 0, Octile or Euclidean (the adaptive one is Octile)."""
+    if hmode == 0:
+        return 0.0
+    if dr < 0:
+        dr = -dr
+    if dc < 0:
+        dc = -dc
+    if hmode == 2:
+        return math.sqrt(dr * dr + dc * dc)
+    if dr > dc:
+        return dr + (SQRT2 - 1.0) * dc
+    return dc + (SQRT2 - 1.0) * dr
+
+
+@numba.njit(cache=True, inline="always")
+def _row(x, divm, width):
+    """x // width for a padded id x >= 0: (x * divm) >> 40 when the workspace found that exact
+    (divm = ceil(2^40 / width), no overflow for its ids), else a division."""
+    if divm != 0:
+        return np.int64((np.uint64(x) * np.uint64(divm)) >> np.uint64(40))
+    return x // width
+
+
+@numba.njit(cache=True, inline="always")
+def _sign(x):
+    if x > 0:
+        return 1
+    if x < 0:
+        return -1
+    return 0
+
+
+#: Linux's CLOCK_THREAD_CPUTIME_ID: the search is timed on its thread's CPU time, which time taken
+#: by other processes on a shared core does not inflate
+CLOCK_THREAD_CPUTIME_ID = 3
+#: libc's clock_gettime(clock id, struct timespec *): the kernel times its own search
+_clock_gettime = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.intp))
+
+M1 = np.uint64(0x5555555555555555)
+M2 = np.uint64(0x3333333333333333)
+M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+H01 = np.uint64(0x0101010101010101)
+
+
+@numba.njit(cache=True, inline="always")
+def _popcount(x):
+    x = x - ((x >> np.uint64(1)) & M1)
+    x = (x & M2) + ((x >> np.uint64(2)) & M2)
+    x = (x + (x >> np.uint64(4))) & M4
+    return np.int64((x * H01) >> np.uint64(56))
+
+
+@numba.njit(cache=True)
+def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
+    """1 + alpha (1 - rho) at padded cell (r, c), rho the occupied share of the (2k+1)^2 window:
+    cells beyond the map count as occupied, or (``ignore``) are left out of both counts. The free
+    cells are counted from the row bit set; the float operations are those of
+    :meth:`homenav.maps.grid.GridMap.density` and the reference, so the factor is bit-identical."""
+    r0 = max(r - k, 1)
+    r1 = min(r + k, rows)
+    c0 = max(c - k, 1)
+    c1 = min(c + k, cols)
+    free = 0
+    for rr in range(r0, r1 + 1):
+        base = ob + 1 + rr * rw
+        for wi in range(c0 >> 6, (c1 >> 6) + 1):
+            w = bits[base + wi]
+            lo = max(c0 - 64 * wi, 0)
+            hi = min(c1 - 64 * wi, 63)
+            w = w >> np.uint64(lo)
+            if hi - lo < 63:
+                w = w & ((np.uint64(1) << np.uint64(hi - lo + 1)) - np.uint64(1))
+            free += _popcount(w)
+    if ignore:
+        inmap = (r1 - r0 + 1) * (c1 - c0 + 1)
+        rho = np.float64(inmap - free) / np.float64(inmap)
+    else:
+        w2 = (2 * k + 1) * (2 * k + 1)
+        rho = np.float64(w2 - free) / np.float64(w2)
+    return 1.0 + alpha * (1.0 - rho)
+
+
+@numba.njit(cache=True)
+def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
+    """One query from (sr, sc) to (gr, gc) (unpadded cells).
+
+    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    nanoseconds of the search, number of jump points)`` (status ``FOUND``; ``NOT_FOUND``;
+    ``HEAP_FULL``: grow the heap and run again; negative: start or goal outside the map or
+    blocked), also in the header.
+
+    ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
+    use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
+    slots); ``heap``: the open list's buffer (20 bytes per
+    entry);
+    ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
+    counts, the path's diagonal / straight steps and chain length into the header. Start and goal
+    are checked here (status < 0 names which is outside or blocked), so the caller need not.
+    """
+    # one view of the buffer per element type, indexed with offsets (each view costs a reference)
+    hdr = mem.view(np.int64)
+    f64 = mem.view(np.float64)
+    i32 = mem.view(np.int32)
+    u16 = mem.view(np.uint16)
+    u64 = mem.view(np.uint64)
+    jps = np.int64(cfg[C_JPS])
+    hmode = np.int64(cfg[C_HMODE])
+    cc = cfg[C_CC] != 0.0
+    reopen = cfg[C_REOPEN] != 0.0
+    prune = cfg[C_PRUNE] != 0.0
+    tracing = cfg[C_TRACE] != 0.0
+    weight = cfg[C_WEIGHT]
+    alpha = cfg[C_ALPHA]
+    hk = np.int64(cfg[C_WINDOW]) // 2
+    ignore = cfg[C_IGNORE] != 0.0
+    rows = hdr[H_ROWS]
+    cols = hdr[H_COLS]
+    if sr < 0 or sr >= rows or sc < 0 or sc >= cols:
+        return START_OUTSIDE, 0, 0, 0, 0, 0, 0, 0, 0
+    if gr < 0 or gr >= rows or gc < 0 or gc >= cols:
+        return GOAL_OUTSIDE, 0, 0, 0, 0, 0, 0, 0, 0
+    width = hdr[H_WIDTH]
+    n_cells = hdr[H_N]
+    divm = hdr[H_DIVM]  # row of a padded id by a multiplication (0: divide)
+    og = hdr[H_OG] // 8  # g (float64)
+    op = hdr[H_OP] // 4  # parent (int32)
+    os_ = hdr[H_OS] // 2  # stamp (uint16)
+    ob = hdr[H_OR] // 8  # free bits (uint64)
+    osn = hdr[H_OSN] // 4  # successor buffer: nodes (int32), g (float64)
+    osg = hdr[H_OSG] // 8
+    ost = (hdr[H_OST1] if cc else hdr[H_OST0]) // 8  # stop bits (uint64)
+    rw = hdr[H_RW]
+    cw = hdr[H_CW]
+    cbase = hdr[H_OC]  # word offset of column 0 in the free bits
+    srow = (rows + 2) * rw  # words of one row stop set
+    scol = width * cw  # words of one column stop set
+    # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
+    hcap = heap.shape[0] // 20
+    hfv = heap[: 16 * hcap].view(np.float64)
+    hiv = heap.view(np.int32)
+    hn0 = 4 * hcap
+    start = (sr + 1) * width + sc + 1
+    goal = (gr + 1) * width + gc + 1
+    if u16[os_ + start] == BLOCKED:
+        return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
+    if u16[os_ + goal] == BLOCKED:
+        return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
+    # the search's own clock (the thread's CPU time), read into two header slots
+    tsp = mem.ctypes.data + 8 * H_TS
+    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
+    t_start = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
+    exp_off = 0
+    touch_off = n_cells
+    # ---- a new generation (a full reset when the uint16 stamps would wrap)
+    gen = hdr[H_GEN] + 1
+    if gen > GEN_LIMIT:
+        for i in range(n_cells):
+            if u16[os_ + i] != BLOCKED:
+                u16[os_ + i] = 0
+        gen = 1
+    hdr[H_GEN] = gen
+    open_s = 2 * gen
+    closed_s = open_s + 1
+    pgr = gr + 1  # padded goal row / col
+    pgc = gc + 1
+    expanded = 0
+    generated = 1
+    touched = 0
+    f64[og + start] = 0.0
+    i32[op + start] = -1
+    u16[os_ + start] = open_s
+    h0 = _h(sr - gr, sc - gc, hmode)
+    if hmode == 3:
+        h0 = h0 * _density_factor(u64, ob, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
+    hfv[2 * 0] = weight * h0
+    hfv[2 * 0 + 1] = 0.0
+    hiv[hn0 + 0] = start
+    size = 1
+    peak = 1
+    status = np.int64(NOT_FOUND)
+    while size > 0:
+        n = hiv[hn0 + 0]
+        gpop = hfv[2 * 0 + 1]
+        # ---- pop the root: sift the last entry down from the top
+        size -= 1
+        fv = hfv[2 * (size)]
+        gv = hfv[2 * (size) + 1]
+        nv = hiv[hn0 + size]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and _key_less(hfv[2 * c + 2], hfv[2 * c + 3], hiv[hn0 + c + 1],
+                                          hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c]):
+                c += 1
+            if _key_less(hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c], fv, gv, nv):
+                hfv[2 * i] = hfv[2 * c]
+                hfv[2 * i + 1] = hfv[2 * c + 1]
+                hiv[hn0 + i] = hiv[hn0 + c]
+                i = c
+            else:
+                break
+        if size > 0:
+            hfv[2 * i] = fv
+            hfv[2 * i + 1] = gv
+            hiv[hn0 + i] = nv
+        # lazy deletion: an entry is stale once its node is closed or has a smaller g
+        if u16[os_ + n] != open_s or gpop != f64[og + n]:
+            continue
+        if n == goal:
+            status = np.int64(FOUND)
+            break
+        u16[os_ + n] = closed_s
+        expanded += 1
+        if tracing:
+            trace[exp_off + n] = 1
+        gn = f64[og + n]
+        nr = _row(n, divm, width)
+        nc = n - nr * width
+        ns = 0  # successors of n, generated first, then relaxed in order
+        if jps == 0:
+            for k in range(8):
+                dr = _DRT[k]
+                dc = _DCT[k]
+                m = n + dr * width + dc
+                touched += 1
+                if tracing:
+                    trace[touch_off + m] = 1
+                if u16[os_ + m] == BLOCKED:
+                    continue
+                if dr != 0 and dc != 0:
+                    o1 = u16[os_ + n + dr * width] != BLOCKED
+                    o2 = u16[os_ + n + dc] != BLOCKED
+                    if cc:
+                        if not o1 and not o2:
+                            continue
+                    elif not (o1 and o2):
+                        continue
+                    f64[osg + ns] = gn + SQRT2
+                else:
+                    f64[osg + ns] = gn + 1.0
+                i32[osn + ns] = m
+                ns += 1
+        else:
+            # ---- JPS: the successor directions of n (natural + forced), as a mask over DIRS
+            # (the order they are tried in, 4 bits per direction in ``seq``, and as a mask)
+            p = i32[op + n]
+            if p == -1:
+                mask = np.int64(ALL_DIRS)
+                seq = 0x76543210
+                cnt = 8
+            else:
+                pr = _row(p, divm, width)
+                adr = nr - pr
+                adc = nc - (p - pr * width)
+                ar = adr if adr > 0 else -adr
+                ac = adc if adc > 0 else -adc
+                # the direction of arrival: diagonal if |dr| == |dc|, else the dominant axis (a
+                # pruned successor is reached by a diagonal then a straight run)
+                if ar == ac:
+                    pdr = _sign(adr)
+                    pdc = _sign(adc)
+                elif ar > ac:
+                    pdr = _sign(adr)
+                    pdc = 0
+                else:
+                    pdr = 0
+                    pdc = _sign(adc)
+                if pdr != 0 and pdc != 0:
+                    # vertical, horizontal, diagonal [, the corner-cutting forced diagonals]
+                    seq = _dir_index(pdr, 0) | (_dir_index(0, pdc) << 4) | (_dir_index(pdr, pdc) << 8)
+                    cnt = 3
+                    if cc:
+                        if u16[os_ + n - pdc] == BLOCKED and u16[os_ + n - pdc + pdr * width] != BLOCKED:
+                            seq |= _dir_index(pdr, -pdc) << (4 * cnt)
+                            cnt += 1
+                        if (u16[os_ + n - pdr * width] == BLOCKED
+                                and u16[os_ + n - pdr * width + pdc] != BLOCKED):
+                            seq |= _dir_index(-pdr, pdc) << (4 * cnt)
+                            cnt += 1
+                else:
+                    # forward, then per side (perpendicular u) when forced: [side,] forward-side
+                    seq = _dir_index(pdr, pdc)
+                    cnt = 1
+                    d = pdr * width + pdc
+                    for side in range(2):
+                        ur = pdc if side == 0 else -pdc
+                        uc = pdr if side == 0 else -pdr
+                        u = ur * width + uc
+                        if cc:
+                            if u16[os_ + n + u] == BLOCKED and u16[os_ + n + u + d] != BLOCKED:
+                                seq |= _dir_index(pdr + ur, pdc + uc) << (4 * cnt)
+                                cnt += 1
+                        elif u16[os_ + n - d + u] == BLOCKED and u16[os_ + n + u] != BLOCKED:
+                            seq |= (_dir_index(ur, uc) | (_dir_index(pdr + ur, pdc + uc) << 4)) << (4 * cnt)
+                            cnt += 2
+                mask = 0
+                for k in range(cnt):
+                    mask |= 1 << ((seq >> (4 * k)) & 15)
+            # ---- goal shortcut: when the goal's direction is a successor direction and the goal
+            # is reachable by a clear diagonal-then-straight run, it is the only successor (no
+            # path through n can be shorter than g(n) + Octile)
+            tdr = _sign(pgr - nr)
+            tdc = _sign(pgc - nc)
+            if prune and mask & (1 << _dir_index(tdr, tdc)):
+                dgr = pgr - nr if pgr > nr else nr - pgr
+                dgc = pgc - nc if pgc > nc else nc - pgc
+                nd = min(dgr, dgc)
+                a = n
+                ok = True
+                for _ in range(nd):
+                    b = a + tdr * width + tdc
+                    touched += 1
+                    if tracing:
+                        trace[touch_off + b] = 1
+                    if u16[os_ + b] == BLOCKED:
+                        ok = False
+                        break
+                    o1 = u16[os_ + a + tdr * width] != BLOCKED
+                    o2 = u16[os_ + a + tdc] != BLOCKED
+                    if cc:
+                        if not o1 and not o2:
+                            ok = False
+                            break
+                    elif not (o1 and o2):
+                        ok = False
+                        break
+                    a = b
+                rest = max(dgr, dgc) - nd
+                if ok and rest > 0:
+                    # a clear straight run of ``rest`` cells from a (first blocked cell beyond it?)
+                    if dgr > dgc:
+                        sdr = tdr
+                        sdc = 0
+                    else:
+                        sdr = 0
+                        sdc = tdc
+                    ar_ = _row(a, divm, width)
+                    ac_ = a - ar_ * width
+                    if sdr == 0:
+                        lb = 1 + ar_ * rw
+                        p0 = ac_
+                        dirn = sdc
+                    else:
+                        lb = cbase + ac_ * cw
+                        p0 = ar_
+                        dirn = sdr
+                    q0 = p0 + dirn
+                    wq = q0 >> 6
+                    first = True
+                    while True:
+                        stop = ~u64[ob + lb + wq]
+                        if dirn > 0:
+                            if first:
+                                stop &= ONES << np.uint64(q0 & 63)
+                            if stop != 0:
+                                pos = wq * 64 + np.int64(trailing_zeros(stop))
+                                kk = pos - p0
+                                break
+                            wq += 1
+                        else:
+                            if first:
+                                stop &= ONES >> np.uint64(63 - (q0 & 63))
+                            if stop != 0:
+                                pos = wq * 64 + 63 - np.int64(leading_zeros(stop))
+                                kk = p0 - pos
+                                break
+                            wq -= 1
+                        first = False
+                    seen = rest if rest < kk else kk
+                    touched += seen
+                    if tracing:
+                        step = sdr * width + sdc
+                        for t in range(1, seen + 1):
+                            trace[touch_off + a + t * step] = 1
+                    ok = kk > rest
+                if ok:
+                    i32[osn + 0] = goal
+                    f64[osg + 0] = gn + (nd * SQRT2 + rest)
+                    ns = 1
+                    cnt = 0
+            for kd in range(cnt):
+                k = (seq >> (4 * kd)) & 15
+                dr = _DRT[k]
+                dc = _DCT[k]
+                diagonal = dr != 0 and dc != 0
+                a = n
+                b = n
+                br = nr
+                bc = nc
+                i = 0  # diagonal steps taken
+                while True:
+                    if diagonal:
+                        # one diagonal step a -> b; stop when it is illegal (free bits of the rows)
+                        b = a + dr * width + dc
+                        i += 1
+                        touched += 1
+                        if tracing:
+                            trace[touch_off + b] = 1
+                        nbr = br + dr
+                        nbc = bc + dc
+                        rowb = u64[ob + 1 + nbr * rw + (nbc >> 6)] >> np.uint64(nbc & 63)
+                        if (rowb & np.uint64(1)) == 0:
+                            break
+                        o1 = ((u64[ob + 1 + nbr * rw + (bc >> 6)] >> np.uint64(bc & 63)) & np.uint64(1)) != 0
+                        o2 = ((u64[ob + 1 + br * rw + (nbc >> 6)] >> np.uint64(nbc & 63)) & np.uint64(1)) != 0
+                        br = nbr
+                        bc = nbc
+                        if cc:
+                            if not o1 and not o2:
+                                break
+                        elif not (o1 and o2):
+                            break
+                        if b == goal:
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
+                            ns += 1
+                            break
+                        if cc and ((u16[os_ + b - dc] == BLOCKED
+                                    and u16[os_ + b - dc + dr * width] != BLOCKED)
+                                   or (u16[os_ + b - dr * width] == BLOCKED
+                                       and u16[os_ + b - dr * width + dc] != BLOCKED)):
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
+                            ns += 1
+                            break
+                    stop_walk = False
+                    for sub in range(2 if diagonal else 1):
+                        # ---- one block-based straight scan from b along (sdr, sdc)
+                        if not diagonal:
+                            sdr = dr
+                            sdc = dc
+                        elif sub == 0:
+                            sdr = dr
+                            sdc = 0
+                        else:
+                            sdr = 0
+                            sdc = dc
+                        if sdr == 0:
+                            # stop set of the row, E (set 0) or W (set 1); free bits for the stop cell
+                            lb = (0 if sdc > 0 else srow) + br * rw
+                            fb = 1 + br * rw
+                            p0 = bc
+                            dirn = sdc
+                            gon = br == pgr
+                            gpos = pgc
+                        else:
+                            lb = (2 * srow if sdr > 0 else 2 * srow + scol) + bc * cw
+                            fb = cbase + bc * cw
+                            p0 = br
+                            dirn = sdr
+                            gon = bc == pgc
+                            gpos = pgr
+                        q0 = p0 + dirn
+                        wq = q0 >> 6
+                        if dirn > 0:
+                            w = u64[ost + lb + wq] & (ONES << np.uint64(q0 & 63))
+                            while w == 0:
+                                wq += 1
+                                w = u64[ost + lb + wq]
+                            tz = np.int64(trailing_zeros(w))
+                            kk = wq * 64 + tz - p0
+                        else:
+                            w = u64[ost + lb + wq] & (ONES >> np.uint64(63 - (q0 & 63)))
+                            while w == 0:
+                                wq -= 1
+                                w = u64[ost + lb + wq]
+                            tz = 63 - np.int64(leading_zeros(w))
+                            kk = p0 - (wq * 64 + tz)
+                        blocked = ((u64[ob + fb + wq] >> np.uint64(tz)) & np.uint64(1)) == 0
+                        hit = not blocked
+                        if gon:
+                            j = (gpos - p0) * dirn
+                            if 0 < j <= kk:
+                                kk = j
+                                hit = True
+                        touched += kk
+                        step = sdr * width + sdc
+                        if tracing:
+                            for t in range(1, kk + 1):
+                                trace[touch_off + b + t * step] = 1
+                        if not hit:
+                            continue
+                        if not diagonal:
+                            i32[osn + ns] = b + kk * step
+                            f64[osg + ns] = gn + kk
+                            ns += 1
+                        elif prune:
+                            # intermediate pruning: the straight jump point is n's successor,
+                            # reached by i diagonal steps then kk straight ones
+                            i32[osn + ns] = b + kk * step
+                            f64[osg + ns] = gn + (i * SQRT2 + kk)
+                            ns += 1
+                        else:
+                            i32[osn + ns] = b
+                            f64[osg + ns] = gn + i * SQRT2
+                            ns += 1
+                            stop_walk = True
+                            break
+                    if not diagonal or stop_walk:
+                        break
+                    a = b
+        # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
+        for k in range(ns):
+            m = i32[osn + k]
+            ng = f64[osg + k]
+            s = u16[os_ + m]
+            if s == open_s:
+                if not ng < f64[og + m]:
+                    continue
+            elif s == closed_s:
+                if not reopen or not ng < f64[og + m]:
+                    continue
+                u16[os_ + m] = open_s
+                generated += 1
+            else:
+                u16[os_ + m] = open_s
+                generated += 1
+            f64[og + m] = ng
+            i32[op + m] = n
+            if size == hcap:
+                hdr[H_STATUS] = HEAP_FULL
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
+            mr = _row(m, divm, width)
+            hv = _h(mr - pgr, m - mr * width - pgc, hmode)
+            if hmode == 3:
+                hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
+            fv = ng + weight * hv
+            i = size
+            size += 1
+            if size > peak:
+                peak = size
+            while i > 0:
+                q = (i - 1) >> 1
+                if _key_less(fv, ng, m, hfv[2 * q], hfv[2 * q + 1], hiv[hn0 + q]):
+                    hfv[2 * i] = hfv[2 * q]
+                    hfv[2 * i + 1] = hfv[2 * q + 1]
+                    hiv[hn0 + i] = hiv[hn0 + q]
+                    i = q
+                else:
+                    break
+            hfv[2 * i] = fv
+            hfv[2 * i + 1] = ng
+            hiv[hn0 + i] = m
+    hdr[H_EXP] = expanded
+    hdr[H_GENR] = generated
+    hdr[H_TOUCH] = touched
+    hdr[H_HPEAK] = peak
+    hdr[H_GOAL] = goal
+    hdr[H_STATUS] = status
+    nd_tot = 0
+    ns_tot = 0
+    njumps = 0
+    if status == FOUND:
+        # the path's step counts and the chain length (a diagonal-then-straight segment adds its
+        # turning cell to the jump points)
+        # and, for the 8-neighbour planners (every node a path cell), the turning points
+        m = 0
+        turns = 0
+        last = 0
+        v = goal
+        while True:
+            m += 1
+            p = i32[op + v]
+            if p == -1:
+                break
+            vr = _row(v, divm, width)
+            prr = _row(p, divm, width)
+            ar = vr - prr if vr > prr else prr - vr
+            vc = v - vr * width
+            pc = p - prr * width
+            ac = vc - pc if vc > pc else pc - vc
+            mn = min(ar, ac)
+            mx = max(ar, ac)
+            nd_tot += mn
+            ns_tot += mx - mn
+            if mn > 0 and mx > mn:
+                m += 1
+            if v - p != last and last != 0:
+                turns += 1
+            last = v - p
+            v = p
+        hdr[H_NDIAG] = nd_tot
+        hdr[H_NSTR] = ns_tot
+        hdr[H_CHAIN] = m
+        njumps = m if jps else min(m, 2) + turns
+    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
+    elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
+    return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed, njumps
+
+
+@numba.njit(cache=True)
+def extract_kernel(mem, goal, jps, path, jumps):
+    """Write the last query's path to ``goal`` (padded id) into ``path`` ``(k, 2)``, the ``k``
+    cells (row, col) from start to goal, and its jump points into ``jumps`` ``(m, 2)``
+    (``search_kernel`` returns ``k - 1`` as its step counts and ``m``). For JPS the jump points
+    are the search's chain plus the turning cell of every diagonal-then-straight segment;
+    otherwise the path's turning points. The caller allocates both (an array made here costs
+    more to hand back to Python than to make there).
+    """
+    hdr = mem.view(np.int64)
+    width = hdr[H_WIDTH]
+    i32 = mem.view(np.int32)
+    op = hdr[H_OP] // 4
+    divm = hdr[H_DIVM]
+    k = path.shape[0]
+    # the path (and for JPS the jump points), written backwards from the goal: each segment from
+    # its parent is diagonal first
+    v = goal
+    i = k - 1
+    j = jumps.shape[0] - 1
+    while True:
+        vr = _row(v, divm, width)
+        vc = v - vr * width
+        p = i32[op + v]
+        if jps:
+            jumps[j, 0] = vr - 1
+            jumps[j, 1] = vc - 1
+            j -= 1
+        if p == -1:
+            path[i, 0] = vr - 1
+            path[i, 1] = vc - 1
+            break
+        pr = _row(p, divm, width)
+        pc = p - pr * width
+        sr = _sign(vr - pr)
+        sc = _sign(vc - pc)
+        ar = abs(vr - pr)
+        ac = abs(vc - pc)
+        nd = min(ar, ac)
+        nst = max(ar, ac) - nd
+        if ar > ac:
+            tr, tc = sr, 0
+        else:
+            tr, tc = 0, sc
+        r = vr
+        c = vc
+        for _ in range(nst):
+            path[i, 0] = r - 1
+            path[i, 1] = c - 1
+            i -= 1
+            r -= tr
+            c -= tc
+        if jps and nd > 0 and nst > 0:
+            jumps[j, 0] = r - 1
+            jumps[j, 1] = c - 1
+            j -= 1
+        for _ in range(nd):
+            path[i, 0] = r - 1
+            path[i, 1] = c - 1
+            i -= 1
+            r -= sr
+            c -= sc
+        v = p
+    if not jps:
+        # the turning points of the path (start, every change of direction, goal)
+        j = 0
+        for q in range(k):
+            if q == 0 or q == k - 1 or (path[q, 0] - path[q - 1, 0] != path[q + 1, 0] - path[q, 0]) or (
+                    path[q, 1] - path[q - 1, 1] != path[q + 1, 1] - path[q, 1]):
+                jumps[j, 0] = path[q, 0]
+                jumps[j, 1] = path[q, 1]
+                j += 1
+    return k
+
+
+@numba.njit(cache=True)
+def turning_points(path):
+    """Start, every cell where the move direction changes, and goal, of an 8-neighbour path."""
+    k = path.shape[0]
+    if k <= 2:
+        return path.copy()
+    keep = np.zeros(k, dtype=np.bool_)
+    keep[0] = True
+    keep[k - 1] = True
+    for i in range(1, k - 1):
+        if (path[i, 0] - path[i - 1, 0] != path[i + 1, 0] - path[i, 0]) or (
+            path[i, 1] - path[i - 1, 1] != path[i + 1, 1] - path[i, 1]
+        ):
+            keep[i] = True
+    return path[keep]
+
+
+@numba.njit(cache=True)
+def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
+    """Run ``len(starts)`` queries in a row; per query ``out_i[q] = (status, expanded, generated,
+    touched, chain offset, chain length)`` and ``out_f[q] = cost``, the jump points appended to
+    ``chain_buf`` (rows of (row, col)). Stops early (returning the index) at the first query that
+    needs a larger heap or chain buffer, or whose start / goal is bad; else returns len(starts).
+    """
+    hdr = mem[: HEADER * 8].view(np.int64)
+    width = hdr[H_WIDTH]
+    n_cells = hdr[H_N]
+    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
+    nq = starts.shape[0]
+    used = 0
+    total_ns = 0
+    cap = chain_buf.shape[0]
+    for q in range(nq):
+        res = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
+        st = res[0]
+        total_ns += res[7]
+        out_i[q, 0] = st
+        if st < 0:
+            hdr[H_BNS] = total_ns
+            return q
+        out_i[q, 1] = hdr[H_EXP]
+        out_i[q, 2] = hdr[H_GENR]
+        out_i[q, 3] = hdr[H_TOUCH]
+        out_i[q, 4] = used
+        if st == FOUND:
+            m = hdr[H_CHAIN]
+            out_f[q] = hdr[H_NDIAG] * SQRT2 + hdr[H_NSTR]
+            if used + m > cap:
+                out_i[q, 0] = HEAP_FULL - 1  # chain buffer full
+                hdr[H_BNS] = total_ns
+                return q
+            # the chain with the turning cells, written backwards from the goal
+            v = hdr[H_GOAL]
+            i = used + m - 1
+            while True:
+                r = v // width
+                c = v - r * width
+                chain_buf[i, 0] = r - 1
+                chain_buf[i, 1] = c - 1
+                i -= 1
+                p = parent[v]
+                if p == -1:
+                    break
+                pr = p // width
+                pc = p - pr * width
+                ar = r - pr if r > pr else pr - r
+                ac = c - pc if c > pc else pc - c
+                if min(ar, ac) > 0 and ar != ac:
+                    nd = min(ar, ac)
+                    chain_buf[i, 0] = pr - 1 + nd * _sign(r - pr)
+                    chain_buf[i, 1] = pc - 1 + nd * _sign(c - pc)
+                    i -= 1
+                v = p
+            out_i[q, 5] = m
+            used += m
+        else:
+            out_f[q] = np.inf
+            out_i[q, 5] = 0
+    hdr[H_BNS] = total_ns
+    return nq
