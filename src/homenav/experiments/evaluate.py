@@ -44,7 +44,8 @@ from homenav.maps.grid import GridMap
 
 #: the episode columns of episodes.csv, in order
 EPISODE_COLUMNS = (
-    "group", "map", "pair", "seed", "config", "policy", "movers", "cause", "outcome", "detail",
+    "group", "map", "pair", "seed", "config", "policy", "movers", "movers_placed", "cause", "outcome",
+    "detail",
     "cause_t_s", "cause_x_m", "cause_y_m", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m",
     "time_s", "time_limit_s", "travelled_m", "plan_length_m", "length_ratio", "speed_fraction",
     "clearance_min_m", "clearance_mean_m", "recovery_steps", "fallback_steps", "wall_s",
@@ -224,8 +225,20 @@ def scenario_of(task: Task):
     return s
 
 
+#: half-length range of a crossing mover's lane (m): at least 1.5 m long. A mover shuttling on a
+#: lane of length L crossed near its middle keeps the crossing clear for about 2 (L/2 - w) / v
+#: seconds a period (w = 0.4 m, the reach of the two bodies plus a margin; v ~ 0.75 m/s), and a robot
+#: needs about a second at speed to cross the 0.8 m strip: a shorter lane across a doorway is a
+#: blockade that leaves no gap (docs/navigation.md), not a person crossing the path
+CROSSING_HALF_LENGTH_M = (0.75, 1.6)
+
+
 def crossing_movers(scenario, count: int) -> tuple:
-    """``count`` shuttling obstacles across the global path of ``scenario`` (deterministic)."""
+    """``count`` shuttling obstacles across the global path of ``scenario`` (deterministic), each on a
+    lane of :data:`CROSSING_HALF_LENGTH_M` laid across the path where the free space allows it
+    (:func:`homenav.experiments.layouts.crossing_obstacle_paths` in its ``transversal`` mode only: at
+    most 1 m of the path within a body's reach of the lane, never a lane along the path, which in a
+    corridor is a blockade; fewer movers if nowhere allows)."""
     from homenav.experiments.layouts import crossing_obstacle_paths
     from homenav.maps.distance import segment_clearance_m
     from homenav.sim.episode import plan_path
@@ -238,7 +251,8 @@ def crossing_movers(scenario, count: int) -> tuple:
     radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m
     r = scenario.robot.radius_m
     segs = crossing_obstacle_paths(
-        grid, path_xy, count=count, clearance_m=radius + 0.02,
+        grid, path_xy, count=count, clearance_m=radius + 0.02, half_length_m=CROSSING_HALF_LENGTH_M,
+        modes=("transversal",),
         distance_fn=lambda xy: segment_clearance_m(grid, xy, cap_m=1.0),
         avoid_xy_m=(scenario.start_xy_m, scenario.goal_xy_m), avoid_m=radius + r + 0.1,
     )
@@ -270,11 +284,13 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
             limit = task.time_limit_s
         s = dataclasses.replace(s, time_limit_s=limit)
         res = run_episode(s, task.seed)
+        row["movers_placed"] = len(s.obstacles)
     except HomenavError as exc:
         d = diagnose("refused", str(exc), np.zeros(0), np.zeros((0, 2)), np.zeros(0))
         sx, sy = task.pair.start_xy_m if task.pair else (math.nan, math.nan)
         gx, gy = task.pair.goal_xy_m if task.pair else (math.nan, math.nan)
-        row.update(cause=d.cause, outcome="refused", detail=d.detail, cause_t_s=0.0, cause_x_m=math.nan,
+        row.update(movers_placed=0, cause=d.cause, outcome="refused", detail=d.detail, cause_t_s=0.0,
+                   cause_x_m=math.nan,
                    cause_y_m=math.nan, start_x_m=sx, start_y_m=sy, goal_x_m=gx, goal_y_m=gy,
                    time_s=0.0, time_limit_s=task.time_limit_s or math.nan, travelled_m=0.0,
                    plan_length_m=math.nan, length_ratio=math.nan, speed_fraction=math.nan,
@@ -377,6 +393,7 @@ def summarise(rows: list[dict], long_pair_m: float = 3.0) -> list[dict]:
             "speed_fraction_long": _mean(long_),
             "clearance_min_m": min((r["clearance_min_m"] for r in rs if math.isfinite(r["clearance_min_m"])),
                                    default=math.nan),
+            "movers_placed_mean": _mean([float(r.get("movers_placed", 0)) for r in rs]),
         }
         for c in CAUSES[1:]:
             row[c] = sum(1 for r in rs if r["cause"] == c)
@@ -393,12 +410,12 @@ def format_summary(summary: list[dict]) -> str:
     """The summary as a Markdown table."""
     from homenav.sim.diagnosis import CAUSES
 
-    cols = ["group", "config", "policy", "movers", "arrived", "rate [95% CI]", "time_s", "len_ratio",
-            "speed>3m", "min_clear_m", *CAUSES[1:]]
+    cols = ["group", "config", "policy", "movers", "placed", "arrived", "rate [95% CI]", "time_s",
+            "len_ratio", "speed>3m", "min_clear_m", *CAUSES[1:]]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for s in summary:
         vals = [s["group"], s["config"], s["policy"], "paper" if s["movers"] < 0 else str(s["movers"]),
-                f"{s['arrived']}/{s['episodes']}",
+                _f(s["movers_placed_mean"], 2), f"{s['arrived']}/{s['episodes']}",
                 f"{s['arrival_rate']:.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}]",
                 _f(s["mean_time_s"], 1), _f(s["length_ratio"], 2), _f(s["speed_fraction_long"], 2),
                 _f(s["clearance_min_m"], 3), *(str(s[c]) for c in CAUSES[1:])]

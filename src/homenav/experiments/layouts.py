@@ -364,6 +364,7 @@ def crossing_obstacle_paths(
     avoid_m: float = 0.0,
     band_m: float = 0.35,
     max_shared_path_m: float = 1.0,
+    modes: tuple[str, ...] = ("transversal", "perpendicular", "along"),
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """``count`` moving-obstacle segments (start, end in metres), each crossing the global path.
 
@@ -384,6 +385,9 @@ def crossing_obstacle_paths(
     crossing it can time, not along a stretch where the obstacle shuttles on its track (a corridor
     junction swept lengthwise). Failing that anywhere in the search range, any perpendicular
     crossing, then one along the path.
+    ``modes`` lists the placements tried, in order; ``("transversal",)`` gives crossings only (a
+    mover walking back and forth along the path -- which a perpendicular placed at a corner of the
+    path can be -- in a corridor too narrow for two bodies is a blockade nothing gets past).
     Deterministic: depends only on map and path.
     """
     p = np.asarray(path_xy_m, dtype=float)
@@ -455,7 +459,7 @@ def crossing_obstacle_paths(
         found = None
         # first a transversal crossing near s0, then any perpendicular one; failing that (a narrow
         # corridor all along) accept one running along the path there, head-on
-        for mode in ("transversal", "perpendicular", "along"):
+        for mode in modes:
             found = _search(crossing, s0, total, mode)
             if found is not None:
                 break

@@ -154,7 +154,8 @@ def rollout_kernel(
                     sy = obs_seg[o, step - 1, 3] - ay
                     ll = sx * sx + sy * sy
                     s_ = 0.0 if ll == 0.0 else max(0.0, min(1.0, ((x - ax) * sx + (y - ay) * sy) / ll))
-                    d = math.sqrt((x - ax - s_ * sx) ** 2 + (y - ay - s_ * sy) ** 2) - robot_radius_m - obs_r[o]
+                    d = math.sqrt((x - ax - s_ * sx) ** 2 + (y - ay - s_ * sy) ** 2) \
+                        - robot_radius_m - obs_r[o]
                     if d < c:
                         c = d
                     if d < cd:
@@ -251,8 +252,8 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
                     a = np.asarray(obs_seg[o, step - 1, :2], dtype=float)
                     b = np.asarray(obs_seg[o, step - 1, 2:], dtype=float)
                     s_ = np.linspace(0.0, 1.0, 2001)
-                    d = float(np.min(np.hypot(x - a[0] - s_ * (b[0] - a[0]), y - a[1] - s_ * (b[1] - a[1])))) \
-                        - robot_radius_m - obs_r[o]
+                    gap = np.hypot(x - a[0] - s_ * (b[0] - a[0]), y - a[1] - s_ * (b[1] - a[1]))
+                    d = float(np.min(gap)) - robot_radius_m - obs_r[o]
                     c, cd = min(c, d), min(cd, d)
                     continue
                 p = np.asarray(obs_pos[o], dtype=float)

@@ -18,10 +18,12 @@ folded at the turning points it knows:
   the interval covers ``p +- v_max t`` on both sides.
 
 The DWA checks every rollout against the discs swept along these intervals (capsules), for
-collisions and for clearance. A mover seen to turn back is a *shuttle*: it will come back, so the
-strip of its lane (:meth:`LanePredictor.lanes`, as wide as the two bodies) is no place to stop --
-the DWA admits no rollout that ends in it, unless it gets out of a strip the robot is already in. This learns nothing a robot could not see: positions and velocities
-over time. Cost: O(movers x instants) per step.
+collisions and for clearance. A mover may come back along its line -- between the turning points
+it has been seen at, and, beyond one not seen yet, as far as the line runs before a wall -- so the
+strip of that lane (:meth:`LanePredictor.lanes`, as wide as the two bodies) is no place to stop:
+the DWA admits no rollout that ends in it, unless it gets out of a strip the robot is already in.
+This learns nothing a robot could not see: positions and velocities over time. Cost: O(movers x
+instants) per step.
 """
 
 from __future__ import annotations
@@ -128,16 +130,30 @@ class LanePredictor:
                 out[j, k, 2:4] = tr.origin + hi * tr.u
         return out
 
-    def lanes(self, snapshot: ObstacleSnapshot) -> np.ndarray:
-        """``(m, 4)``: for each perceived mover the stretch of its line it has been seen on, as
-        ``(ax, ay, bx, by)`` -- NaN for a mover not seen to turn back yet (no evidence it shuttles)."""
+    def lanes(self, snapshot: ObstacleSnapshot, grid=None, radii_m=None, reach_m: float = 4.0) -> np.ndarray:
+        """``(m, 4)``: for each perceived mover the stretch of its line it may walk, as
+        ``(ax, ay, bx, by)``: between its known turning points; beyond a turning point not seen yet,
+        on to where its line meets a wall (with ``grid``; at most ``reach_m``), since it may come back
+        from anywhere it can go. NaN for an untracked or standing mover."""
         out = np.full((len(snapshot), 4), np.nan)
+        radii = np.zeros(len(snapshot)) if radii_m is None else np.asarray(radii_m, dtype=float)
+        pos = np.asarray(snapshot.positions_xy_m, dtype=float).reshape(-1, 2)
         for j, tid in enumerate(snapshot.track_ids):
             tr = self.tracks.get(int(tid))
-            if tr is None or (tr.lo_end is None and tr.hi_end is None):
+            if tr is None or tr.last_dir == 0.0:
                 continue
-            out[j, 0:2] = tr.origin + tr.s_min * tr.u
-            out[j, 2:4] = tr.origin + tr.s_max * tr.u
+            lo, hi = tr.s_min, tr.s_max
+            s_now = tr.s(pos[j])
+            if tr.lo_end is not None:
+                lo = tr.lo_end
+            elif grid is not None:
+                lo = s_now - _free_run(grid, pos[j], -tr.u, radii[j], reach_m + (s_now - lo))
+            if tr.hi_end is not None:
+                hi = tr.hi_end
+            elif grid is not None:
+                hi = s_now + _free_run(grid, pos[j], tr.u, radii[j], reach_m + (hi - s_now))
+            out[j, 0:2] = tr.origin + lo * tr.u
+            out[j, 2:4] = tr.origin + hi * tr.u
         return out
 
     @staticmethod
@@ -168,6 +184,19 @@ class LanePredictor:
                 x += span
                 i += 1
         return min(pts), max(pts)
+
+
+def _free_run(grid, p: np.ndarray, u: np.ndarray, radius_m: float, max_m: float,
+              step_m: float = 0.05) -> float:
+    """How far a disc of ``radius_m`` at ``p`` can move along ``u`` before touching a wall (<= ``max_m``)."""
+    from homenav.maps.distance import static_clearance_many
+
+    d = np.arange(step_m, max_m + step_m, step_m)
+    pts = p[None, :] + d[:, None] * u[None, :]
+    clear = static_clearance_many(grid, pts) >= radius_m
+    if clear.all():
+        return float(max_m)
+    return float(d[int(np.argmin(clear))] - step_m)
 
 
 def _fold(s0: float, d: float, x: float, ahead: float, behind: float | None) -> float:

@@ -75,13 +75,14 @@ class ProgressChecker:
         self._ref = goal_distance
         self.best = goal_distance
 
-    def update(self, t_s: float, goal_distance: float) -> bool:
-        """Record the cost-to-go at ``t_s``; True if the robot is stalled."""
+    def update(self, t_s: float, goal_distance: float, window_scale: float = 1.0) -> bool:
+        """Record the cost-to-go at ``t_s``; True if the robot is stalled (no progress within
+        ``window_scale`` times the window)."""
         self.best = min(self.best, goal_distance)
         if self._ref - self.best >= self.progress_m:
             self.reset(t_s, self.best)
             return False
-        return t_s - self._t0 >= self.window_s
+        return t_s - self._t0 >= self.window_s * window_scale
 
 
 def _toward(current: float, target: float, step: float) -> float:

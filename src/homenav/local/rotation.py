@@ -54,7 +54,8 @@ class RotationShim:
         w_want = math.copysign(min(robot.omega_max_radps,
                                    math.sqrt(2.0 * robot.angular_accel_max_radps2 * abs(err))), err)
         v = evaluation.v_mps if evaluation.command_v_mps is None else evaluation.command_v_mps
-        w = evaluation.omega_radps if evaluation.command_omega_radps is None else evaluation.command_omega_radps
+        w = (evaluation.omega_radps if evaluation.command_omega_radps is None
+             else evaluation.command_omega_radps)
         slowest = ok & (v <= v[ok].min() + 1e-12)
         k = int(np.argmin(np.where(slowest, np.abs(w - w_want), np.inf)))
         return evaluation.command(k)

@@ -195,7 +195,8 @@ class TrajectoryGenerator:
         rb, T = self.robot, self.n_steps * self.dt_s
         v_lo = max(rb.v_min_mps, min(state.v_mps, rb.v_max_mps) - rb.accel_max_mps2 * T)
         v_hi = min(rb.v_max_mps, max(state.v_mps, rb.v_min_mps) + rb.accel_max_mps2 * T)
-        w_lo = max(-rb.omega_max_radps, min(state.omega_radps, rb.omega_max_radps) - rb.angular_accel_max_radps2 * T)
+        w_lo = max(-rb.omega_max_radps,
+                   min(state.omega_radps, rb.omega_max_radps) - rb.angular_accel_max_radps2 * T)
         w_hi = min(rb.omega_max_radps, max(state.omega_radps, -rb.omega_max_radps)
                    + rb.angular_accel_max_radps2 * T)
         return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)

@@ -200,7 +200,7 @@ def margin_grid(grid: GridMap, inflation_m: float, margin_m: float, start_cell, 
 
 
 def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[float, ...] = (),
-              refine=None):
+              refine=None, grid: GridMap | None = None):
     """The global plan an episode of ``scenario`` follows: ``(PlanResult, path_xy_m)``.
 
     Planned on :func:`planning_grid` (the map inflated by ``scenario.inflation_m``) from the start's
@@ -217,8 +217,9 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     ``refine``: a :class:`homenav.search.navfn.NavFnPlanner` -- the planned route is then followed
     by its least-cost course within ``refine_tube_m`` (1 m) of it
     (:func:`homenav.search.navfn.refine_in_tube`), so it keeps to the middle of doorways.
+    ``grid``: plan on this map instead of the scenario's (a replan round blocked places).
     """
-    grid = scenario.load_grid()
+    grid = scenario.load_grid() if grid is None else grid
     if planner is None:
         planner = _make_planner(scenario.planner, scenario.planner_params)
     start_xy = np.array(scenario.start_xy_m if start_xy is None else start_xy, dtype=float)
@@ -255,6 +256,18 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     if tuple(int(v) for v in plan.path[-1]) == goal_cell:
         path_xy[-1] = goal_xy
     return plan, path_xy
+
+
+def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float) -> GridMap:
+    """``grid`` with every cell whose centre lies within ``half_width_m`` of a lane segment blocked."""
+    from homenav.maps.distance import point_polyline_distance
+
+    occ = grid.occupied.copy()
+    centres = grid.cell_to_world(np.argwhere(np.ones(grid.shape, dtype=bool)))
+    for a in np.asarray(lanes, dtype=float).reshape(-1, 4):
+        d = point_polyline_distance(centres, a.reshape(2, 2)).reshape(grid.shape)
+        occ |= d <= half_width_m
+    return grid.with_occupied(occ)
 
 
 class Episode:
@@ -373,14 +386,16 @@ class Episode:
         self._obs_xy[0] = self.obstacles.positions_xy_m
         return self.state
 
-    def _goal_field(self, penalty_weight: float, cfg: NavigatorConfig | None = None) -> np.ndarray:
+    def _goal_field(self, penalty_weight: float, cfg: NavigatorConfig | None = None,
+                    grid: GridMap | None = None) -> np.ndarray:
         """Cost-to-go to the goal over the planning grid on every cell; with ``penalty_weight > 0``
         each step is weighted by the costmap of ``cfg`` (the guide's navigation function)."""
         from homenav.maps.costmap import build_costmap
         from homenav.search.cost_to_go import cost_to_go
         from homenav.sim.diagnosis import fill_unreachable
 
-        s, grid = self.scenario, self.grid
+        s = self.scenario
+        grid = self.grid if grid is None else grid
         goal_cell = tuple(int(v) for v in self.plan.path[-1])
         start_cell = tuple(int(v) for v in self.plan.path[0])
         pg = planning_grid(grid, s.inflation_m, start_cell, goal_cell)
@@ -391,11 +406,19 @@ class Episode:
             penalty = cm.penalty(penalty_weight)
         return fill_unreachable(cost_to_go(pg, goal_cell, penalty), grid.resolution_m)
 
-    def _replan(self, state: RobotState) -> bool:
+    def _replan(self, state: RobotState, blocked_lanes: np.ndarray | None = None) -> bool:
+        """A new global path from where the robot is; with ``blocked_lanes`` ``(k, 4)`` (movers' lane
+        segments) round their strips, which the navigation function then avoids too."""
+        grid = self.grid
+        if blocked_lanes is not None and len(blocked_lanes):
+            grid = _with_lanes_blocked(self.grid, blocked_lanes, 0.25)
         plan, path_xy = plan_path(self.scenario, self._planner, start_xy=state.xy, margins_m=self._margins,
-                                  refine=self._refine)
+                                  refine=self._refine, grid=grid)
         if not plan.found:
             return False
+        if grid is not self.grid and self.navigator.goal_field is not None:
+            cfg = self.navigator.config
+            self.navigator.set_goal_field(self._goal_field(cfg.costmap_penalty, cfg, grid))
         jump_xy = self.grid.cell_to_world(plan.jump_points).reshape(-1, 2)
         jump_xy[0] = state.xy
         jump_xy[-1] = path_xy[-1]

@@ -225,7 +225,7 @@ class Navigator:
             self.predictor.observe(snapshot)
             if len(snapshot):
                 segments = self.predictor.segments(snapshot, self._times)
-                lanes = self.predictor.lanes(snapshot)
+                lanes = self.predictor.lanes(snapshot, self.grid, snapshot.radii_m)
 
         if self._behaviour is not None:
             cmd = self._behaviour.command(state)
@@ -251,12 +251,29 @@ class Navigator:
                 cmd, mode = c, "rotate"
         dec = Decision(cmd, w, new_idx, switched, rho, mode, wp, ev, gd)
         if self.progress is not None:
-            if _mover_near(state, snapshot, MOVER_NEAR_M):
-                # waiting for a person to pass is not a stall: no recovery while one is close
-                self.progress.reset(t_s, gd)
-            elif self.progress.update(t_s, gd):
-                self._start_recovery(t_s, state, snapshot, dec)
+            near = _mover_near(state, snapshot, MOVER_NEAR_M)
+            # waiting for a person to pass is no stall yet: a longer window while one is close, and
+            # then no spinning or backing up next to them -- a route round their lane, if any
+            if self.progress.update(t_s, gd, MOVER_WAIT_SCALE if near else 1.0):
+                if near:
+                    self._around_movers(t_s, state, lanes, dec)
+                else:
+                    self._start_recovery(t_s, state, snapshot, dec)
         return dec
+
+    def _around_movers(self, t_s: float, state: RobotState, lanes, dec: Decision) -> None:
+        """Stalled beside movers: plan round the strips of their lanes (a person pacing in a doorway
+        blocks it); with no such route, go on waiting."""
+        self.progress.reset(t_s, dec.goal_distance)
+        if lanes is None or self._replan is None:
+            return
+        live = np.asarray(lanes, dtype=float).reshape(-1, 4)
+        live = live[np.isfinite(live).all(axis=1)]
+        if len(live) and self._replan(state, live):
+            self.replans += 1
+            self.recoveries += 1
+            dec.replanned = True
+            dec.behaviour_started = "replan-around-movers"
 
     def _start_recovery(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot,
                         dec: Decision) -> None:
@@ -302,8 +319,10 @@ class Navigator:
         self._behaviour = None
 
 
-#: a mover whose surface is this close to the robot's centre pauses the stall check
+#: a mover whose surface is this close to the robot's centre stretches the stall check's window
 MOVER_NEAR_M = 1.5
+#: ... by this factor
+MOVER_WAIT_SCALE = 3.0
 
 
 def _mover_near(state: RobotState, snapshot: ObstacleSnapshot, within_m: float) -> bool:

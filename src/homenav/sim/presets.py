@@ -15,6 +15,7 @@ A configuration fills the DWA and navigator parameters that a scenario's ``dwa_p
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from homenav.errors import unknown_name
 
@@ -22,7 +23,25 @@ from homenav.errors import unknown_name
 #: ``strategy`` (per waypoint-strategy name, its parameters)
 PRESETS: dict[str, dict] = {
     "paper": {"dwa": {}, "navigator": {}},
-    "default": {"dwa": {}, "navigator": {}},
+    # candidate "F" of benchmarks/nav_study.py, chosen on the training set (docs/navigation.md)
+    "default": {
+        "dwa": {
+            "critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3), ("oscillation", 0.05),
+                        ("movers", 0.5)),
+            "braking": "along-rollout",
+            "rollout_model": "ramp",
+            "mover_hold_s": 1.0,
+            "mover_commit_s": 2.0,
+        },
+        "navigator": {
+            "guide": True,
+            "rotate_threshold_rad": math.radians(60.0),
+            "recovery": True,
+            "refine_tube_m": 1.0,
+            "prediction": "lane",
+        },
+        "strategy": {"look-ahead": {"los_margin_m": 0.1}},
+    },
 }
 CONFIG_NAMES = tuple(PRESETS)
 
