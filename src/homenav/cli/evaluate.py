@@ -113,7 +113,7 @@ def _check(args) -> None:
 def run(args) -> int:
     from homenav.cli.navigate import check_out_dir
     from homenav.experiments import evaluate as ev
-    from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs
+    from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
     from homenav.local.policies import POLICY_NAMES
     from homenav.sim.presets import CONFIG_NAMES
 
@@ -128,10 +128,11 @@ def run(args) -> int:
     entries = ev.expand_maps(specs) if specs else []
     pairs = None
     if args.pairs_file is not None:
-        pairs = read_pairs(args.pairs_file)
-        for i, p in enumerate(pairs):
+        lines = read_pairs_with_lines(args.pairs_file)
+        for line, p in lines:
             grid = ev.load_entry_grid(p.map)
-            check_pair_on_map(p, grid, f"{args.pairs_file}, pair {i + 1}")
+            check_pair_on_map(p, grid, f"{args.pairs_file}, line {line}")
+        pairs = [p for _, p in lines]
     tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                            pairs=pairs)
 

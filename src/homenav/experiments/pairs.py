@@ -41,6 +41,11 @@ class NavPair:
     start_xy_m: tuple[float, float]
     goal_xy_m: tuple[float, float]
 
+    def __post_init__(self) -> None:
+        for key in ("start_xy_m", "goal_xy_m"):
+            x, y = getattr(self, key)
+            object.__setattr__(self, key, (float(x), float(y)))
+
     @property
     def distance_m(self) -> float:
         """Straight-line distance from start to goal."""
@@ -128,7 +133,12 @@ def format_pairs(pairs: list[NavPair]) -> str:
 
 
 def read_pairs(path: str | os.PathLike) -> list[NavPair]:
-    """The pairs of a pairs file; a malformed line raises a :class:`MapFormatError` naming it.
+    """The pairs of a pairs file; a malformed line raises a :class:`MapFormatError` naming it."""
+    return [p for _, p in read_pairs_with_lines(path)]
+
+
+def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
+    """The ``(line number, pair)`` of every pair of a pairs file (see :func:`read_pairs`).
 
     Raises
     ------
@@ -143,7 +153,7 @@ def read_pairs(path: str | os.PathLike) -> list[NavPair]:
         raise MapFormatError(path, "pairs file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise MapFormatError(path, f"cannot read pairs file: {exc}") from None
-    out: list[NavPair] = []
+    out: list[tuple[int, NavPair]] = []
     header_seen = False
     for lineno, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
@@ -171,7 +181,7 @@ def read_pairs(path: str | os.PathLike) -> list[NavPair]:
             if not math.isfinite(v):
                 raise MapFormatError(path, f"{name} {f!r} is not finite", line=lineno)
             vals.append(v)
-        out.append(NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3])))
+        out.append((lineno, NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3]))))
     if not header_seen:
         raise MapFormatError(path, "empty pairs file (no header)")
     if not out:

@@ -79,7 +79,7 @@ class LanePredictor:
             p, v = pos[j], vel[j]
             speed = float(np.hypot(*v))
             tr = self.tracks.get(int(tid))
-            if tr is not None and speed > 1e-9 and abs(float(np.cross(tr.u, v))) > _PARALLEL * speed:
+            if tr is not None and speed > 1e-9 and abs(tr.u[0] * v[1] - tr.u[1] * v[0]) > _PARALLEL * speed:
                 tr = None  # not moving along its line any more: start over
             if tr is None:
                 u = v / speed if speed > 1e-9 else np.array([1.0, 0.0])

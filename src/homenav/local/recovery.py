@@ -14,7 +14,9 @@ returns None):
 * :class:`BackUp` -- drive straight back ``distance_m`` at ``speed_mps`` if the swept strip behind
   is clear of walls and movers (a differential drive can reverse; the DWA never does, because the
   paper's window has ``v_min = 0``), then brake to a stop;
-* :class:`Wait` -- stand still for ``duration_s`` (a person in a doorway may walk on).
+* :class:`Wait` -- stand still for ``duration_s`` (a person in a doorway may walk on);
+* ``detour`` -- no motion: the navigator plans a new global path that avoids the stretch of the
+  current one just ahead of the robot (a gap it could not thread), if another route exists.
 
 Every command respects the robot's acceleration limits.
 """
@@ -30,7 +32,7 @@ from homenav.errors import InvalidParameterError, check_non_negative, check_posi
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
 from homenav.local.types import Command
 
-BEHAVIOURS = ("replan", "spin", "backup", "wait")
+BEHAVIOURS = ("replan", "spin", "backup", "wait", "detour")
 
 
 @dataclass(frozen=True)
@@ -39,11 +41,14 @@ class RecoveryConfig:
 
     progress_m: float = 0.25
     window_s: float = 5.0
-    sequence: tuple[str, ...] = ("replan", "spin", "backup", "wait")
+    sequence: tuple[str, ...] = ("replan", "spin", "backup", "detour", "wait")
     spin_rad: float = math.pi / 2
     backup_m: float = 0.25
     backup_speed_mps: float = 0.1
     wait_s: float = 2.0
+    #: a detour avoids the disc of this radius centred this far along the path ahead of the robot
+    detour_radius_m: float = 0.3
+    detour_ahead_m: float = 0.4
 
     def __post_init__(self) -> None:
         check_positive("recovery progress_m", self.progress_m)
@@ -52,6 +57,8 @@ class RecoveryConfig:
         check_non_negative("recovery backup_m", self.backup_m)
         check_positive("recovery backup_speed_mps", self.backup_speed_mps)
         check_non_negative("recovery wait_s", self.wait_s)
+        check_positive("recovery detour_radius_m", self.detour_radius_m)
+        check_non_negative("recovery detour_ahead_m", self.detour_ahead_m)
         seq = (self.sequence,) if isinstance(self.sequence, str) else tuple(self.sequence)
         if not seq:
             raise InvalidParameterError("recovery sequence must name at least one behaviour")

@@ -406,12 +406,14 @@ class Episode:
             penalty = cm.penalty(penalty_weight)
         return fill_unreachable(cost_to_go(pg, goal_cell, penalty), grid.resolution_m)
 
-    def _replan(self, state: RobotState, blocked_lanes: np.ndarray | None = None) -> bool:
-        """A new global path from where the robot is; with ``blocked_lanes`` ``(k, 4)`` (movers' lane
-        segments) round their strips, which the navigation function then avoids too."""
+    def _replan(self, state: RobotState, blocked: np.ndarray | None = None,
+                half_width_m: float = 0.25) -> bool:
+        """A new global path from where the robot is; with ``blocked`` ``(k, 4)`` segments (movers'
+        lanes, or a point as a zero-length segment) round everything within ``half_width_m`` of them,
+        which the navigation function then avoids too."""
         grid = self.grid
-        if blocked_lanes is not None and len(blocked_lanes):
-            grid = _with_lanes_blocked(self.grid, blocked_lanes, 0.25)
+        if blocked is not None and len(blocked):
+            grid = _with_lanes_blocked(self.grid, blocked, half_width_m)
         plan, path_xy = plan_path(self.scenario, self._planner, start_xy=state.xy, margins_m=self._margins,
                                   refine=self._refine, grid=grid)
         if not plan.found:

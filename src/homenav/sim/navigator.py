@@ -288,6 +288,14 @@ class Navigator:
                 self.replans += 1
                 dec.replanned = True
             return
+        if name == "detour":
+            if self._replan is not None and self.tracker is not None:
+                ahead = self.tracker.point_at(self.tracker.update(state.xy) + rc.detour_ahead_m)
+                spot = np.array([[ahead[0], ahead[1], ahead[0], ahead[1]]])
+                if self._replan(state, spot, rc.detour_radius_m):
+                    self.replans += 1
+                    dec.replanned = True
+            return
         if name == "spin":
             target = (self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
                       if self.tracker else self.waypoints[-1])
