@@ -38,7 +38,7 @@ from homenav.coordination import make_strategy
 from homenav.errors import HomenavError, InvalidParameterError, check_finite
 from homenav.local.robot import RobotState, wrap_angle
 from homenav.local.robot import step as robot_step
-from homenav.local.types import Command
+from homenav.local.types import Command, ObstacleSnapshot
 from homenav.maps.distance import point_polyline_distance
 from homenav.maps.grid import GridMap
 from homenav.sim.metrics import EpisodeMetrics
@@ -50,6 +50,41 @@ from homenav.sim.world import World
 
 class EpisodeEndedError(HomenavError):
     """``Episode.step()`` was called after the episode ended (or before ``reset()``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What the robot knows at the start of a control step (world frame, metres, seconds).
+
+    Attributes
+    ----------
+    t_s : float
+        Simulated time of the step's start.
+    step : int
+        Index of the step (0 at the start).
+    state : RobotState
+        Pose and the velocities applied in the previous step.
+    waypoint_index : int
+        Index of the tracked waypoint in ``Episode.waypoints_xy``.
+    waypoint_xy_m, goal_xy_m : (float, float)
+        The tracked waypoint and the goal.
+    obstacles : ObstacleSnapshot
+        The moving obstacles within sensing range (positions, velocities, radii, track ids).
+    static_clearance_m : float
+        Distance from the robot's centre to the nearest occupied square or the map edge.
+    goal_distance_m : float
+        Cost-to-go to the goal on the planning grid from the robot's position (``inf`` without a plan).
+    """
+
+    t_s: float
+    step: int
+    state: RobotState
+    waypoint_index: int
+    waypoint_xy_m: tuple[float, float]
+    goal_xy_m: tuple[float, float]
+    obstacles: ObstacleSnapshot
+    static_clearance_m: float
+    goal_distance_m: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -333,6 +368,8 @@ class Episode:
         self._switches = self._fallback_steps = self._recovery_steps = 0
         self._travelled = 0.0
         self._last_cmd = Command(0.0, 0.0)
+        self._pending: tuple[int, Decision] | None = None
+        self._sensed = None
         self._started = True
         self.samples: list | None = [] if self.record_samples else None
         n_obs = len(s.obstacles)
@@ -418,13 +455,117 @@ class Episode:
 
     @property
     def t_s(self) -> float:
+        """Simulated time of the current step's start (``steps * dt_s``) [s]."""
         return self._k * self.dt_s
+
+    @property
+    def steps(self) -> int:
+        """Control steps run so far."""
+        return self._k
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps until the time limit (``ceil(time_limit_s / dt_s)``)."""
+        self._check_started("max_steps")
+        return self._max_steps
+
+    @property
+    def waypoint_index(self) -> int:
+        """Index into :attr:`waypoints_xy` of the waypoint being tracked (after this step's selection
+        once :meth:`decide` ran; the previous step's before)."""
+        self._check_started("waypoint_index")
+        return int(self.navigator.index)
+
+    @property
+    def waypoint_xy_m(self) -> tuple[float, float]:
+        """The tracked waypoint (world metres; the goal when there is no plan)."""
+        self._check_started("waypoint_xy_m")
+        if not len(self.navigator.waypoints):
+            return float(self.goal_xy[0]), float(self.goal_xy[1])
+        wp = self.navigator.waypoints[self.navigator.index]
+        return float(wp[0]), float(wp[1])
+
+    def observe(self) -> Observation:
+        """What the robot knows at the current step, before it acts (computed once per step).
+
+        Returns
+        -------
+        Observation
+            Time, robot state, tracked waypoint, goal, the movers within sensing range, the static
+            clearance of the robot's centre and the cost-to-go left on the planning grid.
+
+        Raises
+        ------
+        EpisodeEndedError
+            :meth:`reset` was not called.
+
+        Examples
+        --------
+        >>> import dataclasses
+        >>> from homenav.sim import Scenario
+        >>> ep = Episode(dataclasses.replace(Scenario(), time_limit_s=1.0))
+        >>> _ = ep.reset()
+        >>> obs = ep.observe()
+        >>> obs.t_s, obs.state.xy, obs.goal_xy_m, len(obs.obstacles)
+        (0.0, (0.5, 0.5), (7.5, 7.1), 2)
+        """
+        self._check_started("observe()")
+        dist, snap = self._sense()
+        gd = self._goal_distance(self.state.xy) if self.plan.found else math.inf
+        return Observation(self._k * self.dt_s, self._k, self.state, self.waypoint_index, self.waypoint_xy_m,
+                           (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
+                           float(gd))
+
+    def decide(self) -> Decision:
+        """The navigator's decision for the current step, without applying it.
+
+        Computed once per step: a later :meth:`step` without a command applies this very decision
+        (so ``decide(); step()`` is ``step()``). Deciding advances the navigator's own state (the
+        waypoint selection, the weight policy, the progress checker) as its step does; a
+        :meth:`step` with an external command after it still applies the external command.
+
+        Raises
+        ------
+        EpisodeEndedError
+            The episode has ended or :meth:`reset` was not called.
+        """
+        self._check_running()
+        if self._pending is None or self._pending[0] != self._k:
+            k, state = self._k, self.state
+            dist, snap = self._sense()
+            near = dist.static_m
+            if len(snap):
+                near = min(near, float(np.min(dist.movers_m[dist.movers_m <= self.world.sensing_range_m])))
+            dec = self.navigator.decide(k * self.dt_s, state, snap, self._last_cmd,
+                                        max(0.0, near - self.robot.radius_m))
+            self._pending = (k, dec)
+        return self._pending[1]
+
+    def _sense(self):
+        """``(Distances, ObstacleSnapshot)`` of the current step (measured once per step)."""
+        if self._sensed is None or self._sensed[0] != self._k:
+            xy = (self.state.x_m, self.state.y_m)
+            dist = self.world.measure(xy)
+            self._sensed = (self._k, dist, self.world.perceive(xy, dist))
+        return self._sensed[1], self._sensed[2]
+
+    def _check_started(self, what: str) -> None:
+        if not self._started:
+            raise EpisodeEndedError(f"call reset() before {what}")
+
+    def _check_running(self) -> None:
+        self._check_started("step()")
+        if self.done:
+            raise EpisodeEndedError(f"the episode has ended ({self._outcome}: {self._reason}); call reset()")
 
     def step(self, command: Command | tuple[float, float] | None = None) -> Decision:
         """Run one control period; returns the :class:`~homenav.sim.navigator.Decision` applied.
 
         ``command`` (a :class:`Command` or ``(v, omega)``) replaces the navigator's decision; it is
-        clipped to the dynamic window of the robot's current state.
+        clipped to the dynamic window of the robot's current state (the velocities reachable within
+        one period under the acceleration limits, inside the speed limits). The waypoint strategy
+        still selects the tracked waypoint, so :meth:`observe` follows the path under external
+        commands too.
 
         Raises
         ------
@@ -432,24 +573,32 @@ class Episode:
             The episode has ended (check :attr:`done`) or :meth:`reset` was not called.
         homenav.errors.InvalidParameterError
             ``command`` is not two finite numbers.
+
+        Examples
+        --------
+        >>> import dataclasses
+        >>> from homenav.sim import Scenario
+        >>> ep = Episode(dataclasses.replace(Scenario(), obstacles=(), time_limit_s=0.2))
+        >>> _ = ep.reset()
+        >>> ep.step((5.0, 0.0)).command.v_mps            # clipped: 0.8 m/s^2 for 0.1 s from rest
+        0.08
+        >>> _ = ep.step(); ep.done, ep.outcome
+        (True, 'timeout')
+        >>> ep.step()
+        Traceback (most recent call last):
+        ...
+        homenav.sim.episode.EpisodeEndedError: the episode has ended (timeout: ...); call reset()
         """
-        if not self._started:
-            raise EpisodeEndedError("call reset() before step()")
-        if self.done:
-            raise EpisodeEndedError(f"the episode has ended ({self._outcome}: {self._reason}); call reset()")
+        self._check_running()
         k, dt, state = self._k, self.dt_s, self.state
         x, y = state.x_m, state.y_m
-        dist = self.world.measure((x, y))
+        dist, snap = self._sense()
         clear_metric = self.world.clearance_m((x, y), dist)
-        snap = self.world.perceive((x, y), dist)
-        nav = self.navigator
         if command is None:
-            near = dist.static_m
-            if len(snap):
-                near = min(near, float(np.min(dist.movers_m[dist.movers_m <= self.world.sensing_range_m])))
-            dec = nav.decide(k * dt, state, snap, self._last_cmd, max(0.0, near - self.robot.radius_m))
+            dec = self.decide()
         else:
             dec = self._external(command, state)
+        self._pending = None
         cmd = dec.command
         if dec.switched:
             self._switches += 1
@@ -508,10 +657,14 @@ class Episode:
         check_finite("command omega", w)
         v_lo, v_hi, w_lo, w_hi = dynamic_window(self.robot, state)
         nav = self.navigator
-        ctx_idx = nav.index
+        if self._pending is not None and self._pending[0] == self._k:
+            # decide() ran this step: the waypoint is selected already
+            idx, switched, rho = nav.index, self._pending[1].switched, self._pending[1].density
+        else:
+            idx, switched, rho = nav.select_waypoint(state)
         cmd = Command(min(max(v, v_lo), v_hi), min(max(w, w_lo), w_hi))
-        wp = nav.waypoints[ctx_idx]
-        return Decision(cmd, _nan_weights(), ctx_idx, False, float("nan"), "external",
+        wp = nav.waypoints[idx]
+        return Decision(cmd, _nan_weights(), idx, switched, rho, "external",
                         (float(wp[0]), float(wp[1])))
 
     def _goal_distance(self, xy) -> float:

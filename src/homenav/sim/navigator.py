@@ -204,6 +204,25 @@ class Navigator:
         """The cost-to-go to the goal on the grid's cells (for the guide and the progress checker)."""
         self.goal_field = field_
 
+    def select_waypoint(self, state: RobotState) -> tuple[int, bool, float]:
+        """The coordination step alone, for a step whose command comes from elsewhere (an external
+        controller): the waypoint strategy selects the tracked waypoint as :meth:`decide` does.
+
+        Returns ``(index, switched, density)``: the new waypoint index, whether it changed, and the
+        local obstacle density at the robot's cell.
+        """
+        rows, cols = self.grid.shape
+        cell_r, cell_c = (int(v) for v in self.grid.world_to_cell((state.x_m, state.y_m)))
+        rho = float(self.density[cell_r, cell_c]) if 0 <= cell_r < rows and 0 <= cell_c < cols else 1.0
+        if not len(self.waypoints):
+            return self.index, False, rho
+        ctx = WaypointContext((state.x_m, state.y_m), state.v_mps, self.robot.v_max_mps, rho, self.index,
+                              self.waypoints, self.grid)
+        new_idx = int(self.strategy.select(ctx))
+        switched = new_idx != self.index
+        self.index = new_idx
+        return new_idx, switched, rho
+
     # ---------------------------------------------------------------- decide
     def decide(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, last_command: Command,
                clearance_now_m: float) -> Decision:
