@@ -250,14 +250,19 @@ def auto_time_limit_s(plan_length_m: float, v_max_mps: float) -> float:
     return max(60.0, 4.0 * plan_length_m / v_max_mps)
 
 
-def run_task(task: Task, keep_result: bool = False) -> dict:
-    """Run one episode and diagnose it; a dict of :data:`EPISODE_COLUMNS` (plus ``result``)."""
+def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
+    """Run one episode and diagnose it; a dict of :data:`EPISODE_COLUMNS` (plus ``result``).
+
+    ``controller(episode) -> (v, omega) or None`` (e.g. :class:`homenav.gym.PolicyController`)
+    drives the robot instead of the navigator; the row's ``policy`` is then its ``name``."""
     from homenav.sim.diagnosis import diagnose
     from homenav.sim.episode import run_episode
 
     t0 = time.perf_counter()
     row = {"group": task.entry.group, "map": task.entry.label, "pair": task.pair_index, "seed": task.seed,
-           "config": task.config, "policy": task.policy, "movers": task.movers}
+           "config": task.config,
+           "policy": task.policy if controller is None else str(getattr(controller, "name", "controller")),
+           "movers": task.movers}
     try:
         s = scenario_of(task)
         s = s.validate()
@@ -269,7 +274,7 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
         else:
             limit = task.time_limit_s
         s = dataclasses.replace(s, time_limit_s=limit)
-        res = run_episode(s, task.seed)
+        res = run_episode(s, task.seed, controller=controller)
     except HomenavError as exc:
         d = diagnose("refused", str(exc), np.zeros(0), np.zeros((0, 2)), np.zeros(0))
         sx, sy = task.pair.start_xy_m if task.pair else (math.nan, math.nan)
@@ -307,13 +312,14 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
 
 # ------------------------------------------------------------------ running
 def run_tasks(tasks: list[Task], workers: int = 1, progress: Callable[[int], None] | None = None,
-              on_failure: Callable[[Task, dict], None] | None = None) -> list[dict]:
+              on_failure: Callable[[Task, dict], None] | None = None, controller=None) -> list[dict]:
     """Run every task (in ``workers`` processes); rows in task order. ``on_failure(task, row)``
-    gets each failed episode's row with its ``result`` (in this process)."""
+    gets each failed episode's row with its ``result`` (in this process). ``controller``: see
+    :func:`run_task` (with ``workers > 1`` it must pickle)."""
     rows: list[dict | None] = [None] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
         for i, t in enumerate(tasks):
-            rows[i] = _run_and_report(t, on_failure)
+            rows[i] = _run_and_report(t, on_failure, controller)
             if progress:
                 progress(1)
         return [r for r in rows if r is not None]
@@ -322,21 +328,21 @@ def run_tasks(tasks: list[Task], workers: int = 1, progress: Callable[[int], Non
 
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futs = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+        futs = {pool.submit(run_task, t, False, controller): i for i, t in enumerate(tasks)}
         for f in cf.as_completed(futs):
             i = futs[f]
             row = f.result()
             if on_failure is not None and row["cause"] not in ("reached", "refused"):
                 # rerun in this process for the figure: episodes are deterministic
-                row = _run_and_report(tasks[i], on_failure)
+                row = _run_and_report(tasks[i], on_failure, controller)
             rows[i] = row
             if progress:
                 progress(1)
     return [r for r in rows if r is not None]
 
 
-def _run_and_report(task: Task, on_failure) -> dict:
-    row = run_task(task, keep_result=on_failure is not None)
+def _run_and_report(task: Task, on_failure, controller=None) -> dict:
+    row = run_task(task, keep_result=on_failure is not None, controller=controller)
     res = row.pop("result", None)
     if on_failure is not None and res is not None and row["cause"] != "reached":
         on_failure(task, {**row, "result": res})

@@ -516,6 +516,13 @@ class Episode:
                            (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
                            float(gd))
 
+    @property
+    def pending(self) -> Decision | None:
+        """The navigator's decision for the current step if :meth:`decide` computed it (not yet applied)."""
+        if self._started and self._pending is not None and self._pending[0] == self._k:
+            return self._pending[1]
+        return None
+
     def decide(self) -> Decision:
         """The navigator's decision for the current step, without applying it.
 
@@ -718,16 +725,20 @@ def _sample_record(dec: Decision):
 
 def run_episode(scenario: Scenario, seed: int | None = None,
                 progress: Callable[[float, float], None] | None = None,
-                record_samples: bool = False) -> EpisodeResult:
+                record_samples: bool = False,
+                controller: Callable[[Episode], Command | tuple[float, float] | None] | None = None,
+                ) -> EpisodeResult:
     """Run ``scenario`` (with ``seed``, default ``scenario.seed``) to its end.
 
     ``progress(t_s, time_limit_s)``, if given, is called after every step.
+    ``controller(episode)``, if given, is asked every step for the command (``None``: the
+    navigator's own), e.g. a learned policy (:class:`homenav.gym.PolicyController`).
     Raises the homenav errors of :meth:`Scenario.validate` for a bad scenario.
     """
     ep = Episode(scenario, seed, progress=progress, record_samples=record_samples)
     ep.reset()
     while not ep.done:
-        ep.step()
+        ep.step(None if controller is None else controller(ep))
     return ep.result()
 
 
