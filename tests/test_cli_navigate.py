@@ -34,8 +34,8 @@ def test_default_json_and_output_files(tmp_path, capsys):
     assert obj["outcome"] in OUTCOMES and obj["strategy"] == "look-ahead" and obj["policy"] == "fuzzy"
     assert obj["planner"] == "adaptive-jps"
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["metrics.json", "steps.csv", "trajectory.png", "velocity.png", "viewer.html",
-                     "weights.png"]
+    assert names == ["metrics.json", "path.csv", "plan.json", "steps.csv", "trajectory.png", "velocity.png",
+                     "viewer.html", "weights.png"]
     rec = json.loads((out / "metrics.json").read_text())
     assert rec["metrics"]["steps"] == obj["steps"] and rec["scenario"]["map"] == "home"
     lines = (out / "steps.csv").read_text().splitlines()

@@ -119,10 +119,11 @@ def test_json_query_reports_the_given_cells(capsys):
     assert rc == 0, err
     (obj,) = [json.loads(ln) for ln in out.splitlines()]
     assert obj["planner"] == "jps"
-    assert obj["start"] == [2, 37] and obj["goal"] == [37, 2]
+    assert obj["start_cell"] == [2, 37] and obj["goal_cell"] == [37, 2]
     assert obj["found"] is True
-    assert obj["cost"] == pytest.approx(oracle_cost(grid.occupied, (37, 2), (2, 37)), abs=1e-9)
-    assert obj["jump_points"][0] == [2, 37] and obj["jump_points"][-1] == [37, 2]
+    assert obj["cost_cells"] == pytest.approx(oracle_cost(grid.occupied, (37, 2), (2, 37)), abs=1e-9)
+    assert obj["jump_points_cells"][0] == [2, 37] and obj["jump_points_cells"][-1] == [37, 2]
+    assert obj["jump_points"] == len(obj["jump_points_cells"]) == len(obj["jump_points_xy_m"])
     assert obj["time_s"] >= 0 and obj["expanded"] > 0
 
 
@@ -135,8 +136,8 @@ def test_map_file_and_planner_options(tmp_path, capsys):
     objs = [json.loads(ln) for ln in out.splitlines()]
     assert [o["planner"] for o in objs] == ["dijkstra", "astar", "weighted-astar"]
     opt = oracle_cost(occ, (0, 0), (7, 9))
-    assert objs[0]["cost"] == pytest.approx(opt) and objs[1]["cost"] == pytest.approx(opt)
-    assert opt - 1e-9 <= objs[2]["cost"] <= 1.5 * opt + 1e-9
+    assert objs[0]["cost_cells"] == pytest.approx(opt) and objs[1]["cost_cells"] == pytest.approx(opt)
+    assert opt - 1e-9 <= objs[2]["cost_cells"] <= 1.5 * opt + 1e-9
 
 
 def test_compare_prints_every_planner_and_plots(tmp_path, capsys):
@@ -182,20 +183,21 @@ def test_scen_json_one_object_per_query(tiny_scen, capsys):
     assert rc == 0, err
     objs = [json.loads(ln) for ln in out.splitlines()]
     assert len(objs) == 2 * len(TINY_QUERIES)
-    required = {"start", "goal", "planner", "cost", "optimal", "expanded", "time_s", "matches"}
+    required = {"start_cell", "goal_cell", "planner", "cost_cells", "optimal_cells", "expanded", "time_s",
+                "matches"}
     for o in objs:
         assert required <= set(o)
         assert isinstance(o["expanded"], int) and isinstance(o["time_s"], float)
     astar = [o for o in objs if o["planner"] == "astar"]
-    assert [(tuple(o["start"]), tuple(o["goal"])) for o in astar] == TINY_QUERIES
-    assert [o["optimal"] for o in astar] == pytest.approx(optimal)
+    assert [(tuple(o["start_cell"]), tuple(o["goal_cell"])) for o in astar] == TINY_QUERIES
+    assert [o["optimal_cells"] for o in astar] == pytest.approx(optimal)
     assert [o["matches"] for o in astar] == [True, False, True, True, True]
     for o in objs:
         if o["planner"] == "adaptive-jps":
-            true_opt = optimal[TINY_QUERIES.index((tuple(o["start"]), tuple(o["goal"])))]
-            if TINY_QUERIES.index((tuple(o["start"]), tuple(o["goal"]))) == 1:
+            true_opt = optimal[TINY_QUERIES.index((tuple(o["start_cell"]), tuple(o["goal_cell"])))]
+            if TINY_QUERIES.index((tuple(o["start_cell"]), tuple(o["goal_cell"]))) == 1:
                 true_opt -= 1.0
-            assert o["cost"] <= (1 + 0.25) * true_opt + 1e-9  # default alpha 0.25
+            assert o["cost_cells"] <= (1 + 0.25) * true_opt + 1e-9  # default alpha 0.25
     assert "queries" in err  # the summary goes to stderr so stdout stays JSON lines
 
 
@@ -206,7 +208,7 @@ def test_scen_sample_is_seeded(tiny_scen, capsys):
         rc, out, err = run_cli(capsys, "--scen", str(scen), "--planner", "jps", "--sample", "3",
                                "--seed", str(seed), "--json")
         assert rc == 0, err
-        return [tuple(json.loads(ln)["start"]) for ln in out.splitlines()]
+        return [tuple(json.loads(ln)["start_cell"]) for ln in out.splitlines()]
 
     a, b = picked(7), picked(7)
     assert a == b and len(a) == 3 and len(set(a)) == 3
@@ -278,10 +280,10 @@ def test_corner_cutting_flag_reaches_the_planner(tmp_path, capsys):
             "--json"]
     rc, out, err = run_cli(capsys, *argv)
     assert rc == 0, err
-    assert json.loads(out)["cost"] == pytest.approx(2.0)  # around the blocked corner
+    assert json.loads(out)["cost_cells"] == pytest.approx(2.0)  # around the blocked corner
     rc, out, err = run_cli(capsys, *argv, "--corner-cutting")
     assert rc == 0, err
-    assert json.loads(out)["cost"] == pytest.approx(SQ2)  # past one blocked corner
+    assert json.loads(out)["cost_cells"] == pytest.approx(SQ2)  # past one blocked corner
 
 
 def test_weighted_astar_adaptive_heuristic(capsys):
@@ -289,8 +291,8 @@ def test_weighted_astar_adaptive_heuristic(capsys):
                            "--weight", "1.2", "--alpha", "0.1", "--json")
     assert rc == 0, err
     rc2, out2, _ = run_cli(capsys, "--planner", "dijkstra", "--json")
-    opt = json.loads(out2)["cost"]
-    assert opt - 1e-9 <= json.loads(out)["cost"] <= 1.2 * 1.1 * opt + 1e-9
+    opt = json.loads(out2)["cost_cells"]
+    assert opt - 1e-9 <= json.loads(out)["cost_cells"] <= 1.2 * 1.1 * opt + 1e-9
 
 
 # ----------------------------------------------------------------------------- unreachable goal
@@ -307,8 +309,9 @@ def test_unreachable_goal_is_a_result_with_its_reason(tmp_path, capsys):
     rc, out, err = run_cli(capsys, *argv, "--planner", "jps", "--json")
     assert rc == 0, err
     obj = json.loads(out)
-    assert obj["found"] is False and obj["cost"] is None and obj["reason"] == "goal unreachable from start"
-    assert obj["jump_points"] == []
+    assert obj["found"] is False and obj["cost_cells"] is None
+    assert obj["reason"] == "goal unreachable from start"
+    assert obj["jump_points"] == 0 and obj["jump_points_cells"] == []
 
 
 # ----------------------------------------------------------------------------- bad files (issue 2, section 7)
@@ -404,4 +407,4 @@ def test_sqrt2_minus_1_is_the_largest_alpha_accepted(capsys):
     rc, out, err = run_cli(capsys, "--alpha", repr(math.sqrt(2) - 1), "--json")
     assert rc == 0, err
     rc2, out2, _ = run_cli(capsys, "--planner", "dijkstra", "--json")
-    assert json.loads(out)["cost"] <= math.sqrt(2) * json.loads(out2)["cost"] + 1e-9
+    assert json.loads(out)["cost_cells"] <= math.sqrt(2) * json.loads(out2)["cost_cells"] + 1e-9

@@ -41,8 +41,8 @@ def test_plan_table_json_and_figure_agree(tmp_path, capsys):
     assert main(["plan", "--map", "home", "--compare", "dijkstra,jps", "--json"]) == 0
     objs = {o["planner"]: o for o in map(json.loads, capsys.readouterr().out.splitlines())}
     assert objs["jps"]["point_kind"] == JUMP_POINTS and objs["dijkstra"]["point_kind"] == TURNING_POINTS
-    assert int(jps[8]) == len(objs["jps"]["jump_points"])
-    assert int(dij[9]) == len(objs["dijkstra"]["jump_points"])
+    assert int(jps[8]) == objs["jps"]["jump_points"]
+    assert int(dij[9]) == objs["dijkstra"]["jump_points"]
     # one planner kind: one column, named for it
     assert main(["plan", "--map", "home", "--planner", "astar"]) == 0
     header, rows = _table(capsys.readouterr().out)

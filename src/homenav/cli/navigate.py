@@ -5,8 +5,11 @@ on the built-in home map's default scenario, prints the metrics and writes into 
 ``trajectory.png`` (map, global path, jump points, tracked waypoints, robot and obstacle paths;
 paper Figures 6/8), ``velocity.png`` (Figures 7/10), ``weights.png`` (Figure 9),
 ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists), ``viewer.html`` (the episode
-replayed in a browser: open the file, nothing else needed), ``steps.csv`` (per-step log) and
-``metrics.json``. An existing non-empty output folder is refused without ``--force``; every file
+replayed in a browser: open the file, nothing else needed), ``steps.csv`` (per-step log),
+``plan.json`` and ``path.csv`` (the global path in metres, :mod:`homenav.pathio`) and
+``metrics.json``. ``--bag`` adds ``episode/``, the episode as a ROS 2 bag with MCAP storage
+(:mod:`homenav.rosbag`; ``ros2 bag play OUT/episode``, or open ``episode.mcap`` in Foxglove).
+An existing non-empty output folder is refused without ``--force``; every file
 is written atomically.
 
 ``--compare KEY=V1,V2`` runs one configuration per value on the same seed and draws them together
@@ -73,6 +76,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="write into an existing non-empty output folder")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object on stdout")
     p.add_argument("--no-animation", action="store_true", help="skip the animation (faster)")
+    p.add_argument("--bag", action="store_true",
+                   help="also write the episode as a ROS 2 bag (MCAP) in OUT/episode/: /map, /plan, /odom, "
+                        "/cmd_vel, /tf, /movers, /dwa/weights (needs pip install 'homenav[ros]')")
     # Metre coordinates are often negative (ROS map origins): "--start -1.5,-0.5" must read as a
     # value, not as an unknown option. argparse (< 3.13) only treats "-1" / "-1.5" so.
     p._negative_number_matcher = _NEGATIVE_VALUE
@@ -186,6 +192,10 @@ def run(args) -> int:
     base, runs = build_scenarios(args)
     out = Path(args.out)
     check_out_dir(out, args.force)
+    if getattr(args, "bag", False):
+        from homenav.extras import require
+
+        require("rosbags", "ros", "--bag")  # before the episodes run
     results = []
     for label, sc in runs:
         cb, close = _progress(label, sc.time_limit_s)
@@ -197,6 +207,8 @@ def run(args) -> int:
             print(f"ran {label}: {results[-1].metrics.outcome}", file=sys.stderr)
     labels = [label or "run" for label, _ in runs]
     files = write_outputs(out, base, runs, results, animation=not args.no_animation)
+    if getattr(args, "bag", False):
+        files.extend(write_bags(out, runs, results, args.force))
     if args.json:
         if len(runs) == 1:
             obj = {**results[0].metrics.as_dict(), "output_dir": str(out)}
@@ -250,6 +262,29 @@ def _slug(label: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in text)
 
 
+def write_plan_files(out: Path, result, suffix: str = "") -> list[Path]:
+    """``plan{suffix}.json`` (nav_msgs/Path-shaped, metres) and ``path{suffix}.csv`` of an episode's
+    global path (:mod:`homenav.pathio`)."""
+    from homenav.pathio import write_path
+
+    m = result.metrics
+    meta = dict(planner=m.planner, length_m=m.plan_length_m if m.plan_found else math.nan,
+                cost_cells=m.plan_cost_cells if m.plan_found else math.nan,
+                jump_points_xy_m=result.jump_points_xy_m)
+    return [write_path(out / f"plan{suffix}.json", result.path_xy_m, **meta),
+            write_path(out / f"path{suffix}.csv", result.path_xy_m)]
+
+
+def write_bags(out: Path, runs, results, force: bool) -> list[Path]:
+    """One ROS 2 bag folder per run: ``episode/`` (``episode_<label>/`` with ``--compare``), each
+    holding ``metadata.yaml`` and ``<folder>.mcap`` (:func:`homenav.rosbag.write_episode_bag`)."""
+    from homenav.rosbag import write_episode_bag
+
+    single = len(runs) == 1
+    return [write_episode_bag(out / ("episode" if single else f"episode_{_slug(label)}"), r, overwrite=force)
+            for (label, _), r in zip(runs, results, strict=True)]
+
+
 def write_outputs(out: Path, base, runs, results, animation: bool = True) -> list[Path]:
     """Write the figures, animation(s), CSV log(s) and metrics JSON into ``out``; returns the paths."""
     from homenav.plotting.navigation import (
@@ -281,6 +316,7 @@ def write_outputs(out: Path, base, runs, results, animation: bool = True) -> lis
         p = out / f"steps{suffix}.csv"
         atomic_write_text(p, steps_csv(r))
         files.append(p)
+        files.extend(write_plan_files(out, r, suffix))
         if animation:
             files.append(save_animation(grid, r, out / f"animation{suffix}.gif"))
             if ffmpeg_available():

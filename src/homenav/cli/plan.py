@@ -8,7 +8,14 @@ cost against the file's optimal length, and prints per planner the number of que
 median time and median expansions; ``--json`` prints one JSON object per query instead.
 
 Cells on the command line and in JSON are Moving AI ``X,Y`` (X = column, Y = row, row 0 = the
-map file's first line); inside homenav they are ``(row, col)``.
+map file's first line); inside homenav they are ``(row, col)``. JSON keys name their units:
+``*_cell(s)`` are such cells, ``*_m`` metres (cell centres), ``cost_cells`` the path cost in cell
+edges (1 straight, sqrt 2 diagonal); ``jump_points`` is a count (as in the table and in
+``navigate``'s ``metrics.json``) of the points listed in ``jump_points_cells`` /
+``jump_points_xy_m``, named by ``point_kind`` (jump points of a JPS search, else turning points).
+
+``--out FILE.json|FILE.csv`` writes the path in metres (:mod:`homenav.pathio`: a
+nav_msgs/Path-shaped JSON with ``x``, ``y``, ``yaw`` per pose, or ``x_m,y_m,yaw_rad`` rows).
 """
 
 from __future__ import annotations
@@ -79,6 +86,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="run several planners on the query; with --plot draws them side by side")
     p.add_argument("--json", action="store_true",
                    help="JSON output: one object per result (per query with --scen) on stdout")
+    p.add_argument("--out", metavar="FILE", default=None,
+                   help="write the path in metres: FILE.json (nav_msgs/Path-shaped: frame, poses x, y, yaw) "
+                        "or FILE.csv (x_m,y_m,yaw_rad); one query, one planner")
     p.add_argument("--scen", metavar="FILE", default=None, help="run a Moving AI .scen file")
     p.add_argument("--sample", type=int, default=None, metavar="N",
                    help="with --scen: run a random sample of N queries (seeded by --seed)")
@@ -92,7 +102,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     if args.scen is not None:
-        for flag in ("start", "goal", "plot", "compare"):
+        for flag in ("start", "goal", "plot", "compare", "out"):
             if getattr(args, flag) is not None:
                 raise InvalidParameterError(f"--{flag} cannot be combined with --scen")
         return _run_scen(args)
@@ -213,6 +223,8 @@ def _run_query(args) -> int:
             raise InvalidParameterError("several planners on one query: use --compare A,B,...")
     if args.plot:
         check_plot_path(args.plot)
+    if args.out is not None:
+        check_out_path(args.out, names)
     planners = make_planners(names, planner_params(args))
 
     warm_up()
@@ -233,6 +245,9 @@ def _run_query(args) -> int:
         for res in results:
             if not res.found:
                 print(f"{res.planner}: no path: {res.reason or UNREACHABLE}")
+    if args.out is not None:
+        _write_plan_path(args.out, results[0], grid)
+        print(f"wrote {args.out}", file=sys.stderr if args.json else sys.stdout)
     if args.plot:
         from homenav.plotting.planning import save_plan_figure
 
@@ -252,6 +267,29 @@ def plan_with_masks(planner, grid: GridMap, start, goal, want_masks: bool):
         res, expanded, touched = traced(grid, start, goal)
         return res, (expanded, touched)
     return planner.plan(grid, start, goal), None
+
+
+def check_out_path(path: str, names: list[str]) -> None:
+    """``--out``: a ``.json`` or ``.csv`` file in a folder, for one planner."""
+    from homenav.pathio import PATH_SUFFIXES
+
+    if Path(path).suffix.lower() not in PATH_SUFFIXES:
+        raise InvalidParameterError(f"--out {path}: use a .json or .csv file name")
+    if len(names) > 1:
+        raise InvalidParameterError(f"--out {path}: writes one planner's path, got {', '.join(names)}")
+    parent = Path(path).parent
+    if parent.exists() and not parent.is_dir():
+        raise InvalidParameterError(f"--out {path}: {parent} is not a folder")
+
+
+def _write_plan_path(path: str, res, grid: GridMap) -> None:
+    from homenav.pathio import write_path
+
+    cells = np.asarray(res.path).reshape(-1, 2) if res.found else np.zeros((0, 2))
+    write_path(path, grid.cell_to_world(cells).reshape(-1, 2), planner=res.planner,
+               length_m=float(res.length_m) if res.found else math.nan,
+               cost_cells=float(res.cost_cells) if res.found else math.nan,
+               jump_points_xy_m=grid.cell_to_world(np.asarray(res.jump_points).reshape(-1, 2)).reshape(-1, 2))
 
 
 def check_plot_path(path: str) -> None:
@@ -314,20 +352,26 @@ def result_json(res, grid: GridMap, start, goal) -> dict:
     from homenav.plotting.names import point_label
 
     found = bool(res.found)
+    jp = np.asarray(res.jump_points).reshape(-1, 2)
     return {
         "planner": res.planner,
         "found": found,
-        "start": cell_to_xy(start),
-        "goal": cell_to_xy(goal),
-        "cost": float(res.cost_cells) if found else None,
+        "start_cell": cell_to_xy(start),
+        "goal_cell": cell_to_xy(goal),
+        "start_xy_m": [float(v) for v in grid.cell_to_world(start)],
+        "goal_xy_m": [float(v) for v in grid.cell_to_world(goal)],
+        "cost_cells": float(res.cost_cells) if found else None,
         "length_m": float(res.length_m) if found else None,
         "expanded": int(res.expanded),
         "generated": int(res.generated),
         "touched": int(res.touched),
         "time_s": float(res.time_s),
         "efficiency": _finite_or_none(res.efficiency(grid)),
-        "jump_points": [cell_to_xy(c) for c in res.jump_points],
+        # a count, as in the table and metrics.json; the points themselves in cells and metres
+        "jump_points": int(len(jp)),
         "point_kind": point_label(res.planner),  # what the table and figures call them
+        "jump_points_cells": [cell_to_xy(c) for c in jp],
+        "jump_points_xy_m": grid.cell_to_world(jp).reshape(-1, 2).tolist(),
         "reason": res.reason,
     }
 
@@ -421,11 +465,11 @@ def _run_scen(args) -> int:
                     print(json.dumps({
                         "line": q.line,
                         "planner": name,
-                        "start": list(q.start_xy),
-                        "goal": list(q.goal_xy),
+                        "start_cell": list(q.start_xy),
+                        "goal_cell": list(q.goal_xy),
                         "found": bool(res.found),
-                        "cost": float(res.cost_cells) if res.found else None,
-                        "optimal": q.optimal_length,
+                        "cost_cells": float(res.cost_cells) if res.found else None,
+                        "optimal_cells": q.optimal_length,
                         "matches": matches,
                         "expanded": int(res.expanded),
                         "generated": int(res.generated),
