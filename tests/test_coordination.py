@@ -77,7 +77,8 @@ def test_registry_and_bad_params():
         make_strategy("fixed-interval", interval_m=float("nan"))
     with pytest.raises(InvalidParameterError):
         make_strategy("all-jump-points", reach_tolerance_m=-1)
-    with pytest.raises(TypeError):
+    # an unknown parameter is a user error naming the valid ones (the one registry helper)
+    with pytest.raises(InvalidParameterError, match="has no parameter 'nonsense'; valid: base_distance_m"):
         make_strategy("look-ahead", nonsense=1)
 
 

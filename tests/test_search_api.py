@@ -114,7 +114,21 @@ def test_home_map_result_fields():
         assert r.path.dtype.kind == "i" and r.jump_points.dtype.kind == "i"
     # JPS expands far fewer nodes than A*, which expands fewer than Dijkstra
     assert results["jps"].expanded < results["astar"].expanded < results["dijkstra"].expanded
-    assert plan(g, s, t).cost_cells == results["jps"].cost_cells
+    # the one-call plan() defaults to the planner of the CLI and Scenario
+    assert plan(g, s, t).planner == "adaptive-jps"
+    assert plan(g, s, t).cost_cells == results["adaptive-jps"].cost_cells
+    assert plan(g, s, t, planner="jps").cost_cells == results["jps"].cost_cells
+
+
+def test_planner_names_follow_the_heuristic():
+    from homenav.search import PLANNERS, AStarPlanner
+
+    assert AStarPlanner().name == "astar"
+    assert AStarPlanner(heuristic="euclidean").name == "astar-euclidean"
+    assert AStarPlanner(heuristic="euclidean").plan(_walled(), (3, 1), (3, 7)).planner == "astar-euclidean"
+    assert tuple(PLANNERS) == PLANNER_NAMES and "jps" in PLANNERS
+    with pytest.raises(InvalidParameterError, match="planner 'jps' has no parameter 'alpha'; valid: "):
+        make_planner("jps", alpha=0.1)
 
 
 def test_workspace_is_built_once_per_map_and_reused():

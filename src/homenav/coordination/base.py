@@ -19,8 +19,8 @@ from typing import Protocol
 
 import numpy as np
 
-from homenav.errors import unknown_name
 from homenav.maps.grid import GridMap
+from homenav.registry import Registry
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,21 +74,31 @@ def advance_reached(ctx: WaypointContext, reach_tolerance_m: float) -> int:
     return i
 
 
-def _registry() -> dict:
-    from homenav.coordination.all_jump_points import AllJumpPoints
-    from homenav.coordination.fixed_interval import FixedInterval
-    from homenav.coordination.look_ahead import LookAhead
-
-    return {"all-jump-points": AllJumpPoints, "look-ahead": LookAhead, "fixed-interval": FixedInterval}
-
+#: the waypoint strategies by name
+STRATEGIES = Registry("waypoint strategy")
+STRATEGIES.register("all-jump-points", "homenav.coordination.all_jump_points:AllJumpPoints")
+STRATEGIES.register("look-ahead", "homenav.coordination.look_ahead:LookAhead")
+STRATEGIES.register("fixed-interval", "homenav.coordination.fixed_interval:FixedInterval")
 
 #: The registry names of the waypoint strategies.
-STRATEGY_NAMES = ("all-jump-points", "look-ahead", "fixed-interval")
+STRATEGY_NAMES = STRATEGIES.names
+
+
+def _registry() -> dict:
+    return {n: STRATEGIES.factory(n) for n in STRATEGIES}
 
 
 def make_strategy(name: str, **params) -> WaypointStrategy:
-    """The strategy called ``name`` built with ``params``; an error listing the valid names otherwise."""
-    reg = _registry()
-    if name not in reg:
-        raise unknown_name("waypoint strategy", name, STRATEGY_NAMES)
-    return reg[name](**params)
+    """The strategy called ``name`` built with ``params``.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        An unknown name or parameter (the message lists the valid ones).
+
+    Examples
+    --------
+    >>> make_strategy("look-ahead").name
+    'look-ahead'
+    """
+    return STRATEGIES.make(name, **params)

@@ -5,8 +5,7 @@ they run. Maps are resolved once per process (:func:`resolve_map`): the built-in
 shipped; a generated layout (``layout:SEED:RxC``) regenerated from its seed; a file (``file:PATH``)
 loaded and, if finer than 0.2 m, coarsened to 0.2 m (a coarse cell is blocked if any fine cell is,
 so paths stay free at the fine scale; the robot is 0.3 m wide, so finer grids only cost time).
-Non-built-in maps are written once per process to a temporary Moving AI file so a
-:class:`homenav.sim.scenario.Scenario` can name them.
+A non-built-in map is given to its :class:`homenav.sim.scenario.Scenario` as the GridMap itself.
 
 Planner timing is a job of its own (:func:`timing_job`), one per table, scope, map, seed and pass,
 so the planners a table compares are timed in the same process on the same query, interleaved:
@@ -28,8 +27,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import gc
-import hashlib
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +52,7 @@ TIMING_PASSES = 2
 class MapInfo:
     map_id: str
     grid: GridMap
-    spec: str
+    spec: str | GridMap  # what the Scenario's map is: "home" or the grid itself
     resolution_m: float | None
     fixed_start: tuple[int, int]
     fixed_goal: tuple[int, int]
@@ -75,13 +72,13 @@ def resolve_map(map_id: str) -> MapInfo:
         t = tuple(int(v) for v in g.world_to_cell(b.goal_xy_m))
         return MapInfo(map_id, g, "home", None, s, t, tuple(b.start_xy_m), tuple(b.goal_xy_m))
     grid = _load_other(map_id)
-    spec = _materialise(map_id, grid)
+    spec = grid  # a Scenario takes the GridMap itself
     # the fixed query is navigated (T10, T11): both ends free on the planning grid, reachable there
     ((s, t),) = choose_queries(grid, 1, seed=configs.PAIRS_SEED + 1, clearance_m=QUERY_CLEARANCE_M,
                                inflation_m=robot_radius_m())
     sxy = tuple(float(v) for v in grid.cell_to_world(s))
     gxy = tuple(float(v) for v in grid.cell_to_world(t))
-    return MapInfo(map_id, grid, spec, grid.resolution_m, s, t, sxy, gxy)
+    return MapInfo(map_id, grid, spec, None, s, t, sxy, gxy)
 
 
 def _load_other(map_id: str) -> GridMap:
@@ -106,20 +103,6 @@ def _load_other(map_id: str) -> GridMap:
     # only the largest free region is used: unreachable pockets are walled off
     occ = g.occupied | ~largest_free_component(g.occupied)
     return GridMap(occ, g.resolution_m, (0.0, 0.0), configs.map_label(map_id))
-
-
-def _materialise(map_id: str, grid: GridMap) -> str:
-    from homenav.maps import read_map, write_map
-
-    digest = hashlib.sha256(map_id.encode() + grid.occupied.tobytes()).hexdigest()[:16]
-    path = Path(tempfile.gettempdir()) / "homenav-maps" / f"{configs.map_label(map_id)}-{digest}.map"
-    if not path.is_file():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_map(path, grid)
-    back = read_map(path, grid.resolution_m)
-    if not np.array_equal(back.occupied, grid.occupied):  # pragma: no cover - writer/reader mismatch
-        raise HomenavError(f"map file {path} does not round-trip")
-    return str(path)
 
 
 @functools.lru_cache(maxsize=64)

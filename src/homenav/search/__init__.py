@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from homenav.errors import InvalidParameterError, unknown_name
 from homenav.maps.grid import GridMap
+from homenav.registry import Registry
 from homenav.search.adaptive_jps import AdaptiveJPSPlanner
 from homenav.search.astar import AStarPlanner
 from homenav.search.core import MAX_BATCH, warmup
@@ -34,42 +35,79 @@ from homenav.search.jps import JPSPlanner
 from homenav.search.result import PlanBatch, Planner, PlanResult
 from homenav.search.weighted_astar import WeightedAStarPlanner
 
-_FACTORIES = {
-    "dijkstra": lambda **kw: DijkstraPlanner(**kw),
-    "astar": lambda **kw: AStarPlanner(heuristic="octile", name="astar", **kw),
-    "astar-euclidean": lambda **kw: AStarPlanner(heuristic="euclidean", name="astar-euclidean", **kw),
-    "weighted-astar": lambda **kw: WeightedAStarPlanner(**kw),
-    "jps": lambda **kw: JPSPlanner(**kw),
-    "adaptive-jps": lambda **kw: AdaptiveJPSPlanner(**kw),
-}
+
+def _astar(**kw) -> AStarPlanner:
+    return AStarPlanner(heuristic="octile", **kw)
+
+
+def _astar_euclidean(**kw) -> AStarPlanner:
+    return AStarPlanner(heuristic="euclidean", **kw)
+
+
+#: the global planners by name
+PLANNERS = Registry("planner")
+for _name, _factory in (("dijkstra", DijkstraPlanner), ("astar", _astar),
+                        ("astar-euclidean", _astar_euclidean), ("weighted-astar", WeightedAStarPlanner),
+                        ("jps", JPSPlanner), ("adaptive-jps", AdaptiveJPSPlanner)):
+    PLANNERS.register(_name, _factory)
 
 #: Every planner name :func:`make_planner` accepts, in the paper's order plus weighted A*.
-PLANNER_NAMES: tuple[str, ...] = tuple(_FACTORIES)
+PLANNER_NAMES: tuple[str, ...] = PLANNERS.names
+#: the planner of :func:`plan`, the CLI and :class:`homenav.sim.Scenario`
+DEFAULT_PLANNER = "adaptive-jps"
 
 
 def make_planner(name: str, **params) -> Planner:
     """The planner registered as ``name``, configured with ``params``.
 
-    Raises InvalidParameterError for an unknown name (listing the valid ones), an unknown
-    parameter for that planner, or a bad value (alpha outside [0, sqrt 2 - 1], weight < 1 or NaN,
-    even or non-positive window).
+    Raises
+    ------
+    InvalidParameterError
+        An unknown name (listing the valid ones), an unknown parameter for that planner, or a bad
+        value (alpha outside [0, sqrt 2 - 1], weight < 1 or NaN, even or non-positive window).
+
+    Examples
+    --------
+    >>> make_planner("astar-euclidean").name
+    'astar-euclidean'
     """
-    if name not in _FACTORIES:
+    if name not in PLANNERS:
         raise unknown_name("planner", name, PLANNER_NAMES)
     if "name" in params:
         raise InvalidParameterError("the planner name is chosen by the registry, not a parameter")
     try:
-        return _FACTORIES[name](**params)
+        return PLANNERS.make(name, **params)
     except TypeError as exc:
         raise InvalidParameterError(f"planner '{name}': {exc}") from None
 
 
-def plan(grid: GridMap, start, goal, planner: str = "jps", **params) -> PlanResult:
-    """Convenience: ``make_planner(planner, **params).plan(grid, start, goal)``."""
+def plan(grid: GridMap, start, goal, planner: str = DEFAULT_PLANNER, **params) -> PlanResult:
+    """Convenience: ``make_planner(planner, **params).plan(grid, start, goal)``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    start, goal : (row, col)
+    planner : str
+        A name of :data:`PLANNER_NAMES` (default ``adaptive-jps``, as the CLI and ``Scenario``).
+    **params
+        The planner's parameters (:func:`make_planner`).
+
+    Returns
+    -------
+    PlanResult
+
+    Raises
+    ------
+    QueryError
+        A start or goal outside the map or in an obstacle.
+    InvalidParameterError
+        A bad planner name or parameter.
+    """
     return make_planner(planner, **params).plan(grid, start, goal)
 
 
-def plan_many(grid: GridMap, starts, goals, planner: str = "jps", **params) -> PlanBatch:
+def plan_many(grid: GridMap, starts, goals, planner: str = DEFAULT_PLANNER, **params) -> PlanBatch:
     """Convenience: ``make_planner(planner, **params).plan_many(grid, starts, goals)``.
 
     Parameters
@@ -95,7 +133,9 @@ def plan_many(grid: GridMap, starts, goals, planner: str = "jps", **params) -> P
 
 
 __all__ = [
+    "DEFAULT_PLANNER",
     "MAX_BATCH",
+    "PLANNERS",
     "PLANNER_NAMES",
     "AStarPlanner",
     "AdaptiveJPSPlanner",

@@ -29,13 +29,16 @@ _HEURISTICS = {"octile": core.H_OCTILE, "euclidean": core.H_EUCLIDEAN}
 class AStarPlanner:
     heuristic: str = "octile"
     corner_cutting: bool = False
-    name: str = "astar"
+    #: the registry name; None: ``astar`` for Octile, ``astar-euclidean`` for Euclidean
+    name: str | None = None
 
     def __post_init__(self) -> None:
         if self.heuristic not in _HEURISTICS:
             raise InvalidParameterError(
                 f"A* heuristic must be one of {', '.join(_HEURISTICS)}, got {self.heuristic!r}"
             )
+        if self.name is None:
+            object.__setattr__(self, "name", "astar" if self.heuristic == "octile" else "astar-euclidean")
         core.check_flag("corner_cutting", self.corner_cutting)
         core.bind(self)
 

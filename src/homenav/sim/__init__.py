@@ -1,6 +1,6 @@
 """Simulation: the world (static grid + moving obstacles), scenarios, episodes and their metrics."""
 
-from homenav.sim.episode import EpisodeResult, StepLog, run_episode
+from homenav.sim.episode import Episode, EpisodeEndedError, EpisodeResult, Observation, StepLog, run_episode
 from homenav.sim.metrics import OUTCOMES, EpisodeMetrics
 from homenav.sim.obstacles import MovingObstacles, ObstacleSpec
 from homenav.sim.scenario import (
@@ -16,10 +16,13 @@ from homenav.sim.world import World
 __all__ = [
     "OUTCOMES",
     "PAPER_OBSTACLES",
+    "Episode",
+    "EpisodeEndedError",
     "EpisodeMetrics",
     "EpisodeResult",
     "MovingObstacles",
     "ObstacleSpec",
+    "Observation",
     "Scenario",
     "StepLog",
     "World",

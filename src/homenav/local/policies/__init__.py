@@ -7,39 +7,35 @@
 
 from __future__ import annotations
 
-import inspect
-
-from homenav.errors import InvalidParameterError, unknown_name
 from homenav.local.policies.fixed import FixedPolicy, default_weights
+from homenav.registry import Registry
 
-POLICY_NAMES = ("fixed", "fuzzy", "pso")
+#: the weight policies by name (fuzzy and pso are imported on first use)
+POLICIES = Registry("weight policy")
+POLICIES.register("fixed", FixedPolicy)
+POLICIES.register("fuzzy", "homenav.local.policies.fuzzy:FuzzyPolicy")
+POLICIES.register("pso", "homenav.local.policies.pso:PSOPolicy")
+POLICY_NAMES = POLICIES.names
 
 
 def _factory(name: str):
-    if name == "fixed":
-        return FixedPolicy
-    if name == "fuzzy":
-        from homenav.local.policies.fuzzy import FuzzyPolicy
-
-        return FuzzyPolicy
-    from homenav.local.policies.pso import PSOPolicy
-
-    return PSOPolicy
+    return POLICIES.factory(name)
 
 
 def make_policy(name: str, **params):
-    """The weight policy called ``name`` (one of :data:`POLICY_NAMES`) built with ``params``."""
-    if name not in POLICY_NAMES:
-        raise unknown_name("weight policy", name, POLICY_NAMES)
-    cls = _factory(name)
-    sig = inspect.signature(cls.__init__)
-    bad = [k for k in params if k not in sig.parameters or k == "self"]
-    if bad:
-        valid = [p for p in sig.parameters if p != "self"]
-        raise InvalidParameterError(
-            f"weight policy '{name}' has no parameter {', '.join(map(repr, bad))}; valid: {', '.join(valid)}"
-        )
-    return cls(**params)
+    """The weight policy called ``name`` (one of :data:`POLICY_NAMES`) built with ``params``.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        An unknown name or parameter (the message lists the valid ones).
+
+    Examples
+    --------
+    >>> make_policy("fixed").name
+    'fixed'
+    """
+    return POLICIES.make(name, **params)
 
 
-__all__ = ["POLICY_NAMES", "FixedPolicy", "default_weights", "make_policy"]
+__all__ = ["POLICIES", "POLICY_NAMES", "FixedPolicy", "default_weights", "make_policy"]
