@@ -37,7 +37,7 @@ class PolicyController:
     ...     return [0.3, max(-0.5, min(0.5, 2.0 * float(y)))]
     >>> s = dataclasses.replace(Scenario(), obstacles=(), time_limit_s=3.0)
     >>> r = run_episode(s, controller=PolicyController(towards_waypoint))
-    >>> r.metrics.steps, r.log.mode[0]                 # 5: an external command
+    >>> r.metrics.steps, int(r.log.mode[0])            # 5: an external command
     (30, 5)
     """
 

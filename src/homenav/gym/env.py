@@ -118,8 +118,8 @@ class HomeNavEnv(gymnasium.Env):
     >>> sorted(obs), obs["scan"].shape
     (['goal', 'movers', 'robot', 'scan', 'waypoint'], (36,))
     >>> obs, reward, terminated, truncated, info = env.step([0.5, 0.0])
-    >>> info["command"]                          # clipped to what 0.1 s of acceleration allows
-    (0.08, 0.0)
+    >>> [round(c, 12) for c in info["command"]]  # clipped to what 0.1 s of acceleration allows
+    [0.08, 0.0]
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

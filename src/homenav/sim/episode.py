@@ -506,8 +506,8 @@ class Episode:
         >>> ep = Episode(dataclasses.replace(Scenario(), time_limit_s=1.0))
         >>> _ = ep.reset()
         >>> obs = ep.observe()
-        >>> obs.t_s, obs.state.xy, obs.goal_xy_m, len(obs.obstacles)
-        (0.0, (0.5, 0.5), (7.5, 7.1), 2)
+        >>> obs.t_s, obs.state.xy, obs.goal_xy_m, len(obs.obstacles)   # one mover within 3 m
+        (0.0, (0.5, 0.5), (7.5, 7.1), 1)
         """
         self._check_started("observe()")
         dist, snap = self._sense()
@@ -587,7 +587,7 @@ class Episode:
         >>> from homenav.sim import Scenario
         >>> ep = Episode(dataclasses.replace(Scenario(), obstacles=(), time_limit_s=0.2))
         >>> _ = ep.reset()
-        >>> ep.step((5.0, 0.0)).command.v_mps            # clipped: 0.8 m/s^2 for 0.1 s from rest
+        >>> round(ep.step((5.0, 0.0)).command.v_mps, 12)  # clipped: 0.8 m/s^2 for 0.1 s from rest
         0.08
         >>> _ = ep.step(); ep.done, ep.outcome
         (True, 'timeout')
