@@ -126,7 +126,8 @@ def test_one_registry_for_planners_strategies_and_policies():
 
     for reg, names in ((PLANNERS, PLANNER_NAMES), (STRATEGIES, STRATEGY_NAMES), (POLICIES, POLICY_NAMES)):
         assert isinstance(reg, Registry) and reg.names == names and len(reg) == len(names)
-        with pytest.raises(InvalidParameterError, match=f"valid {reg.kind} names: {', '.join(sorted(names))}"):
+        listed = f"valid {reg.kind} names: {', '.join(sorted(names))}"
+        with pytest.raises(InvalidParameterError, match=listed):
             reg.make("nonsense")
     assert isinstance(CRITICS, Registry)
     with pytest.raises(InvalidParameterError, match="weight policy 'fixed' has no parameter 'swarm'"):
@@ -144,7 +145,7 @@ def test_lazy_registry_entries_import_on_first_use():
 
     reg = Registry("thing")
     reg.register("sqrt", "math:sqrt")
-    assert reg.make("sqrt") if False else reg.factory("sqrt")(9.0) == 3.0
+    assert reg.factory("sqrt")(9.0) == 3.0
     with pytest.raises(ValueError, match="twice"):
         reg.register("sqrt", "math:sqrt")
     with pytest.raises(ValueError, match="module:attribute"):
