@@ -29,12 +29,14 @@ from __future__ import annotations
 
 import importlib
 import os
-from typing import TYPE_CHECKING, Any
 
 from homenav.errors import HomenavError, InvalidParameterError
 
+#: ``typing`` alone would double the cost of ``import homenav``; type checkers read the block below
+TYPE_CHECKING = False
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Callable
+    from typing import Any
 
     import numpy as np
 

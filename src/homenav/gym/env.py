@@ -285,13 +285,18 @@ class HomeNavEnv(gymnasium.Env):
         else:
             dec = ep.step(cmd)
         obs = self.observer(ep)
-        o = ep.observe()
+        o = ep.observe()  # the same observation (computed once per step)
         r = self.reward_config
         gd = float(o.goal_distance_m)
         lim = 2.0 * ep.robot.v_max_mps * ep.dt_s
         progress = (self._last_goal_distance - gd) if math.isfinite(gd + self._last_goal_distance) else 0.0
         self._last_goal_distance = gd
-        clearance = ep.world.clearance_m(ep.state.xy)
+        clearance = o.static_clearance_m - ep.robot.radius_m
+        if len(o.obstacles):
+            p = np.asarray(o.obstacles.positions_xy_m, dtype=float).reshape(-1, 2)
+            near = np.hypot(p[:, 0] - ep.state.x_m, p[:, 1] - ep.state.y_m) - o.obstacles.radii_m
+            clearance = min(clearance, float(near.min()) - ep.robot.radius_m)
+        clearance = min(clearance, ep.world.sensing_range_m - ep.robot.radius_m)
         reward = (r.progress_per_m * float(np.clip(progress, -lim, lim)) + r.per_step
                   - r.clearance_per_m * max(0.0, r.clearance_below_m - clearance))
         terminated = ep.outcome in ("reached", "collision")

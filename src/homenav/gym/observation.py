@@ -147,41 +147,46 @@ class Observer:
         c, lim = self.config, self.config.position_limit_m
         obs = episode.observe()
         st = obs.state
+        x0, y0 = st.x_m, st.y_m
         cos_t, sin_t = math.cos(st.theta_rad), math.sin(st.theta_rad)
 
-        def to_robot(xy) -> np.ndarray:
-            dx, dy = xy[..., 0] - st.x_m, xy[..., 1] - st.y_m
-            return np.stack([cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy], axis=-1)
+        def clip(v: float, lo: float, hi: float) -> float:
+            return lo if v < lo else hi if v > hi else v
+
+        def to_robot(xy) -> tuple[float, float]:
+            dx, dy = xy[0] - x0, xy[1] - y0
+            return clip(cos_t * dx + sin_t * dy, -lim, lim), clip(-sin_t * dx + cos_t * dy, -lim, lim)
 
         gd = obs.goal_distance_m if math.isfinite(obs.goal_distance_m) else 2 * lim
+        wb = self.robot.omega_max_radps
+        f32 = np.float32
         out = {
-            "robot": np.clip([st.v_mps, st.omega_radps], [-self.v_bound, -self.robot.omega_max_radps],
-                             [self.v_bound, self.robot.omega_max_radps]).astype(np.float32),
-            "waypoint": np.clip(to_robot(np.asarray(obs.waypoint_xy_m)), -lim, lim).astype(np.float32),
-            "goal": np.clip(np.append(to_robot(np.asarray(obs.goal_xy_m)), gd), [-lim, -lim, 0.0],
-                            [lim, lim, 2 * lim]).astype(np.float32),
+            "robot": np.array([clip(st.v_mps, -self.v_bound, self.v_bound), clip(st.omega_radps, -wb, wb)], f32),
+            "waypoint": np.array(to_robot(obs.waypoint_xy_m), f32),
+            "goal": np.array((*to_robot(obs.goal_xy_m), clip(gd, 0.0, 2 * lim)), f32),
         }
         snap = obs.obstacles
-        scan = range_scan(episode.grid, (st.x_m, st.y_m, st.theta_rad), self.angles, self.scan_range_m,
+        scan = range_scan(episode.grid, (x0, y0, st.theta_rad), self.angles, self.scan_range_m,
                           snap.positions_xy_m, snap.radii_m)
-        out["scan"] = scan.astype(np.float32)
+        out["scan"] = scan.astype(f32)
         if c.n_movers:
-            movers = np.zeros((c.n_movers, 6), dtype=np.float32)
+            movers = np.zeros((c.n_movers, 6), dtype=f32)
             if len(snap):
-                pos = np.asarray(snap.positions_xy_m, dtype=float).reshape(-1, 2)
-                vel = np.asarray(snap.velocities_xy_mps, dtype=float).reshape(-1, 2)
-                rad = np.asarray(snap.radii_m, dtype=float).reshape(-1)
-                rel = to_robot(pos)
-                order = np.argsort(np.hypot(rel[:, 0], rel[:, 1]) - rad, kind="stable")[: c.n_movers]
-                vr = np.stack([cos_t * vel[:, 0] + sin_t * vel[:, 1],
-                               -sin_t * vel[:, 0] + cos_t * vel[:, 1]], 1)
-                rows = np.column_stack([np.clip(rel[order], -lim, lim),
-                                        np.clip(vr[order], -MAX_MOVER_SPEED_MPS, MAX_MOVER_SPEED_MPS),
-                                        np.clip(rad[order], 0.0, MAX_MOVER_RADIUS_M), np.ones(len(order))])
-                movers[: len(order)] = rows
+                rows = []
+                for p, v, r in zip(np.asarray(snap.positions_xy_m, dtype=float).reshape(-1, 2),
+                                   np.asarray(snap.velocities_xy_mps, dtype=float).reshape(-1, 2),
+                                   np.asarray(snap.radii_m, dtype=float).reshape(-1), strict=True):
+                    px, py = to_robot(p)
+                    vm = MAX_MOVER_SPEED_MPS
+                    rows.append((math.hypot(p[0] - x0, p[1] - y0) - r, px, py,
+                                 clip(cos_t * v[0] + sin_t * v[1], -vm, vm),
+                                 clip(-sin_t * v[0] + cos_t * v[1], -vm, vm), clip(r, 0.0, MAX_MOVER_RADIUS_M)))
+                rows.sort(key=lambda row: row[0])  # nearest surface first (stable for ties)
+                for i, row in enumerate(rows[: c.n_movers]):
+                    movers[i] = (*row[1:], 1.0)
             out["movers"] = movers
         if c.patch_cells:
-            out["patch"] = self._patch(episode.grid, st.x_m, st.y_m, cos_t, sin_t)
+            out["patch"] = self._patch(episode.grid, x0, y0, cos_t, sin_t)
         return out
 
     def _patch(self, grid, x: float, y: float, cos_t: float, sin_t: float) -> np.ndarray:

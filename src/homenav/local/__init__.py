@@ -15,7 +15,10 @@ The main names, loaded on first use (importing this package loads none of the co
 from __future__ import annotations
 
 import importlib
-from typing import Any
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:  # pragma: no cover
+    from typing import Any
 
 _LAZY = {
     "DWA": "homenav.local.dwa",

@@ -370,6 +370,7 @@ class Episode:
         self._last_cmd = Command(0.0, 0.0)
         self._pending: tuple[int, Decision] | None = None
         self._sensed = None
+        self._observed: tuple[int, Observation] | None = None
         self._started = True
         self.samples: list | None = [] if self.record_samples else None
         n_obs = len(s.obstacles)
@@ -510,11 +511,16 @@ class Episode:
         (0.0, (0.5, 0.5), (7.5, 7.1), 1)
         """
         self._check_started("observe()")
+        k = self._k
+        cached = self._observed
+        if cached is not None and cached[0] == k and cached[1].waypoint_index == self.navigator.index:
+            return cached[1]
         dist, snap = self._sense()
         gd = self._goal_distance(self.state.xy) if self.plan.found else math.inf
-        return Observation(self._k * self.dt_s, self._k, self.state, self.waypoint_index, self.waypoint_xy_m,
-                           (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
-                           float(gd))
+        obs = Observation(k * self.dt_s, k, self.state, self.waypoint_index, self.waypoint_xy_m,
+                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m), float(gd))
+        self._observed = (k, obs)
+        return obs
 
     @property
     def pending(self) -> Decision | None:
@@ -622,7 +628,9 @@ class Episode:
         row["clearance_m"][k] = clear_metric
         row["fallback"][k] = float(cmd.fallback)
         row["recovery"][k] = float(cmd.recovery)
-        row["goal_distance_m"][k] = self._goal_distance((x, y))
+        seen = self._observed
+        row["goal_distance_m"][k] = (seen[1].goal_distance_m if seen is not None and seen[0] == k
+                                     else self._goal_distance((x, y)))
         row["mode"][k] = MODES.index(dec.mode)
         if self.samples is not None:
             self.samples.append(_sample_record(dec))

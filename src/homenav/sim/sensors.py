@@ -27,7 +27,29 @@ __all__ = ["beam_angles", "range_scan"]
 
 
 @numba.njit(cache=True)
-def _cast(occ, res, ox, oy, x0, y0, angles, max_range, out):  # pragma: no cover - compiled
+def _cast(occ, res, ox, oy, x0, y0, angles, max_range, centres, radii, out):  # pragma: no cover - compiled
+    _cast_static(occ, res, ox, oy, x0, y0, angles, max_range, out)
+    for k in range(angles.shape[0]):
+        dx = math.cos(angles[k])
+        dy = math.sin(angles[k])
+        for j in range(radii.shape[0]):
+            rx = centres[j, 0] - x0
+            ry = centres[j, 1] - y0
+            c2 = rx * rx + ry * ry - radii[j] * radii[j]
+            if c2 <= 0.0:  # inside the disc
+                out[k] = 0.0
+                continue
+            b = rx * dx + ry * dy  # the centre's projection on the beam
+            disc = b * b - c2
+            if b <= 0.0 or disc < 0.0:
+                continue
+            t = b - math.sqrt(disc)
+            if t < out[k]:
+                out[k] = t
+
+
+@numba.njit(cache=True)
+def _cast_static(occ, res, ox, oy, x0, y0, angles, max_range, out):  # pragma: no cover - compiled
     rows, cols = occ.shape
     width = cols * res
     height = rows * res
@@ -171,26 +193,18 @@ def range_scan(grid: GridMap, pose, angles_rad, max_range_m: float, movers_xy_m=
         raise InvalidParameterError("beam angles must be finite")
     ang = np.ascontiguousarray(rel + th)
     out = np.empty(len(ang))
-    _cast(grid.occupied, grid.resolution_m, grid.origin_xy_m[0], grid.origin_xy_m[1], x, y, ang, rng, out)
     if movers_xy_m is not None and len(movers_xy_m):
-        c = np.asarray(movers_xy_m, dtype=np.float64).reshape(-1, 2)
-        r = np.asarray(movers_radii_m, dtype=np.float64).reshape(-1)
+        c = np.ascontiguousarray(movers_xy_m, dtype=np.float64).reshape(-1, 2)
+        r = np.ascontiguousarray(movers_radii_m, dtype=np.float64).reshape(-1)
         if len(r) != len(c):
             raise InvalidParameterError(f"{len(c)} mover centres but {len(r)} radii")
-        out = np.minimum(out, _disc_ranges(x, y, ang, c, r, rng))
+        if not (np.isfinite(c).all() and np.isfinite(r).all()):
+            raise InvalidParameterError("mover centres and radii must be finite")
+    else:
+        c, r = _NO_CENTRES, _NO_RADII
+    _cast(grid.occupied, grid.resolution_m, grid.origin_xy_m[0], grid.origin_xy_m[1], x, y, ang, rng, c, r, out)
     return out
 
 
-def _disc_ranges(x: float, y: float, ang: np.ndarray, centres: np.ndarray, radii: np.ndarray,
-                 max_range: float) -> np.ndarray:
-    """Per beam, the distance to the first disc it meets (``max_range`` if none)."""
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)  # (n, 2)
-    rel = centres[None, :, :] - np.array([x, y])[None, None, :]  # (1, m, 2)
-    b = (rel * d[:, None, :]).sum(axis=2)  # projection of the centre on the beam, (n, m)
-    c2 = (rel ** 2).sum(axis=2) - radii[None, :] ** 2  # > 0: origin outside the disc
-    disc = b * b - c2
-    with np.errstate(invalid="ignore"):
-        t = b - np.sqrt(np.where(disc >= 0.0, disc, np.nan))
-    t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
-    t = np.where(c2 <= 0.0, 0.0, t)  # inside a disc
-    return np.minimum(t.min(axis=1, initial=np.inf), max_range)
+_NO_CENTRES = np.zeros((0, 2))
+_NO_RADII = np.zeros(0)
