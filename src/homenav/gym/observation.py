@@ -161,7 +161,8 @@ class Observer:
         wb = self.robot.omega_max_radps
         f32 = np.float32
         out = {
-            "robot": np.array([clip(st.v_mps, -self.v_bound, self.v_bound), clip(st.omega_radps, -wb, wb)], f32),
+            "robot": np.array([clip(st.v_mps, -self.v_bound, self.v_bound),
+                               clip(st.omega_radps, -wb, wb)], f32),
             "waypoint": np.array(to_robot(obs.waypoint_xy_m), f32),
             "goal": np.array((*to_robot(obs.goal_xy_m), clip(gd, 0.0, 2 * lim)), f32),
         }
@@ -180,7 +181,8 @@ class Observer:
                     vm = MAX_MOVER_SPEED_MPS
                     rows.append((math.hypot(p[0] - x0, p[1] - y0) - r, px, py,
                                  clip(cos_t * v[0] + sin_t * v[1], -vm, vm),
-                                 clip(-sin_t * v[0] + cos_t * v[1], -vm, vm), clip(r, 0.0, MAX_MOVER_RADIUS_M)))
+                                 clip(-sin_t * v[0] + cos_t * v[1], -vm, vm),
+                                 clip(r, 0.0, MAX_MOVER_RADIUS_M)))
                 rows.sort(key=lambda row: row[0])  # nearest surface first (stable for ties)
                 for i, row in enumerate(rows[: c.n_movers]):
                     movers[i] = (*row[1:], 1.0)

@@ -518,7 +518,8 @@ class Episode:
         dist, snap = self._sense()
         gd = self._goal_distance(self.state.xy) if self.plan.found else math.inf
         obs = Observation(k * self.dt_s, k, self.state, self.waypoint_index, self.waypoint_xy_m,
-                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m), float(gd))
+                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
+                          float(gd))
         self._observed = (k, obs)
         return obs
 

@@ -202,7 +202,8 @@ def range_scan(grid: GridMap, pose, angles_rad, max_range_m: float, movers_xy_m=
             raise InvalidParameterError("mover centres and radii must be finite")
     else:
         c, r = _NO_CENTRES, _NO_RADII
-    _cast(grid.occupied, grid.resolution_m, grid.origin_xy_m[0], grid.origin_xy_m[1], x, y, ang, rng, c, r, out)
+    ox, oy = grid.origin_xy_m
+    _cast(grid.occupied, grid.resolution_m, ox, oy, x, y, ang, rng, c, r, out)
     return out
 
 
