@@ -177,6 +177,15 @@ def test_bad_bags_name_the_topic(tmp_path, bag, episode):
         write_episode_bag(bag, episode)
 
 
+def test_compressed_and_plain_bags_hold_the_same_messages(tmp_path, episode, bag):
+    plain = write_episode_bag(tmp_path / "plain", episode, start_time_ns=10**18, compress=False)
+    size = {p: sum(f.stat().st_size for f in p.iterdir()) for p in (bag, plain)}
+    assert size[bag] < size[plain] / 2
+    a, b = read_bag(bag), read_bag(plain)
+    assert {t: [s for s, _ in v] for t, v in a.items()} == {t: [s for s, _ in v] for t, v in b.items()}
+    assert [m.linear.x for _, m in a["/cmd_vel"]] == [m.linear.x for _, m in b["/cmd_vel"]]
+
+
 def test_overwrite_and_distributions(tmp_path, episode):
     p = write_episode_bag(tmp_path / "b", episode, distro="humble")
     p = write_episode_bag(p, episode, overwrite=True)

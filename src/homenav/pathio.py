@@ -111,7 +111,15 @@ def path_document(
 
 
 def path_csv(path_xy_m) -> str:
-    """The ``path.csv`` text of a path: ``x_m,y_m,yaw_rad`` rows (full float precision)."""
+    """The ``path.csv`` text of a path: ``x_m,y_m,yaw_rad`` rows (full float precision).
+
+    Examples
+    --------
+    >>> print(path_csv([(0.0, 0.0), (0.0, 1.0)]), end="")
+    x_m,y_m,yaw_rad
+    0.0,0.0,1.5707963267948966
+    0.0,1.0,1.5707963267948966
+    """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["x_m", "y_m", "yaw_rad"])
@@ -123,10 +131,23 @@ def path_csv(path_xy_m) -> str:
 def write_path(path: str | os.PathLike, path_xy_m, **meta: Any) -> Path:
     """Write a path as ``.json`` (:func:`path_document`, ``meta`` its keywords) or ``.csv``, atomically.
 
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
     Raises
     ------
     homenav.errors.InvalidParameterError
         Another suffix.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> p = write_path(folder / "plan.json", [(0.5, 0.5), (1.5, 0.5)], planner="jps")
+    >>> read_path(p).tolist()
+    [[0.5, 0.5, 0.0], [1.5, 0.5, 0.0]]
     """
     p = Path(path)
     suffix = p.suffix.lower()

@@ -3,7 +3,8 @@
 Optional extra ``ros`` (``pip install 'homenav[ros]'``: the pure-Python ``rosbags`` library, which
 ships the standard message definitions). :func:`write_episode_bag` writes a rosbag2 folder --
 ``metadata.yaml`` and ``<name>.mcap`` -- that ``ros2 bag play`` plays and Foxglove opens (the
-``.mcap`` file alone). Topics (frames: ``map``; ``odom`` = ``map``, the simulation knows the pose):
+``.mcap`` file alone). Topics (frames: ``map``; ``odom`` = ``map``, the simulation knows the pose); chunks
+zstd-compressed by default:
 
 ==================  ===================================  =============================================
 topic               type                                 content
@@ -227,6 +228,7 @@ def write_episode_bag(
     *,
     start_time_ns: int = 0,
     distro: str = "jazzy",
+    compress: bool = True,
     overwrite: bool = False,
 ) -> Path:
     """Write an episode as a rosbag2 folder with MCAP storage (topics: module docstring).
@@ -243,6 +245,9 @@ def write_episode_bag(
         Stamp of step 0 [ns].
     distro : {"humble", "iron", "jazzy", "kilted"}
         The ROS 2 distribution whose message definitions are recorded.
+    compress : bool
+        Compress the MCAP chunks with zstd (MCAP's own chunk compression, which ``ros2 bag play``
+        and Foxglove read as they are).
     overwrite : bool
         Replace an existing bag folder at ``path``.
 
@@ -295,7 +300,12 @@ def write_episode_bag(
     tmp_root = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     tmp = tmp_root / out.name
     try:
-        with Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compress:
+            from rosbags.rosbag2 import CompressionFormat, CompressionMode
+
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        with writer as w:
             conns = {
                 topic: w.add_connection(
                     topic, typ, typestore=ts, offered_qos_profiles=_qos(topic in _LATCHED)

@@ -8,6 +8,8 @@ Importing this package registers ``homenav/HomeNav-v0``:
 >>> env.action_space
 Discrete(231)
 
+(``gymnasium.make("homenav.gym:homenav/HomeNav-v0")`` imports it on the way.)
+
 The environment (:class:`HomeNavEnv`), its observation and actions
 (:mod:`homenav.gym.observation`), the expert (:class:`ExpertPolicy`, homenav's navigator) and
 :class:`PolicyController`, which runs a policy of the environment's observations inside
