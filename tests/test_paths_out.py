@@ -125,3 +125,14 @@ def test_path_files_round_trip_and_refuse_bad_ones(tmp_path):
         read_path(tmp_path / "bad.json")
     with pytest.raises(MapFormatError, match="not found"):
         read_path(tmp_path / "none.csv")
+
+
+def test_navigate_bag_without_the_extra_is_one_line_error(tmp_path, capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "rosbags", None)
+    argv = ["navigate", "--out", str(tmp_path / "o"), "--no-animation", "--time-limit", "1", "--bag"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["homenav: error: --bag needs rosbags: pip install 'homenav[ros]'"]
+    assert not (tmp_path / "o").exists()  # refused before the episode ran
