@@ -128,7 +128,7 @@ def main() -> None:
     if bag is not None:
         t, size, n = bag
         print(f"\nbag of the default episode ({n} steps): write {t * 1e3:.0f} ms (median of {args.repeats}), "
-              f"{size / 1024:.0f} KiB (metadata.yaml + episode.mcap, uncompressed)")
+              f"{size / 1024:.0f} KiB (metadata.yaml + episode.mcap, zstd chunks)")
     py = sys.executable
     homenav_cli = str(Path(py).with_name("homenav"))
     print(f"\n| start-up (median of {args.startups}, warm) | s |\n|---|---|")
