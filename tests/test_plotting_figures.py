@@ -93,8 +93,9 @@ def test_the_checker_catches_a_label_off_the_canvas():
 # ----------------------------------------------------------------------------- episodes
 @pytest.fixture(scope="module")
 def episodes():
-    """fixed (seed 0: a long run), fuzzy (arrives), pso (collides with obstacle 0 at 6.8 s)."""
-    base = Scenario()
+    """The paper's configuration (the figures of its method): fixed (seed 0: a long run), fuzzy
+    (arrives), pso (collides with obstacle 0 at 6.8 s)."""
+    base = Scenario(config="paper")
     out = {}
     for policy, limit in (("fixed", 12.0), ("fuzzy", 60.0), ("pso", 60.0)):
         out[policy] = run_episode(dataclasses.replace(base, policy=policy, policy_params={},

@@ -27,7 +27,8 @@ from homenav.sim import (
 )
 from homenav.sim.episode import planning_grid
 
-SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed")
+# The paper's configuration: these tests pin SPEC behaviour (the default adds the arrival stack)
+SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed", config="paper")
 
 
 # ------------------------------------------------------------------ obstacles
@@ -108,7 +109,8 @@ def test_default_scenario_file_equals_dataclass_and_obstacles_cross_the_path():
     start = tuple(int(v) for v in grid.world_to_cell(s.start_xy_m))
     goal = tuple(int(v) for v in grid.world_to_cell(s.goal_xy_m))
     res = make_planner(s.planner).plan(planning_grid(grid, s.inflation_m, start, goal), start, goal)
-    path = run_episode(dataclasses.replace(s, time_limit_s=0.1)).path_xy_m
+    # (the paper's configuration plans on that grid alone; the default keeps margins and refines)
+    path = run_episode(dataclasses.replace(s, time_limit_s=0.1, config="paper")).path_xy_m
     assert res.found and np.array_equal(grid.cell_to_world(res.path)[1:-1], path[1:-1])
     # Every track sweeps its disc over the path (0.2 m radius, the track sampled every 1 mm) ...
     for o in s.obstacles:
@@ -292,10 +294,13 @@ def test_episode_metrics_are_consistent_with_the_log():
     assert r.obstacle_xy_m.shape == (len(log) + 1, 2, 2)
 
 
-@pytest.mark.parametrize("strategy", ["all-jump-points", "look-ahead"])
-def test_metrics_equal_brute_force_recomputation(strategy):
-    """SPEC section 7 metrics recomputed independently from the trajectory and obstacle tracks."""
-    s = dataclasses.replace(SHORT, strategy=strategy, time_limit_s=12.0)
+@pytest.mark.parametrize(("strategy", "config", "limit_s"),
+                         [("all-jump-points", "paper", 12.0), ("look-ahead", "paper", 12.0),
+                          ("look-ahead", "default", 25.0)])
+def test_metrics_equal_brute_force_recomputation(strategy, config, limit_s):
+    """SPEC section 7 metrics recomputed independently from the trajectory and obstacle tracks
+    (the default configuration's refined route reaches its first jump point later: 25 s)."""
+    s = dataclasses.replace(SHORT, strategy=strategy, time_limit_s=limit_s, config=config)
     r = run_episode(s, seed=2)
     m, grid, rad = r.metrics, s.load_grid(), s.robot.radius_m
     traj, obs = r.trajectory_xy_m, r.obstacle_xy_m

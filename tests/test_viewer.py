@@ -137,7 +137,9 @@ def test_samples_may_be_dwa_evaluations_with_their_chosen_index(tmp_path, home):
 def test_a_60_s_episode_with_samples_stays_under_2_mb(tmp_path, home):
     sc, grid = home
     for seed in range(10):  # the first seed whose fixed-weight run lasts (about) the whole minute
-        r = run_episode(dataclasses.replace(sc, policy="fixed", policy_params={}, time_limit_s=60.0),
+        # (the paper's configuration: its fixed-weight robot crawls, the default one arrives sooner)
+        r = run_episode(dataclasses.replace(sc, policy="fixed", policy_params={}, time_limit_s=60.0,
+                                            config="paper"),
                         seed=seed)
         if r.metrics.navigation_time_s >= 55:
             break

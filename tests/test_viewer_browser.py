@@ -223,9 +223,10 @@ def test_dwa_samples_are_drawn_with_the_chosen_one(browser, tmp_path):
                         grid.inflated(sc.inflation_m))
     b = browser
     open_page(b, path)
-    k = 20
+    # the first step past 2 s where the DWA chose (the default configuration first turns in place,
+    # steps with no chosen rollout)
+    k = next(i for i in range(20, len(samples)) if samples[i].chosen_index >= 0)
     s = samples[k]
-    assert s.chosen_index >= 0
     move_slider(b, k)
     only_layers(b)
     assert b.eval("document.querySelector('[data-layer=samples]').disabled") is False
