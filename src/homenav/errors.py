@@ -46,6 +46,40 @@ class OutputExistsError(HomenavError):
     """An output folder already holds results and ``force`` was not given."""
 
 
+class OutputError(HomenavError, OSError):
+    """An output cannot be written: its folder is a file, read-only, full, or its name too long."""
+
+
+class OutputInUseError(OutputExistsError):
+    """Another homenav run is writing the same output folder (it holds the folder's lock)."""
+
+
+def shorten(value: object, limit: int = 60) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for echoing input in a one-line message.
+
+    >>> shorten("x" * 100, 10)
+    "'xxxxxx...(102 characters)"
+    >>> shorten([1, 2])
+    '[1, 2]'
+    """
+    try:
+        text = repr(value)
+    except RecursionError:  # a self-referencing structure too deep for repr
+        return f"<{type(value).__name__} nested too deeply to show>"
+    if len(text) <= limit:
+        return text
+    return f"{text[: max(limit - 3, 1)]}...({len(text)} characters)"
+
+
+def os_reason(exc: OSError) -> str:
+    """The one-line reason of an OSError (``'File name too long'``), without the file name.
+
+    >>> os_reason(PermissionError(13, "Permission denied", "/x"))
+    'Permission denied'
+    """
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> InvalidParameterError:
     """The error for an unknown planner/strategy/policy name; it lists the valid ones."""
     return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind} names: {', '.join(sorted(valid))}")

@@ -9,7 +9,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from homenav.errors import InvalidParameterError, MapFormatError
+from homenav.errors import InvalidParameterError
+from homenav.fileio import check_input_file
 from homenav.maps.builtin import BUILTIN_NAMES, BuiltinMap, load_builtin
 from homenav.maps.grid import GridMap
 from homenav.maps.houseexpo import is_houseexpo_render, read_houseexpo_json, read_houseexpo_png
@@ -67,10 +68,10 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
         grid = load_builtin(text).grid
         _check_same_resolution(text, grid, resolution_m)
         return grid
-    path = Path(text).expanduser()
+    path = expand_user(text)
     suffix = path.suffix.lower()
     if suffix not in MAP_SUFFIXES:
-        if not path.suffix and not path.exists():
+        if not path.suffix and not _exists(path):
             raise InvalidParameterError(
                 f"unknown map '{text}': not a built-in map ({', '.join(BUILTIN_NAMES)}) and no such file"
             )
@@ -78,8 +79,7 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
             f"cannot tell the format of map file '{text}' from its suffix {path.suffix or '(none)'!r}; "
             f"known suffixes: {', '.join(MAP_SUFFIXES)}"
         )
-    if not path.is_file():
-        raise MapFormatError(path, "file not found" if not path.exists() else "not a file")
+    check_input_file(path)
     if suffix == ".map":
         return read_map(path, 1.0 if resolution_m is None else resolution_m)
     if suffix in (".yaml", ".yml"):
@@ -91,6 +91,26 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
     if is_houseexpo_render(path):
         return read_houseexpo_png(path, 0.1 if resolution_m is None else resolution_m)
     return read_image(path) if resolution_m is None else read_image(path, resolution_m)
+
+
+def expand_user(text: str | os.PathLike) -> Path:
+    """``Path(text)`` with a leading ``~`` expanded where the home folder is known (else as given).
+
+    >>> expand_user("~nobody-such-user/a.map").name
+    'a.map'
+    """
+    try:
+        return Path(text).expanduser()
+    except RuntimeError:  # "~someone" without such a user: keep it literal, the file check reports it
+        return Path(text)
+
+
+def _exists(path: Path) -> bool:
+    try:
+        os.stat(path)
+    except (OSError, ValueError):  # ValueError: an embedded NUL byte
+        return False
+    return True
 
 
 def _check_same_resolution(spec: str, grid: GridMap, resolution_m: float | None) -> None:

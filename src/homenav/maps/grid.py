@@ -17,9 +17,49 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive
+from homenav.limits import DEFAULT_MAX_CELLS, max_cells
 
-#: Largest grid homenav accepts from a file header before allocating (cells).
-MAX_CELLS = 64_000_000
+#: The default of the largest grid homenav reads from a file (cells); the limit in force is
+#: :func:`homenav.limits.max_cells` (environment variable ``HOMENAV_MAX_CELLS``).
+MAX_CELLS = DEFAULT_MAX_CELLS
+
+__all__ = ["MAX_CELLS", "GridMap", "check_map_size", "max_cells", "validate_window"]
+
+
+def check_map_size(rows: int, cols: int, where: object, what: str = "map") -> None:
+    """Refuse a declared ``rows`` x ``cols`` above :func:`~homenav.limits.max_cells`, before allocating.
+
+    Parameters
+    ----------
+    rows, cols : int
+        The declared size (any size: Python integers do not overflow).
+    where : object
+        The file (or flag) that declared it, named in the error.
+    what : str
+        What is being sized (``"map"``, ``"image"``, ...).
+
+    Raises
+    ------
+    MapFormatError
+        If ``rows * cols`` exceeds the limit.
+
+    Examples
+    --------
+    >>> check_map_size(4000, 4000, "a.map")
+    >>> check_map_size(5000, 5000, "a.map")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    homenav.errors.MapFormatError: a.map: map size 5000 x 5000 = 25000000 cells exceeds the limit ...
+    """
+    from homenav.errors import MapFormatError
+
+    limit = max_cells()
+    if rows * cols > limit:
+        raise MapFormatError(
+            where,
+            f"{what} size {rows} x {cols} = {rows * cols} cells exceeds the limit of {limit} cells "
+            "(set HOMENAV_MAX_CELLS to raise it)",
+        )
 
 
 def validate_window(window: int) -> int:
@@ -112,14 +152,31 @@ class GridMap:
         return np.stack([x, y], axis=-1)
 
     def world_to_cell(self, xy) -> np.ndarray:
-        """Cells ``(row, col)`` (int) containing world points ``(x, y)``; may lie outside the map."""
+        """Cells ``(row, col)`` (int) containing world points ``(x, y)``; may lie outside the map.
+
+        ROS costmap_2d's ``worldToMap`` exactly: ``mx = floor((x - ox) / res)``,
+        ``my = floor((y - oy) / res)``, and since GridMap row 0 is the top,
+        ``row = rows - 1 - my``, ``col = mx``. A point on a cell edge belongs to the cell above
+        and to the right of it (the cell whose lower-left corner it is), so ``y`` exactly on the
+        map's lower edge is in the bottom row. Points beyond about 4.6e18 cells are clipped there
+        (still outside the map).
+
+        >>> g = GridMap(np.zeros((4, 3), dtype=bool), 0.5, (-1.0, 2.0))
+        >>> g.world_to_cell((-1.0, 2.0)).tolist()       # the lower-left corner: bottom row, col 0
+        [3, 0]
+        >>> g.world_to_cell([(0.49, 3.0), (0.5, 4.0)]).tolist()
+        [[1, 2], [-1, 3]]
+        """
         p = np.asarray(xy, dtype=float)
-        fc = (p[..., 0] - self.origin_xy_m[0]) / self.resolution_m
-        fr = self.rows - (p[..., 1] - self.origin_xy_m[1]) / self.resolution_m
-        return np.stack([np.floor(fr), np.floor(fc)], axis=-1).astype(np.int64)
+        mx = np.floor((p[..., 0] - self.origin_xy_m[0]) / self.resolution_m)
+        my = np.floor((p[..., 1] - self.origin_xy_m[1]) / self.resolution_m)
+        cells = np.stack([(self.rows - 1) - my, mx], axis=-1)
+        return np.clip(cells, -(2.0**62), 2.0**62).astype(np.int64)
 
     def world_to_grid_float(self, xy) -> np.ndarray:
-        """Continuous grid coordinates ``(row, col)`` of world points; cell (r, c) spans [r, r+1)."""
+        """Continuous grid coordinates ``(row, col)`` of world points: ``col = (x - ox) / res``,
+        ``row = rows - (y - oy) / res`` (0 at the top edge). Inside the map, cell ``(r, c)`` spans
+        rows ``(r, r + 1]`` and cols ``[c, c + 1)``; on an edge :meth:`world_to_cell` decides."""
         p = np.asarray(xy, dtype=float)
         fc = (p[..., 0] - self.origin_xy_m[0]) / self.resolution_m
         fr = self.rows - (p[..., 1] - self.origin_xy_m[1]) / self.resolution_m
@@ -138,19 +195,22 @@ class GridMap:
         ``outside="occupied"`` counts cells beyond the map edge as occupied (the edge is a wall);
         ``outside="ignore"`` divides by the number of in-map cells instead. O(rows x cols) by a
         summed-area table, computed once per (window, outside) and cached. Read-only float64.
+        Memory does not depend on ``window``: the boxes are clipped to the map and the cells
+        beyond the edge are counted, not padded, so any odd window costs about 40 bytes a cell at peak.
         """
         window = validate_window(window)
         if outside not in ("occupied", "ignore"):
             raise InvalidParameterError(f"outside must be 'occupied' or 'ignore', got {outside!r}")
         key = ("density", window, outside)
         if key not in self._cache:
-            k = window // 2
-            occ = np.pad(self.occupied.astype(np.int64), k, constant_values=1 if outside == "occupied" else 0)
-            counts = _box_sum(occ, window)
+            counts, inside = _clipped_box_counts(self.occupied, window)
             if outside == "occupied":
-                rho = counts / float(window * window)
+                area = window * window
+                if area < 2**62:  # exact in int64: the same value as counting a padded border
+                    rho = (counts + (area - inside)) / float(area)
+                else:
+                    rho = (counts + (float(area) - inside)) / float(area)
             else:
-                inside = _box_sum(np.pad(np.ones(self.shape, dtype=np.int64), k), window)
                 rho = counts / inside
             rho = np.ascontiguousarray(rho, dtype=np.float64)
             rho.setflags(write=False)
@@ -217,8 +277,20 @@ class GridMap:
         return GridMap(occupied, self.resolution_m, self.origin_xy_m, self.name if name is None else name)
 
 
-def _box_sum(padded: np.ndarray, window: int) -> np.ndarray:
-    """Sum over every ``window`` x ``window`` box of ``padded`` (valid positions only)."""
-    s = np.zeros((padded.shape[0] + 1, padded.shape[1] + 1), dtype=np.int64)
-    np.cumsum(np.cumsum(padded, axis=0), axis=1, out=s[1:, 1:])
-    return s[window:, window:] - s[:-window, window:] - s[window:, :-window] + s[:-window, :-window]
+def _clipped_box_counts(occupied: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell: occupied cells and in-map cells of the ``window`` x ``window`` box centred on it
+    (int64 arrays). One summed-area table, indexed at the clipped box corners."""
+    rows, cols = occupied.shape
+    k = min(window // 2, rows + cols)  # a box reaching past the map on all sides stays clipped there
+    s = np.zeros((rows + 1, cols + 1), dtype=np.int64)
+    np.cumsum(np.cumsum(occupied, axis=0, dtype=np.int64), axis=1, out=s[1:, 1:])
+    r = np.arange(rows)
+    c = np.arange(cols)
+    r0, r1 = np.clip(r - k, 0, rows), np.clip(r + k + 1, 0, rows)
+    c0, c1 = np.clip(c - k, 0, cols), np.clip(c + k + 1, 0, cols)
+    counts = s[np.ix_(r1, c1)]
+    counts -= s[np.ix_(r0, c1)]
+    counts -= s[np.ix_(r1, c0)]
+    counts += s[np.ix_(r0, c0)]
+    inside = (r1 - r0)[:, None] * (c1 - c0)[None, :]
+    return counts, inside

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from homenav.errors import InvalidParameterError, check_range
 from homenav.maps.grid import GridMap
 from homenav.maps.ros import read_image_array
@@ -26,13 +28,21 @@ def read_image(
     origin_xy_m: tuple[float, float] = (0.0, 0.0),
     name: str | None = None,
 ) -> GridMap:
-    """Read an image file into a :class:`GridMap` (see the module doc for the pixel rule)."""
+    """Read an image file into a :class:`GridMap` (see the module doc for the pixel rule).
+
+    Raises
+    ------
+    MapFormatError
+        A missing, unreadable, oversized (:func:`homenav.limits.max_cells`) or damaged image.
+    InvalidParameterError
+        A bad ``threshold``, ``invert``, ``resolution_m`` or ``origin_xy_m``.
+    """
     threshold = check_range("threshold", threshold, 0.0, 1.0)
     if not isinstance(invert, bool):
         raise InvalidParameterError(f"invert must be True or False, got {invert!r}")
     path = Path(path)
     grey, alpha = read_image_array(path)
-    light = grey / 255.0
+    light = np.divide(grey, 255.0, out=grey)  # in place: the array is ours
     occ = light >= threshold if invert else light < threshold
     if alpha is not None:
         occ |= alpha == 0

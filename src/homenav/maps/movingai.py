@@ -19,16 +19,19 @@ Terrain codes:
 
 The reader accepts LF or CRLF line ends, a missing final newline and trailing blank lines. It
 refuses, with a :class:`~homenav.errors.MapFormatError` naming the file and line: a missing or
-malformed header, a declared size above :data:`homenav.maps.grid.MAX_CELLS` (checked on the header,
-before anything is allocated or the grid is read), rows of the wrong length, too few or too many
-rows, and unknown characters. Parsing is O(cells) with numpy (a 512 x 512 map takes milliseconds).
+malformed header, a declared size above :func:`homenav.limits.max_cells` (``HOMENAV_MAX_CELLS``;
+checked on the header, before anything is allocated or the grid is read), rows of the wrong
+length, too few or too many rows, and unknown characters. Parsing is O(cells) with numpy (a
+512 x 512 map takes milliseconds) and reads only the declared size (about 5 bytes a cell).
 
 ``.scen``: a ``version 1`` line, then one query per line, 9 TAB-separated fields
 ``bucket map map_width map_height start_x start_y goal_x goal_y optimal_length``. Two dialects
 exist (see shared/data/SOURCES.md): current movingai.com files print the length with 8 decimals
 (``dialect="movingai"``, compare within ~1e-5), older hog2 copies round it to 6 significant
 digits (``dialect="hog2"``, compare within max(5e-3, 1e-5 * length)). The dialect is decided per
-file from the printed lengths; every query carries the matching absolute ``tolerance``.
+file from the printed lengths; every query carries the matching absolute ``tolerance``. A
+``.scen`` file is read whole, so it may be at most :func:`homenav.limits.max_text_bytes` bytes
+(``HOMENAV_MAX_TEXT_BYTES``, 16 MiB: about 250,000 queries; the largest benchmark file is 0.7 MB).
 """
 
 from __future__ import annotations
@@ -40,9 +43,10 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from homenav.errors import MapFormatError
-from homenav.fileio import atomic_write_text
-from homenav.maps.grid import MAX_CELLS, GridMap
+from homenav.errors import MapFormatError, os_reason, shorten
+from homenav.fileio import atomic_write_text, check_input_file, read_input
+from homenav.limits import max_text_bytes
+from homenav.maps.grid import GridMap, check_map_size
 
 PASSABLE = frozenset(".GS")
 BLOCKED = frozenset("@OTW")
@@ -64,18 +68,19 @@ def read_map(path, resolution_m: float = 1.0, name: str | None = None) -> GridMa
     ``resolution_m`` is the edge of one cell in metres (1.0 makes metres equal cells, which is how
     the benchmark lengths are measured). ``name`` defaults to the file stem.
     """
-    path = Path(path)
+    path = check_input_file(path)
     try:
         fh = open(path, "rb")
-    except FileNotFoundError:
-        raise MapFormatError(path, "file not found") from None
     except OSError as e:
-        raise MapFormatError(path, f"cannot open: {e.strerror or e}") from None
-    with fh:
-        height, width = _read_header(fh, path)
-        # Bound the read by the declared size so a lying header cannot make us read gigabytes.
-        body = fh.read(height * (width + 2) + 4096)
-        extra = fh.read(1)
+        raise MapFormatError(path, f"cannot open: {os_reason(e)}") from None
+    try:
+        with fh:
+            height, width = _read_header(fh, path)
+            # Bound the read by the declared size so a lying header cannot make us read gigabytes.
+            body = fh.read(height * (width + 2) + 4096)
+            extra = fh.read(1)
+    except OSError as e:
+        raise MapFormatError(path, f"cannot read: {os_reason(e)}") from None
     lines = body.split(b"\n")
     if lines and lines[-1] == b"":
         lines.pop()  # the final newline
@@ -141,12 +146,10 @@ def _read_header(fh, path: Path) -> tuple[int, int]:
         got = repr(header[3]) if len(header) >= 4 else "end of file"
         raise MapFormatError(path, f"expected the line 'map' before the grid, got {got}", line=4)
     height, width = dims["height"], dims["width"]
-    if height * width > MAX_CELLS:
-        raise MapFormatError(
-            path,
-            f"declared size {height} x {width} = {height * width} cells exceeds the limit of {MAX_CELLS}",
-            line=2,
-        )
+    try:
+        check_map_size(height, width, path, "declared")
+    except MapFormatError as e:
+        raise MapFormatError(path, str(e).removeprefix(f"{path}: "), line=2) from None
     return height, width
 
 
@@ -170,6 +173,7 @@ TOL_HOG2_ABS = 5e-3
 TOL_HOG2_REL = 1e-5
 
 _EIGHT_DECIMALS = re.compile(r"\d+\.\d{8}")
+_INTEGER = re.compile(r"-?\d{1,18}")
 
 
 @dataclass(frozen=True)
@@ -211,18 +215,16 @@ def read_scen(path) -> list[ScenarioQuery]:
 
     Blank lines are skipped. A bad version line, a line without 9 fields, a non-integer
     coordinate, a point outside the declared map size or a non-finite/negative length raises a
-    :class:`MapFormatError` naming the file and line.
+    :class:`MapFormatError` naming the file and line; so does a file above the size limit.
     """
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise MapFormatError(path, "file not found") from None
+        text = read_input(path, max_text_bytes(), "HOMENAV_MAX_TEXT_BYTES").decode("utf-8")
     except UnicodeDecodeError as e:
         raise MapFormatError(path, f"not a text file ({e.reason} at byte {e.start})") from None
     lines = text.splitlines()
     if not lines or lines[0].split() != ["version", "1"]:
-        got = repr(lines[0]) if lines else "an empty file"
+        got = shorten(lines[0]) if lines else "an empty file"
         raise MapFormatError(path, f"expected 'version 1' as the first line, got {got}", line=1)
     raw: list[tuple[int, list[str]]] = []
     for i, text_line in enumerate(lines[1:], start=2):
@@ -243,8 +245,9 @@ def _parse_query(path: Path, lineno: int, f: list[str], dialect: str) -> Scenari
     names = ("bucket", "map_width", "map_height", "start_x", "start_y", "goal_x", "goal_y")
     ints: dict[str, int] = {}
     for name, s in zip(names, [f[0], *f[2:8]], strict=True):
-        if not re.fullmatch(r"-?\d+", s):
-            raise MapFormatError(path, f"{name} must be an integer, got {s!r}", line=lineno)
+        if not _INTEGER.fullmatch(s):
+            raise MapFormatError(path, f"{name} must be an integer of at most 18 digits, got {shorten(s)}",
+                                 line=lineno)
         ints[name] = int(s)
     if not f[1]:
         raise MapFormatError(path, "empty map name", line=lineno)
@@ -256,11 +259,13 @@ def _parse_query(path: Path, lineno: int, f: list[str], dialect: str) -> Scenari
         if not (0 <= x < w and 0 <= y < h):
             raise MapFormatError(path, f"{p} ({x}, {y}) is outside the declared {w} x {h} map", line=lineno)
     try:
-        length = float(f[8])
+        length = float(f[8]) if len(f[8]) <= 100 else math.nan
     except ValueError:
-        raise MapFormatError(path, f"optimal_length must be a number, got {f[8]!r}", line=lineno) from None
+        raise MapFormatError(path, f"optimal_length must be a number, got {shorten(f[8])}",
+                             line=lineno) from None
     if not math.isfinite(length) or length < 0:
-        raise MapFormatError(path, f"optimal_length must be finite and >= 0, got {f[8]!r}", line=lineno)
+        raise MapFormatError(path, f"optimal_length must be finite and >= 0, got {shorten(f[8])}",
+                             line=lineno)
     tol = TOL_MOVINGAI if dialect == "movingai" else max(TOL_HOG2_ABS, TOL_HOG2_REL * length)
     sx, sy, gx, gy = ints["start_x"], ints["start_y"], ints["goal_x"], ints["goal_y"]
     return ScenarioQuery(

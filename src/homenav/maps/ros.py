@@ -27,23 +27,29 @@ refused unless ``ignore_yaw=True``, which drops it with a warning (world coordin
 those of the unrotated map).
 
 PGM (``P5`` binary and ``P2`` ASCII, comments allowed, maxval up to 65535) is read by the small
-parser here; other formats go through Pillow. Declared image sizes above
-:data:`homenav.maps.grid.MAX_CELLS` are refused before allocating.
+parser here; PNG, BMP, GIF, JPEG, TIFF and the other Netpbm formats go through Pillow, with its
+warnings and its C libraries' messages kept off the terminal (a damaged file is one error).
+Declared image sizes above :func:`homenav.limits.max_cells` (``HOMENAV_MAX_CELLS``) are refused
+on the header, before allocating; reading then needs about 25 bytes per pixel at peak.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
+import sys
 import tempfile
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from homenav.errors import InvalidParameterError, MapFormatError
-from homenav.maps.grid import MAX_CELLS, GridMap
+from homenav.errors import InvalidParameterError, MapFormatError, os_reason, shorten
+from homenav.fileio import atomic_write_files, check_input_file
+from homenav.formats import read_document
+from homenav.maps.grid import GridMap, check_map_size, max_cells
 
 MODES = ("trinary", "scale", "raw")
 DEFAULT_OCCUPIED_THRESH = 0.65
@@ -51,13 +57,51 @@ DEFAULT_FREE_THRESH = 0.196
 #: Pixel values :func:`write_ros_map` uses (as map_saver does).
 FREE_VALUE = 254
 OCCUPIED_VALUE = 0
+#: The image formats Pillow may try (others are not occupancy maps; fewer decoders, less risk).
+PILLOW_FORMATS = ("PNG", "BMP", "GIF", "JPEG", "TIFF", "PPM")
+#: A PGM header (magic, width, height, maxval, comments) must end within this many bytes.
+PGM_HEADER_BYTES = 65536
+#: Largest P2 raster text per pixel: 5 digits and a separator, generously padded.
+_P2_BYTES_PER_PIXEL = 16
 
 
 # ------------------------------------------------------------------------------------- reading
 def read_ros_map(
     yaml_path, unknown: str = "occupied", ignore_yaw: bool = False, name: str | None = None
 ) -> GridMap:
-    """Read a map_server YAML + image into a :class:`GridMap` (see the module doc for the rules)."""
+    """Read a map_server YAML + image into a :class:`GridMap` (see the module doc for the rules).
+
+    Parameters
+    ----------
+    yaml_path : str or os.PathLike
+        The map's YAML file; its ``image`` is relative to it.
+    unknown : {"occupied", "free"}
+        What unknown cells become.
+    ignore_yaw : bool
+        Drop a non-zero origin yaw (with a warning) instead of refusing the map.
+    name : str, optional
+        The grid's name (default: the YAML file's stem).
+
+    Returns
+    -------
+    GridMap
+
+    Raises
+    ------
+    MapFormatError
+        A malformed, oversized or unreadable YAML or image, naming the file and key.
+    InvalidParameterError
+        A bad ``unknown``.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     write_ros_map(os.path.join(d, "m.yaml"), GridMap(np.eye(2, dtype=bool), 0.05, (1.0, 2.0)))
+    ...     g = read_ros_map(os.path.join(d, "m.yaml"))
+    >>> g.occupied.tolist(), g.resolution_m, g.origin_xy_m
+    ([[True, False], [False, True]], 0.05, (1.0, 2.0))
+    """
     if unknown not in ("occupied", "free"):
         raise InvalidParameterError(f"unknown must be 'occupied' or 'free', got {unknown!r}")
     yaml_path = Path(yaml_path)
@@ -72,40 +116,32 @@ def read_ros_map(
                 key="origin",
             )
         warnings.warn(f"{yaml_path}: origin yaw {yaw} ignored; the map is used unrotated", stacklevel=2)
-    values, alpha = read_image_array(image_path)
-    v = values.astype(np.float64)
+    v, alpha = read_image_array(image_path)  # a fresh float64 array: worked on in place
     if negate:
-        v = 255.0 - v
+        np.subtract(255.0, v, out=v)
     if mode == "raw":
         unknown_mask = v > 100.0
-        p = v / 100.0
+        p = np.divide(v, 100.0, out=v)
     else:
-        p = (255.0 - v) / 255.0
+        p = np.subtract(255.0, v, out=v)
+        p /= 255.0
         unknown_mask = np.zeros(v.shape, dtype=bool)
         if mode == "scale" and alpha is not None:
             unknown_mask |= alpha == 0
-    occupied = (p > occ_th) & ~unknown_mask
-    free = (p < free_th) & ~unknown_mask
-    unknown_cells = ~(occupied | free)
-    occ = occupied | unknown_cells if unknown == "occupied" else occupied
+    occupied = p > occ_th
+    occupied &= ~unknown_mask
+    free = p < free_th
+    free &= ~unknown_mask
+    del p, v, alpha
+    if unknown == "occupied":
+        occ = ~free  # occupied or unknown
+    else:
+        occ = occupied
     return GridMap(occ, res, origin, yaml_path.stem if name is None else name)
 
 
 def _read_yaml(yaml_path: Path) -> dict:
-    try:
-        text = yaml_path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MapFormatError(yaml_path, "file not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise MapFormatError(yaml_path, f"cannot read: {e}") from None
-    try:
-        meta = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        line = None
-        mark = getattr(e, "problem_mark", None)
-        if mark is not None:
-            line = mark.line + 1
-        raise MapFormatError(yaml_path, f"not valid YAML: {getattr(e, 'problem', e)}", line=line) from None
+    meta = read_document(yaml_path, "yaml")
     if not isinstance(meta, dict):
         raise MapFormatError(yaml_path, "expected a YAML mapping with keys image, resolution, origin, ...")
     return meta
@@ -117,12 +153,13 @@ def _number(yaml_path: Path, meta: dict, key: str, default=None) -> float:
             raise MapFormatError(yaml_path, "required key is missing", key=key)
         return default
     v = meta[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise MapFormatError(yaml_path, f"must be a finite number, got {v!r}", key=key)
+    if not _is_number(v):
+        raise MapFormatError(yaml_path, f"must be a finite number, got {shorten(v)}", key=key)
     return float(v)
 
 
 def _is_number(v) -> bool:
+    # the document reader keeps integers within a double's range, so float() cannot overflow
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
@@ -130,16 +167,23 @@ def _parse_meta(yaml_path: Path, meta: dict):
     if "image" not in meta:
         raise MapFormatError(yaml_path, "required key is missing", key="image")
     image = meta["image"]
-    if not isinstance(image, str) or not image.strip():
-        raise MapFormatError(yaml_path, f"must be a file name, got {image!r}", key="image")
+    if not isinstance(image, str) or not image.strip() or "\0" in image:
+        raise MapFormatError(yaml_path, f"must be a file name, got {shorten(image)}", key="image")
     image_path = Path(image).expanduser()
     if not image_path.is_absolute():
         image_path = yaml_path.parent / image_path
-    if not image_path.is_file():
-        raise MapFormatError(yaml_path, f"image file not found: {image_path}", key="image")
+    try:
+        check_input_file(image_path, "image file")
+    except MapFormatError as e:
+        reason = str(e).removeprefix(f"{image_path}: ")
+        if reason == "image file not found":
+            reason = f"image file not found: {image_path}"
+        else:
+            reason = f"image {shorten(str(image_path), 200)}: {reason}"
+        raise MapFormatError(yaml_path, reason, key="image") from None
     res = _number(yaml_path, meta, "resolution")
     if res <= 0:
-        raise MapFormatError(yaml_path, f"must be > 0, got {meta['resolution']!r}", key="resolution")
+        raise MapFormatError(yaml_path, f"must be > 0, got {shorten(meta['resolution'])}", key="resolution")
     if "origin" not in meta:
         raise MapFormatError(yaml_path, "required key is missing", key="origin")
     origin = meta["origin"]
@@ -149,12 +193,12 @@ def _parse_meta(yaml_path: Path, meta: dict):
         or not all(_is_number(o) for o in origin)
     ):
         raise MapFormatError(
-            yaml_path, f"must be [x, y, yaw] with finite numbers, got {origin!r}", key="origin"
+            yaml_path, f"must be [x, y, yaw] with finite numbers, got {shorten(origin)}", key="origin"
         )
     yaw = float(origin[2]) if len(origin) == 3 else 0.0
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
-        raise MapFormatError(yaml_path, f"must be 0 or 1, got {negate!r}", key="negate")
+        raise MapFormatError(yaml_path, f"must be 0 or 1, got {shorten(negate)}", key="negate")
     occ_th = _number(yaml_path, meta, "occupied_thresh", DEFAULT_OCCUPIED_THRESH)
     free_th = _number(yaml_path, meta, "free_thresh", DEFAULT_FREE_THRESH)
     for key, t in (("occupied_thresh", occ_th), ("free_thresh", free_th)):
@@ -165,148 +209,276 @@ def _parse_meta(yaml_path: Path, meta: dict):
             yaml_path, f"free_thresh {free_th} is above occupied_thresh {occ_th}", key="free_thresh"
         )
     mode = meta.get("mode", "trinary")
-    if mode not in MODES:
-        raise MapFormatError(yaml_path, f"must be one of {', '.join(MODES)}, got {mode!r}", key="mode")
+    if not isinstance(mode, str) or mode not in MODES:
+        raise MapFormatError(yaml_path, f"must be one of {', '.join(MODES)}, got {shorten(mode)}", key="mode")
     return image_path, res, (float(origin[0]), float(origin[1])), yaw, bool(negate), occ_th, free_th, mode
 
 
-def read_image_array(path) -> tuple[np.ndarray, np.ndarray | None]:
-    """Grey values (float, 0..255, row 0 = top) and alpha (or None) of an image file.
+@contextmanager
+def _open_regular(path: Path):
+    """``path`` opened for binary reading, never blocking on a FIFO; OS errors name the file."""
+    check_input_file(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as e:
+        raise MapFormatError(path, f"cannot read: {os_reason(e)}") from None
+    with os.fdopen(fd, "rb") as fh:
+        yield fh
 
-    PGM goes through :func:`read_pgm`; anything else through Pillow, colour averaged over the
-    colour channels as map_server does.
+
+def read_image_array(path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Grey values (float64, 0..255, row 0 = top) and alpha (or None) of an image file.
+
+    PGM goes through :func:`read_pgm`; anything else through Pillow (formats
+    :data:`PILLOW_FORMATS`), colour averaged over the colour channels as map_server does. The
+    returned grey array is the caller's to modify.
+
+    Raises
+    ------
+    MapFormatError
+        Missing, unreadable, oversized (:func:`~homenav.limits.max_cells`) or undecodable file.
     """
     path = Path(path)
     try:
-        with open(path, "rb") as fh:
+        with _open_regular(path) as fh:
             magic = fh.read(2)
-    except FileNotFoundError:
-        raise MapFormatError(path, "image file not found") from None
+    except OSError as e:
+        raise MapFormatError(path, f"cannot read: {os_reason(e)}") from None
     if magic in (b"P5", b"P2"):
-        return read_pgm(path).astype(np.float64), None
+        return np.asarray(read_pgm(path), dtype=np.float64).copy(), None
     return _read_pillow(path)
+
+
+@contextmanager
+def _quiet_decoder():
+    """Silence an image decoder: Python warnings (Pillow's "Corrupt EXIF data" and the like) and
+    what C libraries print straight to file descriptor 2 (libtiff's "ZIPDecode: Decoding
+    error ..."). Yields a function returning the captured C text, for an error message; whether
+    the image loads or not, nothing reaches the terminal."""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError, AttributeError):  # no usable fd 2 (an embedded interpreter)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield lambda: ""
+        return
+    with tempfile.TemporaryFile() as sink, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        os.dup2(sink.fileno(), 2)
+        try:
+            def captured() -> str:
+                sink.seek(0)
+                return sink.read(4096).decode("utf-8", "replace")
+
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
 
 def open_pillow(path):
     """``PIL.Image.open(path)`` with homenav's size limit checked on the header, before decoding.
 
-    Pillow's own decompression-bomb guard (a warning above about 89 M pixels, an exception above
-    twice that) is replaced by :data:`MAX_CELLS`, so every oversized image gives the same
-    MapFormatError naming the file instead of a Pillow traceback or warning. Use it as a context
-    manager, like ``Image.open``.
+    Only :data:`PILLOW_FORMATS` are tried. Pillow's own decompression-bomb guard (a warning above
+    about 89 M pixels, an exception above twice that) is replaced by
+    :func:`~homenav.limits.max_cells`, so every oversized image gives the same MapFormatError
+    naming the file instead of a Pillow traceback or warning. Use it as a context manager, like
+    ``Image.open``. Decoding errors are the caller's to convert (see :func:`decode_error`).
     """
     from PIL import Image
 
+    path = Path(path)
+    check_input_file(path)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+        warnings.simplefilter("ignore")
         try:
-            im = Image.open(path)
+            im = Image.open(path, formats=PILLOW_FORMATS)
         except Image.DecompressionBombError:
             # raised on the header's size alone, before any pixel data is read
             raise MapFormatError(
-                path, f"declared image size exceeds the limit of {MAX_CELLS} cells"
+                path, f"declared image size exceeds the limit of {max_cells()} cells "
+                "(set HOMENAV_MAX_CELLS to raise it)"
             ) from None
     w, h = im.size
-    if w * h > MAX_CELLS:
+    try:
+        check_map_size(h, w, path, "image")
+    except MapFormatError:
         im.close()
-        raise MapFormatError(path, f"image size {w} x {h} exceeds the limit of {MAX_CELLS} cells")
+        raise
     return im
 
 
-def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    from PIL import UnidentifiedImageError
+def decode_error(path, exc: BaseException, c_messages: str = "") -> MapFormatError:
+    """The MapFormatError for an image Pillow could not open or decode.
 
-    try:
-        with open_pillow(path) as im:
-            im.load()
-            mode = im.mode
-            if mode.startswith("I;16"):
-                mode = "I;16"  # every 16-bit layout becomes native uint16 through numpy
-            if mode in ("1", "L", "P", "RGB", "RGBA", "LA", "I;16", "I", "F"):
-                if mode == "P":
+    Pillow raises many kinds of exception on a damaged file (OSError, SyntaxError, ValueError,
+    struct.error, IndexError, ...): every one of them means "this file cannot be decoded".
+    """
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    first_c = next((ln.strip() for ln in c_messages.splitlines() if ln.strip()), "")
+    if first_c and first_c not in text:
+        text += f" ({shorten(first_c, 120)[1:-1]})"
+    return MapFormatError(path, f"cannot read image: {shorten(text, 300)[1:-1]}")
+
+
+def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    with _quiet_decoder() as c_messages:
+        try:
+            with open_pillow(path) as im:
+                im.load()
+                mode = im.mode
+                if mode.startswith("I;16"):
+                    mode = "I;16"  # every 16-bit layout becomes native uint16 through numpy
+                if mode in ("1", "L", "P", "RGB", "RGBA", "LA", "I;16", "I", "F"):
+                    if mode == "P":
+                        im = im.convert("RGBA")
+                        mode = "RGBA"
+                    a = np.asarray(im)
+                else:
                     im = im.convert("RGBA")
                     mode = "RGBA"
-                a = np.asarray(im)
-            else:
-                im = im.convert("RGBA")
-                mode = "RGBA"
-                a = np.asarray(im)
-    except MapFormatError:
-        raise
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
-        raise MapFormatError(path, f"cannot read image: {e}") from None
+                    a = np.asarray(im)
+        except MapFormatError:
+            raise
+        except Exception as e:  # a decoder failing on a damaged file: see decode_error
+            raise decode_error(path, e, c_messages()) from None
     if mode == "1":
         return a.astype(np.float64) * 255.0, None
     if mode in ("I;16", "I", "F"):
         a = a.astype(np.float64)
-        top = 65535.0 if mode == "I;16" else max(float(a.max()), 1.0)
-        return np.clip(a / top * 255.0, 0, 255), None
+        a[~np.isfinite(a)] = 0.0  # a float TIFF may hold NaN or inf: no grey value
+        top = 65535.0 if mode == "I;16" else max(float(a.max(initial=0.0)), 1.0)
+        a *= 255.0 / top
+        return np.clip(a, 0, 255, out=a), None
     if a.ndim == 2:
         return a.astype(np.float64), None
-    alpha = a[..., -1] if mode in ("RGBA", "LA") else None
+    alpha = a[..., -1].copy() if mode in ("RGBA", "LA") else None
     colour = a[..., :-1] if alpha is not None else a
-    return colour.astype(np.float64).mean(axis=-1), alpha
+    # the channel mean without a float copy of every channel (same value as astype().mean())
+    grey = np.add.reduce(colour, axis=-1, dtype=np.float64)
+    grey /= colour.shape[-1]
+    return grey, alpha
 
 
 def read_pgm(path) -> np.ndarray:
     """Pixel values (uint8 0..255, or uint16 for maxval > 255 scaled to 0..255 as float) of a PGM.
 
     Supports ``P5`` (binary, 8- or 16-bit big-endian) and ``P2`` (ASCII), with ``#`` comments in the
-    header. Values are scaled to 0..255 if maxval is not 255. Errors name the file.
+    header. Values are scaled to 0..255 if maxval is not 255. Only the declared raster is read
+    (a P2 raster may take at most 16 bytes of text per pixel), in bounded pieces, so memory stays
+    near the size of the result. Errors name the file.
+
+    Raises
+    ------
+    MapFormatError
+        Not a PGM, a malformed or oversized header, a truncated raster, a value above maxval.
     """
     path = Path(path)
-    data = path.read_bytes()
-    magic = data[:2]
-    if magic not in (b"P5", b"P2"):
-        raise MapFormatError(path, f"not a PGM file (magic {magic!r}, expected P5 or P2)")
-    pos = 2
-    tokens: list[int] = []
-    while len(tokens) < 3:
-        # skip whitespace and comments
-        while pos < len(data) and (data[pos : pos + 1].isspace() or data[pos : pos + 1] == b"#"):
-            if data[pos : pos + 1] == b"#":
-                nl = data.find(b"\n", pos)
-                pos = len(data) if nl < 0 else nl + 1
+    try:
+        with _open_regular(path) as fh:
+            head = fh.read(PGM_HEADER_BYTES)
+            magic = head[:2]
+            if magic not in (b"P5", b"P2"):
+                raise MapFormatError(path, f"not a PGM file (magic {magic!r}, expected P5 or P2)")
+            width, height, maxval, pos = _pgm_header(path, head)
+            n = width * height
+            if magic == b"P5":
+                pos += 1  # exactly one whitespace byte separates the header from the raster
+                dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+                need = n * dtype.itemsize
+                fh.seek(pos)
+                raster = fh.read(need)
+                if len(raster) < need:
+                    raise MapFormatError(
+                        path,
+                        f"PGM raster truncated: {len(raster)} bytes for {width} x {height} pixels ({need})",
+                    )
+                a = np.frombuffer(raster, dtype=dtype, count=n).reshape(height, width)
             else:
-                pos += 1
-        start = pos
-        while pos < len(data) and data[pos : pos + 1].isdigit():
-            pos += 1
-        if start == pos:
-            raise MapFormatError(path, "malformed PGM header (expected width, height, maxval)")
-        tokens.append(int(data[start:pos]))
-    width, height, maxval = tokens
-    if width <= 0 or height <= 0:
-        raise MapFormatError(path, f"PGM size must be positive, got {width} x {height}")
-    if width * height > MAX_CELLS:
-        raise MapFormatError(path, f"PGM size {width} x {height} exceeds the limit of {MAX_CELLS} cells")
-    if not 0 < maxval < 65536:
-        raise MapFormatError(path, f"PGM maxval must be in 1..65535, got {maxval}")
-    n = width * height
-    if magic == b"P5":
-        pos += 1  # exactly one whitespace byte separates the header from the raster
-        dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
-        need = n * dtype.itemsize
-        if len(data) - pos < need:
-            raise MapFormatError(
-                path, f"PGM raster truncated: {len(data) - pos} bytes for {width} x {height} pixels ({need})"
-            )
-        a = np.frombuffer(data, dtype=dtype, count=n, offset=pos).reshape(height, width)
-    else:
-        words = data[pos:].split()
-        if len(words) < n:
-            raise MapFormatError(
-                path, f"P2 raster has {len(words)} values, expected {width} x {height} = {n}"
-            )
-        try:
-            a = np.array([int(w) for w in words[:n]], dtype=np.int64).reshape(height, width)
-        except ValueError:
-            raise MapFormatError(path, "P2 raster holds a non-integer value") from None
+                fh.seek(pos)
+                limit = n * _P2_BYTES_PER_PIXEL + PGM_HEADER_BYTES
+                body = fh.read(limit + 1)
+                if len(body) > limit:
+                    raise MapFormatError(
+                        path, f"P2 raster is longer than {limit} bytes for {width} x {height} pixels"
+                    )
+                a = _parse_p2(path, body, n, maxval).reshape(height, width)
+    except OSError as e:
+        raise MapFormatError(path, f"cannot read: {os_reason(e)}") from None
     if int(a.max(initial=0)) > maxval:
         raise MapFormatError(path, f"PGM value {int(a.max())} exceeds maxval {maxval}")
     if maxval == 255:
         return a.astype(np.uint8)
     return a.astype(np.float64) * (255.0 / maxval)
+
+
+_PGM_DIGITS = 10  # a width, height or maxval longer than this is refused before int()
+
+
+def _pgm_header(path: Path, head: bytes) -> tuple[int, int, int, int]:
+    """(width, height, maxval, position after maxval) from the first bytes of a PGM."""
+    pos = 2
+    tokens: list[int] = []
+    n = len(head)
+    while len(tokens) < 3:
+        while pos < n and (head[pos : pos + 1].isspace() or head[pos : pos + 1] == b"#"):
+            if head[pos : pos + 1] == b"#":
+                nl = head.find(b"\n", pos)
+                pos = n if nl < 0 else nl + 1
+            else:
+                pos += 1
+        start = pos
+        while pos < n and head[pos : pos + 1].isdigit() and pos - start <= _PGM_DIGITS:
+            pos += 1
+        if start == pos:
+            if n >= PGM_HEADER_BYTES:
+                raise MapFormatError(path, f"PGM header longer than {PGM_HEADER_BYTES} bytes")
+            raise MapFormatError(path, "malformed PGM header (expected width, height, maxval)")
+        if pos - start > _PGM_DIGITS:
+            raise MapFormatError(path, f"malformed PGM header (a number longer than {_PGM_DIGITS} digits)")
+        tokens.append(int(head[start:pos]))
+    width, height, maxval = tokens
+    if width <= 0 or height <= 0:
+        raise MapFormatError(path, f"PGM size must be positive, got {width} x {height}")
+    check_map_size(height, width, path, "PGM")
+    if not 0 < maxval < 65536:
+        raise MapFormatError(path, f"PGM maxval must be in 1..65535, got {maxval}")
+    return width, height, maxval, pos
+
+
+_NOT_P2 = re.compile(rb"[^0-9 \t\n\r\v\f]")
+_P2_CHUNK = 1 << 22
+
+
+def _parse_p2(path: Path, body: bytes, n: int, maxval: int) -> np.ndarray:
+    """The first ``n`` values of a P2 raster, parsed in pieces of about 4 MB (uint32)."""
+    bad = _NOT_P2.search(body)
+    if bad is not None:
+        raise MapFormatError(path, "P2 raster holds a non-integer value")
+    out = np.empty(n, dtype=np.uint32)
+    got = 0
+    pos = 0
+    while got < n and pos < len(body):
+        end = min(pos + _P2_CHUNK, len(body))
+        while end < len(body) and not body[end : end + 1].isspace():
+            end += 1  # never split a number
+        words = body[pos:end].split()
+        pos = end
+        if not words:
+            continue
+        words = words[: n - got]
+        a = np.array(words)
+        if a.dtype.itemsize > 5:  # more than 5 digits: above 65535 unless they are leading zeros
+            a = np.char.lstrip(a, b"0")
+            a[a == b""] = b"0"
+            if int(np.char.str_len(a).max()) > 5:
+                raise MapFormatError(path, f"PGM value above 65535 exceeds maxval {maxval}")
+        out[got : got + len(words)] = a.astype(np.int64)
+        got += len(words)
+    if got < n:
+        raise MapFormatError(path, f"P2 raster has {got} values, expected {n}")
+    return out
 
 
 # ------------------------------------------------------------------------------------- writing
@@ -334,30 +506,24 @@ def format_ros_yaml(grid: GridMap, image_name: str) -> str:
 def write_ros_map(yaml_path, grid: GridMap, image_name: str | None = None) -> None:
     """Write ``grid`` as map_server YAML + PGM beside it (``image_name`` default: ``<stem>.pgm``).
 
-    Both files are written to temporary names first and then renamed, image first; if anything
-    fails before the renames neither file changes, and a failure of the second rename removes
-    the freshly renamed image again.
+    Both files go through :func:`homenav.fileio.atomic_write_files`: written and synced under
+    temporary names first, then renamed, image first; if anything fails before the renames
+    neither file changes, and a failure of the second rename removes the freshly renamed image
+    again.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``image_name`` is not a plain file name.
+    OutputError
+        The files cannot be written.
     """
     yaml_path = Path(yaml_path)
     image_name = f"{yaml_path.stem}.pgm" if image_name is None else image_name
     if Path(image_name).name != image_name or not image_name:
         raise InvalidParameterError(f"image_name must be a plain file name, got {image_name!r}")
     image_path = yaml_path.parent / image_name
-    yaml_path.parent.mkdir(parents=True, exist_ok=True)
-    temps: list[str] = []
-    try:
-        for data in (format_pgm(grid), format_ros_yaml(grid, image_name).encode("utf-8")):
-            fd, tmp = tempfile.mkstemp(prefix=".homenav.", suffix=".tmp", dir=yaml_path.parent)
-            temps.append(tmp)
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-        os.replace(temps[0], image_path)
-        try:
-            os.replace(temps[1], yaml_path)
-        except BaseException:
-            image_path.unlink(missing_ok=True)
-            raise
-    finally:
-        for tmp in temps:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+    atomic_write_files([
+        (image_path, format_pgm(grid)),
+        (yaml_path, format_ros_yaml(grid, image_name).encode("utf-8")),
+    ])

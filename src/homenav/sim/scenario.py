@@ -8,7 +8,12 @@ are not published; ours are chosen so that each obstacle's segment crosses the p
 the living room, one in the top-right room), which a test checks.
 
 Scenario files (YAML ``.yaml``/``.yml`` or TOML ``.toml``; JSON also accepted) have the keys below;
-every key is optional, missing ones take the defaults. A map path is relative to the file.
+every key is optional, missing ones take the defaults, with one exception: the default obstacles
+are the paper's two on the home map, so a file that names another map and no ``obstacles`` gets
+no obstacles (``obstacles: []`` says the same explicitly). A map path is relative to the file.
+Files are read by :mod:`homenav.formats` (safe and bounded: at most ``HOMENAV_MAX_DOCUMENT_BYTES``,
+no code runs, no alias bombs); ``limits.time_s`` is at most :func:`homenav.limits.max_time_limit_s`
+(``HOMENAV_MAX_TIME_LIMIT_S``, one hour by default), since an episode preallocates its log.
 
 .. code-block:: yaml
 
@@ -39,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -47,15 +51,6 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10 without tomli
-    try:
-        import tomli as tomllib
-    except ModuleNotFoundError:
-        tomllib = None
 
 from homenav.coordination import STRATEGY_NAMES, make_strategy
 from homenav.errors import (
@@ -67,8 +62,11 @@ from homenav.errors import (
     check_finite,
     check_non_negative,
     check_positive,
+    shorten,
     unknown_name,
 )
+from homenav.formats import kind_of, read_document
+from homenav.limits import max_time_limit_s
 from homenav.local.robot import RobotConfig
 from homenav.maps.grid import GridMap
 from homenav.sim.geometry import grid_distance
@@ -288,37 +286,40 @@ def default_scenario_path() -> Path:
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
-    """Read a scenario file (YAML, TOML or JSON by suffix); errors name the file and the key."""
+    """Read a scenario file (YAML, TOML or JSON by suffix); errors name the file and the key.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.yaml``/``.yml``, ``.toml`` or ``.json`` file with the keys of the module doc.
+
+    Returns
+    -------
+    Scenario
+        Not yet validated against its map (see :meth:`Scenario.validate`).
+
+    Raises
+    ------
+    MapFormatError
+        A missing, unreadable, oversized or malformed file, an unknown key or a bad value.
+
+    Examples
+    --------
+    >>> s = load_scenario(default_scenario_path())
+    >>> s.name, s.map, len(s.obstacles)
+    ('paper-home', 'home', 2)
+    """
     path = Path(path)
-    if not path.is_file():
-        raise MapFormatError(path, "scenario file not found" if not path.exists() else "not a file")
-    text = path.read_text(encoding="utf-8", errors="replace")
-    suffix = path.suffix.lower()
-    try:
-        if suffix in (".yaml", ".yml"):
-            data = yaml.safe_load(text)
-        elif suffix == ".toml":
-            if tomllib is None:
-                raise MapFormatError(path, "TOML needs Python >= 3.11 or the tomli package")
-            data = tomllib.loads(text)
-        elif suffix == ".json":
-            data = json.loads(text)
-        else:
-            raise MapFormatError(path, f"unknown scenario format {suffix or '(none)'!r}; "
-                                 "use .yaml, .toml or .json")
-    except (yaml.YAMLError, json.JSONDecodeError, *_toml_errors()) as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        raise MapFormatError(path, f"not valid {suffix[1:].upper()}: {exc}".splitlines()[0],
-                             line=None if line is None else line + 1) from None
+    kind = kind_of(path)
+    if kind is None:
+        raise MapFormatError(path, f"unknown scenario format {path.suffix or '(none)'!r}; "
+                             "use .yaml, .toml or .json")
+    data = read_document(path, kind)
     if data is None:
         data = {}
     if not isinstance(data, dict):
         raise MapFormatError(path, f"a scenario must be a mapping of keys, got {type(data).__name__}")
     return scenario_from_dict(data, path)
-
-
-def _toml_errors() -> tuple:
-    return () if tomllib is None else (tomllib.TOMLDecodeError,)
 
 
 def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Scenario:
@@ -330,15 +331,18 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
 
     for key in data:
         if key not in _TOP_KEYS:
-            raise bad(str(key), f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
+            raise bad(_key(key), f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
     kw: dict = {}
     try_field = _FieldReader(path)
     if "name" in data:
-        kw["name"] = str(data["name"])
+        n = data["name"]
+        if isinstance(n, bool) or not isinstance(n, str | int | float) or len(str(n)) > _MAX_NAME_CHARS:
+            raise bad("name", f"must be a text of at most {_MAX_NAME_CHARS} characters, got {shorten(n)}")
+        kw["name"] = str(n)
     if "map" in data:
         m = data["map"]
-        if not isinstance(m, str) or not m:
-            raise bad("map", f"must be a built-in map name or a file path, got {m!r}")
+        if not isinstance(m, str) or not m or "\0" in m:
+            raise bad("map", f"must be a built-in map name or a file path, got {shorten(m)}")
         from homenav.maps import BUILTIN_NAMES
 
         if m not in BUILTIN_NAMES and not Path(m).is_absolute():
@@ -364,13 +368,15 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
     if "seed" in data:
         s = data["seed"]
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise bad("seed", f"must be a non-negative integer, got {s!r}")
+            raise bad("seed", f"must be a non-negative integer, got {shorten(s)}")
         kw["seed"] = s
     if "obstacle_redraw_period_s" in data:
         kw["obstacle_redraw_period_s"] = try_field.positive("obstacle_redraw_period_s",
                                                             data["obstacle_redraw_period_s"])
     if "obstacles" in data:
         kw["obstacles"] = _read_obstacles(data["obstacles"], path)
+    elif kw.get("map", "home") != "home":
+        kw["obstacles"] = ()  # the default obstacles are placed on the home map only
     if "robot" in data:
         kw["robot"] = _read_robot(data["robot"], path)
     for key in ("planner", "strategy", "policy"):
@@ -379,16 +385,19 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
     if "dwa" in data:
         d = data["dwa"]
         if not isinstance(d, dict):
-            raise bad("dwa", f"must be a mapping of DWA parameters, got {d!r}")
+            raise bad("dwa", f"must be a mapping of DWA parameters, got {shorten(d)}")
         kw["dwa_params"] = dict(d)
     if "limits" in data:
         lim = data["limits"]
         if not isinstance(lim, dict):
-            raise bad("limits", f"must be a mapping with keys {', '.join(_LIMIT_KEYS)}, got {lim!r}")
+            raise bad("limits", f"must be a mapping with keys {', '.join(_LIMIT_KEYS)}, got {shorten(lim)}")
         for k, v in lim.items():
             if k not in _LIMIT_KEYS:
-                raise bad(f"limits.{k}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
+                raise bad(f"limits.{_key(k)}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
             kw[_LIMIT_KEYS[k]] = try_field.positive(f"limits.{k}", v)
+        if "time_limit_s" in kw and kw["time_limit_s"] > max_time_limit_s():
+            raise bad("limits.time_s", f"must be at most {max_time_limit_s():g} s, got "
+                      f"{kw['time_limit_s']:g} (set HOMENAV_MAX_TIME_LIMIT_S to raise the limit)")
     # Names and parameters need no map: check them here, so that the error names the key.
     checks = (("planner", _make_planner), ("strategy", _make_strategy), ("policy", _make_policy))
     for key, make in checks:
@@ -408,40 +417,54 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
         raise MapFormatError(path, str(exc)) from None
 
 
+_MAX_NAME_CHARS = 200
+
+
+def _key(k: object) -> str:
+    """A key as it may appear in a message (keys in files are short; a fuzzed one may not be)."""
+    text = " ".join(str(k).split())
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 class _FieldReader:
     def __init__(self, path: Path):
         self.path = path
 
     def number(self, key: str, v) -> float:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise MapFormatError(self.path, f"must be a finite number, got {v!r}", key=key)
-        return float(v)
+        if not isinstance(v, bool) and isinstance(v, int | float):
+            try:
+                x = float(v)
+            except OverflowError:  # an int beyond a double (scenario_from_dict called directly)
+                x = math.inf
+            if math.isfinite(x):
+                return x
+        raise MapFormatError(self.path, f"must be a finite number, got {shorten(v)}", key=key)
 
     def positive(self, key: str, v) -> float:
         x = self.number(key, v)
         if x <= 0:
-            raise MapFormatError(self.path, f"must be > 0, got {v!r}", key=key)
+            raise MapFormatError(self.path, f"must be > 0, got {shorten(v)}", key=key)
         return x
 
     def pair(self, key: str, v) -> tuple[float, float]:
         if not isinstance(v, list | tuple) or len(v) != 2:
-            raise MapFormatError(self.path, f"must be an [x, y] pair in metres, got {v!r}", key=key)
+            raise MapFormatError(self.path, f"must be an [x, y] pair in metres, got {shorten(v)}", key=key)
         return self.number(key, v[0]), self.number(key, v[1])
 
 
 def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
     f = _FieldReader(path)
     if not isinstance(v, list):
-        raise MapFormatError(path, f"must be a list of obstacles, got {v!r}", key="obstacles")
+        raise MapFormatError(path, f"must be a list of obstacles, got {shorten(v)}", key="obstacles")
     out = []
     for k, o in enumerate(v):
         key = f"obstacles[{k}]"
         if not isinstance(o, dict):
-            raise MapFormatError(path, f"must be a mapping with start and end, got {o!r}", key=key)
+            raise MapFormatError(path, f"must be a mapping with start and end, got {shorten(o)}", key=key)
         for sub in o:
             if sub not in _OBSTACLE_KEYS:
                 raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(_OBSTACLE_KEYS))}",
-                                     key=f"{key}.{sub}")
+                                     key=f"{key}.{_key(sub)}")
         for sub in ("start", "end"):
             if sub not in o:
                 raise MapFormatError(path, "missing", key=f"{key}.{sub}")
@@ -452,7 +475,7 @@ def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
             lo, hi = f.pair(f"{key}.speed_mps", o["speed_mps"])
             if not 0 <= lo <= hi or hi <= 0:
                 raise MapFormatError(
-                    path, f"must be [min, max] with 0 <= min <= max, max > 0, got {o['speed_mps']!r}",
+                    path, f"must be [min, max] with 0 <= min <= max, max > 0, got {shorten(o['speed_mps'])}",
                     key=f"{key}.speed_mps")
             kw["speed_min_mps"], kw["speed_max_mps"] = lo, hi
         out.append(ObstacleSpec(**kw))
@@ -461,12 +484,12 @@ def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
 
 def _read_robot(v, path: Path) -> RobotConfig:
     if not isinstance(v, dict):
-        raise MapFormatError(path, f"must be a mapping of RobotConfig fields, got {v!r}", key="robot")
+        raise MapFormatError(path, f"must be a mapping of RobotConfig fields, got {shorten(v)}", key="robot")
     names = {f.name for f in dataclasses.fields(RobotConfig)}
     for k in v:
         if k not in names:
             raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(names))}",
-                                 key=f"robot.{k}")
+                                 key=f"robot.{_key(k)}")
     f = _FieldReader(path)
     kw = {k: f.number(f"robot.{k}", x) for k, x in v.items()}
     try:
@@ -480,10 +503,12 @@ def _read_choice(key: str, v, path: Path) -> tuple[str, dict]:
         return v, {}
     if isinstance(v, dict):
         if "name" not in v or not isinstance(v["name"], str):
-            raise MapFormatError(path, f"a mapping needs a 'name' string, got {v!r}", key=f"{key}.name")
+            raise MapFormatError(path, f"a mapping needs a 'name' string, got {shorten(v)}",
+                                 key=f"{key}.name")
         params = {k: x for k, x in v.items() if k != "name"}
         return v["name"], params
-    raise MapFormatError(path, f"must be a name or a mapping with 'name' and parameters, got {v!r}", key=key)
+    raise MapFormatError(path, f"must be a name or a mapping with 'name' and parameters, got {shorten(v)}",
+                         key=key)
 
 
 def scenario_to_dict(s: Scenario) -> dict:

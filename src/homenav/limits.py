@@ -1,0 +1,93 @@
+"""The documented limits on what a file or a flag can make homenav allocate or run.
+
+Each limit bounds a resource that input controls: a map header can declare any size, a YAML file
+can nest or alias itself into an exponential document, ``--reps`` multiplies the job list. Past a
+limit homenav refuses with a :class:`~homenav.errors.HomenavError` that names the limit and the
+environment variable that raises it; within the limits every reader stays well under 2 GB.
+
+* ``HOMENAV_MAX_CELLS`` (default 16,000,000, e.g. 4000 x 4000): cells of a map read from a file,
+  checked on the header before anything is allocated;
+* ``HOMENAV_MAX_DOCUMENT_BYTES`` (65,536): size of a YAML/JSON/TOML file, and the number of values
+  its YAML aliases may expand it to;
+* ``HOMENAV_MAX_TEXT_BYTES`` (16,777,216): size of a Moving AI ``.scen`` file;
+* ``HOMENAV_MAX_REPS`` (10,000): ``homenav reproduce --reps``;
+* ``HOMENAV_MAX_WORKERS`` (4 per CPU core): ``homenav reproduce --workers``;
+* ``HOMENAV_MAX_TIME_LIMIT_S`` (3,600): an episode's time limit in seconds.
+
+The limits are read when they are checked, not at import, so setting the variable in a running
+process (or a test) takes effect at once.
+
+>>> import os
+>>> os.environ["HOMENAV_MAX_CELLS"] = "100"
+>>> max_cells()
+100
+>>> del os.environ["HOMENAV_MAX_CELLS"]
+>>> max_cells() == DEFAULT_MAX_CELLS
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from homenav.errors import InvalidParameterError
+
+DEFAULT_MAX_CELLS = 16_000_000
+DEFAULT_MAX_DOCUMENT_BYTES = 1 << 16
+DEFAULT_MAX_TEXT_BYTES = 16 << 20
+DEFAULT_MAX_REPS = 10_000
+DEFAULT_WORKERS_PER_CORE = 4
+DEFAULT_MAX_TIME_LIMIT_S = 3600.0
+#: Nesting depth of a YAML/JSON/TOML document (homenav's own files nest 4 deep).
+MAX_DOCUMENT_DEPTH = 64
+#: Characters of a number in a YAML/JSON/TOML document (a double needs at most 24).
+MAX_NUMBER_CHARS = 100
+
+
+def _env_number(name: str, default: float, kind=int) -> float:
+    text = os.environ.get(name)
+    if text is None or not text.strip():
+        return default
+    try:
+        value = kind(text.strip())
+    except ValueError:
+        raise InvalidParameterError(f"environment variable {name} must be a number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise InvalidParameterError(f"environment variable {name} must be a finite number > 0, got {text!r}")
+    return value
+
+
+def max_cells() -> int:
+    """Largest map (cells) a reader builds from a file, checked on the header before allocating."""
+    return int(_env_number("HOMENAV_MAX_CELLS", DEFAULT_MAX_CELLS))
+
+
+def max_document_bytes() -> int:
+    """Largest YAML/JSON/TOML file, and the most values its aliases may expand it to."""
+    return int(_env_number("HOMENAV_MAX_DOCUMENT_BYTES", DEFAULT_MAX_DOCUMENT_BYTES))
+
+
+def max_text_bytes() -> int:
+    """Largest line-based text file read whole (a Moving AI ``.scen``)."""
+    return int(_env_number("HOMENAV_MAX_TEXT_BYTES", DEFAULT_MAX_TEXT_BYTES))
+
+
+def max_reps() -> int:
+    """Most repetitions per configuration of ``homenav reproduce``."""
+    return int(_env_number("HOMENAV_MAX_REPS", DEFAULT_MAX_REPS))
+
+
+def max_workers() -> int:
+    """Most local worker processes: more than a few per core only costs memory (~150 MB each)."""
+    return int(_env_number("HOMENAV_MAX_WORKERS", DEFAULT_WORKERS_PER_CORE * (os.cpu_count() or 1)))
+
+
+def max_time_limit_s() -> float:
+    """Longest episode time limit in seconds (an episode preallocates its log)."""
+    return float(_env_number("HOMENAV_MAX_TIME_LIMIT_S", DEFAULT_MAX_TIME_LIMIT_S, float))
+
+
+def over_limit(what: str, value: object, limit: object, env: str) -> InvalidParameterError:
+    """The error for ``value`` past a limit; it says which variable raises the limit."""
+    return InvalidParameterError(f"{what} {value} exceeds the limit of {limit} (set {env} to raise it)")
