@@ -273,8 +273,10 @@ def test_a_writer_failing_mid_file_leaves_no_half_written_file(tmp_path, capsys,
     out.mkdir()
     (out / "trajectory.png").write_bytes(b"old complete file")
     monkeypatch.setattr(Figure, "savefig", half_then_boom)
-    with pytest.raises(OSError, match="disk full"):
-        main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1", "--force"])
+    code = main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1", "--force"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("homenav: error: ") and err.count("\n") == 1
+    assert "disk full" in err and f"{out}/trajectory.png" in err  # the final name, not a staging one
     assert (out / "trajectory.png").read_bytes() == b"old complete file"
     assert sorted(os.listdir(out)) == ["trajectory.png"]
 
@@ -307,8 +309,9 @@ def test_a_failing_csv_writer_leaves_no_partial_csv(tmp_path, capsys, monkeypatc
 
     monkeypatch.setattr(fileio, "open", half_open, raising=False)
     out = tmp_path / "o"
-    with pytest.raises(OSError, match="disk full"):
-        main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1"])
+    code = main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "disk full" in err and err.count("\n") == 1
     names = os.listdir(out)
     assert "steps.csv" not in names and not [f for f in names if f.startswith(".")]
 

@@ -263,7 +263,8 @@ if hasattr(os, "register_at_fork"):
 class FolderLock:
     """An exclusive OS lock on a folder: one homenav process writes it at a time.
 
-    Reentrant within a process (a second :meth:`acquire` by the same process nests). A folder
+    Reentrant within a process: every :meth:`acquire` of the folder (through any FolderLock
+    object) nests, and the lock is dropped when as many :meth:`release` calls follow. A folder
     held by another process raises :class:`~homenav.errors.OutputInUseError` at once (no waiting).
     The lock lives on the folder itself (no lock file is left behind) and ends with the process.
 
@@ -277,7 +278,6 @@ class FolderLock:
         self.folder = Path(folder)
         self.what = what
         self._key = os.path.realpath(self.folder)
-        self._count = 0
 
     def held(self) -> bool:
         """True if this process holds the folder's lock."""
@@ -287,7 +287,6 @@ class FolderLock:
         entry = _HELD.get(self._key)
         if entry is not None:
             entry[1] += 1
-            self._count += 1
             return self
         try:
             flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_CLOEXEC", 0)
@@ -306,13 +305,10 @@ class FolderLock:
                     ) from None
                 raise OutputError(f"cannot lock {self.what} {self.folder}: {os_reason(e)}") from None
         _HELD[self._key] = [fd, 1]
-        self._count += 1
         return self
 
     def release(self) -> None:
-        if self._count == 0:
-            return
-        self._count -= 1
+        """Undo one :meth:`acquire` of this folder by this process (a no-op if it holds none)."""
         entry = _HELD.get(self._key)
         if entry is None:
             return
@@ -351,6 +347,48 @@ def remove_stale_temps(folder: PathLike) -> list[str]:
         except OSError:
             pass
     return removed
+
+
+def check_output_file(path: PathLike, what: str = "output file") -> Path:
+    """Make sure ``path`` can be written later, before the work that produces it starts.
+
+    Creates its folder (with parents) if missing, refuses a folder in its place or a name the
+    file system cannot hold, and proves the folder writable by creating and removing a temporary
+    file in it. Returns ``path`` as a Path.
+
+    Raises
+    ------
+    OutputError
+        Naming the path and the reason.
+
+    >>> check_output_file("/proc/no/such/x.png")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    homenav.errors.OutputError: cannot write output file /proc/no/such/x.png: ...
+    """
+    p = Path(path)
+    if not p.name:
+        raise OutputError(f"{what} {p} names no file")
+    try:
+        if p.is_dir():
+            raise OutputError(f"cannot write {what} {p}: it is a folder")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            name_max = os.pathconf(p.parent, "PC_NAME_MAX")
+        except (OSError, ValueError, AttributeError):
+            name_max = 255
+        if len(os.fsencode(p.name)) > name_max:
+            raise OutputError(f"cannot write {what} {p}: its name is longer than {name_max} bytes")
+        fd, probe = tempfile.mkstemp(prefix=TEMP_PREFIX, dir=p.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except (FileExistsError, NotADirectoryError):
+        raise OutputError(f"cannot write {what} {p}: a part of its folder path is a file") from None
+    except OSError as e:
+        if isinstance(e, OutputError):
+            raise
+        raise OutputError(f"cannot write {what} {p}: {os_reason(e)}") from None
+    return p
 
 
 def _is_temp(name: str) -> bool:
@@ -452,6 +490,16 @@ class OutputFolder:
         fsync_folder(self.path)
         self._discard_staging()
         return [self.path / n for n in new]
+
+    @contextmanager
+    def reporting(self) -> Iterator[None]:
+        """Within the block, an :class:`OutputError` names the file's final place, not its staging one."""
+        try:
+            yield
+        except OutputError as e:
+            if self._staging is None:
+                raise
+            raise OutputError(str(e).replace(str(self._staging), str(self.path))) from None
 
     def _discard_staging(self) -> None:
         if self._staging is not None:

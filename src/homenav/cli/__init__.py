@@ -1,8 +1,12 @@
 """The ``homenav`` command line: one module per subcommand, each with ``add_parser`` and ``run``.
 
 Errors a user causes (:class:`homenav.errors.HomenavError`, and argparse's usage errors) print
-as one ``homenav: error:`` line and exit with status 2; a closed pipe (``homenav ... | head``)
-ends quietly. Nothing else is caught.
+as one ``homenav: error:`` line and exit with status 2; so do failures of the machine rather
+than of homenav (an ``OSError`` such as a full disk, and running out of memory), since a
+traceback would not help the user either. Ctrl-C prints one ``homenav: interrupted`` line,
+with how to resume where the subcommand can (``args._interrupt_hint``), and exits with 130; a
+second Ctrl-C while homenav stops its workers is ignored. A closed pipe (``homenav ... | head``)
+ends quietly. Anything else is a bug and shows its traceback.
 """
 
 from __future__ import annotations
@@ -10,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 
 from homenav import __version__
@@ -56,6 +61,25 @@ def _one_line_errors(parser: argparse.ArgumentParser) -> None:
     parser.error = error
 
 
+#: The longest error line printed; a message echoing a huge input is cut.
+MAX_ERROR_CHARS = 1000
+
+
+def one_line(message: object) -> str:
+    """``message`` as one line of at most :data:`MAX_ERROR_CHARS` characters.
+
+    >>> one_line("a\\n  b")
+    'a b'
+    """
+    text = " ".join(str(message).split())
+    return text if len(text) <= MAX_ERROR_CHARS else text[: MAX_ERROR_CHARS - 3] + "..."
+
+
+def _os_error(exc: OSError) -> str:
+    what = exc.strerror or str(exc) or type(exc).__name__
+    return f"{exc.filename}: {what}" if exc.filename else what
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -65,14 +89,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except HomenavError as exc:
-        print(f"homenav: error: {exc}", file=sys.stderr)
+        print(f"homenav: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("homenav: interrupted", file=sys.stderr)
+        _ignore_further_interrupts()
+        hint = getattr(args, "_interrupt_hint", None)
+        print(one_line(f"homenav: interrupted{'; ' + hint if hint else ''}"), file=sys.stderr)
         return 130
+    except MemoryError:
+        print("homenav: error: out of memory (the limits on input sizes are in homenav.limits; "
+              "lower them or give smaller input)", file=sys.stderr)
+        return 2
     except BrokenPipeError:
         # The reader went away (``| head``): stop writing; Python would otherwise complain again
         # when it flushes stdout at exit.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except OSError as exc:  # the machine, not homenav: a full disk, a vanished file system, ...
+        print(f"homenav: error: {one_line(_os_error(exc))}", file=sys.stderr)
+        return 2
+
+
+def _ignore_further_interrupts() -> None:
+    # The user pressed Ctrl-C once and gets one line; pressing it again while Python tears down
+    # (worker processes, Dask clients) must not add a traceback.
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except (ValueError, OSError):  # not the main thread: nothing to do
+        pass

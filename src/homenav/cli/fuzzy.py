@@ -9,6 +9,12 @@ output sampling. Inputs outside [0, π] rad and [0, 3] m are clipped (``inf`` co
 universe's top); NaN is an error. The JSON record of one input gives the values as given
 (``heading``, ``distance``; ``null`` for ±inf, so the line stays strict JSON), the values the
 controller used (``heading_used``, ``distance_used``) and ``clipped`` (true if they differ).
+
+Bounds, so that no flag can make the command allocate without end: ``--surface`` N in
+[2, 1001] (a million inferences), ``--resolution`` in [2, 100001], ``--perturbed`` SEED >= 0.
+``--plot DIR`` follows the output-folder rules of ``navigate``: DIR is checked and locked before
+drawing, refused if it holds files unless ``--force`` (which replaces the figures of a previous
+run and leaves other files alone), and the figures appear together at the end.
 """
 
 from __future__ import annotations
@@ -20,10 +26,14 @@ import sys
 from pathlib import Path
 
 from homenav.errors import InvalidParameterError
+from homenav.fileio import OutputFolder
 from homenav.local.fuzzy.engine import DEFAULT_RESOLUTION
 from homenav.local.fuzzy.paper import OUTPUT_NAMES, FuzzyController, paper_controller, perturbed_controller
 
 MEMBERSHIP_FILE = "fuzzy_memberships.png"
+#: Largest --surface N (N x N inferences) and --resolution.
+MAX_SURFACE = 1001
+MAX_RESOLUTION = 100_001
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -35,13 +45,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--heading", type=float, metavar="RAD", help="heading deviation e to the waypoint (rad)")
     p.add_argument("--distance", type=float, metavar="M", help="distance d to the nearest obstacle (m)")
-    p.add_argument("--surface", type=int, metavar="N", help="evaluate an N x N grid spanning both universes")
+    p.add_argument("--surface", type=int, metavar="N",
+                   help=f"evaluate an N x N grid spanning both universes (2 <= N <= {MAX_SURFACE})")
     p.add_argument("--plot", type=Path, metavar="DIR", help="write the membership and surface figures to DIR")
+    p.add_argument("--force", action="store_true",
+                   help="with --plot: use a non-empty DIR, replacing a previous run's figures")
     p.add_argument("--json", action="store_true", help="print JSON (one object per line for --surface)")
     p.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
-                   help=f"samples of each output universe (default {DEFAULT_RESOLUTION})")
+                   help=f"samples of each output universe (default {DEFAULT_RESOLUTION}, at most "
+                   f"{MAX_RESOLUTION})")
     p.add_argument("--perturbed", type=int, metavar="SEED",
-                   help="use the controller with every vertex perturbed by ±10%% (Table 7) from SEED")
+                   help="use the controller with every vertex perturbed by ±10%% (Table 7) from SEED (>= 0)")
     return p
 
 
@@ -66,6 +80,14 @@ def run(args) -> int:
         raise InvalidParameterError("give exactly one of --heading/--distance, --surface N or --plot DIR")
     if args.surface is not None and args.surface < 2:
         raise InvalidParameterError(f"--surface N needs N >= 2 to span both universes, got {args.surface}")
+    if args.surface is not None and args.surface > MAX_SURFACE:
+        raise InvalidParameterError(f"--surface N must be at most {MAX_SURFACE}, got {args.surface}")
+    if not 2 <= args.resolution <= MAX_RESOLUTION:
+        raise InvalidParameterError(f"--resolution must be in [2, {MAX_RESOLUTION}], got {args.resolution}")
+    if args.perturbed is not None and args.perturbed < 0:
+        raise InvalidParameterError(f"--perturbed SEED must be >= 0, got {args.perturbed}")
+    if args.force and args.plot is None:
+        raise InvalidParameterError("--force only applies to --plot DIR")
     if args.heading is not None or args.distance is not None:
         for flag, value in (("--heading", args.heading), ("--distance", args.distance)):
             if value is None:
@@ -76,12 +98,16 @@ def run(args) -> int:
     out = sys.stdout
 
     if args.plot is not None:
-        from homenav.plotting.fuzzy import plot_memberships, plot_surfaces
+        from homenav.plotting.fuzzy import SURFACE_FILES, plot_memberships, plot_surfaces
 
-        if args.plot.exists() and not args.plot.is_dir():
-            raise InvalidParameterError(f"--plot {args.plot} exists and is not a directory")
-        paths = [plot_memberships(c, args.plot / MEMBERSHIP_FILE), *plot_surfaces(c, args.plot)]
-        for p in paths:
+        owned = (MEMBERSHIP_FILE, *SURFACE_FILES.values(), "fuzzy_surface_*.png")
+        with OutputFolder(args.plot, force=args.force, owned=owned, what="--plot folder") as folder:
+            args._interrupt_hint = f"nothing was written to {args.plot}/"
+            with folder.reporting():
+                plot_memberships(c, folder.stage(MEMBERSHIP_FILE))
+                plot_surfaces(c, folder.stage(MEMBERSHIP_FILE).parent)
+            paths = folder.commit()
+        for p in sorted(paths, key=lambda q: (q.name != MEMBERSHIP_FILE, q.name)):
             print(p, file=out)
         return 0
 

@@ -5,8 +5,15 @@ on the built-in home map's default scenario, prints the metrics and writes into 
 ``trajectory.png`` (map, global path, jump points, tracked waypoints, robot and obstacle paths;
 paper Figures 6/8), ``velocity.png`` (Figures 7/10), ``weights.png`` (Figure 9),
 ``animation.gif`` (and ``animation.mp4`` where ffmpeg exists), ``steps.csv`` (per-step log) and
-``metrics.json``. An existing non-empty output folder is refused without ``--force``; every file
-is written atomically.
+``metrics.json``. With ``--json`` alone it writes no files: the metrics go to stdout as one JSON
+object (add ``--out DIR`` to get the files too).
+
+The output folder is checked before any work: it is created, locked (one homenav run writes a
+folder at a time), refused if it holds files and ``--force`` is not given, and proved writable.
+The files are written into a hidden staging folder inside it and moved into place when every run
+has finished, so an error or Ctrl-C mid-way leaves the folder as it was. With ``--force`` the
+files of a previous run (the names below) are replaced and its extra ones (say, a former
+``--compare`` run's ``steps_*.csv``) removed; other files in the folder are left alone.
 
 ``--compare KEY=V1,V2`` runs one configuration per value on the same seed and draws them together;
 KEY is ``planner``, ``strategy`` or ``policy``; ``--compare strategy=a,strategy=b`` is the same as
@@ -28,17 +35,24 @@ import sys
 from pathlib import Path
 
 from homenav.cli.common import float_pair
-from homenav.errors import InvalidParameterError, OutputExistsError
-from homenav.fileio import atomic_write_text
+from homenav.errors import InvalidParameterError
+from homenav.fileio import OutputFolder, atomic_write_text
+from homenav.limits import max_time_limit_s, over_limit
 
 EPILOG = """examples:
   homenav navigate                                   # the paper's method on the home map
   homenav navigate --strategy all-jump-points --policy fixed --seed 3
   homenav navigate --compare strategy=all-jump-points,look-ahead --out cmp --force
   homenav navigate --compare policy=fixed,fuzzy,pso --no-animation
-  homenav navigate --scenario my.yaml --json
-  homenav navigate --map ros/turtlebot3_world/map.yaml --start -1.5,-0.5 --goal 1.5,0.5
+  homenav navigate --scenario my.yaml --json         # metrics on stdout, no files
+  homenav navigate --map "${HOMENAV_DATA:-../shared/data}/ros/turtlebot3_world/map.yaml" \\
+      --start -2,-0.5 --goal 1.8,0.5 --out tb3 --force   # a ROS map (the shared data)
 """
+
+#: The files navigate writes (fnmatch patterns): what --force replaces and removes.
+OUTPUT_NAMES = ("trajectory.png", "velocity.png", "weights.png", "metrics.json", "steps.csv", "steps_*.csv",
+                "animation.gif", "animation.mp4", "animation_*.gif", "animation_*.mp4")
+DEFAULT_OUT = "homenav-out"
 
 COMPARE_KEYS = ("planner", "strategy", "policy")
 SUMMARY = ("outcome", "success", "waypoint_switches", "clearance_mean_m", "clearance_min_m",
@@ -63,13 +77,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--strategy", default=None, help="waypoint strategy (default look-ahead)")
     p.add_argument("--policy", default=None, help="DWA weight policy (default fuzzy)")
     p.add_argument("--seed", type=int, default=None, help="episode seed (default: the scenario's, 0)")
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="episode time limit [s]")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help=f"episode time limit [s], at most {max_time_limit_s():g} (HOMENAV_MAX_TIME_LIMIT_S)")
     p.add_argument("--compare", action="append", default=None, metavar="KEY=V1,V2",
                    help="compare configurations on the same seed (KEY: planner, strategy, policy); "
                         "repeatable")
-    p.add_argument("--out", default="homenav-out", metavar="DIR", help="output folder (default homenav-out)")
-    p.add_argument("--force", action="store_true", help="write into an existing non-empty output folder")
-    p.add_argument("--json", action="store_true", help="print the metrics as one JSON object on stdout")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help=f"output folder (default {DEFAULT_OUT}; with --json, files only if --out is given)")
+    p.add_argument("--force", action="store_true",
+                   help="use a non-empty output folder: replace a previous run's files (others stay)")
+    p.add_argument("--json", action="store_true",
+                   help="print the metrics as one JSON object on stdout; no files unless --out is given")
     p.add_argument("--no-animation", action="store_true", help="skip the animation (faster)")
     # Metre coordinates are often negative (ROS map origins): "--start -1.5,-0.5" must read as a
     # value, not as an unknown option. argparse (< 3.13) only treats "-1" / "-1.5" so.
@@ -113,12 +131,11 @@ def build_scenarios(args):
     base = load_scenario(args.scenario) if args.scenario else Scenario()
     repl: dict = {}
     if args.map is not None and args.map != base.map:
-        from homenav.maps import BUILTIN_NAMES
-
-        m = args.map if args.map in BUILTIN_NAMES else str(Path(args.map).expanduser().resolve())
+        from homenav.maps import BUILTIN_NAMES, expand_user
         from homenav.sim.scenario import _load_grid
 
-        _load_grid(m if Path(m).exists() else args.map, None)  # a bad map fails here, with its own message
+        m = args.map if args.map in BUILTIN_NAMES else str(expand_user(args.map).resolve())
+        _load_grid(m, None)  # a bad map fails here, with its own message
         repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=_map_label(args.map))
     if args.start is not None:
         repl["start_xy_m"] = args.start
@@ -133,6 +150,9 @@ def build_scenarios(args):
             raise InvalidParameterError(f"--seed must be >= 0, got {args.seed}")
         repl["seed"] = args.seed
     if args.time_limit is not None:
+        if args.time_limit > max_time_limit_s():  # an episode preallocates its log for the whole limit
+            raise over_limit("--time-limit", f"{args.time_limit:g} s", f"{max_time_limit_s():g} s",
+                             "HOMENAV_MAX_TIME_LIMIT_S")
         repl["time_limit_s"] = args.time_limit
     base = dataclasses.replace(base, **repl) if repl else base
     base = base.validate()
@@ -156,13 +176,6 @@ def _map_label(spec: str) -> str:
     return p.parent.name if p.stem == "map" and p.parent.name else p.stem
 
 
-def check_out_dir(out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise OutputExistsError(f"output path {out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise OutputExistsError(f"output folder {out} is not empty; use --force to write into it")
-
-
 def _progress(label: str, limit_s: float):
     """A ``progress(t, limit)`` callback (tqdm on a TTY) and a closer."""
     if not sys.stderr.isatty():
@@ -182,25 +195,39 @@ def run(args) -> int:
     from homenav.sim import run_episode
 
     base, runs = build_scenarios(args)
-    out = Path(args.out)
-    check_out_dir(out, args.force)
-    results = []
-    for label, sc in runs:
-        cb, close = _progress(label, sc.time_limit_s)
-        try:
-            results.append(run_episode(sc, progress=cb))
-        finally:
-            close()
-        if not args.json and not sys.stderr.isatty() and len(runs) > 1:
-            print(f"ran {label}: {results[-1].metrics.outcome}", file=sys.stderr)
-    labels = [label or "run" for label, _ in runs]
-    files = write_outputs(out, base, runs, results, animation=not args.no_animation)
+    write_files = not args.json or args.out is not None
+    out = Path(args.out if args.out is not None else DEFAULT_OUT)
+    folder = OutputFolder(out, force=args.force, owned=OUTPUT_NAMES) if write_files else None
+    if folder is not None:
+        folder.open()  # before the work: a bad, busy or non-empty folder fails now, not after the episodes
+    try:
+        args._interrupt_hint = (f"nothing was written to {out}/ (files are written when every run has "
+                                "finished)" if folder is not None else "")
+        results = []
+        for label, sc in runs:
+            cb, close = _progress(label, sc.time_limit_s)
+            try:
+                results.append(run_episode(sc, progress=cb))
+            finally:
+                close()
+            if not args.json and not sys.stderr.isatty() and len(runs) > 1:
+                print(f"ran {label}: {results[-1].metrics.outcome}", file=sys.stderr)
+        labels = [label or "run" for label, _ in runs]
+        files = []
+        if folder is not None:
+            with folder.reporting():
+                write_outputs(folder, base, runs, results, animation=not args.no_animation)
+            files = folder.commit()
+    finally:
+        if folder is not None:
+            folder.close()
+    out_dir = str(out) if folder is not None else None
     if args.json:
         if len(runs) == 1:
-            obj = {**results[0].metrics.as_dict(), "output_dir": str(out)}
+            obj = {**results[0].metrics.as_dict(), "output_dir": out_dir}
         else:
             rows = [{"label": lab, **r.metrics.as_dict()} for lab, r in zip(labels, results, strict=True)]
-            obj = {"runs": rows, "output_dir": str(out)}
+            obj = {"runs": rows, "output_dir": out_dir}
         print(json.dumps(obj))
     else:
         print(metrics_table(labels, results))
@@ -248,8 +275,9 @@ def _slug(label: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in text)
 
 
-def write_outputs(out: Path, base, runs, results, animation: bool = True) -> list[Path]:
-    """Write the figures, animation(s), CSV log(s) and metrics JSON into ``out``; returns the paths."""
+def write_outputs(out: OutputFolder, base, runs, results, animation: bool = True) -> list[Path]:
+    """Write the figures, animation(s), CSV log(s) and metrics JSON into the opened output folder
+    ``out`` (staged: they appear in the folder on ``out.commit()``); returns the staged paths."""
     from homenav.plotting.navigation import (
         ffmpeg_available,
         save_animation,
@@ -260,30 +288,29 @@ def write_outputs(out: Path, base, runs, results, animation: bool = True) -> lis
     )
     from homenav.sim import scenario_to_dict
 
-    out.mkdir(parents=True, exist_ok=True)
     grid = base.load_grid()
     single = len(runs) == 1
     labels = [label or f"{sc.strategy} / {sc.policy}" for label, sc in runs]
     files = [
-        save_figure(trajectory_figure(grid, results, labels), out / "trajectory.png"),
-        save_figure(velocity_figure(results, labels), out / "velocity.png"),
-        save_figure(weights_figure(results, labels), out / "weights.png"),
+        save_figure(trajectory_figure(grid, results, labels), out.stage("trajectory.png")),
+        save_figure(velocity_figure(results, labels), out.stage("velocity.png")),
+        save_figure(weights_figure(results, labels), out.stage("weights.png")),
     ]
     for (label, _), r in zip(runs, results, strict=True):
         suffix = "" if single else f"_{_slug(label)}"
-        p = out / f"steps{suffix}.csv"
+        p = out.stage(f"steps{suffix}.csv")
         atomic_write_text(p, steps_csv(r))
         files.append(p)
         if animation:
-            files.append(save_animation(grid, r, out / f"animation{suffix}.gif"))
+            files.append(save_animation(grid, r, out.stage(f"animation{suffix}.gif")))
             if ffmpeg_available():
-                files.append(save_animation(grid, r, out / f"animation{suffix}.mp4"))
+                files.append(save_animation(grid, r, out.stage(f"animation{suffix}.mp4")))
     if single:
         record = {"metrics": results[0].metrics.as_dict(), "scenario": scenario_to_dict(runs[0][1])}
     else:
         record = {"runs": [{"label": lab, "metrics": r.metrics.as_dict(), "scenario": scenario_to_dict(sc)}
                            for (lab, sc), r in zip(runs, results, strict=True)]}
-    p = out / "metrics.json"
+    p = out.stage("metrics.json")
     atomic_write_text(p, json.dumps(record, indent=2) + "\n")
     files.append(p)
     return files

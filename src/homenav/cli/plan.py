@@ -266,6 +266,9 @@ def check_plot_path(path: str) -> None:
     parent = Path(path).parent
     if parent.exists() and not parent.is_dir():
         raise InvalidParameterError(f"--plot {path}: {parent} is not a folder")
+    from homenav.fileio import check_output_file
+
+    check_output_file(path, "--plot file")  # before planning: a path that cannot be written fails now
 
 
 RESULT_HEADERS = ["planner", "found", "cost cells", "length m", "expanded", "generated", "touched",
@@ -340,6 +343,8 @@ def _scen_map(args, scen_path: Path, queries: list) -> GridMap:
 
 def sample_queries(queries: list, n: int | None, seed: int) -> list:
     """A seeded sample of ``n`` queries kept in file order (all of them if ``n`` is None or larger)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidParameterError(f"--seed must be an integer >= 0, got {seed!r}")
     if n is None or n >= len(queries):
         return list(queries)
     if n <= 0:
@@ -354,8 +359,8 @@ def _run_scen(args) -> int:
     from homenav.maps import read_scen
 
     scen_path = Path(args.scen)
-    if not scen_path.is_file():
-        raise InvalidParameterError(f"--scen {args.scen}: no such file")
+    if args.seed < 0:  # checked before the file is read: numpy would refuse it only when sampling
+        raise InvalidParameterError(f"--seed must be an integer >= 0, got {args.seed}")
     queries = read_scen(scen_path)
     if not queries:
         raise ScenarioError(f"{scen_path}: no queries")

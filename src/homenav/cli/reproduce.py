@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from homenav.cli.common import bounded_int
+
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
@@ -19,9 +21,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--reps",
-        type=int,
+        type=bounded_int(1),
         default=None,
-        help="repetitions per configuration (episodes, timing repeats, random query pairs); default 50",
+        help="repetitions per configuration (episodes, timing repeats, random query pairs); default 50, "
+        "at most 10,000 (HOMENAV_MAX_REPS)",
     )
     p.add_argument(
         "--quick", action="store_true", help="a small smoke run: 3 repetitions unless --reps is given"
@@ -36,7 +39,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="run Tables 9-11 over more maps: home, layouts:N[:RxC], ros, houseexpo:N, shared, all, "
         "or map files, comma-separated (default: the home map only)",
     )
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--workers", type=bounded_int(1), default=None,
+                   help="local worker processes (default: CPU count; at most 4 per core, "
+                   "HOMENAV_MAX_WORKERS); never more than there are batches of jobs")
     p.add_argument(
         "--scheduler",
         default=None,
@@ -48,7 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=float,
         default=5.0,
         metavar="S",
-        help="seconds to wait for the scheduler before giving up (default 5)",
+        help="seconds to wait for the scheduler before giving up (default 5; at most 3600)",
     )
     p.add_argument("--force", action="store_true", help="discard results of another configuration in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -57,9 +62,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from homenav.experiments import configs
     from homenav.experiments.reproduce import reproduce
+    from homenav.experiments.runner import check_connect_timeout, check_scheduler, check_workers
 
     reps = args.reps if args.reps is not None else (3 if args.quick else 50)
+    # every flag checked before the output folder is touched
+    configs.check_reps(reps)
+    if args.workers is not None:
+        check_workers(args.workers)
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+        check_connect_timeout(args.connect_timeout)
+    args._interrupt_hint = (
+        f"the jobs finished so far are kept in {args.out}/results.jsonl; run the same command again "
+        "to resume"
+    )
     res = reproduce(
         out=args.out,
         reps=reps,

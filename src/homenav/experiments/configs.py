@@ -107,6 +107,10 @@ def parse_only(text: str | None) -> tuple[str, ...]:
 def check_reps(reps) -> int:
     if isinstance(reps, bool) or not isinstance(reps, int) or reps < 1:
         raise InvalidParameterError(f"reps must be a positive integer, got {reps!r}")
+    from homenav.limits import max_reps, over_limit
+
+    if reps > max_reps():  # the job list grows with reps: bound it before it is built
+        raise over_limit("reps", reps, max_reps(), "HOMENAV_MAX_REPS")
     return reps
 
 
@@ -236,6 +240,13 @@ def parse_maps(spec: str | None, data_dir=None) -> tuple[str, ...]:
                 ) from None
             if n < 1 or r < 12 or c < 12:
                 raise InvalidParameterError(f"bad --maps item '{it}': need N >= 1 and at least 12x12 cells")
+            from homenav.limits import max_cells, max_reps, over_limit
+
+            if r * c > max_cells():
+                raise over_limit(f"--maps {it}: layout size", f"{r} x {c} = {r * c} cells",
+                                 f"{max_cells()} cells", "HOMENAV_MAX_CELLS")
+            if n > max_reps():
+                raise over_limit(f"--maps {it}: number of layouts", n, max_reps(), "HOMENAV_MAX_REPS")
             out += [f"layout:{k}:{r}x{c}" for k in range(n)]
         elif low == "ros":
             for sub in ("turtlebot3_world/map.yaml", "aws_small_house/map.yaml"):

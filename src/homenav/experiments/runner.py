@@ -14,27 +14,41 @@ Output folder layout (written by :func:`run_jobs`):
   counted twice. A torn last line (a kill mid-write) is dropped and the file truncated to the
   last whole record before appending.
 
-Execution: ``workers <= 1`` runs in this process; ``workers > 1`` uses a
-``concurrent.futures.ProcessPoolExecutor``; ``scheduler="tcp://host:port"`` submits to a Dask
+One writer per folder: :func:`prepare_output` takes the folder's OS lock
+(:class:`homenav.fileio.FolderLock`) before it reads the manifest, and keeps it until
+:func:`release_output` or the end of the process (the OS drops it however the process ends, so
+a killed run never blocks the next). A second run on the same folder, from any process, is
+refused at once with :class:`homenav.errors.OutputInUseError`; two configurations can never mix
+in one ``results.jsonl``.
+
+Execution: ``workers <= 1`` runs in this process; ``workers > 1`` uses a ``multiprocessing`` pool
+of at most ``min(workers, batches)`` processes (``workers`` itself at most
+:func:`homenav.limits.max_workers`); ``scheduler="tcp://host:port"`` submits to a Dask
 distributed scheduler (optional dependency ``dask[distributed]``) with a connect timeout, so an
 unreachable scheduler is a clear error within seconds. Jobs travel in small batches to keep
-per-task overhead low. A tqdm progress bar with ETA goes to stderr.
+per-task overhead low. A tqdm progress bar with ETA goes to stderr. On Ctrl-C the workers (which
+ignore SIGINT, so they print nothing) are terminated at once, the records written so far stay,
+and the ``KeyboardInterrupt`` goes on to the caller.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import queue
 import shutil
+import signal
 import sys
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from homenav.errors import HomenavError, InvalidParameterError, OutputExistsError
-from homenav.fileio import atomic_write_text
+from homenav.fileio import TEMP_PREFIX, FolderLock, atomic_write_text, prepare_folder, remove_stale_temps
+from homenav.limits import max_workers, over_limit
 
 RESULTS = "results.jsonl"
 MANIFEST = "manifest.json"
@@ -85,16 +99,66 @@ def fingerprint(options: dict) -> str:
 
 
 def prepare_output(out_dir: str | os.PathLike, options: dict, force: bool = False) -> Path:
-    """Create or reopen ``out_dir`` for a run with ``options``.
+    """Create or reopen ``out_dir`` for a run with ``options``, holding the folder's lock.
 
     Same fingerprint: reopen (resume). Different fingerprint, or results without a manifest:
     :class:`OutputExistsError` unless ``force``, which deletes the folder's previous results.
+    The folder stays locked for this process until :func:`release_output` (or exit).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        The output folder (created with its parents if missing).
+    options : dict
+        The settings that decide the jobs (JSON-able); their fingerprint is the manifest.
+    force : bool
+        Discard the results of another configuration instead of refusing.
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+
+    Raises
+    ------
+    OutputExistsError
+        The folder holds another configuration's results and ``force`` is not set.
+    OutputInUseError
+        Another process is writing the folder.
+    OutputError
+        The folder cannot be created or written (a file in its path, permissions, name length).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     out = prepare_output(d, {"reps": 3})
+    ...     sorted(p.name for p in out.iterdir())
+    ...     release_output(out)
+    ['manifest.json']
     """
     out = Path(out_dir)
-    fp = fingerprint(options)
-    man = out / MANIFEST
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"output path {out} exists and is not a folder")
+    prepare_folder(out)
+    lock = FolderLock(out).acquire()
+    try:
+        _prepare_locked(out, options, force)
+    except BaseException:
+        lock.release()
+        raise
+    return out
+
+
+def release_output(out_dir: str | os.PathLike) -> None:
+    """Release the lock :func:`prepare_output` took on ``out_dir`` (once per prepare)."""
+    FolderLock(out_dir).release()
+
+
+def _prepare_locked(out: Path, options: dict, force: bool) -> None:
+    remove_stale_temps(out)  # a killed run's half-written manifest or report: no live writer owns it
+    fp = fingerprint(options)
+    man = out / MANIFEST
     if man.is_file():
         try:
             old = json.loads(man.read_text())
@@ -112,15 +176,15 @@ def prepare_output(out_dir: str | os.PathLike, options: dict, force: bool = Fals
         if not force:
             raise OutputExistsError(f"output folder {out} holds results without a manifest; use --force")
         _wipe(out)
-    out.mkdir(parents=True, exist_ok=True)
     if not man.is_file():
         atomic_write_text(man, json.dumps({"fingerprint": fp, "options": options}, indent=2, sort_keys=True))
-    return out
 
 
 def _wipe(out: Path) -> None:
     for child in out.iterdir():
-        if child.is_dir():
+        if child.name.startswith(TEMP_PREFIX):
+            continue
+        if child.is_dir() and not child.is_symlink():
             shutil.rmtree(child)
         else:
             child.unlink()
@@ -176,13 +240,98 @@ def run_jobs(
 ) -> tuple[dict[str, dict], RunStats]:
     """Run every job not yet in ``out_dir/results.jsonl``; return all records by key and counts.
 
-    ``out_dir`` must have been prepared by :func:`prepare_output`. Records are
-    ``{"key", "kind", "config", "seed", "result"}``.
+    ``out_dir`` must have been prepared by :func:`prepare_output`; the folder's lock is taken
+    here too if this process does not hold it yet (so no other process can append meanwhile).
+    Records are ``{"key", "kind", "config", "seed", "result"}``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``workers`` not a positive integer or above :func:`homenav.limits.max_workers`; a bad
+        ``connect_timeout_s`` or scheduler address.
+    OutputInUseError
+        Another process is writing ``out_dir``.
+    ClusterError
+        The Dask scheduler cannot be reached.
     """
-    if isinstance(workers, bool) or int(workers) < 1:
-        raise InvalidParameterError(f"workers must be a positive integer, got {workers!r}")
-    workers = int(workers)
+    workers = check_workers(workers)
+    if scheduler is not None:
+        check_scheduler(scheduler)
+        check_connect_timeout(connect_timeout_s)
     out = Path(out_dir)
+    with FolderLock(out):
+        return _run_locked(jobs, fn, out, workers, scheduler, progress, batch_size, connect_timeout_s, desc)
+
+
+def check_workers(workers: object) -> int:
+    """``workers`` as int if it is a positive integer within :func:`homenav.limits.max_workers`.
+
+    >>> check_workers(2)
+    2
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidParameterError(f"workers must be a positive integer, got {workers!r}")
+    limit = max_workers()
+    if workers > limit:
+        raise over_limit("--workers", workers, f"{limit} local processes", "HOMENAV_MAX_WORKERS")
+    return int(workers)
+
+
+#: Longest wait for a Dask scheduler (s); a longer one is a mistake, not patience.
+MAX_CONNECT_TIMEOUT_S = 3600.0
+
+
+def check_connect_timeout(seconds: object) -> float:
+    """``seconds`` as float if finite and in (0, :data:`MAX_CONNECT_TIMEOUT_S`].
+
+    >>> check_connect_timeout(5)
+    5.0
+    """
+    try:
+        v = float(seconds)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and 0 < v <= MAX_CONNECT_TIMEOUT_S):
+        raise InvalidParameterError(
+            f"--connect-timeout must be a number of seconds in (0, {MAX_CONNECT_TIMEOUT_S:g}], "
+            f"got {seconds!r}"
+        )
+    return v
+
+
+_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc")
+
+
+def check_scheduler(address: object) -> None:
+    """Refuse a scheduler address that is not ``SCHEME://HOST:PORT`` (port 1..65535) before Dask
+    sees it (Dask would raise deep inside and leave a thread that stalls the exit).
+
+    >>> check_scheduler("tcp://127.0.0.1:8786")
+    >>> check_scheduler("tcp://127.0.0.1:notaport")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    homenav.errors.InvalidParameterError: scheduler address must look like tcp://HOST:PORT ...
+    """
+    if not isinstance(address, str):
+        return  # a LocalCluster or Client object: Dask checks it
+    bad = InvalidParameterError(
+        f"scheduler address must look like tcp://HOST:PORT with a port in 1..65535, got {address!r}"
+    )
+    scheme = address.split("://", 1)[0] if "://" in address else ""
+    if scheme not in _SCHEMES:
+        raise bad
+    if scheme == "inproc":
+        return
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError:
+        raise bad from None
+    if not parts.hostname or port is None or not 0 < port < 65536 or parts.path not in ("", "/"):
+        raise bad
+
+
+def _run_locked(jobs, fn, out: Path, workers, scheduler, progress, batch_size, connect_timeout_s, desc):
     path = out / RESULTS
     done = load_results(path)
     unique: dict[str, Job] = {}
@@ -195,6 +344,7 @@ def run_jobs(
         nslots = workers if scheduler is None else max(workers, 2)
         size = batch_size or max(1, min(16, len(todo) // (nslots * 8) or 1))
         batches = _batches(todo, size)
+        workers = min(workers, len(batches))  # never a process without work
         bar = _bar(len(todo), desc, progress)
         with open(path, "a", encoding="utf-8") as fh:
 
@@ -242,22 +392,70 @@ class _NoBar:
         pass
 
 
+def _ignore_sigint() -> None:
+    # Ctrl-C goes to the whole process group: the parent stops the pool; a worker that took it
+    # too would print a traceback and might die inside a queue operation, stalling the parent.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run_pool(fn, batches, workers, record) -> None:
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        pending = set()
+    import multiprocessing
+
+    results: queue.SimpleQueue = queue.SimpleQueue()
+    pool = multiprocessing.get_context().Pool(workers, initializer=_ignore_sigint)
+    try:
         it = iter(batches)
-        # keep a bounded number of batches in flight so an interrupt loses little
-        for b in it:
-            pending.add(pool.submit(run_batch, fn, b))
-            if len(pending) >= workers * 4:
-                break
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in finished:
-                record(f.result())
-                nxt = next(it, None)
-                if nxt is not None:
-                    pending.add(pool.submit(run_batch, fn, nxt))
+        in_flight = 0
+
+        def submit() -> bool:
+            b = next(it, None)
+            if b is None:
+                return False
+            pool.apply_async(run_batch, (fn, b), callback=lambda r: results.put((True, r)),
+                             error_callback=lambda e: results.put((False, e)))
+            return True
+
+        # a bounded number of batches in flight, so an interrupt loses little
+        while in_flight < workers * 4 and submit():
+            in_flight += 1
+        while in_flight:
+            try:
+                ok, value = results.get(timeout=0.2)  # a timeout keeps Ctrl-C responsive
+            except queue.Empty:
+                continue
+            in_flight -= 1
+            if not ok:
+                raise value
+            record(value)
+            if submit():
+                in_flight += 1
+        pool.close()
+        pool.join()
+    except BaseException:
+        # an error or Ctrl-C: stop every worker now (they may be mid-job or blocked on the
+        # result pipe); what was recorded stays in results.jsonl
+        previous = _block_sigint()
+        try:
+            pool.terminate()
+            pool.join()
+        finally:
+            _restore_sigint(previous)
+        raise
+
+
+def _block_sigint():
+    try:
+        return signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        return None
+
+
+def _restore_sigint(previous) -> None:
+    if previous is not None:
+        try:
+            signal.signal(signal.SIGINT, previous)
+        except ValueError:
+            pass
 
 
 def connect_dask(scheduler: str, connect_timeout_s: float = 5.0):
@@ -268,13 +466,15 @@ def connect_dask(scheduler: str, connect_timeout_s: float = 5.0):
         raise ClusterError(
             "--scheduler needs the optional dependency dask[distributed]: pip install 'homenav[cluster]'"
         ) from None
-    if isinstance(scheduler, str) and not scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://")):
-        raise InvalidParameterError(f"scheduler address must look like tcp://HOST:PORT, got {scheduler!r}")
+    check_scheduler(scheduler)
+    connect_timeout_s = check_connect_timeout(connect_timeout_s)
     try:
         return Client(scheduler, timeout=f"{connect_timeout_s}s", set_as_default=False)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        # ValueError/TypeError: an address Dask's own parser refuses
+        reason = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise ClusterError(
-            f"cannot reach the Dask scheduler at {scheduler} within {connect_timeout_s:g} s: {exc}"
+            f"cannot reach the Dask scheduler at {scheduler} within {connect_timeout_s:g} s: {reason}"
         ) from None
 
 

@@ -26,7 +26,9 @@ MAX_CELLS = DEFAULT_MAX_CELLS
 __all__ = ["MAX_CELLS", "GridMap", "check_map_size", "max_cells", "validate_window"]
 
 
-def check_map_size(rows: int, cols: int, where: object, what: str = "map") -> None:
+def check_map_size(
+    rows: int, cols: int, where: object, what: str = "map size", width_first: bool = False
+) -> None:
     """Refuse a declared ``rows`` x ``cols`` above :func:`~homenav.limits.max_cells`, before allocating.
 
     Parameters
@@ -36,7 +38,9 @@ def check_map_size(rows: int, cols: int, where: object, what: str = "map") -> No
     where : object
         The file (or flag) that declared it, named in the error.
     what : str
-        What is being sized (``"map"``, ``"image"``, ...).
+        What is being sized (``"map size"``, ``"image size"``, ...).
+    width_first : bool
+        Say the size as width x height (images) instead of rows x columns.
 
     Raises
     ------
@@ -49,16 +53,17 @@ def check_map_size(rows: int, cols: int, where: object, what: str = "map") -> No
     >>> check_map_size(5000, 5000, "a.map")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    homenav.errors.MapFormatError: a.map: map size 5000 x 5000 = 25000000 cells exceeds the limit ...
+    homenav.errors.MapFormatError: a.map: map size 5000 x 5000 exceeds the limit of 16000000 cells ...
     """
     from homenav.errors import MapFormatError
 
     limit = max_cells()
     if rows * cols > limit:
+        a, b = (cols, rows) if width_first else (rows, cols)
         raise MapFormatError(
             where,
-            f"{what} size {rows} x {cols} = {rows * cols} cells exceeds the limit of {limit} cells "
-            "(set HOMENAV_MAX_CELLS to raise it)",
+            f"{what} {a} x {b} exceeds the limit of {limit} cells ({rows * cols} cells; "
+            "set HOMENAV_MAX_CELLS to raise it)",
         )
 
 

@@ -147,7 +147,7 @@ def _read_header(fh, path: Path) -> tuple[int, int]:
         raise MapFormatError(path, f"expected the line 'map' before the grid, got {got}", line=4)
     height, width = dims["height"], dims["width"]
     try:
-        check_map_size(height, width, path, "declared")
+        check_map_size(height, width, path, "declared size")
     except MapFormatError as e:
         raise MapFormatError(path, str(e).removeprefix(f"{path}: "), line=2) from None
     return height, width

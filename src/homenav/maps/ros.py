@@ -302,7 +302,7 @@ def open_pillow(path):
             ) from None
     w, h = im.size
     try:
-        check_map_size(h, w, path, "image")
+        check_map_size(h, w, path, "image size", width_first=True)
     except MapFormatError:
         im.close()
         raise
@@ -441,7 +441,7 @@ def _pgm_header(path: Path, head: bytes) -> tuple[int, int, int, int]:
     width, height, maxval = tokens
     if width <= 0 or height <= 0:
         raise MapFormatError(path, f"PGM size must be positive, got {width} x {height}")
-    check_map_size(height, width, path, "PGM")
+    check_map_size(height, width, path, "PGM size", width_first=True)
     if not 0 < maxval < 65536:
         raise MapFormatError(path, f"PGM maxval must be in 1..65535, got {maxval}")
     return width, height, maxval, pos
