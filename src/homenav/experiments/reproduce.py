@@ -20,7 +20,7 @@ from homenav.experiments import configs
 from homenav.experiments.figures import make_figures
 from homenav.experiments.jobs import execute
 from homenav.experiments.report import write_report
-from homenav.experiments.runner import Job, RunStats, prepare_output, run_jobs
+from homenav.experiments.runner import Job, RunStats, prepare_output, release_output, run_jobs
 
 
 @dataclass
@@ -84,36 +84,41 @@ def reproduce(
     # mixed in; a rerun into the same folder is refused until --force, then everything reruns
     options = {"reps": reps, "only": list(names), "maps": [configs.map_label(m) for m in map_ids],
                "homenav": __version__, "code": code_digest()}
-    out_dir = prepare_output(out, options, force=force)
-    rows = configs.build_rows(names, reps, map_ids)
-    # cheap planner queries first, then episodes: the bar's ETA settles on the long part
-    jobs = [
-        Job.make(r.kind, r.config, s) for r in sorted(rows, key=lambda r: r.kind != "plan") for s in r.seeds
-    ]
-    records, stats = run_jobs(
-        jobs,
-        execute,
-        out_dir,
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        connect_timeout_s=connect_timeout_s,
-    )
-    figs, skipped = ({}, {})
-    if figures:
-        figs, skipped = make_figures(names, out_dir)
-    wall = time.perf_counter() - t0
-    files = write_report(
-        out_dir,
-        rows,
-        records,
-        options,
-        figs,
-        timing={
-            "jobs_run": stats.ran,
-            "jobs_skipped": stats.skipped,
-            "wall_s": wall,
-            "skipped_figures": skipped,
-        },
-    )
+    out_dir = prepare_output(out, options, force=force)  # locked: one writer per folder
+    try:
+        rows = configs.build_rows(names, reps, map_ids)
+        # cheap planner queries first, then episodes: the bar's ETA settles on the long part
+        jobs = [
+            Job.make(r.kind, r.config, s)
+            for r in sorted(rows, key=lambda r: r.kind != "plan")
+            for s in r.seeds
+        ]
+        records, stats = run_jobs(
+            jobs,
+            execute,
+            out_dir,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            connect_timeout_s=connect_timeout_s,
+        )
+        figs, skipped = ({}, {})
+        if figures:
+            figs, skipped = make_figures(names, out_dir)
+        wall = time.perf_counter() - t0
+        files = write_report(
+            out_dir,
+            rows,
+            records,
+            options,
+            figs,
+            timing={
+                "jobs_run": stats.ran,
+                "jobs_skipped": stats.skipped,
+                "wall_s": wall,
+                "skipped_figures": skipped,
+            },
+        )
+    finally:
+        release_output(out_dir)
     return Reproduction(out_dir, stats, files, figs, skipped, time.perf_counter() - t0)
