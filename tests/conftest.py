@@ -39,3 +39,13 @@ def shared_data() -> Path:
 @pytest.fixture(scope="session")
 def fixtures_dir() -> Path:
     return FIXTURES
+
+
+def pytest_collection_modifyitems(config, items):
+    """The long fuzz campaign (marker ``fuzz``) runs only when asked for with ``-m fuzz``."""
+    if "fuzz" in (config.getoption("-m") or ""):
+        return
+    skip = pytest.mark.skip(reason="the long fuzz campaign runs only with -m fuzz (see README, Tests)")
+    for item in items:
+        if "fuzz" in item.keywords:
+            item.add_marker(skip)

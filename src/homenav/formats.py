@@ -159,7 +159,7 @@ def read_document_text(text: str, kind: str, path: str | os.PathLike = "<documen
         msg, line = _yaml_problem(e)
         raise MapFormatError(path, f"not valid YAML: {msg}", line=line) from None
     except json.JSONDecodeError as e:
-        raise MapFormatError(path, f"not valid JSON: {e.msg}", line=e.lineno) from None
+        raise MapFormatError(path, f"not valid JSON: {_cut(e.msg)}", line=e.lineno) from None
     except (ValueError, OverflowError, TypeError) as e:
         # tomllib's errors are ValueErrors; PyYAML's constructors raise ValueError for an
         # impossible date (2001-02-30) and TypeError for an unhashable key
@@ -175,7 +175,7 @@ def _one_line(exc: BaseException) -> str:
     text = str(exc) or type(exc).__name__
     if "integer string conversion" in text:
         return "an integer has too many digits"
-    return " ".join(text.split())[:300]
+    return _cut(text)
 
 
 # -------------------------------------------------------------------------------------------- JSON
@@ -277,8 +277,14 @@ def _yaml_problem(e: yaml.YAMLError) -> tuple[str, int | None]:
     if isinstance(e, yaml.MarkedYAMLError):
         text = e.problem or e.context or "malformed"
         mark = e.problem_mark or e.context_mark
-        return _WS.sub(" ", text).strip(), None if mark is None else mark.line + 1
-    return _WS.sub(" ", str(e)).strip()[:300], None
+        return _cut(text), None if mark is None else mark.line + 1
+    return _cut(str(e)), None
+
+
+def _cut(text: str, limit: int = 200) -> str:
+    """One line of at most ``limit`` characters (PyYAML quotes whole tokens, a fuzzed one is long)."""
+    text = _WS.sub(" ", text).strip()
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 # ------------------------------------------------------------------------------------- every format

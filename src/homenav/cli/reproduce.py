@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from homenav.cli.common import bounded_int
-
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
@@ -21,7 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--reps",
-        type=bounded_int(1),
+        type=int,
         default=None,
         help="repetitions per configuration (episodes, timing repeats, random query pairs); default 50, "
         "at most 10,000 (HOMENAV_MAX_REPS)",
@@ -39,7 +37,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="run Tables 9-11 over more maps: home, layouts:N[:RxC], ros, houseexpo:N, shared, all, "
         "or map files, comma-separated (default: the home map only)",
     )
-    p.add_argument("--workers", type=bounded_int(1), default=None,
+    p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: CPU count; at most 4 per core, "
                    "HOMENAV_MAX_WORKERS); never more than there are batches of jobs")
     p.add_argument(
