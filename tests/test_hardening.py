@@ -422,7 +422,7 @@ def test_a_plan_at_the_cell_limit_rasterises_in_bounded_memory(tmp_path, monkeyp
 
 
 def test_an_ascii_pgm_reads_in_memory_near_its_size(tmp_path):
-    n = 1000
+    n = 600
     values = np.random.default_rng(0).integers(0, 256, (n, n))
     text = " ".join(map(str, values.ravel())).encode()
     (tmp_path / "a.pgm").write_bytes(b"P2\n%d %d\n255\n" % (n, n) + text)
@@ -436,8 +436,9 @@ def test_an_ascii_pgm_reads_in_memory_near_its_size(tmp_path):
         tracemalloc.stop()
     np.testing.assert_array_equal(a, values)
     size = (tmp_path / "a.pgm").stat().st_size
-    # the file, the uint32 raster, bounded pieces (the reader before: 63 bytes a pixel, 3.5 per value)
-    assert peak < size + 8 * n * n + 30_000_000
+    # the file, the raster, bounded pieces: 26 bytes a pixel here, 16 at 2000 x 2000 (the reader
+    # before: 62, a Python int and a bytes object per value)
+    assert peak < size + 16 * n * n + 4_000_000
 
 
 def test_a_huge_declared_pgm_is_refused_at_the_default_limit(tmp_path):

@@ -448,11 +448,11 @@ def _pgm_header(path: Path, head: bytes) -> tuple[int, int, int, int]:
 
 
 _NOT_P2 = re.compile(rb"[^0-9 \t\n\r\v\f]")
-_P2_CHUNK = 1 << 20
+_P2_CHUNK = 1 << 18
 
 
 def _parse_p2(path: Path, body: bytes, n: int, maxval: int) -> np.ndarray:
-    """The first ``n`` values of a P2 raster, parsed in pieces of about 1 MB (uint32)."""
+    """The first ``n`` values of a P2 raster, parsed in pieces of about 256 KB (uint32)."""
     bad = _NOT_P2.search(body)
     if bad is not None:
         raise MapFormatError(path, "P2 raster holds a non-integer value")
