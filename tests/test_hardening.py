@@ -459,13 +459,14 @@ def test_the_cell_limit_can_be_raised(tmp_path, monkeypatch):
         load_map(tmp_path / "a.map")
 
 
-def test_a_small_png_over_the_default_cell_limit_is_refused_before_decoding(tmp_path):
+@pytest.mark.parametrize("side, limit", [(5000, "HOMENAV_MAX_PIXELS"), (2500, "HOMENAV_MAX_CELLS")])
+def test_a_small_png_over_the_default_limits_is_refused_before_decoding(tmp_path, side, limit):
     from PIL import Image
 
-    Image.new("L", (5000, 5000), 255).save(tmp_path / "big.png")  # 25 M pixels from ~25 KB
+    Image.new("L", (side, side), 255).save(tmp_path / "big.png")  # millions of pixels from ~10 KB
     tracemalloc.start()
     try:
-        with pytest.raises(MapFormatError, match="HOMENAV_MAX_CELLS"):
+        with pytest.raises(MapFormatError, match=limit):
             load_map(tmp_path / "big.png")
         _, peak = tracemalloc.get_traced_memory()
     finally:
@@ -476,7 +477,7 @@ def test_a_small_png_over_the_default_cell_limit_is_refused_before_decoding(tmp_
 def test_a_small_png_declaring_a_big_image_decodes_within_the_limit(tmp_path):
     from PIL import Image
 
-    Image.new("L", (3000, 3000), 255).save(tmp_path / "big.png")  # 9 M pixels from ~10 KB
+    Image.new("L", (1900, 1900), 255).save(tmp_path / "big.png")  # 3.6 M pixels from ~4 KB
     assert (tmp_path / "big.png").stat().st_size < 100_000
     tracemalloc.start()
     try:
@@ -484,7 +485,7 @@ def test_a_small_png_declaring_a_big_image_decodes_within_the_limit(tmp_path):
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    assert g.shape == (3000, 3000) and not g.occupied.any()
+    assert g.shape == (1900, 1900) and not g.occupied.any()
     assert peak < 30 * g.occupied.size  # float grey + masks (was ~2.5 GB at 8000^2)
 
 

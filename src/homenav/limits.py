@@ -3,10 +3,16 @@
 Each limit bounds a resource that input controls: a map header can declare any size, a YAML file
 can nest or alias itself into an exponential document, ``--reps`` multiplies the job list. Past a
 limit homenav refuses with a :class:`~homenav.errors.HomenavError` that names the limit and the
-environment variable that raises it; within the limits every reader stays well under 2 GB.
+environment variable that raises it; within the limits every reader stays well under 2 GB, and
+so does every command on a map at the limit.
 
-* ``HOMENAV_MAX_CELLS`` (default 16,000,000, e.g. 4000 x 4000): cells of a map read from a file,
-  checked on the header before anything is allocated;
+* ``HOMENAV_MAX_CELLS`` (default 4,000,000, e.g. 2000 x 2000: 100 m x 100 m at 5 cm): cells of a
+  map built from a file, checked on the header before anything is allocated. Planning takes up to
+  about 60 bytes a cell and a whole ``navigate`` episode about 240, so at the limit an episode
+  stays near 1 GB;
+* ``HOMENAV_MAX_PIXELS`` (16,000,000): pixels of an image decoded, checked on its header before
+  decoding (a HouseExpo render, 100 px/m, is downsampled to far fewer cells; the largest we have
+  is 3746 x 3268). An image read one pixel per cell obeys both limits;
 * ``HOMENAV_MAX_DOCUMENT_BYTES`` (65,536): size of a YAML/JSON/TOML file, and the number of values
   its YAML aliases may expand it to;
 * ``HOMENAV_MAX_TEXT_BYTES`` (16,777,216): size of a Moving AI ``.scen`` file;
@@ -33,7 +39,8 @@ import os
 
 from homenav.errors import InvalidParameterError
 
-DEFAULT_MAX_CELLS = 16_000_000
+DEFAULT_MAX_CELLS = 4_000_000
+DEFAULT_MAX_PIXELS = 16_000_000
 DEFAULT_MAX_DOCUMENT_BYTES = 1 << 16
 DEFAULT_MAX_TEXT_BYTES = 16 << 20
 DEFAULT_MAX_REPS = 10_000
@@ -61,6 +68,11 @@ def _env_number(name: str, default: float, kind=int) -> float:
 def max_cells() -> int:
     """Largest map (cells) a reader builds from a file, checked on the header before allocating."""
     return int(_env_number("HOMENAV_MAX_CELLS", DEFAULT_MAX_CELLS))
+
+
+def max_pixels() -> int:
+    """Largest image (pixels) decoded, checked on the header before decoding."""
+    return int(_env_number("HOMENAV_MAX_PIXELS", DEFAULT_MAX_PIXELS))
 
 
 def max_document_bytes() -> int:

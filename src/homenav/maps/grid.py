@@ -27,7 +27,8 @@ __all__ = ["MAX_CELLS", "GridMap", "check_map_size", "max_cells", "validate_wind
 
 
 def check_map_size(
-    rows: int, cols: int, where: object, what: str = "map size", width_first: bool = False
+    rows: int, cols: int, where: object, what: str = "map size", width_first: bool = False,
+    pixels: bool = False,
 ) -> None:
     """Refuse a declared ``rows`` x ``cols`` above :func:`~homenav.limits.max_cells`, before allocating.
 
@@ -41,29 +42,35 @@ def check_map_size(
         What is being sized (``"map size"``, ``"image size"``, ...).
     width_first : bool
         Say the size as width x height (images) instead of rows x columns.
+    pixels : bool
+        Check an image to be decoded against :func:`~homenav.limits.max_pixels` instead.
 
     Raises
     ------
     MapFormatError
-        If ``rows * cols`` exceeds the limit.
+        If ``rows * cols`` exceeds the limit (the message names the variable that raises it).
 
     Examples
     --------
-    >>> check_map_size(4000, 4000, "a.map")
-    >>> check_map_size(5000, 5000, "a.map")  # doctest: +ELLIPSIS
+    >>> check_map_size(2000, 2000, "a.map")
+    >>> check_map_size(3000, 3000, "a.map")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    homenav.errors.MapFormatError: a.map: map size 5000 x 5000 exceeds the limit of 16000000 cells ...
+    homenav.errors.MapFormatError: a.map: map size 3000 x 3000 exceeds the limit of 4000000 cells ...
     """
     from homenav.errors import MapFormatError
+    from homenav.limits import max_pixels
 
-    limit = max_cells()
+    if pixels:
+        limit, unit, env = max_pixels(), "pixels", "HOMENAV_MAX_PIXELS"
+    else:
+        limit, unit, env = max_cells(), "cells", "HOMENAV_MAX_CELLS"
     if rows * cols > limit:
         a, b = (cols, rows) if width_first else (rows, cols)
         raise MapFormatError(
             where,
-            f"{what} {a} x {b} exceeds the limit of {limit} cells ({rows * cols} cells; "
-            "set HOMENAV_MAX_CELLS to raise it)",
+            f"{what} {a} x {b} exceeds the limit of {limit} {unit} ({rows * cols} {unit}; "
+            f"set {env} to raise it)",
         )
 
 

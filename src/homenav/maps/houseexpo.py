@@ -12,10 +12,12 @@ Two sources:
   the edges are marked piece by piece (at most 64 cells a piece), O(outline length in cells).
   Limits: the grid at most :func:`homenav.limits.max_cells` cells, the outline at most a
   sixteenth of that many cells long (both raised by ``HOMENAV_MAX_CELLS``); the file is read by
-  :mod:`homenav.formats` (at most ``HOMENAV_MAX_DOCUMENT_BYTES``). Memory: about 4 bytes a cell.
+  :mod:`homenav.formats` (at most ``HOMENAV_MAX_DOCUMENT_BYTES``). Memory: about 10 bytes a cell at peak.
 * the PNG renders (100 px/m; 255 free, 0 wall / outside the polygon, 128 canvas padding):
-  :func:`read_houseexpo_png` crops to the non-padding part and downsamples to ``resolution_m``
-  with the conservative rule "a coarse cell is occupied if any fine pixel in it is not free".
+  :func:`read_houseexpo_png` (at most :func:`homenav.limits.max_pixels` pixels in, at most
+  :func:`homenav.limits.max_cells` cells out) crops to the non-padding part and downsamples to
+  ``resolution_m`` with the conservative rule "a coarse cell is occupied if any fine pixel in it
+  is not free".
   The render is centred on its canvas, so the original metric offset is lost: the origin is the
   lower-left corner of the crop, ``(0, 0)`` unless given.
 """
@@ -29,7 +31,7 @@ import numpy as np
 
 from homenav.errors import InvalidParameterError, MapFormatError, check_positive, shorten
 from homenav.formats import read_document
-from homenav.maps.grid import GridMap, max_cells
+from homenav.maps.grid import GridMap, check_map_size, max_cells
 
 DEFAULT_RESOLUTION_M = 0.1
 DEFAULT_MARGIN_CELLS = 1
@@ -286,6 +288,7 @@ def read_houseexpo_png(
     r_idx = np.flatnonzero(plan.any(axis=1))
     c_idx = np.flatnonzero(plan.any(axis=0))
     crop = px[r_idx[0] : r_idx[-1] + 1, c_idx[0] : c_idx[-1] + 1]
+    check_map_size(-(-crop.shape[0] // factor), -(-crop.shape[1] // factor), path, "downsampled map size")
     return downsample_free(crop == PNG_FREE, factor, res, origin_xy_m, path.stem if name is None else name)
 
 

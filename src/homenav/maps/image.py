@@ -33,7 +33,8 @@ def read_image(
     Raises
     ------
     MapFormatError
-        A missing, unreadable, oversized (:func:`homenav.limits.max_cells`) or damaged image.
+        A missing, unreadable, oversized (:func:`homenav.limits.max_pixels`,
+        :func:`homenav.limits.max_cells`) or damaged image.
     InvalidParameterError
         A bad ``threshold``, ``invert``, ``resolution_m`` or ``origin_xy_m``.
     """

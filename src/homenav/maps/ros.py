@@ -29,8 +29,10 @@ those of the unrotated map).
 PGM (``P5`` binary and ``P2`` ASCII, comments allowed, maxval up to 65535) is read by the small
 parser here; PNG, BMP, GIF, JPEG, TIFF and the other Netpbm formats go through Pillow, with its
 warnings and its C libraries' messages kept off the terminal (a damaged file is one error).
-Declared image sizes above :func:`homenav.limits.max_cells` (``HOMENAV_MAX_CELLS``) are refused
-on the header, before allocating; reading then needs about 25 bytes per pixel at peak.
+An image is refused on its header, before anything is decoded, above
+:func:`homenav.limits.max_pixels` (``HOMENAV_MAX_PIXELS``), and, since one pixel is one cell here,
+above :func:`homenav.limits.max_cells` (``HOMENAV_MAX_CELLS``); reading then needs about 25 bytes
+a pixel at peak.
 """
 
 from __future__ import annotations
@@ -49,7 +51,8 @@ import numpy as np
 from homenav.errors import InvalidParameterError, MapFormatError, os_reason, shorten
 from homenav.fileio import atomic_write_files, check_input_file
 from homenav.formats import read_document
-from homenav.maps.grid import GridMap, check_map_size, max_cells
+from homenav.limits import max_pixels
+from homenav.maps.grid import GridMap, check_map_size
 
 MODES = ("trinary", "scale", "raw")
 DEFAULT_OCCUPIED_THRESH = 0.65
@@ -236,7 +239,8 @@ def read_image_array(path) -> tuple[np.ndarray, np.ndarray | None]:
     Raises
     ------
     MapFormatError
-        Missing, unreadable, oversized (:func:`~homenav.limits.max_cells`) or undecodable file.
+        Missing, unreadable, oversized (:func:`~homenav.limits.max_pixels`, and
+        :func:`~homenav.limits.max_cells` since a pixel is a cell) or undecodable file.
     """
     path = Path(path)
     try:
@@ -282,7 +286,7 @@ def open_pillow(path):
 
     Only :data:`PILLOW_FORMATS` are tried. Pillow's own decompression-bomb guard (a warning above
     about 89 M pixels, an exception above twice that) is replaced by
-    :func:`~homenav.limits.max_cells`, so every oversized image gives the same MapFormatError
+    :func:`~homenav.limits.max_pixels`, so every oversized image gives the same MapFormatError
     naming the file instead of a Pillow traceback or warning. Use it as a context manager, like
     ``Image.open``. Decoding errors are the caller's to convert (see :func:`decode_error`).
     """
@@ -297,12 +301,12 @@ def open_pillow(path):
         except Image.DecompressionBombError:
             # raised on the header's size alone, before any pixel data is read
             raise MapFormatError(
-                path, f"declared image size exceeds the limit of {max_cells()} cells "
-                "(set HOMENAV_MAX_CELLS to raise it)"
+                path, f"declared image size exceeds the limit of {max_pixels()} pixels "
+                "(set HOMENAV_MAX_PIXELS to raise it)"
             ) from None
     w, h = im.size
     try:
-        check_map_size(h, w, path, "image size", width_first=True)
+        check_map_size(h, w, path, "image size", width_first=True, pixels=True)
     except MapFormatError:
         im.close()
         raise
@@ -326,6 +330,7 @@ def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     with _quiet_decoder() as c_messages:
         try:
             with open_pillow(path) as im:
+                check_map_size(im.size[1], im.size[0], path, "image size", width_first=True)  # px = cells
                 im.load()
                 mode = im.mode
                 if mode.startswith("I;16"):
