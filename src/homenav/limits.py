@@ -15,7 +15,8 @@ so does every command on a map at the limit.
   is 3746 x 3268). An image read one pixel per cell obeys both limits;
 * ``HOMENAV_MAX_DOCUMENT_BYTES`` (65,536): size of a YAML/JSON/TOML file, and the number of values
   its YAML aliases may expand it to;
-* ``HOMENAV_MAX_TEXT_BYTES`` (16,777,216): size of a Moving AI ``.scen`` file;
+* ``HOMENAV_MAX_TEXT_BYTES`` (4,194,304): size of a Moving AI ``.scen`` file (about 75,000 queries,
+  read in about 2 s; the largest benchmark file we have is 0.7 MB);
 * ``HOMENAV_MAX_REPS`` (10,000): ``homenav reproduce --reps``;
 * ``HOMENAV_MAX_WORKERS`` (4 per CPU core): ``homenav reproduce --workers``;
 * ``HOMENAV_MAX_TIME_LIMIT_S`` (3,600): an episode's time limit in seconds.
@@ -42,7 +43,7 @@ from homenav.errors import InvalidParameterError
 DEFAULT_MAX_CELLS = 4_000_000
 DEFAULT_MAX_PIXELS = 16_000_000
 DEFAULT_MAX_DOCUMENT_BYTES = 1 << 16
-DEFAULT_MAX_TEXT_BYTES = 16 << 20
+DEFAULT_MAX_TEXT_BYTES = 4 << 20
 DEFAULT_MAX_REPS = 10_000
 DEFAULT_WORKERS_PER_CORE = 4
 DEFAULT_MAX_TIME_LIMIT_S = 3600.0

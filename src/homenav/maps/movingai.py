@@ -31,7 +31,7 @@ exist (see shared/data/SOURCES.md): current movingai.com files print the length 
 digits (``dialect="hog2"``, compare within max(5e-3, 1e-5 * length)). The dialect is decided per
 file from the printed lengths; every query carries the matching absolute ``tolerance``. A
 ``.scen`` file is read whole, so it may be at most :func:`homenav.limits.max_text_bytes` bytes
-(``HOMENAV_MAX_TEXT_BYTES``, 16 MiB: about 250,000 queries; the largest benchmark file is 0.7 MB).
+(``HOMENAV_MAX_TEXT_BYTES``, 4 MiB: about 75,000 queries; the largest benchmark file is 0.7 MB).
 """
 
 from __future__ import annotations
@@ -174,6 +174,7 @@ TOL_HOG2_REL = 1e-5
 
 _EIGHT_DECIMALS = re.compile(r"\d+\.\d{8}")
 _INTEGER = re.compile(r"-?\d{1,18}")
+_SEVEN_INTEGERS = re.compile(r"-?\d{1,18}(?:\t-?\d{1,18}){6}")
 
 
 @dataclass(frozen=True)
@@ -241,21 +242,24 @@ def read_scen(path) -> list[ScenarioQuery]:
     return [_parse_query(path, i, f, dialect) for i, f in raw]
 
 
+_INT_NAMES = ("bucket", "map_width", "map_height", "start_x", "start_y", "goal_x", "goal_y")
+
+
 def _parse_query(path: Path, lineno: int, f: list[str], dialect: str) -> ScenarioQuery:
-    names = ("bucket", "map_width", "map_height", "start_x", "start_y", "goal_x", "goal_y")
-    ints: dict[str, int] = {}
-    for name, s in zip(names, [f[0], *f[2:8]], strict=True):
-        if not _INTEGER.fullmatch(s):
-            raise MapFormatError(path, f"{name} must be an integer of at most 18 digits, got {shorten(s)}",
-                                 line=lineno)
-        ints[name] = int(s)
+    ints_text = [f[0], *f[2:8]]
+    # one match for the seven integer fields (the common case); the slow path names the bad one
+    if not _SEVEN_INTEGERS.fullmatch("\t".join(ints_text)):
+        for name, text in zip(_INT_NAMES, ints_text, strict=True):
+            if not _INTEGER.fullmatch(text):
+                raise MapFormatError(
+                    path, f"{name} must be an integer of at most 18 digits, got {shorten(text)}", line=lineno
+                )
+    bucket, w, h, sx, sy, gx, gy = map(int, ints_text)
     if not f[1]:
         raise MapFormatError(path, "empty map name", line=lineno)
-    w, h = ints["map_width"], ints["map_height"]
     if w <= 0 or h <= 0:
         raise MapFormatError(path, f"map size must be positive, got {w} x {h}", line=lineno)
-    for p in ("start", "goal"):
-        x, y = ints[f"{p}_x"], ints[f"{p}_y"]
+    for p, x, y in (("start", sx, sy), ("goal", gx, gy)):
         if not (0 <= x < w and 0 <= y < h):
             raise MapFormatError(path, f"{p} ({x}, {y}) is outside the declared {w} x {h} map", line=lineno)
     try:
@@ -267,9 +271,8 @@ def _parse_query(path: Path, lineno: int, f: list[str], dialect: str) -> Scenari
         raise MapFormatError(path, f"optimal_length must be finite and >= 0, got {shorten(f[8])}",
                              line=lineno)
     tol = TOL_MOVINGAI if dialect == "movingai" else max(TOL_HOG2_ABS, TOL_HOG2_REL * length)
-    sx, sy, gx, gy = ints["start_x"], ints["start_y"], ints["goal_x"], ints["goal_y"]
     return ScenarioQuery(
-        bucket=ints["bucket"], map_name=f[1], map_width=w, map_height=h,
+        bucket=bucket, map_name=f[1], map_width=w, map_height=h,
         start_cell=(sy, sx), goal_cell=(gy, gx), start_xy=(sx, sy), goal_xy=(gx, gy),
         optimal_length=length, tolerance=tol, dialect=dialect, line=lineno,
     )
