@@ -42,6 +42,7 @@ import os
 import re
 import sys
 import tempfile
+import threading
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -253,12 +254,22 @@ def read_image_array(path) -> tuple[np.ndarray, np.ndarray | None]:
     return _read_pillow(path)
 
 
+_FD2_LOCK = threading.RLock()
+
+
 @contextmanager
 def _quiet_decoder():
     """Silence an image decoder: Python warnings (Pillow's "Corrupt EXIF data" and the like) and
     what C libraries print straight to file descriptor 2 (libtiff's "ZIPDecode: Decoding
     error ..."). Yields a function returning the captured C text, for an error message; whether
-    the image loads or not, nothing reaches the terminal."""
+    the image loads or not, nothing reaches the terminal. File descriptor 2 belongs to the whole
+    process, so decodes in several threads take turns (otherwise one could restore another's sink)."""
+    with _FD2_LOCK, _fd2_to_sink() as captured:
+        yield captured
+
+
+@contextmanager
+def _fd2_to_sink():
     try:
         sys.stderr.flush()
         saved = os.dup(2)
