@@ -16,7 +16,7 @@ reader must, within the budget:
 
 A failure names the reader and the seed; ``mutate(seed_file, seed)`` rebuilds the input exactly.
 The default suite runs :data:`SHORT` inputs per reader; the long campaign (``-m fuzz``, see the
-README) runs :data:`LONG` per reader, more than 10,000 in all (``HOMENAV_FUZZ_INPUTS`` changes it).
+README) runs :data:`LONG` per reader, 38,000 in all (``HOMENAV_FUZZ_INPUTS`` changes it).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ FIXTURES = Path(__file__).resolve().parent / "fixtures"
 TIME_BUDGET_S = 10.0
 MEMORY_BUDGET = 1_500_000_000
 SHORT = 60
-LONG = int(os.environ.get("HOMENAV_FUZZ_INPUTS", "0")) or 1000
+LONG = int(os.environ.get("HOMENAV_FUZZ_INPUTS", "0")) or 2000
 
 # Tokens that broke a reader before the hardening, spliced in at random places.
 NASTY = [
@@ -63,8 +63,10 @@ def mutate(data: bytes, seed: int) -> bytes:
     """Seeded mutations of ``data`` (the same seed, the same bytes)."""
     rng = random.Random(seed)
     b = bytearray(data)
-    for _ in range(rng.randint(1, 4)):
-        op = rng.randrange(9)
+    # mostly one or two mutations, and mostly ones that keep the structure (a number replaced, a
+    # byte set), so that many inputs get past the syntax into the checks behind it
+    for _ in range(rng.choices((1, 2, 3, 4), weights=(5, 3, 1, 1))[0]):
+        op = rng.choices(range(9), weights=(2, 1, 1, 1, 2, 5, 1, 1, 3))[0]
         pos = rng.randrange(len(b) + 1)
         if op == 0 and b:  # flip bits
             for _ in range(rng.randint(1, 8)):

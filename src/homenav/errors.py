@@ -71,6 +71,16 @@ def shorten(value: object, limit: int = 60) -> str:
     return f"{text[: max(limit - 3, 1)]}...({len(text)} characters)"
 
 
+def cut(text: object, limit: int = 200) -> str:
+    """``str(text)`` on one line, cut to ``limit`` characters (for a message quoting another).
+
+    >>> cut("a\\nb " * 100, 12)
+    'a b a b a...'
+    """
+    one = " ".join(str(text).split())
+    return one if len(one) <= limit else one[: max(limit - 3, 1)] + "..."
+
+
 def os_reason(exc: OSError) -> str:
     """The one-line reason of an OSError (``'File name too long'``), without the file name.
 
@@ -82,7 +92,9 @@ def os_reason(exc: OSError) -> str:
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> InvalidParameterError:
     """The error for an unknown planner/strategy/policy name; it lists the valid ones."""
-    return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind} names: {', '.join(sorted(valid))}")
+    text = str(name)
+    shown = text if len(text) <= 60 else f"{text[:57]}..."
+    return InvalidParameterError(f"unknown {kind} '{shown}'; valid {kind} names: {', '.join(sorted(valid))}")
 
 
 def check_finite(name: str, value: float) -> float:
@@ -90,9 +102,11 @@ def check_finite(name: str, value: float) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name} must be a number, got {value!r}") from None
+        raise InvalidParameterError(f"{name} must be a number, got {shorten(value)}") from None
+    except OverflowError:  # an int beyond a double
+        raise InvalidParameterError(f"{name} must be finite, got {shorten(value)}") from None
     if not math.isfinite(v):
-        raise InvalidParameterError(f"{name} must be finite, got {value!r}")
+        raise InvalidParameterError(f"{name} must be finite, got {shorten(value)}")
     return v
 
 
@@ -100,7 +114,7 @@ def check_positive(name: str, value: float) -> float:
     """``value`` if finite and > 0, else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if v <= 0:
-        raise InvalidParameterError(f"{name} must be > 0, got {value!r}")
+        raise InvalidParameterError(f"{name} must be > 0, got {shorten(value)}")
     return v
 
 
@@ -108,7 +122,7 @@ def check_non_negative(name: str, value: float) -> float:
     """``value`` if finite and >= 0, else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if v < 0:
-        raise InvalidParameterError(f"{name} must be >= 0, got {value!r}")
+        raise InvalidParameterError(f"{name} must be >= 0, got {shorten(value)}")
     return v
 
 
@@ -116,5 +130,5 @@ def check_range(name: str, value: float, lo: float, hi: float) -> float:
     """``value`` if finite and in [lo, hi], else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if not lo <= v <= hi:
-        raise InvalidParameterError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+        raise InvalidParameterError(f"{name} must be in [{lo:g}, {hi:g}], got {shorten(value)}")
     return v

@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from homenav.errors import InvalidParameterError
+from homenav.errors import InvalidParameterError, cut
 from homenav.fileio import check_input_file
 from homenav.maps.builtin import BUILTIN_NAMES, BuiltinMap, load_builtin
 from homenav.maps.grid import GridMap
@@ -71,12 +71,14 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
     path = expand_user(text)
     suffix = path.suffix.lower()
     if suffix not in MAP_SUFFIXES:
+        shown = text if len(text) <= 300 else text[:297] + "..."
         if not path.suffix and not _exists(path):
             raise InvalidParameterError(
-                f"unknown map '{text}': not a built-in map ({', '.join(BUILTIN_NAMES)}) and no such file"
+                f"unknown map '{shown}': not a built-in map ({', '.join(BUILTIN_NAMES)}) and no such file"
             )
+        suffix_shown = cut(path.suffix, 40) or "(none)"
         raise InvalidParameterError(
-            f"cannot tell the format of map file '{text}' from its suffix {path.suffix or '(none)'!r}; "
+            f"cannot tell the format of map file '{shown}' from its suffix {suffix_shown!r}; "
             f"known suffixes: {', '.join(MAP_SUFFIXES)}"
         )
     check_input_file(path)

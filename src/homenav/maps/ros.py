@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, MapFormatError, os_reason, shorten
+from homenav.errors import InvalidParameterError, MapFormatError, cut, os_reason, shorten
 from homenav.fileio import atomic_write_files, check_input_file
 from homenav.formats import read_document
 from homenav.limits import max_pixels
@@ -330,11 +330,11 @@ def decode_error(path, exc: BaseException, c_messages: str = "") -> MapFormatErr
     Pillow raises many kinds of exception on a damaged file (OSError, SyntaxError, ValueError,
     struct.error, IndexError, ...): every one of them means "this file cannot be decoded".
     """
-    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = cut(exc, 240) if str(exc).strip() else type(exc).__name__
     first_c = next((ln.strip() for ln in c_messages.splitlines() if ln.strip()), "")
     if first_c and first_c not in text:
-        text += f" ({shorten(first_c, 120)[1:-1]})"
-    return MapFormatError(path, f"cannot read image: {shorten(text, 300)[1:-1]}")
+        text += f" ({cut(first_c, 120)})"
+    return MapFormatError(path, f"cannot read image: {text}")
 
 
 def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
@@ -362,7 +362,8 @@ def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     if mode == "1":
         return a.astype(np.float64) * 255.0, None
     if mode in ("I;16", "I", "F"):
-        a = a.astype(np.float64)
+        with np.errstate(invalid="ignore"):  # a signalling NaN in a float TIFF raises "invalid" on cast
+            a = a.astype(np.float64)
         a[~np.isfinite(a)] = 0.0  # a float TIFF may hold NaN or inf: no grey value
         top = 65535.0 if mode == "I;16" else max(float(a.max(initial=0.0)), 1.0)
         a *= 255.0 / top

@@ -62,6 +62,7 @@ from homenav.errors import (
     check_finite,
     check_non_negative,
     check_positive,
+    cut,
     shorten,
     unknown_name,
 )
@@ -225,14 +226,16 @@ def _make_dwa_config(params: dict):
     try:
         return DWAConfig(**params)
     except TypeError as exc:
-        raise InvalidParameterError(f"bad dwa parameters {params!r}: {exc}") from None
+        raise InvalidParameterError(f"bad dwa parameters {shorten(params)}: {cut(exc)}") from None
 
 
 def _with_params(kind: str, name: str, factory, params: dict):
     try:
         return factory(name, **params)
     except TypeError as exc:
-        raise InvalidParameterError(f"bad parameters for {kind} '{name}' {params!r}: {exc}") from None
+        raise InvalidParameterError(
+            f"bad parameters for {kind} '{name}' {shorten(params)}: {cut(exc)}"
+        ) from None
 
 
 @functools.lru_cache(maxsize=16)
