@@ -46,9 +46,55 @@ class OutputExistsError(HomenavError):
     """An output folder already holds results and ``force`` was not given."""
 
 
+class OutputError(HomenavError, OSError):
+    """An output cannot be written: its folder is a file, read-only, full, or its name too long."""
+
+
+class OutputInUseError(OutputExistsError):
+    """Another homenav run is writing the same output folder (it holds the folder's lock)."""
+
+
+def shorten(value: object, limit: int = 60) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for echoing input in a one-line message.
+
+    >>> shorten("x" * 100, 10)
+    "'xxxxxx...(102 characters)"
+    >>> shorten([1, 2])
+    '[1, 2]'
+    """
+    try:
+        text = repr(value)
+    except RecursionError:  # a self-referencing structure too deep for repr
+        return f"<{type(value).__name__} nested too deeply to show>"
+    if len(text) <= limit:
+        return text
+    return f"{text[: max(limit - 3, 1)]}...({len(text)} characters)"
+
+
+def cut(text: object, limit: int = 200) -> str:
+    """``str(text)`` on one line, cut to ``limit`` characters (for a message quoting another).
+
+    >>> cut("a\\nb " * 100, 12)
+    'a b a b a...'
+    """
+    one = " ".join(str(text).split())
+    return one if len(one) <= limit else one[: max(limit - 3, 1)] + "..."
+
+
+def os_reason(exc: OSError) -> str:
+    """The one-line reason of an OSError (``'File name too long'``), without the file name.
+
+    >>> os_reason(PermissionError(13, "Permission denied", "/x"))
+    'Permission denied'
+    """
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> InvalidParameterError:
     """The error for an unknown planner/strategy/policy name; it lists the valid ones."""
-    return InvalidParameterError(f"unknown {kind} '{name}'; valid {kind} names: {', '.join(sorted(valid))}")
+    text = str(name)
+    shown = text if len(text) <= 60 else f"{text[:57]}..."
+    return InvalidParameterError(f"unknown {kind} '{shown}'; valid {kind} names: {', '.join(sorted(valid))}")
 
 
 def check_finite(name: str, value: float) -> float:
@@ -56,9 +102,11 @@ def check_finite(name: str, value: float) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name} must be a number, got {value!r}") from None
+        raise InvalidParameterError(f"{name} must be a number, got {shorten(value)}") from None
+    except OverflowError:  # an int beyond a double
+        raise InvalidParameterError(f"{name} must be finite, got {shorten(value)}") from None
     if not math.isfinite(v):
-        raise InvalidParameterError(f"{name} must be finite, got {value!r}")
+        raise InvalidParameterError(f"{name} must be finite, got {shorten(value)}")
     return v
 
 
@@ -66,7 +114,7 @@ def check_positive(name: str, value: float) -> float:
     """``value`` if finite and > 0, else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if v <= 0:
-        raise InvalidParameterError(f"{name} must be > 0, got {value!r}")
+        raise InvalidParameterError(f"{name} must be > 0, got {shorten(value)}")
     return v
 
 
@@ -74,7 +122,7 @@ def check_non_negative(name: str, value: float) -> float:
     """``value`` if finite and >= 0, else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if v < 0:
-        raise InvalidParameterError(f"{name} must be >= 0, got {value!r}")
+        raise InvalidParameterError(f"{name} must be >= 0, got {shorten(value)}")
     return v
 
 
@@ -82,5 +130,5 @@ def check_range(name: str, value: float, lo: float, hi: float) -> float:
     """``value`` if finite and in [lo, hi], else an :class:`InvalidParameterError`."""
     v = check_finite(name, value)
     if not lo <= v <= hi:
-        raise InvalidParameterError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+        raise InvalidParameterError(f"{name} must be in [{lo:g}, {hi:g}], got {shorten(value)}")
     return v

@@ -22,7 +22,7 @@ from homenav.experiments import configs
 from homenav.experiments.figures import make_figures, source_rows
 from homenav.experiments.jobs import TIMING_ROUNDS, execute, timing_groups
 from homenav.experiments.report import write_report
-from homenav.experiments.runner import Job, RunStats, prepare_output, run_jobs
+from homenav.experiments.runner import Job, RunStats, prepare_output, release_output, run_jobs
 from homenav.experiments.tables import samples
 
 
@@ -118,41 +118,44 @@ def reproduce(
     # mixed in; a rerun into the same folder is refused until --force, then everything reruns
     options = {"reps": reps, "only": list(names), "maps": [configs.map_label(m) for m in map_ids],
                "homenav": __version__, "code": code_digest(), "timing_rounds": timing_rounds}
-    out_dir = prepare_output(out, options, force=force)
-    fig_rows = source_rows(names, reps, map_ids[0]) if figures else []
-    # cheap planner queries first, then the timing jobs, then episodes: the bar's ETA settles on the
-    # long part (the runner runs each distinct job once, so figure rows equal to table rows are free)
-    # the second timing pass runs last, apart in time (and often in another process) from the first
-    jobs = [Job.make(r.kind, r.config, s) for r in rows if r.kind == "plan" for s in r.seeds]
-    jobs += [j for g in groups for j in g.jobs]
-    jobs += [Job.make(r.kind, r.config, s) for r in rows + fig_rows if r.kind != "plan" for s in r.seeds]
-    jobs += [j for g in groups for j in g.repeats]
-    records, stats = run_jobs(
-        jobs,
-        execute,
-        out_dir,
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        connect_timeout_s=connect_timeout_s,
-    )
-    figs, skipped, captions = ({}, {}, {})
-    if figures:
-        figs, skipped, captions = make_figures(names, out_dir, samples(fig_rows, records), fig_rows,
-                                               map_ids[0])
-    wall = time.perf_counter() - t0
-    files = write_report(
-        out_dir,
-        rows,
-        records,
-        options,
-        figs,
-        timing={
-            "jobs_run": stats.ran,
-            "jobs_skipped": stats.skipped,
-            "wall_s": wall,
-            "skipped_figures": skipped,
-        },
-        captions=captions,
-    )
+    out_dir = prepare_output(out, options, force=force)  # locked: one writer per folder
+    try:
+        fig_rows = source_rows(names, reps, map_ids[0]) if figures else []
+        # cheap planner queries first, then the timing jobs, then episodes: the bar's ETA settles on the
+        # long part (the runner runs each distinct job once, so figure rows equal to table rows are free)
+        # the second timing pass runs last, apart in time (and often in another process) from the first
+        jobs = [Job.make(r.kind, r.config, s) for r in rows if r.kind == "plan" for s in r.seeds]
+        jobs += [j for g in groups for j in g.jobs]
+        jobs += [Job.make(r.kind, r.config, s) for r in rows + fig_rows if r.kind != "plan" for s in r.seeds]
+        jobs += [j for g in groups for j in g.repeats]
+        records, stats = run_jobs(
+            jobs,
+            execute,
+            out_dir,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            connect_timeout_s=connect_timeout_s,
+        )
+        figs, skipped, captions = ({}, {}, {})
+        if figures:
+            figs, skipped, captions = make_figures(names, out_dir, samples(fig_rows, records), fig_rows,
+                                                   map_ids[0])
+        wall = time.perf_counter() - t0
+        files = write_report(
+            out_dir,
+            rows,
+            records,
+            options,
+            figs,
+            timing={
+                "jobs_run": stats.ran,
+                "jobs_skipped": stats.skipped,
+                "wall_s": wall,
+                "skipped_figures": skipped,
+            },
+            captions=captions,
+        )
+    finally:
+        release_output(out_dir)
     return Reproduction(out_dir, stats, files, figs, skipped, time.perf_counter() - t0)
