@@ -21,7 +21,7 @@ files of a previous run (the names below) are replaced and its extra ones (say, 
 
 ``--compare KEY=V1,V2`` runs one configuration per value on the same seed and draws them together
 (in ``viewer.html`` as layers that can be switched on and off);
-KEY is ``planner``, ``strategy`` or ``policy``; ``--compare strategy=a,strategy=b`` is the same as
+KEY is ``planner``, ``strategy``, ``policy`` or ``config``; ``--compare strategy=a,strategy=b`` is the same as
 ``strategy=a,b``; repeating ``--compare`` takes every combination (``--compare strategy=a,b
 --compare policy=fixed,fuzzy`` runs four).
 """
@@ -60,7 +60,9 @@ OUTPUT_NAMES = ("trajectory.png", "velocity.png", "weights.png", "metrics.json",
                 "plan.json", "plan_*.json", "path.csv", "path_*.csv", "episode", "episode_*")
 DEFAULT_OUT = "homenav-out"
 
-COMPARE_KEYS = ("planner", "strategy", "policy")
+COMPARE_KEYS = ("planner", "strategy", "policy", "config")
+#: the compare keys whose scenario field has a ``<key>_params`` companion (reset with the name)
+_PARAM_KEYS = ("planner", "strategy", "policy")
 SUMMARY = ("outcome", "success", "waypoint_switches", "clearance_mean_m", "clearance_min_m",
            "tracking_error_m", "path_length_m", "navigation_time_s", "fallback_steps", "plan_expanded")
 
@@ -82,11 +84,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--planner", default=None, help="global planner (default adaptive-jps)")
     p.add_argument("--strategy", default=None, help="waypoint strategy (default look-ahead)")
     p.add_argument("--policy", default=None, help="DWA weight policy (default fuzzy)")
+    p.add_argument("--config", default=None, choices=None, metavar="NAME",
+                   help="navigation configuration: default (the paper's method plus the arrival stack) "
+                        "or paper (the paper's method alone); default: the scenario's, default")
     p.add_argument("--seed", type=int, default=None, help="episode seed (default: the scenario's, 0)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help=f"episode time limit [s], at most {max_time_limit_s():g} (HOMENAV_MAX_TIME_LIMIT_S)")
     p.add_argument("--compare", action="append", default=None, metavar="KEY=V1,V2",
-                   help="compare configurations on the same seed (KEY: planner, strategy, policy); "
+                   help="compare configurations on the same seed (KEY: planner, strategy, policy, config); "
                         "repeatable")
     p.add_argument("--out", default=None, metavar="DIR",
                    help=f"output folder (default {DEFAULT_OUT}; with --json, files only if --out is given)")
@@ -151,9 +156,10 @@ def build_scenarios(args):
     if args.goal is not None:
         repl["goal_xy_m"] = args.goal
     for key in COMPARE_KEYS:
-        if getattr(args, key) is not None:
+        if getattr(args, key, None) is not None:
             repl[key] = getattr(args, key)
-            repl[f"{key}_params"] = {}
+            if key in _PARAM_KEYS:
+                repl[f"{key}_params"] = {}
     if args.seed is not None:
         if args.seed < 0:
             raise InvalidParameterError(f"--seed must be >= 0, got {args.seed}")
@@ -173,7 +179,8 @@ def build_scenarios(args):
         change: dict = {}
         for k, v in combo:
             change[k] = v
-            change[f"{k}_params"] = {}
+            if k in _PARAM_KEYS:
+                change[f"{k}_params"] = {}
         label = ",".join(f"{k}={v}" for k, v in combo)
         runs.append((label, dataclasses.replace(base, **change).validate()))
     return base, runs
