@@ -356,3 +356,19 @@ def test_external_commands_are_clipped_to_the_dynamic_window():
     assert d.command.omega_radps == pytest.approx(-ROBOT.angular_accel_max_radps2 * ROBOT.dt_s)
     with pytest.raises(InvalidParameterError, match="finite"):
         ep.step((float("nan"), 0.0))
+
+
+@pytest.mark.parametrize("margins", [(), (0.1, 0.05)])
+def test_a_replan_round_blocked_places_that_cover_the_robot_starts_where_it_stands(margins):
+    """A detour or a replan round movers' lanes blocks strips of the map; the robot may stand inside
+    one (waiting beside a mover, or next to the spot it avoids). The replan must start there -- a
+    new route or none, never a 'start in an obstacle' error mid-episode."""
+    sc = dataclasses.replace(Scenario(), obstacles=(), navigator_params={"plan_margins_m": margins})
+    ep = Episode(sc)
+    state = ep.reset()
+    x, y = state.xy
+    # a lane straight through the robot and a point right on it, as the recoveries pass them
+    for blocked, half in ((np.array([[x - 1.0, y, x + 1.0, y]]), 0.4), (np.array([[x, y, x, y]]), 0.5)):
+        assert ep._replan(state, blocked, half) is True
+        path = ep.navigator.path_xy_m
+        assert np.allclose(path[0], state.xy) and np.allclose(path[-1], sc.goal_xy_m)

@@ -224,7 +224,8 @@ def margin_grid(grid: GridMap, inflation_m: float, margin_m: float, start_cell, 
     reach = margin_m + 2 * grid.resolution_m
     k = int(math.ceil(reach / grid.resolution_m))
     for r0, c0 in (start_cell, goal_cell):
-        rs, cs = slice(max(r0 - k, 0), r0 + k + 1), slice(max(c0 - k, 0), c0 + k + 1)
+        rs = slice(max(r0 - k, 0), min(r0 + k + 1, grid.rows))
+        cs = slice(max(c0 - k, 0), min(c0 + k + 1, grid.cols))
         rr, cc = np.mgrid[rs, cs]
         near = np.hypot(rr - r0, cc - c0) * grid.resolution_m <= reach
         occ[rs, cs] &= ~(near & ~base.occupied[rs, cs])
@@ -293,8 +294,11 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     return plan, path_xy
 
 
-def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float) -> GridMap:
-    """``grid`` with every cell whose centre lies within ``half_width_m`` of a lane segment blocked."""
+def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float, keep_xy=None,
+                        keep_m: float = 0.0) -> GridMap:
+    """``grid`` with every cell whose centre lies within ``half_width_m`` of a lane segment blocked,
+    except the cells within ``keep_m`` of ``keep_xy`` (where the robot stands: a replan starts
+    there even when it waits inside a lane's strip or beside the spot it avoids)."""
     from homenav.maps.distance import point_polyline_distance
 
     occ = grid.occupied.copy()
@@ -302,6 +306,9 @@ def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float) -
     for a in np.asarray(lanes, dtype=float).reshape(-1, 4):
         d = point_polyline_distance(centres, a.reshape(2, 2)).reshape(grid.shape)
         occ |= d <= half_width_m
+    if keep_xy is not None:
+        near = (np.hypot(*(centres - np.asarray(keep_xy, dtype=float)).T) <= keep_m).reshape(grid.shape)
+        occ[near] = grid.occupied[near]
     return grid.with_occupied(occ)
 
 
@@ -451,7 +458,8 @@ class Episode:
         which the navigation function then avoids too."""
         grid = self.grid
         if blocked is not None and len(blocked):
-            grid = _with_lanes_blocked(self.grid, blocked, half_width_m)
+            grid = _with_lanes_blocked(self.grid, blocked, half_width_m, keep_xy=state.xy,
+                                       keep_m=2 * self.scenario.robot.radius_m + self.grid.resolution_m)
         plan, path_xy = plan_path(self.scenario, self._planner, start_xy=state.xy, margins_m=self._margins,
                                   refine=self._refine, grid=grid)
         if not plan.found:
