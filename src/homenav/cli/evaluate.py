@@ -95,6 +95,10 @@ def _time_limit(text: str) -> float | None:
     return v
 
 
+#: the entries evaluate writes into its folder (fnmatch patterns): what --force replaces
+OUTPUT_NAMES = ("episodes.csv", "summary.csv", "summary.md", "pairs.csv", "failures")
+
+
 def _check(args) -> None:
     if args.pairs < 1:
         raise InvalidParameterError(f"--pairs must be >= 1, got {args.pairs}")
@@ -111,9 +115,9 @@ def _check(args) -> None:
 
 
 def run(args) -> int:
-    from homenav.cli.navigate import check_out_dir
     from homenav.experiments import evaluate as ev
     from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
+    from homenav.fileio import OutputFolder
     from homenav.local.policies import POLICY_NAMES
     from homenav.sim.presets import CONFIG_NAMES
 
@@ -122,7 +126,6 @@ def run(args) -> int:
     policies = _names(args.policy, "policy", POLICY_NAMES)
     limit = _time_limit(args.time_limit)
     out = Path(args.out)
-    check_out_dir(out, args.force)
 
     specs = [s for m in (args.map or []) for s in m.split(",")]
     entries = ev.expand_maps(specs) if specs else []
@@ -136,34 +139,42 @@ def run(args) -> int:
     tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                            pairs=pairs)
 
-    fig_dir = out / "failures"
-    figures: list[Path] = []
-
-    def on_failure(task, row):
-        from homenav.plotting.failures import failure_figure_path, save_failure_figure
-
-        p = failure_figure_path(fig_dir, task)
-        save_failure_figure(row["result"], row, p)
-        figures.append(p)
-
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(tasks), unit="episode", desc="evaluate", file=sys.stderr, leave=False)
+    # checked and locked before the work; everything is written into a staging folder and moved
+    # into place at the end, so an error or Ctrl-C leaves the folder as it was
+    folder = OutputFolder(out, force=args.force, owned=OUTPUT_NAMES, what="output folder")
+    folder.open()
     try:
-        rows = ev.run_tasks(tasks, args.workers, progress=bar.update if bar else None,
-                            on_failure=None if args.no_figures else on_failure)
+        fig_dir = folder.stage("failures")
+        figures: list[Path] = []
+
+        def on_failure(task, row):
+            from homenav.plotting.failures import failure_figure_path, save_failure_figure
+
+            p = failure_figure_path(fig_dir, task)
+            save_failure_figure(row["result"], row, p)
+            figures.append(p)
+
+        bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(tasks), unit="episode", desc="evaluate", file=sys.stderr, leave=False)
+        try:
+            rows = ev.run_tasks(tasks, args.workers, progress=bar.update if bar else None,
+                                on_failure=None if args.no_figures else on_failure)
+        finally:
+            if bar is not None:
+                bar.close()
+        summary = ev.summarise(rows)
+        table = ev.format_summary(summary)
+        with folder.reporting():
+            atomic_write_text(folder.stage("episodes.csv"), _csv(rows, ev.EPISODE_COLUMNS))
+            atomic_write_text(folder.stage("summary.csv"), _csv(summary, list(summary[0]) if summary else []))
+            atomic_write_text(folder.stage("summary.md"), table + "\n")
+            atomic_write_text(folder.stage("pairs.csv"), format_pairs(ev.suite_pairs(tasks)))
+        folder.commit()
     finally:
-        if bar is not None:
-            bar.close()
-    summary = ev.summarise(rows)
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "episodes.csv", _csv(rows, ev.EPISODE_COLUMNS))
-    atomic_write_text(out / "summary.csv", _csv(summary, list(summary[0]) if summary else []))
-    table = ev.format_summary(summary)
-    atomic_write_text(out / "summary.md", table + "\n")
-    atomic_write_text(out / "pairs.csv", format_pairs(ev.suite_pairs(tasks)))
+        folder.close()
     if args.json:
         import json
 

@@ -14,7 +14,8 @@ from pathlib import Path
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from homenav.plotting.navigation import save_figure, trajectory_figure
+from homenav.plotting.navigation import legend_handles, save_figure, trajectory_figure
+from homenav.plotting.style import layout_map_figure
 
 
 def failure_figure(result, diagnosis: dict) -> Figure:
@@ -24,8 +25,11 @@ def failure_figure(result, diagnosis: dict) -> Figure:
     of :func:`homenav.experiments.evaluate.run_task`).
     """
     cause = diagnosis["cause"]
+    # two lines: the cause, then its detail (a long detail on one line ran under the legend)
+    detail = str(diagnosis.get("detail", ""))
+    detail = detail if len(detail) <= 90 else detail[:89] + "…"
     fig = trajectory_figure(result.scenario.load_grid(), [result],
-                            title=f"{result.scenario.name}: {cause} -- {diagnosis.get('detail', '')}"[:110])
+                            title=f"{result.scenario.name}: {cause}" + (f"\n{detail}" if detail else ""))
     ax = fig.axes[0]
     t = float(diagnosis.get("cause_t_s", math.nan))
     x, y = float(diagnosis.get("cause_x_m", math.nan)), float(diagnosis.get("cause_y_m", math.nan))
@@ -41,10 +45,10 @@ def failure_figure(result, diagnosis: dict) -> Figure:
     if math.isfinite(x) and math.isfinite(y):
         ax.scatter([x], [y], marker="X", s=160, c="#d62728", edgecolors="white", linewidths=1.0, zorder=9,
                    label=f"{cause} at t = {t:.1f} s")
-        for leg in list(fig.legends):
+        for leg in list(fig.legends) + ([ax.legend_] if ax.legend_ else []):
             leg.remove()
-        handles, names = ax.get_legend_handles_labels()
-        fig.legend(handles, names, loc="outside right upper", fontsize=8)
+        # laid out again with the marker's entry: the map, its title and the legend under it
+        layout_map_figure(fig, ax, legend_handles(ax, 1), map_width_in=6.5)
     return fig
 
 

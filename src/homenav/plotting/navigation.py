@@ -77,7 +77,7 @@ def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = No
                 annotation_clip=True)
 
 
-def _legend_handles(ax, n_runs: int) -> list:
+def legend_handles(ax, n_runs: int) -> list:
     """The axes' labelled artists, each label once, plus a key to the end-moment discs."""
     from matplotlib.lines import Line2D
 
@@ -129,7 +129,7 @@ def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = No
     ax.scatter(*r0.scenario.goal_xy_m, marker="*", s=170, c=COLORS["goal"], zorder=7, label="goal",
                edgecolors="black", linewidths=0.5)
     ax.set_title(title or f"{r0.scenario.name}: trajectory")
-    layout_map_figure(fig, ax, _legend_handles(ax, len(results)), map_width_in=6.5)
+    layout_map_figure(fig, ax, legend_handles(ax, len(results)), map_width_in=6.5)
     return fig
 
 
