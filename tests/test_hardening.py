@@ -626,8 +626,9 @@ def test_stale_temporaries_of_a_killed_writer_do_not_block(tmp_path, capsys):
     (out / ".homenav-tmp-trajectory.png.abc.png").write_bytes(b"half")  # as a killed atomic write leaves
     code, stdout, err = cli(capsys, "navigate", "--out", str(out), "--time-limit", "1", "--no-animation")
     assert code == 0, err
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "steps.csv", "trajectory.png",
-                                                     "velocity.png", "weights.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "path.csv", "plan.json", "steps.csv",
+                                                     "trajectory.png", "velocity.png", "viewer.html",
+                                                     "weights.png"]
 
 
 def test_force_replaces_the_previous_runs_files_and_keeps_others(tmp_path, capsys):
@@ -640,9 +641,23 @@ def test_force_replaces_the_previous_runs_files_and_keeps_others(tmp_path, capsy
     code, stdout, err = cli(capsys, "navigate", "--time-limit", "1", "--no-animation", "--out", str(out),
                             "--force")
     assert code == 0, err
-    assert "wrote 5 files" in stdout
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt", "steps.csv",
-                                                     "trajectory.png", "velocity.png", "weights.png"]
+    assert "wrote 8 files" in stdout
+    # the --compare run's steps_*, plan_* and path_* files are gone, notes.txt is kept
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt", "path.csv", "plan.json",
+                                                     "steps.csv", "trajectory.png", "velocity.png",
+                                                     "viewer.html", "weights.png"]
+
+
+def test_force_replaces_a_previous_runs_bag_folder_whole(tmp_path, capsys):
+    pytest.importorskip("rosbags")
+    out = tmp_path / "o"
+    for _ in range(2):  # the second run replaces episode/ (a non-empty folder) in one move
+        code, _, err = cli(capsys, "navigate", "--time-limit", "1", "--no-animation", "--bag", "--out",
+                           str(out), "--force")
+        assert code == 0, err
+    bag = sorted(p.name for p in (out / "episode").iterdir())
+    assert bag == ["episode.mcap", "metadata.yaml"]
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left
 
 
 def test_navigate_json_alone_writes_nothing(tmp_path, capsys, monkeypatch):
