@@ -188,7 +188,12 @@ def test_evaluate_runs_writes_files_and_reruns_the_same_pairs(tmp_path, capsys):
     rows = list(csv.DictReader((out / "episodes.csv").open()))
     assert len(rows) == 2 and all(r["cause"] in CAUSES for r in rows)
     # a 4 s limit cannot reach any of these goals: every failure gets its figure
-    assert len(list((out / "failures").glob("*.png"))) == sum(r["cause"] != "reached" for r in rows)
+    n_failed = sum(r["cause"] != "reached" for r in rows)
+    assert n_failed and len(list((out / "failures").glob("*.png"))) == n_failed
+    # ... and its viewer page, the cause in its title
+    pages = sorted((out / "failures").glob("*.html"))
+    assert len(pages) == n_failed
+    assert all(any(c in p.read_text(encoding="utf-8")[:4000] for c in CAUSES) for p in pages)
     out2 = tmp_path / "e2"
     code, _, _ = _run(capsys, "evaluate", "--pairs-file", str(out / "pairs.csv"), "--config", "paper",
                       "--time-limit", "4", "--out", str(out2), "--no-figures")

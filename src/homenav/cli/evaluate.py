@@ -149,10 +149,17 @@ def run(args) -> int:
 
         def on_failure(task, row):
             from homenav.plotting.failures import failure_figure_path, save_failure_figure
+            from homenav.plotting.viewer import run_from_episode, write_viewer
 
             p = failure_figure_path(fig_dir, task)
             save_failure_figure(row["result"], row, p)
             figures.append(p)
+            # the episode to scrub through, beside its figure
+            r = row["result"]
+            grid = r.scenario.load_grid()
+            run = run_from_episode(r, f"{task.config} / {task.policy}")
+            write_viewer(p.with_suffix(".html"), [run], grid, grid.inflated(r.scenario.inflation_m),
+                         title=f"{task.entry.label}: {row['cause']} -- {row.get('detail', '')}")
 
         bar = None
         if sys.stderr.isatty():
