@@ -241,6 +241,18 @@ def test_navigate_time_limit_past_the_limit(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("limit_s", [1e308, 1e7])
+def test_a_scenario_built_in_code_past_the_time_limit_is_refused(limit_s):
+    """The library's own check (no file, no CLI): a huge limit would preallocate the step log."""
+    import dataclasses
+
+    from homenav.errors import InvalidParameterError
+    from homenav.sim import Scenario, run_episode
+
+    with pytest.raises(InvalidParameterError, match="HOMENAV_MAX_TIME_LIMIT_S"):
+        run_episode(dataclasses.replace(Scenario(), time_limit_s=limit_s, obstacles=()))
+
+
 def test_plan_with_a_window_of_a_billion_cells_is_lean(capsys):
     from homenav.maps import load_builtin
 

@@ -260,8 +260,15 @@ def crossing_movers(scenario, count: int) -> tuple:
 
 
 def auto_time_limit_s(plan_length_m: float, v_max_mps: float) -> float:
-    """The default limit: ``max(60 s, 4 x plan length / v_max)``."""
-    return max(60.0, 4.0 * plan_length_m / v_max_mps)
+    """The default limit: ``max(60 s, 4 x plan length / v_max)``, at most
+    :func:`homenav.limits.max_time_limit_s` (an hour unless raised).
+
+    >>> auto_time_limit_s(10.0, 0.8), auto_time_limit_s(100.0, 0.8), auto_time_limit_s(1e6, 0.8)
+    (60.0, 500.0, 3600.0)
+    """
+    from homenav.limits import max_time_limit_s
+
+    return min(max(60.0, 4.0 * plan_length_m / v_max_mps), max_time_limit_s())
 
 
 def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:

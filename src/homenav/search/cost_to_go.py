@@ -157,8 +157,8 @@ def cost_to_go(grid: GridMap, goal_cell, penalty=None) -> np.ndarray:
     >>> import numpy as np
     >>> from homenav.maps import GridMap
     >>> g = GridMap(np.zeros((3, 4), dtype=bool), resolution_m=0.5)
-    >>> float(cost_to_go(g, (0, 0))[2, 3])  # two diagonal steps and one straight, in metres
-    1.9142135623730951
+    >>> round(float(cost_to_go(g, (0, 0))[2, 3]), 9)  # two diagonal steps and one straight, in metres
+    1.914213562
     """
     goal, p = _check(grid, goal_cell, penalty)
     use = p is not None

@@ -153,6 +153,11 @@ class Scenario:
         object.__setattr__(self, "seed", int(self.seed))
         for key in ("time_limit_s", "goal_tolerance_m", "sensing_range_m", "obstacle_redraw_period_s"):
             object.__setattr__(self, key, check_positive(key, getattr(self, key)))
+        if self.time_limit_s > max_time_limit_s():  # an episode preallocates its log for the whole limit
+            from homenav.limits import over_limit
+
+            raise over_limit("time_limit_s", f"{self.time_limit_s:g} s", f"{max_time_limit_s():g} s",
+                             "HOMENAV_MAX_TIME_LIMIT_S")
         if self.map_resolution_m is not None:
             res = check_positive("map_resolution_m", self.map_resolution_m)
             object.__setattr__(self, "map_resolution_m", res)
