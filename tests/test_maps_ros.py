@@ -155,9 +155,10 @@ def test_scale_mode_alpha_zero_is_unknown(tmp_path):
     y = make_map(tmp_path, image="a.png", mode="scale")
     assert cells(read_ros_map(y, unknown="free")) == TINY_OCC
     assert cells(read_ros_map(y)) == TINY_OCC | TINY_UNKNOWN | {(0, 0)}
-    # trinary ignores alpha, as map_server does
+    # trinary averages alpha in, as Nav2 (Humble) and ROS 1 do: the opaque 205 becomes
+    # (3 * 205 + 255) / 4 = 217.5 (free); the transparent white (3 * 254 + 0) / 4 = 190.5 (unknown)
     y = make_map(tmp_path, image="a.png", mode="trinary")
-    assert cells(read_ros_map(y)) == TINY_OCC | TINY_UNKNOWN
+    assert cells(read_ros_map(y)) == TINY_OCC | (TINY_UNKNOWN - {(1, 2)}) | {(0, 0)}
 
 
 def test_raw_mode(tmp_path):

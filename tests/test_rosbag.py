@@ -124,22 +124,20 @@ def test_a_ros_map_round_trips_through_a_bag(shared_data, tmp_path):
 
 
 def test_unknown_cells_follow_the_option(tmp_path, episode):
-    # a grid carrying an unknown mask (the hook): -1 in the bag, occupied or free when read back
-    class Tri(GridMap):
-        pass
-
+    # a grid carrying an unknown mask: -1 in the bag, occupied or free when read back, mask kept
     occ = np.zeros((6, 8), dtype=bool)
     occ[0, :] = True
-    g = Tri(occ, 0.5, (1.0, -2.0), "tri")
     unknown = np.zeros_like(occ)
     unknown[5, 7] = True
-    object.__setattr__(g, "unknown", unknown)
+    g = GridMap(occ, 0.5, (1.0, -2.0), "tri", unknown)
     r = dataclasses.replace(episode, obstacle_xy_m=episode.obstacle_xy_m)
     bag = write_episode_bag(tmp_path / "tri", r, grid=g)
     ((_, msg),) = read_bag(bag, ["/map"])["/map"]
     assert np.asarray(msg.data).reshape(6, 8)[0, 7] == -1  # bottom row first
+    assert (np.asarray(msg.data) == -1).sum() == 1
     assert read_bag_map(bag).occupied[5, 7]
     assert not read_bag_map(bag, unknown="free").occupied[5, 7]
+    np.testing.assert_array_equal(read_bag_map(bag, unknown="free").unknown, unknown)
     assert read_bag_map(bag, name="x").origin_xy_m == (1.0, -2.0)
 
 

@@ -28,14 +28,13 @@ topic               type                                 content
                                                          every pose, ``n + 1``
 ==================  ===================================  =============================================
 
-Step ``k`` is stamped ``start_time_ns + k dt`` (``dt`` the control period). Unknown cells: a
-:class:`~homenav.maps.GridMap` holds occupied/free only today, so ``/map`` has no -1; the one hook
-is :func:`occupancy_grid_data`, which writes -1 where a grid carries an ``unknown`` boolean mask
-(a tri-state grid is planned, with ROS-exact map reading).
+Step ``k`` is stamped ``start_time_ns + k dt`` (``dt`` the control period). Unknown cells:
+:func:`occupancy_grid_data` writes -1 where the grid carries an ``unknown`` mask
+(:attr:`GridMap.unknown`, kept by :func:`~homenav.maps.read_ros_map`); a grid without one has no -1.
 
 :func:`read_bag_map` reads a :class:`~homenav.maps.GridMap` from a bag's OccupancyGrid (the last
 message of the topic): value >= 65 occupied (map_server's ``occupied_thresh`` 0.65), -1 unknown
-(occupied by default), else free.
+(occupied by default, and kept as the grid's ``unknown`` mask), else free.
 """
 
 from __future__ import annotations
@@ -94,8 +93,7 @@ def _typestore(distro: str):
 def occupancy_grid_data(grid: GridMap) -> np.ndarray:
     """The ``data`` of a nav_msgs/OccupancyGrid for ``grid``: int8, row-major from the bottom row.
 
-    100 occupied, 0 free, and -1 where ``grid`` has an ``unknown`` mask (the hook for tri-state
-    grids; a plain GridMap has none, so no -1 today).
+    100 occupied, 0 free, and -1 where ``grid`` has an ``unknown`` mask (:attr:`GridMap.unknown`).
 
     Examples
     --------
@@ -105,9 +103,8 @@ def occupancy_grid_data(grid: GridMap) -> np.ndarray:
     """
     occ = np.asarray(grid.occupied)[::-1]
     data = np.where(occ, 100, 0).astype(np.int8)
-    unknown = getattr(grid, "unknown", None)
-    if unknown is not None:
-        data[np.asarray(unknown, dtype=bool)[::-1]] = -1
+    if grid.unknown is not None:
+        data[grid.unknown[::-1]] = -1
     return data.reshape(-1)
 
 
@@ -521,4 +518,5 @@ def read_bag_map(
         res,
         (float(info.origin.position.x), float(info.origin.position.y)),
         Path(path).stem if name is None else name,
+        cells < 0,
     )

@@ -91,12 +91,22 @@ class GridMap:
         resolution_m: edge length of one cell in metres.
         origin_xy_m: world ``(x, y)`` in metres of the grid's lower-left corner.
         name: a label for reports and figures.
+        unknown: optional bool array of the same shape, True where the map's source did not know
+            the cell (a ROS map's unknown pixels). It only records the source's third class:
+            planning and every other layer use ``occupied`` alone, which already holds the reader's
+            choice for those cells (``unknown="occupied"`` or ``"free"``). ``None`` (the default)
+            means every cell is known; an all-False mask is stored as ``None``. Stored read-only.
+            A cell's class is unknown if ``unknown`` says so, else occupied or free.
+
+    Derived grids (:meth:`with_occupied`, :meth:`inflated`) keep a cell unknown only where they
+    leave its occupancy as it was: a cell the derivation blocks or frees has been decided.
     """
 
     occupied: np.ndarray
     resolution_m: float = 0.2
     origin_xy_m: tuple[float, float] = (0.0, 0.0)
     name: str = ""
+    unknown: np.ndarray | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -111,6 +121,48 @@ class GridMap:
         if not (np.isfinite(ox) and np.isfinite(oy)):
             raise InvalidParameterError(f"origin_xy_m must be finite, got {self.origin_xy_m!r}")
         object.__setattr__(self, "origin_xy_m", (ox, oy))
+        if self.unknown is not None:
+            unk = np.asarray(self.unknown)
+            if unk.shape != occ.shape:
+                raise InvalidParameterError(
+                    f"unknown mask must have the occupancy's shape {occ.shape}, got {unk.shape}"
+                )
+            if unk.dtype != bool:
+                raise InvalidParameterError(f"unknown mask must be a bool array, got dtype {unk.dtype}")
+            if unk.any():
+                unk = np.ascontiguousarray(unk).copy()
+                unk.setflags(write=False)
+            else:
+                unk = None
+            object.__setattr__(self, "unknown", unk)
+
+    def __setstate__(self, state: dict) -> None:
+        # pickle restores arrays writeable: make them read-only again, as __post_init__ does
+        # (a pickle written before the ``unknown`` field existed has no such key: all known)
+        state = dict(state)
+        state.setdefault("unknown", None)
+        for key in ("occupied", "unknown"):
+            a = state.get(key)
+            if isinstance(a, np.ndarray):
+                a.setflags(write=False)
+        self.__dict__.update(state)
+
+    @property
+    def has_unknown(self) -> bool:
+        """Whether some cell is unknown (``unknown`` is not None)."""
+        return self.unknown is not None
+
+    def cell_classes(self) -> np.ndarray:
+        """Per cell: 0 free, 1 occupied, -1 unknown (int8, a new array).
+
+        >>> g = GridMap(np.array([[True, False, True]]), unknown=np.array([[False, False, True]]))
+        >>> g.cell_classes().tolist()
+        [[1, 0, -1]]
+        """
+        out = self.occupied.astype(np.int8)
+        if self.unknown is not None:
+            out[self.unknown] = -1
+        return out
 
     # ----------------------------------------------------------------- shape
     @property
@@ -285,8 +337,18 @@ class GridMap:
         return self._cache[key]
 
     def with_occupied(self, occupied: np.ndarray, name: str | None = None) -> GridMap:
-        """A copy with another occupancy array (same resolution and origin)."""
-        return GridMap(occupied, self.resolution_m, self.origin_xy_m, self.name if name is None else name)
+        """A copy with another occupancy array (same resolution and origin).
+
+        The unknown mask is kept where ``occupied`` equals this grid's occupancy (a cell blocked or
+        freed by the change is no longer unknown); another shape drops it.
+        """
+        unknown = None
+        if self.unknown is not None:
+            occ = np.asarray(occupied)
+            if occ.shape == self.occupied.shape:
+                unknown = self.unknown & (occ.astype(bool, copy=False) == self.occupied)
+        return GridMap(occupied, self.resolution_m, self.origin_xy_m, self.name if name is None else name,
+                       unknown)
 
 
 def _clipped_box_counts(occupied: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:

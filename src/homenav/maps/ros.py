@@ -7,19 +7,41 @@ YAML keys: ``image`` (path relative to the YAML file), ``resolution`` (m/pixel),
 (0/1, default 0), ``occupied_thresh`` (default 0.65), ``free_thresh`` (default 0.196) and
 ``mode`` (``trinary`` default, ``scale``, ``raw``) are optional, with map_saver's defaults.
 
-Pixel rule, as map_server's: ``v`` is the pixel value (colour images: mean of the colour
-channels), ``v = 255 - v`` if ``negate``;
+Pixel rule: Nav2's ``nav2_map_server`` map_io as released in Humble (``loadMapFromFile``). ROS 1's
+map_server gives the same classes in ``trinary`` mode for grey, RGB and RGBA images (it averages
+grey + alpha as two channels, lets ``negate`` act in ``raw`` mode and in ``scale`` mode makes only
+fully transparent pixels unknown). Each pixel gets one of three classes, free, occupied or unknown
+(Nav2's OccupancyGrid values 0, 100 and -1):
 
-* ``trinary`` / ``scale``: ``p = (255 - v) / 255``; ``p > occupied_thresh`` -> occupied,
-  ``p < free_thresh`` -> free, otherwise unknown. map_server's ``scale`` mode would give the
-  in-between cells a graded occupancy; a boolean grid cannot hold it, so they are unknown here
-  too (neither confidently free nor occupied). In ``scale`` mode a fully transparent pixel is
-  unknown, as in map_server.
-* ``raw``: ``v`` is the occupancy in percent (0..100), anything above 100 (255 = -1) is unknown;
-  ``p = v / 100`` is then thresholded as above.
+* the pixel's brightness ``shade`` in [0, 1] is the mean of its channels over 255. In
+  ``trinary`` mode an image with an alpha channel (RGBA, grey + alpha, a palette with a
+  transparent entry) counts alpha (255 = opaque) as a fourth channel beside red, green and blue
+  (grey + alpha: the grey value three times), so ``shade = (R + G + B + A) / (4 * 255)``: an
+  opaque 205 grey is then free and a transparent white pixel unknown. In ``scale`` and ``raw``
+  mode only the colour channels are averaged.
+* ``trinary`` and ``scale``: the occupancy is ``occ = 1 - shade``, or ``occ = shade`` if
+  ``negate``; ``occ > occupied_thresh`` -> occupied, ``occ < free_thresh`` -> free (strict, so a
+  value equal to a threshold is unknown), otherwise unknown. In ``scale`` mode every pixel that is
+  not fully opaque (alpha < 255) is unknown. Between the thresholds Nav2's ``scale`` mode writes a
+  graded occupancy (1..99) that a three-class grid cannot hold: those cells are unknown here (neither
+  confidently free nor occupied), as homenav has always read them.
+* ``raw``: ``negate`` and the pixel thresholds do not apply; the grey value rounded to an integer
+  is the occupancy in percent, and a value above 100 (205, 255, ...) is unknown. 0 is free, 100
+  occupied; a graded value in between is classed as Nav2's map_saver classes a cell when it writes
+  a trinary image: at most ``rint(100 * free_thresh)`` free, at least
+  ``rint(100 * occupied_thresh)`` occupied, else unknown.
 
-Unknown cells become occupied (``unknown="occupied"``, the safe default for planning) or free
-(``unknown="free"``).
+Newer Nav2 releases (Jazzy and later) load the image differently: a luminance-weighted grey
+instead of the channel mean, inclusive thresholds (``>=``, ``<=``), and every pixel that is not
+fully opaque unknown in ``trinary`` mode too (alpha is no longer averaged in). For a grey image
+without alpha, such as every shared ROS map, both give the same classes unless a pixel's
+occupancy equals a threshold exactly (impossible for an 8-bit image with the usual thresholds
+0.65, 0.196 and 0.25).
+
+The grid keeps the unknown cells as its ``unknown`` mask (:attr:`GridMap.unknown`); in its
+``occupied`` array they become occupied (``unknown="occupied"``, the safe default for planning) or
+free (``unknown="free"``). :func:`write_ros_map` writes a trinary PGM (0 occupied, 254 free, 205
+unknown, thresholds 0.65 / 0.196), so read -> write -> read keeps every cell's class.
 
 Image row 0 is the top (max y) of the map, which is also GridMap row 0, so the image is used
 as is. A non-zero ``origin`` yaw cannot be represented by :class:`GridMap` (axis-aligned): it is
@@ -61,6 +83,7 @@ DEFAULT_FREE_THRESH = 0.196
 #: Pixel values :func:`write_ros_map` uses (as map_saver does).
 FREE_VALUE = 254
 OCCUPIED_VALUE = 0
+UNKNOWN_VALUE = 205
 #: The image formats Pillow may try (others are not occupancy maps; fewer decoders, less risk).
 PILLOW_FORMATS = ("PNG", "BMP", "GIF", "JPEG", "TIFF", "PPM")
 #: A PGM header (magic, width, height, maxval, comments) must end within this many bytes.
@@ -121,27 +144,49 @@ def read_ros_map(
             )
         warnings.warn(f"{yaml_path}: origin yaw {yaw} ignored; the map is used unrotated", stacklevel=2)
     v, alpha = read_image_array(image_path)  # a fresh float64 array: worked on in place
-    if negate:
-        np.subtract(255.0, v, out=v)
+    occupied, free = nav2_classes(v, alpha, mode, negate, occ_th, free_th)
+    del v, alpha
+    unknown_mask = ~(occupied | free)
+    occ = ~free if unknown == "occupied" else occupied  # "occupied": occupied or unknown
+    return GridMap(occ, res, origin, yaml_path.stem if name is None else name, unknown_mask)
+
+
+def nav2_classes(
+    grey: np.ndarray, alpha: np.ndarray | None, mode: str, negate: bool, occupied_thresh: float,
+    free_thresh: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(occupied, free)`` bool masks of an image by the module doc's rule; the rest is unknown.
+
+    ``grey`` is the mean of the colour channels (0..255, float64; used in place), ``alpha`` the
+    alpha channel (0..255) or None for an image without one.
+    """
     if mode == "raw":
-        unknown_mask = v > 100.0
-        p = np.divide(v, 100.0, out=v)
+        # the grey value itself is the occupancy in percent; negate and thresholds of the pixel do
+        # not apply. A graded value 1..99 is classed as Nav2's map_saver classes it for a trinary
+        # image: <= rint(100 free_thresh) free, >= rint(100 occupied_thresh) occupied.
+        value = np.floor(grey + 0.5, out=grey)  # std::round of a non-negative value
+        free_max = float(np.rint(free_thresh * 100.0))
+        occ_min = float(np.rint(occupied_thresh * 100.0))
+        inside = value <= 100.0
+        occupied = (value >= occ_min) & inside
+        free = value <= free_max
+        occupied &= ~free  # map_saver tests free first (free_thresh == occupied_thresh)
+        return occupied, free
+    if mode == "trinary" and alpha is not None:
+        # trinary averages alpha (255 = opaque) in with the three colour channels
+        shade = np.rint(grey * 3.0, out=grey)
+        shade += alpha
+        shade /= 4.0 * 255.0
     else:
-        p = np.subtract(255.0, v, out=v)
-        p /= 255.0
-        unknown_mask = np.zeros(v.shape, dtype=bool)
-        if mode == "scale" and alpha is not None:
-            unknown_mask |= alpha == 0
-    occupied = p > occ_th
-    occupied &= ~unknown_mask
-    free = p < free_th
-    free &= ~unknown_mask
-    del p, v, alpha
-    if unknown == "occupied":
-        occ = ~free  # occupied or unknown
-    else:
-        occ = occupied
-    return GridMap(occ, res, origin, yaml_path.stem if name is None else name)
+        shade = np.divide(grey, 255.0, out=grey)
+    occ = shade if negate else np.subtract(1.0, shade, out=shade)
+    occupied = occ > occupied_thresh
+    free = occ < free_thresh
+    if mode == "scale" and alpha is not None:
+        opaque = alpha >= 255.0
+        occupied &= opaque
+        free &= opaque
+    return occupied, free
 
 
 def _read_yaml(yaml_path: Path) -> dict:
@@ -346,15 +391,13 @@ def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 mode = im.mode
                 if mode.startswith("I;16"):
                     mode = "I;16"  # every 16-bit layout becomes native uint16 through numpy
-                if mode in ("1", "L", "P", "RGB", "RGBA", "LA", "I;16", "I", "F"):
-                    if mode == "P":
-                        im = im.convert("RGBA")
-                        mode = "RGBA"
-                    a = np.asarray(im)
-                else:
-                    im = im.convert("RGBA")
-                    mode = "RGBA"
-                    a = np.asarray(im)
+                if mode not in ("1", "L", "RGB", "RGBA", "LA", "I;16", "I", "F"):
+                    # palette and other layouts: RGBA only if the image has transparency (an alpha
+                    # band or a transparent palette entry), as an image library reports it
+                    has_alpha = "A" in im.getbands() or "a" in im.getbands() or "transparency" in im.info
+                    mode = "RGBA" if has_alpha else "RGB"
+                    im = im.convert(mode)
+                a = np.asarray(im)
         except MapFormatError:
             raise
         except Exception as e:  # a decoder failing on a damaged file: see decode_error
@@ -500,8 +543,10 @@ def _parse_p2(path: Path, body: bytes, n: int, maxval: int) -> np.ndarray:
 
 # ------------------------------------------------------------------------------------- writing
 def format_pgm(grid: GridMap) -> bytes:
-    """Binary PGM (P5) of ``grid``: 254 free, 0 occupied, row 0 = top."""
+    """Binary PGM (P5) of ``grid``: 254 free, 0 occupied, 205 unknown (``grid.unknown``), row 0 = top."""
     px = np.where(grid.occupied, OCCUPIED_VALUE, FREE_VALUE).astype(np.uint8)
+    if grid.unknown is not None:
+        px[grid.unknown] = UNKNOWN_VALUE
     header = f"P5\n# CREATOR: homenav\n{grid.cols} {grid.rows}\n255\n".encode("ascii")
     return header + px.tobytes()
 
