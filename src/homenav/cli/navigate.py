@@ -79,6 +79,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="scenario file (.yaml/.toml/.json); default: the paper's scenario on the home map")
     p.add_argument("--map", metavar="NAME|FILE", default=None,
                    help="replace the scenario's map (built-in name or map file); drops its obstacles")
+    p.add_argument("--unknown", metavar="free|occupied", default=None,
+                   help="what a ROS map's unknown cells become (default: the scenario's, occupied)")
     p.add_argument("--start", metavar="X,Y", type=float_pair, default=None, help="start in metres")
     p.add_argument("--goal", metavar="X,Y", type=float_pair, default=None, help="goal in metres")
     p.add_argument("--planner", default=None, help="global planner (default adaptive-jps)")
@@ -142,14 +144,19 @@ def build_scenarios(args):
     """The base scenario with the command-line overrides, and the list of (label, scenario) to run."""
     from homenav.sim import Scenario, load_scenario
 
+    from homenav.maps import check_unknown
+
+    unknown = None if args.unknown is None else check_unknown(args.unknown, "--unknown")
     base = load_scenario(args.scenario) if args.scenario else Scenario()
     repl: dict = {}
+    if unknown is not None:
+        repl["unknown"] = unknown
     if args.map is not None and args.map != base.map:
         from homenav.maps import BUILTIN_NAMES, expand_user
         from homenav.sim.scenario import _load_grid
 
         m = args.map if args.map in BUILTIN_NAMES else str(expand_user(args.map).resolve())
-        _load_grid(m, None)  # a bad map fails here, with its own message
+        _load_grid(m, None, unknown or base.unknown)  # a bad map fails here, with its own message
         repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=_map_label(args.map))
     if args.start is not None:
         repl["start_xy_m"] = args.start

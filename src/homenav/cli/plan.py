@@ -67,6 +67,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--map", metavar="NAME|FILE", default=None,
                    help="built-in map name (home) or a map file; default: home, or the map beside --scen")
+    p.add_argument("--unknown", metavar="free|occupied", default=None,
+                   help="what a ROS map's unknown cells become (default occupied)")
     p.add_argument("--start", metavar="X,Y", default=None,
                    help="start cell, Moving AI x,y (x = column, y = row)")
     p.add_argument("--goal", metavar="X,Y", default=None,
@@ -101,6 +103,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from homenav.maps import check_unknown
+
+    args.unknown = "occupied" if args.unknown is None else check_unknown(args.unknown, "--unknown")
     if args.scen is not None:
         for flag in ("start", "goal", "plot", "compare", "out"):
             if getattr(args, flag) is not None:
@@ -189,8 +194,9 @@ class LoadedMap:
     default_goal: tuple[int, int] | None = None
 
 
-def load_map_spec(spec: str) -> LoadedMap:
-    """A built-in map by name (with its default query) or a map file (:func:`homenav.maps.load_map`)."""
+def load_map_spec(spec: str, unknown: str = "occupied") -> LoadedMap:
+    """A built-in map by name (with its default query) or a map file (:func:`homenav.maps.load_map`;
+    ``unknown``: what a ROS map's unknown cells become)."""
     from homenav import maps
 
     if spec in maps.BUILTIN_NAMES:
@@ -198,12 +204,12 @@ def load_map_spec(spec: str) -> LoadedMap:
         start = tuple(int(v) for v in b.grid.world_to_cell(b.start_xy_m))
         goal = tuple(int(v) for v in b.grid.world_to_cell(b.goal_xy_m))
         return LoadedMap(b.grid, start, goal)
-    return LoadedMap(maps.load_map(spec))
+    return LoadedMap(maps.load_map(spec, unknown=unknown))
 
 
 # --------------------------------------------------------------------------- one query
 def _run_query(args) -> int:
-    loaded = load_map_spec(args.map or "home")
+    loaded = load_map_spec(args.map or "home", args.unknown)
     grid = loaded.grid
     start = xy_to_cell(parse_xy(args.start, "--start")) if args.start else loaded.default_start
     goal = xy_to_cell(parse_xy(args.goal, "--goal")) if args.goal else loaded.default_goal
@@ -401,12 +407,12 @@ def _scen_map(args, scen_path: Path, queries: list) -> GridMap:
     from homenav.maps import scen_map_path
 
     if args.map:
-        return load_map_spec(args.map).grid
+        return load_map_spec(args.map, args.unknown).grid
     try:
         path = scen_map_path(scen_path, queries)
     except HomenavError as exc:
         raise ScenarioError(f"{exc}; give --map") from None
-    return load_map_spec(str(path)).grid
+    return load_map_spec(str(path), args.unknown).grid
 
 
 def sample_queries(queries: list, n: int | None, seed: int) -> list:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from homenav.errors import InvalidParameterError, cut
+from homenav.errors import InvalidParameterError, cut, shorten
 from homenav.fileio import check_input_file
 from homenav.maps.builtin import BUILTIN_NAMES, BuiltinMap, load_builtin
 from homenav.maps.grid import GridMap
@@ -24,6 +24,7 @@ __all__ = [
     "GridMap",
     "IMAGE_SUFFIXES",
     "MAP_SUFFIXES",
+    "UNKNOWN_CHOICES",
     "ScenarioQuery",
     "load_builtin",
     "load_map",
@@ -37,25 +38,51 @@ __all__ = [
     "write_map",
     "write_ros_map",
     "write_scen",
+    "check_unknown",
 ]
+
+#: What a map file's unknown cells may become (:func:`load_map`, ``--unknown``, a scenario's ``unknown``).
+UNKNOWN_CHOICES = ("occupied", "free")
+
+
+def check_unknown(value: object, what: str = "unknown") -> str:
+    """``value`` if it is ``"occupied"`` or ``"free"``, else an :class:`InvalidParameterError`
+    naming ``what`` and the valid values.
+
+    >>> check_unknown("free")
+    'free'
+    >>> check_unknown("maybe", "--unknown")
+    Traceback (most recent call last):
+    ...
+    homenav.errors.InvalidParameterError: --unknown must be free or occupied, got 'maybe'
+    """
+    if not isinstance(value, str) or value not in UNKNOWN_CHOICES:
+        raise InvalidParameterError(f"{what} must be free or occupied, got {shorten(value)}")
+    return value
 
 IMAGE_SUFFIXES = (".png", ".pgm", ".bmp", ".gif", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm", ".pbm")
 MAP_SUFFIXES = (".map", ".yaml", ".yml", ".json", *IMAGE_SUFFIXES)
 
 
-def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> GridMap:
+def load_map(
+    spec: str | os.PathLike, resolution_m: float | None = None, unknown: str = "occupied"
+) -> GridMap:
     """A :class:`GridMap` from a built-in name or a file, chosen by suffix.
 
     * a name in :data:`BUILTIN_NAMES` (``home``): the shipped map (its own resolution);
     * ``.map``: Moving AI grid, ``resolution_m`` default 1.0 (metres = cells);
-    * ``.yaml`` / ``.yml``: ROS map_server map (its resolution; unknown cells occupied);
+    * ``.yaml`` / ``.yml``: ROS map_server map (its resolution; unknown cells as ``unknown`` says);
     * ``.json``: HouseExpo plan, ``resolution_m`` default 0.1;
     * an image (``.png``, ``.pgm``, ...): a HouseExpo render (greyscale with 128 padding in the
       corners) is downsampled, ``resolution_m`` default 0.1; any other image is one cell per pixel,
       dark = occupied, ``resolution_m`` default 0.05.
 
     Formats that carry their own resolution (built-in, YAML) refuse a different ``resolution_m``.
+    ``unknown`` (``"occupied"`` or ``"free"``) is what a ROS map's unknown cells become in the
+    grid's ``occupied`` (they are kept as its ``unknown`` mask either way); the other formats have
+    no unknown cells, so it changes nothing for them.
     """
+    unknown = check_unknown(unknown)
     if resolution_m is not None:
         from homenav.errors import check_positive
 
@@ -85,7 +112,7 @@ def load_map(spec: str | os.PathLike, resolution_m: float | None = None) -> Grid
     if suffix == ".map":
         return read_map(path, 1.0 if resolution_m is None else resolution_m)
     if suffix in (".yaml", ".yml"):
-        grid = read_ros_map(path)
+        grid = read_ros_map(path, unknown=unknown)
         _check_same_resolution(text, grid, resolution_m)
         return grid
     if suffix == ".json":

@@ -20,6 +20,7 @@ no code runs, no alias bombs); ``limits.time_s`` is at most :func:`homenav.limit
     name: paper-home
     map: home                      # built-in name or a map file (.map/.yaml/.json/.png)
     map_resolution_m: 0.05         # only for formats without their own resolution
+    unknown: occupied              # or free: what a ROS map's unknown cells become
     start: [0.5, 0.5]              # metres
     goal: [7.5, 7.1]
     start_heading_deg: 45          # or start_heading_rad; default: facing the first waypoint
@@ -114,6 +115,9 @@ class Scenario:
     config: str = "default"
     #: :class:`homenav.sim.navigator.NavigatorConfig` fields (rotation shim, recovery, guide).
     navigator_params: dict = field(default_factory=dict)
+    #: What the unknown cells of a map loaded from a file become: ``"occupied"`` (the safe
+    #: default) or ``"free"`` (only ROS maps have unknown cells; a GridMap is used as given).
+    unknown: str = "occupied"
 
     def __post_init__(self) -> None:
         if not isinstance(self.map, GridMap):
@@ -134,6 +138,8 @@ class Scenario:
         object.__setattr__(self, "obstacles", obs)
         if not isinstance(self.robot, RobotConfig):
             raise ScenarioError(f"scenario robot must be a RobotConfig, got {type(self.robot).__name__}")
+        if not isinstance(self.unknown, str) or self.unknown not in ("occupied", "free"):
+            raise ScenarioError(f"scenario unknown must be free or occupied, got {shorten(self.unknown)}")
         for key in ("planner", "strategy", "policy"):
             if not isinstance(getattr(self, key), str):
                 raise ScenarioError(f"scenario {key} must be a name, got {getattr(self, key)!r}")
@@ -190,7 +196,7 @@ class Scenario:
         """The scenario's map (loaded once per process per map spec; a GridMap as given)."""
         if isinstance(self.map, GridMap):
             return self.map
-        return _load_grid(self.map, self.map_resolution_m)
+        return _load_grid(self.map, self.map_resolution_m, self.unknown)
 
     @property
     def map_label(self) -> str:
@@ -314,10 +320,10 @@ def _with_params(kind: str, name: str, factory, params: dict):
 
 
 @functools.lru_cache(maxsize=16)
-def _load_grid(spec: str, resolution_m: float | None) -> GridMap:
+def _load_grid(spec: str, resolution_m: float | None, unknown: str = "occupied") -> GridMap:
     from homenav.maps import load_map
 
-    return load_map(spec, resolution_m)
+    return load_map(spec, resolution_m, unknown)
 
 
 def _fmt(xy) -> str:
@@ -351,7 +357,7 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
     "obstacles", "obstacle_redraw_period_s", "robot", "planner", "strategy", "policy", "dwa", "limits",
-    "plan_inflation_m", "config", "navigator",
+    "plan_inflation_m", "config", "navigator", "unknown",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
                "sensing_range_m": "sensing_range_m"}
@@ -426,6 +432,11 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
         if m not in BUILTIN_NAMES and not Path(m).is_absolute():
             m = str((path.parent / m).resolve())
         kw["map"] = m
+    if "unknown" in data:
+        u = data["unknown"]
+        if not isinstance(u, str) or u not in ("occupied", "free"):
+            raise bad("unknown", f"must be free or occupied, got {shorten(u)}")
+        kw["unknown"] = u
     if "map_resolution_m" in data:
         kw["map_resolution_m"] = try_field.positive("map_resolution_m", data["map_resolution_m"])
     if "plan_inflation_m" in data:
@@ -627,6 +638,8 @@ def scenario_to_dict(s: Scenario) -> dict:
         out["navigator"] = dict(s.navigator_params)
     if s.map_resolution_m is not None:
         out["map_resolution_m"] = s.map_resolution_m
+    if s.unknown != "occupied":
+        out["unknown"] = s.unknown
     if s.plan_inflation_m is not None:
         out["plan_inflation_m"] = s.plan_inflation_m
     if s.start_heading_rad is not None:
