@@ -142,9 +142,8 @@ def parse_compare(specs: list[str] | None) -> list[list[tuple[str, str]]]:
 
 def build_scenarios(args):
     """The base scenario with the command-line overrides, and the list of (label, scenario) to run."""
-    from homenav.sim import Scenario, load_scenario
-
     from homenav.maps import check_unknown
+    from homenav.sim import Scenario, load_scenario
 
     unknown = None if args.unknown is None else check_unknown(args.unknown, "--unknown")
     base = load_scenario(args.scenario) if args.scenario else Scenario()
