@@ -22,9 +22,11 @@ fully transparent pixels unknown). Each pixel gets one of three classes, free, o
 * ``trinary`` and ``scale``: the occupancy is ``occ = 1 - shade``, or ``occ = shade`` if
   ``negate``; ``occ > occupied_thresh`` -> occupied, ``occ < free_thresh`` -> free (strict, so a
   value equal to a threshold is unknown), otherwise unknown. In ``scale`` mode every pixel that is
-  not fully opaque (alpha < 255) is unknown. Between the thresholds Nav2's ``scale`` mode writes a
-  graded occupancy (1..99) that a three-class grid cannot hold: those cells are unknown here (neither
-  confidently free nor occupied), as homenav has always read them.
+  not fully opaque (alpha < 255) is unknown. Between the thresholds Nav2's ``scale`` mode writes
+  the graded occupancy ``rint(100 * (occ - free_thresh) / (occupied_thresh - free_thresh))``;
+  where that rounds to 0 or 100 the cell is free or occupied, as in Nav2's grid (with the default
+  thresholds a 205 pixel is free in ``scale`` mode), and the graded values 1..99, which a
+  three-class grid cannot hold, are unknown (neither confidently free nor occupied).
 * ``raw``: ``negate`` and the pixel thresholds do not apply; the grey value rounded to an integer
   is the occupancy in percent, and a value above 100 (205, 255, ...) is unknown. 0 is free, 100
   occupied; a graded value in between is classed as Nav2's map_saver classes a cell when it writes
@@ -182,6 +184,13 @@ def nav2_classes(
     occ = shade if negate else np.subtract(1.0, shade, out=shade)
     occupied = occ > occupied_thresh
     free = occ < free_thresh
+    if mode == "scale" and occupied_thresh > free_thresh:
+        # the graded band: Nav2's value rint(100 (occ - ft) / (ot - ft)) is 0 (free) or 100
+        # (occupied) at its ends; the graded values 1..99 between stay unknown
+        band = ~(occupied | free)
+        graded = np.rint((occ[band] - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+        free[band] = graded <= 0.0
+        occupied[band] = graded >= 100.0
     if mode == "scale" and alpha is not None:
         opaque = alpha >= 255.0
         occupied &= opaque
