@@ -154,7 +154,8 @@ def test_scale_mode_alpha_zero_is_unknown(tmp_path):
     Image.fromarray(rgba, "RGBA").save(tmp_path / "a.png")
     y = make_map(tmp_path, image="a.png", mode="scale")
     assert cells(read_ros_map(y, unknown="free")) == TINY_OCC
-    assert cells(read_ros_map(y)) == TINY_OCC | TINY_UNKNOWN | {(0, 0)}
+    # 205 lies just above free_thresh: Nav2's scale mode grades it rint(0.02) = 0, free
+    assert cells(read_ros_map(y)) == TINY_OCC | (TINY_UNKNOWN - {(1, 2)}) | {(0, 0)}
     # trinary averages alpha in, as Nav2 (Humble) and ROS 1 do: the opaque 205 becomes
     # (3 * 205 + 255) / 4 = 217.5 (free); the transparent white (3 * 254 + 0) / 4 = 190.5 (unknown)
     y = make_map(tmp_path, image="a.png", mode="trinary")
