@@ -38,6 +38,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -47,13 +48,13 @@ from homenav.errors import MapFormatError
 from homenav.fileio import read_input
 from homenav.limits import MAX_DOCUMENT_DEPTH, MAX_NUMBER_CHARS, max_document_bytes
 
-try:  # Python >= 3.11
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10: the declared tomli backport
+else:  # pragma: no cover - Python 3.10: the declared tomli backport
     try:
-        import tomli as tomllib  # type: ignore[no-redef]
+        import tomli as tomllib
     except ModuleNotFoundError:
-        tomllib = None  # type: ignore[assignment]
+        tomllib = None  # type: ignore[assignment]  # checked before use (TOML is then refused)
 
 KINDS = ("yaml", "json", "toml")
 _SUFFIX_KIND = {".yaml": "yaml", ".yml": "yaml", ".json": "json", ".toml": "toml"}
