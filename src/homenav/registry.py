@@ -18,19 +18,22 @@ from __future__ import annotations
 import importlib
 import inspect
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from homenav.errors import InvalidParameterError, unknown_name
 
+#: what the factories of one registry build (e.g. ``Registry[Planner]``)
+T = TypeVar("T")
 
-class Registry:
-    """Named factories of one kind (``kind`` is used in error messages)."""
+
+class Registry(Generic[T]):
+    """Named factories of one kind (``kind`` is used in error messages), each building a ``T``."""
 
     def __init__(self, kind: str):
         self.kind = kind
-        self._factories: dict[str, Callable[..., Any] | str] = {}
+        self._factories: dict[str, Callable[..., T] | str] = {}
 
-    def register(self, name: str, factory: Callable[..., Any] | str) -> None:
+    def register(self, name: str, factory: Callable[..., T] | str) -> None:
         """Register ``factory`` (a class or function taking keyword parameters) as ``name``.
 
         ``factory`` may be ``"package.module:attribute"``: imported on first use, so that listing
@@ -56,18 +59,19 @@ class Registry:
     def __len__(self) -> int:
         return len(self._factories)
 
-    def factory(self, name: str) -> Callable[..., Any]:
+    def factory(self, name: str) -> Callable[..., T]:
         """The factory registered as ``name`` (imported now if it was registered lazily)."""
         if name not in self._factories:
             raise unknown_name(self.kind, name, self._factories)
         f = self._factories[name]
         if isinstance(f, str):
             module, _, attr = f.partition(":")
+            # a lazy factory: registered as a string, so its type is the registry's promise
             f = getattr(importlib.import_module(module), attr)
             self._factories[name] = f
         return f
 
-    def make(self, name: str, **params: Any) -> Any:
+    def make(self, name: str, **params: Any) -> T:
         """Build ``name`` with ``params``; an unknown name or parameter raises, listing the valid ones."""
         f = self.factory(name)
         sig = inspect.signature(f)

@@ -75,7 +75,7 @@ def advance_reached(ctx: WaypointContext, reach_tolerance_m: float) -> int:
 
 
 #: the waypoint strategies by name
-STRATEGIES = Registry("waypoint strategy")
+STRATEGIES: Registry[WaypointStrategy] = Registry("waypoint strategy")
 STRATEGIES.register("all-jump-points", "homenav.coordination.all_jump_points:AllJumpPoints")
 STRATEGIES.register("look-ahead", "homenav.coordination.look_ahead:LookAhead")
 STRATEGIES.register("fixed-interval", "homenav.coordination.fixed_interval:FixedInterval")

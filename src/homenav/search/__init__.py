@@ -24,6 +24,8 @@ planner has ``plan(grid, start, goal)``, ``plan_traced`` and ``plan_many(grid, s
 
 from __future__ import annotations
 
+from typing import cast
+
 from homenav.errors import InvalidParameterError, unknown_name
 from homenav.maps.grid import GridMap
 from homenav.registry import Registry
@@ -36,16 +38,18 @@ from homenav.search.result import PlanBatch, Planner, PlanResult
 from homenav.search.weighted_astar import WeightedAStarPlanner
 
 
-def _astar(**kw) -> AStarPlanner:
-    return AStarPlanner(heuristic="octile", **kw)
+# AStarPlanner declares ``name: str | None`` (None: chosen from the heuristic), but its
+# __post_init__ always replaces None with the registry name, so a built one has Planner's ``name: str``.
+def _astar(**kw) -> Planner:
+    return cast(Planner, AStarPlanner(heuristic="octile", **kw))
 
 
-def _astar_euclidean(**kw) -> AStarPlanner:
-    return AStarPlanner(heuristic="euclidean", **kw)
+def _astar_euclidean(**kw) -> Planner:
+    return cast(Planner, AStarPlanner(heuristic="euclidean", **kw))
 
 
 #: the global planners by name
-PLANNERS = Registry("planner")
+PLANNERS: Registry[Planner] = Registry("planner")
 for _name, _factory in (("dijkstra", DijkstraPlanner), ("astar", _astar),
                         ("astar-euclidean", _astar_euclidean), ("weighted-astar", WeightedAStarPlanner),
                         ("jps", JPSPlanner), ("adaptive-jps", AdaptiveJPSPlanner)):

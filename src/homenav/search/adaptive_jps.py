@@ -29,7 +29,7 @@ from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
-class AdaptiveJPSPlanner:
+class AdaptiveJPSPlanner(core.BoundPlanner):
     alpha: float = 0.25
     window: int = 5
     density_outside: str = "occupied"

@@ -26,7 +26,7 @@ _HEURISTICS = {"octile": core.H_OCTILE, "euclidean": core.H_EUCLIDEAN}
 
 
 @dataclass(frozen=True)
-class AStarPlanner:
+class AStarPlanner(core.BoundPlanner):
     heuristic: str = "octile"
     corner_cutting: bool = False
     #: the registry name; None: ``astar`` for Octile, ``astar-euclidean`` for Euclidean

@@ -555,7 +555,18 @@ def check_outside(value) -> str:
     return value
 
 
-def bind(planner) -> None:
+class BoundPlanner:
+    """The base of the planner dataclasses: declares the kernel call that :func:`bind` gives every
+    instance in its ``__post_init__`` (an annotation only: nothing is set here), built from the
+    planner's ``_search_args()``."""
+
+    _call: Call
+
+    def _search_args(self) -> dict:
+        raise NotImplementedError  # pragma: no cover - every planner defines it
+
+
+def bind(planner: BoundPlanner) -> None:
     """Give a (validated, frozen) planner its bound kernel call: ``planner._call`` and, as an instance
     attribute shadowing the method, ``planner.plan`` (one Python call per query instead of two)."""
     call = Call(**planner._search_args())

@@ -20,7 +20,7 @@ from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
-class DijkstraPlanner:
+class DijkstraPlanner(core.BoundPlanner):
     corner_cutting: bool = False
     name: str = "dijkstra"
 

@@ -29,7 +29,7 @@ from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
-class JPSPlanner:
+class JPSPlanner(core.BoundPlanner):
     """JPS (Octile heuristic, optimal). ``prune=True``: intermediate pruning of diagonal jump
     points and the goal shortcut (JPS "B+P", see :mod:`homenav.search.core`): fewer expansions,
     the same cost; default False (classic JPS, whose jump points the coordination layer uses).

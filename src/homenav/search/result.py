@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
 _new = object.__new__
 _setattr = object.__setattr__
+
+
+def _core_not_loaded(result: PlanResult) -> None:
+    raise RuntimeError("homenav.search.core is not loaded")
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,9 +72,8 @@ class PlanResult:
                              self.length_m, self.expanded, self.generated, self.touched, self.time_s,
                              self.reason))
 
-    @staticmethod
-    def _materialise(result) -> None:  # replaced by homenav.search.core
-        raise RuntimeError("homenav.search.core is not loaded")
+    #: builds a lazy result's path and jump points; replaced by homenav.search.core when it loads
+    _materialise: ClassVar[Callable[[PlanResult], None]] = staticmethod(_core_not_loaded)
 
     def efficiency(self, grid=None) -> float:
         """Straight-line start-goal distance / path length (paper Table 9); nan if not found."""
@@ -90,6 +94,8 @@ class _KernelResult(PlanResult):
     search tree)."""
 
     __slots__ = ("_t", "_mat")
+    _t: tuple
+    _mat: tuple[np.ndarray, np.ndarray]
 
     planner = property(lambda self: self._t[0])
     found = property(lambda self: True)
@@ -117,8 +123,9 @@ class _KernelResult(PlanResult):
             return self._mat
 
 
-_set_t = _KernelResult._t.__set__
-_set_mat = _KernelResult._mat.__set__
+# the slots' descriptors, from the class dict (mypy types "_KernelResult._t" as the slot's value)
+_set_t = _KernelResult.__dict__["_t"].__set__
+_set_mat = _KernelResult.__dict__["_mat"].__set__
 
 
 def kernel_result(t) -> _KernelResult:
@@ -182,9 +189,14 @@ class PlanBatch:
 
 
 class Planner(Protocol):
-    """A global planner: a plain object with one method, chosen by name from the registry."""
+    """A global planner: a plain object chosen by name from the registry, with one search
+    (``plan``), the same search with its expanded / touched masks (``plan_traced``) and a batch of
+    searches in one compiled loop (``plan_many``)."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """The registry name (read-only: the planners are frozen dataclasses)."""
+        ...
 
     def plan(self, grid, start: tuple[int, int], goal: tuple[int, int]) -> PlanResult:
         """Search ``grid`` from cell ``start`` to cell ``goal`` (both ``(row, col)``).
@@ -192,4 +204,14 @@ class Planner(Protocol):
         Raises :class:`homenav.errors.QueryError` if start or goal is outside the map or blocked.
         An unreachable goal is not an error: the result has ``found=False``.
         """
+        ...
+
+    def plan_traced(self, grid, start: tuple[int, int],
+                    goal: tuple[int, int]) -> tuple[PlanResult, np.ndarray, np.ndarray]:
+        """The same search as :meth:`plan`, plus bool masks (``grid.shape``) of the expanded and the
+        touched cells."""
+        ...
+
+    def plan_many(self, grid, starts, goals) -> PlanBatch:
+        """Every ``(starts[i], goals[i])`` (``(n, 2)`` cells, ``n <= MAX_BATCH``) in one compiled loop."""
         ...

@@ -24,7 +24,7 @@ from homenav.search.result import PlanBatch, PlanResult
 
 
 @dataclass(frozen=True)
-class WeightedAStarPlanner:
+class WeightedAStarPlanner(core.BoundPlanner):
     weight: float = 1.5
     heuristic: str = "octile"
     alpha: float = 0.25

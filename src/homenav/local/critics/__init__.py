@@ -15,7 +15,7 @@ from homenav.local.critics.paper import ClearanceCritic, HeadingCritic, Velocity
 from homenav.local.critics.path import PathDistanceCritic, ProgressCritic
 from homenav.registry import Registry
 
-CRITICS = Registry("DWA critic")
+CRITICS: Registry[Critic] = Registry("DWA critic")
 for _cls in (ProgressCritic, PathDistanceCritic, CostmapCritic, MoverClearanceCritic, OscillationCritic):
     CRITICS.register(_cls.name, _cls)
 #: the critics that can be added by name (the paper's three are part of every DWA)

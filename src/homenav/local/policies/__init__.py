@@ -7,22 +7,25 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from homenav.local.policies.fixed import FixedPolicy, default_weights
+from homenav.local.types import WeightPolicy
 from homenav.registry import Registry
 
 #: the weight policies by name (fuzzy and pso are imported on first use)
-POLICIES = Registry("weight policy")
+POLICIES: Registry[WeightPolicy] = Registry("weight policy")
 POLICIES.register("fixed", FixedPolicy)
 POLICIES.register("fuzzy", "homenav.local.policies.fuzzy:FuzzyPolicy")
 POLICIES.register("pso", "homenav.local.policies.pso:PSOPolicy")
 POLICY_NAMES = POLICIES.names
 
 
-def _factory(name: str):
+def _factory(name: str) -> Callable[..., WeightPolicy]:
     return POLICIES.factory(name)
 
 
-def make_policy(name: str, **params):
+def make_policy(name: str, **params) -> WeightPolicy:
     """The weight policy called ``name`` (one of :data:`POLICY_NAMES`) built with ``params``.
 
     Raises
