@@ -95,6 +95,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -263,10 +264,11 @@ class DWAConfig:
         at the sensing range only (one cap for walls and discs), sum normalisation, the stationary
         sample kept, no stall recovery, discs predicted over the whole horizon, and with no admissible
         sample: stop and turn toward the waypoint."""
-        kw = dict(arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
-                  vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21,
-                  fallback="stop", dynamic_dist_cap_m=None, obstacle_horizon_s=None,
-                  dynamic_clearance="predicted")
+        kw: dict[str, Any] = dict(
+            arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
+            vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21,
+            fallback="stop", dynamic_dist_cap_m=None, obstacle_horizon_s=None,
+            dynamic_clearance="predicted")
         kw.update(overrides)
         return cls(**kw)
 
@@ -377,6 +379,7 @@ class DWAEvaluation:
         """The command sample ``k`` applies now."""
         if self.command_v_mps is None:
             return Command(float(self.v_mps[k]), float(self.omega_radps[k]), fallback, recovery)
+        assert self.command_omega_radps is not None  # the commands are set as a pair
         return Command(float(self.command_v_mps[k]), float(self.command_omega_radps[k]), fallback, recovery)
 
     @property

@@ -160,6 +160,7 @@ class Rollouts:
             return self.trajectories
         st = self.state
         if self.v_profile is not None:
+            assert self.omega_profile is not None  # the ramp profiles are set as a pair
             return profile_poses(st.x_m, st.y_m, st.theta_rad, self.v_profile, self.omega_profile, self.dt_s)
         return arc_poses(st.x_m, st.y_m, st.theta_rad, self.v_mps, self.omega_radps, self.dt_s, self.n_steps)
 
@@ -249,6 +250,6 @@ class TrajectoryGenerator:
                 _NO_PROFILE if vp is None else vp, _NO_PROFILE if wp is None else wp,
             )
             traj = buf if keep_trajectories else None
-        cv, cw = (v, w) if vp is None else (vp[:, 0].copy(), wp[:, 0].copy())
+        cv, cw = (v, w) if vp is None or wp is None else (vp[:, 0].copy(), wp[:, 0].copy())  # both or neither
         return Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,
                         self.dt_s, self.n_steps, cap_m, traj, cv, cw, vp, wp)

@@ -175,7 +175,7 @@ class Navigator:
         self.tracker: PathTracker | None = None
         self.waypoints = np.zeros((0, 2))
         self.index = 0
-        self._behaviour = None
+        self._behaviour: Spin | BackUp | Wait | None = None
         self._behaviour_name = ""
         self._next_recovery = 0
         self._last_weights: Weights | None = None
@@ -283,6 +283,7 @@ class Navigator:
     def _around_movers(self, t_s: float, state: RobotState, lanes, dec: Decision) -> None:
         """Stalled beside movers: plan round the strips of their lanes (a person pacing in a doorway
         blocks it); with no such route, go on waiting."""
+        assert self.progress is not None  # called by decide's stall check only
         self.progress.reset(t_s, dec.goal_distance)
         if lanes is None or self._replan is None:
             return
@@ -297,6 +298,8 @@ class Navigator:
     def _start_recovery(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot,
                         dec: Decision) -> None:
         rc = self.config.recovery
+        # called by decide's stall check only: there is a progress checker, so a recovery config
+        assert rc is not None and self.progress is not None
         name = rc.sequence[self._next_recovery % len(rc.sequence)]
         self._next_recovery += 1
         self.recoveries += 1
@@ -319,7 +322,7 @@ class Navigator:
             target = (self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
                       if self.tracker else self.waypoints[-1])
             err = wrap_angle(math.atan2(target[1] - state.y_m, target[0] - state.x_m) - state.theta_rad)
-            b = Spin(self.robot, math.copysign(rc.spin_rad, err if err != 0 else 1.0))
+            b: Spin | BackUp | Wait = Spin(self.robot, math.copysign(rc.spin_rad, err if err != 0 else 1.0))
         elif name == "backup":
             if not self._rear_clear(state, snapshot, rc.backup_m):
                 return
