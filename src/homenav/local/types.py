@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from homenav.errors import InvalidParameterError
 from homenav.local.robot import RobotState
+
+if TYPE_CHECKING:  # homenav.local.dwa imports this module
+    from homenav.local.dwa import DWAEvaluation
 
 
 @dataclass(frozen=True)
@@ -100,7 +103,7 @@ class PolicyContext:
     heading_error_rad: float
     clearance_m: float
     density: float
-    evaluation: object
+    evaluation: DWAEvaluation
     last_command: Command
 
 

@@ -11,7 +11,7 @@ scale), with the paper's critics as the default ones.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from homenav.local.robot import RobotConfig
 from homenav.local.trajectories import Rollouts
 from homenav.local.types import Command
 from homenav.maps.grid import GridMap
+
+if TYPE_CHECKING:  # for the annotation only: importing the critics does not load the guide
+    from homenav.local.guide import Guide
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +47,7 @@ class CriticInput:
     grid: GridMap
     obstacles: tuple[np.ndarray, np.ndarray, np.ndarray]
     robot: RobotConfig
-    guide: object | None = None
+    guide: Guide | None = None
     last_command: Command | None = None
 
 

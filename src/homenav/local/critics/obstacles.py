@@ -36,8 +36,9 @@ class CostmapCritic:
         from homenav.maps.distance import static_clearance_many
 
         ro = inp.rollouts
-        cm = None if inp.guide is None else inp.guide.costmap
-        if cm is None:
+        guide = inp.guide
+        cm = None if guide is None else guide.costmap
+        if guide is None or cm is None:
             return np.ones(len(ro))
         poses = ro.poses
         xy = poses[..., :2].reshape(-1, 2)
@@ -45,7 +46,7 @@ class CostmapCritic:
         cost = inflation_cost(d, cm.inscribed_radius_m, cm.inflation_radius_m, cm.cost_scaling_factor)
         cost = cost.astype(np.float64)
         if self.goal_release_m > 0:
-            gx, gy = inp.guide.goal_xy_m
+            gx, gy = guide.goal_xy_m
             cost *= np.clip(np.hypot(xy[:, 0] - gx, xy[:, 1] - gy) / self.goal_release_m, 0.0, 1.0)
         cost = cost.reshape(poses.shape[:2])
         return 1.0 - np.minimum(cost.mean(axis=1), MAX_NON_OBSTACLE) / MAX_NON_OBSTACLE

@@ -33,7 +33,7 @@ class FixedPolicy:
                 raise InvalidParameterError(f"fixed policy: weights must be a Weights, got {weights!r}")
             self._w = weights
         elif any(given):
-            if not all(given):
+            if alpha is None or beta is None or gamma is None:  # not all(given)
                 raise InvalidParameterError("fixed policy: give all three of alpha, beta, gamma")
             names = ("alpha", "beta", "gamma")
             given_vals = (alpha, beta, gamma)
