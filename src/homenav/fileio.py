@@ -34,7 +34,7 @@ from homenav.errors import MapFormatError, OutputError, OutputExistsError, Outpu
 #: Every temporary name homenav writes starts with this; such entries are never results.
 TEMP_PREFIX = ".homenav-tmp-"
 
-PathLike = str | os.PathLike
+PathLike = str | os.PathLike[str]  # text paths: a str or a pathlib.Path
 
 
 # ------------------------------------------------------------------------------------------ reading
@@ -330,7 +330,7 @@ def remove_stale_temps(folder: PathLike) -> list[str]:
     Call only while holding the folder's :class:`FolderLock`: then no live writer owns them.
     Returns the names removed.
     """
-    removed = []
+    removed: list[str] = []
     try:
         entries = list(os.scandir(folder))
     except OSError:

@@ -16,6 +16,7 @@ import importlib
 import os
 import signal
 import sys
+from typing import NoReturn
 
 from homenav import __version__
 from homenav.errors import HomenavError
@@ -33,7 +34,7 @@ SUBCOMMANDS = {
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The parser of every subcommand, or of ``only`` (then only that subcommand's module is
     imported: ``homenav plan`` need not load the local planner's or the simulator's modules)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(  # its subcommands' parsers are _Parsers too (add_subparsers' parser_class)
         prog="homenav",
         description="Navigation for home service robots: adaptive-Octile JPS, look-ahead waypoints, "
         "fuzzy DWA.",
@@ -51,19 +52,15 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             continue
         p = mod.add_parser(sub)
         p.set_defaults(_run=mod.run)
-        _one_line_errors(p)
-    _one_line_errors(parser)
     return parser
 
 
-def _one_line_errors(parser: argparse.ArgumentParser) -> None:
+class _Parser(argparse.ArgumentParser):
     """Usage errors as one ``homenav: error:`` line with exit status 2, like every other bad input."""
 
-    def error(message: str):
-        print(f"homenav: error: {message} (see {parser.prog} --help)", file=sys.stderr)
+    def error(self, message: str) -> NoReturn:
+        print(f"homenav: error: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(2)
-
-    parser.error = error
 
 
 #: The longest error line printed; a message echoing a huge input is cut.

@@ -114,13 +114,13 @@ def run(args) -> int:
     if args.surface is not None:
         from homenav.plotting.fuzzy import surface_grid
 
-        E, D, raw = surface_grid(c, args.surface)
+        E, D, raw_grid = surface_grid(c, args.surface)
         if not args.json:
             print(f"{'heading':>10} {'distance':>10} " + " ".join(f"{k:>10}" for k in OUTPUT_NAMES)
                   + " " + " ".join(f"{'n_' + k:>10}" for k in OUTPUT_NAMES), file=out)
         for i in range(E.shape[0]):
             for j in range(E.shape[1]):
-                r = raw[i, j].tolist()
+                r = raw_grid[i, j].tolist()
                 if args.json:
                     rec = {"heading": float(E[i, j]), "distance": float(D[i, j]), **_record(r)}
                     print(json.dumps(rec, allow_nan=False), file=out)

@@ -28,6 +28,7 @@ import statistics
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypedDict
 
 import numpy as np
 
@@ -195,9 +196,9 @@ def load_map_spec(spec: str) -> LoadedMap:
 
     if spec in maps.BUILTIN_NAMES:
         b = maps.load_builtin(spec)
-        start = tuple(int(v) for v in b.grid.world_to_cell(b.start_xy_m))
-        goal = tuple(int(v) for v in b.grid.world_to_cell(b.goal_xy_m))
-        return LoadedMap(b.grid, start, goal)
+        sr, sc = b.grid.world_to_cell(b.start_xy_m)
+        gr, gc = b.grid.world_to_cell(b.goal_xy_m)
+        return LoadedMap(b.grid, (int(sr), int(sc)), (int(gr), int(gc)))
     return LoadedMap(maps.load_map(spec))
 
 
@@ -421,6 +422,16 @@ def sample_queries(queries: list, n: int | None, seed: int) -> list:
     return [queries[i] for i in idx]
 
 
+class _ScenStats(TypedDict):
+    """One planner's tally over a scenario file's queries."""
+
+    time: list[float]
+    expanded: list[int]
+    matches: int
+    found: int
+    worst: float
+
+
 def _run_scen(args) -> int:
     from tqdm import tqdm
 
@@ -450,7 +461,8 @@ def _run_scen(args) -> int:
             except HomenavError as exc:
                 raise ScenarioError(f"{scen_path}, line {q.line}: {exc}") from None
 
-    stats = {n: {"time": [], "expanded": [], "matches": 0, "found": 0, "worst": 1.0} for n in names}
+    stats: dict[str, _ScenStats] = {
+        n: {"time": [], "expanded": [], "matches": 0, "found": 0, "worst": 1.0} for n in names}
     bar = tqdm(total=len(queries) * len(planners), file=sys.stderr, unit="query",
                disable=not sys.stderr.isatty(), leave=False)
     warm_up()
