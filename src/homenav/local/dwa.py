@@ -115,7 +115,7 @@ from homenav.local.critics import (
     make_critic,
 )
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
-from homenav.local.trajectories import TrajectoryGenerator, dynamic_window, sample_axis
+from homenav.local.trajectories import Rollouts, TrajectoryGenerator, dynamic_window, sample_axis
 from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
 from homenav.maps.distance import CONTACT_TOLERANCE_M, disc_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
@@ -366,7 +366,7 @@ class DWAEvaluation:
     collision_time_s: np.ndarray | None = None
     extra_terms: dict = field(default_factory=dict)
     extra_score: np.ndarray | None = None
-    rollouts: object | None = None
+    rollouts: Rollouts | None = None
     #: the command each sample applies this step (None: ``v_mps`` / ``omega_radps`` themselves; a
     #: ``ramp`` rollout's first step otherwise)
     command_v_mps: np.ndarray | None = None

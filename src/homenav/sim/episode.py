@@ -207,7 +207,7 @@ def goal_cells_within(grid: GridMap, plan_grid: GridMap, goal_xy,
         return []
     d = np.hypot(*(grid.cell_to_world(cells) - np.asarray(goal_xy, dtype=float)).T)
     order = np.argsort(d, kind="stable")
-    return [tuple(int(v) for v in cells[i]) for i in order if d[i] <= tolerance_m]
+    return [(int(cells[i, 0]), int(cells[i, 1])) for i in order if d[i] <= tolerance_m]
 
 
 def margin_grid(grid: GridMap, inflation_m: float, margin_m: float, start_cell, goal_cell) -> GridMap:
@@ -398,7 +398,7 @@ class Episode:
         self._max_steps = max_steps
         if not self.plan.found:
             self.path_xy = self.jump_xy = self.waypoints_xy = np.zeros((0, 2))
-            self.state = RobotState(*self.start_xy, s.start_heading_rad or 0.0)
+            self.state = RobotState(self.start_xy[0], self.start_xy[1], s.start_heading_rad or 0.0)
             self._outcome = "no-path"
             self._reason = self.plan.reason or "no global path from start to goal"
             self._log = {c: np.zeros(1) for c in StepLog.columns()}

@@ -49,6 +49,7 @@ import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -217,6 +218,7 @@ class Scenario:
     def validate(self) -> Scenario:
         """Check everything that needs the map and the registries; returns the resolved scenario."""
         s = self.resolved()
+        assert s.start_xy_m is not None and s.goal_xy_m is not None  # resolved() fills both or raises
         grid = s.load_grid()
         r = s.robot.radius_m
         for what, xy in (("start", s.start_xy_m), ("goal", s.goal_xy_m)):
@@ -563,7 +565,8 @@ def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
         for sub in ("start", "end"):
             if sub not in o:
                 raise MapFormatError(path, "missing", key=f"{key}.{sub}")
-        kw = {"start_xy_m": f.pair(f"{key}.start", o["start"]), "end_xy_m": f.pair(f"{key}.end", o["end"])}
+        kw: dict[str, Any] = {"start_xy_m": f.pair(f"{key}.start", o["start"]),
+                              "end_xy_m": f.pair(f"{key}.end", o["end"])}
         if "radius_m" in o:
             kw["radius_m"] = f.positive(f"{key}.radius_m", o["radius_m"])
         if "speed_mps" in o:
