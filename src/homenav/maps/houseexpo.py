@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -304,7 +305,8 @@ def downsample_free(
     H, W = -(-h // factor), -(-w // factor)
     padded = np.zeros((H * factor, W * factor), dtype=bool)
     padded[:h, :w] = free
-    coarse_free = padded.reshape(H, factor, W, factor).all(axis=(1, 3))
+    # a 2-D array (numpy's stubs type a reduction over an axis tuple as np.bool | NDArray)
+    coarse_free = cast(np.ndarray, padded.reshape(H, factor, W, factor).all(axis=(1, 3)))
     return GridMap(~coarse_free, resolution_m, origin_xy_m, name)
 
 

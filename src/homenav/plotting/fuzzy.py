@@ -7,6 +7,7 @@ Each function returns the paths it wrote, so the reproduction report can embed t
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from pathlib import Path
@@ -188,6 +189,6 @@ def plot_surfaces(controller: FuzzyController, path_or_dir: str | os.PathLike, n
     for name in controller.engine.output_names:
         fig = surfaces_figure(controller, n, outputs=(name,))
         path = target / SURFACE_FILES.get(name, f"fuzzy_surface_{name}.png")
-        atomic_save(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=120))
+        atomic_save(path, functools.partial(fig.savefig, dpi=120))
         written.append(path)
     return written

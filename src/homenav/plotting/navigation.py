@@ -125,8 +125,9 @@ def trajectory_figure(grid, results: Sequence, labels: Sequence[str] | None = No
         draw_episode(ax, r, _RUN_COLORS[i % len(_RUN_COLORS)], lab if len(results) > 1 else None,
                      show_plan=i == 0, show_obstacles=i == 0)
     r0 = results[0]
-    ax.scatter(*r0.scenario.start_xy_m, marker="^", s=110, c=COLORS["start"], zorder=7, label="start")
-    ax.scatter(*r0.scenario.goal_xy_m, marker="*", s=170, c=COLORS["goal"], zorder=7, label="goal",
+    (sx, sy), (gx, gy) = r0.scenario.start_xy_m, r0.scenario.goal_xy_m  # a result's scenario is resolved
+    ax.scatter(sx, sy, marker="^", s=110, c=COLORS["start"], zorder=7, label="start")
+    ax.scatter(gx, gy, marker="*", s=170, c=COLORS["goal"], zorder=7, label="goal",
                edgecolors="black", linewidths=0.5)
     ax.set_title(title or f"{r0.scenario.name}: trajectory")
     layout_map_figure(fig, ax, legend_handles(ax, len(results)), map_width_in=6.5)

@@ -39,6 +39,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -275,7 +276,8 @@ def _block_any(mask: np.ndarray, f: int) -> np.ndarray:
     R, C = math.ceil(r / f), math.ceil(c / f)
     padded = np.zeros((R * f, C * f), dtype=bool)
     padded[:r, :c] = mask
-    return padded.reshape(R, f, C, f).any(axis=(1, 3))
+    # a 2-D array (numpy's stubs type a reduction over an axis tuple as np.bool | NDArray)
+    return cast(np.ndarray, padded.reshape(R, f, C, f).any(axis=(1, 3)))
 
 
 def _map_data(grid: GridMap, inflated: GridMap | None, max_cells: int) -> tuple[dict, list[str]]:
@@ -345,10 +347,11 @@ def _encode_samples(samples: tuple[StepSamples, ...], robot_xy_m: np.ndarray, bu
         pts = blocks[0].shape[1] if blocks else 0
         delta = np.concatenate(blocks) if blocks else np.zeros((0, pts, 2), dtype=np.int64)
         planes = np.ascontiguousarray(np.transpose(delta, (2, 1, 0)))  # (coordinate, point, sample)
-        enc = {"counts": _array(np.array(counts), "i4"), "chosen": _array(np.array(chosen), "i4"),
-               "n_points": int(pts), "unit_m": SAMPLE_UNIT_M, "delta": _int_array(planes),
-               "admissible": _array(np.concatenate(adm) if adm else np.zeros(0, bool), "u1"),
-               "stride": stride, "total": int(sum(len(x.rollouts_xy_m) for x in samples))}
+        enc: dict[str, Any] = {
+            "counts": _array(np.array(counts), "i4"), "chosen": _array(np.array(chosen), "i4"),
+            "n_points": int(pts), "unit_m": SAMPLE_UNIT_M, "delta": _int_array(planes),
+            "admissible": _array(np.concatenate(adm) if adm else np.zeros(0, bool), "u1"),
+            "stride": stride, "total": int(sum(len(x.rollouts_xy_m) for x in samples))}
         size = len(enc["delta"]["z"])
         if size <= budget or stride >= 4096:
             return enc, stride

@@ -66,8 +66,9 @@ logic controller", Int. J. Man-Machine Studies 7 (1975) 1-13; scikit-fuzzy's ``s
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -116,8 +117,11 @@ def _trapezoid_np(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.n
 class _SetOps:
     """What triangles and trapezoids share: both are evaluated as trapezoids."""
 
-    def with_vertices(self, vertices: Sequence[float]):
+    def with_vertices(self, vertices: Iterable[float]):
         return type(self)(*(float(v) for v in vertices))
+
+    if TYPE_CHECKING:  # each set defines it (declared here for membership)
+        def as_trapezoid(self) -> tuple[float, float, float, float]: ...
 
     def membership(self, x) -> np.ndarray:
         """Membership degree of each ``x`` (array in, array out)."""
@@ -706,8 +710,7 @@ class MamdaniController:
                 f"expected {len(self._in_names)} inputs {self._in_names}, got {len(arrays)}"
             )
         try:
-            cols = [np.asarray(a, dtype=np.float64) for a in arrays]
-            cols = np.broadcast_arrays(*cols)
+            cols = np.broadcast_arrays(*[np.asarray(a, dtype=np.float64) for a in arrays])
         except (TypeError, ValueError) as exc:
             raise InvalidParameterError(
                 f"inputs {self._in_names} must be numeric arrays of one shape: {exc}"
@@ -806,8 +809,8 @@ class MamdaniController:
                     continue
                 # Trapezoid of heights y1, y2 over [x1, x2]: centroid x1 + h·(y1 + 2 y2) / (3 (y1 + y2)).
                 with np.errstate(invalid="ignore", divide="ignore"):
-                    cx = np.where(area > 0, x1 + (x2 - x1) * (y1 + 2 * y2) / (3 * (y1 + y2)), 0.0)
-                out[row, o] = float((cx * area).sum() / area.sum())
+                    centroid = np.where(area > 0, x1 + (x2 - x1) * (y1 + 2 * y2) / (3 * (y1 + y2)), 0.0)
+                out[row, o] = float((centroid * area).sum() / area.sum())
         return out
 
     def __repr__(self) -> str:

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
 
@@ -140,7 +141,8 @@ class FuzzyController:
         ``heading_rad`` is the heading deviation e (clipped to [0, π]), ``distance_m`` the distance
         to the nearest obstacle d (clipped to [0, 3]); NaN raises InvalidParameterError.
         """
-        return self.engine.infer(heading_rad, distance_m)
+        # the engine has the outputs alpha, beta, gamma (the paper's controller or a perturbed copy)
+        return cast("tuple[float, float, float]", self.engine.infer(heading_rad, distance_m))
 
     def infer_many(self, heading_rad, distance_m) -> np.ndarray:
         """Raw centroids for arrays of inputs (broadcast, flattened) -> (n, 3)."""
