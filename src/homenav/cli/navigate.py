@@ -38,11 +38,15 @@ import math
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from homenav.cli.common import float_pair
 from homenav.errors import InvalidParameterError
 from homenav.fileio import OutputFolder, atomic_write_text
 from homenav.limits import max_time_limit_s, over_limit
+
+if TYPE_CHECKING:  # the simulator is imported when a command runs
+    from homenav.sim import Scenario
 
 EPILOG = """examples:
   homenav navigate                                   # the paper's method on the home map
@@ -138,7 +142,7 @@ def parse_compare(specs: list[str] | None) -> list[list[tuple[str, str]]]:
     return axes
 
 
-def build_scenarios(args):
+def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
     """The base scenario with the command-line overrides, and the list of (label, scenario) to run."""
     from homenav.sim import Scenario, load_scenario
 
