@@ -95,6 +95,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -114,7 +115,7 @@ from homenav.local.critics import (
     make_critic,
 )
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
-from homenav.local.trajectories import TrajectoryGenerator, dynamic_window, sample_axis
+from homenav.local.trajectories import Rollouts, TrajectoryGenerator, dynamic_window, sample_axis
 from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
 from homenav.maps.distance import CONTACT_TOLERANCE_M, disc_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
@@ -263,10 +264,11 @@ class DWAConfig:
         at the sensing range only (one cap for walls and discs), sum normalisation, the stationary
         sample kept, no stall recovery, discs predicted over the whole horizon, and with no admissible
         sample: stop and turn toward the waypoint."""
-        kw = dict(arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
-                  vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21,
-                  fallback="stop", dynamic_dist_cap_m=None, obstacle_horizon_s=None,
-                  dynamic_clearance="predicted")
+        kw: dict[str, Any] = dict(
+            arrival_radius_m=0.0, dist_cap_m=None, normalisation="sum", stationary_sample="keep",
+            vel_saturation="none", stall_recovery=False, horizon_s=2.0, v_samples=11, omega_samples=21,
+            fallback="stop", dynamic_dist_cap_m=None, obstacle_horizon_s=None,
+            dynamic_clearance="predicted")
         kw.update(overrides)
         return cls(**kw)
 
@@ -364,7 +366,7 @@ class DWAEvaluation:
     collision_time_s: np.ndarray | None = None
     extra_terms: dict = field(default_factory=dict)
     extra_score: np.ndarray | None = None
-    rollouts: object | None = None
+    rollouts: Rollouts | None = None
     #: the command each sample applies this step (None: ``v_mps`` / ``omega_radps`` themselves; a
     #: ``ramp`` rollout's first step otherwise)
     command_v_mps: np.ndarray | None = None
@@ -377,6 +379,7 @@ class DWAEvaluation:
         """The command sample ``k`` applies now."""
         if self.command_v_mps is None:
             return Command(float(self.v_mps[k]), float(self.omega_radps[k]), fallback, recovery)
+        assert self.command_omega_radps is not None  # the commands are set as a pair
         return Command(float(self.command_v_mps[k]), float(self.command_omega_radps[k]), fallback, recovery)
 
     @property
