@@ -159,3 +159,50 @@ def test_fixed_interval_spacing():
     wps = make_strategy("fixed-interval", interval_m=1.0).waypoints(path, path[[0, 2]])
     assert np.allclose(wps[-1], [3, 2.5])
     assert np.allclose(make_strategy("look-ahead").waypoints(path, path), path[1:])
+
+
+def test_on_arrival_keeps_the_waypoint_until_reached_then_jumps_in_one_switch():
+    wp = [(1.0, 1.5), (1.3, 1.5), (1.6, 1.5), (1.9, 1.5), (7.5, 7.1)]
+    per_step = make_strategy("look-ahead")
+    arrival = make_strategy("look-ahead", switch_rule="on-arrival")
+    # not yet within the reach tolerance of waypoint 0: per-step jumps ahead, on-arrival keeps it
+    assert per_step.select(_ctx((0.5, 1.5), 0.8, 0, wp)) == 2  # 1.6 is 1.1 m away
+    assert arrival.select(_ctx((0.5, 1.5), 0.8, 0, wp)) == 0
+    # within reach of 0: jump to the farthest visible within D_p (1.2 m at full speed)
+    assert arrival.select(_ctx((0.9, 1.5), 0.8, 0, wp)) == 3
+    # standing (D_p at its floor 0.3 m): only the next one
+    assert arrival.select(_ctx((0.9, 1.5), 0.0, 0, wp)) == 1
+    # having jumped to 3, the waypoints behind stay passed and 3 is kept until reached
+    assert arrival.select(_ctx((1.2, 1.5), 0.8, 3, wp)) == 3
+
+
+def _drive_switches(strategy, wp, speed=0.8):
+    """Switches counted as the episode does, along a straight drive through ``wp``."""
+    xs = np.arange(0.4, 7.0, 0.08)
+    idx, switches = 0, 0
+    for x in xs:
+        new = strategy.select(_ctx((x, 1.5), speed, idx, wp))
+        assert new >= idx
+        switches += new != idx
+        idx = new
+    return switches
+
+
+def test_on_arrival_switches_fewer_times_than_per_step_and_fewer_with_a_larger_base_distance():
+    # jump points 0.4 m apart on a free row of the home map's living room (arrival is 0.3 m short
+    # of a waypoint, so at D_p = 1.2 m two more are in reach, at 0.5 m none)
+    wp = [(x, 1.5) for x in np.arange(1.0, 4.6, 0.4)] + [(7.5, 7.1)]
+    for x, _ in wp[:-1]:
+        assert not HOME.occupied[tuple(HOME.world_to_cell((x, 1.5)))]
+    n_per_step = _drive_switches(make_strategy("look-ahead"), wp)
+    small = _drive_switches(make_strategy("look-ahead", switch_rule="on-arrival", base_distance_m=0.5), wp)
+    large = _drive_switches(make_strategy("look-ahead", switch_rule="on-arrival", base_distance_m=1.2), wp)
+    huge = _drive_switches(make_strategy("look-ahead", switch_rule="on-arrival", base_distance_m=2.0), wp)
+    assert huge < large < small <= n_per_step
+    # per-step counts every jump point that enters the D_p circle (one at a time here)
+    assert n_per_step == len(wp) - 1
+
+
+def test_unknown_switch_rule_lists_the_valid_ones():
+    with pytest.raises(InvalidParameterError, match="on-arrival, per-step"):
+        make_strategy("look-ahead", switch_rule="sometimes")

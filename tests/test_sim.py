@@ -8,6 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
+import yaml
 
 from homenav.errors import InvalidParameterError, MapFormatError, QueryError, ScenarioError
 from homenav.local.robot import RobotConfig
@@ -60,6 +61,48 @@ def test_obstacles_same_seed_same_motion_and_exact_reflection():
         a.advance(0.1)
         b.advance(0.1)
     assert np.array_equal(a.positions_xy_m, b.positions_xy_m)
+
+
+def test_one_pass_obstacles_cross_once_then_stand_at_the_end_with_the_shuttle_speeds():
+    spec = ObstacleSpec((1.0, 1.0), (3.0, 1.0))
+    shuttle = MovingObstacles((spec,), np.random.default_rng(3), motion="shuttle")
+    once = MovingObstacles((spec,), np.random.default_rng(3), motion="one-pass")
+    arrived = None
+    for k in range(100):
+        if arrived is None:  # same speeds, same positions until the end is reached
+            assert once.positions_xy_m[0] == pytest.approx(shuttle.positions_xy_m[0], abs=1e-12)
+            assert once.velocities_xy_mps[0] == pytest.approx(shuttle.velocities_xy_mps[0])
+        shuttle.advance(0.1)
+        once.advance(0.1)
+        assert once.speeds_mps[0] == shuttle.speeds_mps[0]
+        x = once.positions_xy_m[0, 0]
+        assert 1.0 <= x <= 3.0 + 1e-12
+        if arrived is None and x >= 3.0 - 1e-12:
+            arrived = k
+    assert arrived is not None and 2.0 / 1.0 <= (arrived + 1) * 0.1 <= 2.0 / 0.5 + 0.1
+    assert once.positions_xy_m[0] == pytest.approx([3.0, 1.0])
+    assert np.array_equal(once.velocities_xy_mps[0], [0.0, 0.0])
+    assert shuttle.positions_xy_m[0, 0] < 3.0  # the shuttle turned back meanwhile
+    with pytest.raises(InvalidParameterError, match="one-pass, shuttle"):
+        MovingObstacles((spec,), np.random.default_rng(0), motion="teleport")
+
+
+def test_obstacle_motion_in_scenarios_and_files(tmp_path):
+    s = dataclasses.replace(Scenario(), obstacle_motion="one-pass", time_limit_s=8.0, policy="fixed")
+    res = run_episode(s, seed=2)
+    end = np.array([o.end_xy_m for o in s.obstacles])
+    assert np.allclose(res.obstacle_xy_m[-1], end)  # both crossed within 8 s and stand at their ends
+    with pytest.raises(InvalidParameterError, match="valid obstacle motion names: one-pass, shuttle"):
+        dataclasses.replace(Scenario(), obstacle_motion="loop")
+    p = tmp_path / "s.yaml"
+    p.write_text("obstacle_motion: one-pass\n")
+    assert load_scenario(p).obstacle_motion == "one-pass"
+    p.write_text(yaml.safe_dump(scenario_to_dict(s)))
+    assert load_scenario(p).obstacle_motion == "one-pass"
+    p.write_text("obstacle_motion: loop\n")
+    with pytest.raises(MapFormatError, match="one-pass, shuttle") as e:
+        load_scenario(p)
+    assert e.value.key == "obstacle_motion"
 
 
 def test_bad_obstacle_specs():

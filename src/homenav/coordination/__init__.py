@@ -7,10 +7,11 @@ from homenav.coordination.base import (
     advance_reached,
     make_strategy,
 )
-from homenav.coordination.look_ahead import look_ahead_distance
+from homenav.coordination.look_ahead import SWITCH_RULES, look_ahead_distance
 
 __all__ = [
     "STRATEGY_NAMES",
+    "SWITCH_RULES",
     "WaypointContext",
     "WaypointStrategy",
     "advance_reached",

@@ -34,6 +34,18 @@ outside).
 Moving obstacles are discs (:func:`disc_clearance_m`). :func:`point_polyline_distance` measures
 the distance of points to a polyline (the global path: tracking error, path critics).
 
+Sectors (the nearest obstacle *ahead*, for the fuzzy controller's distance input): the distance
+from a point ``p`` to the part of the obstacles inside the circular sector of half-angle ``h``
+(0 < h <= 90 deg) around a heading, i.e. ``min |x - p|`` over ``x`` in (obstacle) ∩ (cone at ``p``).
+For h <= 90 deg the cone is the intersection of two half-planes, so a square ∩ cone is a convex
+polygon (the square clipped by both, Sutherland-Hodgman) and its distance from ``p`` is 0 if ``p``
+lies in the square, else the least point-segment distance over the polygon's edges
+(:func:`sector_clearance_m`; squares outside the map count as occupied, the map edge is a wall).
+For a disc, the nearest point of disc ∩ cone is the disc's nearest point if that lies in the cone,
+else where a boundary ray of the cone enters the disc (:func:`disc_sector_clearance_m`).
+References: :func:`sector_clearance_reference` enumerates the candidate points of every square
+(corners in the cone, boundary-ray entries, perpendicular feet on the edges) in plain Python.
+
 Complexity: index build O(sum over free cells of U) once per grid (cached per GridMap; a few ms
 for the 40 x 40 home map); a point query O(candidates). The numba kernels here are checked in the
 tests against brute-force references (:func:`static_clearance_reference`,
@@ -507,6 +519,248 @@ def _clip_py(x0, y0, x1, y1, xl, xh, yl, yh):
         if t0 > t1:
             return False
     return True
+
+
+# ------------------------------------------------------------------ sectors
+def _check_sector(heading_rad: float, half_angle_rad: float, cap_m: float) -> tuple[float, float, float]:
+    for name, v in (("heading_rad", heading_rad), ("half_angle_rad", half_angle_rad), ("cap_m", cap_m)):
+        if not math.isfinite(float(v)):
+            raise InvalidParameterError(f"sector {name} must be finite, got {v!r}")
+    if not 0.0 < float(half_angle_rad) <= math.pi / 2 + 1e-12:
+        raise InvalidParameterError(
+            f"sector half_angle_rad must be in (0, pi/2] (a convex sector), got {half_angle_rad!r}")
+    if float(cap_m) <= 0:
+        raise InvalidParameterError(f"sector cap_m must be > 0, got {cap_m!r}")
+    return float(heading_rad), min(float(half_angle_rad), math.pi / 2), float(cap_m)
+
+
+@numba.njit(cache=True)
+def _clip_halfplane(xs, ys, n, ax, ay, px, py, out_x, out_y):
+    """Sutherland-Hodgman: the polygon (xs, ys)[:n] cut to ``a . (q - p) >= 0``; returns the count."""
+    m = 0
+    for i in range(n):
+        j = (i + 1) % n
+        si = ax * (xs[i] - px) + ay * (ys[i] - py)
+        sj = ax * (xs[j] - px) + ay * (ys[j] - py)
+        if si >= 0.0:
+            out_x[m] = xs[i]
+            out_y[m] = ys[i]
+            m += 1
+        if (si >= 0.0) != (sj >= 0.0):
+            t = si / (si - sj)
+            out_x[m] = xs[i] + t * (xs[j] - xs[i])
+            out_y[m] = ys[i] + t * (ys[j] - ys[i])
+            m += 1
+    return m
+
+
+@numba.njit(cache=True)
+def _cone_box_dist(px, py, lx, ly, rx, ry, xl, xh, yl, yh, bx, by, cx, cy):
+    """Distance from apex ``p`` to (box ∩ cone); ``inf`` if they do not meet. ``(lx, ly)`` /
+    ``(rx, ry)``: inward normals of the cone's two half-planes; ``b*``, ``c*``: scratch (8,)."""
+    if xl <= px <= xh and yl <= py <= yh:
+        return 0.0
+    bx[0], by[0] = xl, yl
+    bx[1], by[1] = xh, yl
+    bx[2], by[2] = xh, yh
+    bx[3], by[3] = xl, yh
+    n = _clip_halfplane(bx, by, 4, lx, ly, px, py, cx, cy)
+    if n == 0:
+        return np.inf
+    n = _clip_halfplane(cx, cy, n, rx, ry, px, py, bx, by)
+    if n == 0:
+        return np.inf
+    best = np.inf
+    for i in range(n):
+        j = (i + 1) % n
+        d = _point_segment_dist(px, py, bx[i], by[i], bx[j], by[j])
+        if d < best:
+            best = d
+    return best
+
+
+@numba.njit(cache=True)
+def sector_clearance_kernel(occ, res, ox, oy, x, y, heading, half_angle, cap):
+    """Distance from ``(x, y)`` to the occupied squares (and the outside of the map) within the
+    sector ``|angle - heading| <= half_angle``, at most ``cap`` (see :func:`sector_clearance_m`)."""
+    rows = occ.shape[0]
+    cols = occ.shape[1]
+    # inward normals of the two boundary rays (left ray at heading + h, right ray at heading - h)
+    lx = math.sin(heading + half_angle)
+    ly = -math.cos(heading + half_angle)
+    rx = -math.sin(heading - half_angle)
+    ry = math.cos(heading - half_angle)
+    bx = np.empty(8)
+    by = np.empty(8)
+    cx = np.empty(8)
+    cy = np.empty(8)
+    best = cap
+    c_lo = int(math.floor((x - cap - ox) / res)) - 1
+    c_hi = int(math.floor((x + cap - ox) / res)) + 1
+    r_top = rows - 1 - int(math.floor((y + cap - oy) / res)) - 1
+    r_bot = rows - 1 - int(math.floor((y - cap - oy) / res)) + 1
+    for r in range(r_top, r_bot + 1):
+        yl = oy + (rows - 1 - r) * res
+        yh = yl + res
+        for c in range(c_lo, c_hi + 1):
+            inside = 0 <= r < rows and 0 <= c < cols
+            if inside and not occ[r, c]:
+                continue
+            xl = ox + c * res
+            xh = xl + res
+            if _point_box_dist(x, y, xl, xh, yl, yh) >= best:
+                continue
+            d = _cone_box_dist(x, y, lx, ly, rx, ry, xl, xh, yl, yh, bx, by, cx, cy)
+            if d < best:
+                best = d
+                if best == 0.0:
+                    return 0.0
+    return best
+
+
+def sector_clearance_m(grid: GridMap, xy, heading_rad: float, half_angle_rad: float,
+                       cap_m: float = 3.0) -> float:
+    """Distance (m) from ``xy`` to the nearest static obstacle *ahead*: the occupied squares and the
+    outside of the map inside the sector ``|angle - heading_rad| <= half_angle_rad`` centred on
+    ``xy``, at most ``cap_m``.
+
+    Parameters
+    ----------
+    grid : GridMap
+    xy : (x, y)
+        The sector's apex in world metres (the robot's centre).
+    heading_rad : float
+        The sector's axis (the robot's heading), radians from +x.
+    half_angle_rad : float
+        Half the opening, in (0, pi/2] (the sector must be convex).
+    cap_m : float
+        Largest value returned (nothing in the sector nearer than this).
+
+    Returns
+    -------
+    float
+        0 if ``xy`` lies in an occupied square or outside the map.
+
+    Raises
+    ------
+    InvalidParameterError
+        A half-angle outside (0, pi/2], a non-positive cap or a non-finite argument.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from homenav.maps import GridMap
+    >>> occ = np.zeros((10, 10), dtype=bool); occ[0:5, 8] = True  # a wall x in [0.8, 0.9], y >= 0.5
+    >>> g = GridMap(occ, 0.1)
+    >>> round(sector_clearance_m(g, (0.5, 0.7), 0.0, np.radians(45)), 12)  # straight at the wall
+    0.3
+    >>> round(sector_clearance_m(g, (0.5, 0.3), 0.0, np.radians(45)), 12)  # its corner, 45 deg up
+    0.360555127546
+    >>> round(sector_clearance_m(g, (0.5, 0.3), np.pi / 2, np.radians(10)), 12)  # up: the map edge
+    0.7
+    """
+    heading, half, cap = _check_sector(heading_rad, half_angle_rad, cap_m)
+    p = _as_points(xy)
+    if p.shape[0] != 1:
+        raise InvalidParameterError(f"xy must be one (x, y) point, got shape {np.shape(xy)}")
+    return float(sector_clearance_kernel(grid.occupied, grid.resolution_m, grid.origin_xy_m[0],
+                                         grid.origin_xy_m[1], p[0, 0], p[0, 1], heading, half, cap))
+
+
+def disc_sector_clearance_m(xy, heading_rad: float, half_angle_rad: float, centres_xy_m, radii_m,
+                            cap_m: float = 3.0) -> float:
+    """Distance (m) from ``xy`` to the nearest disc surface inside the sector
+    ``|angle - heading_rad| <= half_angle_rad`` centred on ``xy``, at most ``cap_m`` (0 inside a
+    disc; ``cap_m`` with no disc in the sector). Arguments as :func:`sector_clearance_m` and
+    :func:`disc_clearance_m`."""
+    heading, half, cap = _check_sector(heading_rad, half_angle_rad, cap_m)
+    p = _as_points(xy)[0]
+    pos = np.asarray(centres_xy_m, dtype=np.float64).reshape(-1, 2)
+    rad = np.asarray(radii_m, dtype=np.float64).reshape(-1)
+    if len(pos) != len(rad):
+        raise InvalidParameterError(f"{len(pos)} disc centres but {len(rad)} radii")
+    best = cap
+    rays = [(math.cos(heading + s * half), math.sin(heading + s * half)) for s in (-1.0, 1.0)]
+    for (cx, cy), r in zip(pos - p, rad, strict=True):
+        dc = math.hypot(cx, cy)
+        if dc <= r:
+            return 0.0
+        off = abs(math.remainder(math.atan2(cy, cx) - heading, 2 * math.pi))
+        if off <= half:
+            best = min(best, dc - r)
+            continue
+        for ux, uy in rays:
+            t = cx * ux + cy * uy
+            perp2 = dc * dc - t * t
+            if perp2 <= r * r:
+                t_in = t - math.sqrt(r * r - perp2)
+                if t + math.sqrt(r * r - perp2) >= 0.0:
+                    best = min(best, max(0.0, t_in))
+    return float(best)
+
+
+def sector_clearance_reference(grid: GridMap, xy, heading_rad: float, half_angle_rad: float,
+                               cap_m: float = 3.0) -> float:
+    """Plain-Python reference of :func:`sector_clearance_m`: over every occupied square and every
+    square of a ring outside the map wide enough for ``cap_m``, the least distance among the
+    candidate points of (square ∩ sector) -- square corners inside the sector, the points where the
+    sector's two boundary rays meet the square's edges, and the feet of the perpendiculars from
+    ``xy`` onto the edges that fall inside the sector (the minimum of a convex polygon's distance
+    is at a vertex or such a foot)."""
+    x, y = (float(v) for v in _as_points(xy)[0])
+    heading, half, cap = float(heading_rad), float(half_angle_rad), float(cap_m)
+    res = grid.resolution_m
+    ox, oy = grid.origin_xy_m
+    ring = int(math.ceil(cap / res)) + 2
+
+    def in_cone(qx, qy):
+        dx, dy = qx - x, qy - y
+        if dx == 0 and dy == 0:
+            return True
+        return abs(math.remainder(math.atan2(dy, dx) - heading, 2 * math.pi)) <= half + 1e-12
+
+    def ray_hits(xl, xh, yl, yh, ux, uy):
+        out = []
+        for (ax, ay), (bx, by) in (((xl, yl), (xh, yl)), ((xh, yl), (xh, yh)), ((xh, yh), (xl, yh)),
+                                   ((xl, yh), (xl, yl))):
+            ex, ey = bx - ax, by - ay
+            den = ux * ey - uy * ex
+            if abs(den) < 1e-15:
+                continue
+            t = ((ax - x) * ey - (ay - y) * ex) / den  # along the ray
+            s = ((ax - x) * uy - (ay - y) * ux) / den  # along the edge
+            if t >= 0 and -1e-12 <= s <= 1 + 1e-12:
+                out.append(t)
+        return out
+
+    best = cap
+    rays = [(math.cos(heading + s * half), math.sin(heading + s * half)) for s in (-1.0, 1.0)]
+    for r in range(-ring, grid.rows + ring):
+        for c in range(-ring, grid.cols + ring):
+            inside = 0 <= r < grid.rows and 0 <= c < grid.cols
+            if inside and not grid.occupied[r, c]:
+                continue
+            xl = ox + c * res
+            yl = oy + (grid.rows - 1 - r) * res
+            xh, yh = xl + res, yl + res
+            if xl <= x <= xh and yl <= y <= yh:
+                return 0.0
+            if math.hypot(max(xl - x, 0.0, x - xh), max(yl - y, 0.0, y - yh)) >= best:
+                continue  # the whole square is no nearer than what was found
+            cands = [math.hypot(qx - x, qy - y) for qx in (xl, xh) for qy in (yl, yh) if in_cone(qx, qy)]
+            for ux, uy in rays:
+                cands += ray_hits(xl, xh, yl, yh, ux, uy)
+            for (ax, ay), (bx, by) in (((xl, yl), (xh, yl)), ((xh, yl), (xh, yh)), ((xh, yh), (xl, yh)),
+                                       ((xl, yh), (xl, yl))):
+                ex, ey = bx - ax, by - ay
+                t = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
+                if 0 <= t <= 1:
+                    fx, fy = ax + t * ex, ay + t * ey
+                    if in_cone(fx, fy):
+                        cands.append(math.hypot(fx - x, fy - y))
+            if cands:
+                best = min(best, *cands)
+    return float(best)
 
 
 # ------------------------------------------------------------------ polylines

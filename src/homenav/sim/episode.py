@@ -325,7 +325,7 @@ class Episode:
         self._refine = nav_cfg.refiner(robot.radius_m)
         self.plan, path_xy = plan_path(s, self._planner, margins_m=self._margins, refine=self._refine)
         self.obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss),
-                                         s.obstacle_redraw_period_s)
+                                         s.obstacle_redraw_period_s, s.obstacle_motion)
         self.world = World(grid, self.obstacles, robot.radius_m, s.sensing_range_m)
         self.navigator = Navigator(grid, robot, strategy, policy, dwa, nav_cfg, replan=self._replan)
         self._k = 0

@@ -1,10 +1,21 @@
-"""Moving obstacles (SPEC section 7): discs shuttling back and forth between two fixed endpoints.
+"""Moving obstacles (SPEC section 7): discs moving between two fixed endpoints.
 
-Each obstacle starts at its ``start_xy_m`` heading to ``end_xy_m`` and reflects at either end.
-Its speed is drawn uniformly from ``[speed_min_mps, speed_max_mps]`` (default [0.5, 1.0] m/s) at
-t = 0 and redrawn every ``redraw_period_s`` (default 1 s); all draws come from one
-``numpy.random.Generator`` so a seed fixes the whole motion. Motion within a step is exact
-(piecewise straight with reflections), O(1) per obstacle per step.
+Each obstacle starts at its ``start_xy_m`` heading to ``end_xy_m``. Its speed is drawn uniformly
+from ``[speed_min_mps, speed_max_mps]`` (default [0.5, 1.0] m/s) at t = 0 and redrawn every
+``redraw_period_s`` (default 1 s); all draws come from one ``numpy.random.Generator`` so a seed
+fixes the whole motion. Two readings of the paper's "fixed start and end positions" (``motion``,
+:data:`MOTIONS`; both reported by the reproduction, docs/readings.md):
+
+* ``"shuttle"`` (SPEC's reading, the default): back and forth, reflecting at either end, for the
+  whole episode;
+* ``"one-pass"``: from start to end once, then standing still at the end for the rest of the
+  episode (velocity 0; it stays an obstacle, as a person who walked across a room and stopped
+  there -- it does not vanish, so nothing appears or disappears in the robot's perception).
+
+The speeds are drawn identically under both (one draw per obstacle per period, whether it moves or
+not), so an episode seed gives the same speeds under both readings until an obstacle arrives.
+Motion within a step is exact (piecewise straight with reflections or the stop), O(1) per obstacle
+per step.
 """
 
 from __future__ import annotations
@@ -14,8 +25,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_finite, check_non_negative, check_positive
+from homenav.errors import (
+    InvalidParameterError,
+    check_finite,
+    check_non_negative,
+    check_positive,
+    unknown_name,
+)
 from homenav.local.types import ObstacleSnapshot
+
+#: the obstacle motion readings (module docstring); the first is SPEC's and the default
+MOTIONS = ("shuttle", "one-pass")
 
 
 @dataclass(frozen=True)
@@ -52,10 +72,14 @@ class ObstacleSpec:
 
 
 class MovingObstacles:
-    """The mutable state of a set of shuttling obstacles during one episode."""
+    """The mutable state of a set of moving obstacles during one episode (``motion``: one of
+    :data:`MOTIONS`)."""
 
     def __init__(self, specs: tuple[ObstacleSpec, ...], rng: np.random.Generator,
-                 redraw_period_s: float = 1.0):
+                 redraw_period_s: float = 1.0, motion: str = "shuttle"):
+        if motion not in MOTIONS:
+            raise unknown_name("obstacle motion", motion, MOTIONS)
+        self.motion = motion
         self.specs = tuple(specs)
         self.redraw_period_s = check_positive("redraw_period_s", redraw_period_s)
         n = len(self.specs)
@@ -68,6 +92,7 @@ class MovingObstacles:
         self.radii_m = np.array([s.radius_m for s in self.specs], dtype=float)
         self._s = np.zeros(n)  # arc position along a->b
         self._dir = np.ones(n)  # +1 towards b, -1 towards a
+        self._stopped = np.zeros(n, dtype=bool)  # one-pass: arrived at the end
         self.t_s = 0.0
         self._next_redraw = 0.0
         self._redraw()
@@ -85,7 +110,8 @@ class MovingObstacles:
     def velocities_xy_mps(self) -> np.ndarray:
         d = self._b - self._a
         unit = np.divide(d, self._len[:, None], out=np.zeros_like(d), where=self._len[:, None] > 0)
-        return unit * (self._dir * self.speeds_mps)[:, None]
+        moving = np.where(self._stopped, 0.0, self._dir * self.speeds_mps)
+        return unit * moving[:, None]
 
     def advance(self, dt: float) -> None:
         """Move every obstacle ``dt`` seconds, redrawing speeds at each redraw instant passed."""
@@ -104,6 +130,10 @@ class MovingObstacles:
         for k in range(len(self.specs)):
             L = self._len[k]
             if L <= 0:
+                continue
+            if self.motion == "one-pass":
+                self._s[k] = min(L, self._s[k] + self.speeds_mps[k] * dt)
+                self._stopped[k] = self._s[k] >= L
                 continue
             # Unfold the back-and-forth motion onto a circle of length 2L.
             u = self._s[k] if self._dir[k] > 0 else 2 * L - self._s[k]

@@ -22,6 +22,7 @@ every key is optional, missing ones take the defaults. A map path is relative to
     obstacles:
       - {start: [0.6, 2.1], end: [4.0, 2.1], radius_m: 0.2, speed_mps: [0.5, 1.0]}
     obstacle_redraw_period_s: 1.0
+    obstacle_motion: shuttle       # or one-pass (homenav.sim.obstacles.MOTIONS)
     robot: {radius_m: 0.15, v_max_mps: 0.8}      # any RobotConfig field
     planner: adaptive-jps          # or {name: adaptive-jps, alpha: 0.25}
     strategy: {name: look-ahead, base_distance_m: 1.2}
@@ -94,6 +95,9 @@ class Scenario:
     start_heading_rad: float | None = None
     obstacles: tuple[ObstacleSpec, ...] = PAPER_OBSTACLES
     obstacle_redraw_period_s: float = 1.0
+    #: how the obstacles move between their ends (:data:`homenav.sim.obstacles.MOTIONS`): ``"shuttle"``
+    #: back and forth (SPEC's reading), ``"one-pass"`` start to end once, then standing at the end
+    obstacle_motion: str = "shuttle"
     robot: RobotConfig = field(default_factory=RobotConfig)
     planner: str = "adaptive-jps"
     planner_params: dict = field(default_factory=dict)
@@ -149,6 +153,10 @@ class Scenario:
             object.__setattr__(self, key, dict(v))
         if self.strategy not in STRATEGY_NAMES:
             raise unknown_name("waypoint strategy", self.strategy, STRATEGY_NAMES)
+        from homenav.sim.obstacles import MOTIONS
+
+        if self.obstacle_motion not in MOTIONS:
+            raise unknown_name("obstacle motion", self.obstacle_motion, MOTIONS)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) or self.seed < 0:
             raise ScenarioError(f"scenario seed must be a non-negative integer, got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))
@@ -349,7 +357,7 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
 # ------------------------------------------------------------------ files
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
-    "obstacles", "obstacle_redraw_period_s", "robot", "planner", "strategy", "policy", "dwa", "limits",
+    "obstacles", "obstacle_redraw_period_s", "obstacle_motion", "robot", "planner", "strategy", "policy", "dwa", "limits",
     "plan_inflation_m", "config", "navigator",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
@@ -444,6 +452,14 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
     if "obstacle_redraw_period_s" in data:
         kw["obstacle_redraw_period_s"] = try_field.positive("obstacle_redraw_period_s",
                                                             data["obstacle_redraw_period_s"])
+    if "obstacle_motion" in data:
+        from homenav.sim.obstacles import MOTIONS
+
+        m = data["obstacle_motion"]
+        if m not in MOTIONS:
+            raise bad("obstacle_motion", f"unknown obstacle motion {m!r}; valid obstacle motion names: "
+                      f"{', '.join(sorted(MOTIONS))}")
+        kw["obstacle_motion"] = m
     if "obstacles" in data:
         kw["obstacles"] = _read_obstacles(data["obstacles"], path)
     if "robot" in data:
@@ -586,6 +602,7 @@ def scenario_to_dict(s: Scenario) -> dict:
         "obstacles": [{"start": list(o.start_xy_m), "end": list(o.end_xy_m), "radius_m": o.radius_m,
                        "speed_mps": [o.speed_min_mps, o.speed_max_mps]} for o in s.obstacles],
         "obstacle_redraw_period_s": s.obstacle_redraw_period_s,
+        "obstacle_motion": s.obstacle_motion,
         "robot": dataclasses.asdict(s.robot),
         "planner": {"name": s.planner, **s.planner_params},
         "strategy": {"name": s.strategy, **s.strategy_params},
