@@ -237,3 +237,83 @@ def test_normalised_weights_with_a_zero_component_stay_valid():
     # 1 - a/s - b/s rounds to -2.8e-17 here; Weights.normalised must still give a valid gamma = 0.
     w = Weights.normalised(0.81080873832438, 0.18919126167561998, 0.0)
     assert w.gamma == 0.0 and sum(w.as_tuple()) == pytest.approx(1.0)
+
+
+# ------------------------------------------------------------ fuzzy distance input readings
+class _Echo:
+    """A controller that hands back the distance it was given (to see the input)."""
+
+    name = "echo"
+
+    def __init__(self):
+        self.seen = []
+
+    def infer(self, heading_rad, distance_m):
+        self.seen.append(distance_m)
+        return (1.0, 1.0, 1.0)
+
+
+def _reading(name, state, snapshot, **kw):
+    from homenav.local.policies.fuzzy import FuzzyPolicy
+
+    echo = _Echo()
+    ev = DWA().evaluate(state, HOME.goal_xy_m, HOME.grid, snapshot)
+    ctx = policy_context(ev, HOME.grid, None, obstacles=snapshot, robot_radius_m=0.15)
+    FuzzyPolicy(controller=echo, distance_input=name, **kw).weights(ctx)
+    return echo.seen[0], ctx
+
+
+def test_fuzzy_distance_any_is_the_clearance_and_the_default_unchanged():
+    for st_ in STATES:
+        d, ctx = _reading("any", st_, TWO)
+        assert d == pytest.approx(min(ctx.clearance_m, 3.0))
+        # the default policy is the paper's controller on that input, as before
+        paper = make_policy("fuzzy")
+        from homenav.local.fuzzy import paper_controller
+
+        assert paper.weights(ctx) == Weights.normalised(*paper_controller().infer(ctx.heading_error_rad,
+                                                                                  ctx.clearance_m))
+
+
+def test_fuzzy_distance_movers_only_and_none_perceived():
+    from homenav.maps.distance import disc_clearance_m
+
+    for st_ in STATES:
+        d, _ = _reading("movers", st_, TWO)
+        exp = disc_clearance_m(st_.xy, TWO.positions_xy_m, TWO.radii_m) - 0.15
+        assert d == pytest.approx(min(max(exp, 0.0), 3.0))
+    d, _ = _reading("movers", STATES[0], ObstacleSnapshot())
+    assert d == 3.0  # no mover perceived: far
+
+
+def test_fuzzy_distance_ahead_uses_the_sector_around_the_heading():
+    from homenav.maps.distance import sector_clearance_reference
+
+    for st_ in STATES:
+        d, ctx = _reading("ahead", st_, ObstacleSnapshot())
+        ref = sector_clearance_reference(HOME.grid, st_.xy, st_.theta_rad, math.radians(45), 3.15) - 0.15
+        assert d == pytest.approx(min(max(ref, 0.0), 3.0), abs=1e-9)
+        assert d >= min(ctx.clearance_m, 3.0) - 1e-12  # ahead is never nearer than anything at all
+    # a mover right ahead counts, one behind does not (the open aisle of row 30, y = 1.9 m)
+    st_ = RobotState(2.0, 1.9, 0.0, 0.5, 0.0)
+    front = ObstacleSnapshot(np.array([[2.8, 1.9]]), np.zeros((1, 2)), np.array([0.2]))
+    back = ObstacleSnapshot(np.array([[1.2, 1.9]]), np.zeros((1, 2)), np.array([0.2]))
+    d_front, _ = _reading("ahead", st_, front)
+    d_back, _ = _reading("ahead", st_, back)
+    d_none, _ = _reading("ahead", st_, ObstacleSnapshot())
+    assert d_front == pytest.approx(0.8 - 0.2 - 0.15)
+    assert d_back == d_none > d_front
+    # a narrower sector sees less
+    d_narrow, _ = _reading("ahead", RobotState(1.0, 1.0, 0.8, 0.4, 0.0), ObstacleSnapshot(),
+                           ahead_half_angle_deg=10)
+    d_wide, _ = _reading("ahead", RobotState(1.0, 1.0, 0.8, 0.4, 0.0), ObstacleSnapshot())
+    assert d_narrow >= d_wide
+
+
+def test_fuzzy_distance_input_bad_names_and_missing_context():
+    with pytest.raises(InvalidParameterError, match="valid fuzzy distance input names: ahead, any, movers"):
+        make_policy("fuzzy", distance_input="walls")
+    with pytest.raises(InvalidParameterError, match="ahead_half_angle_deg"):
+        make_policy("fuzzy", distance_input="ahead", ahead_half_angle_deg=120)
+    with pytest.raises(InvalidParameterError, match="robot_radius_m"):
+        make_policy("fuzzy", distance_input="movers").weights(_ctx(STATES[0]))

@@ -758,7 +758,8 @@ class DWA:
     ) -> tuple[Command, Weights, DWAEvaluation]:
         """One control step with a weight policy: evaluate, ask the policy, choose."""
         ev = self.evaluate(state, waypoint_xy_m, grid, obstacles)
-        ctx = policy_context(ev, grid, last_command, density_window)
+        ctx = policy_context(ev, grid, last_command, density_window, obstacles=obstacles,
+                             robot_radius_m=self.robot.radius_m)
         wts = policy.weights(ctx)
         return self.choose(ev, wts), wts, ev
 
@@ -802,10 +803,13 @@ def best_index(evaluation: DWAEvaluation, weights: Weights) -> int:
 
 def policy_context(
     evaluation: DWAEvaluation, grid: GridMap, last_command: Command | None = None, density_window: int = 5,
-    density: float | None = None,
+    density: float | None = None, obstacles: ObstacleSnapshot | None = None,
+    robot_radius_m: float | None = None,
 ) -> PolicyContext:
     """The :class:`PolicyContext` of a step (density at the robot's cell, 1 outside the map, unless
-    the caller already has it as ``density``)."""
+    the caller already has it as ``density``); ``obstacles`` (the movers perceived) and
+    ``robot_radius_m`` are passed on for policies that look at them (the fuzzy policy's other
+    distance inputs)."""
     st = evaluation.state
     if density is not None:
         rho = float(density)
@@ -821,4 +825,7 @@ def policy_context(
         density=rho,
         evaluation=evaluation,
         last_command=last_command,
+        obstacles=obstacles,
+        grid=grid,
+        robot_radius_m=math.nan if robot_radius_m is None else float(robot_radius_m),
     )

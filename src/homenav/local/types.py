@@ -93,6 +93,9 @@ class PolicyContext:
         density: local obstacle density rho at the robot's cell.
         evaluation: the DWA's evaluation of every sample this step (a ``DWAEvaluation``).
         last_command: the command applied in the previous step.
+        obstacles: the moving obstacles perceived this step (None: not given).
+        grid: the static map (None: not given).
+        robot_radius_m: the robot's radius (NaN: not given).
     """
 
     state: RobotState
@@ -102,6 +105,9 @@ class PolicyContext:
     density: float
     evaluation: object
     last_command: Command
+    obstacles: ObstacleSnapshot | None = None
+    grid: object | None = None
+    robot_radius_m: float = math.nan
 
 
 class WeightPolicy(Protocol):

@@ -239,7 +239,8 @@ class Navigator:
         ev = self.dwa.evaluate(state, wp, self.grid, snapshot, guide=self.guide, last_command=last_command,
                                clearance_m=clearance_now_m, obstacle_segments=segments,
                                obstacle_lanes=lanes)
-        pctx = policy_context(ev, self.grid, last_command, density=rho)
+        pctx = policy_context(ev, self.grid, last_command, density=rho, obstacles=snapshot,
+                              robot_radius_m=self.robot.radius_m)
         w = self.policy.weights(pctx)
         self._last_weights = w
         cmd = self.dwa.choose(ev, w)
