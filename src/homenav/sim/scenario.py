@@ -357,8 +357,8 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
 # ------------------------------------------------------------------ files
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
-    "obstacles", "obstacle_redraw_period_s", "obstacle_motion", "robot", "planner", "strategy", "policy", "dwa",
-    "limits", "plan_inflation_m", "config", "navigator",
+    "obstacles", "obstacle_redraw_period_s", "obstacle_motion", "robot", "planner", "strategy", "policy",
+    "dwa", "limits", "plan_inflation_m", "config", "navigator",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
                "sensing_range_m": "sensing_range_m"}
