@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from homenav.errors import InvalidParameterError
 from homenav.experiments.layouts import (
     choose_queries,
     coarsen,
@@ -231,3 +233,43 @@ def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
         # the segment passes through the path: its midpoint region touches the polyline
         pts = a + np.linspace(0, 1, 41)[:, None] * (b - a)
         assert min(_dist_to_polyline(p, path) for p in pts) < 0.05
+
+
+@pytest.mark.parametrize("clutter", [0.0, 0.03, 0.07, 0.10])
+def test_clutter_level_is_reached_and_keeps_the_guarantees(clutter):
+    from homenav.experiments.layouts import home_layout, is_connected, planning_free
+
+    for seed in range(3):
+        lay = home_layout(seed, clutter=clutter)
+        g = lay.grid
+        assert lay.clutter_target == clutter
+        assert lay.clutter_fraction == pytest.approx(clutter, abs=0.5 / (40 * 40))
+        assert lay.furniture_cells == round(lay.clutter_fraction * 40 * 40)
+        assert is_connected(g.occupied)
+        assert is_connected(~planning_free(g.occupied, g.resolution_m, 0.15))
+        assert np.array_equal(generate_home(seed, clutter=clutter).occupied, g.occupied)  # seeded
+    # more clutter, more occupied cells on the same seed's walls
+    occ = [home_layout(5, clutter=c).grid.occupied.sum() for c in (0.0, 0.05, 0.1)]
+    assert occ[0] < occ[1] < occ[2]
+
+
+def test_clutter_default_layouts_unchanged_and_measured():
+    from homenav.experiments.layouts import home_layout
+
+    lay = home_layout(3)
+    assert lay.clutter_target is None and 0 < lay.clutter_fraction < 0.2
+    assert np.array_equal(lay.grid.occupied, generate_home(3).occupied)
+
+
+@pytest.mark.parametrize("bad", [-0.01, 1.0, 1.5, float("nan"), "lots"])
+def test_clutter_outside_the_unit_interval_is_refused_with_the_limit(bad):
+    with pytest.raises(InvalidParameterError, match=r"\[0, 1\)"):
+        generate_home(0, clutter=bad)
+
+
+def test_size_below_the_generator_minimum_is_refused_with_the_limit():
+    from homenav.experiments.layouts import MIN_LAYOUT_CELLS
+
+    with pytest.raises(InvalidParameterError, match=f"at least {MIN_LAYOUT_CELLS} x {MIN_LAYOUT_CELLS}"):
+        generate_home(0, MIN_LAYOUT_CELLS - 1, 40)
+    assert generate_home(0, MIN_LAYOUT_CELLS, MIN_LAYOUT_CELLS).shape == (MIN_LAYOUT_CELLS, MIN_LAYOUT_CELLS)

@@ -275,7 +275,13 @@ def map_label(map_id: str) -> str:
     from pathlib import Path
 
     if map_id.startswith("layout:"):
-        return "layout-" + map_id.split(":")[1]
+        parts = map_id.split(":")
+        label = "layout-" + parts[1]
+        if len(parts) > 2 and parts[2] != "40x40":
+            label += "-" + parts[2]
+        if len(parts) > 3:
+            label += "-" + parts[3]
+        return label
     if map_id.startswith("file:"):
         p = Path(map_id[5:])
         name = p.parent.name if p.name == "map.yaml" else p.stem

@@ -86,9 +86,8 @@ def resolve_map(map_id: str) -> MapInfo:
 
 def _load_other(map_id: str) -> GridMap:
     if map_id.startswith("layout:"):
-        _, seed, size = map_id.split(":")
-        r, c = (int(v) for v in size.split("x"))
-        g = generate_home(int(seed), r, c, WORK_RESOLUTION_M)
+        seed, r, c, clutter = parse_layout_id(map_id)
+        g = generate_home(seed, r, c, WORK_RESOLUTION_M, clutter=clutter)
     elif map_id.startswith("file:"):
         from homenav.maps import load_map
 
@@ -106,6 +105,30 @@ def _load_other(map_id: str) -> GridMap:
     # only the largest free region is used: unreachable pockets are walled off
     occ = g.occupied | ~largest_free_component(g.occupied)
     return GridMap(occ, g.resolution_m, (0.0, 0.0), configs.map_label(map_id))
+
+
+def layout_id(seed: int, rows: int = 40, cols: int = 40, clutter: float | None = None) -> str:
+    """The map id of a generated layout: ``layout:SEED:RxC`` or, with a clutter level,
+    ``layout:SEED:RxC:cLEVEL`` (:func:`homenav.experiments.layouts.generate_home`)."""
+    base = f"layout:{int(seed)}:{int(rows)}x{int(cols)}"
+    return base if clutter is None else f"{base}:c{float(clutter):g}"
+
+
+def parse_layout_id(map_id: str) -> tuple[int, int, int, float | None]:
+    """``(seed, rows, cols, clutter or None)`` of a :func:`layout_id`."""
+    parts = map_id.split(":")
+    try:
+        if parts[0] != "layout" or len(parts) not in (3, 4):
+            raise ValueError
+        r, c = (int(v) for v in parts[2].split("x"))
+        clutter = None
+        if len(parts) == 4:
+            if not parts[3].startswith("c"):
+                raise ValueError
+            clutter = float(parts[3][1:])
+        return int(parts[1]), r, c, clutter
+    except ValueError:
+        raise HomenavError(f"bad layout map id '{map_id}'; use layout:SEED:RxC or layout:SEED:RxC:cLEVEL") from None
 
 
 def _materialise(map_id: str, grid: GridMap) -> str:

@@ -5,7 +5,12 @@ house (``corridor_width_cells``, default 3-4 cells), the two sides split recursi
 (binary space partition) by 1-cell walls, every wall given a doorway (``door_width_cells``, default
 3-4 cells, i.e. 0.6-0.8 m at 0.2 m), every room touching the corridor given a door onto it, and
 furniture rectangles along walls and in the middle of rooms. Default 40 x 40 cells at 0.2 m (an
-8 m x 8 m home, like the paper's map); size and resolution are parameters. Why 3 cells at least:
+8 m x 8 m home, like the paper's map); size (at least :data:`MIN_LAYOUT_CELLS` a side) and
+resolution are parameters. The amount of furniture is either a count per room
+(``furniture_per_room``, the default) or a *clutter level* (``clutter``): the fraction of the map's
+cells that furniture covers, placed until it is reached (0 = empty rooms; up to 10 % at 40 x 40
+was reached for every seed we tried, higher levels may fall short where more furniture would split
+the free space -- :func:`home_layout` reports the fraction reached). Why 3 cells at least:
 navigation plans on the map inflated by the robot radius (0.15 m = a 3 x 3 dilation at 0.2 m), which
 closes a 2-cell doorway and leaves one cell of a 3-cell one.
 
@@ -26,6 +31,8 @@ layout takes a few ms.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -87,6 +94,39 @@ def _check_range(name: str, v) -> tuple[int, int]:
     return lo, hi
 
 
+#: the smallest side, in cells, the generator draws a home on (outer wall, corridor, two rooms)
+MIN_LAYOUT_CELLS = 12
+
+
+@dataclass(frozen=True)
+class HomeLayout:
+    """A generated home and what its furniture covers.
+
+    Attributes:
+        grid: the floor plan.
+        furniture_cells: cells blocked by furniture (and by pockets furniture cut off).
+        clutter_fraction: ``furniture_cells / (rows * cols)``.
+        clutter_target: the requested clutter level (None: ``furniture_per_room`` was used).
+    """
+
+    grid: GridMap
+    furniture_cells: int
+    clutter_fraction: float
+    clutter_target: float | None
+
+
+def check_clutter(clutter) -> float:
+    """``clutter`` as a float in [0, 1), or an :class:`InvalidParameterError` naming the limit."""
+    try:
+        c = float(clutter)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"clutter level must be a number in [0, 1), got {clutter!r}") from None
+    if not (np.isfinite(c) and 0.0 <= c < 1.0):
+        raise InvalidParameterError(
+            f"clutter level must lie in [0, 1) (a fraction of the map's cells), got {clutter!r}")
+    return c
+
+
 def generate_home(
     seed: int,
     rows: int = 40,
@@ -99,15 +139,48 @@ def generate_home(
     door_width_cells: tuple[int, int] = (3, 4),
     corridor_width_cells: tuple[int, int] = (3, 4),
     inflation_m: float = 0.15,
+    clutter: float | None = None,
 ) -> GridMap:
     """A seeded home floor plan (see the module docstring); same seed, same map.
 
     ``door_width_cells`` / ``corridor_width_cells``: inclusive (min, max) widths drawn per doorway /
     for the corridor. ``inflation_m``: the planning inflation (robot radius) under which the free
-    space must stay connected too (0: the raw grid only).
+    space must stay connected too (0: the raw grid only). ``clutter``: the fraction of the map's
+    cells to cover with furniture, in [0, 1) (None: ``furniture_per_room`` pieces per room, the
+    layouts of earlier versions, unchanged). :func:`home_layout` gives the same map with the
+    fraction reached.
     """
-    if rows < 12 or cols < 12:
-        raise InvalidParameterError(f"a home layout needs at least 12 x 12 cells, got {rows} x {cols}")
+    return home_layout(seed, rows, cols, resolution_m, max_room_cells, min_room_cells, furniture_per_room,
+                       name, door_width_cells, corridor_width_cells, inflation_m, clutter).grid
+
+
+def home_layout(
+    seed: int,
+    rows: int = 40,
+    cols: int = 40,
+    resolution_m: float = 0.2,
+    max_room_cells: int = 16,
+    min_room_cells: int = 5,
+    furniture_per_room: tuple[int, int] = (1, 3),
+    name: str | None = None,
+    door_width_cells: tuple[int, int] = (3, 4),
+    corridor_width_cells: tuple[int, int] = (3, 4),
+    inflation_m: float = 0.15,
+    clutter: float | None = None,
+) -> HomeLayout:
+    """:func:`generate_home` with what the furniture covers (a :class:`HomeLayout`).
+
+    Raises
+    ------
+    InvalidParameterError
+        A side below :data:`MIN_LAYOUT_CELLS`, a clutter level outside [0, 1), bad room or width
+        ranges, a negative inflation.
+    """
+    if rows < MIN_LAYOUT_CELLS or cols < MIN_LAYOUT_CELLS:
+        raise InvalidParameterError(f"a home layout needs at least {MIN_LAYOUT_CELLS} x {MIN_LAYOUT_CELLS} "
+                                    f"cells, got {rows} x {cols}")
+    if clutter is not None:
+        clutter = check_clutter(clutter)
     if min_room_cells < 3 or max_room_cells < 2 * min_room_cells + 1:
         raise InvalidParameterError(
             f"need min_room_cells >= 3 and max_room_cells >= 2*min_room_cells+1, got "
@@ -227,32 +300,60 @@ def generate_home(
     occ = _settle(occ, resolution_m, inflation_m)
 
     # furniture: rectangles against a wall or free-standing, never on doorways, never splitting
-    lo_n, hi_n = furniture_per_room
-    for r0, r1, c0, c1 in rooms:
-        for _ in range(int(rng.integers(lo_n, hi_n + 1))):
-            for _attempt in range(8):
-                fh = int(rng.integers(1, max(2, min(5, (r1 - r0) // 2)) + 1))
-                fw = int(rng.integers(1, max(2, min(6, (c1 - c0) // 2)) + 1))
-                if fh >= r1 - r0 - 1 or fw >= c1 - c0 - 1:
-                    continue
-                rr = int(rng.integers(r0, r1 - fh + 1))
-                cc = int(rng.integers(c0, c1 - fw + 1))
-                if rng.random() < 0.6:  # push against a wall, as furniture usually stands
-                    if rng.random() < 0.5:
-                        rr = r0 if rng.random() < 0.5 else r1 - fh
-                    else:
-                        cc = c0 if rng.random() < 0.5 else c1 - fw
-                block = (slice(rr, rr + fh), slice(cc, cc + fw))
-                if doors[block].any() or occ[block].all():
-                    continue
-                trial = occ.copy()
-                trial[block] = True
-                if connected(trial):
-                    occ = trial
-                    break
+    before_furniture = int(occ.sum())
+
+    def draw_block(r0: int, r1: int, c0: int, c1: int, limit: int | None = None):
+        fh = int(rng.integers(1, max(2, min(5, (r1 - r0) // 2)) + 1))
+        fw = int(rng.integers(1, max(2, min(6, (c1 - c0) // 2)) + 1))
+        if fh >= r1 - r0 - 1 or fw >= c1 - c0 - 1:
+            return None
+        if limit is not None and fh * fw > limit:  # shrink to what the clutter level has left
+            fw = max(1, min(fw, limit // fh))
+            fh = max(1, min(fh, limit // fw))
+        rr = int(rng.integers(r0, r1 - fh + 1))
+        cc = int(rng.integers(c0, c1 - fw + 1))
+        if rng.random() < 0.6:  # push against a wall, as furniture usually stands
+            if rng.random() < 0.5:
+                rr = r0 if rng.random() < 0.5 else r1 - fh
+            else:
+                cc = c0 if rng.random() < 0.5 else c1 - fw
+        return slice(rr, rr + fh), slice(cc, cc + fw)
+
+    if clutter is None:
+        lo_n, hi_n = furniture_per_room
+        for r0, r1, c0, c1 in rooms:
+            for _ in range(int(rng.integers(lo_n, hi_n + 1))):
+                for _attempt in range(8):
+                    block = draw_block(r0, r1, c0, c1)
+                    if block is None or doors[block].any() or occ[block].all():
+                        continue
+                    trial = occ.copy()
+                    trial[block] = True
+                    if connected(trial):
+                        occ = trial
+                        break
+    else:
+        target = int(round(clutter * rows * cols))
+        areas = np.array([(r1 - r0) * (c1 - c0) for r0, r1, c0, c1 in rooms], dtype=float)
+        weights = areas / areas.sum()
+        placed = 0
+        for _attempt in range(max(400, 60 * len(rooms))):
+            if placed >= target:
+                break
+            r0, r1, c0, c1 = rooms[int(rng.choice(len(rooms), p=weights))]
+            block = draw_block(r0, r1, c0, c1, target - placed)
+            if block is None or doors[block].any() or occ[block].all():
+                continue
+            trial = occ.copy()
+            trial[block] = True
+            if connected(trial):
+                placed += int(trial.sum() - occ.sum())
+                occ = trial
 
     occ = _settle(occ, resolution_m, inflation_m)
-    return GridMap(occ, resolution_m, (0.0, 0.0), name or f"layout-{seed}")
+    furniture = int(occ.sum()) - before_furniture
+    return HomeLayout(GridMap(occ, resolution_m, (0.0, 0.0), name or f"layout-{seed}"), furniture,
+                      furniture / float(rows * cols), clutter)
 
 
 def _settle(occ: np.ndarray, resolution_m: float, inflation_m: float) -> np.ndarray:
