@@ -128,7 +128,8 @@ def parse_layout_id(map_id: str) -> tuple[int, int, int, float | None]:
             clutter = float(parts[3][1:])
         return int(parts[1]), r, c, clutter
     except ValueError:
-        raise HomenavError(f"bad layout map id '{map_id}'; use layout:SEED:RxC or layout:SEED:RxC:cLEVEL") from None
+        raise HomenavError(
+            f"bad layout map id '{map_id}'; use layout:SEED:RxC or layout:SEED:RxC:cLEVEL") from None
 
 
 def _materialise(map_id: str, grid: GridMap) -> str:
