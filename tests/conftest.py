@@ -7,6 +7,7 @@ Without them those tests skip with the reason; under CI (CI=true) missing data i
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,8 @@ FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 os.environ.setdefault("HOMENAV_DATA", str(REPO.parent / "shared" / "data"))
 os.environ.setdefault("MPLBACKEND", "Agg")
+# tuned baselines are cached per test process in a folder of its own, never in the user's cache
+os.environ["HOMENAV_TUNING_DIR"] = tempfile.mkdtemp(prefix="homenav-tuning-")
 
 
 def _data_dir() -> Path:

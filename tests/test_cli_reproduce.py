@@ -45,3 +45,40 @@ def test_folder_of_another_configuration_is_refused(tmp_path, capsys):
     assert main(["reproduce", "--reps", "1", "--only", "T4", "--out", out, "--no-progress"]) == 0
     assert "0 jobs run" in capsys.readouterr().out
     assert main(["reproduce", "--reps", "2", "--only", "T4", "--out", out, "--no-progress", "--force"]) == 0
+
+
+def test_unknown_reading_or_baseline_lists_the_valid_ones(tmp_path, capsys):
+    out = str(tmp_path / "o")
+    assert main(["reproduce", "--readings", "on-arrival,sideways", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("homenav: error:")
+    assert "unknown reading 'sideways'" in err
+    assert "on-arrival, one-pass, fuzzy-movers, fuzzy-ahead" in err
+    assert main(["reproduce", "--baselines", "tuned,oracle", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert "unknown baseline 'oracle'" in err and "classic, tuned, fuzzy-mean" in err
+    for flag, bad in (("--tune-grid", "0"), ("--tune-seeds", "0")):
+        assert main(["reproduce", flag, bad, "--out", out]) == 2
+        assert "must be" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_sweeps_are_refused_with_the_limit(tmp_path, capsys):
+    out = str(tmp_path / "o")
+    cases = {
+        "clutter=0.1:0.05:3": "empty --sweep clutter range",
+        "clutter=0:0.1:0": "empty --sweep clutter range",
+        "size=40:40:3": "empty --sweep size range",
+        "clutter=0:1.2:3": "[0, 1)",
+        "clutter=-0.1": "[0, 1)",
+        "size=8:40:3": "below the layout generator's minimum of 12",
+        "density=0:1:2": "valid sweep axes: clutter, size, real",
+        "clutter=lots": "bad --sweep clutter range",
+    }
+    for text, msg in cases.items():
+        assert main(["reproduce", "--sweep", text, "--out", out]) == 2, text
+        err = capsys.readouterr().err
+        assert msg in err and err.count("\n") == 1, (text, err)
+    assert main(["reproduce", "--sweep", "size", "--sweep-layouts", "0", "--out", out]) == 2
+    assert "--sweep-layouts must be a positive integer" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -1,4 +1,4 @@
-"""Episode jobs use the Scenario defaults; the SPEC-literal DWA rows really get DWAConfig.spec();
+"""Episode jobs name their configuration and reading; SPEC-literal DWA rows get DWAConfig.spec();
 the report lists the DWA departures read from the code; the code digest is part of the fingerprint.
 
 Runtime: about 2 s (no episodes are run).
@@ -10,7 +10,7 @@ import dataclasses
 
 import pytest
 
-from homenav.errors import InvalidParameterError
+from homenav.errors import HomenavError, InvalidParameterError
 from homenav.experiments import configs
 from homenav.experiments.jobs import build_scenario, map_obstacles, resolve_map
 from homenav.experiments.report import dwa_departures, dwa_section
@@ -22,18 +22,50 @@ def _dwa_of(scenario: Scenario) -> DWAConfig:
     return _make_dwa_config({"sensing_range_m": scenario.sensing_range_m, **scenario.dwa_params})
 
 
-def test_every_default_episode_row_uses_the_scenario_defaults():
-    rows = configs.build_rows(configs.SIM_TABLES, 1)
+def test_every_episode_row_names_its_configuration_and_reading_explicitly():
+    rows = [r for r in configs.build_rows(configs.SIM_TABLES, 1) if r.kind == "episode"]
     default = Scenario()
-    assert rows
+    assert {r.scope for r in rows} == {"paper", "default", configs.SPEC_DWA_SCOPE} | {
+        rd.scope for rd in configs.READINGS}
     for r in rows:
         s = build_scenario(r.config, 0)
+        # the configuration is the job's, never the Scenario's default by omission
+        assert "config" in r.config and s.config == r.config["config"]
+        assert s.config == ("default" if r.scope == "default" else "paper")
         assert s.inflation_m == default.inflation_m == default.robot.radius_m > 0
         assert s.plan_inflation_m is None  # not pinned: a change of the default is picked up
         if r.scope == configs.SPEC_DWA_SCOPE:
             assert _dwa_of(s) == DWAConfig.spec()
         else:
             assert s.dwa_params == {} and _dwa_of(s) == DWAConfig()
+        reading = next((rd for rd in configs.READINGS if rd.scope == r.scope), None)
+        assert s.obstacle_motion == (reading.motion if reading and reading.motion else "shuttle")
+        if s.strategy == "look-ahead":
+            want = dict(reading.strategy_params) if reading else {}
+            assert s.strategy_params.get("switch_rule") == want.get("switch_rule")
+        if s.policy == "fuzzy":
+            want = dict(reading.fuzzy_params) if reading else {}
+            assert s.policy_params.get("distance_input") == want.get("distance_input")
+        with pytest.raises(HomenavError, match="navigation configuration"):
+            build_scenario({k: v for k, v in r.config.items() if k != "config"}, 0)
+
+
+def test_reading_rows_differ_from_the_paper_rows_only_by_their_reading():
+    rows = configs.build_rows(configs.SIM_TABLES, 2)
+    paper_rows = {(r.table, r.map, r.label): r for r in rows if r.scope == "paper"}
+    for rd in configs.READINGS:
+        mine = [r for r in rows if r.scope == rd.scope]
+        assert {r.table for r in mine} == set(rd.tables)
+        for r in mine:
+            base = paper_rows[(r.table, r.map, r.label)].config
+            assert r.seeds == paper_rows[(r.table, r.map, r.label)].seeds  # paired by seed
+            diff = {k for k in set(base) | set(r.config) if base.get(k) != r.config.get(k)}
+            assert diff <= {"strategy_params", "motion", "policy_params"}
+    # default rows: the same jobs but the configuration
+    for r in rows:
+        if r.scope == "default":
+            p = paper_rows[(r.table, r.map, r.label)].config
+            assert {**r.config, "config": "paper"} == p
 
 
 def test_table11_has_a_spec_literal_scope_on_the_main_map_only():
@@ -41,12 +73,39 @@ def test_table11_has_a_spec_literal_scope_on_the_main_map_only():
     spec = [r for r in rows if r.scope == configs.SPEC_DWA_SCOPE]
     assert sorted(r.label for r in spec) == ["fixed", "fuzzy", "pso"]
     assert {r.map for r in spec} == {"home"}
-    default = {r.label: r for r in rows if r.scope == "episodes" and r.map == "home"}
-    for r in spec:  # paired with the default rows: same seeds, same everything but the DWA
+    default = {r.label: r for r in rows if r.scope == "paper" and r.map == "home"}
+    for r in spec:  # paired with the paper rows: same seeds, same everything but the DWA
         assert r.seeds == default[r.label].seeds
         assert {k: v for k, v in r.config.items() if k != "dwa"} == default[r.label].config
     with pytest.raises(InvalidParameterError, match="unknown DWA preset"):
         configs.episode_config("home", "look-ahead", 1.2, "fuzzy", dwa="ros")
+    with pytest.raises(InvalidParameterError, match="valid configuration names: default, paper"):
+        configs.episode_config("home", "look-ahead", 1.2, "fuzzy", config="fast")
+
+
+def test_strong_baseline_rows_join_the_paper_scopes_only():
+    from homenav.experiments.baselines import Baselines, TuningSpec
+    from homenav.local.types import Weights
+
+    b = Baselines("paper", TuningSpec(), Weights(0.2, 0.5, 0.3),
+                  {"any": Weights(0.3, 0.6, 0.1), "movers": Weights(0.3, 0.4, 0.3)})
+    rows = configs.build_rows(("T10", "T11"), 2, readings=configs.READING_NAMES, baselines=b)
+    labels = {}
+    for r in rows:
+        labels.setdefault((r.table, r.scope), set()).add(r.label)
+    assert {"fixed (tuned)", "fixed (fuzzy mean)"} <= labels[("T11", "paper")]
+    fusion = {"all-jump-points + fixed (tuned)", "all-jump-points + fixed (fuzzy mean)"}
+    assert fusion <= labels[("T10", "paper")]
+    assert "fixed (tuned)" not in labels[("T11", "default")]
+    by = {(r.table, r.scope, r.label): r.config for r in rows}
+    assert by[("T11", "paper", "fixed (tuned)")]["policy_params"] == {"alpha": 0.2, "beta": 0.5, "gamma": 0.3}
+    # the fuzzy-mean baseline of a fuzzy reading is that reading's mean
+    assert by[("T11", "paper/fuzzy-movers", "fixed (fuzzy mean)")]["policy_params"]["beta"] == 0.4
+    assert by[("T11", "paper", "fixed (fuzzy mean)")]["policy_params"]["beta"] == 0.6
+    # no mean for the 'ahead' reading: no such row there
+    assert "fixed (fuzzy mean)" not in labels[("T11", "paper/fuzzy-ahead")]
+    # the tuned weights are the same job in every scope that shares the reading's settings
+    assert by[("T11", "paper/fuzzy-ahead", "fixed (tuned)")] == by[("T11", "paper", "fixed (tuned)")]
 
 
 def test_dwa_departures_are_read_from_the_code():

@@ -51,8 +51,8 @@ def _episodes(times, fail=()) -> list[dict]:
 
 
 def _t7(nominal: list[dict], sets: dict[str, list[dict]]) -> dict:
-    out = {("T7", "episodes", "home", "nominal"): nominal}
-    out.update({("T7", "episodes", "home", k): v for k, v in sets.items()})
+    out = {("T7", "paper", "home", "nominal"): nominal}
+    out.update({("T7", "paper", "home", k): v for k, v in sets.items()})
     return out
 
 
@@ -90,7 +90,7 @@ def test_table7_point_estimates_alone_decide_nothing():
 
 
 def _t7_section(reps: int = 3):
-    rows = configs.build_rows(("T7",), reps)
+    rows = configs.build_rows(("T7",), reps, scopes=("paper",))
     samp = {(r.table, r.scope, r.map, r.label): _episodes([15.0 + 0.1 * s for s in range(reps)])
             for r in rows}
     (sec,) = sections(rows, samp)
@@ -134,7 +134,7 @@ def test_headings_and_paper_columns_are_right_for_every_map():
     pairs = _section("T9", "pairs", "layout:0:40x40")["home"]
     text = "\n".join(_table_md(pairs))
     assert "(paper)" not in text and "no random-pair experiment" in text
-    ep = _section("T11", "episodes", "layout:0:40x40")
+    ep = _section("T11", "paper", "layout:0:40x40")
     assert "(paper)" in "\n".join(_table_md(ep["home"]))
     assert "(paper)" not in "\n".join(_table_md(ep["layout-0"]))
 
@@ -178,7 +178,7 @@ def test_figures_are_chosen_from_their_tables_rows():
     rows = source_rows(("F6", "F9"), 4)
     assert {(r.table, r.label) for r in rows} == {("T10", "all-jump-points"), ("T10", "look-ahead"),
                                                   ("T11", "fixed"), ("T11", "fuzzy"), ("T11", "pso")}
-    assert all(r.scope == "episodes" and r.map == "home" and r.seeds == (0, 1, 2, 3) for r in rows)
+    assert all(r.scope == "paper" and r.map == "home" and r.seeds == (0, 1, 2, 3) for r in rows)
     assert source_rows(("F3", "T9"), 4) == []
 
 

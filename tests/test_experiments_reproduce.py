@@ -17,6 +17,8 @@ from homenav.experiments.runner import RESULTS
 from homenav.experiments.stats import VERDICTS
 
 ONLY = "T9,T10"
+#: the paper's rows only (no other readings, no tuned baselines): the small runs stay fast
+LEAN = {"readings": "none", "baselines": "classic"}
 
 
 def _rows(path):
@@ -26,10 +28,11 @@ def _rows(path):
 
 
 def test_small_reproduction_writes_tables_csv_and_report(tmp_path):
-    res = reproduce(tmp_path / "o", reps=2, only=ONLY + ",F5,F9", workers=1, progress=False)
+    res = reproduce(tmp_path / "o", reps=2, only=ONLY + ",F5,F9", workers=1, progress=False, **LEAN)
     rows = _rows(res.files["csv"])
-    # T9: 6 planners x 2 scopes x 2 reps; T10: 2 strategies x 2 episodes
-    assert len(rows) == 6 * 2 * 2 + 2 * 2
+    # T9: 6 planners x 2 scopes x 2 reps; T10: 2 strategies x 2 episodes x 2 configurations
+    assert len(rows) == 6 * 2 * 2 + 2 * 2 * 2
+    assert {r["scope"] for r in rows if r["table"] == "T10"} == {"paper", "default"}
     assert {r["table"] for r in rows} == {"T9", "T10"}
     labels = {r["label"] for r in rows if r["table"] == "T9"}
     assert labels == {lab for lab, _, _ in configs.PLANNERS_T9}
@@ -55,26 +58,26 @@ def test_small_reproduction_writes_tables_csv_and_report(tmp_path):
 
 def test_resume_after_interruption_equals_fresh_run(tmp_path):
     a = tmp_path / "a"
-    reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False, **LEAN)
     lines = (a / RESULTS).read_text().splitlines(keepends=True)
     # an interrupted run: half the records flushed, the next one torn mid-write
     (a / RESULTS).write_text("".join(lines[: len(lines) // 2]) + lines[len(lines) // 2][:25])
-    res = reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    res = reproduce(a, reps=2, only=ONLY, workers=1, progress=False, figures=False, **LEAN)
     assert res.stats.skipped == len(lines) // 2 and res.stats.ran == len(lines) - len(lines) // 2
     after = (a / RESULTS).read_text().splitlines()
     assert len(after) == len(lines) == len({json.loads(x)["key"] for x in after})
-    fresh = reproduce(tmp_path / "b", reps=2, only=ONLY, workers=1, progress=False, figures=False)
+    fresh = reproduce(tmp_path / "b", reps=2, only=ONLY, workers=1, progress=False, figures=False, **LEAN)
     assert _rows(res.files["csv"]) == _rows(fresh.files["csv"])
 
 
 def test_process_pool_and_dask_equal_in_process(tmp_path):
     distributed = pytest.importorskip("distributed")
-    ref = reproduce(tmp_path / "one", reps=2, only="T9,T11", workers=1, progress=False, figures=False)
-    two = reproduce(tmp_path / "two", reps=2, only="T9,T11", workers=2, progress=False, figures=False)
+    ref = reproduce(tmp_path / "one", reps=2, only="T9,T11", workers=1, progress=False, figures=False, **LEAN)
+    two = reproduce(tmp_path / "two", reps=2, only="T9,T11", workers=2, progress=False, figures=False, **LEAN)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         dk = reproduce(tmp_path / "dask", reps=2, only="T9,T11", scheduler=cluster.scheduler_address,
-                       progress=False, figures=False)
+                       progress=False, figures=False, **LEAN)
     assert _rows(ref.files["csv"]) == _rows(two.files["csv"]) == _rows(dk.files["csv"])
 
 
@@ -93,13 +96,13 @@ def test_beyond_one_map_reports_per_map_and_pooled(tmp_path):
 @pytest.mark.shared_data
 def test_real_home_maps_in_the_shared_data(shared_data, tmp_path):
     res = reproduce(tmp_path / "r", reps=1, only="T9,T10", maps="ros,houseexpo:1", workers=1, progress=False,
-                    figures=False)
+                    figures=False, **LEAN)
     rows = _rows(res.files["csv"])
     assert {r["map"] for r in rows} >= {"home", "turtlebot3_world", "aws_small_house"}
     assert len({r["map"] for r in rows}) == 4
     assert all(r["found"] == "1" for r in rows if r["table"] == "T9")
     # every map's episodes ran (a scenario error would have stopped the run)
-    assert len([r for r in rows if r["table"] == "T10"]) == 4 * 2
+    assert len([r for r in rows if r["table"] == "T10"]) == 4 * 2 * 2  # maps x strategies x configurations
 
 
 def test_relative_out_embeds_every_figure(tmp_path, monkeypatch):

@@ -63,15 +63,17 @@ def test_obstacles_same_seed_same_motion_and_exact_reflection():
     assert np.array_equal(a.positions_xy_m, b.positions_xy_m)
 
 
-def test_one_pass_obstacles_cross_once_then_stand_at_the_end_with_the_shuttle_speeds():
+@pytest.mark.parametrize("motion", ["one-pass", "one-pass-stay"])
+def test_one_pass_obstacles_cross_once_with_the_shuttle_speeds(motion):
     spec = ObstacleSpec((1.0, 1.0), (3.0, 1.0))
     shuttle = MovingObstacles((spec,), np.random.default_rng(3), motion="shuttle")
-    once = MovingObstacles((spec,), np.random.default_rng(3), motion="one-pass")
+    once = MovingObstacles((spec,), np.random.default_rng(3), motion=motion)
     arrived = None
     for k in range(100):
         if arrived is None:  # same speeds, same positions until the end is reached
             assert once.positions_xy_m[0] == pytest.approx(shuttle.positions_xy_m[0], abs=1e-12)
             assert once.velocities_xy_mps[0] == pytest.approx(shuttle.velocities_xy_mps[0])
+            assert once.active[0]
         shuttle.advance(0.1)
         once.advance(0.1)
         assert once.speeds_mps[0] == shuttle.speeds_mps[0]
@@ -83,24 +85,33 @@ def test_one_pass_obstacles_cross_once_then_stand_at_the_end_with_the_shuttle_sp
     assert once.positions_xy_m[0] == pytest.approx([3.0, 1.0])
     assert np.array_equal(once.velocities_xy_mps[0], [0.0, 0.0])
     assert shuttle.positions_xy_m[0, 0] < 3.0  # the shuttle turned back meanwhile
-    with pytest.raises(InvalidParameterError, match="one-pass, shuttle"):
+    # one-pass: gone from the world (not perceived, no collision); one-pass-stay: still there
+    world = World(GridMap(np.zeros((30, 30), bool), 0.2), once, 0.15, 3.0)
+    at_end = (3.0, 1.2)
+    if motion == "one-pass":
+        assert not once.active[0] and len(world.perceive(at_end)) == 0
+        assert world.collision(at_end) == "" and np.isinf(world.moving_distances_m(at_end)[0])
+    else:
+        assert once.active[0] and len(world.perceive(at_end)) == 1
+        assert "moving obstacle" in world.collision(at_end)
+    with pytest.raises(InvalidParameterError, match="one-pass, one-pass-stay, shuttle"):
         MovingObstacles((spec,), np.random.default_rng(0), motion="teleport")
 
 
 def test_obstacle_motion_in_scenarios_and_files(tmp_path):
-    s = dataclasses.replace(Scenario(), obstacle_motion="one-pass", time_limit_s=8.0, policy="fixed")
+    s = dataclasses.replace(Scenario(), obstacle_motion="one-pass-stay", time_limit_s=8.0, policy="fixed")
     res = run_episode(s, seed=2)
     end = np.array([o.end_xy_m for o in s.obstacles])
     assert np.allclose(res.obstacle_xy_m[-1], end)  # both crossed within 8 s and stand at their ends
-    with pytest.raises(InvalidParameterError, match="valid obstacle motion names: one-pass, shuttle"):
+    with pytest.raises(InvalidParameterError, match="motion names: one-pass, one-pass-stay, shuttle"):
         dataclasses.replace(Scenario(), obstacle_motion="loop")
     p = tmp_path / "s.yaml"
     p.write_text("obstacle_motion: one-pass\n")
     assert load_scenario(p).obstacle_motion == "one-pass"
     p.write_text(yaml.safe_dump(scenario_to_dict(s)))
-    assert load_scenario(p).obstacle_motion == "one-pass"
+    assert load_scenario(p).obstacle_motion == "one-pass-stay"
     p.write_text("obstacle_motion: loop\n")
-    with pytest.raises(MapFormatError, match="one-pass, shuttle") as e:
+    with pytest.raises(MapFormatError, match="one-pass, one-pass-stay, shuttle") as e:
         load_scenario(p)
     assert e.value.key == "obstacle_motion"
 

@@ -61,7 +61,61 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="interleaved rounds per planner timing job; each planner's time on a query is its "
         "minimum over them (default 20, at least 2)",
     )
+    p.add_argument(
+        "--readings",
+        default=None,
+        metavar="NAMES",
+        help="other readings of the paper to run beside SPEC's, each its own scope: on-arrival, one-pass, "
+        "fuzzy-movers, fuzzy-ahead, comma-separated, or all (default) / none",
+    )
+    p.add_argument(
+        "--baselines",
+        default=None,
+        metavar="NAMES",
+        help="fixed-weight baselines of Tables 10/11: classic (the paper's, always), tuned, fuzzy-mean, "
+        "comma-separated, or all (default)",
+    )
+    p.add_argument(
+        "--tune-grid",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the tuned baseline searches the weight simplex in steps of 1/N (default 10)",
+    )
+    p.add_argument(
+        "--tune-seeds",
+        type=int,
+        default=None,
+        metavar="K",
+        help="training episode seeds per training map of the strong baselines (default 4)",
+    )
+    p.add_argument(
+        "--sweep",
+        default=None,
+        metavar="AXES",
+        help="when does each claim hold: clutter[=LO:HI:N] (furniture fraction of the cells, default "
+        "0:0.1:5), size[=LO:HI:N] (cells a side, default 20:80:4), real[=N] (every ROS map and N "
+        "HouseExpo renders, default 10), comma-separated",
+    )
+    p.add_argument("--sweep-layouts", type=int, default=4, metavar="K",
+                   help="generated layouts per sweep level (default 4)")
+    p.add_argument("--sweep-reps", type=int, default=10, metavar="R",
+                   help="episodes and search pairs per sweep map (default 10)")
     return p
+
+
+def _tuning(args):
+    from homenav.errors import InvalidParameterError
+    from homenav.experiments.baselines import TRAIN_EPISODE_SEEDS, TuningSpec
+
+    kw = {}
+    if args.tune_grid is not None:
+        kw["grid_divisions"] = args.tune_grid
+    if args.tune_seeds is not None:
+        if args.tune_seeds < 1:
+            raise InvalidParameterError(f"--tune-seeds must be a positive integer, got {args.tune_seeds}")
+        kw["train_seeds"] = tuple(range(TRAIN_EPISODE_SEEDS[0], TRAIN_EPISODE_SEEDS[0] + args.tune_seeds))
+    return TuningSpec(**kw) if kw else None
 
 
 def run(args) -> int:
@@ -80,6 +134,12 @@ def run(args) -> int:
         connect_timeout_s=args.connect_timeout,
         figures=not args.no_figures,
         **({} if args.timing_rounds is None else {"timing_rounds": args.timing_rounds}),
+        readings=args.readings,
+        baselines=args.baselines,
+        tuning=_tuning(args),
+        sweep=args.sweep,
+        sweep_layouts=args.sweep_layouts,
+        sweep_reps=args.sweep_reps,
     )
     print(
         f"{res.stats.ran} jobs run, {res.stats.skipped} resumed from {res.out / 'results.jsonl'}; "

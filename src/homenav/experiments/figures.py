@@ -48,8 +48,8 @@ def source_rows(names: tuple[str, ...], reps: int, main_map: str = "home") -> li
     out: list[configs.Row] = []
     for table in sorted({FIGURE_SOURCES[n][0] for n in names if n in FIGURE_SOURCES}):
         labels = {lab for n, (t, labs) in FIGURE_SOURCES.items() if t == table for lab in labs}
-        out += [r for r in configs.build_rows((table,), reps, (main_map,))
-                if r.scope == "episodes" and r.map == main_map and r.label in labels]
+        out += [r for r in configs.build_rows((table,), reps, (main_map,), scopes=(configs.PRIMARY_CONFIG,))
+                if r.scope == configs.PRIMARY_CONFIG and r.map == main_map and r.label in labels]
     return out
 
 
@@ -147,13 +147,14 @@ def make_figures(
     skipped: dict[str, str] = {}
     captions: dict[str, str] = {}
     samp = samp or {}
-    row_by = {(r.table, r.label): r for r in rows or [] if r.scope == "episodes" and r.map == main_map}
+    row_by = {(r.table, r.label): r for r in rows or []
+              if r.scope == configs.PRIMARY_CONFIG and r.map == main_map}
     episodes: dict = {}
 
     def pick(name: str):
         table, labels = FIGURE_SOURCES[name]
         labels = tuple(lab for lab in labels if (table, lab) in row_by) or labels
-        runs = {lab: samp.get((table, "episodes", main_map, lab), []) for lab in labels}
+        runs = {lab: samp.get((table, configs.PRIMARY_CONFIG, main_map, lab), []) for lab in labels}
         seed, why = representative_seed(runs)
         if seed is None:
             seed, why = FALLBACK_SEED, f"Seed {FALLBACK_SEED} (the first evaluation seed): {why}."
@@ -233,8 +234,9 @@ def _rerun(table: str, label: str, seed: int, row_by: dict, main_map: str):
     if row is not None:
         cfg = row.config
     else:  # no row given: the table's configuration as configs builds it
-        cfg = next(r.config for r in configs.build_rows((table,), 1, (main_map,))
-                   if r.scope == "episodes" and r.label == label)
+        cfg = next(r.config for r in configs.build_rows((table,), 1, (main_map,),
+                                                        scopes=(configs.PRIMARY_CONFIG,))
+                   if r.scope == configs.PRIMARY_CONFIG and r.label == label)
     return run_episode(build_scenario(cfg, seed), seed)
 
 

@@ -339,16 +339,27 @@ def robot_radius_m() -> float:
 
 
 def build_scenario(cfg: dict, seed: int):
-    """The :class:`homenav.sim.scenario.Scenario` of an episode job configuration."""
+    """The :class:`homenav.sim.scenario.Scenario` of an episode job configuration.
+
+    Everything an episode of the reproduction depends on is set here from the job, explicitly: the
+    map (its query and its movers, :func:`map_obstacles`), adaptive JPS with the paper's alpha and
+    window, the job's strategy, policy and their parameters, the named navigation configuration
+    (``cfg["config"]``, required: ``paper`` or ``default``, :mod:`homenav.sim.presets`), the
+    obstacle motion (``cfg["motion"]``, default ``shuttle``) and, for ``dwa: spec``, every
+    ``DWAConfig.spec()`` field. The rest (robot, limits, planning inflation = robot radius) is
+    ``Scenario()``'s.
+    """
     from homenav.sim.scenario import Scenario
 
+    if "config" not in cfg:
+        raise HomenavError(f"episode job without a navigation configuration ('config'): {cfg!r}")
     info = resolve_map(cfg["map"])
-    policy_params: dict = {}
+    policy_params: dict = dict(cfg.get("policy_params", {}))
     if "perturb" in cfg:
-        policy_params = {
+        policy_params.update({
             "perturb_seed": int(cfg["perturb"]["seed"]),
             "perturb_fraction": float(cfg["perturb"]["fraction"]),
-        }
+        })
     dwa_params: dict = {}
     if cfg.get("dwa") == "spec":
         from homenav.local.dwa import DWAConfig
@@ -374,11 +385,15 @@ def build_scenario(cfg: dict, seed: int):
         policy_params=policy_params,
         dwa_params=dwa_params,
         seed=int(seed),
+        config=cfg["config"],
+        obstacle_motion=cfg.get("motion", "shuttle"),
     )
 
 
 def episode_job(job: Job) -> dict:
+    """One episode: its metrics, the policy's mean weights and the wall time."""
     from homenav.sim.episode import run_episode
+    from homenav.sim.navigator import MODES
 
     t0 = time.perf_counter()
     res = run_episode(build_scenario(job.config, job.seed), job.seed)
@@ -392,6 +407,13 @@ def episode_job(job: Job) -> dict:
             out[k] = float(v)
         else:
             out[k] = str(v)
+    # the weights the policy gave, averaged over the steps the DWA chose (the fuzzy-mean baseline)
+    log = res.log
+    dwa_steps = np.asarray(log.mode) == MODES.index("dwa")
+    out["weight_steps"] = int(dwa_steps.sum())
+    for k in ("alpha", "beta", "gamma"):
+        v = np.asarray(getattr(log, k))[dwa_steps]
+        out[f"{k}_mean"] = float(v.mean()) if len(v) else float("nan")
     out["wall_s"] = time.perf_counter() - t0
     return out
 

@@ -23,7 +23,7 @@ import re
 from pathlib import Path
 
 from homenav.experiments import paper
-from homenav.experiments.configs import SPEC_DWA_SCOPE, Row, map_label
+from homenav.experiments.configs import SPEC_DWA_SCOPE, Row, is_sweep_scope, map_label
 from homenav.experiments.runner import canonical
 from homenav.experiments.stats import (
     ALPHA,
@@ -38,6 +38,7 @@ from homenav.experiments.tables import (
     ROBUST_TIME_PCT,
     Comparison,
     comparisons,
+    family,
     holm_family_size,
     robustness,
     row_result,
@@ -140,10 +141,17 @@ def _peq(p: float) -> str:
     return text if text.startswith("<") else f"= {text}"
 
 
+def is_nav_scope(scope: str) -> bool:
+    """Whether ``scope`` holds navigation episodes of the main tables (a configuration, a reading,
+    the SPEC-literal DWA), not a search scope or a sweep condition."""
+    return scope not in ("fixed", "pairs") and not is_sweep_scope(scope)
+
+
 def paper_applies(sec) -> bool:
     """Whether the paper's numbers describe the experiment of section ``sec``: the paper's map, and
-    its fixed query (Tables 4, 5, 9) or its episodes (Tables 6, 7, 10, 11)."""
-    return sec.map == PAPER_MAP and sec.scope in ("fixed", "episodes", SPEC_DWA_SCOPE)
+    its fixed query (Tables 4, 5, 9) or its episodes (Tables 6, 7, 10, 11, in every configuration
+    and reading: the paper's numbers stand beside each, labelled as the paper's)."""
+    return sec.map == PAPER_MAP and (sec.scope == "fixed" or is_nav_scope(sec.scope))
 
 
 def _paper_row(sec, label: str) -> dict:
@@ -244,17 +252,32 @@ def _outcomes_md(sec, samp: dict[tuple, list[dict]]) -> list[str]:
     return ["", "Episode outcomes: " + "; ".join(parts) + "."]
 
 
-def section_heading(sec) -> str:
-    """The heading of a table section: the table, the map and what its seeds are."""
-    where = "each map's" if sec.map == "pooled" else f"the {sec.map} map's"
-    scope = {
+def scope_text(scope: str, where: str = "the map's") -> str:
+    """What a scope is, in words: the configuration and the reading its numbers come from."""
+    from homenav.experiments.configs import READINGS
+
+    for r in READINGS:
+        if scope == r.scope:
+            return (f"configuration **paper**, reading **{r.name}** ({r.axis}: {r.text}; SPEC's reading "
+                    f"is {r.spec}), episodes paired by seed")
+    if is_sweep_scope(scope):
+        return f"sweep condition **{scope[len('sweep:'):]}**, configuration paper, SPEC's readings"
+    return {
         "fixed": f"{where} fixed start/goal; seeds are timing repeats of one query",
         "pairs": "seeded random start/goal pairs, paired across configurations by pair",
-        "episodes": "episodes paired by seed across configurations (our default DWA)",
-        SPEC_DWA_SCOPE: "**SPEC-literal DWA** (`DWAConfig.spec()`, not our default), episodes on the "
-        "same seeds as the default rows",
-    }.get(sec.scope, sec.scope)
-    return f"### {sec.title} — map {sec.map}, {scope}"
+        "paper": "configuration **paper** (the paper's method, SPEC's readings; the verdicts of record), "
+        "episodes paired by seed",
+        "default": "configuration **default** (everything that makes the robot arrive, SPEC's readings; "
+        "beside the verdicts, not judged), episodes paired by seed",
+        SPEC_DWA_SCOPE: "configuration paper with the **SPEC-literal DWA** (`DWAConfig.spec()`), episodes "
+        "on the same seeds",
+    }.get(scope, scope)
+
+
+def section_heading(sec) -> str:
+    """The heading of a table section: the table, the map, the configuration/reading and the seeds."""
+    where = "each map's" if sec.map == "pooled" else f"the {sec.map} map's"
+    return f"### {sec.title} — map {sec.map}, {scope_text(sec.scope, where)}"
 
 
 def _ci_text(c: Comparison) -> str:
@@ -294,8 +317,11 @@ Verdict rule (α = {ALPHA:g}, applied in this order). Our effect is the change o
   metrics the Newcombe interval) with margin ±{EQUIVALENCE_MARGIN_PCT:g} % of our baseline mean, or
   ±{frac} × the paper's change where that is smaller, so that *no effect* always excludes the
   paper's effect (±{EQUIVALENCE_MARGIN_PCT:g} % for the paper's "no difference" claims). Holm's
-  step-down adjustment runs over all {n_tests} tests of this section at once (each comparison's
-  difference test and its equivalence test); the verdict uses the adjusted p-values.
+  step-down adjustment runs over each family of tests at once (each comparison's difference test
+  and its equivalence test): the verdicts of record (the search scopes and configuration paper with
+  SPEC's readings: {n_tests} tests) are one family; configuration default, each other reading, the
+  SPEC-literal DWA and each sweep condition are families of their own, so that reporting more
+  readings never weakens the verdicts of record. The verdict uses the adjusted p-values.
 
 1. **no effect**: equivalence shown (a difference may also be significant; it is then inside the
   margin).
@@ -346,8 +372,9 @@ Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in 
     return L
 
 
-def robustness_md(rb) -> list[str]:
-    L = ["", "### Table 7 robustness statement", ""]
+def robustness_md(rb, scope: str = "paper") -> list[str]:
+    judged = "the verdict of record" if scope == "paper" else "beside the verdict of record, not judged"
+    L = ["", f"### Table 7 robustness statement — configuration {scope} ({judged})", ""]
     L += _unwrap(f"""
 The paper: under every perturbed set the navigation time deviates from the nominal controller's
   by no more than {ROBUST_TIME_PCT:g} % and the success rate by no more than {ROBUST_SUCCESS_PP:g}
@@ -375,6 +402,27 @@ The paper: under every perturbed set the navigation time deviates from the nomin
     return L
 
 
+def _config_of(scope: str) -> str:
+    """The navigation configuration a scope's numbers come from ("search" for the global tables)."""
+    if scope in ("fixed", "pairs"):
+        return "– (search)"
+    if scope.startswith("default"):
+        return "default"
+    return "paper"
+
+
+def _headline_rows(heads: list[Comparison]) -> list[str]:
+    L = ["| claim | configuration | scope / map | ours: change [95 % CI] (baseline → treatment) "
+         "| paper (its home map) | verdict | agrees |", "|---|---|---|---|---|---|---|"]
+    for c in heads:
+        ours = f"{_ci_text(c)} ({fmt(c.base_mean)} → {fmt(c.treat_mean)})" if c.n else f"– ({c.note})"
+        L.append(
+            f"| {c.claim.text} ({c.claim.metric}) | {_config_of(c.scope)} | {c.scope} / {c.map} | {ours} "
+            f"| {c.claim.paper_change_pct:+.2f} % | **{c.verdict}** | {c.agrees} |"
+        )
+    return L
+
+
 def build_markdown(
     rows: list[Row],
     records: dict[str, dict],
@@ -382,10 +430,19 @@ def build_markdown(
     figures: dict[str, Path],
     timing: dict | None = None,
     captions: dict[str, str] | None = None,
+    baselines=None,
+    sweep=None,
+    sweep_figures: dict[str, Path] | None = None,
 ) -> str:
+    """The report's markdown (module docstring); ``baselines`` / ``sweep`` add their sections."""
+    from homenav.experiments import readings_report, sweeps
+    from homenav.experiments.tables import PRIMARY_FAMILY, family
+
     samp = samples(rows, records)
-    secs = sections(rows, samp)
-    comps = comparisons(rows, samp)
+    main_rows = [r for r in rows if not is_sweep_scope(r.scope)]
+    secs = sections(main_rows, samp)
+    all_comps = comparisons(rows, samp)
+    comps = [c for c in all_comps if not is_sweep_scope(c.scope)]
     L: list[str] = []
     L.append("# homenav reproduction of Li et al. (Sensors 2026, 26, 3300)")
     L.append("")
@@ -397,6 +454,14 @@ def build_markdown(
         "time: compare ratios, not absolute times."
     )
     L.append("")
+    L += _unwrap("""
+Every navigation number says which **configuration** it comes from: **paper** (the paper's method
+  with only the DWA departures it needs to run at all; the verdicts of record are judged on it) or
+  **default** (everything that makes the robot arrive; shown beside, not judged), and which
+  **reading** of the paper's open points (SPEC's unless the scope says `paper/<reading>`). See
+  *Configurations*, *Readings* and *Strong baselines* below.
+""")
+    L.append("")
     L.append(f"Options: `{canonical(options)}`.")
     if timing:
         L.append(
@@ -404,23 +469,26 @@ def build_markdown(
             f"earlier results; wall time {timing.get('wall_s', 0):.1f} s."
         )
     L.append("")
-    heads = [c for c in comps if c.claim.headline]
+    heads = [c for c in comps if c.claim.headline and family(c.scope) == PRIMARY_FAMILY]
     if heads:
         L.append("## Headline claims, computed from our results")
         L.append("")
-        L.append("Verdicts by the rule under *Every comparison the paper makes* (Holm-adjusted).")
+        L.append("Verdicts of record: configuration paper, SPEC's readings, by the rule under *Every "
+                 "comparison the paper makes* (Holm-adjusted over the verdicts of record). A claim marked "
+                 "*against the strongest fixed-weight baseline* is judged against whichever of the classic, "
+                 "tuned and fuzzy-mean fixed weights does best on its metric here (*Strong baselines*).")
         L.append("")
-        L.append("| claim | scope / map | ours: change [95 % CI] (baseline → treatment) "
-                 "| paper (its home map) | verdict | agrees |")
-        L.append("|---|---|---|---|---|---|")
-        for c in heads:
-            ours = (f"{_ci_text(c)} ({fmt(c.base_mean)} → {fmt(c.treat_mean)})" if c.n else
-                    f"– ({c.note})")
-            L.append(
-                f"| {c.claim.text} ({c.claim.metric}) | {c.scope} / {c.map} | {ours} "
-                f"| {c.claim.paper_change_pct:+.2f} % | **{c.verdict}** | {c.agrees} |"
-            )
+        L += _headline_rows(heads)
         L.append("")
+        beside = [c for c in comps if c.claim.headline and family(c.scope) != PRIMARY_FAMILY
+                  and c.map == heads[0].map]
+        if beside:
+            L.append("The same headline claims under the other configuration and readings (each scope its "
+                     "own Holm family; for comparison, not the verdicts of record):")
+            L.append("")
+            L += _headline_rows(beside)
+            L.append("")
+    L += readings_report.configurations_md()
     L.append("## Tables")
     for sec in secs:
         L.append("")
@@ -428,25 +496,38 @@ def build_markdown(
         L.append("")
         L += _table_md(sec)
         L += _outcomes_md(sec, samp)
-    rb = robustness(samp)
-    if rb:
-        L += robustness_md(rb)
+    for scope in ("paper", "default"):
+        rb = robustness(samp, scope=scope)
+        if rb:
+            L += robustness_md(rb, scope)
+    L += readings_report.readings_md(comps, samp, main_rows)
+    L += readings_report.baselines_md(baselines, comps)
     if comps:
         L.append("")
         L.append("## Every comparison the paper makes")
         L.append("")
         L += verdict_rule_md(holm_family_size(comps))
-        L.append("")
-        L.append(
-            "| id | claim | scope / map | metric | ours (baseline → treatment) | ours change [95 % CI]"
-            " | paper change (its home map) | equivalence margin | difference test | equivalence test (TOST)"
-            " | d_z | n | verdict | agrees |"
-        )
-        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-        L += [_cmp_row(c) for c in comps]
+        fams: dict[str, list[Comparison]] = {}
+        for c in comps:
+            fams.setdefault(family(c.scope), []).append(c)
+        for fam, members in fams.items():
+            L.append("")
+            title = ("Verdicts of record (search scopes and configuration paper, SPEC's readings)"
+                     if fam == PRIMARY_FAMILY else f"Scope {fam}: {scope_text(fam)}")
+            L.append(f"### {title} — Holm over {holm_family_size(members, None)} tests")
+            L.append("")
+            L.append(
+                "| id | claim | scope / map | metric | ours (baseline → treatment) | ours change [95 % CI]"
+                " | paper change (its home map) | equivalence margin | difference test"
+                " | equivalence test (TOST) | d_z | n | verdict | agrees |"
+            )
+            L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            L += [_cmp_row(c) for c in members]
     if any(c.claim.metric == "time_ms" for c in comps) or any(s.table in ("T4", "T5", "T9") for s in secs):
         L.append("")
         L += timing_md(comps)
+    if sweep is not None:
+        L += sweeps.sweep_md(sweep, [c for c in all_comps if is_sweep_scope(c.scope)], sweep_figures or {})
     if figures:
         L.append("")
         L.append("## Figures")
@@ -669,15 +750,21 @@ def write_report(
     figures: dict[str, Path],
     timing: dict | None = None,
     captions: dict[str, str] | None = None,
+    baselines=None,
+    sweep=None,
+    sweep_figures: dict[str, Path] | None = None,
 ) -> dict[str, Path]:
     """Write results.csv, report.md, report.html and summary.json into ``out``; return their paths.
 
     Figure links in report.md are relative to ``out``; report.html embeds the images.
+    ``baselines`` (:class:`homenav.experiments.baselines.Baselines`) and ``sweep``
+    (:class:`homenav.experiments.configs.Sweep`, with ``sweep_figures``) add their sections.
     """
     out = Path(out)
     csv_path = out / "results.csv"
     write_csv(csv_path, rows, records)
-    md = build_markdown(rows, records, options, figure_links(figures, out), timing, captions)
+    md = build_markdown(rows, records, options, figure_links(figures, out), timing, captions, baselines,
+                        sweep, figure_links(sweep_figures or {}, out))
     atomic_write_text(out / "report.md", md)
     atomic_write_text(out / "report.html", markdown_to_html(md, out))
     atomic_write_text(
@@ -717,11 +804,16 @@ def summary_json(rows, records) -> dict:
                 "agrees": c.agrees,
                 "paper_change_pct": c.claim.paper_change_pct,
                 "timing_halves_pct": None if c.halves_pct is None else list(c.halves_pct),
+                "family": family(c.scope),
+                "baseline": c.claim.baseline,
+                "configuration": _config_of(c.scope),
             }
         )
-    rb = robustness(samp)
-    if rb is not None:
-        out["table7"] = {"verdict": rb.verdict, "sets": {c.label: c.status for c in rb.sets}}
+    for scope in ("paper", "default"):
+        rb = robustness(samp, scope=scope)
+        if rb is not None:
+            key = "table7" if scope == "paper" else f"table7_{scope}"
+            out[key] = {"verdict": rb.verdict, "sets": {c.label: c.status for c in rb.sets}}
     return out
 
 

@@ -313,24 +313,87 @@ def compare(
                       ci, margin, eq, halves_pct=halves)
 
 
+#: the Holm family of the verdicts of record (the global tables' scopes and the ``paper`` scope)
+PRIMARY_FAMILY = "primary"
+
+
+def family(scope: str) -> str:
+    """The Holm family of a comparison in ``scope``: :data:`PRIMARY_FAMILY` for the verdicts of record
+    (:data:`homenav.experiments.configs.PRIMARY_SCOPES`), else the scope itself (the ``default``
+    configuration, each reading, the SPEC-literal DWA and each sweep condition are families of their
+    own, so that adding a reading never weakens the verdicts of record)."""
+    from homenav.experiments.configs import PRIMARY_SCOPES
+
+    return PRIMARY_FAMILY if scope in PRIMARY_SCOPES else scope
+
+
 def apply_holm(comps: list[Comparison], alpha: float = ALPHA) -> None:
-    """Holm over every difference test and every equivalence test of ``comps``; then the verdicts."""
-    raw = [c.p for c in comps] + [math.nan if c.equiv is None else c.equiv.p for c in comps]
-    adj = holm(raw)
-    m = len(comps)
-    for i, c in enumerate(comps):
-        if c.verdict == "untested" and c.test is None:
-            continue
-        c.p_adj, c.p_equiv_adj = float(adj[i]), float(adj[m + i])
-        c.verdict = verdict(c.claim.direction, c.claim.paper_change_pct, c.change_pct, c.ci_pct,
-                            c.p_adj, c.p_equiv_adj, alpha)
-        c.agrees = agreement(c.claim.direction, c.verdict)
+    """Holm over every difference test and every equivalence test of each family of ``comps``
+    (:func:`family`); then the verdicts."""
+    fams: dict[str, list[Comparison]] = {}
+    for c in comps:
+        fams.setdefault(family(c.scope), []).append(c)
+    for members in fams.values():
+        raw = [c.p for c in members] + [math.nan if c.equiv is None else c.equiv.p for c in members]
+        adj = holm(raw)
+        m = len(members)
+        for i, c in enumerate(members):
+            if c.verdict == "untested" and c.test is None:
+                continue
+            c.p_adj, c.p_equiv_adj = float(adj[i]), float(adj[m + i])
+            c.verdict = verdict(c.claim.direction, c.claim.paper_change_pct, c.change_pct, c.ci_pct,
+                                c.p_adj, c.p_equiv_adj, alpha)
+            c.agrees = agreement(c.claim.direction, c.verdict)
 
 
-def holm_family_size(comps: list[Comparison]) -> int:
-    """How many tests Holm's adjustment ran over."""
-    return sum(1 for c in comps if not math.isnan(c.p)) + sum(
-        1 for c in comps if c.equiv is not None and not math.isnan(c.equiv.p))
+def holm_family_size(comps: list[Comparison], fam: str | None = PRIMARY_FAMILY) -> int:
+    """How many tests Holm's adjustment ran over in family ``fam`` (None: all families together)."""
+    sel = [c for c in comps if fam is None or family(c.scope) == fam]
+    return sum(1 for c in sel if not math.isnan(c.p)) + sum(
+        1 for c in sel if c.equiv is not None and not math.isnan(c.equiv.p))
+
+
+def _label_mean(lst: list[dict], metric: str) -> float:
+    x = values(lst, metric)
+    return float(x.mean()) if len(x) else math.nan
+
+
+def strongest(claim: paper.Claim, candidates: dict[str, list[dict]]) -> str | None:
+    """The fixed-weight baseline among ``candidates`` (label -> episodes) that is best on the claim's
+    metric in the direction the paper claims the treatment improves it (highest success or
+    clearance, lowest time): the hardest one for the treatment to beat. Ties go to the earlier
+    label (the paper's classic weights first). None without candidates or for a no-difference claim.
+    """
+    if claim.direction == 0 or not candidates:
+        return None
+    scored = [(lab, _label_mean(lst, claim.metric)) for lab, lst in candidates.items()]
+    scored = [(lab, m) for lab, m in scored if not math.isnan(m)]
+    if not scored:
+        return None
+    sign = 1.0 if claim.direction < 0 else -1.0  # baseline best = lowest value if the claim lowers it
+    order = {lab: i for i, lab in enumerate(candidates)}
+    return min(scored, key=lambda t: (sign * t[1], order[t[0]]))[0]
+
+
+#: claims judged again against the strongest fixed-weight baseline (and shown as headlines)
+STRONG_CLAIMS = ("C12", "C13", "C14", "C19", "C20")
+STRONG_HEADLINES = ("C12", "C14", "C19", "C20")
+
+
+def _strong_candidates(claim: paper.Claim, labs_t10: dict, labs_t11: dict) -> dict[str, list[dict]]:
+    from homenav.experiments.configs import BASELINE_LABELS, FUSION_LABELS
+
+    if claim.table == "FULL":
+        names = ["all-jump-points", *FUSION_LABELS.values()]
+        return {lab: labs_t10[lab] for lab in names if lab in labs_t10}
+    return {lab: labs_t11[lab] for lab in BASELINE_LABELS.values() if lab in labs_t11}
+
+
+def _strong_claim(claim: paper.Claim, label: str) -> paper.Claim:
+    import dataclasses as dc
+
+    return dc.replace(claim, cid=claim.cid + "s", baseline=label, headline=claim.cid in STRONG_HEADLINES,
+                      text=f"{claim.text} -- against the strongest fixed-weight baseline: {label}")
 
 
 def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparison]:
@@ -342,6 +405,8 @@ def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparis
         by.setdefault((t, sc, m), {})[lab] = tagged
     out = []
     for claim in paper.CLAIMS:
+        if claim.cid in STRONG_CLAIMS:
+            out += _strong_comparisons(claim, by)
         if claim.table == "FULL":
             groups = []
             for (t, sc, m), labs in by.items():
@@ -368,6 +433,35 @@ def comparisons(rows: list[Row], samp: dict[tuple, list[dict]]) -> list[Comparis
                 b = [x for p in pairs for x in p[1]]
                 out.append(compare(claim, a, b, sc, "pooled"))
     apply_holm(out)
+    return out
+
+
+def _strong_comparisons(claim: paper.Claim, by: dict) -> list[Comparison]:
+    """``claim`` against the strongest fixed-weight baseline of each (scope, map) that has more than
+    the classic one, and pooled over the maps of a scope (the strongest by the pooled means)."""
+    out = []
+    per_scope: dict[str, list[tuple[dict, list[dict]]]] = {}
+    for (t, sc, m), labs in by.items():
+        if t != "T11" or "fuzzy" not in labs:
+            continue
+        t10 = by.get(("T10", sc, m), {})
+        cands = _strong_candidates(claim, t10, labs)
+        if len(cands) < 2:
+            continue
+        lab = strongest(claim, cands)
+        if lab is None:
+            continue
+        out.append(compare(_strong_claim(claim, lab), cands[lab], labs["fuzzy"], sc, map_label(m)))
+        per_scope.setdefault(sc, []).append((cands, labs["fuzzy"]))
+    for sc, items in per_scope.items():
+        if len(items) < 2:
+            continue
+        common = [lab for lab in items[0][0] if all(lab in c for c, _ in items)]
+        pooled = {lab: [x for c, _ in items for x in c[lab]] for lab in common}
+        lab = strongest(claim, pooled)
+        if lab is not None:
+            treat = [x for _, f in items for x in f]
+            out.append(compare(_strong_claim(claim, lab), pooled[lab], treat, sc, "pooled"))
     return out
 
 
@@ -463,16 +557,17 @@ def _outside_p_binary(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
     return min(1.0, 2.0 * min(hi, lo))
 
 
-def robustness(samp: dict[tuple, list[dict]], map_id: str = "home", alpha: float = ALPHA
-               ) -> Robustness | None:
-    """Table 7's statement on the perturbed sets of ``map_id`` (None if the table did not run)."""
-    nominal = samp.get(("T7", "episodes", map_id, "nominal"))
+def robustness(samp: dict[tuple, list[dict]], map_id: str = "home", alpha: float = ALPHA,
+               scope: str = "paper") -> Robustness | None:
+    """Table 7's statement on the perturbed sets of ``map_id`` in ``scope`` (a navigation
+    configuration's scope; None if the table did not run there)."""
+    nominal = samp.get(("T7", scope, map_id, "nominal"))
     if not nominal:
         return None
     nom = [{**x, "_map": map_id} for x in nominal]
     checks = []
-    for (t, _sc, m, lab), lst in samp.items():
-        if t != "T7" or m != map_id or lab == "nominal" or not lst:
+    for (t, sc, m, lab), lst in samp.items():
+        if t != "T7" or sc != scope or m != map_id or lab == "nominal" or not lst:
             continue
         other = [{**x, "_map": map_id} for x in lst]
         ta, tb = _paired(nom, other, "navigation_time_s")

@@ -3,14 +3,19 @@
 Each obstacle starts at its ``start_xy_m`` heading to ``end_xy_m``. Its speed is drawn uniformly
 from ``[speed_min_mps, speed_max_mps]`` (default [0.5, 1.0] m/s) at t = 0 and redrawn every
 ``redraw_period_s`` (default 1 s); all draws come from one ``numpy.random.Generator`` so a seed
-fixes the whole motion. Two readings of the paper's "fixed start and end positions" (``motion``,
+fixes the whole motion. Readings of the paper's "fixed start and end positions" (``motion``,
 :data:`MOTIONS`; both reported by the reproduction, docs/readings.md):
 
 * ``"shuttle"`` (SPEC's reading, the default): back and forth, reflecting at either end, for the
   whole episode;
-* ``"one-pass"``: from start to end once, then standing still at the end for the rest of the
-  episode (velocity 0; it stays an obstacle, as a person who walked across a room and stopped
-  there -- it does not vanish, so nothing appears or disappears in the robot's perception).
+* ``"one-pass"``: from start to end once, then gone: a person crossing the room and leaving it.
+  From the instant it reaches its end the obstacle is no longer in the world (:attr:`active`
+  False: not perceived, no collision, no clearance; its recorded position stays at the end).
+  This is the reading the reproduction reports: the paper's scenario has dynamic obstacles only,
+  and a mover left standing at an end point we chose would add a static obstacle it never
+  describes;
+* ``"one-pass-stay"``: from start to end once, then standing still at the end for the rest of the
+  episode (velocity 0, still an obstacle).
 
 The speeds are drawn identically under both (one draw per obstacle per period, whether it moves or
 not), so an episode seed gives the same speeds under both readings until an obstacle arrives.
@@ -35,7 +40,7 @@ from homenav.errors import (
 from homenav.local.types import ObstacleSnapshot
 
 #: the obstacle motion readings (module docstring); the first is SPEC's and the default
-MOTIONS = ("shuttle", "one-pass")
+MOTIONS = ("shuttle", "one-pass", "one-pass-stay")
 
 
 @dataclass(frozen=True)
@@ -107,6 +112,13 @@ class MovingObstacles:
         return self._a + u[:, None] * (self._b - self._a)
 
     @property
+    def active(self) -> np.ndarray:
+        """Per obstacle, whether it is in the world now (False once a ``one-pass`` mover has left)."""
+        if self.motion == "one-pass":
+            return ~self._stopped
+        return np.ones(len(self.specs), dtype=bool)
+
+    @property
     def velocities_xy_mps(self) -> np.ndarray:
         d = self._b - self._a
         unit = np.divide(d, self._len[:, None], out=np.zeros_like(d), where=self._len[:, None] > 0)
@@ -131,7 +143,7 @@ class MovingObstacles:
             L = self._len[k]
             if L <= 0:
                 continue
-            if self.motion == "one-pass":
+            if self.motion != "shuttle":
                 self._s[k] = min(L, self._s[k] + self.speeds_mps[k] * dt)
                 self._stopped[k] = self._s[k] >= L
                 continue

@@ -59,9 +59,11 @@ class World:
         return min(static_clearance_m(self.grid, xy), c)
 
     def moving_distances_m(self, xy) -> np.ndarray:
-        """Distance from point ``xy`` to each moving obstacle's surface (may be negative)."""
+        """Distance from point ``xy`` to each moving obstacle's surface (may be negative; ``inf`` for
+        an obstacle no longer in the world, :attr:`MovingObstacles.active`)."""
         p = self.obstacles.positions_xy_m
-        return np.hypot(p[:, 0] - xy[0], p[:, 1] - xy[1]) - self.obstacles.radii_m
+        d = np.hypot(p[:, 0] - xy[0], p[:, 1] - xy[1]) - self.obstacles.radii_m
+        return np.where(self.obstacles.active, d, np.inf)
 
     def measure(self, xy) -> Distances:
         """The robot centre's distances now (static and to every mover), computed once."""
