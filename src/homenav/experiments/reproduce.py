@@ -132,6 +132,7 @@ def reproduce(
     reading_names = configs.parse_readings(readings)
     baseline_names = configs.parse_baselines(baselines)
     sweep_spec = configs.parse_sweep(sweep, sweep_layouts, sweep_reps)
+    timing_groups([], timing_rounds)  # a bad round count is refused before anything is written
     tuning = TuningSpec() if tuning is None else tuning
     if not isinstance(tuning, TuningSpec):
         raise InvalidParameterError(f"tuning must be a TuningSpec, got {type(tuning).__name__}")
