@@ -78,6 +78,7 @@ def make_sweep_figures(out: Path, sweep: configs.Sweep, comps: list[Comparison])
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     from homenav.plotting.navigation import save_figure
 
@@ -86,6 +87,7 @@ def make_sweep_figures(out: Path, sweep: configs.Sweep, comps: list[Comparison])
     axes_present = sweep.axes
     for cid, lst in effects.items():
         claim = _claim(cid)
+        used: set[str] = set()
         fig, axs = plt.subplots(1, len(axes_present), figsize=(4.6 * len(axes_present), 3.6), squeeze=False)
         for ax, axis in zip(axs[0], axes_present, strict=True):
             pts = [(lv, c) for lv, c in lst if lv.axis == axis]
@@ -101,6 +103,7 @@ def make_sweep_figures(out: Path, sweep: configs.Sweep, comps: list[Comparison])
                        [max(0.0, hi - c.change_pct)] if not math.isnan(hi) else [0.0]]
                 ax.errorbar([x], [c.change_pct], yerr=err, fmt="o", color=VERDICT_COLOURS.get(c.verdict, "k"),
                             ecolor="#555555", capsize=3)
+                used.add(c.verdict)
             ax.axhline(0.0, color="#888888", lw=0.8)
             if claim is not None:
                 ax.axhline(claim.paper_change_pct, color="#b2182b", ls="--", lw=1.2,
@@ -116,7 +119,11 @@ def make_sweep_figures(out: Path, sweep: configs.Sweep, comps: list[Comparison])
         if cid.endswith("s"):
             title += " (against the strongest fixed baseline)"
         fig.suptitle(f"{cid}: {title} ({claim.metric if claim else ''})", fontsize=9)
-        fig.tight_layout()
+        handles = [Line2D([], [], marker="o", ls="", color=VERDICT_COLOURS[v], label=v)
+                   for v in VERDICT_COLOURS if v in used]
+        if handles:
+            fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False)
+        fig.tight_layout(rect=(0, 0.06 if handles else 0, 1, 1))
         path = Path(out) / "figures" / f"sweep_{cid}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
         save_figure(fig, path, dpi=100)
