@@ -44,7 +44,8 @@ class Reproduction:
 #: modules that only present results (report, statistics, figures, CLI): editing them does not change
 #: a job's record, so they are left out of the code digest
 _PRESENTATION = ("experiments/report.py", "experiments/tables.py", "experiments/stats.py",
-                 "experiments/paper.py", "experiments/figures.py", "cli/", "plotting/")
+                 "experiments/paper.py", "experiments/figures.py", "experiments/readings_report.py",
+                 "experiments/sweeps.py", "cli/", "plotting/")
 
 
 @functools.lru_cache(maxsize=1)
