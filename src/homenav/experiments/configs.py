@@ -113,7 +113,7 @@ READINGS = (
             "look-ahead keeps its waypoint until within the reach tolerance, then jumps to the farthest "
             "visible jump point within D_p", ("T6", "T10"), strategy_params=(("switch_rule", "on-arrival"),)),
     Reading("one-pass", "moving obstacles", "shuttle",
-            "each mover crosses from its start to its end once, then stands at the end",
+            "each mover crosses from its start to its end once, then leaves the world",
             ("T10", "T11"), motion="one-pass"),
     Reading("fuzzy-movers", "fuzzy distance input", "any",
             "the fuzzy controller's distance input is the nearest moving obstacle only", ("T11",),

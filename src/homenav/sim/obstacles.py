@@ -4,7 +4,7 @@ Each obstacle starts at its ``start_xy_m`` heading to ``end_xy_m``. Its speed is
 from ``[speed_min_mps, speed_max_mps]`` (default [0.5, 1.0] m/s) at t = 0 and redrawn every
 ``redraw_period_s`` (default 1 s); all draws come from one ``numpy.random.Generator`` so a seed
 fixes the whole motion. Readings of the paper's "fixed start and end positions" (``motion``,
-:data:`MOTIONS`; both reported by the reproduction, docs/readings.md):
+:data:`MOTIONS`; the reproduction reports ``shuttle`` and ``one-pass``, docs/readings.md):
 
 * ``"shuttle"`` (SPEC's reading, the default): back and forth, reflecting at either end, for the
   whole episode;
@@ -17,8 +17,8 @@ fixes the whole motion. Readings of the paper's "fixed start and end positions" 
 * ``"one-pass-stay"``: from start to end once, then standing still at the end for the rest of the
   episode (velocity 0, still an obstacle).
 
-The speeds are drawn identically under both (one draw per obstacle per period, whether it moves or
-not), so an episode seed gives the same speeds under both readings until an obstacle arrives.
+The speeds are drawn identically under all three (one draw per obstacle per period, whether it
+moves or not), so an episode seed gives the same speeds under each reading until an obstacle arrives.
 Motion within a step is exact (piecewise straight with reflections or the stop), O(1) per obstacle
 per step.
 """

@@ -22,7 +22,7 @@ every key is optional, missing ones take the defaults. A map path is relative to
     obstacles:
       - {start: [0.6, 2.1], end: [4.0, 2.1], radius_m: 0.2, speed_mps: [0.5, 1.0]}
     obstacle_redraw_period_s: 1.0
-    obstacle_motion: shuttle       # or one-pass (homenav.sim.obstacles.MOTIONS)
+    obstacle_motion: shuttle       # or one-pass, one-pass-stay (homenav.sim.obstacles.MOTIONS)
     robot: {radius_m: 0.15, v_max_mps: 0.8}      # any RobotConfig field
     planner: adaptive-jps          # or {name: adaptive-jps, alpha: 0.25}
     strategy: {name: look-ahead, base_distance_m: 1.2}
@@ -96,7 +96,8 @@ class Scenario:
     obstacles: tuple[ObstacleSpec, ...] = PAPER_OBSTACLES
     obstacle_redraw_period_s: float = 1.0
     #: how the obstacles move between their ends (:data:`homenav.sim.obstacles.MOTIONS`): ``"shuttle"``
-    #: back and forth (SPEC's reading), ``"one-pass"`` start to end once, then standing at the end
+    #: back and forth (SPEC's reading), ``"one-pass"`` start to end once, then gone from the world,
+    #: ``"one-pass-stay"`` start to end once, then standing at the end
     obstacle_motion: str = "shuttle"
     robot: RobotConfig = field(default_factory=RobotConfig)
     planner: str = "adaptive-jps"
