@@ -34,8 +34,8 @@ def test_default_json_and_output_files(tmp_path, capsys):
     assert obj["outcome"] in OUTCOMES and obj["strategy"] == "look-ahead" and obj["policy"] == "fuzzy"
     assert obj["planner"] == "adaptive-jps"
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["metrics.json", "steps.csv", "trajectory.png", "velocity.png", "viewer.html",
-                     "weights.png"]
+    assert names == ["metrics.json", "path.csv", "plan.json", "steps.csv", "trajectory.png", "velocity.png",
+                     "viewer.html", "weights.png"]
     rec = json.loads((out / "metrics.json").read_text())
     assert rec["metrics"]["steps"] == obj["steps"] and rec["scenario"]["map"] == "home"
     lines = (out / "steps.csv").read_text().splitlines()
@@ -274,8 +274,10 @@ def test_a_writer_failing_mid_file_leaves_no_half_written_file(tmp_path, capsys,
     out.mkdir()
     (out / "trajectory.png").write_bytes(b"old complete file")
     monkeypatch.setattr(Figure, "savefig", half_then_boom)
-    with pytest.raises(OSError, match="disk full"):
-        main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1", "--force"])
+    code = main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1", "--force"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("homenav: error: ") and err.count("\n") == 1
+    assert "disk full" in err and f"{out}/trajectory.png" in err  # the final name, not a staging one
     assert (out / "trajectory.png").read_bytes() == b"old complete file"
     assert sorted(os.listdir(out)) == ["trajectory.png"]
 
@@ -308,8 +310,9 @@ def test_a_failing_csv_writer_leaves_no_partial_csv(tmp_path, capsys, monkeypatc
 
     monkeypatch.setattr(fileio, "open", half_open, raising=False)
     out = tmp_path / "o"
-    with pytest.raises(OSError, match="disk full"):
-        main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1"])
+    code = main(["navigate", "--out", str(out), "--no-animation", "--time-limit", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "disk full" in err and err.count("\n") == 1
     names = os.listdir(out)
     assert "steps.csv" not in names and not [f for f in names if f.startswith(".")]
 

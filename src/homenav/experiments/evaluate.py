@@ -44,7 +44,8 @@ from homenav.maps.grid import GridMap
 
 #: the episode columns of episodes.csv, in order
 EPISODE_COLUMNS = (
-    "group", "map", "pair", "seed", "config", "policy", "movers", "cause", "outcome", "detail",
+    "group", "map", "pair", "seed", "config", "policy", "movers", "movers_placed", "cause", "outcome",
+    "detail",
     "cause_t_s", "cause_x_m", "cause_y_m", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m",
     "time_s", "time_limit_s", "travelled_m", "plan_length_m", "length_ratio", "speed_fraction",
     "clearance_min_m", "clearance_mean_m", "recovery_steps", "fallback_steps", "wall_s",
@@ -224,8 +225,20 @@ def scenario_of(task: Task):
     return s
 
 
+#: half-length range of a crossing mover's lane (m): at least 1.5 m long. A mover shuttling on a
+#: lane of length L crossed near its middle keeps the crossing clear for about 2 (L/2 - w) / v
+#: seconds a period (w = 0.4 m, the reach of the two bodies plus a margin; v ~ 0.75 m/s), and a robot
+#: needs about a second at speed to cross the 0.8 m strip: a shorter lane across a doorway is a
+#: blockade that leaves no gap (docs/navigation.md), not a person crossing the path
+CROSSING_HALF_LENGTH_M = (0.75, 1.6)
+
+
 def crossing_movers(scenario, count: int) -> tuple:
-    """``count`` shuttling obstacles across the global path of ``scenario`` (deterministic)."""
+    """``count`` shuttling obstacles across the global path of ``scenario`` (deterministic), each on a
+    lane of :data:`CROSSING_HALF_LENGTH_M` laid across the path where the free space allows it
+    (:func:`homenav.experiments.layouts.crossing_obstacle_paths` in its ``transversal`` mode only: at
+    most 1 m of the path within a body's reach of the lane, never a lane along the path, which in a
+    corridor is a blockade; fewer movers if nowhere allows)."""
     from homenav.experiments.layouts import crossing_obstacle_paths
     from homenav.maps.distance import segment_clearance_m
     from homenav.sim.episode import plan_path
@@ -238,7 +251,8 @@ def crossing_movers(scenario, count: int) -> tuple:
     radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m
     r = scenario.robot.radius_m
     segs = crossing_obstacle_paths(
-        grid, path_xy, count=count, clearance_m=radius + 0.02,
+        grid, path_xy, count=count, clearance_m=radius + 0.02, half_length_m=CROSSING_HALF_LENGTH_M,
+        modes=("transversal",),
         distance_fn=lambda xy: segment_clearance_m(grid, xy, cap_m=1.0),
         avoid_xy_m=(scenario.start_xy_m, scenario.goal_xy_m), avoid_m=radius + r + 0.1,
     )
@@ -250,14 +264,19 @@ def auto_time_limit_s(plan_length_m: float, v_max_mps: float) -> float:
     return max(60.0, 4.0 * plan_length_m / v_max_mps)
 
 
-def run_task(task: Task, keep_result: bool = False) -> dict:
-    """Run one episode and diagnose it; a dict of :data:`EPISODE_COLUMNS` (plus ``result``)."""
+def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
+    """Run one episode and diagnose it; a dict of :data:`EPISODE_COLUMNS` (plus ``result``).
+
+    ``controller(episode) -> (v, omega) or None`` (e.g. :class:`homenav.gym.PolicyController`)
+    drives the robot instead of the navigator; the row's ``policy`` is then its ``name``."""
     from homenav.sim.diagnosis import diagnose
     from homenav.sim.episode import run_episode
 
     t0 = time.perf_counter()
     row = {"group": task.entry.group, "map": task.entry.label, "pair": task.pair_index, "seed": task.seed,
-           "config": task.config, "policy": task.policy, "movers": task.movers}
+           "config": task.config,
+           "policy": task.policy if controller is None else str(getattr(controller, "name", "controller")),
+           "movers": task.movers}
     try:
         s = scenario_of(task)
         s = s.validate()
@@ -269,12 +288,14 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
         else:
             limit = task.time_limit_s
         s = dataclasses.replace(s, time_limit_s=limit)
-        res = run_episode(s, task.seed)
+        res = run_episode(s, task.seed, controller=controller)
+        row["movers_placed"] = len(s.obstacles)
     except HomenavError as exc:
         d = diagnose("refused", str(exc), np.zeros(0), np.zeros((0, 2)), np.zeros(0))
         sx, sy = task.pair.start_xy_m if task.pair else (math.nan, math.nan)
         gx, gy = task.pair.goal_xy_m if task.pair else (math.nan, math.nan)
-        row.update(cause=d.cause, outcome="refused", detail=d.detail, cause_t_s=0.0, cause_x_m=math.nan,
+        row.update(movers_placed=0, cause=d.cause, outcome="refused", detail=d.detail, cause_t_s=0.0,
+                   cause_x_m=math.nan,
                    cause_y_m=math.nan, start_x_m=sx, start_y_m=sy, goal_x_m=gx, goal_y_m=gy,
                    time_s=0.0, time_limit_s=task.time_limit_s or math.nan, travelled_m=0.0,
                    plan_length_m=math.nan, length_ratio=math.nan, speed_fraction=math.nan,
@@ -307,13 +328,14 @@ def run_task(task: Task, keep_result: bool = False) -> dict:
 
 # ------------------------------------------------------------------ running
 def run_tasks(tasks: list[Task], workers: int = 1, progress: Callable[[int], None] | None = None,
-              on_failure: Callable[[Task, dict], None] | None = None) -> list[dict]:
+              on_failure: Callable[[Task, dict], None] | None = None, controller=None) -> list[dict]:
     """Run every task (in ``workers`` processes); rows in task order. ``on_failure(task, row)``
-    gets each failed episode's row with its ``result`` (in this process)."""
+    gets each failed episode's row with its ``result`` (in this process). ``controller``: see
+    :func:`run_task` (with ``workers > 1`` it must pickle)."""
     rows: list[dict | None] = [None] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
         for i, t in enumerate(tasks):
-            rows[i] = _run_and_report(t, on_failure)
+            rows[i] = _run_and_report(t, on_failure, controller)
             if progress:
                 progress(1)
         return [r for r in rows if r is not None]
@@ -322,21 +344,21 @@ def run_tasks(tasks: list[Task], workers: int = 1, progress: Callable[[int], Non
 
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futs = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+        futs = {pool.submit(run_task, t, False, controller): i for i, t in enumerate(tasks)}
         for f in cf.as_completed(futs):
             i = futs[f]
             row = f.result()
             if on_failure is not None and row["cause"] not in ("reached", "refused"):
                 # rerun in this process for the figure: episodes are deterministic
-                row = _run_and_report(tasks[i], on_failure)
+                row = _run_and_report(tasks[i], on_failure, controller)
             rows[i] = row
             if progress:
                 progress(1)
     return [r for r in rows if r is not None]
 
 
-def _run_and_report(task: Task, on_failure) -> dict:
-    row = run_task(task, keep_result=on_failure is not None)
+def _run_and_report(task: Task, on_failure, controller=None) -> dict:
+    row = run_task(task, keep_result=on_failure is not None, controller=controller)
     res = row.pop("result", None)
     if on_failure is not None and res is not None and row["cause"] != "reached":
         on_failure(task, {**row, "result": res})
@@ -377,6 +399,7 @@ def summarise(rows: list[dict], long_pair_m: float = 3.0) -> list[dict]:
             "speed_fraction_long": _mean(long_),
             "clearance_min_m": min((r["clearance_min_m"] for r in rs if math.isfinite(r["clearance_min_m"])),
                                    default=math.nan),
+            "movers_placed_mean": _mean([float(r.get("movers_placed", 0)) for r in rs]),
         }
         for c in CAUSES[1:]:
             row[c] = sum(1 for r in rs if r["cause"] == c)
@@ -393,12 +416,12 @@ def format_summary(summary: list[dict]) -> str:
     """The summary as a Markdown table."""
     from homenav.sim.diagnosis import CAUSES
 
-    cols = ["group", "config", "policy", "movers", "arrived", "rate [95% CI]", "time_s", "len_ratio",
-            "speed>3m", "min_clear_m", *CAUSES[1:]]
+    cols = ["group", "config", "policy", "movers", "placed", "arrived", "rate [95% CI]", "time_s",
+            "len_ratio", "speed>3m", "min_clear_m", *CAUSES[1:]]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for s in summary:
         vals = [s["group"], s["config"], s["policy"], "paper" if s["movers"] < 0 else str(s["movers"]),
-                f"{s['arrived']}/{s['episodes']}",
+                _f(s["movers_placed_mean"], 2), f"{s['arrived']}/{s['episodes']}",
                 f"{s['arrival_rate']:.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}]",
                 _f(s["mean_time_s"], 1), _f(s["length_ratio"], 2), _f(s["speed_fraction_long"], 2),
                 _f(s["clearance_min_m"], 3), *(str(s[c]) for c in CAUSES[1:])]

@@ -27,7 +27,7 @@ from homenav.experiments import configs
 from homenav.experiments.figures import make_figures, source_rows
 from homenav.experiments.jobs import TIMING_ROUNDS, execute, timing_groups
 from homenav.experiments.report import write_report
-from homenav.experiments.runner import Job, RunStats, prepare_output, run_jobs
+from homenav.experiments.runner import Job, RunStats, prepare_output, release_output, run_jobs
 from homenav.experiments.tables import comparisons, samples
 
 
@@ -161,69 +161,73 @@ def reproduce(
     if sweep_spec is not None:
         options["sweep"] = {"scopes": [lv.scope for lv in sweep_spec.levels], "layouts": sweep_layouts,
                             "reps": sweep_reps}
-    out_dir = prepare_output(out, options, force=force)
-    run_kw = {"workers": workers, "scheduler": scheduler, "progress": progress,
-              "connect_timeout_s": connect_timeout_s}
-    strong = None
-    tune_ran = tune_skipped = 0
-    if needs_baselines:
-        def run_training(jobs):
-            nonlocal tune_ran, tune_skipped
-            recs, st = run_jobs(jobs, execute, out_dir, desc="tuning baselines", **run_kw)
-            tune_ran += st.ran
-            tune_skipped += st.skipped
-            return recs
+    out_dir = prepare_output(out, options, force=force)  # locked: one writer per folder
+    try:
+        run_kw = {"workers": workers, "scheduler": scheduler, "progress": progress,
+                  "connect_timeout_s": connect_timeout_s}
+        strong = None
+        tune_ran = tune_skipped = 0
+        if needs_baselines:
+            def run_training(jobs):
+                nonlocal tune_ran, tune_skipped
+                recs, st = run_jobs(jobs, execute, out_dir, desc="tuning baselines", **run_kw)
+                tune_ran += st.ran
+                tune_skipped += st.skipped
+                return recs
 
-        fuzzy_inputs = ["any"] + [dict(r.fuzzy_params)["distance_input"] for r in configs.READINGS
-                                  if r.fuzzy_params and r.name in reading_names]
-        strong = tune_baselines(run_training, configs.PRIMARY_CONFIG, tuning,
-                                tuple(fuzzy_inputs) if "fuzzy-mean" in strong_wanted else (),
-                                tuned="tuned" in strong_wanted, code=code_digest())
-        from homenav.fileio import atomic_write_text
+            fuzzy_inputs = ["any"] + [dict(r.fuzzy_params)["distance_input"] for r in configs.READINGS
+                                      if r.fuzzy_params and r.name in reading_names]
+            strong = tune_baselines(run_training, configs.PRIMARY_CONFIG, tuning,
+                                    tuple(fuzzy_inputs) if "fuzzy-mean" in strong_wanted else (),
+                                    tuned="tuned" in strong_wanted, code=code_digest())
+            from homenav.fileio import atomic_write_text
 
-        atomic_write_text(out_dir / "baselines.json", json.dumps(strong.as_dict(), indent=1, sort_keys=True))
-    rows = configs.build_rows(names, reps, map_ids, reading_names, strong)
-    if sweep_spec is not None:
-        rows += configs.sweep_rows(sweep_spec, strong)
-    groups = timing_groups(rows, timing_rounds)
-    fig_rows = source_rows(names, reps, map_ids[0]) if figures else []
-    # cheap planner queries first, then the timing jobs, then episodes: the bar's ETA settles on the
-    # long part (the runner runs each distinct job once, so figure rows equal to table rows are free)
-    # the second timing pass runs last, apart in time (and often in another process) from the first
-    jobs = [Job.make(r.kind, r.config, s) for r in rows if r.kind == "plan" for s in r.seeds]
-    jobs += [j for g in groups for j in g.jobs]
-    jobs += [Job.make(r.kind, r.config, s) for r in rows + fig_rows if r.kind != "plan" for s in r.seeds]
-    jobs += [j for g in groups for j in g.repeats]
-    records, stats = run_jobs(jobs, execute, out_dir, **run_kw)
-    stats.ran += tune_ran
-    stats.skipped += tune_skipped
-    figs, skipped, captions = ({}, {}, {})
-    if figures:
-        figs, skipped, captions = make_figures(names, out_dir, samples(fig_rows, records), fig_rows,
-                                               map_ids[0])
-    sweep_figs: dict = {}
-    if sweep_spec is not None and figures:
-        from homenav.experiments.sweeps import make_sweep_figures
+            atomic_write_text(out_dir / "baselines.json",
+                              json.dumps(strong.as_dict(), indent=1, sort_keys=True))
+        rows = configs.build_rows(names, reps, map_ids, reading_names, strong)
+        if sweep_spec is not None:
+            rows += configs.sweep_rows(sweep_spec, strong)
+        groups = timing_groups(rows, timing_rounds)
+        fig_rows = source_rows(names, reps, map_ids[0]) if figures else []
+        # cheap planner queries first, then the timing jobs, then episodes: the bar's ETA settles on the
+        # long part (the runner runs each distinct job once, so figure rows equal to table rows are free)
+        # the second timing pass runs last, apart in time (and often in another process) from the first
+        jobs = [Job.make(r.kind, r.config, s) for r in rows if r.kind == "plan" for s in r.seeds]
+        jobs += [j for g in groups for j in g.jobs]
+        jobs += [Job.make(r.kind, r.config, s) for r in rows + fig_rows if r.kind != "plan" for s in r.seeds]
+        jobs += [j for g in groups for j in g.repeats]
+        records, stats = run_jobs(jobs, execute, out_dir, **run_kw)
+        stats.ran += tune_ran
+        stats.skipped += tune_skipped
+        figs, skipped, captions = ({}, {}, {})
+        if figures:
+            figs, skipped, captions = make_figures(names, out_dir, samples(fig_rows, records), fig_rows,
+                                                   map_ids[0])
+        sweep_figs: dict = {}
+        if sweep_spec is not None and figures:
+            from homenav.experiments.sweeps import make_sweep_figures
 
-        sweep_rows_ = [r for r in rows if configs.is_sweep_scope(r.scope)]
-        sweep_figs = make_sweep_figures(out_dir, sweep_spec, comparisons(sweep_rows_, samples(sweep_rows_,
-                                                                                                records)))
-    wall = time.perf_counter() - t0
-    files = write_report(
-        out_dir,
-        rows,
-        records,
-        options,
-        figs,
-        timing={
-            "jobs_run": stats.ran,
-            "jobs_skipped": stats.skipped,
-            "wall_s": wall,
-            "skipped_figures": skipped,
-        },
-        captions=captions,
-        baselines=strong,
-        sweep=sweep_spec,
-        sweep_figures=sweep_figs,
-    )
+            sweep_rows_ = [r for r in rows if configs.is_sweep_scope(r.scope)]
+            sweep_figs = make_sweep_figures(out_dir, sweep_spec, comparisons(sweep_rows_, samples(sweep_rows_,
+                                                                                                    records)))
+        wall = time.perf_counter() - t0
+        files = write_report(
+            out_dir,
+            rows,
+            records,
+            options,
+            figs,
+            timing={
+                "jobs_run": stats.ran,
+                "jobs_skipped": stats.skipped,
+                "wall_s": wall,
+                "skipped_figures": skipped,
+            },
+            captions=captions,
+            baselines=strong,
+            sweep=sweep_spec,
+            sweep_figures=sweep_figs,
+        )
+    finally:
+        release_output(out_dir)
     return Reproduction(out_dir, stats, files, figs, skipped, time.perf_counter() - t0)

@@ -38,7 +38,7 @@ from homenav.coordination import make_strategy
 from homenav.errors import HomenavError, InvalidParameterError, check_finite
 from homenav.local.robot import RobotState, wrap_angle
 from homenav.local.robot import step as robot_step
-from homenav.local.types import Command
+from homenav.local.types import Command, ObstacleSnapshot
 from homenav.maps.distance import point_polyline_distance
 from homenav.maps.grid import GridMap
 from homenav.sim.metrics import EpisodeMetrics
@@ -50,6 +50,41 @@ from homenav.sim.world import World
 
 class EpisodeEndedError(HomenavError):
     """``Episode.step()`` was called after the episode ended (or before ``reset()``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What the robot knows at the start of a control step (world frame, metres, seconds).
+
+    Attributes
+    ----------
+    t_s : float
+        Simulated time of the step's start.
+    step : int
+        Index of the step (0 at the start).
+    state : RobotState
+        Pose and the velocities applied in the previous step.
+    waypoint_index : int
+        Index of the tracked waypoint in ``Episode.waypoints_xy``.
+    waypoint_xy_m, goal_xy_m : (float, float)
+        The tracked waypoint and the goal.
+    obstacles : ObstacleSnapshot
+        The moving obstacles within sensing range (positions, velocities, radii, track ids).
+    static_clearance_m : float
+        Distance from the robot's centre to the nearest occupied square or the map edge.
+    goal_distance_m : float
+        Cost-to-go to the goal on the planning grid from the robot's position (``inf`` without a plan).
+    """
+
+    t_s: float
+    step: int
+    state: RobotState
+    waypoint_index: int
+    waypoint_xy_m: tuple[float, float]
+    goal_xy_m: tuple[float, float]
+    obstacles: ObstacleSnapshot
+    static_clearance_m: float
+    goal_distance_m: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,7 +235,7 @@ def margin_grid(grid: GridMap, inflation_m: float, margin_m: float, start_cell, 
 
 
 def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[float, ...] = (),
-              refine=None):
+              refine=None, grid: GridMap | None = None):
     """The global plan an episode of ``scenario`` follows: ``(PlanResult, path_xy_m)``.
 
     Planned on :func:`planning_grid` (the map inflated by ``scenario.inflation_m``) from the start's
@@ -217,8 +252,9 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     ``refine``: a :class:`homenav.search.navfn.NavFnPlanner` -- the planned route is then followed
     by its least-cost course within ``refine_tube_m`` (1 m) of it
     (:func:`homenav.search.navfn.refine_in_tube`), so it keeps to the middle of doorways.
+    ``grid``: plan on this map instead of the scenario's (a replan round blocked places).
     """
-    grid = scenario.load_grid()
+    grid = scenario.load_grid() if grid is None else grid
     if planner is None:
         planner = _make_planner(scenario.planner, scenario.planner_params)
     start_xy = np.array(scenario.start_xy_m if start_xy is None else start_xy, dtype=float)
@@ -255,6 +291,18 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     if tuple(int(v) for v in plan.path[-1]) == goal_cell:
         path_xy[-1] = goal_xy
     return plan, path_xy
+
+
+def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float) -> GridMap:
+    """``grid`` with every cell whose centre lies within ``half_width_m`` of a lane segment blocked."""
+    from homenav.maps.distance import point_polyline_distance
+
+    occ = grid.occupied.copy()
+    centres = grid.cell_to_world(np.argwhere(np.ones(grid.shape, dtype=bool)))
+    for a in np.asarray(lanes, dtype=float).reshape(-1, 4):
+        d = point_polyline_distance(centres, a.reshape(2, 2)).reshape(grid.shape)
+        occ |= d <= half_width_m
+    return grid.with_occupied(occ)
 
 
 class Episode:
@@ -333,6 +381,9 @@ class Episode:
         self._switches = self._fallback_steps = self._recovery_steps = 0
         self._travelled = 0.0
         self._last_cmd = Command(0.0, 0.0)
+        self._pending: tuple[int, Decision] | None = None
+        self._sensed = None
+        self._observed: tuple[int, Observation] | None = None
         self._started = True
         self.samples: list | None = [] if self.record_samples else None
         n_obs = len(s.obstacles)
@@ -373,14 +424,16 @@ class Episode:
         self._obs_xy[0] = self.obstacles.positions_xy_m
         return self.state
 
-    def _goal_field(self, penalty_weight: float, cfg: NavigatorConfig | None = None) -> np.ndarray:
+    def _goal_field(self, penalty_weight: float, cfg: NavigatorConfig | None = None,
+                    grid: GridMap | None = None) -> np.ndarray:
         """Cost-to-go to the goal over the planning grid on every cell; with ``penalty_weight > 0``
         each step is weighted by the costmap of ``cfg`` (the guide's navigation function)."""
         from homenav.maps.costmap import build_costmap
         from homenav.search.cost_to_go import cost_to_go
         from homenav.sim.diagnosis import fill_unreachable
 
-        s, grid = self.scenario, self.grid
+        s = self.scenario
+        grid = self.grid if grid is None else grid
         goal_cell = tuple(int(v) for v in self.plan.path[-1])
         start_cell = tuple(int(v) for v in self.plan.path[0])
         pg = planning_grid(grid, s.inflation_m, start_cell, goal_cell)
@@ -391,11 +444,21 @@ class Episode:
             penalty = cm.penalty(penalty_weight)
         return fill_unreachable(cost_to_go(pg, goal_cell, penalty), grid.resolution_m)
 
-    def _replan(self, state: RobotState) -> bool:
+    def _replan(self, state: RobotState, blocked: np.ndarray | None = None,
+                half_width_m: float = 0.25) -> bool:
+        """A new global path from where the robot is; with ``blocked`` ``(k, 4)`` segments (movers'
+        lanes, or a point as a zero-length segment) round everything within ``half_width_m`` of them,
+        which the navigation function then avoids too."""
+        grid = self.grid
+        if blocked is not None and len(blocked):
+            grid = _with_lanes_blocked(self.grid, blocked, half_width_m)
         plan, path_xy = plan_path(self.scenario, self._planner, start_xy=state.xy, margins_m=self._margins,
-                                  refine=self._refine)
+                                  refine=self._refine, grid=grid)
         if not plan.found:
             return False
+        if grid is not self.grid and self.navigator.goal_field is not None:
+            cfg = self.navigator.config
+            self.navigator.set_goal_field(self._goal_field(cfg.costmap_penalty, cfg, grid))
         jump_xy = self.grid.cell_to_world(plan.jump_points).reshape(-1, 2)
         jump_xy[0] = state.xy
         jump_xy[-1] = path_xy[-1]
@@ -418,13 +481,130 @@ class Episode:
 
     @property
     def t_s(self) -> float:
+        """Simulated time of the current step's start (``steps * dt_s``) [s]."""
         return self._k * self.dt_s
+
+    @property
+    def steps(self) -> int:
+        """Control steps run so far."""
+        return self._k
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps until the time limit (``ceil(time_limit_s / dt_s)``)."""
+        self._check_started("max_steps")
+        return self._max_steps
+
+    @property
+    def waypoint_index(self) -> int:
+        """Index into :attr:`waypoints_xy` of the waypoint being tracked (after this step's selection
+        once :meth:`decide` ran; the previous step's before)."""
+        self._check_started("waypoint_index")
+        return int(self.navigator.index)
+
+    @property
+    def waypoint_xy_m(self) -> tuple[float, float]:
+        """The tracked waypoint (world metres; the goal when there is no plan)."""
+        self._check_started("waypoint_xy_m")
+        if not len(self.navigator.waypoints):
+            return float(self.goal_xy[0]), float(self.goal_xy[1])
+        wp = self.navigator.waypoints[self.navigator.index]
+        return float(wp[0]), float(wp[1])
+
+    def observe(self) -> Observation:
+        """What the robot knows at the current step, before it acts (computed once per step).
+
+        Returns
+        -------
+        Observation
+            Time, robot state, tracked waypoint, goal, the movers within sensing range, the static
+            clearance of the robot's centre and the cost-to-go left on the planning grid.
+
+        Raises
+        ------
+        EpisodeEndedError
+            :meth:`reset` was not called.
+
+        Examples
+        --------
+        >>> import dataclasses
+        >>> from homenav.sim import Scenario
+        >>> ep = Episode(dataclasses.replace(Scenario(), time_limit_s=1.0))
+        >>> _ = ep.reset()
+        >>> obs = ep.observe()
+        >>> obs.t_s, obs.state.xy, obs.goal_xy_m, len(obs.obstacles)   # one mover within 3 m
+        (0.0, (0.5, 0.5), (7.5, 7.1), 1)
+        """
+        self._check_started("observe()")
+        k = self._k
+        cached = self._observed
+        if cached is not None and cached[0] == k and cached[1].waypoint_index == self.navigator.index:
+            return cached[1]
+        dist, snap = self._sense()
+        gd = self._goal_distance(self.state.xy) if self.plan.found else math.inf
+        obs = Observation(k * self.dt_s, k, self.state, self.waypoint_index, self.waypoint_xy_m,
+                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
+                          float(gd))
+        self._observed = (k, obs)
+        return obs
+
+    @property
+    def pending(self) -> Decision | None:
+        """The navigator's decision for the current step if :meth:`decide` computed it (not yet applied)."""
+        if self._started and self._pending is not None and self._pending[0] == self._k:
+            return self._pending[1]
+        return None
+
+    def decide(self) -> Decision:
+        """The navigator's decision for the current step, without applying it.
+
+        Computed once per step: a later :meth:`step` without a command applies this very decision
+        (so ``decide(); step()`` is ``step()``). Deciding advances the navigator's own state (the
+        waypoint selection, the weight policy, the progress checker) as its step does; a
+        :meth:`step` with an external command after it still applies the external command.
+
+        Raises
+        ------
+        EpisodeEndedError
+            The episode has ended or :meth:`reset` was not called.
+        """
+        self._check_running()
+        if self._pending is None or self._pending[0] != self._k:
+            k, state = self._k, self.state
+            dist, snap = self._sense()
+            near = dist.static_m
+            if len(snap):
+                near = min(near, float(np.min(dist.movers_m[dist.movers_m <= self.world.sensing_range_m])))
+            dec = self.navigator.decide(k * self.dt_s, state, snap, self._last_cmd,
+                                        max(0.0, near - self.robot.radius_m))
+            self._pending = (k, dec)
+        return self._pending[1]
+
+    def _sense(self):
+        """``(Distances, ObstacleSnapshot)`` of the current step (measured once per step)."""
+        if self._sensed is None or self._sensed[0] != self._k:
+            xy = (self.state.x_m, self.state.y_m)
+            dist = self.world.measure(xy)
+            self._sensed = (self._k, dist, self.world.perceive(xy, dist))
+        return self._sensed[1], self._sensed[2]
+
+    def _check_started(self, what: str) -> None:
+        if not self._started:
+            raise EpisodeEndedError(f"call reset() before {what}")
+
+    def _check_running(self) -> None:
+        self._check_started("step()")
+        if self.done:
+            raise EpisodeEndedError(f"the episode has ended ({self._outcome}: {self._reason}); call reset()")
 
     def step(self, command: Command | tuple[float, float] | None = None) -> Decision:
         """Run one control period; returns the :class:`~homenav.sim.navigator.Decision` applied.
 
         ``command`` (a :class:`Command` or ``(v, omega)``) replaces the navigator's decision; it is
-        clipped to the dynamic window of the robot's current state.
+        clipped to the dynamic window of the robot's current state (the velocities reachable within
+        one period under the acceleration limits, inside the speed limits). The waypoint strategy
+        still selects the tracked waypoint, so :meth:`observe` follows the path under external
+        commands too.
 
         Raises
         ------
@@ -432,24 +612,32 @@ class Episode:
             The episode has ended (check :attr:`done`) or :meth:`reset` was not called.
         homenav.errors.InvalidParameterError
             ``command`` is not two finite numbers.
+
+        Examples
+        --------
+        >>> import dataclasses
+        >>> from homenav.sim import Scenario
+        >>> ep = Episode(dataclasses.replace(Scenario(), obstacles=(), time_limit_s=0.2))
+        >>> _ = ep.reset()
+        >>> round(ep.step((5.0, 0.0)).command.v_mps, 12)  # clipped: 0.8 m/s^2 for 0.1 s from rest
+        0.08
+        >>> _ = ep.step(); ep.done, ep.outcome
+        (True, 'timeout')
+        >>> ep.step()
+        Traceback (most recent call last):
+        ...
+        homenav.sim.episode.EpisodeEndedError: the episode has ended (timeout: ...); call reset()
         """
-        if not self._started:
-            raise EpisodeEndedError("call reset() before step()")
-        if self.done:
-            raise EpisodeEndedError(f"the episode has ended ({self._outcome}: {self._reason}); call reset()")
+        self._check_running()
         k, dt, state = self._k, self.dt_s, self.state
         x, y = state.x_m, state.y_m
-        dist = self.world.measure((x, y))
+        dist, snap = self._sense()
         clear_metric = self.world.clearance_m((x, y), dist)
-        snap = self.world.perceive((x, y), dist)
-        nav = self.navigator
         if command is None:
-            near = dist.static_m
-            if len(snap):
-                near = min(near, float(np.min(dist.movers_m[dist.movers_m <= self.world.sensing_range_m])))
-            dec = nav.decide(k * dt, state, snap, self._last_cmd, max(0.0, near - self.robot.radius_m))
+            dec = self.decide()
         else:
             dec = self._external(command, state)
+        self._pending = None
         cmd = dec.command
         if dec.switched:
             self._switches += 1
@@ -466,7 +654,9 @@ class Episode:
         row["clearance_m"][k] = clear_metric
         row["fallback"][k] = float(cmd.fallback)
         row["recovery"][k] = float(cmd.recovery)
-        row["goal_distance_m"][k] = self._goal_distance((x, y))
+        seen = self._observed
+        row["goal_distance_m"][k] = (seen[1].goal_distance_m if seen is not None and seen[0] == k
+                                     else self._goal_distance((x, y)))
         row["mode"][k] = MODES.index(dec.mode)
         if self.samples is not None:
             self.samples.append(_sample_record(dec))
@@ -508,10 +698,14 @@ class Episode:
         check_finite("command omega", w)
         v_lo, v_hi, w_lo, w_hi = dynamic_window(self.robot, state)
         nav = self.navigator
-        ctx_idx = nav.index
+        if self._pending is not None and self._pending[0] == self._k:
+            # decide() ran this step: the waypoint is selected already
+            idx, switched, rho = nav.index, self._pending[1].switched, self._pending[1].density
+        else:
+            idx, switched, rho = nav.select_waypoint(state)
         cmd = Command(min(max(v, v_lo), v_hi), min(max(w, w_lo), w_hi))
-        wp = nav.waypoints[ctx_idx]
-        return Decision(cmd, _nan_weights(), ctx_idx, False, float("nan"), "external",
+        wp = nav.waypoints[idx]
+        return Decision(cmd, _nan_weights(), idx, switched, rho, "external",
                         (float(wp[0]), float(wp[1])))
 
     def _goal_distance(self, xy) -> float:
@@ -565,16 +759,20 @@ def _sample_record(dec: Decision):
 
 def run_episode(scenario: Scenario, seed: int | None = None,
                 progress: Callable[[float, float], None] | None = None,
-                record_samples: bool = False) -> EpisodeResult:
+                record_samples: bool = False,
+                controller: Callable[[Episode], Command | tuple[float, float] | None] | None = None,
+                ) -> EpisodeResult:
     """Run ``scenario`` (with ``seed``, default ``scenario.seed``) to its end.
 
     ``progress(t_s, time_limit_s)``, if given, is called after every step.
+    ``controller(episode)``, if given, is asked every step for the command (``None``: the
+    navigator's own), e.g. a learned policy (:class:`homenav.gym.PolicyController`).
     Raises the homenav errors of :meth:`Scenario.validate` for a bad scenario.
     """
     ep = Episode(scenario, seed, progress=progress, record_samples=record_samples)
     ep.reset()
     while not ep.done:
-        ep.step()
+        ep.step(None if controller is None else controller(ep))
     return ep.result()
 
 

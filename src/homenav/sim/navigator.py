@@ -204,6 +204,25 @@ class Navigator:
         """The cost-to-go to the goal on the grid's cells (for the guide and the progress checker)."""
         self.goal_field = field_
 
+    def select_waypoint(self, state: RobotState) -> tuple[int, bool, float]:
+        """The coordination step alone, for a step whose command comes from elsewhere (an external
+        controller): the waypoint strategy selects the tracked waypoint as :meth:`decide` does.
+
+        Returns ``(index, switched, density)``: the new waypoint index, whether it changed, and the
+        local obstacle density at the robot's cell.
+        """
+        rows, cols = self.grid.shape
+        cell_r, cell_c = (int(v) for v in self.grid.world_to_cell((state.x_m, state.y_m)))
+        rho = float(self.density[cell_r, cell_c]) if 0 <= cell_r < rows and 0 <= cell_c < cols else 1.0
+        if not len(self.waypoints):
+            return self.index, False, rho
+        ctx = WaypointContext((state.x_m, state.y_m), state.v_mps, self.robot.v_max_mps, rho, self.index,
+                              self.waypoints, self.grid)
+        new_idx = int(self.strategy.select(ctx))
+        switched = new_idx != self.index
+        self.index = new_idx
+        return new_idx, switched, rho
+
     # ---------------------------------------------------------------- decide
     def decide(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, last_command: Command,
                clearance_now_m: float) -> Decision:
@@ -225,7 +244,7 @@ class Navigator:
             self.predictor.observe(snapshot)
             if len(snapshot):
                 segments = self.predictor.segments(snapshot, self._times)
-                lanes = self.predictor.lanes(snapshot)
+                lanes = self.predictor.lanes(snapshot, self.grid, snapshot.radii_m)
 
         if self._behaviour is not None:
             cmd = self._behaviour.command(state)
@@ -252,12 +271,29 @@ class Navigator:
                 cmd, mode = c, "rotate"
         dec = Decision(cmd, w, new_idx, switched, rho, mode, wp, ev, gd)
         if self.progress is not None:
-            if _mover_near(state, snapshot, MOVER_NEAR_M):
-                # waiting for a person to pass is not a stall: no recovery while one is close
-                self.progress.reset(t_s, gd)
-            elif self.progress.update(t_s, gd):
-                self._start_recovery(t_s, state, snapshot, dec)
+            near = _mover_near(state, snapshot, MOVER_NEAR_M)
+            # waiting for a person to pass is no stall yet: a longer window while one is close, and
+            # then no spinning or backing up next to them -- a route round their lane, if any
+            if self.progress.update(t_s, gd, MOVER_WAIT_SCALE if near else 1.0):
+                if near:
+                    self._around_movers(t_s, state, lanes, dec)
+                else:
+                    self._start_recovery(t_s, state, snapshot, dec)
         return dec
+
+    def _around_movers(self, t_s: float, state: RobotState, lanes, dec: Decision) -> None:
+        """Stalled beside movers: plan round the strips of their lanes (a person pacing in a doorway
+        blocks it); with no such route, go on waiting."""
+        self.progress.reset(t_s, dec.goal_distance)
+        if lanes is None or self._replan is None:
+            return
+        live = np.asarray(lanes, dtype=float).reshape(-1, 4)
+        live = live[np.isfinite(live).all(axis=1)]
+        if len(live) and self._replan(state, live):
+            self.replans += 1
+            self.recoveries += 1
+            dec.replanned = True
+            dec.behaviour_started = "replan-around-movers"
 
     def _start_recovery(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot,
                         dec: Decision) -> None:
@@ -271,6 +307,14 @@ class Navigator:
             if self._replan is not None and self._replan(state):
                 self.replans += 1
                 dec.replanned = True
+            return
+        if name == "detour":
+            if self._replan is not None and self.tracker is not None:
+                ahead = self.tracker.point_at(self.tracker.update(state.xy) + rc.detour_ahead_m)
+                spot = np.array([[ahead[0], ahead[1], ahead[0], ahead[1]]])
+                if self._replan(state, spot, rc.detour_radius_m):
+                    self.replans += 1
+                    dec.replanned = True
             return
         if name == "spin":
             target = (self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
@@ -303,8 +347,10 @@ class Navigator:
         self._behaviour = None
 
 
-#: a mover whose surface is this close to the robot's centre pauses the stall check
+#: a mover whose surface is this close to the robot's centre stretches the stall check's window
 MOVER_NEAR_M = 1.5
+#: ... by this factor
+MOVER_WAIT_SCALE = 3.0
 
 
 def _mover_near(state: RobotState, snapshot: ObstacleSnapshot, within_m: float) -> bool:
