@@ -74,6 +74,9 @@ def test_bad_sweeps_are_refused_with_the_limit(tmp_path, capsys):
         "size=8:40:3": "below the layout generator's minimum of 12",
         "density=0:1:2": "valid sweep axes: clutter, size, real",
         "clutter=lots": "bad --sweep clutter range",
+        "clutter=nan": "must be finite",
+        "size=3000": "exceeds the limit of 4000000 cells (set HOMENAV_MAX_CELLS",
+        "size=20:80:20000": "number of levels 20000 exceeds the limit of 10000",
     }
     for text, msg in cases.items():
         assert main(["reproduce", "--sweep", text, "--out", out]) == 2, text
@@ -81,4 +84,6 @@ def test_bad_sweeps_are_refused_with_the_limit(tmp_path, capsys):
         assert msg in err and err.count("\n") == 1, (text, err)
     assert main(["reproduce", "--sweep", "size", "--sweep-layouts", "0", "--out", out]) == 2
     assert "--sweep-layouts must be a positive integer" in capsys.readouterr().err
+    assert main(["reproduce", "--sweep", "size", "--sweep-reps", "20000", "--out", out]) == 2
+    assert "--sweep-reps 20000 exceeds the limit of 10000 (set HOMENAV_MAX_REPS" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

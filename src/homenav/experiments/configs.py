@@ -42,6 +42,7 @@ row. Identical configurations in several tables are one job each (the runner key
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from homenav.errors import InvalidParameterError
@@ -547,9 +548,15 @@ def _sweep_range(axis: str, spec: str, integer: bool) -> list:
         raise InvalidParameterError(
             f"bad --sweep {axis} range '{spec}'; use {axis}=LO:HI:N (N levels from LO to HI) or {axis}=LEVEL"
         ) from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InvalidParameterError(f"bad --sweep {axis} range '{spec}': LO and HI must be finite numbers")
     if n < 1 or hi < lo or (n > 1 and hi == lo):
         raise InvalidParameterError(
             f"empty --sweep {axis} range '{spec}': need LO < HI and N >= 1 levels (or one LEVEL)")
+    from homenav.limits import max_reps, over_limit
+
+    if n > max_reps():  # every level is a scope of jobs: bound the count before the jobs are built
+        raise over_limit(f"--sweep {axis}: number of levels", n, max_reps(), "HOMENAV_MAX_REPS")
     vals = [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
     if integer:
         vals = list(dict.fromkeys(int(round(v)) for v in vals))
@@ -580,9 +587,13 @@ def parse_sweep(text: str | None, layouts: int = 4, reps: int = 10, data_dir=Non
 
     if text is None or not text.strip():
         return None
+    from homenav.limits import max_cells, max_reps, over_limit
+
     for name, v in (("--sweep-layouts", layouts), ("--sweep-reps", reps)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise InvalidParameterError(f"{name} must be a positive integer, got {v!r}")
+        if v > max_reps():
+            raise over_limit(name, v, max_reps(), "HOMENAV_MAX_REPS")
     levels: list[SweepLevel] = []
     seeds = [SWEEP_LAYOUT_SEED0 + k for k in range(layouts)]
     for item in (t.strip() for t in text.split(",")):
@@ -607,6 +618,10 @@ def parse_sweep(text: str | None, layouts: int = 4, reps: int = 10, data_dir=Non
                     raise InvalidParameterError(
                         f"--sweep size {side} is below the layout generator's minimum of {MIN_LAYOUT_CELLS} "
                         "cells a side")
+                if side * side > max_cells():
+                    raise over_limit(f"--sweep size {side}: layout size",
+                                     f"{side} x {side} = {side * side} cells", f"{max_cells()} cells",
+                                     "HOMENAV_MAX_CELLS")
                 levels.append(SweepLevel(f"{SWEEP_PREFIX}size={side}", axis, int(side),
                                          tuple(layout_id(s, side, side) for s in seeds)))
         else:
@@ -616,6 +631,8 @@ def parse_sweep(text: str | None, layouts: int = 4, reps: int = 10, data_dir=Non
                 raise InvalidParameterError(f"bad --sweep real count '{arg}'; use real or real=N") from None
             if n < 0:
                 raise InvalidParameterError(f"--sweep real count must be >= 0, got {n}")
+            if n > max_reps():
+                raise over_limit("--sweep real count", n, max_reps(), "HOMENAV_MAX_REPS")
             data = Path(data_dir) if data_dir is not None else shared_data_dir()
             ros = sorted((data / "ros").glob("*/map.yaml"))
             pngs = sorted((data / "houseexpo" / "png").glob("*.png"))[:n]
