@@ -18,33 +18,34 @@ from homenav.experiments.tables import Comparison, values
 SUPPORT = {
     "look-ahead switching": (
         "neither by the method text; on-arrival by the reported results",
-        "Section 2.3 and Figure 2's caption define D_p and D_i and say the strategy selects 'the optimal "
-        "waypoint' from the jump points, but not when a selection is made; both readings fit those words. "
-        "The paper's results do decide: Table 6 says switches fall monotonically as D_b grows (16 -> 6) and "
-        "Table 10 gives 7 switches against 18 for tracking every jump point. Re-selecting every step "
-        "counts each jump point that enters the D_p circle as a switch, so it cannot fall far below the "
-        "all-jump-points count nor fall with D_b; switching on arrival can. We keep SPEC's per-step reading "
-        "as the default because the only evidence for the other is the paper's own numbers, and picking a "
-        "reading because it reproduces them would be tuning toward them; both are reported.",
+        "Section 2.3 and the caption of Figure 2 define D_p and D_i and say the strategy picks the "
+        "waypoint best suited to D_p from the jump points; they do not say when the pick is made, and "
+        "both readings fit them. The results tell the two apart: Table 6 has the switches falling "
+        "steadily as D_b grows (16 -> 6), Table 10 has 7 switches against 18 for tracking every jump "
+        "point. Reselecting every step counts each jump point that comes within D_p as a switch, so the "
+        "count stays near the every-jump-point count and hardly moves with D_b; switching on arrival can "
+        "show both shapes. SPEC's per-step reading stays the default: the only evidence for the other is "
+        "that it can produce the paper's numbers, and adopting a reading for that would be fitting the "
+        "reproduction to the result under test. Both are reported.",
     ),
     "moving obstacles": (
         "neither",
-        "Section 4.2: 'two dynamic obstacles with fixed start and end positions and randomly fluctuating "
-        "moving speeds'. One pass from start to end and shuttling between them both have fixed start and "
-        "end positions; 'fluctuating' speeds over a 15-20 s episode fit a mover that keeps moving "
-        "slightly better, but a one-pass crossing also takes several speed redraws. SPEC's shuttling "
-        "stays the default; both are reported.",
+        "Section 4.2 gives each of the two movers a start and an end position that do not change and a "
+        "speed that varies at random in 0.5-1.0 m/s, and says nothing about what happens at the ends. A "
+        "mover shuttling between its ends and one crossing once both fit; speeds that keep varying suit "
+        "a mover that keeps moving a little better, but a single 3-4 m crossing already spans several "
+        "speed draws. SPEC's shuttling stays the default; both are reported.",
     ),
     "fuzzy distance input": (
         "any obstacle by the definition; movers or ahead by the described behaviour",
-        "Section 2.4 defines the input as 'the minimum distance between the robot and the nearest "
-        "obstacle' and 'the real-time safety margin between the robot and surrounding obstacles': walls "
-        "included, SPEC's reading, the default. Section 4.3 describes Figure 9 as weights that rise when "
-        "the robot 'approaches a dynamic obstacle' and 'quickly switch back' after it, and a high "
-        "velocity weight on an 'obstacle-free straight section' -- behaviour the walls-included input "
-        "cannot show in a small home (every pose lies within 1.8 m of a wall), but the mover-only or "
-        "ahead inputs can. The definition is explicit and the figure description is not, so the default "
-        "stays SPEC's; all three are reported.",
+        "Section 2.4 defines the input as the smallest distance to the nearest obstacle, the robot's "
+        "current safety margin, with no kind of obstacle singled out: walls included, SPEC's reading, "
+        "the default. Section 4.3 describes Figure 9 as a high speed weight on clear straight stretches, "
+        "an obstacle weight that rises as a moving obstacle comes near and weights that return to "
+        "cruising once it has passed. In a small home every pose is near a wall, so the walls-included "
+        "input hardly changes and cannot show that; the movers-only and the ahead inputs can. The "
+        "definition is explicit and the figure description is not, so the default stays SPEC's; all "
+        "three are reported.",
     ),
 }
 #: the claims each reading axis changes (shown side by side per reading)
