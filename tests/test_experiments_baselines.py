@@ -180,3 +180,30 @@ def test_sweep_over_the_real_maps(shared_data, tmp_path):
     labels = [lv.level for lv in sweep.levels]
     assert len(labels) == len(list((shared_data / "ros").glob("*/map.yaml"))) + 1
     assert {"turtlebot3_world", "aws_small_house"} <= set(labels)
+
+
+@pytest.mark.shared_data
+def test_sweep_over_the_real_maps_runs_each_map_as_its_own_condition(shared_data, tmp_path, monkeypatch):
+    monkeypatch.setenv("HOMENAV_DATA", str(shared_data))
+    res = reproduce(tmp_path / "r", reps=1, only="T9", workers=2, progress=False, figures=True,
+                    readings="none", baselines="classic", sweep="real=0", sweep_layouts=1, sweep_reps=1)
+    ros = sorted(p.parent.name for p in (shared_data / "ros").glob("*/map.yaml"))
+    rows = list(__import__("csv").DictReader(open(res.files["csv"], newline="")))
+    by_scope: dict[str, set] = {}
+    for r in rows:
+        if r["scope"].startswith("sweep:"):
+            by_scope.setdefault(r["scope"], set()).add((r["table"], r["map"]))
+    # one condition per real map (no HouseExpo render with real=0), each with its own search and episodes
+    assert sorted(by_scope) == [f"sweep:real={m}" for m in ros]
+    for scope, got in by_scope.items():
+        name = scope.split("=", 1)[1]
+        assert {t for t, _ in got} == {"T9", "T10", "T11"} and {m for _, m in got} == {name}
+    md = res.files["md"].read_text()
+    section = md.split("## When does each claim hold: sweeps", 1)[1]
+    assert "### real home maps" in section
+    for m in ros:
+        assert f"| {m} | 1 | – |" in section  # the one map; no furniture fraction for a real map
+    assert (res.out / "figures" / "sweep_C1.png").is_file()
+    summ = json.loads(res.files["summary"].read_text())
+    fams = {c["family"] for c in summ["comparisons"] if c["scope"].startswith("sweep:")}
+    assert fams == set(by_scope)
