@@ -83,9 +83,8 @@ def resolve_map(map_id: str) -> MapInfo:
 
 def _load_other(map_id: str) -> GridMap:
     if map_id.startswith("layout:"):
-        _, seed, size = map_id.split(":")
-        r, c = (int(v) for v in size.split("x"))
-        g = generate_home(int(seed), r, c, WORK_RESOLUTION_M)
+        seed, r, c, clutter = parse_layout_id(map_id)
+        g = generate_home(seed, r, c, WORK_RESOLUTION_M, clutter=clutter)
     elif map_id.startswith("file:"):
         from homenav.maps import load_map
 
@@ -103,6 +102,31 @@ def _load_other(map_id: str) -> GridMap:
     # only the largest free region is used: unreachable pockets are walled off
     occ = g.occupied | ~largest_free_component(g.occupied)
     return GridMap(occ, g.resolution_m, (0.0, 0.0), configs.map_label(map_id))
+
+
+def layout_id(seed: int, rows: int = 40, cols: int = 40, clutter: float | None = None) -> str:
+    """The map id of a generated layout: ``layout:SEED:RxC`` or, with a clutter level,
+    ``layout:SEED:RxC:cLEVEL`` (:func:`homenav.experiments.layouts.generate_home`)."""
+    base = f"layout:{int(seed)}:{int(rows)}x{int(cols)}"
+    return base if clutter is None else f"{base}:c{float(clutter):g}"
+
+
+def parse_layout_id(map_id: str) -> tuple[int, int, int, float | None]:
+    """``(seed, rows, cols, clutter or None)`` of a :func:`layout_id`."""
+    parts = map_id.split(":")
+    try:
+        if parts[0] != "layout" or len(parts) not in (3, 4):
+            raise ValueError
+        r, c = (int(v) for v in parts[2].split("x"))
+        clutter = None
+        if len(parts) == 4:
+            if not parts[3].startswith("c"):
+                raise ValueError
+            clutter = float(parts[3][1:])
+        return int(parts[1]), r, c, clutter
+    except ValueError:
+        raise HomenavError(
+            f"bad layout map id '{map_id}'; use layout:SEED:RxC or layout:SEED:RxC:cLEVEL") from None
 
 
 @functools.lru_cache(maxsize=64)
@@ -298,16 +322,27 @@ def robot_radius_m() -> float:
 
 
 def build_scenario(cfg: dict, seed: int):
-    """The :class:`homenav.sim.scenario.Scenario` of an episode job configuration."""
+    """The :class:`homenav.sim.scenario.Scenario` of an episode job configuration.
+
+    Everything an episode of the reproduction depends on is set here from the job, explicitly: the
+    map (its query and its movers, :func:`map_obstacles`), adaptive JPS with the paper's alpha and
+    window, the job's strategy, policy and their parameters, the named navigation configuration
+    (``cfg["config"]``, required: ``paper`` or ``default``, :mod:`homenav.sim.presets`), the
+    obstacle motion (``cfg["motion"]``, default ``shuttle``) and, for ``dwa: spec``, every
+    ``DWAConfig.spec()`` field. The rest (robot, limits, planning inflation = robot radius) is
+    ``Scenario()``'s.
+    """
     from homenav.sim.scenario import Scenario
 
+    if "config" not in cfg:
+        raise HomenavError(f"episode job without a navigation configuration ('config'): {cfg!r}")
     info = resolve_map(cfg["map"])
-    policy_params: dict = {}
+    policy_params: dict = dict(cfg.get("policy_params", {}))
     if "perturb" in cfg:
-        policy_params = {
+        policy_params.update({
             "perturb_seed": int(cfg["perturb"]["seed"]),
             "perturb_fraction": float(cfg["perturb"]["fraction"]),
-        }
+        })
     dwa_params: dict = {}
     if cfg.get("dwa") == "spec":
         from homenav.local.dwa import DWAConfig
@@ -333,11 +368,15 @@ def build_scenario(cfg: dict, seed: int):
         policy_params=policy_params,
         dwa_params=dwa_params,
         seed=int(seed),
+        config=cfg["config"],
+        obstacle_motion=cfg.get("motion", "shuttle"),
     )
 
 
 def episode_job(job: Job) -> dict:
+    """One episode: its metrics, the policy's mean weights and the wall time."""
     from homenav.sim.episode import run_episode
+    from homenav.sim.navigator import MODES
 
     t0 = time.perf_counter()
     res = run_episode(build_scenario(job.config, job.seed), job.seed)
@@ -351,6 +390,13 @@ def episode_job(job: Job) -> dict:
             out[k] = float(v)
         else:
             out[k] = str(v)
+    # the weights the policy gave, averaged over the steps the DWA chose (the fuzzy-mean baseline)
+    log = res.log
+    dwa_steps = np.asarray(log.mode) == MODES.index("dwa")
+    out["weight_steps"] = int(dwa_steps.sum())
+    for k in ("alpha", "beta", "gamma"):
+        v = np.asarray(getattr(log, k))[dwa_steps]
+        out[f"{k}_mean"] = float(v.mean()) if len(v) else float("nan")
     out["wall_s"] = time.perf_counter() - t0
     return out
 
