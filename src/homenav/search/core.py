@@ -46,11 +46,13 @@ changes on a strict improvement of g; successors are generated in the fixed dire
 ``prune=False`` the search (expansions, jump points, paths) is exactly the one of the earlier
 table-based kernel.
 
-Workspace (:class:`Workspace`, per map, cached on the GridMap; not thread-safe: one query at a
-time per map): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g (float64),
-parent (int32) and a generation stamp (uint16) per padded cell, the row and column bit sets of
-the free cells and the four stop bit sets of the diagonal rule in use (block-based jumps, 64 cells
-per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor 1 + alpha (1 - rho) is
+Workspace (:class:`Workspace`, per map and per thread, cached on the GridMap: a workspace holds the
+search tree of its last query until that query's lazy result is built, so two threads sharing one --
+a Dask worker's threads planning on the same cached map -- would corrupt each other's trees; each
+thread gets its own): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g
+(float64), parent (int32) and a generation stamp (uint16) per padded cell, the row and column bit
+sets of the free cells and the four stop bit sets of the diagonal rule in use (block-based jumps, 64
+cells per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor 1 + alpha (1 - rho) is
 computed for each generated node by counting the free bits of its window (no per-cell table). The
 open list is a binary heap with lazy deletion in a second buffer (20 bytes per entry) that doubles
 when a query fills it. A query bumps the generation instead of clearing the arrays, so repeated
@@ -80,6 +82,7 @@ from __future__ import annotations
 
 import math
 import sys
+from threading import get_ident as _get_ident
 
 import numpy as np
 
@@ -102,7 +105,7 @@ UNREACHABLE = "goal unreachable from start"
 #: Most queries one :func:`search_many` call accepts (larger batches are refused, not truncated).
 MAX_BATCH = 1_000_000
 
-_CACHE_KEY = "homenav.search.workspace"
+_CACHE_KEY = "homenav.search.workspace"  # with the thread's identity: one workspace per thread
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _empty = np.empty
@@ -276,11 +279,13 @@ def build_stops(free: np.ndarray, rw: int, cw: int, corner_cutting: bool) -> np.
 
 
 def workspace(grid) -> Workspace:
-    """The grid's search workspace, built on first use and cached in ``grid._cache``."""
-    ws = grid._cache.get(_CACHE_KEY)
+    """The grid's search workspace for the calling thread, built on first use and cached in
+    ``grid._cache``."""
+    key = (_CACHE_KEY, _get_ident())
+    ws = grid._cache.get(key)
     if ws is None:
         ws = Workspace(grid)
-        grid._cache[_CACHE_KEY] = ws
+        grid._cache[key] = ws
     return ws
 
 
@@ -326,7 +331,7 @@ class Call:
                                 self.alpha, self.window, self.outside)
 
     def __call__(self, grid, start, goal, trace=False):
-        ws = grid._cache.get(_CACHE_KEY)
+        ws = grid._cache.get((_CACHE_KEY, _get_ident()))
         if ws is None:
             warmup()
             ws = workspace(grid)

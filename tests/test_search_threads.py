@@ -1,0 +1,49 @@
+"""Planning from several threads on one shared map (a Dask worker's threads, a user's thread pool)
+gives each thread the results it would get alone: every thread has its own search workspace."""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+
+from homenav.maps import GridMap
+from homenav.search import make_planner
+
+
+def _queries(free, rng, n):
+    idx = rng.integers(len(free), size=(n, 2))
+    return [(tuple(int(v) for v in free[a]), tuple(int(v) for v in free[b])) for a, b in idx]
+
+
+def test_threads_sharing_a_map_get_their_own_results():
+    rng = np.random.default_rng(7)
+    occ = rng.random((64, 64)) < 0.2
+    grid = GridMap(occ, 0.1)
+    free = np.argwhere(~occ)
+    planners = [make_planner("jps"), make_planner("astar"), make_planner("adaptive-jps")]
+    work = [_queries(free, np.random.default_rng(k), 300) for k in range(4)]
+
+    def run(queries, out):
+        for i, (s, g) in enumerate(queries):
+            out.append(planners[i % 3].plan(grid, s, g))  # lazy results, read after the others ran
+
+    outs: list[list] = [[] for _ in work]
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter allows
+    try:
+        threads = [threading.Thread(target=run, args=(q, o)) for q, o in zip(work, outs, strict=True)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    # the same queries alone, on a fresh copy of the map (its own workspace)
+    alone = GridMap(occ.copy(), 0.1)
+    for queries, got in zip(work, outs, strict=True):
+        for i, ((s, g), r) in enumerate(zip(queries, got, strict=True)):
+            ref = planners[i % 3].plan(alone, s, g)
+            assert r.found == ref.found and r.cost_cells == ref.cost_cells
+            assert np.array_equal(r.path, ref.path), (i, s, g)
