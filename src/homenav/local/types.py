@@ -20,6 +20,7 @@ from homenav.local.robot import RobotState
 
 if TYPE_CHECKING:  # homenav.local.dwa imports this module
     from homenav.local.dwa import DWAEvaluation
+    from homenav.maps.grid import GridMap
 
 
 @dataclass(frozen=True)
@@ -109,7 +110,7 @@ class PolicyContext:
     evaluation: DWAEvaluation
     last_command: Command
     obstacles: ObstacleSnapshot | None = None
-    grid: object | None = None
+    grid: GridMap | None = None
     robot_radius_m: float = math.nan
 
 

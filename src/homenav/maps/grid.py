@@ -129,12 +129,11 @@ class GridMap:
                 )
             if unk.dtype != bool:
                 raise InvalidParameterError(f"unknown mask must be a bool array, got dtype {unk.dtype}")
+            stored: np.ndarray | None = None  # an all-False mask is stored as None
             if unk.any():
-                unk = np.ascontiguousarray(unk).copy()
-                unk.setflags(write=False)
-            else:
-                unk = None
-            object.__setattr__(self, "unknown", unk)
+                stored = np.ascontiguousarray(unk).copy()
+                stored.setflags(write=False)
+            object.__setattr__(self, "unknown", stored)
 
     def __setstate__(self, state: dict) -> None:
         # pickle restores arrays writeable: make them read-only again, as __post_init__ does
