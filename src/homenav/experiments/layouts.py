@@ -33,6 +33,7 @@ layout takes a few ms.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy import ndimage
@@ -209,7 +210,7 @@ def home_layout(
                         doors[rr, cc] = True
 
     def door_width(span: int) -> int:
-        return int(min(span - 1, rng.integers(d_lo, d_hi + 1)))
+        return min(span - 1, int(rng.integers(d_lo, d_hi + 1)))
 
     def wall_with_door(horizontal: bool, line: int, lo: int, hi: int) -> None:
         """Wall on row/col ``line`` spanning [lo, hi), with one doorway."""
@@ -242,6 +243,7 @@ def home_layout(
     lo_ok, hi_ok = min_room_cells + 1, extent - 1 - min_room_cells - cw - 1
     corridor = hi_ok >= lo_ok and extent >= 2 * min_room_cells + cw + 4
     regions: list[tuple[int, int, int, int]] = []  # interior boxes (r0, r1, c0, c1), half-open
+    corridor_walls: tuple[int, ...]  # the corridor's two wall lines, none without a corridor
     if corridor:
         w1 = int(rng.integers(lo_ok, hi_ok + 1))  # first corridor wall line
         w2 = w1 + cw + 1
@@ -442,14 +444,14 @@ def choose_queries(
         span = (cells.max(0) - cells.min(0)).astype(float)
         min_separation_m = 0.4 * float(np.hypot(*span)) * grid.resolution_m
     rng = np.random.default_rng(seed)
-    out = []
+    out: list[tuple[tuple[int, int], tuple[int, int]]] = []
     min_sep_cells = min_separation_m / grid.resolution_m
     for _ in range(n):
         for attempt in range(200):
             i, j = rng.integers(0, len(cells), size=2)
             d = float(np.hypot(*(cells[i] - cells[j]).astype(float)))
             if i != j and (d >= min_sep_cells or attempt == 199):
-                out.append((tuple(int(v) for v in cells[i]), tuple(int(v) for v in cells[j])))
+                out.append(((int(cells[i][0]), int(cells[i][1])), (int(cells[j][0]), int(cells[j][1]))))
                 break
     return out
 
@@ -626,7 +628,8 @@ def coarsen(grid: GridMap, resolution_m: float, crop: bool = True) -> GridMap:
     # pad at the top (low row index) so the bottom edge, the origin, stays aligned
     pad_top, pad_right = R - occ.shape[0], C - occ.shape[1]
     padded = np.pad(occ, ((pad_top, 0), (0, pad_right)), constant_values=True)
-    out = padded.reshape(R // k, k, C // k, k).any(axis=(1, 3))
+    # any() over two axes of a 4-D array is a 2-D array (numpy's stubs also allow a scalar bool)
+    out = cast(np.ndarray, padded.reshape(R // k, k, C // k, k).any(axis=(1, 3)))
     rows_below = grid.rows - (r0 + occ.shape[0])
     ox = grid.origin_xy_m[0] + c0 * grid.resolution_m
     oy = grid.origin_xy_m[1] + rows_below * grid.resolution_m
