@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypedDict
 
 from homenav.errors import InvalidParameterError
 
@@ -65,7 +66,8 @@ PERTURB_SEEDS = tuple(range(1, N_PERTURBED + 1))
 ALPHA, WINDOW, BASE_DISTANCE = 0.25, 5, 1.2
 #: seed of the random start/goal pairs of each map
 PAIRS_SEED = 20260
-PLANNERS_T9 = (
+#: Table 9's planners: (row label, planner name, planner parameters)
+PLANNERS_T9: tuple[tuple[str, str, dict[str, object]], ...] = (
     ("dijkstra", "dijkstra", {}),
     ("astar-euclidean", "astar-euclidean", {}),
     ("astar (octile)", "astar", {}),
@@ -497,10 +499,18 @@ def map_label(map_id: str) -> str:
 
 
 # ---------------------------------------------------------------- sweeps
+class SweepDefaults(TypedDict):
+    """Each sweep axis's default: clutter and size ``(lo, hi, n levels)``, real maps a count."""
+
+    clutter: tuple[float, float, int]
+    size: tuple[int, int, int]
+    real: int
+
+
 SWEEP_AXES = ("clutter", "size", "real")
 #: defaults of each axis: clutter LO:HI:N (fractions of the map's cells), size LO:HI:N (cells a
 #: side), real N (HouseExpo renders beside every ROS map)
-SWEEP_DEFAULTS = {"clutter": (0.0, 0.10, 5), "size": (20, 80, 4), "real": 10}
+SWEEP_DEFAULTS: SweepDefaults = {"clutter": (0.0, 0.10, 5), "size": (20, 80, 4), "real": 10}
 #: generated layouts of a sweep level use seeds SWEEP_LAYOUT_SEED0 + 0 .. K - 1 (disjoint from the
 #: evaluation layouts 0 .. N-1 of --maps and from the tuning layouts)
 SWEEP_LAYOUT_SEED0 = 500

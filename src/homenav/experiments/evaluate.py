@@ -35,6 +35,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -312,7 +313,8 @@ def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
             row["result"] = None
         return row
     m = res.metrics
-    gd = res.goal_distance_m
+    # Episode.result() always records the cost-to-go (None is only the field's default)
+    gd = cast(np.ndarray, res.goal_distance_m)
     t = np.arange(len(res.trajectory_xy_m)) * s.robot.dt_s
     d = diagnose(m.outcome, m.reason, t, res.trajectory_xy_m, gd, collision_kind=m.collision_with or None)
     plan_len = m.plan_length_m if m.plan_found else math.nan

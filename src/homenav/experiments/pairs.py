@@ -112,7 +112,7 @@ def sample_pairs(grid: GridMap, n: int, seed: int, inflation_m: float, map_spec:
     span = float(np.hypot(*(xy.max(0) - xy.min(0))))
     sep = min(float(min_separation_m), 0.5 * span)
     rng = np.random.default_rng(seed)
-    out = []
+    out: list[NavPair] = []
     while len(out) < n:
         i, j = (int(v) for v in rng.integers(0, len(cells), size=2))
         if i == j or math.hypot(*(xy[i] - xy[j])) < sep:
