@@ -68,16 +68,16 @@ def resolve_map(map_id: str) -> MapInfo:
 
         b = load_builtin("home")
         g = b.grid
-        s = tuple(int(v) for v in g.world_to_cell(b.start_xy_m))
-        t = tuple(int(v) for v in g.world_to_cell(b.goal_xy_m))
-        return MapInfo(map_id, g, "home", None, s, t, tuple(b.start_xy_m), tuple(b.goal_xy_m))
+        (sr, sc), (tr, tc) = g.world_to_cell(b.start_xy_m), g.world_to_cell(b.goal_xy_m)
+        s, t = (int(sr), int(sc)), (int(tr), int(tc))
+        return MapInfo(map_id, g, "home", None, s, t, b.start_xy_m, b.goal_xy_m)
     grid = _load_other(map_id)
     spec = grid  # a Scenario takes the GridMap itself
     # the fixed query is navigated (T10, T11): both ends free on the planning grid, reachable there
     ((s, t),) = choose_queries(grid, 1, seed=configs.PAIRS_SEED + 1, clearance_m=QUERY_CLEARANCE_M,
                                inflation_m=robot_radius_m())
-    sxy = tuple(float(v) for v in grid.cell_to_world(s))
-    gxy = tuple(float(v) for v in grid.cell_to_world(t))
+    (sx, sy), (gx, gy) = grid.cell_to_world(s), grid.cell_to_world(t)
+    sxy, gxy = (float(sx), float(sy)), (float(gx), float(gy))
     return MapInfo(map_id, grid, spec, None, s, t, sxy, gxy)
 
 
@@ -380,7 +380,7 @@ def episode_job(job: Job) -> dict:
 
     t0 = time.perf_counter()
     res = run_episode(build_scenario(job.config, job.seed), job.seed)
-    out = {}
+    out: dict[str, bool | int | float | str] = {}
     for k, v in res.metrics.as_dict().items():
         if isinstance(v, (bool, np.bool_)):
             out[k] = bool(v)
