@@ -84,7 +84,8 @@ def representative_seed(runs: dict[str, list[dict]]) -> tuple[int | None, str]:
 
     def mean_of(seed: int, key: str) -> float:
         vals = [d[seed].get(key) for d in by_seed]
-        return math.nan if any(v is None for v in vals) else sum(float(v) for v in vals) / k
+        nums = [v for v in vals if v is not None]
+        return math.nan if len(nums) < len(vals) else sum(float(v) for v in nums) / k
 
     arrived = [s for s in common if all(bool(d[s].get("success")) for d in by_seed)]
     what = "all" if k > 2 else "both"

@@ -342,7 +342,7 @@ Verdict rule (α = {ALPHA:g}, applied in this order). Our effect is the change o
 def timing_md(comps: list[Comparison]) -> list[str]:
     """How planner times were measured, and the noise: each timing comparison's change from each
     of the two timing passes alone."""
-    tc = [c for c in comps if c.halves_pct is not None]
+    tc = [(c, c.halves_pct) for c in comps if c.halves_pct is not None]
     L = ["## Timing: how the planner times were measured, and their noise", ""]
     L += _unwrap("""
 Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in one process:
@@ -359,11 +359,10 @@ Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in 
 """)
     if not tc:
         return L
-    diffs = [abs(c.halves_pct[0] - c.halves_pct[1]) for c in tc]
+    diffs = [abs(h[0] - h[1]) for _, h in tc]
     L += ["", "| id | scope / map | change, both passes | pass 1 | pass 2 | difference (points) |",
           "|---|---|---|---|---|---|"]
-    for c, d in zip(tc, diffs, strict=True):
-        a, b = c.halves_pct
+    for (c, (a, b)), d in zip(tc, diffs, strict=True):
         L.append(f"| {c.claim.cid} | {c.scope} / {c.map} | {fmt(c.change_pct)} % | {fmt(a)} % | {fmt(b)} % "
                  f"| {fmt(d)} |")
     L += ["", f"Largest pass-to-pass difference: {fmt(max(diffs))} percentage points (median "

@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import math
 from pathlib import Path
+from typing import cast
 
 from homenav.experiments import configs, paper
 from homenav.experiments.tables import Comparison
@@ -64,8 +65,18 @@ def achieved_clutter(map_id: str) -> float:
     return home_layout(seed, r, c, WORK_RESOLUTION_M, clutter=clutter).clutter_fraction
 
 
-def _x(lv: configs.SweepLevel):
-    return 100.0 * lv.level if lv.axis == "clutter" else lv.level
+def _x(lv: configs.SweepLevel) -> float:
+    """The x position of a clutter or size level (a real map's level is its label: not called)."""
+    # parse_sweep makes a clutter level a float fraction and a size level an int side
+    level = cast(float, lv.level)
+    return 100.0 * level if lv.axis == "clutter" else level
+
+
+def _claim_head(cid: str) -> str:
+    """A sweep table's column head of claim ``cid``: its metric and the paper's change."""
+    c = _claim(cid)
+    metric, paper_pct = (c.metric, c.paper_change_pct) if c else ("", math.nan)
+    return f"{cid} ({metric}; paper {paper_pct:+.1f} %)"
 
 
 AXIS_TITLES = {"clutter": "furniture clutter (% of cells), generated 40 x 40 homes",
@@ -155,9 +166,7 @@ Each condition runs Table 9's JPS and adaptive JPS on {sweep.reps} seeded random
         if not cids:
             continue
         L += ["", f"### {AXIS_TITLES[axis]}", ""]
-        head = ["condition", "maps", "furniture (% of cells)"] + [
-            f"{cid} ({(_claim(cid).metric if _claim(cid) else '')}; paper "
-            f"{(_claim(cid).paper_change_pct if _claim(cid) else math.nan):+.1f} %)" for cid in cids]
+        head = ["condition", "maps", "furniture (% of cells)"] + [_claim_head(cid) for cid in cids]
         L.append("| " + " | ".join(head) + " |")
         L.append("|" + "---|" * len(head))
         for lv in lvls:

@@ -257,8 +257,8 @@ def _paired(a_list: list[dict], b_list: list[dict], metric: str) -> tuple[np.nda
     """Values of ``metric`` on the seeds both lists have (paired by seed and map)."""
     a = {(x.get("_map", ""), x["seed"]): x.get(metric) for x in a_list}
     b = {(x.get("_map", ""), x["seed"]): x.get(metric) for x in b_list}
-    keys = [k for k in a if k in b and a[k] is not None and b[k] is not None]
-    return np.array([float(a[k]) for k in keys]), np.array([float(b[k]) for k in keys])
+    both = [(va, vb) for k, va in a.items() if va is not None and (vb := b.get(k)) is not None]
+    return np.array([float(va) for va, _ in both]), np.array([float(vb) for _, vb in both])
 
 
 def paired_effect(xa: np.ndarray, xb: np.ndarray, binary: bool, margin_pct: float):
@@ -304,11 +304,13 @@ def compare(
         notes.append("baseline mean 0: no relative equivalence margin")
     if claim.metric in SUCCESS_ONLY:
         notes.append("seeds where both reached the goal")
-    halves = None
+    halves: tuple[float, float] | None = None
     if claim.metric == "time_ms":
         ha = [_paired(a_list, b_list, k) for k in ("time_ms_a", "time_ms_b")]
         if all(len(x) == n and len(x) > 0 for x, _ in ha):
-            halves = tuple(relative_pct(float(y.mean() - x.mean()), float(x.mean())) for x, y in ha)
+            (xa1, xb1), (xa2, xb2) = ha  # the two halves' pairs
+            halves = (relative_pct(float(xb1.mean() - xa1.mean()), float(xa1.mean())),
+                      relative_pct(float(xb2.mean() - xa2.mean()), float(xa2.mean())))
     return Comparison(claim, scope, map_name, n, ma, mb, change, test, dz, "pending", "; ".join(notes),
                       ci, margin, eq, halves_pct=halves)
 
