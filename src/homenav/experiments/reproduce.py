@@ -21,6 +21,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypedDict, cast
 
 from homenav.errors import InvalidParameterError
 from homenav.experiments import configs
@@ -39,6 +40,15 @@ class Reproduction:
     figures: dict[str, Path]
     skipped_figures: dict[str, str]
     wall_s: float
+
+
+class _RunOptions(TypedDict):
+    """The execution options every :func:`run_jobs` call of a reproduction passes on."""
+
+    workers: int
+    scheduler: str | None
+    progress: bool
+    connect_timeout_s: float
 
 
 #: modules that only present results (report, statistics, figures, CLI): editing them does not change
@@ -163,8 +173,8 @@ def reproduce(
                             "reps": sweep_reps}
     out_dir = prepare_output(out, options, force=force)  # locked: one writer per folder
     try:
-        run_kw = {"workers": workers, "scheduler": scheduler, "progress": progress,
-                  "connect_timeout_s": connect_timeout_s}
+        run_kw: _RunOptions = {"workers": workers, "scheduler": scheduler, "progress": progress,
+                               "connect_timeout_s": connect_timeout_s}
         strong = None
         tune_ran = tune_skipped = 0
         if needs_baselines:
@@ -175,8 +185,9 @@ def reproduce(
                 tune_skipped += st.skipped
                 return recs
 
-            fuzzy_inputs = ["any"] + [dict(r.fuzzy_params)["distance_input"] for r in configs.READINGS
-                                      if r.fuzzy_params and r.name in reading_names]
+            # a reading's fuzzy distance_input is the name of a fuzzy policy input (a str)
+            fuzzy_inputs = ["any"] + [cast(str, dict(r.fuzzy_params)["distance_input"])
+                                      for r in configs.READINGS if r.fuzzy_params and r.name in reading_names]
             strong = tune_baselines(run_training, configs.PRIMARY_CONFIG, tuning,
                                     tuple(fuzzy_inputs) if "fuzzy-mean" in strong_wanted else (),
                                     tuned="tuned" in strong_wanted, code=code_digest())
@@ -199,7 +210,9 @@ def reproduce(
         records, stats = run_jobs(jobs, execute, out_dir, **run_kw)
         stats.ran += tune_ran
         stats.skipped += tune_skipped
-        figs, skipped, captions = ({}, {}, {})
+        figs: dict[str, Path] = {}
+        skipped: dict[str, str] = {}
+        captions: dict[str, str] = {}
         if figures:
             figs, skipped, captions = make_figures(names, out_dir, samples(fig_rows, records), fig_rows,
                                                    map_ids[0])
