@@ -161,6 +161,7 @@ def _run(capsys, *argv):
     (["--map", "layouts:5-2"], "empty range"),
     (["--map", "home", "--time-limit", "nan"], "--time-limit"),
     (["--map", "home", "--workers", "0"], "--workers must be >= 1"),
+    (["--map", "home", "--unknown", "maybe"], "--unknown must be free or occupied"),
     ([], "give --map"),
 ])
 def test_evaluate_bad_input_one_line_exit_2(tmp_path, capsys, argv, msg):
@@ -228,3 +229,27 @@ def test_crossing_movers_cross_the_path_on_long_enough_lanes():
     for o in s.obstacles:
         assert o.length_m >= 2 * ev.CROSSING_HALF_LENGTH_M[0] - 1e-9
     s.validate()  # endpoints clear of walls, none on the robot's start
+
+
+def test_evaluate_unknown_free_opens_a_ros_maps_unknown_cells(tmp_path, capsys):
+    """A ROS map whose two free rooms are joined only through unknown cells: no two connected free
+    cells with unknown = occupied (the default), pairs across both rooms with --unknown free."""
+    from homenav.maps.ros import write_ros_map
+
+    occ = np.zeros((12, 24), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    unknown = np.zeros_like(occ)
+    unknown[1:-1, 11:13] = True  # the band between the rooms (x 1.1-1.3 m)
+    write_ros_map(tmp_path / "m.yaml", GridMap(occ | unknown, 0.1, unknown=unknown))
+    code, _, err = _run(capsys, "evaluate", "--map", str(tmp_path / "m.yaml"), "--pairs", "3",
+                        "--config", "paper", "--time-limit", "1", "--out", str(tmp_path / "a"))
+    assert code == 0, err
+    rows = list(csv.DictReader((tmp_path / "a" / "pairs.csv").open()))
+    # without the band each pair stays in one room
+    assert all((float(r["start_x_m"]) < 1.1) == (float(r["goal_x_m"]) < 1.1) for r in rows)
+    code, _, err = _run(capsys, "evaluate", "--map", str(tmp_path / "m.yaml"), "--pairs", "12",
+                        "--unknown", "free", "--config", "paper", "--time-limit", "1", "--out",
+                        str(tmp_path / "b"))
+    assert code == 0, err
+    rows = list(csv.DictReader((tmp_path / "b" / "pairs.csv").open()))
+    assert any((float(r["start_x_m"]) < 1.1) != (float(r["goal_x_m"]) < 1.1) for r in rows)

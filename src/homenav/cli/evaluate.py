@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import io
 import math
 import sys
@@ -61,6 +62,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="weight policy/policies, comma-separated: fixed, fuzzy, pso (default fuzzy)")
     p.add_argument("--time-limit", default="auto", metavar="S|auto",
                    help="episode time limit in seconds; auto = max(60, 4 x plan length / v_max)")
+    p.add_argument("--unknown", metavar="free|occupied", default=None,
+                   help="what a ROS map's unknown cells become (default occupied)")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
     p.add_argument("--out", default="homenav-eval", metavar="DIR",
                    help="output folder (default homenav-eval)")
@@ -119,6 +122,7 @@ def run(args) -> int:
     from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
     from homenav.fileio import OutputFolder
     from homenav.local.policies import POLICY_NAMES
+    from homenav.maps import check_unknown
     from homenav.sim.presets import CONFIG_NAMES
 
     _check(args)
@@ -128,16 +132,17 @@ def run(args) -> int:
     out = Path(args.out)
 
     specs = [s for m in (args.map or []) for s in m.split(",")]
-    entries = ev.expand_maps(specs) if specs else []
+    unknown = "occupied" if args.unknown is None else check_unknown(args.unknown, "--unknown")
+    entries = [dataclasses.replace(e, unknown=unknown) for e in ev.expand_maps(specs)] if specs else []
     pairs = None
     if args.pairs_file is not None:
         lines = read_pairs_with_lines(args.pairs_file)
         for line, p in lines:
-            grid = ev.load_entry_grid(p.map)
+            grid = ev.load_entry_grid(p.map, unknown)
             check_pair_on_map(p, grid, f"{args.pairs_file}, line {line}")
         pairs = [p for _, p in lines]
     tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
-                           pairs=pairs)
+                           pairs=pairs, unknown=unknown)
 
     # checked and locked before the work; everything is written into a staging folder and moved
     # into place at the end, so an error or Ctrl-C leaves the folder as it was

@@ -57,11 +57,13 @@ LAYOUT_RESOLUTION_M = 0.2
 
 @dataclass(frozen=True)
 class MapEntry:
-    """One map of a suite: ``spec`` loads it (a name, a path, or ``layout:SEED``); ``group`` pools rows."""
+    """One map of a suite: ``spec`` loads it (a name, a path, or ``layout:SEED``); ``group`` pools rows;
+    ``unknown``: what a ROS map's unknown cells become (``"occupied"`` or ``"free"``)."""
 
     spec: str
     label: str
     group: str
+    unknown: str = "occupied"
 
 
 @dataclass(frozen=True)
@@ -145,8 +147,9 @@ def _layouts(spec: str) -> list[MapEntry]:
 
 
 @functools.lru_cache(maxsize=32)
-def load_entry_grid(spec: str) -> GridMap:
-    """The grid of a :class:`MapEntry` spec (cached per process)."""
+def load_entry_grid(spec: str, unknown: str = "occupied") -> GridMap:
+    """The grid of a :class:`MapEntry` spec (cached per process); ``unknown`` as
+    :func:`homenav.maps.load_map` takes it."""
     if spec.startswith("layout:"):
         from homenav.experiments.layouts import generate_home
 
@@ -154,14 +157,16 @@ def load_entry_grid(spec: str) -> GridMap:
         return generate_home(seed, *LAYOUT_SIZE, LAYOUT_RESOLUTION_M, name=f"layout-{seed}")
     from homenav.maps import load_map
 
-    return load_map(spec)
+    return load_map(spec, unknown=unknown)
 
 
 # ------------------------------------------------------------------ tasks
 def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs: list[str],
                 policies: list[str], movers: int, time_limit_s: float | None,
-                pairs: list[NavPair] | None = None, inflation_m: float = 0.15) -> list[Task]:
-    """The episodes of a suite (``pairs`` given: exactly those, on the maps they name)."""
+                pairs: list[NavPair] | None = None, inflation_m: float = 0.15,
+                unknown: str = "occupied") -> list[Task]:
+    """The episodes of a suite (``pairs`` given: exactly those, on the maps they name; ``unknown``
+    applies to the maps of the pairs that ``entries`` do not name)."""
     out: list[Task] = []
     by_spec = {e.spec: e for e in entries}
 
@@ -173,7 +178,7 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
 
     if pairs is not None:
         for i, p in enumerate(pairs):
-            entry = by_spec.get(p.map) or MapEntry(p.map, _label(Path(p.map)), _label(Path(p.map)))
+            entry = by_spec.get(p.map) or MapEntry(p.map, _label(Path(p.map)), _label(Path(p.map)), unknown)
             add(entry, i, p, seed + i)
         return out
     for entry in entries:
@@ -181,7 +186,7 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
             for k in range(pairs_per_map):
                 add(entry, k, None, seed + k)
             continue
-        grid = load_entry_grid(entry.spec)
+        grid = load_entry_grid(entry.spec, entry.unknown)
         for i, p in enumerate(entry_pairs(entry, grid, pairs_per_map, seed, inflation_m)):
             add(entry, i, p, seed + i)
     return out
@@ -216,7 +221,7 @@ def scenario_of(task: Task):
     if task.pair is None:  # the paper scenario: the built-in home query and obstacles
         s = dataclasses.replace(base, seed=task.seed, policy=task.policy)
     else:
-        grid = load_entry_grid(task.entry.spec)
+        grid = load_entry_grid(task.entry.spec, task.entry.unknown)
         s = dataclasses.replace(base, name=task.entry.label, map=grid, start_xy_m=task.pair.start_xy_m,
                                 goal_xy_m=task.pair.goal_xy_m, obstacles=(), seed=task.seed,
                                 policy=task.policy)
