@@ -84,10 +84,6 @@ STRATEGIES.register("fixed-interval", "homenav.coordination.fixed_interval:Fixed
 STRATEGY_NAMES = STRATEGIES.names
 
 
-def _registry() -> dict:
-    return {n: STRATEGIES.factory(n) for n in STRATEGIES}
-
-
 def make_strategy(name: str, **params) -> WaypointStrategy:
     """The strategy called ``name`` built with ``params``.
 

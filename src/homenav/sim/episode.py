@@ -170,12 +170,10 @@ class EpisodeResult:
 
 
 def _policy_with_seed(name: str, params: dict, seed_seq: np.random.SeedSequence):
-    from homenav.local.policies import POLICY_NAMES, make_policy
+    from homenav.local.policies import POLICIES, POLICY_NAMES, make_policy
 
     if name in POLICY_NAMES and "seed" not in params:
-        from homenav.local.policies import _factory
-
-        if "seed" in inspect.signature(_factory(name).__init__).parameters:
+        if "seed" in inspect.signature(POLICIES.factory(name).__init__).parameters:
             return make_policy(name, **params, seed=int(seed_seq.generate_state(1)[0]))
     return _make_policy(name, params)
 

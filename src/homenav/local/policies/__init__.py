@@ -7,8 +7,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from homenav.local.policies.fixed import FixedPolicy, default_weights
 from homenav.local.types import WeightPolicy
 from homenav.registry import Registry
@@ -19,10 +17,6 @@ POLICIES.register("fixed", FixedPolicy)
 POLICIES.register("fuzzy", "homenav.local.policies.fuzzy:FuzzyPolicy")
 POLICIES.register("pso", "homenav.local.policies.pso:PSOPolicy")
 POLICY_NAMES = POLICIES.names
-
-
-def _factory(name: str) -> Callable[..., WeightPolicy]:
-    return POLICIES.factory(name)
 
 
 def make_policy(name: str, **params) -> WeightPolicy:
