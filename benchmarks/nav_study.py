@@ -69,6 +69,15 @@ CANDIDATES: dict[str, dict] = {
           "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
                         "refine_tube_m": 1.0, "prediction": "lane"},
           "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # F + routes planned off the inscribed cells first (a 1 cm margin: cells whose centre lies exactly
+    # one radius from a wall, where a body touches the wall, are used only if no route avoids them);
+    # the navigation function is computed over the same grid as the route
+    "G": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
+                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp"},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "refine_tube_m": 1.0, "prediction": "lane", "plan_margins_m": (0.01,)},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
 }
 
 

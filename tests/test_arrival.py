@@ -90,3 +90,74 @@ def test_a_goal_no_robot_position_comes_near_enough_is_refused_not_unreachable()
                                             r"no position the robot's centre can hold lies within the goal "
                                             r"tolerance 0.1 m"):
         _static(g, (0.5, 0.5), tuple(g.cell_to_world((30, 32))), goal_tolerance_m=0.1).validate()
+
+
+def _wall_with_two_gaps(pinch: bool = True, door: bool = True) -> GridMap:
+    """A 6 m x 4 m room at 0.1 m (Willow Garage's resolution) split by a wall at x = 3 m, with a
+    pinch exactly the robot's diameter wide (3 cells: its middle cell's centre lies exactly one
+    radius from both sides) on the straight line from start to goal and a 0.8 m door 1.2 m below."""
+    occ = np.zeros((40, 60), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[:, 30] = True
+    if pinch:
+        occ[19:22, 30] = False
+    if door:
+        occ[30:38, 30] = False
+    return GridMap(occ, 0.1, name="two-gaps")
+
+
+def _ends(g: GridMap):
+    return tuple(g.cell_to_world((20, 10))), tuple(g.cell_to_world((20, 50)))
+
+
+#: a margin just above the inscribed cells (docs/navigation.md, candidate G of benchmarks/nav_study.py)
+_OFF_INSCRIBED = {"plan_margins_m": (0.01,)}
+
+
+def test_the_route_keeps_off_a_gap_the_body_only_touches_through_when_a_door_exists():
+    # Willow Garage's one failure: a route through cells exactly one radius from walls on both sides
+    from homenav.local.guide import bilinear
+    from homenav.maps.distance import static_clearance_many
+    from homenav.sim.episode import Episode
+
+    g = _wall_with_two_gaps()
+    start, goal = _ends(g)
+    s = _static(g, start, goal, navigator_params=_OFF_INSCRIBED).validate()
+    assert plan_path(s)[0].length_m == pytest.approx(4.0)          # the plain grid admits the pinch
+    ep = Episode(s, 0)
+    ep.reset()
+    assert ep.route_margin_m > 0
+    path = ep.path_xy
+    assert static_clearance_many(g, path[1:-1]).min() > s.robot.radius_m + 0.05   # through the door
+    # the navigation function the DWA follows is over the route's grid: it falls along the route
+    # (over the plain grid it would point back at the pinch, and the robot stopped at the detour)
+    field_ = ep.navigator.goal_field
+    values = np.array([bilinear(g, field_, p) for p in path])
+    assert np.all(np.diff(values) < 1e-9)
+    r = run_episode(s, 0)
+    assert r.outcome == "reached", r.metrics.reason
+
+
+def test_without_another_way_the_route_still_takes_the_gap_and_arrives():
+    g = _wall_with_two_gaps(door=False)
+    start, goal = _ends(g)
+    s = _static(g, start, goal, navigator_params=_OFF_INSCRIBED).validate()
+    from homenav.sim.episode import Episode
+
+    ep = Episode(s, 0)
+    ep.reset()
+    assert ep.route_margin_m == 0.0                                  # fell back to the plain grid
+    r = run_episode(s, 0)
+    assert r.outcome == "reached", r.metrics.reason
+
+
+@pytest.mark.shared_data
+@pytest.mark.parametrize("policy", ["fuzzy", "fixed"])
+def test_the_willow_garage_pinch_pair_arrives_with_routes_off_the_inscribed_cells(shared_data, policy):
+    # the one static failure of the default configuration in the final benchmark (docs/navigation.md):
+    # a stall (fuzzy) or an oscillation (fixed) at a 0.3 m diagonal gap the route ran through
+    yaml = str(shared_data / "ros" / "willow_garage" / "willow-2010-02-18-0.10.yaml")
+    s = _static(yaml, (47.25, 44.25), (29.35, 16.25), policy=policy, time_limit_s=197.7,
+                navigator_params=_OFF_INSCRIBED)
+    r = run_episode(s, 4)
+    assert r.outcome == "reached", r.metrics.reason

@@ -248,10 +248,14 @@ def crossing_movers(scenario, count: int) -> tuple:
     from homenav.experiments.layouts import crossing_obstacle_paths
     from homenav.maps.distance import segment_clearance_m
     from homenav.sim.episode import plan_path
+    from homenav.sim.navigator import NavigatorConfig
     from homenav.sim.obstacles import ObstacleSpec
 
     grid = scenario.load_grid()
-    plan, path_xy = plan_path(scenario)
+    # across the route the robot will take (its configuration's safety margins, not the refinement:
+    # the refined course stays within a metre of this route)
+    margins = NavigatorConfig(**scenario.effective_navigator_params()).plan_margins_m
+    plan, path_xy = plan_path(scenario, margins_m=margins)
     if not plan.found:
         return ()
     radius = ObstacleSpec((0.0, 0.0), (1.0, 0.0)).radius_m

@@ -253,6 +253,16 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     (:func:`homenav.search.navfn.refine_in_tube`), so it keeps to the middle of doorways.
     ``grid``: plan on this map instead of the scenario's (a replan round blocked places).
     """
+    return plan_route(scenario, planner, start_xy, margins_m, refine, grid)[:2]
+
+
+def plan_route(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[float, ...] = (),
+               refine=None, grid: GridMap | None = None):
+    """:func:`plan_path` and the margin its route was planned with: ``(PlanResult, path_xy_m,
+    margin_m)`` (0.0: the plain planning grid). The route's grid is then
+    ``margin_grid(grid, scenario.inflation_m, margin_m, first cell, last cell)``; the navigation
+    function the robot follows is computed over that same grid, so the path and the cost-to-go never
+    disagree about a narrow place the margin left out."""
     grid = scenario.load_grid() if grid is None else grid
     if planner is None:
         planner = _make_planner(scenario.planner, scenario.planner_params)
@@ -261,13 +271,15 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
     start_cell = tuple(int(v) for v in grid.world_to_cell(start_xy))
     goal_cell = tuple(int(v) for v in grid.world_to_cell(goal_xy))
     plan = None
+    used_margin = 0.0
     for m in sorted((float(v) for v in margins_m if v > 0), reverse=True):
         mg = margin_grid(grid, scenario.inflation_m, m, start_cell, goal_cell)
         r = planner.plan(mg, start_cell, goal_cell)
         if r.found:
-            plan = r
+            plan, used_margin = r, m
             break
     if plan is None:
+        used_margin = 0.0
         plan_grid = planning_grid(grid, scenario.inflation_m, start_cell, goal_cell)
         plan = planner.plan(plan_grid, start_cell, goal_cell)
     if not plan.found and grid.inflated(scenario.inflation_m).occupied[goal_cell]:
@@ -275,21 +287,23 @@ def plan_path(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple[
         for cell in goal_cells_within(grid, inflated, goal_xy, scenario.goal_tolerance_m)[:16]:
             alt = planner.plan(inflated, start_cell, cell)
             if alt.found:
-                plan = alt
+                plan, used_margin = alt, 0.0
                 break
     if not plan.found:
-        return plan, np.zeros((0, 2))
+        return plan, np.zeros((0, 2)), 0.0
     if refine is not None:
         from homenav.search.navfn import refine_in_tube
 
-        refine_grid = planning_grid(grid, scenario.inflation_m, tuple(int(v) for v in plan.path[0]),
-                                    tuple(int(v) for v in plan.path[-1]))
+        # refined on the grid the route was found on: a course over the plain grid could slip back
+        # through the narrow places the margin kept the route out of
+        ends = (tuple(int(v) for v in plan.path[0]), tuple(int(v) for v in plan.path[-1]))
+        refine_grid = margin_grid(grid, scenario.inflation_m, used_margin, *ends)
         plan = refine_in_tube(refine_grid, plan, refine.tube_m, refine.planner)
     path_xy = grid.cell_to_world(plan.path)
     path_xy[0] = start_xy
     if tuple(int(v) for v in plan.path[-1]) == goal_cell:
         path_xy[-1] = goal_xy
-    return plan, path_xy
+    return plan, path_xy, used_margin
 
 
 def _with_lanes_blocked(grid: GridMap, lanes: np.ndarray, half_width_m: float, keep_xy=None,
@@ -353,6 +367,7 @@ class Episode:
         self._progress = progress
         self.record_samples = bool(record_samples)
         self._started = False
+        self._route_margin_m = 0.0
 
     # ------------------------------------------------------------------ reset
     def reset(self) -> RobotState:
@@ -376,7 +391,8 @@ class Episode:
         self.goal_xy = np.array(s.goal_xy_m, dtype=float)
         self._margins = tuple(nav_cfg.plan_margins_m)
         self._refine = nav_cfg.refiner(robot.radius_m)
-        self.plan, path_xy = plan_path(s, self._planner, margins_m=self._margins, refine=self._refine)
+        self.plan, path_xy, self._route_margin_m = plan_route(s, self._planner, margins_m=self._margins,
+                                                              refine=self._refine)
         self.obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss),
                                          s.obstacle_redraw_period_s, s.obstacle_motion)
         self.world = World(grid, self.obstacles, robot.radius_m, s.sensing_range_m)
@@ -430,8 +446,9 @@ class Episode:
         return self.state
 
     def _goal_field(self, penalty_weight: float, cfg: NavigatorConfig | None = None,
-                    grid: GridMap | None = None) -> np.ndarray:
-        """Cost-to-go to the goal over the planning grid on every cell; with ``penalty_weight > 0``
+                    grid: GridMap | None = None, start_cell=None) -> np.ndarray:
+        """Cost-to-go to the goal over the route's grid on every cell (the planning grid with the
+        margin the current route was planned with, :func:`plan_route`); with ``penalty_weight > 0``
         each step is weighted by the costmap of ``cfg`` (the guide's navigation function)."""
         from homenav.maps.costmap import build_costmap
         from homenav.search.cost_to_go import cost_to_go
@@ -440,8 +457,8 @@ class Episode:
         s = self.scenario
         grid = self.grid if grid is None else grid
         goal_cell = tuple(int(v) for v in self.plan.path[-1])
-        start_cell = tuple(int(v) for v in self.plan.path[0])
-        pg = planning_grid(grid, s.inflation_m, start_cell, goal_cell)
+        start_cell = tuple(int(v) for v in self.plan.path[0]) if start_cell is None else start_cell
+        pg = margin_grid(grid, s.inflation_m, self._route_margin_m, start_cell, goal_cell)
         penalty = None
         if penalty_weight > 0 and cfg is not None:
             cm = build_costmap(grid, self.robot.radius_m, max(cfg.inflation_radius_m, self.robot.radius_m),
@@ -458,13 +475,16 @@ class Episode:
         if blocked is not None and len(blocked):
             grid = _with_lanes_blocked(self.grid, blocked, half_width_m, keep_xy=state.xy,
                                        keep_m=2 * self.scenario.robot.radius_m + self.grid.resolution_m)
-        plan, path_xy = plan_path(self.scenario, self._planner, start_xy=state.xy, margins_m=self._margins,
-                                  refine=self._refine, grid=grid)
+        plan, path_xy, margin = plan_route(self.scenario, self._planner, start_xy=state.xy,
+                                           margins_m=self._margins, refine=self._refine, grid=grid)
         if not plan.found:
             return False
-        if grid is not self.grid and self.navigator.goal_field is not None:
+        margin_changed = margin != self._route_margin_m
+        self._route_margin_m = margin
+        if (grid is not self.grid or margin_changed) and self.navigator.goal_field is not None:
             cfg = self.navigator.config
-            self.navigator.set_goal_field(self._goal_field(cfg.costmap_penalty, cfg, grid))
+            self.navigator.set_goal_field(self._goal_field(cfg.costmap_penalty, cfg, grid,
+                                                           tuple(int(v) for v in plan.path[0])))
         jump_xy = self.grid.cell_to_world(plan.jump_points).reshape(-1, 2)
         jump_xy[0] = state.xy
         jump_xy[-1] = path_xy[-1]
@@ -494,6 +514,12 @@ class Episode:
     def steps(self) -> int:
         """Control steps run so far."""
         return self._k
+
+    @property
+    def route_margin_m(self) -> float:
+        """The safety margin the current route was planned with (:func:`plan_route`; 0.0: the plain
+        planning grid); the navigation function the robot follows is over the same grid."""
+        return self._route_margin_m
 
     @property
     def max_steps(self) -> int:
