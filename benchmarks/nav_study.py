@@ -78,6 +78,20 @@ CANDIDATES: dict[str, dict] = {
           "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
                         "refine_tube_m": 1.0, "prediction": "lane", "plan_margins_m": (0.01,)},
           "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # F + rollouts that reach the goal judged as if the robot stopped there (DWA goal_stop)
+    "I": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
+                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp", "goal_stop": True},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "refine_tube_m": 1.0, "prediction": "lane"},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    # G + I: routes off the inscribed cells and rollouts stopped at the goal
+    "H": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
+                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
+                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp", "goal_stop": True},
+          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
+                        "refine_tube_m": 1.0, "prediction": "lane", "plan_margins_m": (0.01,)},
+          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
 }
 
 

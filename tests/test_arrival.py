@@ -110,7 +110,7 @@ def _ends(g: GridMap):
     return tuple(g.cell_to_world((20, 10))), tuple(g.cell_to_world((20, 50)))
 
 
-#: a margin just above the inscribed cells (docs/navigation.md, candidate G of benchmarks/nav_study.py)
+#: a margin just above the inscribed cells, as the default configuration plans with (docs/navigation.md)
 _OFF_INSCRIBED = {"plan_margins_m": (0.01,)}
 
 

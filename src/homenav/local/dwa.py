@@ -115,7 +115,13 @@ from homenav.local.critics import (
     make_critic,
 )
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
-from homenav.local.trajectories import Rollouts, TrajectoryGenerator, dynamic_window, sample_axis
+from homenav.local.trajectories import (
+    Rollouts,
+    TrajectoryGenerator,
+    dynamic_window,
+    sample_axis,
+    stop_at_goal,
+)
 from homenav.local.types import Command, ObstacleSnapshot, PolicyContext, WeightPolicy, Weights
 from homenav.maps.distance import CONTACT_TOLERANCE_M, disc_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
@@ -257,6 +263,11 @@ class DWAConfig:
     #: period's window) or ``"ramp"`` (Trajectory Rollout: targets reachable within the horizon,
     #: each rollout accelerating toward its target; :mod:`homenav.local.trajectories`).
     rollout_model: str = "constant"
+    #: Judge a rollout that reaches the goal and can brake to a stop clear of everything as if the
+    #: robot stopped there (:func:`homenav.local.trajectories.stop_at_goal`; needs the goal passed
+    #: to :meth:`DWA.evaluate`). Why: the episode ends on reaching the goal; judged whole, every
+    #: forward rollout to a goal beside a wall runs on into it. False: the paper's DWA.
+    goal_stop: bool = False
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -298,6 +309,8 @@ class DWAConfig:
             raise unknown_name("DWA stationary_sample", self.stationary_sample, STATIONARY)
         if self.rollout_model not in ("constant", "ramp"):
             raise unknown_name("DWA rollout_model", self.rollout_model, ("constant", "ramp"))
+        if not isinstance(self.goal_stop, bool):
+            raise InvalidParameterError(f"DWA goal_stop must be True or False, got {self.goal_stop!r}")
         if self.braking not in BRAKINGS:
             raise unknown_name("DWA braking", self.braking, BRAKINGS)
         if self.vel_saturation not in VEL_SATURATIONS:
@@ -552,6 +565,8 @@ class DWA:
         clearance_m: float | None = None,
         obstacle_segments: np.ndarray | None = None,
         obstacle_lanes: np.ndarray | None = None,
+        goal_xy_m=None,
+        goal_tolerance_m: float | None = None,
     ) -> DWAEvaluation:
         """Roll out and score-terms every sample; ``reference=True`` uses the plain-Python kernel.
 
@@ -563,7 +578,8 @@ class DWA:
         constant-velocity prediction (:mod:`homenav.local.prediction`). ``obstacle_lanes``
         (``(m, 4)``, NaN rows ignored): the lanes of shuttling discs; no rollout may end within
         the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is in,
-        (:func:`_lane_ok`).
+        (:func:`_lane_ok`). ``goal_xy_m`` / ``goal_tolerance_m``: the episode's goal, for
+        ``goal_stop`` (ignored without it).
         """
         if not isinstance(state, RobotState):
             raise InvalidParameterError(f"state must be a RobotState, got {type(state).__name__}")
@@ -594,6 +610,12 @@ class DWA:
             reference=reference or not cfg.use_numba,
             segments=None if seg is None else seg[:, : self.n_steps],
         )
+        if cfg.goal_stop and goal_xy_m is not None and goal_tolerance_m is not None:
+            gx, gy = (float(c) for c in goal_xy_m)
+            check_finite("goal x", gx)
+            check_finite("goal y", gy)
+            check_non_negative("goal tolerance", goal_tolerance_m)
+            ro = stop_at_goal(ro, (gx, gy), float(goal_tolerance_m), grid, rb.radius_m, rb.accel_max_mps2)
 
         inp = CriticInput(ro, grid, (pos, vel, rad), rb, guide, last_command)
         head = self.heading.score(inp)

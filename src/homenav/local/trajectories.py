@@ -21,6 +21,7 @@ discs)).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -145,6 +146,9 @@ class Rollouts:
     #: ``(n, n_steps)`` velocity profiles of ``ramp`` rollouts (None: constant)
     v_profile: np.ndarray | None = None
     omega_profile: np.ndarray | None = None
+    #: ``(n, n_steps, 3)`` poses of rollouts cut where they reach the goal (:func:`stop_at_goal`);
+    #: None: the rollouts as rolled
+    stopped_poses: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -156,6 +160,8 @@ class Rollouts:
     @functools.cached_property
     def poses(self) -> np.ndarray:
         """``(n, n_steps, 3)`` pose at every check (the kept trajectories, or computed in closed form)."""
+        if self.stopped_poses is not None:
+            return self.stopped_poses
         if self.trajectories is not None:
             return self.trajectories
         st = self.state
@@ -253,3 +259,73 @@ class TrajectoryGenerator:
         cv, cw = (v, w) if vp is None or wp is None else (vp[:, 0].copy(), wp[:, 0].copy())  # both or neither
         return Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,
                         self.dt_s, self.n_steps, cap_m, traj, cv, cw, vp, wp)
+
+
+def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: float, grid: GridMap,
+                 radius_m: float, decel_mps2: float) -> Rollouts:
+    """``ro`` with every rollout that reaches the goal and could stop there judged as if the robot
+    stopped: its poses held at the first check within ``tolerance_m`` of the goal, its clearance
+    the minimum up to where braking from that check's speed at ``decel_mps2`` would end, and no
+    collision if none happens before that point.
+
+    Why: an episode ends when the robot comes within the goal tolerance, so what a rollout does
+    after the robot has stopped never happens. Judged whole, every forward rollout toward a goal
+    beside a wall runs on into the wall within the horizon, and a controller that weighs clearance
+    turns on the spot a few centimetres short of the goal instead (docs/navigation.md). The robot
+    must still be able to stop: the part of the rollout it needs to brake (``v^2 / 2a`` along the
+    arc, the checks up to ``v / 2a`` later) stays checked, so the robot never reaches the goal at
+    a speed that would carry it into the wall beyond. The clearance to moving discs is kept as
+    rolled (over the rollout up to its first collision: never larger than up to the stop, so the
+    cut only admits rollouts that are clear up to the stop).
+
+    Cost: nothing unless the goal lies within the horizon's reach; then one closed-form pose array
+    and one static-clearance query per check up to the stop of the rollouts that reach the goal.
+
+    Examples
+    --------
+    >>> from homenav.maps import GridMap
+    >>> from homenav.local.robot import RobotConfig, RobotState
+    >>> occ = np.zeros((20, 20), dtype=bool); occ[:, 12:] = True          # a wall at x = 1.2 m
+    >>> grid = GridMap(occ, 0.1)
+    >>> gen = TrajectoryGenerator(RobotConfig(), 3, 3, horizon_s=2.0, model="ramp")
+    >>> st = RobotState(0.7, 1.0, 0.0, 0.2, 0.0)
+    >>> ro = gen.roll(st, (0.85, 1.0), grid, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), cap_m=3.0,
+    ...               predict=True, arrival_radius_m=0.0, obstacle_horizon_s=np.inf, swept=False)
+    >>> cut = stop_at_goal(ro, (0.85, 1.0), 0.1, grid, 0.15, decel_mps2=0.5)
+    >>> int(np.isfinite(ro.collision_time_s).sum()) > int(np.isfinite(cut.collision_time_s).sum())
+    True
+    """
+    from homenav.maps.distance import static_clearance_many
+
+    gx, gy = float(goal_xy_m[0]), float(goal_xy_m[1])
+    st = ro.state
+    speed = float(np.max(np.abs(ro.v_profile))) if ro.v_profile is not None else float(
+        np.max(np.abs(ro.v_mps), initial=0.0))
+    reach = max(speed, abs(st.v_mps)) * ro.horizon_s + tolerance_m
+    if len(ro) == 0 or math.hypot(st.x_m - gx, st.y_m - gy) > reach:
+        return ro
+    poses = ro.poses
+    n, steps = len(ro), ro.n_steps
+    inside = np.hypot(poses[..., 0] - gx, poses[..., 1] - gy) <= tolerance_m
+    first = np.argmax(inside, axis=1)
+    v_at = np.abs(ro.v_profile[np.arange(n), first]) if ro.v_profile is not None else np.abs(ro.v_mps)
+    last = np.minimum(first + np.ceil(v_at / (2.0 * decel_mps2) / ro.dt_s - 1e-9).astype(np.int64), steps - 1)
+    cut = inside.any(axis=1) & (ro.collision_time_s > (last + 1) * ro.dt_s - 1e-12)
+    if not cut.any():
+        return ro
+    ks = np.flatnonzero(cut)
+    upto = np.arange(steps)[None, :] <= last[ks, None]                # checks up to the stop
+    clear = static_clearance_many(grid, poses[ks][..., :2][upto]) - radius_m
+    per = np.full(len(ks), np.inf)
+    np.minimum.at(per, np.repeat(np.arange(len(ks)), upto.sum(axis=1)), clear)
+    min_s = ro.min_static_clearance_m.copy()
+    min_s[ks] = np.minimum(per, ro.cap_m)
+    held = poses.copy()
+    for k in ks:
+        held[k, first[k]:] = poses[k, first[k]]
+    t_hit = ro.collision_time_s.copy()
+    t_hit[ks] = np.inf
+    return dataclasses.replace(
+        ro, min_static_clearance_m=min_s, min_clearance_m=np.minimum(min_s, ro.min_dynamic_clearance_m),
+        collision_time_s=t_hit, end_poses=held[:, -1].copy(), stopped_poses=held,
+        trajectories=None if ro.trajectories is None else held)

@@ -396,7 +396,8 @@ class Episode:
         self.obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss),
                                          s.obstacle_redraw_period_s, s.obstacle_motion)
         self.world = World(grid, self.obstacles, robot.radius_m, s.sensing_range_m)
-        self.navigator = Navigator(grid, robot, strategy, policy, dwa, nav_cfg, replan=self._replan)
+        self.navigator = Navigator(grid, robot, strategy, policy, dwa, nav_cfg, replan=self._replan,
+                                   goal_tolerance_m=s.goal_tolerance_m)
         self._k = 0
         self._outcome, self._reason, self._collision_kind = "", "", ""
         self._switches = self._fallback_steps = self._recovery_steps = 0

@@ -150,8 +150,10 @@ class Navigator:
     """The navigation stack of one episode (module docstring). Stateful: waypoint index, recovery."""
 
     def __init__(self, grid: GridMap, robot, strategy, policy, dwa: DWA, config: NavigatorConfig,
-                 replan=None):
+                 replan=None, goal_tolerance_m: float | None = None):
         self.grid = grid
+        #: the episode's goal tolerance (for the DWA's ``goal_stop``; None: not known)
+        self.goal_tolerance_m = goal_tolerance_m
         self.robot = robot
         self.strategy = strategy
         self.policy = policy
@@ -257,7 +259,8 @@ class Navigator:
 
         ev = self.dwa.evaluate(state, wp, self.grid, snapshot, guide=self.guide, last_command=last_command,
                                clearance_m=clearance_now_m, obstacle_segments=segments,
-                               obstacle_lanes=lanes)
+                               obstacle_lanes=lanes, goal_xy_m=self.waypoints[-1],
+                               goal_tolerance_m=self.goal_tolerance_m)
         pctx = policy_context(ev, self.grid, last_command, density=rho, obstacles=snapshot,
                               robot_radius_m=self.robot.radius_m)
         w = self.policy.weights(pctx)

@@ -23,7 +23,9 @@ from homenav.errors import unknown_name
 #: ``strategy`` (per waypoint-strategy name, its parameters)
 PRESETS: dict[str, dict] = {
     "paper": {"dwa": {}, "navigator": {}},
-    # candidate "F" of benchmarks/nav_study.py, chosen on the training set (docs/navigation.md)
+    # candidate "H" of benchmarks/nav_study.py (docs/navigation.md): "F", chosen on the training
+    # set, plus rollouts judged up to the goal (faster on training, no loss) and routes planned off
+    # the inscribed cells where a route allows (Nav2's rule; neutral on training)
     "default": {
         "dwa": {
             "critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3), ("oscillation", 0.05),
@@ -32,6 +34,7 @@ PRESETS: dict[str, dict] = {
             "rollout_model": "ramp",
             "mover_hold_s": 1.0,
             "mover_commit_s": 2.0,
+            "goal_stop": True,
         },
         "navigator": {
             "guide": True,
@@ -39,6 +42,7 @@ PRESETS: dict[str, dict] = {
             "recovery": True,
             "refine_tube_m": 1.0,
             "prediction": "lane",
+            "plan_margins_m": (0.01,),
         },
         "strategy": {"look-ahead": {"los_margin_m": 0.1}},
     },
