@@ -5,8 +5,8 @@
   all (the five DWA readings listed in :mod:`homenav.local.dwa`, each documented there). The
   reproduction of the paper's tables runs this.
 * ``default`` -- everything that makes the robot arrive: the paper's method plus the path critics,
-  the costmap, the rotation shim and the recovery behaviours, chosen by the navigation benchmark
-  (docs/navigation.md).
+  the costmap, the rotation shim, the recovery behaviours, rollouts judged up to the goal and
+  routes kept off the inscribed cells, chosen by the navigation benchmark (docs/navigation.md).
 
 A configuration fills the DWA and navigator parameters that a scenario's ``dwa_params`` /
 ``navigator_params`` leave unset (the scenario's own values win).
