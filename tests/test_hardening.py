@@ -557,7 +557,10 @@ def test_ctrl_c_during_reproduce_is_one_line_with_how_to_resume(tmp_path):
         started = _wait_for(lambda: results.is_file() and results.stat().st_size > 0, 240)
         assert started, proc.stderr.read() if proc.poll() is not None else "no result within 240 s"
         os.killpg(proc.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
-        _, err = proc.communicate(timeout=60)  # a hang (workers blocked on the result pipe) fails here
+        # a hang (workers blocked on the result pipe) fails here. Not sooner: on a fresh clone the
+        # first run compiles the numba kernels, and a signal that lands in a compile is only acted
+        # on when it returns (over a minute on a loaded 2-core machine)
+        _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -619,7 +622,7 @@ def test_a_second_reproduce_on_a_busy_folder_is_refused_and_nothing_is_counted_t
     finally:
         if first.poll() is None:
             os.killpg(first.pid, signal.SIGINT)
-        first.communicate(timeout=120)
+        first.communicate(timeout=300)  # see the Ctrl-C test: a first run may be inside a compile
     keys = [json.loads(x)["key"] for x in results.read_text().splitlines()]
     assert keys and len(keys) == len(set(keys))
 
