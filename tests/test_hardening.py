@@ -57,10 +57,40 @@ def assert_one_error_line(code, err, *needles):
         assert n in err, (n, err)
 
 
+def _default_sigint() -> None:
+    # as a terminal starts a command: Ctrl-C not ignored (a child inherits an ignored SIGINT, and
+    # Python then never raises KeyboardInterrupt)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def homenav_proc(*argv: str, **kw) -> subprocess.Popen:
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    kw.setdefault("preexec_fn", _default_sigint)
     return subprocess.Popen([sys.executable, "-m", "homenav", *argv], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env, **kw)
+
+
+def test_an_interrupt_in_main_called_in_process_leaves_the_callers_sigint_alone(monkeypatch, capsys):
+    # main() ignored SIGINT after a Ctrl-C, also when called in-process: every process started
+    # afterwards (here: the Ctrl-C tests' reproduce runs, in the same pytest worker) inherited the
+    # ignored signal and could not be interrupted
+    import argparse
+
+    import homenav.cli as cli_module
+
+    def interrupted(_args):
+        raise KeyboardInterrupt
+
+    def parser(only=None):
+        p = argparse.ArgumentParser()
+        p.set_defaults(_run=interrupted)
+        return p
+
+    monkeypatch.setattr(cli_module, "build_parser", parser)
+    before = signal.getsignal(signal.SIGINT)
+    assert cli_module.main([]) == 130
+    assert signal.getsignal(signal.SIGINT) is before
+    assert capsys.readouterr().err.startswith("homenav: interrupted")
 
 
 def p5(values: np.ndarray) -> bytes:
@@ -557,10 +587,7 @@ def test_ctrl_c_during_reproduce_is_one_line_with_how_to_resume(tmp_path):
         started = _wait_for(lambda: results.is_file() and results.stat().st_size > 0, 240)
         assert started, proc.stderr.read() if proc.poll() is not None else "no result within 240 s"
         os.killpg(proc.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
-        # a hang (workers blocked on the result pipe) fails here. Not sooner: on a fresh clone the
-        # first run compiles the numba kernels, and a signal that lands in a compile is only acted
-        # on when it returns (over a minute on a loaded 2-core machine)
-        _, err = proc.communicate(timeout=300)
+        _, err = proc.communicate(timeout=60)  # a hang (workers blocked on the result pipe) fails here
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -622,7 +649,7 @@ def test_a_second_reproduce_on_a_busy_folder_is_refused_and_nothing_is_counted_t
     finally:
         if first.poll() is None:
             os.killpg(first.pid, signal.SIGINT)
-        first.communicate(timeout=300)  # see the Ctrl-C test: a first run may be inside a compile
+        first.communicate(timeout=120)
     keys = [json.loads(x)["key"] for x in results.read_text().splitlines()]
     assert keys and len(keys) == len(set(keys))
 

@@ -98,7 +98,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"homenav: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        _ignore_further_interrupts()
+        if argv is None:
+            # the process's own command line, about to exit; called in-process (a test, a script
+            # calling main([...])) the caller's Ctrl-C handling is left as it was: an ignored
+            # SIGINT would be inherited by every process it starts later
+            _ignore_further_interrupts()
         hint = getattr(args, "_interrupt_hint", None)
         print(one_line(f"homenav: interrupted{'; ' + hint if hint else ''}"), file=sys.stderr)
         return 130
