@@ -69,30 +69,25 @@ CANDIDATES: dict[str, dict] = {
           "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
                         "refine_tube_m": 1.0, "prediction": "lane"},
           "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
-    # F + routes planned off the inscribed cells first (a 1 cm margin: cells whose centre lies exactly
-    # one radius from a wall, where a body touches the wall, are used only if no route avoids them);
-    # the navigation function is computed over the same grid as the route
-    "G": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
-                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp"},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "refine_tube_m": 1.0, "prediction": "lane", "plan_margins_m": (0.01,)},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
-    # F + rollouts that reach the goal judged as if the robot stopped there (DWA goal_stop)
-    "I": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
-                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp", "goal_stop": True},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "refine_tube_m": 1.0, "prediction": "lane"},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
-    # G + I: routes off the inscribed cells and rollouts stopped at the goal
-    "H": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
-                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp", "goal_stop": True},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "refine_tube_m": 1.0, "prediction": "lane", "plan_margins_m": (0.01,)},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
 }
+
+
+def _plus(base: str, **parts: dict) -> dict:
+    """Candidate ``base`` with ``parts`` ({"dwa": {...}, "navigator": {...}}) added to its fields."""
+    out = {k: dict(v) for k, v in CANDIDATES[base].items()}
+    for k, fields in parts.items():
+        out[k] = {**out.get(k, {}), **fields}
+    return out
+
+
+#: the second round (docs/navigation.md): F plus one lever each, and both
+# G: routes planned off the inscribed cells first (a 1 cm margin: cells whose centre lies exactly one
+#    radius from a wall, where a body touches it, are used only if no route avoids them)
+CANDIDATES["G"] = _plus("F", navigator={"plan_margins_m": (0.01,)})
+# I: rollouts that reach the goal judged as if the robot stopped there (DWA goal_stop)
+CANDIDATES["I"] = _plus("F", dwa={"goal_stop": True})
+# H = G + I (the default configuration)
+CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

@@ -320,9 +320,8 @@ def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: floa
     np.minimum.at(per, np.repeat(np.arange(len(ks)), upto.sum(axis=1)), clear)
     min_s = ro.min_static_clearance_m.copy()
     min_s[ks] = np.minimum(per, ro.cap_m)
-    held = poses.copy()
-    for k in ks:
-        held[k, first[k]:] = poses[k, first[k]]
+    after = cut[:, None] & (np.arange(steps)[None, :] >= first[:, None])    # checks past the goal
+    held = np.where(after[..., None], poses[np.arange(n), first][:, None, :], poses)
     t_hit = ro.collision_time_s.copy()
     t_hit[ks] = np.inf
     return dataclasses.replace(

@@ -273,21 +273,20 @@ def plan_route(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple
     plan = None
     used_margin = 0.0
     for m in sorted((float(v) for v in margins_m if v > 0), reverse=True):
-        mg = margin_grid(grid, scenario.inflation_m, m, start_cell, goal_cell)
-        r = planner.plan(mg, start_cell, goal_cell)
+        route_grid = margin_grid(grid, scenario.inflation_m, m, start_cell, goal_cell)
+        r = planner.plan(route_grid, start_cell, goal_cell)
         if r.found:
             plan, used_margin = r, m
             break
     if plan is None:
-        used_margin = 0.0
-        plan_grid = planning_grid(grid, scenario.inflation_m, start_cell, goal_cell)
-        plan = planner.plan(plan_grid, start_cell, goal_cell)
+        route_grid = planning_grid(grid, scenario.inflation_m, start_cell, goal_cell)
+        plan = planner.plan(route_grid, start_cell, goal_cell)
     if not plan.found and grid.inflated(scenario.inflation_m).occupied[goal_cell]:
         inflated = planning_grid(grid, scenario.inflation_m, start_cell)
         for cell in goal_cells_within(grid, inflated, goal_xy, scenario.goal_tolerance_m)[:16]:
             alt = planner.plan(inflated, start_cell, cell)
             if alt.found:
-                plan, used_margin = alt, 0.0
+                plan, route_grid = alt, inflated
                 break
     if not plan.found:
         return plan, np.zeros((0, 2)), 0.0
@@ -296,9 +295,7 @@ def plan_route(scenario: Scenario, planner=None, start_xy=None, margins_m: tuple
 
         # refined on the grid the route was found on: a course over the plain grid could slip back
         # through the narrow places the margin kept the route out of
-        ends = (tuple(int(v) for v in plan.path[0]), tuple(int(v) for v in plan.path[-1]))
-        refine_grid = margin_grid(grid, scenario.inflation_m, used_margin, *ends)
-        plan = refine_in_tube(refine_grid, plan, refine.tube_m, refine.planner)
+        plan = refine_in_tube(route_grid, plan, refine.tube_m, refine.planner)
     path_xy = grid.cell_to_world(plan.path)
     path_xy[0] = start_xy
     if tuple(int(v) for v in plan.path[-1]) == goal_cell:
