@@ -141,3 +141,12 @@ def test_a_goal_in_a_corner_is_reached_with_goal_stop(policy):
 def test_goal_stop_must_be_a_bool():
     with pytest.raises(InvalidParameterError, match="goal_stop must be True or False"):
         DWAConfig(goal_stop="yes")
+
+
+@pytest.mark.parametrize("goal, tol, match", [((float("nan"), 1.0), 0.2, "goal x"),
+                                              ((1.0, float("inf")), 0.2, "goal y"),
+                                              (GOAL, -0.1, "goal tolerance")])
+def test_a_bad_goal_for_goal_stop_is_refused_by_name(goal, tol, match):
+    dwa = DWA(DWAConfig(goal_stop=True), ROBOT)
+    with pytest.raises(InvalidParameterError, match=match):
+        dwa.evaluate(RobotState(1.0, 1.0, 0.0), GOAL, _corner_room(), goal_xy_m=goal, goal_tolerance_m=tol)
