@@ -116,8 +116,13 @@ def main(argv=None) -> int:
     ap.add_argument("--layouts", type=int, default=50)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="folder for episodes CSVs")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="pairs and paper seed (default: 1000 for train, 0 for test); more training "
+                         "pairs: 1001, 1002, ... (keep test seeds below 1000)")
     args = ap.parse_args(argv)
-    seed = 1000 if args.set == "train" else 0
+    seed = (1000 if args.set == "train" else 0) if args.seed is None else args.seed
+    if args.set == "train" and seed < 1000:
+        raise SystemExit("training seeds are 1000 and above (below 1000: test and fresh seeds)")
     cands = args.candidates.split(",")
     for c in cands:
         if c not in CANDIDATES:
