@@ -88,6 +88,9 @@ CANDIDATES["G"] = _plus("F", navigator={"plan_margins_m": (0.01,)})
 CANDIDATES["I"] = _plus("F", dwa={"goal_stop": True})
 # H = G + I (the default configuration)
 CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
+#: the third round: H plus one lever each
+# J: rollouts admitted only if the robot could still brake to a stop clear of walls after the horizon
+CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

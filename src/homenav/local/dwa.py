@@ -118,6 +118,7 @@ from homenav.local.robot import RobotConfig, RobotState, wrap_angle
 from homenav.local.trajectories import (
     Rollouts,
     TrajectoryGenerator,
+    braking_tail_clearance,
     dynamic_window,
     sample_axis,
     stop_at_goal,
@@ -268,6 +269,11 @@ class DWAConfig:
     #: to :meth:`DWA.evaluate`). Why: the episode ends on reaching the goal; judged whole, every
     #: forward rollout to a goal beside a wall runs on into it. False: the paper's DWA.
     goal_stop: bool = False
+    #: Admit a rollout only if, after its horizon, the robot could still brake to a stop on its last
+    #: curvature clear of the walls (:func:`homenav.local.trajectories.braking_tail_clearance`).
+    #: Why: without it a rollout may end at speed just short of a wall, and one step later every
+    #: sample runs into it (docs/navigation.md). False: the paper's DWA.
+    terminal_brake: bool = False
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -311,6 +317,9 @@ class DWAConfig:
             raise unknown_name("DWA rollout_model", self.rollout_model, ("constant", "ramp"))
         if not isinstance(self.goal_stop, bool):
             raise InvalidParameterError(f"DWA goal_stop must be True or False, got {self.goal_stop!r}")
+        if not isinstance(self.terminal_brake, bool):
+            raise InvalidParameterError(
+                f"DWA terminal_brake must be True or False, got {self.terminal_brake!r}")
         if self.braking not in BRAKINGS:
             raise unknown_name("DWA braking", self.braking, BRAKINGS)
         if self.vel_saturation not in VEL_SATURATIONS:
@@ -638,6 +647,9 @@ class DWA:
         else:
             # free along the whole rollout: stopping takes v^2 / 2a, at most the arc length v T
             brake = np.full(len(v), 2.0 * rb.accel_max_mps2 * ro.horizon_s)
+        if cfg.terminal_brake:
+            tail = braking_tail_clearance(ro, grid, rb.radius_m, rb.accel_max_mps2)
+            min_clear = np.minimum(min_clear, tail)
         if clear_now > CONTACT_TOLERANCE_M:
             admissible = (min_clear > 0.0) & (v <= brake + 1e-12)
         else:

@@ -80,14 +80,15 @@ def arc_poses(x0: float, y0: float, th0: float, v: np.ndarray, w: np.ndarray, dt
     return np.stack([x, y, th], axis=-1)
 
 
-def profile_poses(x0: float, y0: float, th0: float, v_prof: np.ndarray, w_prof: np.ndarray,
-                  dt: float) -> np.ndarray:
-    """``(n, k, 3)`` poses after each step of velocity profiles ``(n, k)``, exact arc per step."""
+def profile_poses(x0, y0, th0, v_prof: np.ndarray, w_prof: np.ndarray, dt: float) -> np.ndarray:
+    """``(n, k, 3)`` poses after each step of velocity profiles ``(n, k)``, exact arc per step, from
+    one start pose (floats) or one per profile (``(n,)`` arrays)."""
     n, k = v_prof.shape
     out = np.empty((n, k, 3))
-    x = np.full(n, float(x0))
-    y = np.full(n, float(y0))
-    th = np.full(n, float(th0))
+    # a start pose per profile, or one for all
+    x = np.broadcast_to(np.asarray(x0, dtype=float), (n,)).copy()
+    y = np.broadcast_to(np.asarray(y0, dtype=float), (n,)).copy()
+    th = np.broadcast_to(np.asarray(th0, dtype=float), (n,)).copy()
     for j in range(k):
         v, w = v_prof[:, j], w_prof[:, j]
         straight = np.abs(w) < 1e-9
@@ -149,6 +150,8 @@ class Rollouts:
     #: ``(n, n_steps, 3)`` poses of rollouts cut where they reach the goal (:func:`stop_at_goal`);
     #: None: the rollouts as rolled
     stopped_poses: np.ndarray | None = None
+    #: ``(n,)`` True for the rollouts :func:`stop_at_goal` judged as stopping at the goal
+    stopped: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.v_mps)
@@ -326,5 +329,61 @@ def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: floa
     t_hit[ks] = np.inf
     return dataclasses.replace(
         ro, min_static_clearance_m=min_s, min_clearance_m=np.minimum(min_s, ro.min_dynamic_clearance_m),
-        collision_time_s=t_hit, end_poses=held[:, -1].copy(), stopped_poses=held,
+        collision_time_s=t_hit, end_poses=held[:, -1].copy(), stopped_poses=held, stopped=cut,
         trajectories=None if ro.trajectories is None else held)
+
+
+def braking_tail_clearance(ro: Rollouts, grid: GridMap, radius_m: float, decel_mps2: float) -> np.ndarray:
+    """``(n,)`` least static clearance (robot surface to wall) while each rollout, after its horizon,
+    brakes to a stop at ``decel_mps2`` on the curvature it ends with, checked every ``dt``
+    (``inf`` for a rollout that ends standing or, with :func:`stop_at_goal`, stops at the goal).
+
+    Why: a rollout checked free over its horizon may end just short of a wall at speed. Its
+    continuation one step later reaches one step further, and when every sample of the next
+    window runs into the wall in its last step, the DWA has no admissible sample at all: the
+    robot grazes the wall and the fallback drives it in (docs/navigation.md, "A wall collision").
+    A rollout that can still stop where it ends leaves the next step at least that stop.
+
+    Cost: one static-clearance query per rollout and braking step (at most ``v / (a dt)`` steps).
+
+    Examples
+    --------
+    >>> from homenav.maps import GridMap
+    >>> from homenav.local.robot import RobotConfig, RobotState
+    >>> occ = np.zeros((40, 40), dtype=bool); occ[:, 30:] = True          # a wall at x = 3.0 m
+    >>> grid = GridMap(occ, 0.1)
+    >>> gen = TrajectoryGenerator(RobotConfig(), 3, 1, horizon_s=2.0)
+    >>> st = RobotState(1.24, 2.0, 0.0, 0.8, 0.0)     # 2 s at 0.72, 0.76, 0.8 m/s straight at it
+    >>> ro = gen.roll(st, (2.5, 2.0), grid, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), cap_m=3.0,
+    ...               predict=True, arrival_radius_m=0.0, obstacle_horizon_s=np.inf, swept=False)
+    >>> (ro.min_static_clearance_m > 0).tolist(), (braking_tail_clearance(ro, grid, 0.15, 0.8) > 0).tolist()
+    ([True, True, True], [False, False, False])
+    """
+    n = len(ro)
+    out = np.full(n, np.inf)
+    if n == 0:
+        return out
+    if ro.v_profile is not None and ro.omega_profile is not None:
+        v_end, w_end = ro.v_profile[:, -1], ro.omega_profile[:, -1]
+    else:
+        v_end, w_end = ro.v_mps, ro.omega_radps
+    moving = np.abs(v_end) > 1e-9
+    if ro.stopped is not None:
+        moving &= ~ro.stopped
+    ks = np.flatnonzero(moving)
+    if not len(ks):
+        return out
+    dv = decel_mps2 * ro.dt_s
+    m = int(math.ceil(float(np.max(np.abs(v_end[ks]))) / dv - 1e-9))
+    j = np.arange(1, m + 1)[None, :]
+    ve = v_end[ks, None]
+    v_tail = np.sign(ve) * np.maximum(np.abs(ve) - dv * j, 0.0)
+    # the same curvature while braking: omega falls with v
+    w_tail = w_end[ks, None] * np.divide(v_tail, ve, out=np.zeros_like(v_tail), where=ve != 0)
+    end = ro.end_poses[ks]
+    tail = profile_poses(end[:, 0], end[:, 1], end[:, 2], v_tail, w_tail, ro.dt_s)
+    from homenav.maps.distance import static_clearance_many
+
+    clear = static_clearance_many(grid, tail[..., :2].reshape(-1, 2)).reshape(len(ks), m) - radius_m
+    out[ks] = clear.min(axis=1)
+    return out
