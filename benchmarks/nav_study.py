@@ -91,6 +91,8 @@ CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
 #: the third round: H plus one lever each
 # J: rollouts admitted only if the robot could still brake to a stop clear of walls after the horizon
 CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
+# K: J with the clearance term saturated at what the route itself keeps within the horizon's reach
+CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

@@ -274,6 +274,12 @@ class DWAConfig:
     #: Why: without it a rollout may end at speed just short of a wall, and one step later every
     #: sample runs into it (docs/navigation.md). False: the paper's DWA.
     terminal_brake: bool = False
+    #: Saturate the clearance term no higher than the clearance the global route keeps within the
+    #: horizon's reach (:meth:`homenav.local.critics.paper.ClearanceCritic.static_cap_m`; needs a
+    #: guide). Why: in a passage a little wider than the robot, every rollout into it loses
+    #: clearance against standing still, and a policy weighing clearance stops at its entrance.
+    #: False: the paper's DWA.
+    dist_cap_route: bool = False
 
     @classmethod
     def spec(cls, **overrides) -> DWAConfig:
@@ -317,6 +323,9 @@ class DWAConfig:
             raise unknown_name("DWA rollout_model", self.rollout_model, ("constant", "ramp"))
         if not isinstance(self.goal_stop, bool):
             raise InvalidParameterError(f"DWA goal_stop must be True or False, got {self.goal_stop!r}")
+        if not isinstance(self.dist_cap_route, bool):
+            raise InvalidParameterError(
+                f"DWA dist_cap_route must be True or False, got {self.dist_cap_route!r}")
         if not isinstance(self.terminal_brake, bool):
             raise InvalidParameterError(
                 f"DWA terminal_brake must be True or False, got {self.terminal_brake!r}")
@@ -541,7 +550,8 @@ class DWA:
         dcap = cap if cfg.dist_cap_m is None else min(cfg.dist_cap_m, cap)
         mcap = None if cfg.dynamic_dist_cap_m is None else min(cfg.dynamic_dist_cap_m, cap)
         self.heading = HeadingCritic()
-        self.clearance = ClearanceCritic(dcap, mcap)
+        self.clearance = ClearanceCritic(
+            dcap, mcap, route_ahead_m=cfg.horizon_s * self.robot.v_max_mps if cfg.dist_cap_route else None)
         self.velocity = VelocityCritic(cfg.vel_saturation)
         self.extra_critics: list[tuple[Critic, float]] = [(c.build(), c.weight) for c in cfg.critics]
 

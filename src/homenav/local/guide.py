@@ -12,6 +12,7 @@ further along a corridor scores better even on a 0.2 m grid.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,44 @@ class Guide:
     def path_distance_at(self, xy) -> np.ndarray:
         """Distance of world points ``xy`` (``(n, 2)``) to the global path polyline."""
         return point_polyline_distance(np.asarray(xy, dtype=float).reshape(-1, 2), self.path_xy_m)
+
+    @functools.cached_property
+    def _route_clearance(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The path resampled every half cell: points, their arc length, their distance to a wall."""
+        from homenav.maps.distance import static_clearance_many
+
+        p = np.asarray(self.path_xy_m, dtype=float).reshape(-1, 2)
+        if len(p) < 2:
+            p = np.vstack([p, p]) if len(p) else np.zeros((2, 2))
+        seg = np.hypot(*np.diff(p, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        step = self.grid.resolution_m / 2.0
+        s = np.union1d(np.arange(0.0, cum[-1], step), cum)
+        pts = np.column_stack([np.interp(s, cum, p[:, 0]), np.interp(s, cum, p[:, 1])])
+        return pts, s, static_clearance_many(self.grid, pts)
+
+    def route_clearance_ahead(self, xy, ahead_m: float, back_m: float = 0.0) -> float:
+        """Least distance to a wall (from the path's centre line) of the global path from ``back_m``
+        before to ``ahead_m`` beyond the path point nearest to world point ``xy``: how much room the
+        route itself leaves the robot there (subtract the radius for the clearance of its body).
+
+        Examples
+        --------
+        >>> from homenav.maps import GridMap
+        >>> occ = np.zeros((20, 40), dtype=bool); occ[0, :] = occ[-1, :] = True
+        >>> occ[:8, 20] = occ[12:, 20] = True                 # a wall at x = 2.0 m, a 0.4 m gap in it
+        >>> g = GridMap(occ, 0.1)
+        >>> guide = Guide(g, np.array([[0.5, 1.0], [3.5, 1.0]]), (3.5, 1.0), np.zeros((20, 40)))
+        >>> round(guide.route_clearance_ahead((1.0, 1.0), 0.3), 2)     # the wall 0.7 m ahead
+        0.7
+        >>> round(guide.route_clearance_ahead((1.0, 1.0), 1.6), 2)     # the gap within reach
+        0.2
+        """
+        pts, s, clear = self._route_clearance
+        x = np.asarray(xy, dtype=float).reshape(2)
+        k = int(np.argmin(np.hypot(pts[:, 0] - x[0], pts[:, 1] - x[1])))
+        window = (s >= s[k] - back_m) & (s <= s[k] + ahead_m)
+        return float(clear[window].min())
 
 
 def bilinear(grid: GridMap, field: np.ndarray, xy) -> np.ndarray:

@@ -37,6 +37,13 @@ class HeadingCritic:
         return 1.0 - err / np.pi
 
 
+#: the route-relative cap never falls below this (a route through cells exactly one radius from a
+#: wall keeps no clearance at all)
+ROUTE_CAP_FLOOR_M = 0.01
+#: ... and looks this far back along the route too (the robot inside a passage it has entered)
+ROUTE_BACK_M = 0.3
+
+
 class ClearanceCritic:
     """Minimum clearance along the rollout, saturated at ``cap_m`` and divided by it.
 
@@ -46,13 +53,31 @@ class ClearanceCritic:
 
     name = "clearance"
 
-    def __init__(self, cap_m: float, dynamic_cap_m: float | None = None):
+    def __init__(self, cap_m: float, dynamic_cap_m: float | None = None, route_ahead_m: float | None = None):
         self.cap_m = cap_m
         self.dynamic_cap_m = dynamic_cap_m
+        self.route_ahead_m = route_ahead_m
+
+    def static_cap_m(self, inp: CriticInput) -> float:
+        """The static cap of this step: ``cap_m``, or with ``route_ahead_m`` (and a guide) no more
+        than the clearance the global route itself keeps from a little behind the robot to
+        ``route_ahead_m`` ahead (at least :data:`ROUTE_CAP_FLOOR_M`).
+
+        Why: in a passage narrower than the robot plus twice the cap, every rollout into it keeps
+        less clearance than standing outside, so a policy that weighs clearance (the fuzzy rules
+        give it 0.57 near walls) stops at the entrance of the only way through
+        (docs/navigation.md, "A passage as wide as the robot and a little"). Clearance the route
+        cannot offer is not rewarded; off the narrow stretch the cap is ``cap_m`` again."""
+        if self.route_ahead_m is None or inp.guide is None:
+            return self.cap_m
+        ro = inp.rollouts
+        room = (inp.guide.route_clearance_ahead(ro.state.xy, self.route_ahead_m, ROUTE_BACK_M)
+                - inp.robot.radius_m)
+        return float(min(self.cap_m, max(room, ROUTE_CAP_FLOOR_M)))
 
     def score(self, inp: CriticInput) -> np.ndarray:
         ro = inp.rollouts
-        dcap = self.cap_m
+        dcap = self.static_cap_m(inp)
         if self.dynamic_cap_m is None:
             return np.clip(ro.min_clearance_m, 0.0, dcap) / dcap
         mcap = self.dynamic_cap_m

@@ -1,0 +1,127 @@
+"""Rollouts admitted only if the robot could still stop after them (``DWAConfig.terminal_brake``,
+:func:`homenav.local.trajectories.braking_tail_clearance`; docs/navigation.md, "A wall collision")."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from homenav.errors import InvalidParameterError
+from homenav.local.dwa import DWA, DWAConfig
+from homenav.local.robot import RobotConfig, RobotState, arc_step
+from homenav.local.trajectories import TrajectoryGenerator, braking_tail_clearance, stop_at_goal
+from homenav.maps import GridMap
+from homenav.maps.distance import static_clearance_reference
+from homenav.sim import Scenario, run_episode
+
+ROBOT = RobotConfig()
+Z2, Z1 = np.zeros((0, 2)), np.zeros(0)
+
+
+def _room(wall_col: int = 30) -> GridMap:
+    """4 m x 4 m at 0.1 m, bordered, with a wall from column ``wall_col`` on (x >= wall_col / 10 m)."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = True
+    occ[:, wall_col:] = True
+    return GridMap(occ, 0.1)
+
+
+def _roll(grid, state, model="ramp", v_samples=7, w_samples=9):
+    gen = TrajectoryGenerator(ROBOT, v_samples, w_samples, 2.0, model=model)
+    return gen.roll(state, (0.5, 2.0), grid, Z2, Z2, Z1, cap_m=3.0, predict=True, arrival_radius_m=0.0,
+                    obstacle_horizon_s=math.inf, swept=False)
+
+
+def _tail_reference(ro, grid, radius_m, decel):
+    """Brute force: step each rollout's end state with the braking commands, one exact arc a step."""
+    out = []
+    vp = ro.v_profile[:, -1] if ro.v_profile is not None else ro.v_mps
+    wp = ro.omega_profile[:, -1] if ro.omega_profile is not None else ro.omega_radps
+    for k in range(len(ro)):
+        v, w = float(vp[k]), float(wp[k])
+        x, y, th = (float(c) for c in ro.end_poses[k])
+        if abs(v) <= 1e-9 or (ro.stopped is not None and ro.stopped[k]):
+            out.append(math.inf)
+            continue
+        best = math.inf
+        speed = abs(v)
+        while speed > 1e-12:
+            speed = max(speed - decel * ro.dt_s, 0.0)
+            v_now = math.copysign(speed, v)
+            x, y, th = arc_step(x, y, th, v_now, w * v_now / v, ro.dt_s)
+            best = min(best, static_clearance_reference(grid, (x, y)) - radius_m)
+        out.append(best)
+    return np.array(out)
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(0.4, 2.6), y=st.floats(0.5, 3.5), th=st.floats(-math.pi, math.pi),
+       v=st.floats(0.0, 0.8), w=st.floats(-0.5, 0.5), model=st.sampled_from(["constant", "ramp"]))
+def test_the_tail_clearance_equals_a_step_by_step_reference(x, y, th, v, w, model):
+    g = _room()
+    ro = _roll(g, RobotState(x, y, th, v, w), model=model, v_samples=4, w_samples=5)
+    got = braking_tail_clearance(ro, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    want = _tail_reference(ro, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    assert got.shape == (len(ro),)
+    fin = np.isfinite(want)
+    assert np.array_equal(np.isfinite(got), fin)
+    assert np.allclose(got[fin], want[fin], atol=1e-9)
+
+
+def test_rollouts_ending_standing_or_stopped_at_the_goal_have_no_tail():
+    g = _room()
+    state = RobotState(2.3, 2.0, 0.0, 0.3, 0.0)
+    ro = _roll(g, state)
+    tail = braking_tail_clearance(ro, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    standing = np.abs(ro.v_profile[:, -1]) <= 1e-9
+    assert standing.any() and np.isinf(tail[standing]).all()
+    cut = stop_at_goal(ro, (2.6, 2.0), 0.2, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    assert cut.stopped is not None and cut.stopped.any()
+    assert np.isinf(braking_tail_clearance(cut, g, ROBOT.radius_m, ROBOT.accel_max_mps2)[cut.stopped]).all()
+
+
+def test_with_terminal_brake_no_admissible_rollout_ends_unable_to_stop():
+    g = _room()
+    # 0.8 m/s toward the wall 1.75 m ahead: rollouts that slow down a little stay clear over 2 s
+    state = RobotState(1.1, 2.0, 0.0, 0.8, 0.0)
+    plain = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout"), ROBOT)
+    braked = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout", terminal_brake=True), ROBOT)
+    ev0 = plain.evaluate(state, (2.8, 2.0), g, None)
+    ev1 = braked.evaluate(state, (2.8, 2.0), g, None)
+    tail = braking_tail_clearance(ev0.rollouts, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    unable = ev0.admissible & (tail <= 0.0)
+    assert unable.any()                                  # the plain DWA admits some of those
+    assert not (ev1.admissible & unable).any()
+    assert np.array_equal(ev1.admissible, ev0.admissible & ~unable)
+    assert ev1.admissible.any()                          # braking harder now is still admitted
+
+
+def test_terminal_brake_must_be_a_bool():
+    with pytest.raises(InvalidParameterError, match="terminal_brake"):
+        DWAConfig(terminal_brake="yes")
+
+
+def _pinch_map() -> GridMap:
+    """A training map of the pinch family (docs/navigation.md): 6.1 m x 3.1 m at 0.1 m, a wall hanging
+    from the top to 0.4 m above the floor at x = 3.2 m, a box in front of the gap."""
+    occ = np.zeros((31, 61), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[: 31 - 1 - 4, 32:33] = True                      # the wall: a 4-cell (0.4 m) gap below it
+    occ[1 + 5:, 45:46] = True                            # a second wall from the floor, 0.5 m gap above
+    occ[20:24, 24:28] = True                             # a box before the gap
+    return GridMap(occ, 0.1, name="pinch")
+
+
+@pytest.mark.parametrize("policy", ["fixed", "fuzzy"])
+def test_the_default_robot_threads_the_pinch_without_touching_a_wall(policy):
+    s = dataclasses.replace(Scenario(), name="pinch", map=_pinch_map(), start_xy_m=(0.55, 2.55),
+                            goal_xy_m=(5.75, 0.55), obstacles=(), config="default", policy=policy,
+                            time_limit_s=60.0)
+    r = run_episode(s, 3)
+    assert r.outcome == "reached", (r.outcome, r.metrics.navigation_time_s)
+    assert r.metrics.min_clearance_m >= 0.0
