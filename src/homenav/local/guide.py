@@ -80,8 +80,8 @@ class Guide:
         >>> occ[:8, 20] = occ[12:, 20] = True                 # a wall at x = 2.0 m, a 0.4 m gap in it
         >>> g = GridMap(occ, 0.1)
         >>> guide = Guide(g, np.array([[0.5, 1.0], [3.5, 1.0]]), (3.5, 1.0), np.zeros((20, 40)))
-        >>> round(guide.route_clearance_ahead((1.0, 1.0), 0.3), 2)     # the wall 0.7 m ahead
-        0.7
+        >>> round(guide.route_clearance_ahead((1.0, 1.0), 0.3), 2)     # the gap's edge, out of reach
+        0.73
         >>> round(guide.route_clearance_ahead((1.0, 1.0), 1.6), 2)     # the gap within reach
         0.2
         """
