@@ -9,10 +9,12 @@ Sets (maps and seeds disjoint between train and test):
 
 * ``train``: every other shared HouseExpo render (sorted by id, even positions), the first two
   HouseExpo JSON plans, the TurtleBot3 and AWS small-house ROS maps; pairs seed 1000; generated
-  layouts 1000-1049 with two crossing movers; the paper scenario with seeds 1000-1049.
+  layouts 1000-1049 with two crossing movers; the paper scenario with seeds 1000-1049; the
+  narrow-passage family (``--parts pinch``, benchmarks/pinch_family.py) seeds 2000-2039.
 * ``test``: the other HouseExpo renders and plans, the Nav2 depot and Willow Garage maps, seed 0;
-  layouts 0-99; paper seeds 0-99. (The final report of the benchmark runs every shared map at
-  seed 0: ``homenav evaluate --map ros --map houseexpo ...``, see benchmarks/README.md.)
+  layouts 0-99; paper seeds 0-99; narrow passages 3000-3039. (The final report of the benchmark
+  runs every shared map at seed 0: ``homenav evaluate --map ros --map houseexpo ...``, see
+  benchmarks/README.md.)
 
 Usage::
 
@@ -119,6 +121,7 @@ def main(argv=None) -> int:
     ap.add_argument("--pairs", type=int, default=3, help="pairs per HouseExpo map (ROS maps: 4x)")
     ap.add_argument("--paper-seeds", type=int, default=50)
     ap.add_argument("--layouts", type=int, default=50)
+    ap.add_argument("--pinch-maps", type=int, default=40, help="maps of the narrow-passage family")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="folder for episodes CSVs")
     ap.add_argument("--seed", type=int, default=None,
@@ -147,6 +150,22 @@ def main(argv=None) -> int:
                 for cfg in configs:
                     for pol in policies:
                         tasks.append(ev.Task(e, i, p, seed + i, cfg, pol, 0, None))
+    if "pinch" in parts:
+        # the narrow-passage family (benchmarks/pinch_family.py): train seeds 2000-2039, test 3000-3039
+        import tempfile
+
+        from pinch_family import crossing_pairs, make_family
+
+        first = 2000 if args.set == "train" else 3000
+        folder = Path(args.out or tempfile.mkdtemp(prefix="homenav-pinch-")) / f"pinch-{args.set}"
+        for spec, meta in make_family(folder, first, first + args.pinch_maps).items():
+            e = ev.MapEntry(spec, Path(spec).stem, "pinch")
+            grid = ev.load_entry_grid(spec)
+            pairs = crossing_pairs(ev.sample_pairs(grid, 60, meta["seed"], 0.15, map_spec=spec), meta, 2)
+            for i, p in enumerate(pairs):
+                for cfg in configs:
+                    for pol in policies:
+                        tasks.append(ev.Task(e, i, p, meta["seed"] + i, cfg, pol, 0, None))
     if "paper" in parts:
         e = ev.MapEntry("home", "paper", "paper")
         for k in range(args.paper_seeds):
