@@ -88,13 +88,13 @@ def _plus(base: str, **parts: dict) -> dict:
 CANDIDATES["G"] = _plus("F", navigator={"plan_margins_m": (0.01,)})
 # I: rollouts that reach the goal judged as if the robot stopped there (DWA goal_stop)
 CANDIDATES["I"] = _plus("F", dwa={"goal_stop": True})
-# H = G + I (the default configuration)
+# H = G + I (the second round's default)
 CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
 #: the third round: H plus one lever each
 # J: rollouts admitted only if the robot could still brake to a stop clear of walls after the horizon
 CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
 # K: J with the clearance term saturated at what the route itself keeps within the horizon's reach
-CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})
+CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})   # the default configuration
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -106,22 +107,28 @@ def test_terminal_brake_must_be_a_bool():
         DWAConfig(terminal_brake="yes")
 
 
-def _pinch_map() -> GridMap:
-    """A training map of the pinch family (docs/navigation.md): 6.1 m x 3.1 m at 0.1 m, a wall hanging
-    from the top to 0.4 m above the floor at x = 3.2 m, a box in front of the gap."""
-    occ = np.zeros((31, 61), dtype=bool)
-    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
-    occ[: 31 - 1 - 4, 32:33] = True                      # the wall: a 4-cell (0.4 m) gap below it
-    occ[1 + 5:, 45:46] = True                            # a second wall from the floor, 0.5 m gap above
-    occ[20:24, 24:28] = True                             # a box before the gap
-    return GridMap(occ, 0.1, name="pinch")
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 
-@pytest.mark.parametrize("policy", ["fixed", "fuzzy"])
-def test_the_default_robot_threads_the_pinch_without_touching_a_wall(policy):
-    s = dataclasses.replace(Scenario(), name="pinch", map=_pinch_map(), start_xy_m=(0.55, 2.55),
-                            goal_xy_m=(5.75, 0.55), obstacles=(), config="default", policy=policy,
-                            time_limit_s=60.0)
-    r = run_episode(s, 3)
+def _pinch(name, start, goal, policy, config, seed):
+    s = dataclasses.replace(Scenario(), name=name, map=str(FIXTURES / f"{name}.yaml"), start_xy_m=start,
+                            goal_xy_m=goal, obstacles=(), config=config, policy=policy, time_limit_s=60.0)
+    return run_episode(s, seed)
+
+
+def test_regression_the_fixed_robot_no_longer_grazes_the_wall_end_into_a_collision():
+    # narrow-passage family, seed 1031: a 0.4 m gap under a wall's end with a box in front. The
+    # second round's default (no terminal braking) drove into the wall's end after 5.7 s: every
+    # sample of the window ran into it in its last step, and the fallback went on
+    r = _pinch("pinch_1031", (0.55, 0.55), (6.25, 1.45), "fixed", "default", 1031)
     assert r.outcome == "reached", (r.outcome, r.metrics.navigation_time_s)
-    assert r.metrics.min_clearance_m >= 0.0
+    assert r.metrics.clearance_min_m >= 0.0
+
+
+def test_regression_the_fuzzy_robot_enters_a_passage_a_little_wider_than_itself():
+    # narrow-passage family, seed 1046 (0.05 m cells, a 0.4 m gap): with the clearance term capped
+    # at 0.1 m, the fuzzy rules' 0.58 on clearance held the robot at the entrance (a stall after
+    # 13.6 s, 60 s without arriving); capped at what the route keeps, it goes through
+    r = _pinch("pinch_1046", (5.825, 1.825), (1.275, 1.525), "fuzzy", "default", 1046)
+    assert r.outcome == "reached", (r.outcome, r.metrics.navigation_time_s)
+    assert r.metrics.clearance_min_m >= 0.0

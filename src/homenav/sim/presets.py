@@ -5,8 +5,10 @@
   all (the five DWA readings listed in :mod:`homenav.local.dwa`, each documented there). The
   reproduction of the paper's tables runs this.
 * ``default`` -- everything that makes the robot arrive: the paper's method plus the path critics,
-  the costmap, the rotation shim, the recovery behaviours, rollouts judged up to the goal and
-  routes kept off the inscribed cells, chosen by the navigation benchmark (docs/navigation.md).
+  the costmap, the rotation shim, the recovery behaviours, rollouts judged up to the goal, routes
+  kept off the inscribed cells, rollouts that can still stop clear of walls after their horizon and
+  a clearance term capped at the route's own room, chosen by the navigation benchmark
+  (docs/navigation.md).
 
 A configuration fills the DWA and navigator parameters that a scenario's ``dwa_params`` /
 ``navigator_params`` leave unset (the scenario's own values win).
@@ -23,9 +25,11 @@ from homenav.errors import unknown_name
 #: ``strategy`` (per waypoint-strategy name, its parameters)
 PRESETS: dict[str, dict] = {
     "paper": {"dwa": {}, "navigator": {}},
-    # candidate "H" of benchmarks/nav_study.py (docs/navigation.md): "F", chosen on the training
-    # set, plus rollouts judged up to the goal (faster on training, no loss) and routes planned off
-    # the inscribed cells where a route allows (Nav2's rule; neutral on training)
+    # candidate "K" of benchmarks/nav_study.py (docs/navigation.md): "F", chosen on the training
+    # set, plus rollouts judged up to the goal (faster on training, no loss), routes planned off
+    # the inscribed cells where a route allows (Nav2's rule; neutral on training) -- together "H",
+    # the second round's -- and the third round's rollouts that must leave a stop clear of walls
+    # and the clearance term capped at what the route keeps (narrow passages; no loss on training)
     "default": {
         "dwa": {
             "critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3), ("oscillation", 0.05),
@@ -35,6 +39,8 @@ PRESETS: dict[str, dict] = {
             "mover_hold_s": 1.0,
             "mover_commit_s": 2.0,
             "goal_stop": True,
+            "terminal_brake": True,
+            "dist_cap_route": True,
         },
         "navigator": {
             "guide": True,

@@ -1,0 +1,103 @@
+"""The clearance term saturated at what the route keeps (``DWAConfig.dist_cap_route``,
+:meth:`homenav.local.critics.paper.ClearanceCritic.static_cap_m`; docs/navigation.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from homenav.errors import InvalidParameterError
+from homenav.local.critics.base import CriticInput
+from homenav.local.critics.paper import ROUTE_CAP_FLOOR_M, ClearanceCritic
+from homenav.local.dwa import DWA, DWAConfig
+from homenav.local.guide import Guide
+from homenav.local.robot import RobotConfig, RobotState
+from homenav.local.trajectories import TrajectoryGenerator
+from homenav.maps import GridMap
+from homenav.maps.distance import static_clearance_reference
+
+ROBOT = RobotConfig()
+Z2, Z1 = np.zeros((0, 2)), np.zeros(0)
+
+
+def _gap_room(gap_cells: int = 4) -> GridMap:
+    """6 m x 3 m at 0.1 m, bordered; a wall at x = 3.0-3.1 m with a gap of ``gap_cells`` in its middle."""
+    occ = np.zeros((30, 60), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    lo = 15 - gap_cells // 2
+    occ[:lo, 30] = occ[lo + gap_cells:, 30] = True
+    return GridMap(occ, 0.1)
+
+
+def _guide(grid, path):
+    return Guide(grid, np.asarray(path, dtype=float), tuple(path[-1]), np.zeros(grid.shape))
+
+
+def test_the_route_clearance_ahead_is_the_least_wall_distance_of_the_route_in_the_window():
+    g = _gap_room(4)
+    path = np.array([[0.5, 1.5], [5.5, 1.5]])
+    guide = _guide(g, path)
+    # brute force over the path sampled finely
+    xs = np.linspace(0.5, 5.5, 1001)
+    d = np.array([static_clearance_reference(g, (x, 1.5)) for x in xs])
+    for x0, ahead, back in [(1.0, 1.6, 0.3), (2.5, 1.6, 0.3), (3.05, 0.2, 0.3), (4.5, 1.6, 0.3)]:
+        win = (xs >= x0 - back - 1e-9) & (xs <= x0 + ahead + 1e-9)
+        assert guide.route_clearance_ahead((x0, 1.5), ahead, back) == pytest.approx(d[win].min(), abs=0.03)
+    assert guide.route_clearance_ahead((3.05, 1.5), 0.2, 0.3) == pytest.approx(0.2)   # inside the gap
+
+
+def _input(grid, state, guide):
+    gen = TrajectoryGenerator(ROBOT, 5, 7, 2.0, model="ramp")
+    ro = gen.roll(state, (5.5, 1.5), grid, Z2, Z2, Z1, cap_m=0.1, predict=True, arrival_radius_m=0.0,
+                  obstacle_horizon_s=math.inf, swept=False)
+    return CriticInput(ro, grid, (Z2, Z2, Z1), ROBOT, guide, None)
+
+
+@settings(max_examples=30, deadline=None)
+@given(x=st.floats(0.5, 5.5), gap=st.integers(3, 8))
+def test_the_cap_is_the_route_room_clipped_to_the_floor_and_the_fixed_cap(x, gap):
+    g = _gap_room(gap)
+    guide = _guide(g, [[0.5, 1.5], [5.5, 1.5]])
+    inp = _input(g, RobotState(x, 1.5, 0.0, 0.2, 0.0), guide)
+    crit = ClearanceCritic(0.1, route_ahead_m=1.6)
+    room = guide.route_clearance_ahead((x, 1.5), 1.6, 0.3) - ROBOT.radius_m
+    cap = crit.static_cap_m(inp)
+    assert cap == pytest.approx(min(0.1, max(room, ROUTE_CAP_FLOOR_M)))
+    score = crit.score(inp)
+    assert np.allclose(score, np.clip(inp.rollouts.min_clearance_m, 0.0, cap) / cap)
+    # never above the fixed cap: off the narrow stretch, the paper's term as it was
+    assert cap <= 0.1
+    if room >= 0.1:
+        assert np.array_equal(score, ClearanceCritic(0.1).score(inp))
+
+
+def test_without_a_guide_or_the_option_the_cap_is_the_fixed_one():
+    g = _gap_room(4)
+    inp = _input(g, RobotState(2.5, 1.5, 0.0, 0.2, 0.0), None)
+    assert ClearanceCritic(0.1, route_ahead_m=1.6).static_cap_m(inp) == 0.1
+    inp2 = _input(g, RobotState(2.5, 1.5, 0.0, 0.2, 0.0), _guide(g, [[0.5, 1.5], [5.5, 1.5]]))
+    assert ClearanceCritic(0.1).static_cap_m(inp2) == 0.1
+
+
+def test_before_a_narrow_gap_rollouts_into_it_are_no_longer_scored_below_standing():
+    g = _gap_room(4)                                    # 0.4 m: 0.05 m each side of the robot
+    guide = _guide(g, [[0.5, 1.5], [5.5, 1.5]])
+    state = RobotState(2.6, 1.5, 0.0, 0.0, 0.0)
+    plain = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout"), ROBOT)
+    capped = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout", dist_cap_route=True), ROBOT)
+    e0 = plain.evaluate(state, (3.5, 1.5), g, None, guide=guide)
+    e1 = capped.evaluate(state, (3.5, 1.5), g, None, guide=guide)
+    ahead = e0.admissible & (e0.v_mps > 0.1) & (np.abs(e0.omega_radps) < 1e-9)
+    still = e0.admissible & (e0.v_mps == 0.0) & (np.abs(e0.omega_radps) < 1e-9)
+    assert ahead.any() and still.any()
+    assert e0.dist[ahead].max() < e0.dist[still].max()          # the paper's cap: entering loses
+    assert e1.dist[ahead].max() == pytest.approx(e1.dist[still].max())   # capped: no loss
+
+
+def test_dist_cap_route_must_be_a_bool():
+    with pytest.raises(InvalidParameterError, match="dist_cap_route"):
+        DWAConfig(dist_cap_route=1)
