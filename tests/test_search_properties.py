@@ -119,3 +119,17 @@ def test_repeated_queries_on_one_grid_give_identical_results(q):
         assert (a.found, a.cost_cells, a.expanded, a.generated, a.touched) == (
             b.found, b.cost_cells, b.expanded, b.generated, b.touched)
         assert np.array_equal(a.path, b.path) and np.array_equal(a.jump_points, b.jump_points)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 40), st.integers(1, 40), st.data())
+def test_octile_ties_are_exact_so_astar_walks_straight_to_the_goal_on_an_open_grid(rows, cols, data):
+    """Every cell of an optimal route has the same f only if g and h are summed as step counts; then
+    the tie on larger g makes A* on an obstacle-free grid expand exactly the path's cells before the
+    goal (with g summed as floats it expanded a wide band of near-equal f)."""
+    cell = st.tuples(st.integers(0, rows - 1), st.integers(0, cols - 1))
+    s, t = data.draw(cell), data.draw(cell)
+    occ = np.zeros((rows, cols), dtype=bool)
+    r = make_planner("astar").plan(GridMap(occ, 1.0), s, t)
+    assert r.found and r.expanded == len(r.path) - 1
+    assert reference_search(occ, s, t, heuristic="octile").expanded == r.expanded

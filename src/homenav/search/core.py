@@ -42,21 +42,25 @@ Two refinements, both off by default and on with ``prune=True`` (JPS "B+P", as w
 
 Tie-breaking (so the plain-Python reference reproduces expansions exactly): the open list pops the
 least (f, -g, node id) - lowest f, then highest g, then lowest (row, col). A node's parent only
-changes on a strict improvement of g; successors are generated in the fixed direction order. With
-``prune=False`` the search (expansions, jump points, paths) is exactly the one of the earlier
-table-based kernel.
+changes on a strict improvement of g; successors are generated in the fixed direction order. g is
+kept as its two step counts (straight, diagonal) and its float is always ``straight + diagonal *
+sqrt 2``; with the Octile heuristic at weight 1, f is the same expression of the counts of g plus
+those of h. Equal costs are then equal floats (sqrt 2 is irrational, so equal cost means equal
+counts): every node of an optimal route has the same f, and the tie on larger g leads the search
+along one of them. (Summing g as floats made those f values differ in their last bits, and the
+search expanded up to twice the nodes, e.g. on random512-10-0.)
 
 Workspace (:class:`Workspace`, per map and per thread, cached on the GridMap: a workspace holds the
 search tree of its last query until that query's lazy result is built, so two threads sharing one --
 a Dask worker's threads planning on the same cached map -- would corrupt each other's trees; each
-thread gets its own): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g
-(float64), parent (int32) and a generation stamp (uint16) per padded cell, the row and column bit
-sets of the free cells and the four stop bit sets of the diagonal rule in use (block-based jumps, 64
-cells per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor 1 + alpha (1 - rho) is
-computed for each generated node by counting the free bits of its window (no per-cell table). The
-open list is a binary heap with lazy deletion in a second buffer (20 bytes per entry) that doubles
-when a query fills it. A query bumps the generation instead of clearing the arrays, so repeated
-queries cost no O(rows x cols) reset.
+thread gets its own): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g (two
+int32 step counts), parent (int32) and a generation stamp (uint16) per padded cell, the row and
+column bit sets of the free cells and the four stop bit sets of the diagonal rule in use
+(block-based jumps, 64 cells per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor
+1 + alpha (1 - rho) is computed for each generated node by counting the free bits of its window (no
+per-cell table). The open list is a binary heap with lazy deletion in a second buffer (20 bytes per
+entry) that doubles when a query fills it. A query bumps the generation instead of clearing the
+arrays, so repeated queries cost no O(rows x cols) reset.
 
 Results. ``plan()`` runs the kernel and returns a :class:`PlanResult` whose ``path`` and
 ``jump_points`` are built from the search tree on first access. The tree lives in the workspace
@@ -190,7 +194,7 @@ class Workspace:
     def _refresh_views(self) -> None:
         self.hdr = hdr = self.mem[: 8 * K.HEADER].view(np.int64)
         n = self.n
-        self.g = self._view(K.H_OG, np.float64, n)
+        self.g = self._view(K.H_OG, np.int32, 2 * n)  # (straight, diagonal) step counts per cell
         self.parent = self._view(K.H_OP, np.int32, n)
         self.stamp = self._view(K.H_OS, np.uint16, n)
         self.bits = self._view(K.H_OR, np.uint64, int(hdr[K.H_NWORDS]))

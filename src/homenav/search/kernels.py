@@ -9,7 +9,8 @@ machine part, kept free of Python-level imports so that it loads fast.
 
 Memory layout (one ``uint8`` buffer per map, ``mem``; built by :class:`homenav.search.core.Workspace`).
 An int64 header (``H_*`` slots of :mod:`homenav.search.layout`: sizes, byte offsets, the
-generation counter and the outputs of the last query), then per padded cell ``g`` (float64),
+generation counter and the outputs of the last query), then per padded cell ``g`` (int32 pair:
+straight and diagonal steps),
 ``parent`` (int32) and ``stamp`` (uint16: 0 never seen, ``2 gen`` open, ``2 gen + 1`` closed in
 query ``gen``, ``BLOCKED`` an obstacle or the one-cell border); two bit sets (1 = free) of the
 padded grid, rows (bit ``c`` of row ``r``) and columns (bit ``r`` of column ``c``), with zero guard
@@ -146,6 +147,26 @@ def _h(dr, dc, hmode):
 
 
 @numba.njit(cache=True, inline="always")
+def _g(straight, diagonal):
+    """The float of a cost of ``straight`` unit and ``diagonal`` sqrt 2 steps: always this one
+    expression of the two counts, so equal costs are equal floats (sqrt 2 is irrational: equal cost
+    means equal counts)."""
+    return np.float64(straight) + np.float64(diagonal) * SQRT2
+
+
+@numba.njit(cache=True, inline="always")
+def _f_exact(straight, diagonal, dr, dc):
+    """g + Octile h for a (row, col) offset to the goal, summed as step counts first."""
+    if dr < 0:
+        dr = -dr
+    if dc < 0:
+        dc = -dc
+    if dr > dc:
+        return _g(straight + dr - dc, diagonal + dc)
+    return _g(straight + dc - dr, diagonal + dr)
+
+
+@numba.njit(cache=True, inline="always")
 def _row(x, divm, width):
     """x // width for a padded id x >= 0: (x * divm) >> 40 when the workspace found that exact
     (divm = ceil(2^40 / width), no overflow for its ids), else a division."""
@@ -232,7 +253,6 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     """
     # one view of the buffer per element type, indexed with offsets (each view costs a reference)
     hdr = mem.view(np.int64)
-    f64 = mem.view(np.float64)
     i32 = mem.view(np.int32)
     u16 = mem.view(np.uint16)
     u64 = mem.view(np.uint64)
@@ -255,12 +275,12 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     width = hdr[H_WIDTH]
     n_cells = hdr[H_N]
     divm = hdr[H_DIVM]  # row of a padded id by a multiplication (0: divide)
-    og = hdr[H_OG] // 8  # g (float64)
+    og = hdr[H_OG] // 4  # g as (straight, diagonal) step counts (int32 pairs)
     op = hdr[H_OP] // 4  # parent (int32)
     os_ = hdr[H_OS] // 2  # stamp (uint16)
     ob = hdr[H_OR] // 8  # free bits (uint64)
-    osn = hdr[H_OSN] // 4  # successor buffer: nodes (int32), g (float64)
-    osg = hdr[H_OSG] // 8
+    osn = hdr[H_OSN] // 4  # successor buffer: nodes (int32)
+    osg = hdr[H_OSG] // 4  # the successors' (straight, diagonal) steps from n (int32 pairs)
     ost = (hdr[H_OST1] if cc else hdr[H_OST0]) // 8  # stop bits (uint64)
     rw = hdr[H_RW]
     cw = hdr[H_CW]
@@ -299,13 +319,20 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     expanded = 0
     generated = 1
     touched = 0
-    f64[og + start] = 0.0
+    i32[og + 2 * start] = 0
+    i32[og + 2 * start + 1] = 0
+    # with the Octile heuristic at weight 1, f is summed as step counts before it becomes a float,
+    # so every node of an optimal route has the same f bit for bit (the tie on g can then act)
+    exact = hmode == 1 and weight == 1.0
     i32[op + start] = -1
     u16[os_ + start] = open_s
     h0 = _h(sr - gr, sc - gc, hmode)
     if hmode == 3:
         h0 = h0 * _density_factor(u64, ob, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
-    hfv[2 * 0] = weight * h0
+    if exact:
+        hfv[2 * 0] = _f_exact(0, 0, sr - gr, sc - gc)
+    else:
+        hfv[2 * 0] = weight * h0
     hfv[2 * 0 + 1] = 0.0
     hiv[hn0 + 0] = start
     size = 1
@@ -339,7 +366,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             hfv[2 * i + 1] = gv
             hiv[hn0 + i] = nv
         # lazy deletion: an entry is stale once its node is closed or has a smaller g
-        if u16[os_ + n] != open_s or gpop != f64[og + n]:
+        gs = i32[og + 2 * n]
+        gd = i32[og + 2 * n + 1]
+        if u16[os_ + n] != open_s or gpop != _g(gs, gd):
             continue
         if n == goal:
             status = np.int64(FOUND)
@@ -348,7 +377,6 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         expanded += 1
         if tracing:
             trace[exp_off + n] = 1
-        gn = f64[og + n]
         nr = _row(n, divm, width)
         nc = n - nr * width
         ns = 0  # successors of n, generated first, then relaxed in order
@@ -370,9 +398,11 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                             continue
                     elif not (o1 and o2):
                         continue
-                    f64[osg + ns] = gn + SQRT2
+                    i32[osg + 2 * ns] = 0
+                    i32[osg + 2 * ns + 1] = 1
                 else:
-                    f64[osg + ns] = gn + 1.0
+                    i32[osg + 2 * ns] = 1
+                    i32[osg + 2 * ns + 1] = 0
                 i32[osn + ns] = m
                 ns += 1
         else:
@@ -510,7 +540,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     ok = kk > rest
                 if ok:
                     i32[osn + 0] = goal
-                    f64[osg + 0] = gn + (nd * SQRT2 + rest)
+                    i32[osg + 0] = rest
+                    i32[osg + 1] = nd
                     ns = 1
                     cnt = 0
             for kd in range(cnt):
@@ -547,7 +578,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                             break
                         if b == goal:
                             i32[osn + ns] = b
-                            f64[osg + ns] = gn + i * SQRT2
+                            i32[osg + 2 * ns] = 0
+                            i32[osg + 2 * ns + 1] = i
                             ns += 1
                             break
                         if cc and ((u16[os_ + b - dc] == BLOCKED
@@ -555,7 +587,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                                    or (u16[os_ + b - dr * width] == BLOCKED
                                        and u16[os_ + b - dr * width + dc] != BLOCKED)):
                             i32[osn + ns] = b
-                            f64[osg + ns] = gn + i * SQRT2
+                            i32[osg + 2 * ns] = 0
+                            i32[osg + 2 * ns + 1] = i
                             ns += 1
                             break
                     stop_walk = False
@@ -617,17 +650,20 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                             continue
                         if not diagonal:
                             i32[osn + ns] = b + kk * step
-                            f64[osg + ns] = gn + kk
+                            i32[osg + 2 * ns] = kk
+                            i32[osg + 2 * ns + 1] = 0
                             ns += 1
                         elif prune:
                             # intermediate pruning: the straight jump point is n's successor,
                             # reached by i diagonal steps then kk straight ones
                             i32[osn + ns] = b + kk * step
-                            f64[osg + ns] = gn + (i * SQRT2 + kk)
+                            i32[osg + 2 * ns] = kk
+                            i32[osg + 2 * ns + 1] = i
                             ns += 1
                         else:
                             i32[osn + ns] = b
-                            f64[osg + ns] = gn + i * SQRT2
+                            i32[osg + 2 * ns] = 0
+                            i32[osg + 2 * ns + 1] = i
                             ns += 1
                             stop_walk = True
                             break
@@ -637,29 +673,35 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
         for k in range(ns):
             m = i32[osn + k]
-            ng = f64[osg + k]
+            ms = gs + i32[osg + 2 * k]
+            md = gd + i32[osg + 2 * k + 1]
+            ng = _g(ms, md)
             s = u16[os_ + m]
             if s == open_s:
-                if not ng < f64[og + m]:
+                if not ng < _g(i32[og + 2 * m], i32[og + 2 * m + 1]):
                     continue
             elif s == closed_s:
-                if not reopen or not ng < f64[og + m]:
+                if not reopen or not ng < _g(i32[og + 2 * m], i32[og + 2 * m + 1]):
                     continue
                 u16[os_ + m] = open_s
                 generated += 1
             else:
                 u16[os_ + m] = open_s
                 generated += 1
-            f64[og + m] = ng
+            i32[og + 2 * m] = ms
+            i32[og + 2 * m + 1] = md
             i32[op + m] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
                 return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             mr = _row(m, divm, width)
-            hv = _h(mr - pgr, m - mr * width - pgc, hmode)
-            if hmode == 3:
-                hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
-            fv = ng + weight * hv
+            if exact:
+                fv = _f_exact(ms, md, mr - pgr, m - mr * width - pgc)
+            else:
+                hv = _h(mr - pgr, m - mr * width - pgc, hmode)
+                if hmode == 3:
+                    hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
+                fv = ng + weight * hv
             i = size
             size += 1
             if size > peak:

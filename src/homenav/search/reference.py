@@ -1,7 +1,8 @@
 """Plain-Python A* and JPS with exactly the kernel's semantics (slow; kept for tests).
 
 What it computes: the same search as :func:`homenav.search.core.search` - same successor order,
-same tie-breaking (pop least (f, -g, row, col)), parent changed only on strict improvement, same
+same tie-breaking (pop least (f, -g, row, col)), the same float expressions of g and f (from step
+counts, :func:`g_value`, :func:`f_value`), parent changed only on strict improvement, same
 reopen rule, same diagonal rule, same jump rules (successor directions in the same order; with ``prune``
 the goal shortcut and intermediate pruning) and the same ``touched`` count - so a test can demand
 equal cost, path, jump points, expansions and generations from the numba kernel. Both use a binary
@@ -113,20 +114,20 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             if not free(br, bc) or not diagonal_ok(r, c, dr, dc):
                 return out
             if (br, bc) == goal:
-                return out + [((br, bc), gn + i * SQRT2)]
+                return out + [((br, bc), (gn[0], gn[1] + i))]
             if cc and (
                 (not free(br, bc - dc) and free(br + dr, bc - dc))
                 or (not free(br - dr, bc) and free(br - dr, bc + dc))
             ):
-                return out + [((br, bc), gn + i * SQRT2)]
+                return out + [((br, bc), (gn[0], gn[1] + i))]
             for sdr, sdc in ((dr, 0), (0, dc)):
                 m = jump_straight(br, bc, sdr, sdc)
                 if m is None:
                     continue
                 if not prune:
-                    return out + [((br, bc), gn + i * SQRT2)]
+                    return out + [((br, bc), (gn[0], gn[1] + i))]
                 k = abs(m[0] - br) + abs(m[1] - bc)
-                out.append((m, gn + (i * SQRT2 + k)))
+                out.append((m, (gn[0] + k, gn[1] + i)))
             r, c = br, bc
 
     def jps_dirs(n, p):
@@ -180,12 +181,21 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             touched_cells.add((r, c))
             if not free(r, c):
                 return None
-        return goal, gn + (nd * SQRT2 + rest)
+        return goal, (gn[0] + rest, gn[1] + nd)
 
-    g = {start: 0.0}
+    # g as (straight steps, diagonal steps): its float is always the same expression of the two
+    # counts, so equal-cost routes tie exactly (see :func:`f_value`)
+    g = {start: (0, 0)}
     parent: dict = {start: None}
     closed: set = set()
-    heap = [(weight * h(start), -0.0, start[0], start[1])]
+    exact = heuristic == "octile" and weight == 1.0
+
+    def f_of(m, ng) -> float:
+        if exact:
+            return f_value(ng[0], ng[1], m[0] - gr, m[1] - gc)
+        return g_value(*ng) + weight * h(m)
+
+    heap = [(f_of(start, (0, 0)), -0.0, start[0], start[1])]
     expanded, generated = 0, 1
     expanded_cells: set = set()
     found = False
@@ -193,8 +203,9 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
     def relax(m, n, ng) -> None:
         # an improvement of an open node is a decrease-key in the kernel, not a new generation
         nonlocal generated
+        gv = g_value(*ng)
         if m in g:
-            if not ng < g[m]:
+            if not gv < g_value(*g[m]):
                 return
             if m in closed:
                 if not reopen:
@@ -205,12 +216,12 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             generated += 1
         g[m] = ng
         parent[m] = n
-        heapq.heappush(heap, (ng + weight * h(m), -ng, m[0], m[1]))
+        heapq.heappush(heap, (f_of(m, ng), -gv, m[0], m[1]))
 
     while heap:
         _, neg_g, r, c = heapq.heappop(heap)
         n = (r, c)
-        if n in closed or -neg_g != g[n]:
+        if n in closed or -neg_g != g_value(*g[n]):
             continue
         if n == goal:
             found = True
@@ -229,9 +240,9 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
                 if dr and dc:
                     if not diagonal_ok(r, c, dr, dc):
                         continue
-                    ng = gn + SQRT2
+                    ng = (gn[0], gn[1] + 1)
                 else:
-                    ng = gn + 1.0
+                    ng = (gn[0] + 1, gn[1])
                 relax(m, n, ng)
             continue
         dirs = jps_dirs(n, parent[n])
@@ -245,7 +256,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
             if dr == 0 or dc == 0:
                 m = jump_straight(r, c, dr, dc)
                 if m is not None:
-                    succs.append((m, gn + (abs(m[0] - r) + abs(m[1] - c))))
+                    succs.append((m, (gn[0] + abs(m[0] - r) + abs(m[1] - c), gn[1])))
             else:
                 succs.extend(jump_diagonal(r, c, dr, dc, gn))
         for m, ng in succs:
@@ -277,6 +288,19 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
     jumps = with_turning_cells(chain) if jps else turning_points(path)
     return RefResult(True, path, jumps, ndiag * SQRT2 + nstraight, expanded, generated, touched,
                      frozenset(expanded_cells), frozenset(touched_cells))
+
+
+def g_value(straight: int, diagonal: int) -> float:
+    """The float of a cost of ``straight`` unit and ``diagonal`` sqrt 2 steps, as the kernel computes it."""
+    return float(straight) + float(diagonal) * SQRT2
+
+
+def f_value(straight: int, diagonal: int, dr: int, dc: int) -> float:
+    """g + Octile h of offset (dr, dc) to the goal, summed as counts first: every node on an optimal
+    route has the same counts (sqrt 2 is irrational), hence the bit-identical f that lets the tie
+    break on g act."""
+    dr, dc = abs(dr), abs(dc)
+    return g_value(straight + max(dr, dc) - min(dr, dc), diagonal + min(dr, dc))
 
 
 def turning_points(path: list[tuple[int, int]]) -> list[tuple[int, int]]:
