@@ -32,7 +32,8 @@ Only scalar helpers are inlined: a numba helper that takes arrays makes the loop
 array references (NRT incref / decref calls), which cost more than the search itself, so every
 array access of the hot loop is written out inside :func:`search_kernel` (one exception: the
 adaptive factor, one call per generated node). For the same reason the buffer has one view per
-element type, indexed with offsets.
+element type, indexed with offsets, and the search kernel's views are ``numba.carray`` over the
+buffer's address (:func:`_ptr`), which hold no reference.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ import numba
 import numpy as np
 from numba import types
 from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
+from numba.extending import intrinsic
 
 from homenav.search.layout import (  # noqa: F401  (the constants are part of this module's interface)
     BLOCKED,
@@ -104,6 +106,21 @@ _DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
 _DCT = (0, 1, 0, -1, 1, 1, -1, -1)
 ALL_DIRS = 255
 ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@intrinsic
+def _ptr(typingctx, address, dtype):
+    """``address`` (an integer) as a pointer to ``dtype``: ``numba.carray`` over it makes a typed
+    view of a buffer without an array object (``ndarray.view`` takes a reference on the buffer and
+    checks its layout: about 50 ns per view and call, on a query of a few µs). The caller keeps the
+    buffer alive for the view's lifetime (its argument does)."""
+    ptr_t = types.CPointer(dtype.dtype)
+    sig = ptr_t(address, dtype)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(ptr_t))
+
+    return sig, codegen
 
 
 @numba.njit(cache=True, inline="always")
@@ -251,11 +268,13 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
     """
-    # one view of the buffer per element type, indexed with offsets (each view costs a reference)
-    hdr = mem.view(np.int64)
-    i32 = mem.view(np.int32)
-    u16 = mem.view(np.uint16)
-    u64 = mem.view(np.uint64)
+    # one view of the buffer per element type, indexed with offsets (carrays: no reference taken)
+    base = mem.ctypes.data
+    nb = mem.shape[0]
+    hdr = numba.carray(_ptr(base, np.int64), nb // 8)
+    i32 = numba.carray(_ptr(base, np.int32), nb // 4)
+    u16 = numba.carray(_ptr(base, np.uint16), nb // 2)
+    u64 = numba.carray(_ptr(base, np.uint64), nb // 8)
     jps = np.int64(cfg[C_JPS])
     hmode = np.int64(cfg[C_HMODE])
     cc = cfg[C_CC] != 0.0
@@ -289,8 +308,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     scol = width * cw  # words of one column stop set
     # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
     hcap = heap.shape[0] // 20
-    hfv = heap[: 16 * hcap].view(np.float64)
-    hiv = heap.view(np.int32)
+    hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
+    hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
     hn0 = 4 * hcap
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
