@@ -109,7 +109,9 @@ UNREACHABLE = "goal unreachable from start"
 #: Most queries one :func:`search_many` call accepts (larger batches are refused, not truncated).
 MAX_BATCH = 1_000_000
 
-_CACHE_KEY = "homenav.search.workspace"  # with the thread's identity: one workspace per thread
+#: grid._cache holds a thread's workspace under the thread's identity alone, a bare int (the cache's
+#: other keys are strings and tuples): a (name, identity) tuple key cost plan() ~150 ns more to build and
+#: hash than the rest of its lookup
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _empty = np.empty
@@ -285,7 +287,7 @@ def build_stops(free: np.ndarray, rw: int, cw: int, corner_cutting: bool) -> np.
 def workspace(grid) -> Workspace:
     """The grid's search workspace for the calling thread, built on first use and cached in
     ``grid._cache``."""
-    key = (_CACHE_KEY, _get_ident())
+    key = _get_ident()
     ws = grid._cache.get(key)
     if ws is None:
         ws = Workspace(grid)
@@ -335,7 +337,7 @@ class Call:
                                 self.alpha, self.window, self.outside)
 
     def __call__(self, grid, start, goal, trace=False):
-        ws = grid._cache.get((_CACHE_KEY, _get_ident()))
+        ws = grid._cache.get(_get_ident())
         if ws is None:
             warmup()
             ws = workspace(grid)
