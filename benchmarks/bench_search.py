@@ -207,12 +207,26 @@ def run_warthog(binary: str, map_path: Path, header: str, queries):
     return out
 
 
+def timer_cost(samples: int = 2001) -> float:
+    """The median thread time of an empty timed region: what one ``th() - t0`` around a call adds
+    to it (reading the thread's CPU clock is a system call, about 1 µs here), while warthog's own
+    per-query clock sits inside its search."""
+    th = time.thread_time
+    d = []
+    for _ in range(samples):
+        t0 = th()
+        d.append(th() - t0)
+    return statistics.median(d)
+
+
 def bench_native(args, n):
     print("\n## JPS on every shared Moving AI map, beside a native C++ JPS (warthog)\n")
+    tc = timer_cost()
     print(f"{n} seeded lines per map (seed {args.seed}); µs per query: homenav thread CPU time of one "
           f"`plan()` call, warthog its own per-query nanos (wall time inside its process); per query the "
           f"least of {args.rounds} rounds (homenav's and warthog's rounds alternate), then the median over "
-          "the queries. `+P` = `prune=True` (intermediate pruning and the goal shortcut, JPS B+P)"
+          "the queries, less the timer's own cost (an empty timed region, median of 2001: "
+          f"{tc * 1e6:.2f} µs). `+P` = `prune=True` (intermediate pruning and the goal shortcut, JPS B+P)"
           + (". warthog run here (built -O3 outside the repository)." if args.warthog else
              "; warthog not run (no --warthog binary given)."))
     headers = ["map", "jps", "jps+P", "exp jps / +P"]
@@ -237,7 +251,7 @@ def bench_native(args, n):
                 for k, p in planners.items():
                     t0 = th()
                     r = p.plan(grid, q.start, q.goal)
-                    best[k][i] = min(best[k][i], th() - t0)
+                    best[k][i] = min(best[k][i], th() - t0 - tc)
                     # keep the numbers, drop the result (a kept result's path is built by the next call)
                     res.setdefault(k, {})[i] = Summary(r.found, r.cost_cells, r.expanded, r.touched)
                     del r
