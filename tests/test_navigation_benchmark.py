@@ -212,6 +212,22 @@ def test_evaluate_pairs_file_with_a_point_in_a_wall_names_the_line(tmp_path, cap
     assert code == 2 and "p.csv, line 3: start" in err and "in a wall" in err
 
 
+def test_evaluate_runs_the_pairs_of_every_pairs_file_given(tmp_path, capsys):
+    # --pairs-file repeated: the files' pairs one after another (it used to keep only the last)
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text(format_pairs([NavPair("home", (0.5, 0.5), (1.5, 0.5))]))
+    b.write_text(format_pairs([NavPair("home", (0.5, 0.5), (0.5, 1.5)),
+                               NavPair("home", (1.5, 0.5), (0.5, 0.5))]))
+    out = tmp_path / "o"
+    code, _, _ = _run(capsys, "evaluate", "--pairs-file", str(a), "--pairs-file", str(b), "--config", "paper",
+                      "--policy", "fixed", "--time-limit", "1", "--no-figures", "--out", str(out))
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    starts_goals = [(float(r["start_x_m"]), float(r["start_y_m"]), float(r["goal_x_m"]), float(r["goal_y_m"]))
+                    for r in rows]
+    assert code == 0
+    assert starts_goals == [(0.5, 0.5, 1.5, 0.5), (0.5, 0.5, 0.5, 1.5), (1.5, 0.5, 0.5, 0.5)]
+
+
 def test_expand_maps_names():
     entries = ev.expand_maps(["home", "paper", "layouts:3", "layouts:7-8"])
     assert [e.group for e in entries] == ["home", "paper"] + ["layouts"] * 5

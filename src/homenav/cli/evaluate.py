@@ -51,8 +51,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="map(s) to evaluate on (repeatable, or comma-separated); see below")
     p.add_argument("--pairs", type=int, default=10, metavar="N",
                    help="start/goal pairs per map (seeds for 'paper'; layouts take one each); default 10")
-    p.add_argument("--pairs-file", default=None, metavar="CSV",
-                   help="run exactly the pairs of this file (written as pairs.csv by an earlier run)")
+    p.add_argument("--pairs-file", action="append", default=None, metavar="CSV",
+                   help="run exactly the pairs of this file (written as pairs.csv by an earlier run); "
+                        "repeatable: the files' pairs one after another")
     p.add_argument("--seed", type=int, default=0, help="seed of the pairs and of the episodes (default 0)")
     p.add_argument("--obstacles", type=int, default=0, metavar="K",
                    help="shuttling obstacles laid across each pair's global path (default 0)")
@@ -136,11 +137,13 @@ def run(args) -> int:
     entries = [dataclasses.replace(e, unknown=unknown) for e in ev.expand_maps(specs)] if specs else []
     pairs = None
     if args.pairs_file is not None:
-        lines = read_pairs_with_lines(args.pairs_file)
-        for line, p in lines:
-            grid = ev.load_entry_grid(p.map, unknown)
-            check_pair_on_map(p, grid, f"{args.pairs_file}, line {line}")
-        pairs = [p for _, p in lines]
+        pairs = []
+        for path in args.pairs_file:
+            lines = read_pairs_with_lines(path)
+            for line, p in lines:
+                grid = ev.load_entry_grid(p.map, unknown)
+                check_pair_on_map(p, grid, f"{path}, line {line}")
+            pairs += [p for _, p in lines]
     tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                            pairs=pairs, unknown=unknown)
 
