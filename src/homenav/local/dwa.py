@@ -321,21 +321,13 @@ class DWAConfig:
             raise unknown_name("DWA stationary_sample", self.stationary_sample, STATIONARY)
         if self.rollout_model not in ("constant", "ramp"):
             raise unknown_name("DWA rollout_model", self.rollout_model, ("constant", "ramp"))
-        if not isinstance(self.goal_stop, bool):
-            raise InvalidParameterError(f"DWA goal_stop must be True or False, got {self.goal_stop!r}")
-        if not isinstance(self.dist_cap_route, bool):
-            raise InvalidParameterError(
-                f"DWA dist_cap_route must be True or False, got {self.dist_cap_route!r}")
-        if not isinstance(self.terminal_brake, bool):
-            raise InvalidParameterError(
-                f"DWA terminal_brake must be True or False, got {self.terminal_brake!r}")
+        for name in ("goal_stop", "dist_cap_route", "terminal_brake", "stall_recovery"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidParameterError(f"DWA {name} must be True or False, got {getattr(self, name)!r}")
         if self.braking not in BRAKINGS:
             raise unknown_name("DWA braking", self.braking, BRAKINGS)
         if self.vel_saturation not in VEL_SATURATIONS:
             raise unknown_name("DWA vel_saturation", self.vel_saturation, VEL_SATURATIONS)
-        if not isinstance(self.stall_recovery, bool):
-            raise InvalidParameterError(
-                f"DWA stall_recovery must be True or False, got {self.stall_recovery!r}")
         check_positive("DWA stall_speed_mps", self.stall_speed_mps)
         check_non_negative("DWA mover_hold_s", self.mover_hold_s)
         check_non_negative("DWA lane_margin_m", self.lane_margin_m)

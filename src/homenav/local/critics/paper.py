@@ -65,8 +65,8 @@ class ClearanceCritic:
 
         Why: in a passage narrower than the robot plus twice the cap, every rollout into it keeps
         less clearance than standing outside, so a policy that weighs clearance (the fuzzy rules
-        give it 0.57 near walls) stops at the entrance of the only way through
-        (docs/navigation.md, "A passage as wide as the robot and a little"). Clearance the route
+        give it about 0.58 near walls) stops at the entrance of the only way through
+        (docs/navigation.md, "The third round: narrow passages"). Clearance the route
         cannot offer is not rewarded; off the narrow stretch the cap is ``cap_m`` again."""
         if self.route_ahead_m is None or inp.guide is None:
             return self.cap_m
