@@ -178,3 +178,22 @@ def test_row_multiplier_gives_the_exact_row_of_every_id(width, n):
             assert x * m < 2**64
     if n * width <= 2**40 and n < 2**24:
         assert m  # the fast path is used for every map homenav can load
+
+
+def test_batch_time_is_the_threads_cpu_time_of_the_whole_loop():
+    # the batch times itself once around its loop (the queries' own clocks are off): its time_s
+    # lies within the thread CPU time measured around the call and, on a batch of long
+    # searches, is most of it
+    import time
+
+    grid = GridMap(np.zeros((200, 200), dtype=bool), 1.0, name="open")
+    rng = np.random.default_rng(4)
+    starts = rng.integers(0, 200, size=(400, 2))
+    goals = rng.integers(0, 200, size=(400, 2))
+    planner = make_planner("dijkstra")
+    planner.plan_many(grid, starts[:2], goals[:2])  # workspace and kernel loaded outside the timing
+    t0 = time.thread_time()
+    batch = planner.plan_many(grid, starts, goals)
+    spent = time.thread_time() - t0
+    assert batch.found.all()
+    assert 0.5 * spent < batch.time_s <= spent + 1e-3

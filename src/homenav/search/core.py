@@ -406,11 +406,14 @@ def _materialise(res) -> None:
 _entry: list = [None]
 
 
-def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside) -> np.ndarray:
-    """The kernel's settings array (float64, ``layout.C_*`` slots; integers and flags as exact floats)."""
-    cfg = np.zeros(10, dtype=np.float64)
+def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside, clock=True) -> np.ndarray:
+    """The kernel's settings array (float64, ``layout.C_*`` slots; integers and flags as exact floats).
+
+    ``clock=False``: the search does not time itself (``time_s`` 0); the batch kernel times the batch.
+    """
+    cfg = np.zeros(11, dtype=np.float64)
     cfg[:] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace), float(weight),
-              float(alpha), int(window), outside == "ignore")
+              float(alpha), int(window), outside == "ignore", bool(clock))
     return cfg
 
 
@@ -498,7 +501,8 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
         _materialise(pending)
     ws.pending = None
     ws.stops(corner_cutting)
-    cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside)
+    cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside,
+                 clock=False)
     nq = len(s)
     out_i = np.zeros((nq, 6), dtype=np.int64)
     out_f = np.zeros(nq, dtype=np.float64)

@@ -50,6 +50,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     BLOCKED,
     C_ALPHA,
     C_CC,
+    C_CLOCK,
     C_HMODE,
     C_IGNORE,
     C_JPS,
@@ -317,10 +318,13 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
     if u16[os_ + goal] == BLOCKED:
         return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
-    # the search's own clock (the thread's CPU time), read into two header slots
+    # the search's own clock (the thread's CPU time), read into two header slots; off in a batch
+    clock = cfg[C_CLOCK] != 0.0
     tsp = mem.ctypes.data + 8 * H_TS
-    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
-    t_start = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
+    t_start = 0
+    if clock:
+        _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
+        t_start = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
     exp_off = 0
     touch_off = n_cells
     # ---- a new generation (a full reset when the uint16 stamps would wrap)
@@ -779,8 +783,10 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         hdr[H_NSTR] = ns_tot
         hdr[H_CHAIN] = m
         njumps = m if jps else min(m, 2) + turns
-    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
-    elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
+    elapsed = 0
+    if clock:
+        _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
+        elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
     return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed, njumps
 
 
@@ -889,15 +895,18 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
     parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
     nq = starts.shape[0]
     used = 0
-    total_ns = 0
     cap = chain_buf.shape[0]
+    # one clock read before and one after the loop (``cfg``'s C_CLOCK is off: the queries do not
+    # time themselves); the header's clock slots are reused, so the start is kept here
+    tsp = mem.ctypes.data + 8 * H_TS
+    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
+    t0 = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
     for q in range(nq):
         res = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
         st = res[0]
-        total_ns += res[7]
         out_i[q, 0] = st
         if st < 0:
-            hdr[H_BNS] = total_ns
+            _batch_clock(mem, hdr, t0)
             return q
         out_i[q, 1] = hdr[H_EXP]
         out_i[q, 2] = hdr[H_GENR]
@@ -908,7 +917,7 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
             out_f[q] = hdr[H_NDIAG] * SQRT2 + hdr[H_NSTR]
             if used + m > cap:
                 out_i[q, 0] = HEAP_FULL - 1  # chain buffer full
-                hdr[H_BNS] = total_ns
+                _batch_clock(mem, hdr, t0)
                 return q
             # the chain with the turning cells, written backwards from the goal
             v = hdr[H_GOAL]
@@ -937,5 +946,12 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
         else:
             out_f[q] = np.inf
             out_i[q, 5] = 0
-    hdr[H_BNS] = total_ns
+    _batch_clock(mem, hdr, t0)
     return nq
+
+
+@numba.njit(cache=True)
+def _batch_clock(mem, hdr, t0):
+    """Store the thread CPU nanoseconds since ``t0`` in the header's batch slot."""
+    _clock_gettime(CLOCK_THREAD_CPUTIME_ID, mem.ctypes.data + 8 * H_TS)
+    hdr[H_BNS] = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t0

@@ -24,8 +24,10 @@ H_TS, H_BNS = 28, 30
 H_DIVM = 31
 # the configuration array of a planner (float64): successor mode, heuristic, corner cutting, reopen,
 # prune, trace, the weight, and for the adaptive heuristic alpha, the density window and whether
-# cells beyond the map are left out (``density_outside="ignore"``)
-C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE = range(10)
+# cells beyond the map are left out (``density_outside="ignore"``), and whether the search reads
+# its own clock (a batch reads it once around all its queries instead: each read of the thread's
+# CPU clock is a system call, about 0.8 us here, which would double a short query's cost)
+C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE, C_CLOCK = range(11)
 HEADER = 32
 
 #: kernel status codes

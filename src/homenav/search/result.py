@@ -148,7 +148,8 @@ class PlanBatch:
             ``jump_points[offsets[i]:offsets[i + 1]]`` (empty where not found).
         jump_points: ``(offsets[-1], 2)`` int64 cells, as :attr:`PlanResult.jump_points` for JPS
             (for the 8-neighbour planners: the search tree's chain, i.e. every path cell).
-        time_s: wall time of the whole batch inside the kernel.
+        time_s: thread CPU time of the whole batch inside the kernel (its clock read once at the
+            start and once at the end of each compiled loop, not around every query).
     """
 
     planner: str
