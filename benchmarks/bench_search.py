@@ -234,7 +234,7 @@ def bench_native(args, n):
         headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps / w-jps", "jps+P / w-jps",
                     "jps+P / w-jps2"]
     headers += ["issue's native jps / jps2 (not run here)", "all optimal"]
-    rows, summary = [], []
+    rows, summary, krows, ksummary = [], [], [], []
     th = time.thread_time
     for rel in SCEN_FILES:
         path = shared_data_dir() / "movingai" / rel
@@ -244,9 +244,16 @@ def bench_native(args, n):
         best = {k: np.full(len(qs), np.inf) for k in planners}
         wbest = {a: np.full(len(qs), np.inf) for a in ("jps", "jps2")}
         res, wres = {}, None
+        starts = np.array([q.start for q in qs])
+        goals = np.array([q.goal for q in qs])
+        bmean = dict.fromkeys(planners, math.inf)
+        wmean = dict.fromkeys(wbest, math.inf)
         for p in planners.values():
             p.plan(grid, qs[0].start, qs[0].goal)
         for _ in range(args.rounds):
+            for k, p in planners.items():
+                # kernel speed: the same lines in one batch, in warthog's order, on the batch's own clock
+                bmean[k] = min(bmean[k], p.plan_many(grid, starts, goals).time_s / len(qs))
             for i, q in enumerate(qs):
                 for k, p in planners.items():
                     t0 = th()
@@ -259,6 +266,7 @@ def bench_native(args, n):
                 wres = run_warthog(args.warthog, _map_of(path, read_scen(path)), header, qs)
                 for a in wbest:
                     wbest[a] = np.minimum(wbest[a], wres[a]["time"])
+                    wmean[a] = min(wmean[a], float(wres[a]["time"].mean()))
         j, p = med(best["jps"]), med(best["jps+P"])
         ok = all(r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
                  for k in planners for r, q in zip(res[k].values(), qs, strict=True))
@@ -270,6 +278,13 @@ def bench_native(args, n):
                     fmt_ratio(j / wj), fmt_ratio(p / wj), fmt_ratio(p / w2)]
             ok = ok and wres["jps"]["optimal"] and wres["jps2"]["optimal"]
             summary.append((stem, j / wj, p / wj, p / w2))
+        krow = [stem, fmt_us(bmean["jps"]), fmt_us(bmean["jps+P"])]
+        if args.warthog:
+            krow += [fmt_us(wmean["jps"]), fmt_us(wmean["jps2"]), fmt_ratio(bmean["jps"] / wmean["jps"]),
+                     fmt_ratio(bmean["jps+P"] / wmean["jps"]), fmt_ratio(bmean["jps+P"] / wmean["jps2"])]
+            ksummary.append((stem, bmean["jps"] / wmean["jps"], bmean["jps+P"] / wmean["jps"],
+                             bmean["jps+P"] / wmean["jps2"]))
+        krows.append(krow)
         ref = ISSUE_NATIVE_US.get(stem)
         row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-", "yes" if ok else "NO"]
         rows.append(row)
@@ -281,6 +296,19 @@ def bench_native(args, n):
               f"jps+P: faster than warthog jps on {sum(s[2] < 1 for s in summary)}/{len(summary)} maps, "
               f"within 1.2x of jps2 on {sum(s[3] <= 1.2 for s in summary)}/{len(summary)}; classic jps "
               f"faster than warthog jps on {sum(s[1] < 1 for s in summary)}/{len(summary)}.")
+    print("\n### Kernel speed: one `plan_many` batch over the same lines\n")
+    print("Mean µs per query: homenav's batch over the map's lines in warthog's order, on the batch's own "
+          "clock (thread CPU time read once around the compiled loop: no Python and no clock per query), "
+          f"least of {args.rounds} rounds; warthog the mean of its per-query nanos, least of its runs. "
+          "Means, not medians: a batch has one time.\n")
+    kh = ["map", "jps batch", "jps+P batch"]
+    if args.warthog:
+        kh += ["warthog jps", "warthog jps2", "jps / w-jps", "jps+P / w-jps", "jps+P / w-jps2"]
+    print_table(kh, krows)
+    if ksummary:
+        print(f"\nBatch: jps+P faster than warthog jps on {sum(s[2] < 1 for s in ksummary)}/{len(ksummary)} "
+              f"maps, within 1.2x of jps2 on {sum(s[3] <= 1.2 for s in ksummary)}/{len(ksummary)}; classic "
+              f"jps faster than warthog jps on {sum(s[1] < 1 for s in ksummary)}/{len(ksummary)}.")
 
 
 def bench_all_planners(args, n, n_pf):

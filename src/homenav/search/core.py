@@ -324,7 +324,7 @@ class Call:
     """
 
     __slots__ = ("name", "succ", "hmode", "weight", "alpha", "window", "outside", "cc", "reopen", "prune",
-                 "cfg", "cfg_trace")
+                 "cfg", "cfg_trace", "run")
 
     def __init__(self, name, succ, hmode, weight=1.0, alpha=0.0, window=5, density_outside="occupied",
                  corner_cutting=False, reopen=False, prune=False):
@@ -335,15 +335,37 @@ class Call:
                           self.alpha, self.window, self.outside)
         self.cfg_trace = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, True, self.weight,
                                 self.alpha, self.window, self.outside)
+        self.run = _fast_path(self)
 
     def __call__(self, grid, start, goal, trace=False):
-        ws = grid._cache.get(_get_ident())
+        return self.run(grid, start, goal, trace)
+
+    def many(self, grid, starts, goals):
+        return search_many(grid, starts, goals, name=self.name, succ=self.succ, hmode=self.hmode,
+                           weight=self.weight, alpha=self.alpha, window=self.window,
+                           density_outside=self.outside, corner_cutting=self.cc, reopen=self.reopen,
+                           prune=self.prune)
+
+
+def _fast_path(call: Call):
+    """``call``'s query as a plain function over closure cells: what a bound planner's ``plan`` is.
+
+    Why a closure: calling an instance's ``__call__`` costs about 120 ns more than calling a function,
+    and the cells read faster than attributes and module globals; on a few-µs query that is a tenth.
+    """
+    name, succ, cc, cfg_plain, cfg_trace = call.name, call.succ, call.cc, call.cfg, call.cfg_trace
+    get_ident, getrefcount, materialise = _get_ident, _getrefcount, _materialise
+    new, set_t, result_type, no_trace, entry = _new_result, _set_t, _KernelResult, _NO_TRACE, _entry
+    found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
+
+    def run(grid, start, goal, trace=False):
+        ws = grid._cache.get(get_ident())
         if ws is None:
             warmup()
             ws = workspace(grid)
         pending = ws.pending
-        if pending is not None and _getrefcount(pending) > 3:
-            _materialise(pending)  # the previous result is still referenced: keep its path
+        if pending is not None and getrefcount(pending) > 3:
+            materialise(pending)  # the previous result is still referenced: keep its path
         try:
             sr, sc = start
             gr, gc = goal
@@ -353,40 +375,37 @@ class Call:
             sr, sc = grid.check_free(start, "start")
             gr, gc = grid.check_free(goal, "goal")
         if trace:
-            tr, cfg = np.zeros(2 * ws.n, dtype=np.uint8), self.cfg_trace
+            tr, cfg = np.zeros(2 * ws.n, dtype=np.uint8), cfg_trace
         else:
-            tr, cfg = _NO_TRACE, self.cfg
-        if self.cc and ws.hdr[K.H_OST1] == 0:
+            tr, cfg = no_trace, cfg_plain
+        if cc and ws.hdr[K.H_OST1] == 0:
             ws.stops(True)
-        kernel = _entry[0] or _entry_point()
+        kernel = entry[0] or _entry_point()
         while True:
             out = kernel(ws.mem, ws.heap, tr, cfg, sr, sc, gr, gc)
-            if out[0] != _HEAP_FULL:
+            if out[0] != heap_full:
                 break
             ws.grow_heap()
-        if out[0] == _FOUND:
-            res = _new_result(_KernelResult)
-            _set_t(res, (self.name, grid.resolution_m, ws, self.succ) + out)
+        st = out[0]
+        if st == found:
+            res = new(result_type)
+            set_t(res, (name, grid.resolution_m, ws, succ) + out)
             ws.pending = res
-        elif out[0] == K.NOT_FOUND:
+        elif st == not_found:
             ws.pending = None
             empty = np.zeros((0, 2), dtype=np.int64)
-            res = PlanResult(self.name, False, empty, empty.copy(), math.inf, math.inf, out[1], out[2],
+            res = PlanResult(name, False, empty, empty.copy(), math.inf, math.inf, out[1], out[2],
                              out[3], out[7] * 1e-9, UNREACHABLE)
         else:
             grid.check_free((sr, sc), "start")
             grid.check_free((gr, gc), "goal")
-            raise AssertionError(f"search kernel status {out[0]}")  # pragma: no cover
+            raise AssertionError(f"search kernel status {st}")  # pragma: no cover
         if trace:
             res.path  # noqa: B018  (materialise now: the masks belong to this search)
             return res, ws.unpad(tr[: ws.n]), ws.unpad(tr[ws.n:])
         return res
 
-    def many(self, grid, starts, goals):
-        return search_many(grid, starts, goals, name=self.name, succ=self.succ, hmode=self.hmode,
-                           weight=self.weight, alpha=self.alpha, window=self.window,
-                           density_outside=self.outside, corner_cutting=self.cc, reopen=self.reopen,
-                           prune=self.prune)
+    return run
 
 
 def _materialise(res) -> None:
@@ -586,4 +605,4 @@ def bind(planner: BoundPlanner) -> None:
     attribute shadowing the method, ``planner.plan`` (one Python call per query instead of two)."""
     call = Call(**planner._search_args())
     object.__setattr__(planner, "_call", call)
-    object.__setattr__(planner, "plan", call)
+    object.__setattr__(planner, "plan", call.run)
