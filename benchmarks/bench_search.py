@@ -226,13 +226,15 @@ def bench_native(args, n):
           f"`plan()` call, warthog its own per-query nanos (wall time inside its process); per query the "
           f"least of {args.rounds} rounds (homenav's and warthog's rounds alternate), then the median over "
           "the queries, less the timer's own cost (an empty timed region, median of 2001: "
-          f"{tc * 1e6:.2f} µs). `+P` = `prune=True` (intermediate pruning and the goal shortcut, JPS B+P)"
+          f"{tc * 1e6:.2f} µs). `+S` = `goal_shortcut=True` (the successor rules of warthog's `jps`: a node "
+          "that sees the goal in a successor direction has it as its only successor); `+P` = `prune=True` "
+          "(intermediate pruning and the goal shortcut, JPS B+P: the rules of warthog's `jps2`)"
           + (". warthog run here (built -O3 outside the repository)." if args.warthog else
              "; warthog not run (no --warthog binary given)."))
-    headers = ["map", "jps", "jps+P", "exp jps / +P"]
+    headers = ["map", "jps", "jps+S", "jps+P", "exp jps / +S / +P"]
     if args.warthog:
-        headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps / w-jps", "jps+P / w-jps",
-                    "jps+P / w-jps2"]
+        headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps / w-jps", "jps+S / w-jps",
+                    "jps+P / w-jps", "jps+P / w-jps2"]
     headers += ["issue's native jps / jps2 (not run here)", "all optimal"]
     rows, summary, krows, ksummary = [], [], [], []
     th = time.thread_time
@@ -240,7 +242,8 @@ def bench_native(args, n):
         path = shared_data_dir() / "movingai" / rel
         grid, qs, header = scen_queries(rel, n, args.seed)
         stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
-        planners = {"jps": make_planner("jps"), "jps+P": make_planner("jps", prune=True)}
+        planners = {"jps": make_planner("jps"), "jps+S": make_planner("jps", goal_shortcut=True),
+                    "jps+P": make_planner("jps", prune=True)}
         best = {k: np.full(len(qs), np.inf) for k in planners}
         wbest = {a: np.full(len(qs), np.inf) for a in ("jps", "jps2")}
         res, wres = {}, None
@@ -267,23 +270,24 @@ def bench_native(args, n):
                 for a in wbest:
                     wbest[a] = np.minimum(wbest[a], wres[a]["time"])
                     wmean[a] = min(wmean[a], float(wres[a]["time"].mean()))
-        j, p = med(best["jps"]), med(best["jps+P"])
+        j, sc, p = med(best["jps"]), med(best["jps+S"]), med(best["jps+P"])
         ok = all(r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
                  for k in planners for r, q in zip(res[k].values(), qs, strict=True))
         exp = {k: med([r.expanded for r in res[k].values()]) for k in planners}
-        row = [stem, fmt_us(j), fmt_us(p), f"{exp['jps']:.0f} / {exp['jps+P']:.0f}"]
+        row = [stem, fmt_us(j), fmt_us(sc), fmt_us(p), " / ".join(f"{exp[k]:.0f}" for k in planners)]
         if args.warthog:
             wj, w2 = med(wbest["jps"]), med(wbest["jps2"])
             row += [fmt_us(wj), fmt_us(w2), f"{wres['jps']['expanded']:.0f} / {wres['jps2']['expanded']:.0f}",
-                    fmt_ratio(j / wj), fmt_ratio(p / wj), fmt_ratio(p / w2)]
+                    fmt_ratio(j / wj), fmt_ratio(sc / wj), fmt_ratio(p / wj), fmt_ratio(p / w2)]
             ok = ok and wres["jps"]["optimal"] and wres["jps2"]["optimal"]
-            summary.append((stem, j / wj, p / wj, p / w2))
-        krow = [stem, fmt_us(bmean["jps"]), fmt_us(bmean["jps+P"])]
+            summary.append((stem, j / wj, p / wj, p / w2, sc / wj))
+        krow = [stem, fmt_us(bmean["jps"]), fmt_us(bmean["jps+S"]), fmt_us(bmean["jps+P"])]
         if args.warthog:
             krow += [fmt_us(wmean["jps"]), fmt_us(wmean["jps2"]), fmt_ratio(bmean["jps"] / wmean["jps"]),
-                     fmt_ratio(bmean["jps+P"] / wmean["jps"]), fmt_ratio(bmean["jps+P"] / wmean["jps2"])]
+                     fmt_ratio(bmean["jps+S"] / wmean["jps"]), fmt_ratio(bmean["jps+P"] / wmean["jps"]),
+                     fmt_ratio(bmean["jps+P"] / wmean["jps2"])]
             ksummary.append((stem, bmean["jps"] / wmean["jps"], bmean["jps+P"] / wmean["jps"],
-                             bmean["jps+P"] / wmean["jps2"]))
+                             bmean["jps+P"] / wmean["jps2"], bmean["jps+S"] / wmean["jps"]))
         krows.append(krow)
         ref = ISSUE_NATIVE_US.get(stem)
         row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-", "yes" if ok else "NO"]
@@ -292,23 +296,34 @@ def bench_native(args, n):
     print()
     print_table(headers, rows)
     if summary:
-        print(f"\nTarget (issue 12): faster than warthog's jps on every map and within 1.2x of its jps2. "
-              f"jps+P: faster than warthog jps on {sum(s[2] < 1 for s in summary)}/{len(summary)} maps, "
-              f"within 1.2x of jps2 on {sum(s[3] <= 1.2 for s in summary)}/{len(summary)}; classic jps "
-              f"faster than warthog jps on {sum(s[1] < 1 for s in summary)}/{len(summary)}.")
+        print("\nTarget (issue 12): faster than warthog's jps on every map and within 1.2x of its jps2. "
+              + _verdicts(summary))
     print("\n### Kernel speed: one `plan_many` batch over the same lines\n")
     print("Mean µs per query: homenav's batch over the map's lines in warthog's order, on the batch's own "
           "clock (thread CPU time read once around the compiled loop: no Python and no clock per query), "
           f"least of {args.rounds} rounds; warthog the mean of its per-query nanos, least of its runs. "
           "Means, not medians: a batch has one time.\n")
-    kh = ["map", "jps batch", "jps+P batch"]
+    kh = ["map", "jps batch", "jps+S batch", "jps+P batch"]
     if args.warthog:
-        kh += ["warthog jps", "warthog jps2", "jps / w-jps", "jps+P / w-jps", "jps+P / w-jps2"]
+        kh += ["warthog jps", "warthog jps2", "jps / w-jps", "jps+S / w-jps", "jps+P / w-jps",
+               "jps+P / w-jps2"]
     print_table(kh, krows)
     if ksummary:
-        print(f"\nBatch: jps+P faster than warthog jps on {sum(s[2] < 1 for s in ksummary)}/{len(ksummary)} "
-              f"maps, within 1.2x of jps2 on {sum(s[3] <= 1.2 for s in ksummary)}/{len(ksummary)}; classic "
-              f"jps faster than warthog jps on {sum(s[1] < 1 for s in ksummary)}/{len(ksummary)}.")
+        print("\nBatch: " + _verdicts(ksummary))
+
+
+def _verdicts(summary) -> str:
+    """How many maps meet each target; ``summary`` rows are (map, jps / w-jps, jps+P / w-jps,
+    jps+P / w-jps2, jps+S / w-jps)."""
+    n = len(summary)
+
+    def count(i, limit):
+        return f"{sum(row[i] < limit for row in summary)}/{n}"
+
+    return (f"jps+P faster than warthog jps on {count(2, 1)} maps, within 1.2x of jps2 on "
+            f"{count(3, 1.2001)}; "
+            f"jps+S (warthog jps's rules) faster than warthog jps on {count(4, 1)}; classic jps faster than "
+            f"warthog jps on {count(1, 1)}.")
 
 
 def bench_all_planners(args, n, n_pf):

@@ -32,12 +32,13 @@ def _pairs(grid: GridMap, n: int, seed: int = 1):
     return free[rng.integers(len(free), size=n)], free[rng.integers(len(free), size=n)]
 
 
-@pytest.mark.parametrize(("name", "prune"), [(n, False) for n in PLANNER_NAMES]
-                         + [(n, True) for n in PLANNER_NAMES if "jps" in n])
-def test_batch_equals_one_call_per_query(name, prune):
+@pytest.mark.parametrize(("name", "rules"), [(n, {}) for n in PLANNER_NAMES]
+                         + [(n, {"prune": True}) for n in PLANNER_NAMES if "jps" in n]
+                         + [(n, {"goal_shortcut": True}) for n in PLANNER_NAMES if "jps" in n])
+def test_batch_equals_one_call_per_query(name, rules):
     grid = _grid()
     starts, goals = _pairs(grid, 40)
-    params = {"prune": prune} if "jps" in name else {}
+    params = rules
     planner = make_planner(name, **params)
     batch = planner.plan_many(grid, starts, goals)
     assert len(batch) == 40 and batch.offsets[0] == 0 and batch.offsets[-1] == len(batch.jump_points)

@@ -46,14 +46,14 @@ def _run(mod, ws, cfg, s, t):
 
 @SETTINGS
 @given(queries(25), st.sampled_from([(1, 1), (1, 3), (0, 1), (0, 0), (0, 2)]), st.booleans(), st.booleans(),
-       st.floats(0.0, 0.4142), st.sampled_from([3, 5, 7]), st.booleans())
-def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ignore):
+       st.floats(0.0, 0.4142), st.sampled_from([3, 5, 7]), st.booleans(), st.booleans())
+def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ignore, shortcut):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
     ws = core.Workspace(grid)
     ws.stops(cc)
     cfg = core.config(mode[0], mode[1], cc, True, prune, False, 1.0, alpha, window,
-                      "ignore" if ignore else "occupied")
+                      "ignore" if ignore else "occupied", shortcut=shortcut)
     a_out, a_cells = _run(built, ws, cfg, s, t)
     b_out, b_cells = _run(jit, ws, cfg, s, t)
     assert a_out == b_out  # (status, counts, steps, goal); the clock reading differs, of course

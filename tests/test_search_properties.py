@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from homenav.errors import InvalidParameterError
 from homenav.maps.grid import GridMap
 from homenav.search import make_planner
 from homenav.search.reference import reference_search
@@ -26,7 +28,8 @@ def test_optimal_planners_match_scipy_dijkstra_and_paths_are_legal(q, corner_cut
     grid = GridMap(occ, 1.0)
     best = oracle_cost(occ, s, t, corner_cutting)
     assert math.isfinite(best) == reachable(occ, s, t)
-    for name, extra in [(n, {}) for n in OPTIMAL] + [("jps", {"prune": True})]:
+    variants = [("jps", {"prune": True}), ("jps", {"goal_shortcut": True})]
+    for name, extra in [(n, {}) for n in OPTIMAL] + variants:
         r = make_planner(name, corner_cutting=corner_cutting, **extra).plan(grid, s, t)
         assert r.found == math.isfinite(best), name
         if r.found:
@@ -65,9 +68,11 @@ def test_bounded_planners_stay_within_their_bounds(q, alpha, window, reopen, out
         check_path(occ, r, s, t)
 
 
-def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool, prune: bool = False
+def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool, jump_rules: str = "classic"
                       ) -> tuple[dict, dict]:
-    """(make_planner params, reference_search params) for the same search."""
+    """(make_planner params, reference_search params) for the same search; ``jump_rules`` (JPS):
+    "classic", "shortcut" (goal_shortcut) or "prune"."""
+    rules = {"prune": jump_rules == "prune", "goal_shortcut": jump_rules == "shortcut"}
     if name == "dijkstra":
         return {}, {"heuristic": "zero"}
     if name == "astar":
@@ -75,24 +80,25 @@ def _reference_kwargs(name: str, grid: GridMap, alpha: float, reopen: bool, prun
     if name == "astar-euclidean":
         return {}, {"heuristic": "euclidean"}
     if name == "jps":
-        return {"prune": prune}, {"jps": True, "prune": prune}
+        return dict(rules), {"jps": True, **rules}
     if name == "weighted-astar":
         return ({"weight": 1.7, "heuristic": "adaptive", "alpha": alpha, "reopen": reopen},
                 {"heuristic": "adaptive", "weight": 1.7, "alpha": alpha, "density": grid.density(5),
                  "reopen": reopen})
-    return ({"alpha": alpha, "reopen": reopen, "prune": prune},
+    return ({"alpha": alpha, "reopen": reopen, **rules},
             {"jps": True, "heuristic": "adaptive", "alpha": alpha, "density": grid.density(5),
-             "reopen": reopen, "prune": prune})
+             "reopen": reopen, **rules})
 
 
 @SETTINGS
 @given(queries(30), st.sampled_from(["dijkstra", "astar", "astar-euclidean", "jps", "weighted-astar",
                                    "adaptive-jps"]),
-       st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans(), st.booleans())
-def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting, prune):
+       st.floats(0.0, math.sqrt(2) - 1), st.booleans(), st.booleans(),
+       st.sampled_from(["classic", "shortcut", "prune"]))
+def test_numba_kernel_equals_plain_python_reference(q, name, alpha, reopen, corner_cutting, jump_rules):
     occ, s, t = q
     grid = GridMap(occ, 1.0)
-    params, ref_params = _reference_kwargs(name, grid, alpha, reopen, prune)
+    params, ref_params = _reference_kwargs(name, grid, alpha, reopen, jump_rules)
     r = make_planner(name, corner_cutting=corner_cutting, **params).plan(grid, s, t)
     ref = reference_search(occ, s, t, corner_cutting=corner_cutting, **ref_params)
     assert r.found == ref.found
@@ -133,3 +139,22 @@ def test_octile_ties_are_exact_so_astar_walks_straight_to_the_goal_on_an_open_gr
     r = make_planner("astar").plan(GridMap(occ, 1.0), s, t)
     assert r.found and r.expanded == len(r.path) - 1
     assert reference_search(occ, s, t, heuristic="octile").expanded == r.expanded
+
+
+def test_goal_shortcut_alone_makes_the_goal_the_only_successor_without_intermediate_pruning():
+    # an open room with one pillar: the start sees the goal on a diagonal-then-straight run, so with
+    # the shortcut the start's only successor is the goal (1 expansion); classic JPS stops at the
+    # diagonal's turning cell first; intermediate pruning is not implied (its jump points differ)
+    occ = np.zeros((12, 20), dtype=bool)
+    occ[2, 15] = True
+    grid = GridMap(occ, 1.0)
+    classic = make_planner("jps").plan(grid, (0, 0), (9, 18))
+    short = make_planner("jps", goal_shortcut=True).plan(grid, (0, 0), (9, 18))
+    assert short.cost_cells == classic.cost_cells
+    assert short.expanded == 1 < classic.expanded
+    assert short.jump_points.tolist() == [[0, 0], [9, 9], [9, 18]]
+    # a goal behind the pillar's line of sight still needs the search
+    hidden = make_planner("jps", goal_shortcut=True).plan(grid, (2, 19), (2, 10))
+    assert hidden.found and hidden.expanded > 1
+    with pytest.raises(InvalidParameterError, match="goal_shortcut"):
+        make_planner("jps", goal_shortcut="yes")

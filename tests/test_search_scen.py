@@ -1,7 +1,7 @@
 """Proof on the Moving AI benchmarks: every scenario line, the file's optimal length as oracle.
 
-JPS (classic and with ``prune=True``) and adaptive JPS (default, reopening; and with
-``prune=True``) run on every line of every .scen file; A* and the adaptive
+JPS (classic, with ``goal_shortcut=True`` and with ``prune=True``) and adaptive JPS (default,
+reopening; and with ``prune=True``) run on every line of every .scen file; A* and the adaptive
 JPS without reopening on every line too, except that on the 12 120-line maze file (where A* expands
 ~60 000 nodes per query) they run a seeded sample of 1 500 lines unless HOMENAV_FULL_PROOF=1;
 Dijkstra on a seeded sample of 200 lines per map. docs/adaptive_jps.md reports that the
@@ -60,6 +60,7 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
     mine = queries[chunk::nchunks]
     jps = make_planner("jps")
     jps_p = make_planner("jps", prune=True)
+    jps_s = make_planner("jps", goal_shortcut=True)
     adaptive_p = make_planner("adaptive-jps", alpha=ALPHA, prune=True)
     astar = make_planner("astar")
     adaptive = make_planner("adaptive-jps", alpha=ALPHA)
@@ -77,6 +78,9 @@ def test_jps_astar_adaptive_on_every_line(shared_data, rel, chunk, nchunks):
         r = jps_p.plan(grid, q.start_cell, q.goal_cell)
         if not (r.found and q.matches(r.cost_cells)):
             bad.append(("jps prune", q.line, r.cost_cells, q.optimal_length))
+        r = jps_s.plan(grid, q.start_cell, q.goal_cell)
+        if not (r.found and q.matches(r.cost_cells)):
+            bad.append(("jps goal shortcut", q.line, r.cost_cells, q.optimal_length))
         a = adaptive_p.plan(grid, q.start_cell, q.goal_cell)
         if not (a.found and q.optimal_length - q.tolerance <= a.cost_cells
                 <= (1 + ALPHA) * q.optimal_length + q.tolerance):

@@ -16,10 +16,10 @@ Names (``PLANNER_NAMES``): ``dijkstra``, ``astar`` (Octile), ``astar-euclidean``
 ``weighted-astar`` (``weight`` default 1.5, ``heuristic`` "octile" default or "adaptive"),
 ``jps``, ``adaptive-jps`` (``alpha`` 0.25, ``window`` 5, ``density_outside`` "occupied",
 ``reopen`` True; both JPS planners take ``prune``, default False: intermediate pruning and the
-goal shortcut). Every planner takes ``corner_cutting`` (default False: the Moving AI rule). Every
-planner has ``plan(grid, start, goal)``, ``plan_traced`` and ``plan_many(grid, starts, goals)``
-(at most ``MAX_BATCH`` queries in one compiled loop). All share one numba best-first kernel
-(:mod:`homenav.search.core`).
+goal shortcut, and ``goal_shortcut``, default False: the shortcut alone). Every planner takes
+``corner_cutting`` (default False: the Moving AI rule). Every planner has ``plan(grid, start,
+goal)``, ``plan_traced`` and ``plan_many(grid, starts, goals)`` (at most ``MAX_BATCH`` queries in
+one compiled loop). All share one numba best-first kernel (:mod:`homenav.search.core`).
 """
 
 from __future__ import annotations

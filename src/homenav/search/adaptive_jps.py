@@ -36,6 +36,7 @@ class AdaptiveJPSPlanner(core.BoundPlanner):
     reopen: bool = True
     corner_cutting: bool = False
     prune: bool = False
+    goal_shortcut: bool = False
     name: str = "adaptive-jps"
 
     def __post_init__(self) -> None:
@@ -45,6 +46,7 @@ class AdaptiveJPSPlanner(core.BoundPlanner):
         core.check_flag("reopen", self.reopen)
         core.check_flag("corner_cutting", self.corner_cutting)
         core.check_flag("prune", self.prune)
+        core.check_flag("goal_shortcut", self.goal_shortcut)
         core.bind(self)
 
     @property
@@ -55,7 +57,8 @@ class AdaptiveJPSPlanner(core.BoundPlanner):
     def _search_args(self) -> dict:
         return dict(name=self.name, succ=core.SUCC_JPS, hmode=core.H_ADAPTIVE, alpha=self.alpha,
                     window=self.window, density_outside=self.density_outside,
-                    corner_cutting=self.corner_cutting, reopen=self.reopen, prune=self.prune)
+                    corner_cutting=self.corner_cutting, reopen=self.reopen, prune=self.prune,
+                    goal_shortcut=self.goal_shortcut)
 
     def plan(self, grid: GridMap, start, goal) -> PlanResult:
         """Search ``grid`` from ``start`` to ``goal`` (``(row, col)``); see :class:`PlanResult`."""

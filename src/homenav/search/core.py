@@ -28,7 +28,8 @@ vertical, horizontal, diagonal (then the corner-cutting forced diagonals). Its d
 arrival is diagonal when the step from its parent is, else the step's dominant axis.
 
 Two refinements, both off by default and on with ``prune=True`` (JPS "B+P", as warthog's
-``jps2``; the default keeps classic JPS's jump points, which the coordination layer uses):
+``jps2``; the default keeps classic JPS's jump points, which the coordination layer uses); the
+second alone with ``goal_shortcut=True`` (the rules of warthog's online ``jps``):
 
 * intermediate pruning (JPS "B+P"): a diagonal jump does not stop at a cell whose straight
   sub-jump finds a jump point; that jump point becomes a successor of the expanded node directly
@@ -324,17 +325,18 @@ class Call:
     """
 
     __slots__ = ("name", "succ", "hmode", "weight", "alpha", "window", "outside", "cc", "reopen", "prune",
-                 "cfg", "cfg_trace", "run")
+                 "shortcut", "cfg", "cfg_trace", "run")
 
     def __init__(self, name, succ, hmode, weight=1.0, alpha=0.0, window=5, density_outside="occupied",
-                 corner_cutting=False, reopen=False, prune=False):
+                 corner_cutting=False, reopen=False, prune=False, goal_shortcut=False):
         self.name, self.succ, self.hmode, self.weight = name, int(succ), int(hmode), float(weight)
         self.alpha, self.window, self.outside = float(alpha), int(window), density_outside
         self.cc, self.reopen, self.prune = bool(corner_cutting), bool(reopen), bool(prune)
+        self.shortcut = bool(goal_shortcut)
         self.cfg = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, False, self.weight,
-                          self.alpha, self.window, self.outside)
+                          self.alpha, self.window, self.outside, shortcut=self.shortcut)
         self.cfg_trace = config(self.succ, self.hmode, self.cc, self.reopen, self.prune, True, self.weight,
-                                self.alpha, self.window, self.outside)
+                                self.alpha, self.window, self.outside, shortcut=self.shortcut)
         self.run = _fast_path(self)
 
     def __call__(self, grid, start, goal, trace=False):
@@ -344,7 +346,7 @@ class Call:
         return search_many(grid, starts, goals, name=self.name, succ=self.succ, hmode=self.hmode,
                            weight=self.weight, alpha=self.alpha, window=self.window,
                            density_outside=self.outside, corner_cutting=self.cc, reopen=self.reopen,
-                           prune=self.prune)
+                           prune=self.prune, goal_shortcut=self.shortcut)
 
 
 def _fast_path(call: Call):
@@ -425,14 +427,16 @@ def _materialise(res) -> None:
 _entry: list = [None]
 
 
-def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside, clock=True) -> np.ndarray:
+def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside, clock=True,
+           shortcut=False) -> np.ndarray:
     """The kernel's settings array (float64, ``layout.C_*`` slots; integers and flags as exact floats).
 
     ``clock=False``: the search does not time itself (``time_s`` 0); the batch kernel times the batch.
+    The goal shortcut is on with ``shortcut`` or ``prune``.
     """
-    cfg = np.zeros(11, dtype=np.float64)
+    cfg = np.zeros(12, dtype=np.float64)
     cfg[:] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace), float(weight),
-              float(alpha), int(window), outside == "ignore", bool(clock))
+              float(alpha), int(window), outside == "ignore", bool(clock), bool(prune) or bool(shortcut))
     return cfg
 
 
@@ -451,7 +455,7 @@ PlanResult._materialise = staticmethod(_materialise)
 
 def search(grid, start, goal, *, name: str, succ: int, hmode: int, weight: float = 1.0, alpha: float = 0.0,
            window: int = 5, density_outside: str = "occupied", corner_cutting: bool = False,
-           reopen: bool = False, prune: bool = False, trace: bool = False):
+           reopen: bool = False, prune: bool = False, goal_shortcut: bool = False, trace: bool = False):
     """Run the shared kernel on ``grid`` from ``start`` to ``goal`` (``(row, col)`` cells).
 
     Parameters are assumed validated by the planner objects. Raises QueryError for a start or goal
@@ -459,7 +463,8 @@ def search(grid, start, goal, *, name: str, succ: int, hmode: int, weight: float
     Returns a PlanResult; with ``trace=True``, ``(PlanResult, expanded_mask, touched_mask)`` with
     bool masks of ``grid.shape`` (the same search: equal result, counts and path).
     """
-    call = Call(name, succ, hmode, weight, alpha, window, density_outside, corner_cutting, reopen, prune)
+    call = Call(name, succ, hmode, weight, alpha, window, density_outside, corner_cutting, reopen, prune,
+                goal_shortcut)
     return call(grid, start, goal, trace)
 
 
@@ -492,7 +497,8 @@ def _as_cells(grid, cells, what: str) -> np.ndarray:
 
 def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight: float = 1.0,
                 alpha: float = 0.0, window: int = 5, density_outside: str = "occupied",
-                corner_cutting: bool = False, reopen: bool = False, prune: bool = False):
+                corner_cutting: bool = False, reopen: bool = False, prune: bool = False,
+                goal_shortcut: bool = False):
     """Run the kernel on every ``(starts[i], goals[i])`` in one compiled loop; a :class:`PlanBatch`.
 
     Raises QueryError when the lengths differ, a point is outside the map or blocked (naming the
@@ -521,7 +527,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     ws.pending = None
     ws.stops(corner_cutting)
     cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside,
-                 clock=False)
+                 clock=False, shortcut=goal_shortcut)
     nq = len(s)
     out_i = np.zeros((nq, 6), dtype=np.int64)
     out_f = np.zeros(nq, dtype=np.float64)

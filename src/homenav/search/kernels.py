@@ -56,6 +56,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     C_JPS,
     C_PRUNE,
     C_REOPEN,
+    C_SHORTCUT,
     C_TRACE,
     C_WEIGHT,
     C_WINDOW,
@@ -281,6 +282,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     cc = cfg[C_CC] != 0.0
     reopen = cfg[C_REOPEN] != 0.0
     prune = cfg[C_PRUNE] != 0.0
+    shortcut = cfg[C_SHORTCUT] != 0.0
     tracing = cfg[C_TRACE] != 0.0
     weight = cfg[C_WEIGHT]
     alpha = cfg[C_ALPHA]
@@ -489,7 +491,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             # path through n can be shorter than g(n) + Octile)
             tdr = _sign(pgr - nr)
             tdc = _sign(pgc - nc)
-            if prune and mask & (1 << _dir_index(tdr, tdc)):
+            if shortcut and mask & (1 << _dir_index(tdr, tdc)):
                 dgr = pgr - nr if pgr > nr else nr - pgr
                 dgc = pgc - nc if pgc > nc else nc - pgc
                 nd = min(dgr, dgc)

@@ -28,6 +28,8 @@ H_DIVM = 31
 # its own clock (a batch reads it once around all its queries instead: each read of the thread's
 # CPU clock is a system call, about 0.8 us here, which would double a short query's cost)
 C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE, C_CLOCK = range(11)
+# and the goal shortcut (on with ``goal_shortcut`` or ``prune``)
+C_SHORTCUT = 11
 HEADER = 32
 
 #: kernel status codes

@@ -3,8 +3,9 @@
 What it computes: the same search as :func:`homenav.search.core.search` - same successor order,
 same tie-breaking (pop least (f, -g, row, col)), the same float expressions of g and f (from step
 counts, :func:`g_value`, :func:`f_value`), parent changed only on strict improvement, same
-reopen rule, same diagonal rule, same jump rules (successor directions in the same order; with ``prune``
-the goal shortcut and intermediate pruning) and the same ``touched`` count - so a test can demand
+reopen rule, same diagonal rule, same jump rules (successor directions in the same order; with
+``prune`` the goal shortcut and intermediate pruning, with ``goal_shortcut`` the shortcut alone)
+and the same ``touched`` count - so a test can demand
 equal cost, path, jump points, expansions and generations from the numba kernel. Both use a binary
 heap with lazy deletion (here ``heapq``) on the same total order; this one scans jumps cell by
 cell where the kernel reads 64 cells per word from bit sets.
@@ -46,12 +47,12 @@ def _sign(x: int) -> int:
 
 def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str = "octile",
                      weight: float = 1.0, alpha: float = 0.0, density=None, corner_cutting: bool = False,
-                     reopen: bool = False, prune: bool = False) -> RefResult:
+                     reopen: bool = False, prune: bool = False, goal_shortcut: bool = False) -> RefResult:
     """Best-first search on bool grid ``occupied`` from ``start`` to ``goal`` ((row, col)).
 
     ``heuristic`` is ``zero``, ``octile``, ``euclidean`` or ``adaptive`` (needs ``density``, the
     rows x cols rho array, and ``alpha``). ``prune`` (JPS only): intermediate pruning of diagonal
-    jump points and the goal shortcut, as the kernel's.
+    jump points and the goal shortcut, as the kernel's; ``goal_shortcut``: the shortcut alone.
     """
     occ = np.asarray(occupied, dtype=bool)
     rows, cols = occ.shape
@@ -160,7 +161,7 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
                 out += [(sr, sc), (dr + sr, dc + sc)]
         return out
 
-    def goal_shortcut(n, gn):
+    def shortcut_to_goal(n, gn):
         """(goal, g) if the goal is reachable from n by a clear diagonal-then-straight run."""
         nonlocal touched
         r, c = n
@@ -246,8 +247,8 @@ def reference_search(occupied, start, goal, *, jps: bool = False, heuristic: str
                 relax(m, n, ng)
             continue
         dirs = jps_dirs(n, parent[n])
-        if prune and (_sign(gr - r), _sign(gc - c)) in dirs:
-            hit = goal_shortcut(n, gn)
+        if (prune or goal_shortcut) and (_sign(gr - r), _sign(gc - c)) in dirs:
+            hit = shortcut_to_goal(n, gn)
             if hit is not None:
                 relax(hit[0], n, hit[1])
                 continue
