@@ -93,7 +93,7 @@ import numpy as np
 
 from homenav.search import layout as K
 from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult, _KernelResult, _set_mat, _set_t
+from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_mat, _set_t
 
 SQRT2 = math.sqrt(2.0)
 
@@ -116,7 +116,6 @@ MAX_BATCH = 1_000_000
 _NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _empty = np.empty
-_new_result = object.__new__
 _INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
 _kern: list = [None]
@@ -357,7 +356,7 @@ def _fast_path(call: Call):
     """
     name, succ, cc, cfg_plain, cfg_trace = call.name, call.succ, call.cc, call.cfg, call.cfg_trace
     get_ident, getrefcount, materialise = _get_ident, _getrefcount, _materialise
-    new, set_t, result_type, no_trace, entry = _new_result, _set_t, _KernelResult, _NO_TRACE, _entry
+    set_t, set_c, result_type, no_trace, entry = _set_t, _set_c, _KernelResult, _NO_TRACE, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
 
     def run(grid, start, goal, trace=False):
@@ -390,8 +389,9 @@ def _fast_path(call: Call):
             ws.grow_heap()
         st = out[0]
         if st == found:
-            res = new(result_type)
-            set_t(res, (name, grid.resolution_m, ws, succ) + out)
+            res = result_type()
+            set_t(res, out)
+            set_c(res, (name, grid.resolution_m, ws, succ))
             ws.pending = res
         elif st == not_found:
             ws.pending = None
@@ -414,11 +414,11 @@ def _materialise(res) -> None:
     """Build a lazy result's (jump points, path) from its workspace's search tree, which is still
     the tree of that query (the workspace materialises its pending result before the next one)."""
     t = res._t
-    ws = t[2]
-    k = t[8] + t[9] + 1  # path cells: diagonal + straight steps + the start
+    ws = res._c[2]
+    k = t[4] + t[5] + 1  # path cells: diagonal + straight steps + the start
     path = _empty((k, 2), _INT64)
-    jumps = _empty((t[12], 2), _INT64)
-    kernels().extract_kernel(ws.mem, t[10], t[3] == SUCC_JPS, path, jumps)
+    jumps = _empty((t[8], 2), _INT64)
+    kernels().extract_kernel(ws.mem, t[6], res._c[3] == SUCC_JPS, path, jumps)
     _set_mat(res, (jumps, path))
     if ws.pending is res:
         ws.pending = None

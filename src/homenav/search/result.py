@@ -8,7 +8,6 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
-_new = object.__new__
 _setattr = object.__setattr__
 
 
@@ -87,24 +86,30 @@ _SQRT2 = 2.0 ** 0.5
 
 
 class _KernelResult(PlanResult):
-    """A found result straight from the search kernel: its fields are read from one tuple
-    ``_t = (planner, resolution_m, workspace, successor mode, status, expanded, generated,
-    touched, diagonal steps, straight steps, goal id, search nanoseconds, jump points)`` and its path / jump
-    points are built on first access (or by the workspace before the next query overwrites the
-    search tree)."""
+    """A found result straight from the search kernel: its fields are read from the kernel's own
+    tuple ``_t = (status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    search nanoseconds, jump points)`` and the query's context ``_c = (planner, resolution_m,
+    workspace, successor mode)``; its path / jump points are built on first access (or by the
+    workspace before the next query overwrites the search tree).
 
-    __slots__ = ("_t", "_mat")
+    Why so: ``plan()`` on a small map costs a few µs, and building this object is a large share of
+    its Python part; two slots and a plain ``object.__init__`` (callable with no arguments) cost
+    about 200 ns less than one concatenated tuple and ``object.__new__``."""
+
+    __slots__ = ("_t", "_c", "_mat")
     _t: tuple
+    _c: tuple
     _mat: tuple[np.ndarray, np.ndarray]
+    __init__ = object.__init__  # type: ignore[assignment]
 
-    planner = property(lambda self: self._t[0])
+    planner = property(lambda self: self._c[0])
     found = property(lambda self: True)
-    cost_cells = property(lambda self: self._t[8] * _SQRT2 + self._t[9])
-    length_m = property(lambda self: (self._t[8] * _SQRT2 + self._t[9]) * self._t[1])
-    expanded = property(lambda self: self._t[5])
-    generated = property(lambda self: self._t[6])
-    touched = property(lambda self: self._t[7])
-    time_s = property(lambda self: self._t[11] * 1e-9)
+    cost_cells = property(lambda self: self._t[4] * _SQRT2 + self._t[5])
+    length_m = property(lambda self: (self._t[4] * _SQRT2 + self._t[5]) * self._c[1])
+    expanded = property(lambda self: self._t[1])
+    generated = property(lambda self: self._t[2])
+    touched = property(lambda self: self._t[3])
+    time_s = property(lambda self: self._t[7] * 1e-9)
     reason = property(lambda self: "")
 
     @property
@@ -125,14 +130,8 @@ class _KernelResult(PlanResult):
 
 # the slots' descriptors, from the class dict (mypy types "_KernelResult._t" as the slot's value)
 _set_t = _KernelResult.__dict__["_t"].__set__
+_set_c = _KernelResult.__dict__["_c"].__set__
 _set_mat = _KernelResult.__dict__["_mat"].__set__
-
-
-def kernel_result(t) -> _KernelResult:
-    """The lazy result of one kernel tuple (see :class:`_KernelResult`)."""
-    obj = _new(_KernelResult)
-    _set_t(obj, t)
-    return obj
 
 
 @dataclass(frozen=True, eq=False)
