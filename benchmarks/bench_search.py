@@ -7,17 +7,21 @@ Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per
 ``--rounds`` interleaved rounds, then the median over the queries):
 
 1. JPS on every shared Moving AI map (a seeded sample of N ``.scen`` lines per map): homenav's
-   ``jps`` (classic) and ``jps`` with ``prune=True`` (intermediate pruning + goal shortcut), per
-   ``plan()`` call and per query of one ``plan_many`` batch, their expansions, and - if ``--warthog``
-   names a built ``warthog-jps`` binary (ShortestPathLab's warthog, not part of homenav) - warthog's
-   ``jps`` and ``jps2`` on exactly the same lines (its own per-query ``nanos``, least of the rounds,
-   then the median), with the ratios. Beside them the native figures quoted in the project's issue 12
-   (**not run here**). Every cost is checked against the scenario's optimal length.
+   ``jps`` (classic), ``jps`` with ``goal_shortcut=True`` (+S, warthog ``jps``'s rules) and with
+   ``prune=True`` (+P: intermediate pruning + goal shortcut, warthog ``jps2``'s rules), per
+   ``plan()`` call, their expansions, and - if ``--warthog`` names a built ``warthog-jps`` binary
+   (ShortestPathLab's warthog, not part of homenav) - warthog's ``jps`` and ``jps2`` on exactly the
+   same lines (its own per-query ``nanos``, least of the rounds, then the median), with the ratios;
+   then the kernel speed: one ``plan_many`` batch over the same lines on the batch's own clock
+   (mean per query) beside warthog's mean. Beside them the native figures quoted in the project's
+   issue 12 (**not run here**). Every cost is checked against the scenario's optimal length.
 2. The per-map table of all planners on the home map and five maps (as before) with
    python-pathfinding's A* on the first M queries, and the speed-up over it.
 3. Python overhead of one ``plan()`` call beyond the kernel: ``plan()`` minus the batch's per-query
    time on the same queries, on the home map and on den312d.
-4. Memory and start-up, each in a fresh interpreter: bytes per cell of the workspace; RSS above an
+4. Scaling: 8room_000 blown up 2x and 4x (``np.kron``), the same lines scaled, homenav's JPS
+   variants beside warthog's, and the growth exponent of time in the number of cells.
+5. Memory and start-up, each in a fresh interpreter: bytes per cell of the workspace; RSS above an
    interpreter that imported numpy for a process that plans 100 JPS queries on a 512 x 512 map, on
    the ahead-of-time path (default) and on numba's JIT (``HOMENAV_JIT=1``); the process time of
    ``homenav plan --map home`` warm on both paths; with ``--cold``, also cold (an empty kernel cache:
@@ -326,6 +330,68 @@ def _verdicts(summary) -> str:
             f"warthog jps on {count(1, 1)}.")
 
 
+def bench_scaling(args, n):
+    """8room_000 blown up 1x, 2x, 4x (``np.kron``: 512, 1024, 2048 cells a side), the same n lines
+    scaled: per-query time of homenav's JPS variants and warthog's, and how each grows with the
+    number of cells."""
+    from homenav.maps import GridMap
+    from homenav.maps.movingai import write_map
+
+    print("\n## Scaling: 8room_000 blown up (np.kron), the same lines scaled\n")
+    rel = "room/8room_000.map.scen"
+    base, qs, header = scen_queries(rel, n, args.seed)
+    planners = {"jps": make_planner("jps"), "jps+S": make_planner("jps", goal_shortcut=True),
+                "jps+P": make_planner("jps", prune=True)}
+    algs = ("jps", "jps2") if args.warthog else ()
+    rows, times = [], {}
+    th = time.thread_time
+    for k in (1, 2, 4):
+        occ = np.kron(base.occupied, np.ones((k, k), dtype=bool))
+        grid = GridMap(occ, base.resolution_m, name=f"8room_000 x{k}")
+        scaled = [Query((q.start[0] * k, q.start[1] * k), (q.goal[0] * k, q.goal[1] * k), None) for q in qs]
+        ref = [planners["jps"].plan(grid, q.start, q.goal).cost_cells for q in scaled]
+        best = {name: np.full(len(scaled), np.inf) for name in planners}
+        wbest = {a: np.full(len(scaled), np.inf) for a in algs}
+        agree = True
+        with tempfile.TemporaryDirectory(prefix="bench-scaling-") as d:
+            mpath = Path(d) / f"8room_x{k}.map"
+            write_map(mpath, grid)
+            lines = []
+            for q, c in zip(scaled, ref, strict=True):
+                q.optimal, q.tolerance = c, 1e-6 * max(1.0, c)
+                lines.append(f"0\t{mpath.name}\t{occ.shape[1]}\t{occ.shape[0]}\t{q.start[1]}\t{q.start[0]}\t"
+                             f"{q.goal[1]}\t{q.goal[0]}\t{c:.8f}")
+                q.line = lines[-1]
+            for _ in range(args.rounds):
+                for i, q in enumerate(scaled):
+                    for name, p in planners.items():
+                        t0 = th()
+                        r = p.plan(grid, q.start, q.goal)
+                        best[name][i] = min(best[name][i], th() - t0)
+                        agree = agree and abs(r.cost_cells - q.optimal) <= q.tolerance
+                        del r
+                if algs:
+                    w = run_warthog(args.warthog, mpath, "version 1", scaled)
+                    for a in algs:
+                        wbest[a] = np.minimum(wbest[a], w[a]["time"])
+                        agree = agree and w[a]["optimal"]
+        t = {name: med(v) for name, v in {**best, **{"w-" + a: wb for a, wb in wbest.items()}}.items()}
+        times[k] = t
+        ratios = [fmt_ratio(t["jps+S"] / t["w-jps"]), fmt_ratio(t["jps+P"] / t["w-jps2"])] if algs else []
+        rows.append([f"{occ.shape[0]} x {occ.shape[1]}"] + [fmt_us(v) for v in t.values()] + ratios
+                    + ["yes" if agree else "NO"])
+        print(f"  (x{k} done)", file=sys.stderr)
+    names = list(times[1])
+    rows.append(["growth exponent (time ~ cells^e, 512 -> 2048)"]
+                + [f"{math.log(times[4][m] / times[1][m]) / math.log(16):.2f}" for m in names]
+                + (["", ""] if algs else []) + [""])
+    print(f"{len(qs)} seeded lines of 8room_000 (seed {args.seed}), coordinates scaled with the map; µs per "
+          "query (homenav one `plan()`, warthog its own nanos), per query the least of "
+          f"{args.rounds} rounds, then the median; costs of all equal homenav jps's (itself optimal).\n")
+    print_table(["map"] + [("warthog " + m[2:]) if m.startswith("w-") else m for m in names]
+                + (["jps+S / w-jps", "jps+P / w-jps2"] if algs else []) + ["costs agree"], rows)
+
+
 def bench_all_planners(args, n, n_pf):
     print("\n## All planners, and python-pathfinding's A* on the same queries\n")
     grid, qs = home_queries(max(n // 2, 10), args.seed)
@@ -522,7 +588,7 @@ def main(argv=None) -> int:
                     help="path of a built warthog-jps binary to run on the same lines (env WARTHOG_JPS)")
     ap.add_argument("--no-probes", action="store_true", help="skip the memory and start-up subprocesses")
     ap.add_argument("--cold", action="store_true", help="also time cold starts (builds the kernels; slow)")
-    ap.add_argument("--only", choices=["native", "planners", "overhead", "memory"], default=None)
+    ap.add_argument("--only", choices=["native", "planners", "overhead", "memory", "scaling"], default=None)
     args = ap.parse_args(argv)
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
@@ -542,6 +608,8 @@ def main(argv=None) -> int:
         print(f"\nshared data not found at {shared_data_dir()} (set HOMENAV_DATA); Moving AI parts skipped")
     if have_data and args.only in (None, "native"):
         bench_native(args, n)
+    if have_data and args.only in (None, "scaling"):
+        bench_scaling(args, n)
     if args.only in (None, "overhead"):
         bench_overhead(args)
     if have_data and args.only in (None, "planners"):
