@@ -19,6 +19,8 @@ Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per
    python-pathfinding's A* on the first M queries, and the speed-up over it.
 3. Python overhead of one ``plan()`` call beyond the kernel: ``plan()`` minus the batch's per-query
    time on the same queries, on the home map and on den312d.
+   With ``--warthog-core`` (a built warthog-core ``warthog`` app), homenav's A* and Dijkstra
+   beside its ``astar`` and ``dijkstra`` on the same lines (``--only astar``).
 4. Scaling: 8room_000 blown up 2x and 4x (``np.kron``), the same lines scaled, homenav's JPS
    variants beside warthog's, and the growth exponent of time in the number of cells.
 5. Memory and start-up, each in a fresh interpreter: bytes per cell of the workspace; RSS above an
@@ -190,15 +192,15 @@ def time_planners(grid, queries, planners: dict, rounds: int):
     return out
 
 
-def run_warthog(binary: str, map_path: Path, header: str, queries):
-    """One run of warthog's jps and of its jps2 on exactly these scenario lines: per query its own
-    nanos (s), the expansions, and whether every cost equals the scenario's (warthog prints six
-    significant digits)."""
+def run_warthog(binary: str, map_path: Path, header: str, queries, algs=("jps", "jps2")):
+    """One run of each of warthog's ``algs`` (default its jps and jps2) on exactly these scenario
+    lines: per query its own nanos (s), the expansions, and whether every cost equals the
+    scenario's (warthog prints six significant digits)."""
     out = {}
     with tempfile.TemporaryDirectory(prefix="bench-warthog-") as d:
         scen = Path(d) / "q.scen"
         scen.write_text(header + "\n" + "\n".join(q.line for q in queries) + "\n")
-        for alg in ("jps", "jps2"):
+        for alg in algs:
             proc = subprocess.run([binary, "--alg", alg, "--scen", str(scen), "--map", str(map_path)],
                                   capture_output=True, text=True, check=False)
             rows = [ln.split("\t") for ln in proc.stdout.splitlines() if ln[:1].isdigit()]
@@ -328,6 +330,53 @@ def _verdicts(summary) -> str:
             f"{count(3, 1.2001)}; "
             f"jps+S (warthog jps's rules) faster than warthog jps on {count(4, 1)}; classic jps faster than "
             f"warthog jps on {count(1, 1)}.")
+
+
+def bench_native_astar(args, n):
+    """homenav's A* and Dijkstra beside warthog-core's (``--warthog-core``) on the same lines."""
+    print("\n## A* and Dijkstra beside warthog-core's\n")
+    tc = timer_cost()
+    print(f"A*: {n} seeded lines per map, Dijkstra every fourth of them (seed {args.seed}); µs per query as "
+          "in the JPS table (homenav one `plan()` less the timer's cost, warthog its own nanos; least of "
+          f"{args.rounds} rounds, then the median). Both 8-connected without corner cutting, Octile "
+          "heuristic for A*; expansions beside each other.\n")
+    rows, ratios = [], {"astar": [], "dijkstra": []}
+    th = time.thread_time
+    for rel in SCEN_FILES:
+        path = shared_data_dir() / "movingai" / rel
+        grid, qs, header = scen_queries(rel, n, args.seed)
+        stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
+        row = [stem]
+        ok = True
+        for alg, sub_qs in (("astar", qs), ("dijkstra", qs[::4])):
+            p = make_planner(alg)
+            p.plan(grid, sub_qs[0].start, sub_qs[0].goal)
+            best = np.full(len(sub_qs), np.inf)
+            wbest = np.full(len(sub_qs), np.inf)
+            exp = []
+            for r_ in range(args.rounds):
+                for i, q in enumerate(sub_qs):
+                    t0 = th()
+                    r = p.plan(grid, q.start, q.goal)
+                    best[i] = min(best[i], th() - t0 - tc)
+                    ok = ok and r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
+                    if r_ == 0:
+                        exp.append(r.expanded)
+                    del r
+                mpath = _map_of(path, read_scen(path))
+                w = run_warthog(args.warthog_core, mpath, header, sub_qs, algs=(alg,))
+                wbest = np.minimum(wbest, w[alg]["time"])
+                ok = ok and w[alg]["optimal"]
+            h, wh = med(best), med(wbest)
+            ratios[alg].append(h / wh)
+            row += [fmt_us(h), fmt_us(wh), f"{med(exp):.0f} / {w[alg]['expanded']:.0f}", fmt_ratio(h / wh)]
+        rows.append(row + ["yes" if ok else "NO"])
+        print(f"  ({stem} done)", file=sys.stderr)
+    print_table(["map", "astar", "warthog astar", "exp astar / w", "astar / w", "dijkstra",
+                 "warthog dijkstra", "exp dijkstra / w", "dijkstra / w", "all optimal"], rows)
+    for alg, rs in ratios.items():
+        print(f"\n{alg}: faster than warthog-core's on {sum(r < 1 for r in rs)}/{len(rs)} maps; ratio "
+              f"median {statistics.median(rs):.2f}, range {min(rs):.2f}-{max(rs):.2f}.")
 
 
 def bench_scaling(args, n):
@@ -586,9 +635,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--warthog", default=os.environ.get("WARTHOG_JPS"),
                     help="path of a built warthog-jps binary to run on the same lines (env WARTHOG_JPS)")
+    ap.add_argument("--warthog-core", default=os.environ.get("WARTHOG_CORE"),
+                    help="path of a built warthog-core `warthog` app (A*, Dijkstra; env WARTHOG_CORE)")
     ap.add_argument("--no-probes", action="store_true", help="skip the memory and start-up subprocesses")
     ap.add_argument("--cold", action="store_true", help="also time cold starts (builds the kernels; slow)")
-    ap.add_argument("--only", choices=["native", "planners", "overhead", "memory", "scaling"], default=None)
+    ap.add_argument("--only", choices=["native", "astar", "planners", "overhead", "memory", "scaling"],
+                    default=None)
     args = ap.parse_args(argv)
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
@@ -608,6 +660,8 @@ def main(argv=None) -> int:
         print(f"\nshared data not found at {shared_data_dir()} (set HOMENAV_DATA); Moving AI parts skipped")
     if have_data and args.only in (None, "native"):
         bench_native(args, n)
+    if have_data and args.warthog_core and args.only in (None, "astar"):
+        bench_native_astar(args, n)
     if have_data and args.only in (None, "scaling"):
         bench_scaling(args, n)
     if args.only in (None, "overhead"):
