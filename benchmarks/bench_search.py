@@ -49,7 +49,7 @@ import numpy as np
 
 from homenav.maps import load_builtin, load_map, read_scen
 from homenav.maps.shared_data import shared_data_dir
-from homenav.search import PLANNER_NAMES, make_planner, warmup
+from homenav.search import PLANNER_NAMES, core, make_planner, warmup
 
 SCEN_FILES = [
     "dao/arena.map.scen", "dao/arena2.map.scen", "dao/den312d.map.scen", "dao/lak303d.map.scen",
@@ -494,8 +494,9 @@ def bench_overhead(args):
     print("\n## Python overhead of one plan() call beyond the kernel\n")
     print("Mean per query over the same queries: `plan()` in a loop (results dropped at once, or kept "
           "in a list: then each call first builds the kept previous result's path and jump points), one "
-          "`plan_many` call, and the search time the kernel measures itself (`time_s`). Least of 7 rounds "
-          "of the whole set.\n")
+          "`plan_many` call, the compiled search called directly from a Python loop with the same "
+          "arguments `plan()` passes it (so `plan()` minus it is the Python of `plan()`), and the search "
+          "time the kernel measures itself (`time_s`). Least of 7 rounds of the whole set.\n")
     rows = []
     data = shared_data_dir() / "movingai" / "dao/den312d.map.scen"
     cases = [("home", *home_queries(200, args.seed))]
@@ -511,8 +512,16 @@ def bench_overhead(args):
             p = make_planner(name, **params)
             plan = p.plan
             plan(grid, *pairs[0])
-            drop, keep, batch = math.inf, math.inf, math.inf
+            drop, keep, batch, direct = math.inf, math.inf, math.inf, math.inf
+            kernel, ws, call = core._entry[0], core.workspace(grid), p._call
+            args4 = [(int(s[0]), int(s[1]), int(g[0]), int(g[1])) for s, g in pairs]
             for _ in range(7):
+                ws.pending = None
+                mem, heap, tr, cfg = ws.mem, ws.heap, core._NO_TRACE, call.cfg
+                t0 = th()
+                for a in args4:
+                    kernel(mem, heap, tr, cfg, a[0], a[1], a[2], a[3])
+                direct = min(direct, (th() - t0) / len(pairs))
                 t0 = th()
                 for s, g in pairs:
                     plan(grid, s, g)
@@ -528,14 +537,17 @@ def bench_overhead(args):
             label_p = name + ("+P" if params else "")
             # the kernel's own clock (wall time: per query the least of 7 runs, then the mean)
             clock = statistics.mean(min(plan(grid, s, g).time_s for _ in range(7)) for s, g in pairs)
-            rows.append([label, label_p, fmt_us(clock), fmt_us(batch), fmt_us(drop), fmt_us(drop - batch),
-                         fmt_us(drop - clock), fmt_us(keep), fmt_us(keep - batch)])
-    print_table(["map", "planner", "search µs (kernel's clock)", "batch µs/query", "plan() µs (dropped)",
-                 "overhead vs batch µs", "overhead vs kernel clock µs", "plan() µs (kept)",
-                 "overhead vs batch µs (kept)"], rows)
+            rows.append([label, label_p, fmt_us(clock), fmt_us(batch), fmt_us(direct), fmt_us(drop),
+                         fmt_us(drop - direct), fmt_us(drop - batch), fmt_us(drop - clock), fmt_us(keep),
+                         fmt_us(keep - direct)])
+    print_table(["map", "planner", "search µs (kernel's clock)", "batch µs/query", "compiled call µs",
+                 "plan() µs (dropped)", "Python µs (plan() - compiled call)", "plan() - batch µs",
+                 "plan() - kernel clock µs", "plan() µs (kept)", "Python µs (kept)"], rows)
     print("\nThe kernel's clock covers the search proper (not the call into the compiled module, its "
-          "argument checks and views, nor the Python around it); the batch time includes the batch's "
-          "own set-up (input checks, output arrays) spread over its queries.")
+          "argument checks and views, nor the Python around it, nor its own two clock reads); the batch "
+          "time includes the batch's own set-up (input checks, output arrays) spread over its queries "
+          "but reads the clock only around the whole loop; the compiled call includes the per-query "
+          "clock reads (each a system call) and the extension's argument conversion.")
     print("\nTarget (issue 12): at most 1 µs beyond the kernel on a small map.")
 
 
