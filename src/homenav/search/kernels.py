@@ -33,7 +33,8 @@ array references (NRT incref / decref calls), which cost more than the search it
 array access of the hot loop is written out inside :func:`search_kernel` (one exception: the
 adaptive factor, one call per generated node). For the same reason the buffer has one view per
 element type, indexed with offsets, and the search kernel's views are ``numba.carray`` over the
-buffer's address (:func:`_ptr`), which hold no reference.
+buffer's address (:func:`_ptr`), which hold no reference. Their indices are passed through
+:func:`_ix` (as unsigned), which spares every access numba's negative-index wraparound.
 """
 
 from __future__ import annotations
@@ -194,6 +195,14 @@ def _row(x, divm, width):
 
 
 @numba.njit(cache=True, inline="always")
+def _ix(x):
+    """An array index known to be >= 0, as unsigned: numba then leaves out its negative-index
+    wraparound (a shift, an and and a register for the array's length at every access, which in
+    the search loop also pushed other values out of registers)."""
+    return np.uint64(x)
+
+
+@numba.njit(cache=True, inline="always")
 def _sign(x):
     if x > 0:
         return 1
@@ -236,7 +245,7 @@ def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
     for rr in range(r0, r1 + 1):
         base = ob + 1 + rr * rw
         for wi in range(c0 >> 6, (c1 >> 6) + 1):
-            w = bits[base + wi]
+            w = bits[_ix(base + wi)]
             lo = max(c0 - 64 * wi, 0)
             hi = min(c1 - 64 * wi, 63)
             w = w >> np.uint64(lo)
@@ -307,16 +316,16 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     cbase = hdr[H_OC]  # word offset of column 0 in the free bits
     srow = (rows + 2) * rw  # words of one row stop set
     scol = width * cw  # words of one column stop set
-    # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
+    # the heap: entry i is (f, g) at hfv[_ix(2 i)], hfv[_ix(2 i + 1)] and its node at hiv[_ix(hn0 + i)]
     hcap = heap.shape[0] // 20
     hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
     hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
     hn0 = 4 * hcap
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
-    if u16[os_ + start] == BLOCKED:
+    if u16[_ix(os_ + start)] == BLOCKED:
         return START_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
-    if u16[os_ + goal] == BLOCKED:
+    if u16[_ix(os_ + goal)] == BLOCKED:
         return GOAL_BLOCKED, 0, 0, 0, 0, 0, 0, 0, 0
     # the search's own clock (the thread's CPU time), read into two header slots; off in a batch
     clock = cfg[C_CLOCK] != 0.0
@@ -331,8 +340,8 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     gen = hdr[H_GEN] + 1
     if gen > GEN_LIMIT:
         for i in range(n_cells):
-            if u16[os_ + i] != BLOCKED:
-                u16[os_ + i] = 0
+            if u16[_ix(os_ + i)] != BLOCKED:
+                u16[_ix(os_ + i)] = 0
         gen = 1
     hdr[H_GEN] = gen
     open_s = 2 * gen
@@ -342,64 +351,64 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     expanded = 0
     generated = 1
     touched = 0
-    i32[og + 2 * start] = 0
-    i32[og + 2 * start + 1] = 0
+    i32[_ix(og + 2 * start)] = 0
+    i32[_ix(og + 2 * start + 1)] = 0
     # with the Octile heuristic at weight 1, f is summed as step counts before it becomes a float,
     # so every node of an optimal route has the same f bit for bit (the tie on g can then act)
     exact = hmode == 1 and weight == 1.0
-    i32[op + start] = -1
-    u16[os_ + start] = open_s
+    i32[_ix(op + start)] = -1
+    u16[_ix(os_ + start)] = open_s
     h0 = _h(sr - gr, sc - gc, hmode)
     if hmode == 3:
         h0 = h0 * _density_factor(u64, ob, rw, rows, cols, sr + 1, sc + 1, hk, ignore, alpha)
     if exact:
-        hfv[2 * 0] = _f_exact(0, 0, sr - gr, sc - gc)
+        hfv[_ix(2 * 0)] = _f_exact(0, 0, sr - gr, sc - gc)
     else:
-        hfv[2 * 0] = weight * h0
-    hfv[2 * 0 + 1] = 0.0
-    hiv[hn0 + 0] = start
+        hfv[_ix(2 * 0)] = weight * h0
+    hfv[_ix(2 * 0 + 1)] = 0.0
+    hiv[_ix(hn0 + 0)] = start
     size = 1
     peak = 1
     status = np.int64(NOT_FOUND)
     while size > 0:
-        n = hiv[hn0 + 0]
-        gpop = hfv[2 * 0 + 1]
+        n = hiv[_ix(hn0 + 0)]
+        gpop = hfv[_ix(2 * 0 + 1)]
         # ---- pop the root: sift the last entry down from the top
         size -= 1
-        fv = hfv[2 * (size)]
-        gv = hfv[2 * (size) + 1]
-        nv = hiv[hn0 + size]
+        fv = hfv[_ix(2 * (size))]
+        gv = hfv[_ix(2 * (size) + 1)]
+        nv = hiv[_ix(hn0 + size)]
         i = 0
         while True:
             c = 2 * i + 1
             if c >= size:
                 break
-            if c + 1 < size and _key_less(hfv[2 * c + 2], hfv[2 * c + 3], hiv[hn0 + c + 1],
-                                          hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c]):
+            if c + 1 < size and _key_less(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)], hiv[_ix(hn0 + c + 1)],
+                                          hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]):
                 c += 1
-            if _key_less(hfv[2 * c], hfv[2 * c + 1], hiv[hn0 + c], fv, gv, nv):
-                hfv[2 * i] = hfv[2 * c]
-                hfv[2 * i + 1] = hfv[2 * c + 1]
-                hiv[hn0 + i] = hiv[hn0 + c]
+            if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
+                hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
+                hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
+                hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + c)]
                 i = c
             else:
                 break
         if size > 0:
-            hfv[2 * i] = fv
-            hfv[2 * i + 1] = gv
-            hiv[hn0 + i] = nv
+            hfv[_ix(2 * i)] = fv
+            hfv[_ix(2 * i + 1)] = gv
+            hiv[_ix(hn0 + i)] = nv
         # lazy deletion: an entry is stale once its node is closed or has a smaller g
-        gs = i32[og + 2 * n]
-        gd = i32[og + 2 * n + 1]
-        if u16[os_ + n] != open_s or gpop != _g(gs, gd):
+        gs = i32[_ix(og + 2 * n)]
+        gd = i32[_ix(og + 2 * n + 1)]
+        if u16[_ix(os_ + n)] != open_s or gpop != _g(gs, gd):
             continue
         if n == goal:
             status = np.int64(FOUND)
             break
-        u16[os_ + n] = closed_s
+        u16[_ix(os_ + n)] = closed_s
         expanded += 1
         if tracing:
-            trace[exp_off + n] = 1
+            trace[_ix(exp_off + n)] = 1
         nr = _row(n, divm, width)
         nc = n - nr * width
         ns = 0  # successors of n, generated first, then relaxed in order
@@ -410,28 +419,28 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 m = n + dr * width + dc
                 touched += 1
                 if tracing:
-                    trace[touch_off + m] = 1
-                if u16[os_ + m] == BLOCKED:
+                    trace[_ix(touch_off + m)] = 1
+                if u16[_ix(os_ + m)] == BLOCKED:
                     continue
                 if dr != 0 and dc != 0:
-                    o1 = u16[os_ + n + dr * width] != BLOCKED
-                    o2 = u16[os_ + n + dc] != BLOCKED
+                    o1 = u16[_ix(os_ + n + dr * width)] != BLOCKED
+                    o2 = u16[_ix(os_ + n + dc)] != BLOCKED
                     if cc:
                         if not o1 and not o2:
                             continue
                     elif not (o1 and o2):
                         continue
-                    i32[osg + 2 * ns] = 0
-                    i32[osg + 2 * ns + 1] = 1
+                    i32[_ix(osg + 2 * ns)] = 0
+                    i32[_ix(osg + 2 * ns + 1)] = 1
                 else:
-                    i32[osg + 2 * ns] = 1
-                    i32[osg + 2 * ns + 1] = 0
-                i32[osn + ns] = m
+                    i32[_ix(osg + 2 * ns)] = 1
+                    i32[_ix(osg + 2 * ns + 1)] = 0
+                i32[_ix(osn + ns)] = m
                 ns += 1
         else:
             # ---- JPS: the successor directions of n (natural + forced), as a mask over DIRS
             # (the order they are tried in, 4 bits per direction in ``seq``, and as a mask)
-            p = i32[op + n]
+            p = i32[_ix(op + n)]
             if p == -1:
                 mask = np.int64(ALL_DIRS)
                 seq = 0x76543210
@@ -458,11 +467,12 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     seq = _dir_index(pdr, 0) | (_dir_index(0, pdc) << 4) | (_dir_index(pdr, pdc) << 8)
                     cnt = 3
                     if cc:
-                        if u16[os_ + n - pdc] == BLOCKED and u16[os_ + n - pdc + pdr * width] != BLOCKED:
+                        if (u16[_ix(os_ + n - pdc)] == BLOCKED
+                                and u16[_ix(os_ + n - pdc + pdr * width)] != BLOCKED):
                             seq |= _dir_index(pdr, -pdc) << (4 * cnt)
                             cnt += 1
-                        if (u16[os_ + n - pdr * width] == BLOCKED
-                                and u16[os_ + n - pdr * width + pdc] != BLOCKED):
+                        if (u16[_ix(os_ + n - pdr * width)] == BLOCKED
+                                and u16[_ix(os_ + n - pdr * width + pdc)] != BLOCKED):
                             seq |= _dir_index(-pdr, pdc) << (4 * cnt)
                             cnt += 1
                 else:
@@ -475,10 +485,10 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         uc = pdr if side == 0 else -pdr
                         u = ur * width + uc
                         if cc:
-                            if u16[os_ + n + u] == BLOCKED and u16[os_ + n + u + d] != BLOCKED:
+                            if u16[_ix(os_ + n + u)] == BLOCKED and u16[_ix(os_ + n + u + d)] != BLOCKED:
                                 seq |= _dir_index(pdr + ur, pdc + uc) << (4 * cnt)
                                 cnt += 1
-                        elif u16[os_ + n - d + u] == BLOCKED and u16[os_ + n + u] != BLOCKED:
+                        elif u16[_ix(os_ + n - d + u)] == BLOCKED and u16[_ix(os_ + n + u)] != BLOCKED:
                             seq |= (_dir_index(ur, uc) | (_dir_index(pdr + ur, pdc + uc) << 4)) << (4 * cnt)
                             cnt += 2
                 mask = 0
@@ -499,12 +509,12 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     b = a + tdr * width + tdc
                     touched += 1
                     if tracing:
-                        trace[touch_off + b] = 1
-                    if u16[os_ + b] == BLOCKED:
+                        trace[_ix(touch_off + b)] = 1
+                    if u16[_ix(os_ + b)] == BLOCKED:
                         ok = False
                         break
-                    o1 = u16[os_ + a + tdr * width] != BLOCKED
-                    o2 = u16[os_ + a + tdc] != BLOCKED
+                    o1 = u16[_ix(os_ + a + tdr * width)] != BLOCKED
+                    o2 = u16[_ix(os_ + a + tdc)] != BLOCKED
                     if cc:
                         if not o1 and not o2:
                             ok = False
@@ -536,7 +546,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     wq = q0 >> 6
                     first = True
                     while True:
-                        stop = ~u64[ob + lb + wq]
+                        stop = ~u64[_ix(ob + lb + wq)]
                         if dirn > 0:
                             if first:
                                 stop &= ONES << np.uint64(q0 & 63)
@@ -559,12 +569,12 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     if tracing:
                         step = sdr * width + sdc
                         for t in range(1, seen + 1):
-                            trace[touch_off + a + t * step] = 1
+                            trace[_ix(touch_off + a + t * step)] = 1
                     ok = kk > rest
                 if ok:
-                    i32[osn + 0] = goal
-                    i32[osg + 0] = rest
-                    i32[osg + 1] = nd
+                    i32[_ix(osn + 0)] = goal
+                    i32[_ix(osg + 0)] = rest
+                    i32[_ix(osg + 1)] = nd
                     ns = 1
                     cnt = 0
             for kd in range(cnt):
@@ -584,14 +594,16 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         i += 1
                         touched += 1
                         if tracing:
-                            trace[touch_off + b] = 1
+                            trace[_ix(touch_off + b)] = 1
                         nbr = br + dr
                         nbc = bc + dc
-                        rowb = u64[ob + 1 + nbr * rw + (nbc >> 6)] >> np.uint64(nbc & 63)
+                        rowb = u64[_ix(ob + 1 + nbr * rw + (nbc >> 6))] >> np.uint64(nbc & 63)
                         if (rowb & np.uint64(1)) == 0:
                             break
-                        o1 = ((u64[ob + 1 + nbr * rw + (bc >> 6)] >> np.uint64(bc & 63)) & np.uint64(1)) != 0
-                        o2 = ((u64[ob + 1 + br * rw + (nbc >> 6)] >> np.uint64(nbc & 63)) & np.uint64(1)) != 0
+                        o1 = ((u64[_ix(ob + 1 + nbr * rw + (bc >> 6))] >> np.uint64(bc & 63))
+                              & np.uint64(1)) != 0
+                        o2 = ((u64[_ix(ob + 1 + br * rw + (nbc >> 6))] >> np.uint64(nbc & 63))
+                              & np.uint64(1)) != 0
                         br = nbr
                         bc = nbc
                         if cc:
@@ -600,18 +612,18 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         elif not (o1 and o2):
                             break
                         if b == goal:
-                            i32[osn + ns] = b
-                            i32[osg + 2 * ns] = 0
-                            i32[osg + 2 * ns + 1] = i
+                            i32[_ix(osn + ns)] = b
+                            i32[_ix(osg + 2 * ns)] = 0
+                            i32[_ix(osg + 2 * ns + 1)] = i
                             ns += 1
                             break
-                        if cc and ((u16[os_ + b - dc] == BLOCKED
-                                    and u16[os_ + b - dc + dr * width] != BLOCKED)
-                                   or (u16[os_ + b - dr * width] == BLOCKED
-                                       and u16[os_ + b - dr * width + dc] != BLOCKED)):
-                            i32[osn + ns] = b
-                            i32[osg + 2 * ns] = 0
-                            i32[osg + 2 * ns + 1] = i
+                        if cc and ((u16[_ix(os_ + b - dc)] == BLOCKED
+                                    and u16[_ix(os_ + b - dc + dr * width)] != BLOCKED)
+                                   or (u16[_ix(os_ + b - dr * width)] == BLOCKED
+                                       and u16[_ix(os_ + b - dr * width + dc)] != BLOCKED)):
+                            i32[_ix(osn + ns)] = b
+                            i32[_ix(osg + 2 * ns)] = 0
+                            i32[_ix(osg + 2 * ns + 1)] = i
                             ns += 1
                             break
                     stop_walk = False
@@ -644,20 +656,20 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         q0 = p0 + dirn
                         wq = q0 >> 6
                         if dirn > 0:
-                            w = u64[ost + lb + wq] & (ONES << np.uint64(q0 & 63))
+                            w = u64[_ix(ost + lb + wq)] & (ONES << np.uint64(q0 & 63))
                             while w == 0:
                                 wq += 1
-                                w = u64[ost + lb + wq]
+                                w = u64[_ix(ost + lb + wq)]
                             tz = np.int64(trailing_zeros(w))
                             kk = wq * 64 + tz - p0
                         else:
-                            w = u64[ost + lb + wq] & (ONES >> np.uint64(63 - (q0 & 63)))
+                            w = u64[_ix(ost + lb + wq)] & (ONES >> np.uint64(63 - (q0 & 63)))
                             while w == 0:
                                 wq -= 1
-                                w = u64[ost + lb + wq]
+                                w = u64[_ix(ost + lb + wq)]
                             tz = 63 - np.int64(leading_zeros(w))
                             kk = p0 - (wq * 64 + tz)
-                        blocked = ((u64[ob + fb + wq] >> np.uint64(tz)) & np.uint64(1)) == 0
+                        blocked = ((u64[_ix(ob + fb + wq)] >> np.uint64(tz)) & np.uint64(1)) == 0
                         hit = not blocked
                         if gon:
                             j = (gpos - p0) * dirn
@@ -668,25 +680,25 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                         step = sdr * width + sdc
                         if tracing:
                             for t in range(1, kk + 1):
-                                trace[touch_off + b + t * step] = 1
+                                trace[_ix(touch_off + b + t * step)] = 1
                         if not hit:
                             continue
                         if not diagonal:
-                            i32[osn + ns] = b + kk * step
-                            i32[osg + 2 * ns] = kk
-                            i32[osg + 2 * ns + 1] = 0
+                            i32[_ix(osn + ns)] = b + kk * step
+                            i32[_ix(osg + 2 * ns)] = kk
+                            i32[_ix(osg + 2 * ns + 1)] = 0
                             ns += 1
                         elif prune:
                             # intermediate pruning: the straight jump point is n's successor,
                             # reached by i diagonal steps then kk straight ones
-                            i32[osn + ns] = b + kk * step
-                            i32[osg + 2 * ns] = kk
-                            i32[osg + 2 * ns + 1] = i
+                            i32[_ix(osn + ns)] = b + kk * step
+                            i32[_ix(osg + 2 * ns)] = kk
+                            i32[_ix(osg + 2 * ns + 1)] = i
                             ns += 1
                         else:
-                            i32[osn + ns] = b
-                            i32[osg + 2 * ns] = 0
-                            i32[osg + 2 * ns + 1] = i
+                            i32[_ix(osn + ns)] = b
+                            i32[_ix(osg + 2 * ns)] = 0
+                            i32[_ix(osg + 2 * ns + 1)] = i
                             ns += 1
                             stop_walk = True
                             break
@@ -695,25 +707,25 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     a = b
         # ---- relax the successors: a node's g (and parent) changes only on a strict improvement
         for k in range(ns):
-            m = i32[osn + k]
-            ms = gs + i32[osg + 2 * k]
-            md = gd + i32[osg + 2 * k + 1]
+            m = i32[_ix(osn + k)]
+            ms = gs + i32[_ix(osg + 2 * k)]
+            md = gd + i32[_ix(osg + 2 * k + 1)]
             ng = _g(ms, md)
-            s = u16[os_ + m]
+            s = u16[_ix(os_ + m)]
             if s == open_s:
-                if not ng < _g(i32[og + 2 * m], i32[og + 2 * m + 1]):
+                if not ng < _g(i32[_ix(og + 2 * m)], i32[_ix(og + 2 * m + 1)]):
                     continue
             elif s == closed_s:
-                if not reopen or not ng < _g(i32[og + 2 * m], i32[og + 2 * m + 1]):
+                if not reopen or not ng < _g(i32[_ix(og + 2 * m)], i32[_ix(og + 2 * m + 1)]):
                     continue
-                u16[os_ + m] = open_s
+                u16[_ix(os_ + m)] = open_s
                 generated += 1
             else:
-                u16[os_ + m] = open_s
+                u16[_ix(os_ + m)] = open_s
                 generated += 1
-            i32[og + 2 * m] = ms
-            i32[og + 2 * m + 1] = md
-            i32[op + m] = n
+            i32[_ix(og + 2 * m)] = ms
+            i32[_ix(og + 2 * m + 1)] = md
+            i32[_ix(op + m)] = n
             if size == hcap:
                 hdr[H_STATUS] = HEAP_FULL
                 return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
@@ -731,16 +743,16 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 peak = size
             while i > 0:
                 q = (i - 1) >> 1
-                if _key_less(fv, ng, m, hfv[2 * q], hfv[2 * q + 1], hiv[hn0 + q]):
-                    hfv[2 * i] = hfv[2 * q]
-                    hfv[2 * i + 1] = hfv[2 * q + 1]
-                    hiv[hn0 + i] = hiv[hn0 + q]
+                if _key_less(fv, ng, m, hfv[_ix(2 * q)], hfv[_ix(2 * q + 1)], hiv[_ix(hn0 + q)]):
+                    hfv[_ix(2 * i)] = hfv[_ix(2 * q)]
+                    hfv[_ix(2 * i + 1)] = hfv[_ix(2 * q + 1)]
+                    hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + q)]
                     i = q
                 else:
                     break
-            hfv[2 * i] = fv
-            hfv[2 * i + 1] = ng
-            hiv[hn0 + i] = m
+            hfv[_ix(2 * i)] = fv
+            hfv[_ix(2 * i + 1)] = ng
+            hiv[_ix(hn0 + i)] = m
     hdr[H_EXP] = expanded
     hdr[H_GENR] = generated
     hdr[H_TOUCH] = touched
@@ -760,7 +772,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         v = goal
         while True:
             m += 1
-            p = i32[op + v]
+            p = i32[_ix(op + v)]
             if p == -1:
                 break
             vr = _row(v, divm, width)
