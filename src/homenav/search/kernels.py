@@ -150,6 +150,12 @@ def _key_less(fa, ga, na, fb, gb, nb):
 
 
 @numba.njit(cache=True, inline="always")
+def _key_less_nb(fa, ga, na, fb, gb, nb):
+    """:func:`_key_less` as one expression of the three compares (no branches)."""
+    return (fa < fb) | ((fa == fb) & ((ga > gb) | ((ga == gb) & (na < nb))))
+
+
+@numba.njit(cache=True, inline="always")
 def _h(dr, dc, hmode):
     """The base heuristic for a (row, col) offset: 0, Octile or Euclidean (the adaptive one is Octile)."""
     if hmode == 0:
@@ -316,7 +322,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     cbase = hdr[H_OC]  # word offset of column 0 in the free bits
     srow = (rows + 2) * rw  # words of one row stop set
     scol = width * cw  # words of one column stop set
-    # the heap: entry i is (f, g) at hfv[_ix(2 i)], hfv[_ix(2 i + 1)] and its node at hiv[_ix(hn0 + i)]
+    # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
     hcap = heap.shape[0] // 20
     hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
     hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
@@ -383,9 +389,10 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             c = 2 * i + 1
             if c >= size:
                 break
-            if c + 1 < size and _key_less(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)], hiv[_ix(hn0 + c + 1)],
-                                          hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]):
-                c += 1
+            if c + 1 < size:
+                # the lesser child without a branch (which child wins is unpredictable)
+                c += np.int64(_key_less_nb(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)], hiv[_ix(hn0 + c + 1)],
+                                           hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]))
             if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
                 hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
                 hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
