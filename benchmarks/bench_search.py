@@ -347,7 +347,7 @@ def bench_native_astar(args, n):
         grid, qs, header = scen_queries(rel, n, args.seed)
         stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
         row = [stem]
-        ok = True
+        ok_h = ok_w = True
         for alg, sub_qs in (("astar", qs), ("dijkstra", qs[::4])):
             p = make_planner(alg)
             p.plan(grid, sub_qs[0].start, sub_qs[0].goal)
@@ -359,21 +359,22 @@ def bench_native_astar(args, n):
                     t0 = th()
                     r = p.plan(grid, q.start, q.goal)
                     best[i] = min(best[i], th() - t0 - tc)
-                    ok = ok and r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
+                    ok_h = ok_h and r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
                     if r_ == 0:
                         exp.append(r.expanded)
                     del r
                 mpath = _map_of(path, read_scen(path))
                 w = run_warthog(args.warthog_core, mpath, header, sub_qs, algs=(alg,))
                 wbest = np.minimum(wbest, w[alg]["time"])
-                ok = ok and w[alg]["optimal"]
+                ok_w = ok_w and w[alg]["optimal"]
             h, wh = med(best), med(wbest)
             ratios[alg].append(h / wh)
             row += [fmt_us(h), fmt_us(wh), f"{med(exp):.0f} / {w[alg]['expanded']:.0f}", fmt_ratio(h / wh)]
-        rows.append(row + ["yes" if ok else "NO"])
+        rows.append(row + [f"{'yes' if ok_h else 'NO'} / {'yes' if ok_w else 'NO'}"])
         print(f"  ({stem} done)", file=sys.stderr)
     print_table(["map", "astar", "warthog astar", "exp astar / w", "astar / w", "dijkstra",
-                 "warthog dijkstra", "exp dijkstra / w", "dijkstra / w", "all optimal"], rows)
+                 "warthog dijkstra", "exp dijkstra / w", "dijkstra / w", "all optimal (homenav / warthog)"],
+                rows)
     for alg, rs in ratios.items():
         print(f"\n{alg}: faster than warthog-core's on {sum(r < 1 for r in rs)}/{len(rs)} maps; ratio "
               f"median {statistics.median(rs):.2f}, range {min(rs):.2f}-{max(rs):.2f}.")
