@@ -286,6 +286,25 @@ def test_corner_cutting_flag_reaches_the_planner(tmp_path, capsys):
     assert json.loads(out)["cost_cells"] == pytest.approx(SQ2)  # past one blocked corner
 
 
+def test_jump_rule_flags_reach_the_jps_planner(tmp_path, capsys):
+    # an open room: the goal is in sight of the start, so the goal shortcut (alone or with pruning)
+    # makes it the start's only successor; classic JPS stops at the diagonal's turning cell first
+    write_map(tmp_path / "room.map", ["." * 12] * 8)
+    argv = ["--map", str(tmp_path / "room.map"), "--start", "0,0", "--goal", "11,5", "--planner", "jps",
+            "--json"]
+    runs = {}
+    for extra in ((), ("--goal-shortcut",), ("--prune",)):
+        rc, out, err = run_cli(capsys, *argv, *extra)
+        assert rc == 0, err
+        runs[extra] = json.loads(out)
+    costs = {r["cost_cells"] for r in runs.values()}
+    assert len(costs) == 1 and costs.pop() == pytest.approx(5 * SQ2 + 6)
+    assert runs[()]["expanded"] == 2
+    assert runs[("--goal-shortcut",)]["expanded"] == runs[("--prune",)]["expanded"] == 1
+    rc, out, err = run_cli(capsys, *argv[:-3], "--planner", "astar", "--prune")
+    assert rc != 0 and "--prune does not apply to planner astar" in err
+
+
 def test_weighted_astar_adaptive_heuristic(capsys):
     rc, out, err = run_cli(capsys, "--planner", "weighted-astar", "--heuristic", "adaptive",
                            "--weight", "1.2", "--alpha", "0.1", "--json")

@@ -84,6 +84,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--corner-cutting", action="store_true",
                    help="allow a diagonal step past one blocked corner, never between two "
                         "(default: no corner cutting, the Moving AI rule)")
+    p.add_argument("--prune", action="store_true",
+                   help="JPS planners: intermediate pruning and the goal shortcut (JPS B+P, warthog's jps2)")
+    p.add_argument("--goal-shortcut", action="store_true",
+                   help="JPS planners: the goal shortcut alone (the successor rules of warthog's jps)")
     p.add_argument("--plot", metavar="FILE", default=None, help="draw the search to FILE (e.g. plan.png)")
     p.add_argument("--compare", metavar="A,B,...", default=None,
                    help="run several planners on the query; with --plot draws them side by side")
@@ -153,8 +157,9 @@ def planner_params(args) -> dict:
     """The planner options the user gave (unset ones keep the planner's defaults)."""
     params = {k: getattr(args, k) for k in ("alpha", "window", "weight", "heuristic")
               if getattr(args, k) is not None}
-    if args.corner_cutting:
-        params["corner_cutting"] = True
+    for flag in ("corner_cutting", "prune", "goal_shortcut"):
+        if getattr(args, flag, False):
+            params[flag] = True
     return params
 
 
