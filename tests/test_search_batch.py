@@ -198,3 +198,31 @@ def test_batch_time_is_the_threads_cpu_time_of_the_whole_loop():
     spent = time.thread_time() - t0
     assert batch.found.all()
     assert 0.5 * spent < batch.time_s <= spent + 1e-3
+
+
+@pytest.mark.parametrize("name", ["dijkstra", "jps"])
+def test_a_full_chain_buffer_is_grown_without_searching_again(name):
+    # 300 long queries overflow the batch's first chain buffer (8 rows per query) many times; each
+    # query must still be searched exactly once (the workspace's generation counter counts searches)
+    # and give the same jump points as a plan() call
+    from homenav.search.layout import H_GEN
+
+    rng = np.random.default_rng(8)
+    grid = GridMap(rng.random((90, 140)) < 0.15, 1.0, name="sparse")
+    starts, goals = _pairs(grid, 300, seed=9)
+    planner = make_planner(name)
+    planner.plan_many(grid, starts, goals)  # the heap has grown to what these queries need
+    ws = workspace(grid)
+    gen = int(ws.hdr[H_GEN])
+    batch = planner.plan_many(grid, starts, goals)
+    assert int(ws.hdr[H_GEN]) - gen == 300
+    assert batch.offsets[-1] > 8 * 300
+    for i in range(0, 300, 7):
+        r = planner.plan(grid, tuple(map(int, starts[i])), tuple(map(int, goals[i])))
+        assert batch.found[i] == r.found
+        if r.found:
+            assert batch.cost_cells[i] == r.cost_cells
+            if name == "jps":
+                assert np.array_equal(batch.jumps(i), r.jump_points)
+            else:
+                assert np.array_equal(batch.path(i), r.path)

@@ -87,6 +87,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from threading import get_ident as _get_ident
 
 import numpy as np
@@ -315,6 +316,7 @@ def warmup() -> None:
                          prune=prune)
             assert len(res.path) > 0
         search_many(grid, np.array([[0, 0]]), np.array([[3, 3]]), name="warmup", succ=succ, hmode=H_OCTILE)
+    kernels().chain_kernel(workspace(grid).mem, np.empty((2 * grid.occupied.size, 2), dtype=np.int64))
 
 
 class Call:
@@ -534,9 +536,10 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     chain = np.empty((max(64, 8 * nq), 2), dtype=np.int64)
     done = used = 0
     elapsed = 0.0
+    mod = kernels()
     while done < nq:
-        k = kernels().batch_kernel(ws.mem, ws.heap, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:],
-                           out_f[done:], chain[used:])
+        k = mod.batch_kernel(ws.mem, ws.heap, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:], out_f[done:],
+                             chain[used:])
         elapsed += int(ws.hdr[K.H_BNS]) * 1e-9
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]
         if k:
@@ -544,13 +547,21 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
         done += k
         if done < nq:
             if out_i[done, 0] == K.HEAP_FULL:
-                ws.grow_heap()
-            else:  # the chain buffer is full: double it and redo this query
-                if len(chain) - used > 2 * ws.n + 2:  # pragma: no cover - one chain never needs this
-                    raise RuntimeError(f"batch kernel made no progress at query {done}")
-                bigger = np.empty((2 * len(chain), 2), dtype=np.int64)
-                bigger[: len(chain)] = chain
-                chain = bigger
+                ws.grow_heap()  # the search stopped short: it runs again
+            else:
+                # the chain buffer is full after query ``done`` was found: grow the buffer and copy
+                # that query's chain from its search tree, still in the workspace (not searched again)
+                t0 = time.thread_time()
+                m = int(ws.hdr[K.H_CHAIN])
+                if used + m > len(chain):
+                    bigger = np.empty((max(2 * len(chain), 2 * (used + m)), 2), dtype=np.int64)
+                    bigger[:used] = chain[:used]
+                    chain = bigger
+                mod.chain_kernel(ws.mem, chain[used: used + m])
+                out_i[done, 0], out_i[done, 4], out_i[done, 5] = K.FOUND, used, m
+                used += m
+                done += 1
+                elapsed += time.thread_time() - t0
     found = out_i[:, 0] == K.FOUND
     offsets = np.zeros(nq + 1, dtype=np.int64)
     np.cumsum(out_i[:, 5], out=offsets[1:])

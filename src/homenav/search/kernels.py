@@ -937,31 +937,12 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
             m = hdr[H_CHAIN]
             out_f[q] = hdr[H_NDIAG] * SQRT2 + hdr[H_NSTR]
             if used + m > cap:
-                out_i[q, 0] = HEAP_FULL - 1  # chain buffer full
+                # chain buffer full: the search tree of query q is still in the workspace, so the
+                # caller grows the buffer and writes q's chain with chain_kernel (no search again)
+                out_i[q, 0] = HEAP_FULL - 1
                 _batch_clock(mem, hdr, t0)
                 return q
-            # the chain with the turning cells, written backwards from the goal
-            v = hdr[H_GOAL]
-            i = used + m - 1
-            while True:
-                r = v // width
-                c = v - r * width
-                chain_buf[i, 0] = r - 1
-                chain_buf[i, 1] = c - 1
-                i -= 1
-                p = parent[v]
-                if p == -1:
-                    break
-                pr = p // width
-                pc = p - pr * width
-                ar = r - pr if r > pr else pr - r
-                ac = c - pc if c > pc else pc - c
-                if min(ar, ac) > 0 and ar != ac:
-                    nd = min(ar, ac)
-                    chain_buf[i, 0] = pr - 1 + nd * _sign(r - pr)
-                    chain_buf[i, 1] = pc - 1 + nd * _sign(c - pc)
-                    i -= 1
-                v = p
+            _write_chain(hdr, parent, width, chain_buf, used, m)
             out_i[q, 5] = m
             used += m
         else:
@@ -969,6 +950,45 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
             out_i[q, 5] = 0
     _batch_clock(mem, hdr, t0)
     return nq
+
+
+@numba.njit(cache=True)
+def _write_chain(hdr, parent, width, chain_buf, used, m):
+    """Write the last query's ``m`` jump points (its search chain with the turning cell of every
+    diagonal-then-straight segment) into ``chain_buf[used:used + m]``, backwards from the goal."""
+    v = hdr[H_GOAL]
+    i = used + m - 1
+    while True:
+        r = v // width
+        c = v - r * width
+        chain_buf[i, 0] = r - 1
+        chain_buf[i, 1] = c - 1
+        i -= 1
+        p = parent[v]
+        if p == -1:
+            break
+        pr = p // width
+        pc = p - pr * width
+        ar = r - pr if r > pr else pr - r
+        ac = c - pc if c > pc else pc - c
+        if min(ar, ac) > 0 and ar != ac:
+            nd = min(ar, ac)
+            chain_buf[i, 0] = pr - 1 + nd * _sign(r - pr)
+            chain_buf[i, 1] = pc - 1 + nd * _sign(c - pc)
+            i -= 1
+        v = p
+
+
+@numba.njit(cache=True)
+def chain_kernel(mem, chain_buf):
+    """Write the jump points of the workspace's last found query into ``chain_buf`` (at least
+    ``H_CHAIN`` rows); returns how many. What a batch does when its chain buffer was full."""
+    hdr = mem[: HEADER * 8].view(np.int64)
+    n_cells = hdr[H_N]
+    parent = mem[hdr[H_OP]: hdr[H_OP] + 4 * n_cells].view(np.int32)
+    m = hdr[H_CHAIN]
+    _write_chain(hdr, parent, hdr[H_WIDTH], chain_buf, 0, m)
+    return m
 
 
 @numba.njit(cache=True)
