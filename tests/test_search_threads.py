@@ -47,3 +47,40 @@ def test_threads_sharing_a_map_get_their_own_results():
             ref = planners[i % 3].plan(alone, s, g)
             assert r.found == ref.found and r.cost_cells == ref.cost_cells
             assert np.array_equal(r.path, ref.path), (i, s, g)
+
+
+def test_threads_running_batches_on_one_map_get_their_own_results():
+    # batches long enough to outgrow their jump-point buffer (each overflow copies the chain from
+    # the thread's own search tree) interleaved with single plan() calls on the same map
+    rng = np.random.default_rng(11)
+    occ = rng.random((80, 120)) < 0.15
+    grid = GridMap(occ, 0.1)
+    free = np.argwhere(~occ)
+    jobs = []
+    for k in range(4):
+        r = np.random.default_rng(100 + k)
+        jobs.append((free[r.integers(len(free), size=200)], free[r.integers(len(free), size=200)]))
+    planner = make_planner("jps")
+    outs: list = [None] * len(jobs)
+
+    def run(k):
+        starts, goals = jobs[k]
+        planner.plan(grid, tuple(map(int, starts[0])), tuple(map(int, goals[-1])))
+        outs[k] = planner.plan_many(grid, starts, goals)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=run, args=(k,)) for k in range(len(jobs))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    alone = GridMap(occ.copy(), 0.1)
+    for (starts, goals), got in zip(jobs, outs, strict=True):
+        ref = planner.plan_many(alone, starts, goals)
+        assert got.offsets[-1] > 8 * len(starts)  # the first buffer (8 rows per query) overflowed
+        assert np.array_equal(got.found, ref.found) and np.array_equal(got.cost_cells, ref.cost_cells)
+        assert np.array_equal(got.offsets, ref.offsets) and np.array_equal(got.jump_points, ref.jump_points)
