@@ -546,22 +546,24 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
             used = int(out_i[done + k - 1, 4] + out_i[done + k - 1, 5])
         done += k
         if done < nq:
-            if out_i[done, 0] == K.HEAP_FULL:
+            status = out_i[done, 0]
+            if status == K.HEAP_FULL:
                 ws.grow_heap()  # the search stopped short: it runs again
-            else:
-                # the chain buffer is full after query ``done`` was found: grow the buffer and copy
-                # that query's chain from its search tree, still in the workspace (not searched again)
+            elif status == K.CHAIN_FULL:
+                # query ``done`` was found but its jump points did not fit: grow the buffer and copy
+                # them from its search tree, still in the workspace (not searched again)
                 t0 = time.thread_time()
                 m = int(ws.hdr[K.H_CHAIN])
-                if used + m > len(chain):
-                    bigger = np.empty((max(2 * len(chain), 2 * (used + m)), 2), dtype=np.int64)
-                    bigger[:used] = chain[:used]
-                    chain = bigger
+                bigger = np.empty((max(2 * len(chain), 2 * (used + m)), 2), dtype=np.int64)
+                bigger[:used] = chain[:used]
+                chain = bigger
                 mod.chain_kernel(ws.mem, chain[used: used + m])
                 out_i[done, 0], out_i[done, 4], out_i[done, 5] = K.FOUND, used, m
                 used += m
                 done += 1
                 elapsed += time.thread_time() - t0
+            else:  # pragma: no cover - starts and goals were checked above
+                raise AssertionError(f"batch kernel status {status} at query {done}")
     found = out_i[:, 0] == K.FOUND
     offsets = np.zeros(nq + 1, dtype=np.int64)
     np.cumsum(out_i[:, 5], out=offsets[1:])

@@ -61,6 +61,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     C_TRACE,
     C_WEIGHT,
     C_WINDOW,
+    CHAIN_FULL,
     DIRS,
     FOUND,
     GEN_LIMIT,
@@ -939,7 +940,7 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
             if used + m > cap:
                 # chain buffer full: the search tree of query q is still in the workspace, so the
                 # caller grows the buffer and writes q's chain with chain_kernel (no search again)
-                out_i[q, 0] = HEAP_FULL - 1
+                out_i[q, 0] = CHAIN_FULL
                 _batch_clock(mem, hdr, t0)
                 return q
             _write_chain(hdr, parent, width, chain_buf, used, m)

@@ -34,6 +34,8 @@ HEADER = 32
 
 #: kernel status codes
 FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1
+#: batch status of a found query whose jump points did not fit the chain buffer
+CHAIN_FULL = -2
 START_OUTSIDE, START_BLOCKED, GOAL_OUTSIDE, GOAL_BLOCKED = -10, -11, -12, -13
 
 #: The fixed successor order (row step, col step): N, E, S, W, NE, SE, SW, NW.
