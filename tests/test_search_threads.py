@@ -3,6 +3,7 @@ gives each thread the results it would get alone: every thread has its own searc
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 
@@ -15,6 +16,20 @@ from homenav.search import make_planner
 def _queries(free, rng, n):
     idx = rng.integers(len(free), size=(n, 2))
     return [(tuple(int(v) for v in free[a]), tuple(int(v) for v in free[b])) for a, b in idx]
+
+
+def _run_interleaved(targets) -> None:
+    """Run each callable in its own thread, switching threads as often as the interpreter allows."""
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=t) for t in targets]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
 
 
 def test_threads_sharing_a_map_get_their_own_results():
@@ -30,16 +45,7 @@ def test_threads_sharing_a_map_get_their_own_results():
             out.append(planners[i % 3].plan(grid, s, g))  # lazy results, read after the others ran
 
     outs: list[list] = [[] for _ in work]
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter allows
-    try:
-        threads = [threading.Thread(target=run, args=(q, o)) for q, o in zip(work, outs, strict=True)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    finally:
-        sys.setswitchinterval(old)
+    _run_interleaved([functools.partial(run, q, o) for q, o in zip(work, outs, strict=True)])
     # the same queries alone, on a fresh copy of the map (its own workspace)
     alone = GridMap(occ.copy(), 0.1)
     for queries, got in zip(work, outs, strict=True):
@@ -68,16 +74,7 @@ def test_threads_running_batches_on_one_map_get_their_own_results():
         planner.plan(grid, tuple(map(int, starts[0])), tuple(map(int, goals[-1])))
         outs[k] = planner.plan_many(grid, starts, goals)
 
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(1e-6)
-    try:
-        threads = [threading.Thread(target=run, args=(k,)) for k in range(len(jobs))]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    finally:
-        sys.setswitchinterval(old)
+    _run_interleaved([functools.partial(run, k) for k in range(len(jobs))])
     alone = GridMap(occ.copy(), 0.1)
     for (starts, goals), got in zip(jobs, outs, strict=True):
         ref = planner.plan_many(alone, starts, goals)
