@@ -130,6 +130,11 @@ def scen_queries(rel: str, n: int, seed: int):
                         body[i]) for i in idx], text[0]
 
 
+def _stem(rel: str) -> str:
+    """A scenario file's map name (``room/8room_000.map.scen`` -> ``8room_000``)."""
+    return Path(rel).name.replace(".map.scen", "").replace(".scen", "")
+
+
 def _map_of(path: Path, lines):
     from homenav.maps import scen_map_path
 
@@ -247,7 +252,8 @@ def bench_native(args, n):
     for rel in SCEN_FILES:
         path = shared_data_dir() / "movingai" / rel
         grid, qs, header = scen_queries(rel, n, args.seed)
-        stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
+        mpath = _map_of(path, read_scen(path))
+        stem = _stem(rel)
         planners = {"jps": make_planner("jps"), "jps+S": make_planner("jps", goal_shortcut=True),
                     "jps+P": make_planner("jps", prune=True)}
         best = {k: np.full(len(qs), np.inf) for k in planners}
@@ -272,7 +278,7 @@ def bench_native(args, n):
                     res.setdefault(k, {})[i] = Summary(r.found, r.cost_cells, r.expanded, r.touched)
                     del r
             if args.warthog:
-                wres = run_warthog(args.warthog, _map_of(path, read_scen(path)), header, qs)
+                wres = run_warthog(args.warthog, mpath, header, qs)
                 for a in wbest:
                     wbest[a] = np.minimum(wbest[a], wres[a]["time"])
                     wmean[a] = min(wmean[a], float(wres[a]["time"].mean()))
@@ -345,7 +351,8 @@ def bench_native_astar(args, n):
     for rel in SCEN_FILES:
         path = shared_data_dir() / "movingai" / rel
         grid, qs, header = scen_queries(rel, n, args.seed)
-        stem = Path(rel).name.replace(".map.scen", "").replace(".scen", "")
+        mpath = _map_of(path, read_scen(path))
+        stem = _stem(rel)
         row = [stem]
         ok_h = ok_w = True
         for alg, sub_qs in (("astar", qs), ("dijkstra", qs[::4])):
@@ -363,7 +370,6 @@ def bench_native_astar(args, n):
                     if r_ == 0:
                         exp.append(r.expanded)
                     del r
-                mpath = _map_of(path, read_scen(path))
                 w = run_warthog(args.warthog_core, mpath, header, sub_qs, algs=(alg,))
                 wbest = np.minimum(wbest, w[alg]["time"])
                 ok_w = ok_w and w[alg]["optimal"]
