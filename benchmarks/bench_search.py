@@ -524,10 +524,10 @@ def bench_overhead(args):
             args4 = [(int(s[0]), int(s[1]), int(g[0]), int(g[1])) for s, g in pairs]
             for _ in range(7):
                 ws.pending = None
-                mem, heap, tr, cfg = ws.mem, ws.heap, core._NO_TRACE, call.cfg
+                mem, cfg = ws.mem, call.cfg.ctypes.data
                 t0 = th()
                 for a in args4:
-                    kernel(mem, heap, tr, cfg, a[0], a[1], a[2], a[3])
+                    kernel(mem, cfg, 0, a[0], a[1], a[2], a[3])
                 direct = min(direct, (th() - t0) / len(pairs))
                 t0 = th()
                 for s, g in pairs:

@@ -11,6 +11,7 @@ from homenav.errors import InvalidParameterError, QueryError
 from homenav.maps import load_builtin
 from homenav.maps.grid import GridMap
 from homenav.search import PLANNER_NAMES, make_planner, plan
+from homenav.search import layout as K
 from homenav.search.core import workspace
 
 ALL = PLANNER_NAMES
@@ -141,6 +142,46 @@ def test_workspace_is_built_once_per_map_and_reused():
         a, b = free[rng.integers(len(free), size=2)]
         p.plan(g, tuple(a), tuple(b))
     assert workspace(g) is ws and ws.gen >= 20
+
+
+def test_a_plan_function_outlives_its_planner():
+    # the kernel reads the planner's settings by address: the bound function must keep them alive
+    import gc
+
+    g = load_builtin("home").grid
+    free = np.argwhere(~g.occupied)
+    s, t = tuple(free[0]), tuple(free[-1])
+    want = make_planner("adaptive-jps", alpha=0.3).plan(g, s, t)
+    plan = make_planner("adaptive-jps", alpha=0.3).plan
+    gc.collect()
+    np.zeros(4096)  # reuse freed memory, were the settings freed
+    for _ in range(3):
+        got = plan(g, s, t)
+        assert (got.cost_cells, got.expanded) == (want.cost_cells, want.expanded)
+
+
+def test_copies_and_pickles_of_a_map_leave_its_search_workspaces_behind():
+    import copy
+    import pickle
+
+    g = load_builtin("home").grid
+    free = np.argwhere(~g.occupied)
+    s, t = tuple(free[0]), tuple(free[-1])
+    want = make_planner("jps").plan(g, s, t).cost_cells
+    ws = workspace(g)
+    for other in (copy.copy(g), copy.deepcopy(g), pickle.loads(pickle.dumps(g))):
+        assert not any(isinstance(k, int) for k in other._cache)  # per thread and process
+        assert workspace(other) is not ws
+        assert make_planner("jps").plan(other, s, t).cost_cells == want
+    with pytest.raises(TypeError, match="Workspace belongs to one process and thread"):
+        pickle.dumps(ws)
+    with pytest.raises(TypeError, match="cannot be copied"):
+        copy.copy(ws)
+    # the kernel finds the open list through the header: setting the buffer records it there
+    ws.heap = np.zeros(40, dtype=np.uint8)
+    assert ws.hdr[K.H_HCAP] == 2 and ws.hdr[K.H_HEAP] == ws.heap.ctypes.data
+    assert make_planner("jps").plan(g, s, t).cost_cells == want  # grows it again on the way
+    assert ws.heap.nbytes > 40
 
 
 def test_generation_stamp_wraparound_resets_cleanly():

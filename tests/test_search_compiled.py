@@ -34,8 +34,8 @@ def built():
 
 
 def _run(mod, ws, cfg, s, t):
-    heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
-    out = mod.search_kernel(ws.mem, heap, core._NO_TRACE, cfg, s[0], s[1], t[0], t[1])
+    ws.heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
+    out = mod.search_kernel(ws.mem, cfg.ctypes.data, 0, s[0], s[1], t[0], t[1])
     if out[0] != 1:
         return out[:7] + out[8:], None
     path = np.empty((out[4] + out[5] + 1, 2), dtype=np.int64)

@@ -135,11 +135,19 @@ class GridMap:
                 stored.setflags(write=False)
             object.__setattr__(self, "unknown", stored)
 
+    def __getstate__(self) -> dict:
+        # the derived arrays travel with the map; the search workspaces (keyed by a thread's
+        # identity, an int) do not: they belong to one thread of this process
+        state = dict(self.__dict__)
+        state["_cache"] = {k: v for k, v in self._cache.items() if not isinstance(k, int)}
+        return state
+
     def __setstate__(self, state: dict) -> None:
         # pickle restores arrays writeable: make them read-only again, as __post_init__ does
         # (a pickle written before the ``unknown`` field existed has no such key: all known)
         state = dict(state)
         state.setdefault("unknown", None)
+        state.setdefault("_cache", {})
         for key in ("occupied", "unknown"):
             a = state.get(key)
             if isinstance(a, np.ndarray):

@@ -111,10 +111,6 @@ UNREACHABLE = "goal unreachable from start"
 #: Most queries one :func:`search_many` call accepts (larger batches are refused, not truncated).
 MAX_BATCH = 1_000_000
 
-#: grid._cache holds a thread's workspace under the thread's identity alone, a bare int (the cache's
-#: other keys are strings and tuples): a (name, identity) tuple key cost plan() ~150 ns more to build and
-#: hash than the rest of its lookup
-_NO_TRACE = np.zeros(1, dtype=np.uint8)
 _getrefcount = sys.getrefcount
 _empty = np.empty
 _INT64 = np.int64
@@ -186,7 +182,7 @@ class Workspace:
         self.bits[1: 1 + (rows + 2) * rw] = _pack(f2, rw, False)
         self.bits[cbase: cbase + width * cw] = _pack(np.ascontiguousarray(f2.T), cw, False)
         self._stop_view(0)[:] = build_stops(f2, rw, cw, False)
-        self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)
+        self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)  # (the setter records it in the header)
         #: the last query's lazy path holder, materialised before the next query overwrites the tree
         self.pending = None
 
@@ -234,6 +230,25 @@ class Workspace:
             free = (self.stamp != K.BLOCKED).reshape(self.rows + 2, self.width)
             self._stop_view(1)[:] = build_stops(free, int(self.hdr[K.H_RW]), int(self.hdr[K.H_CW]), True)
         return self._stop_view(int(bool(corner_cutting)))
+
+    @property
+    def heap(self) -> np.ndarray:
+        """The open list's buffer (20 bytes per entry). Setting it records its address and capacity
+        in the header, where the kernel finds it (so the buffer must be set through here)."""
+        return self._heap
+
+    @heap.setter
+    def heap(self, buf: np.ndarray) -> None:
+        if buf.dtype != np.uint8 or buf.ndim != 1 or not buf.flags.c_contiguous:
+            raise ValueError("the heap buffer must be a contiguous 1-D uint8 array")
+        self._heap = buf
+        self.hdr[K.H_HEAP], self.hdr[K.H_HCAP] = buf.ctypes.data, buf.nbytes // 20
+
+    def __reduce__(self):
+        # the header holds the heap's address, valid only in this process: a copy would point at
+        # freed memory (GridMap leaves its workspaces out of pickles and copies)
+        raise TypeError("a search Workspace belongs to one process and thread; "
+                        "it cannot be copied or pickled")
 
     def heap_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The open list's entries as arrays: (f, g, node)."""
@@ -287,7 +302,12 @@ def build_stops(free: np.ndarray, rw: int, cw: int, corner_cutting: bool) -> np.
 
 def workspace(grid) -> Workspace:
     """The grid's search workspace for the calling thread, built on first use and cached in
-    ``grid._cache``."""
+    ``grid._cache``.
+
+    The key is the thread's identity alone, a bare int (the cache's other keys are strings and
+    tuples; :class:`~homenav.maps.grid.GridMap` leaves int keys out of its pickles and copies): a
+    (name, identity) tuple key cost ``plan()`` ~150 ns more to build and hash than the rest of its
+    lookup."""
     key = _get_ident()
     ws = grid._cache.get(key)
     if ws is None:
@@ -356,9 +376,11 @@ def _fast_path(call: Call):
     Why a closure: calling an instance's ``__call__`` costs about 120 ns more than calling a function,
     and the cells read faster than attributes and module globals; on a few-µs query that is a tenth.
     """
-    name, succ, cc, cfg_plain, cfg_trace = call.name, call.succ, call.cc, call.cfg, call.cfg_trace
+    name, succ, cc = call.name, call.succ, call.cc
+    # the kernel takes the settings by address (``call`` keeps both arrays alive)
+    cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
     get_ident, getrefcount, materialise = _get_ident, _getrefcount, _materialise
-    set_t, set_c, result_type, no_trace, entry = _set_t, _set_c, _KernelResult, _NO_TRACE, _entry
+    set_t, set_c, result_type, entry = _set_t, _set_c, _KernelResult, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
 
     def run(grid, start, goal, trace=False):
@@ -378,14 +400,15 @@ def _fast_path(call: Call):
             sr, sc = grid.check_free(start, "start")
             gr, gc = grid.check_free(goal, "goal")
         if trace:
-            tr, cfg = np.zeros(2 * ws.n, dtype=np.uint8), cfg_trace
+            tr = np.zeros(2 * ws.n, dtype=np.uint8)  # alive until the masks are returned
+            cfg, tr_addr = cfg_trace, tr.ctypes.data
         else:
-            tr, cfg = no_trace, cfg_plain
+            cfg, tr_addr = cfg_plain, 0
         if cc and ws.hdr[K.H_OST1] == 0:
             ws.stops(True)
         kernel = entry[0] or _entry_point()
         while True:
-            out = kernel(ws.mem, ws.heap, tr, cfg, sr, sc, gr, gc)
+            out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
             if out[0] != heap_full:
                 break
             ws.grow_heap()
@@ -409,6 +432,9 @@ def _fast_path(call: Call):
             return res, ws.unpad(tr[: ws.n]), ws.unpad(tr[ws.n:])
         return res
 
+    # the kernel reads the settings through their addresses: the function keeps the arrays alive
+    # (a planner made, asked for ``.plan`` and dropped leaves only this function)
+    run.settings = (call.cfg, call.cfg_trace)  # type: ignore[attr-defined]
     return run
 
 
@@ -538,8 +564,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     elapsed = 0.0
     mod = kernels()
     while done < nq:
-        k = mod.batch_kernel(ws.mem, ws.heap, _NO_TRACE, cfg, s[done:], g[done:], out_i[done:], out_f[done:],
-                             chain[used:])
+        k = mod.batch_kernel(ws.mem, cfg, s[done:], g[done:], out_i[done:], out_f[done:], chain[used:])
         elapsed += int(ws.hdr[K.H_BNS]) * 1e-9
         out_i[done: done + k, 4] += used  # the kernel's offsets are relative to chain[used:]
         if k:

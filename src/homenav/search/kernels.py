@@ -16,7 +16,8 @@ query ``gen``, ``BLOCKED`` an obstacle or the one-cell border); two bit sets (1 
 padded grid, rows (bit ``c`` of row ``r``) and columns (bit ``r`` of column ``c``), with zero guard
 words; the successor buffer of one expansion; and per diagonal rule four stop bit sets (rows E,
 rows W, columns S, columns N). 14 bytes per cell plus 6 bits. The heap is a second buffer (entries
-f, g: float64; node: int32), grown by the caller when the kernel reports it full. A query bumps
+f, g: float64; node: int32) whose address and capacity the header holds (``H_HEAP``, ``H_HCAP``),
+grown by the caller when the kernel reports it full. A query bumps
 the generation instead of clearing the arrays (a full reset every 32 766 queries, when the uint16
 stamp would wrap).
 
@@ -76,6 +77,8 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     H_GEN,
     H_GENR,
     H_GOAL,
+    H_HCAP,
+    H_HEAP,
     H_HPEAK,
     H_N,
     H_NDIAG,
@@ -100,6 +103,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     H_WIDTH,
     HEADER,
     HEAP_FULL,
+    N_CFG,
     NOT_FOUND,
     SQRT2,
     START_BLOCKED,
@@ -270,7 +274,7 @@ def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
 
 
 @numba.njit(cache=True)
-def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
+def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
     """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
     Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id,
@@ -279,12 +283,14 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     blocked), also in the header.
 
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
-    use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
-    slots); ``heap``: the open list's buffer (20 bytes per
-    entry);
-    ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
-    counts, the path's diagonal / straight steps and chain length into the header. Start and goal
-    are checked here (status < 0 names which is outside or blocked), so the caller need not.
+    use, :func:`homenav.search.core.build_stops`; its header gives the open list's buffer, 20
+    bytes per entry); ``cfg_addr``: the address of the planner's settings (``N_CFG`` float64,
+    ``C_*`` slots); ``trace_addr``: when tracing, the address of 2 x cells uint8 (expanded,
+    touched masks), else unused. Addresses, not arrays: converting an array argument costs the
+    call about 0.15 us, a tenth of a short query; the caller keeps those buffers alive during the
+    call. Writes the counts, the path's diagonal / straight steps and chain length into the
+    header. Start and goal are checked here (status < 0 names which is outside or blocked), so
+    the caller need not.
     """
     # one view of the buffer per element type, indexed with offsets (carrays: no reference taken)
     base = mem.ctypes.data
@@ -293,6 +299,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     i32 = numba.carray(_ptr(base, np.int32), nb // 4)
     u16 = numba.carray(_ptr(base, np.uint16), nb // 2)
     u64 = numba.carray(_ptr(base, np.uint64), nb // 8)
+    cfg = numba.carray(_ptr(cfg_addr, np.float64), N_CFG)
     jps = np.int64(cfg[C_JPS])
     hmode = np.int64(cfg[C_HMODE])
     cc = cfg[C_CC] != 0.0
@@ -326,9 +333,10 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     srow = (rows + 2) * rw  # words of one row stop set
     scol = width * cw  # words of one column stop set
     # the heap: entry i is (f, g) at hfv[2 i], hfv[2 i + 1] and its node at hiv[hn0 + i]
-    hcap = heap.shape[0] // 20
-    hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
-    hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
+    hcap = hdr[H_HCAP]
+    hfv = numba.carray(_ptr(hdr[H_HEAP], np.float64), 2 * hcap)
+    hiv = numba.carray(_ptr(hdr[H_HEAP], np.int32), 5 * hcap)
+    trace = numba.carray(_ptr(trace_addr, np.uint8), 2 * n_cells)
     hn0 = 4 * hcap
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
@@ -905,7 +913,7 @@ def turning_points(path):
 
 
 @numba.njit(cache=True)
-def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
+def batch_kernel(mem, cfg, starts, goals, out_i, out_f, chain_buf):
     """Run ``len(starts)`` queries in a row; per query ``out_i[q] = (status, expanded, generated,
     touched, chain offset, chain length)`` and ``out_f[q] = cost``, the jump points appended to
     ``chain_buf`` (rows of (row, col)). Stops early (returning the index) at the first query that
@@ -924,7 +932,7 @@ def batch_kernel(mem, heap, trace, cfg, starts, goals, out_i, out_f, chain_buf):
     _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
     t0 = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
     for q in range(nq):
-        res = search_kernel(mem, heap, trace, cfg, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
+        res = search_kernel(mem, cfg.ctypes.data, 0, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
         st = res[0]
         out_i[q, 0] = st
         if st < 0:

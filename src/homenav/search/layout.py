@@ -22,6 +22,10 @@ H_OST0, H_OST1, H_NST = 25, 26, 27
 H_TS, H_BNS = 28, 30
 # ceil(2^40 / width) when (id * it) >> 40 == id // width for every padded id (else 0)
 H_DIVM = 31
+# the open list's buffer (a second array, grown by the caller): its address and capacity in entries;
+# kept here, not passed per query, because each array argument costs the compiled call about 0.15 us
+# to convert, a tenth of a few-us query
+H_HEAP, H_HCAP = 32, 33
 # the configuration array of a planner (float64): successor mode, heuristic, corner cutting, reopen,
 # prune, trace, the weight, and for the adaptive heuristic alpha, the density window and whether
 # cells beyond the map are left out (``density_outside="ignore"``), and whether the search reads
@@ -30,7 +34,9 @@ H_DIVM = 31
 C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE, C_CLOCK = range(11)
 # and the goal shortcut (on with ``goal_shortcut`` or ``prune``)
 C_SHORTCUT = 11
-HEADER = 32
+HEADER = 34
+#: settings per planner (float64 slots ``C_*``)
+N_CFG = 12
 
 #: kernel status codes
 FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1
