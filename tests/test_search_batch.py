@@ -109,6 +109,42 @@ def test_batch_bad_input_names_the_index(starts, goals, match):
         make_planner("jps").plan_many(grid, starts, goals)
 
 
+@SETTINGS
+@given(queries(25), st.lists(st.sampled_from(["jps", "adaptive-jps", "astar", "dijkstra"]), min_size=2,
+                             max_size=6))
+def test_results_nobody_holds_may_be_reused_and_still_read_right(q, names):
+    # plan() reuses the previous result object when its workspace alone holds it; a result read
+    # straight after its call (the loop pattern that reuse serves) has its own query's values
+    occ, s, t = q
+    grid = GridMap(occ, 1.0)
+    alone = {n: make_planner(n).plan(GridMap(occ, 1.0), s, t) for n in set(names)}
+    planners = {n: make_planner(n) for n in set(names)}
+    for i, n in enumerate(names):
+        a, b = (s, t) if i % 2 == 0 else (t, s)
+        cost = planners[n].plan(grid, a, b).cost_cells  # the result is dropped at once
+        want = alone[n].cost_cells
+        assert cost == want or (math.isinf(cost) and math.isinf(want))
+        assert np.array_equal(planners[n].plan(grid, s, t).path, alone[n].path)
+
+
+def test_a_result_watched_by_a_weak_reference_is_not_reused():
+    import gc
+    import weakref
+
+    grid = GridMap(np.zeros((30, 30), dtype=bool), 1.0)
+    p = make_planner("jps")
+    r = p.plan(grid, (0, 0), (29, 29))
+    watched = weakref.ref(r)
+    want = (r.cost_cells, r.expanded)
+    del r
+    gc.collect()
+    other = p.plan(grid, (0, 0), (0, 29))
+    seen = watched()
+    assert other is not seen
+    if seen is not None:  # still alive (the workspace held it): it kept its own query's values
+        assert (seen.cost_cells, seen.expanded) == want and seen.path[-1].tolist() == [29, 29]
+
+
 def test_batch_above_the_documented_limit_is_refused():
     grid = GridMap(np.zeros((2, 2), dtype=bool), 1.0)
     big = np.zeros((MAX_BATCH + 1, 2), dtype=np.int64)

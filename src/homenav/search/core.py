@@ -88,6 +88,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import weakref
 from threading import get_ident as _get_ident
 
 import numpy as np
@@ -112,6 +113,27 @@ UNREACHABLE = "goal unreachable from start"
 MAX_BATCH = 1_000_000
 
 _getrefcount = sys.getrefcount
+_getweakrefcount = weakref.getweakrefcount
+
+
+def _refs_of_a_sole_pending() -> int:
+    """What ``sys.getrefcount`` reads for a workspace's pending result that nobody else holds, in the
+    code shape ``plan()`` uses (the workspace's attribute, a local, and on CPython up to 3.13 the
+    call's argument; 3.14 borrows the argument's reference, so the count is one lower there).
+    Measured, not assumed: a count read one too low would leave a result the caller still holds
+    unbuilt, and its path would later be read from the next query's search tree."""
+
+    class Holder:
+        pending: object = None
+
+    holder = Holder()
+    holder.pending = object()
+    pending = holder.pending
+    return _getrefcount(pending)
+
+
+#: ``getrefcount`` of a pending result held by its workspace alone (see above)
+SOLE_REFS = _refs_of_a_sole_pending()
 _empty = np.empty
 _INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
@@ -379,18 +401,26 @@ def _fast_path(call: Call):
     name, succ, cc = call.name, call.succ, call.cc
     # the kernel takes the settings by address (``call`` keeps both arrays alive)
     cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
-    get_ident, getrefcount, materialise = _get_ident, _getrefcount, _materialise
+    get_ident, getrefcount, materialise, sole = _get_ident, _getrefcount, _materialise, SOLE_REFS
+    weakrefs = _getweakrefcount
     set_t, set_c, result_type, entry = _set_t, _set_c, _KernelResult, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
 
     def run(grid, start, goal, trace=False):
-        ws = grid._cache.get(get_ident())
-        if ws is None:
+        try:
+            ws = grid._cache[get_ident()]
+        except KeyError:
             warmup()
             ws = workspace(grid)
         pending = ws.pending
-        if pending is not None and getrefcount(pending) > 3:
-            materialise(pending)  # the previous result is still referenced: keep its path
+        spare = None
+        if pending is not None:
+            if getrefcount(pending) > sole or weakrefs(pending):
+                materialise(pending)  # the previous result is still referenced: keep its path
+            else:
+                c = pending._c
+                if c[0] is name and c[3] == succ:
+                    spare = pending._t  # held by the workspace alone: it takes this query's values
         try:
             sr, sc = start
             gr, gc = goal
@@ -407,17 +437,21 @@ def _fast_path(call: Call):
         if cc and ws.hdr[K.H_OST1] == 0:
             ws.stops(True)
         kernel = entry[0] or _entry_point()
-        while True:
-            out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
-            if out[0] != heap_full:
-                break
-            ws.grow_heap()
+        out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
         st = out[0]
+        while st == heap_full:
+            ws.grow_heap()
+            out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
+            st = out[0]
         if st == found:
-            res = result_type()
-            set_t(res, out)
-            set_c(res, (name, grid.resolution_m, ws, succ))
-            ws.pending = res
+            if spare is None:
+                res = result_type()
+                set_c(res, (name, grid.resolution_m, ws, succ))
+                set_t(res, [out])
+                ws.pending = res
+            else:
+                spare[0] = out
+                res = pending
         elif st == not_found:
             ws.pending = None
             empty = np.zeros((0, 2), dtype=np.int64)
@@ -441,7 +475,7 @@ def _fast_path(call: Call):
 def _materialise(res) -> None:
     """Build a lazy result's (jump points, path) from its workspace's search tree, which is still
     the tree of that query (the workspace materialises its pending result before the next one)."""
-    t = res._t
+    t = res._t[0]
     ws = res._c[2]
     k = t[4] + t[5] + 1  # path cells: diagonal + straight steps + the start
     path = _empty((k, 2), _INT64)
@@ -550,7 +584,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     warmup()
     ws = workspace(grid)
     pending = ws.pending
-    if pending is not None and _getrefcount(pending) > 3:
+    if pending is not None and _getrefcount(pending) > SOLE_REFS:
         _materialise(pending)
     ws.pending = None
     ws.stops(corner_cutting)

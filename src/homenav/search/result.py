@@ -87,29 +87,31 @@ _SQRT2 = 2.0 ** 0.5
 
 class _KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from the kernel's own
-    tuple ``_t = (status, expanded, generated, touched, diagonal steps, straight steps, goal id,
-    search nanoseconds, jump points)`` and the query's context ``_c = (planner, resolution_m,
-    workspace, successor mode)``; its path / jump points are built on first access (or by the
-    workspace before the next query overwrites the search tree).
+    tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    search nanoseconds, jump points)``, held in a one-item list ``_t = [out]``, and the query's
+    context ``_c = (planner, resolution_m, workspace, successor mode)``; its path / jump points are
+    built on first access (or by the workspace before the next query overwrites the search tree).
 
-    Why so: ``plan()`` on a small map costs a few µs, and building this object is a large share of
-    its Python part; two slots and a plain ``object.__init__`` (callable with no arguments) cost
-    about 200 ns less than one concatenated tuple and ``object.__new__``."""
+    Why so: ``plan()`` on a small map costs a few µs, and this object is a large share of its
+    Python part. Two slots and a plain ``object.__init__`` (callable with no arguments) cost about
+    200 ns less than one concatenated tuple and ``object.__new__``; and when the previous result
+    is held by its workspace alone (nobody can see it any more), ``plan()`` reuses it, storing the
+    new tuple into the list (about 10 ns, where setting a slot of a frozen class costs 100)."""
 
     __slots__ = ("_t", "_c", "_mat")
-    _t: tuple
+    _t: list[tuple]
     _c: tuple
     _mat: tuple[np.ndarray, np.ndarray]
     __init__ = object.__init__  # type: ignore[assignment]
 
     planner = property(lambda self: self._c[0])
     found = property(lambda self: True)
-    cost_cells = property(lambda self: self._t[4] * _SQRT2 + self._t[5])
-    length_m = property(lambda self: (self._t[4] * _SQRT2 + self._t[5]) * self._c[1])
-    expanded = property(lambda self: self._t[1])
-    generated = property(lambda self: self._t[2])
-    touched = property(lambda self: self._t[3])
-    time_s = property(lambda self: self._t[7] * 1e-9)
+    cost_cells = property(lambda self: self._t[0][4] * _SQRT2 + self._t[0][5])
+    length_m = property(lambda self: (self._t[0][4] * _SQRT2 + self._t[0][5]) * self._c[1])
+    expanded = property(lambda self: self._t[0][1])
+    generated = property(lambda self: self._t[0][2])
+    touched = property(lambda self: self._t[0][3])
+    time_s = property(lambda self: self._t[0][7] * 1e-9)
     reason = property(lambda self: "")
 
     @property
