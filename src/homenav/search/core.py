@@ -66,7 +66,9 @@ arrays, so repeated queries cost no O(rows x cols) reset.
 Results. ``plan()`` runs the kernel and returns a :class:`PlanResult` whose ``path`` and
 ``jump_points`` are built from the search tree on first access. The tree lives in the workspace
 until the next query on the same map; if the previous result is still referenced and not yet
-built, that query builds it first, so a result is always valid. The batch call
+built, that query builds it first, so a result is always valid (and if nobody but the workspace
+holds it any more, the next query reuses the object for its own result: nobody can see the
+difference, and it saves ``plan()`` a third of its Python). The batch call
 :func:`search_many` runs many queries in one compiled loop and returns arrays
 (:class:`~homenav.search.result.PlanBatch`), at most :data:`MAX_BATCH` per call.
 
