@@ -153,16 +153,20 @@ def test_batch_above_the_documented_limit_is_refused():
 
 
 @SETTINGS
-@given(queries(25), st.sampled_from(["jps", "adaptive-jps", "astar"]))
-def test_results_stay_valid_while_later_queries_reuse_the_workspace(q, name):
+@given(queries(25), st.sampled_from([("jps", {}), ("jps", {"prune": True}), ("adaptive-jps", {}),
+                                     ("astar", {}), ("dijkstra", {})]))
+def test_results_stay_valid_while_later_queries_reuse_the_workspace(q, planner):
+    # a kept result's chain is copied out of the search tree before the next query; its path and
+    # jump points are built from that copy when read
     occ, s, t = q
     grid = GridMap(occ, 1.0)
-    p = make_planner(name)
+    name, params = planner
+    p = make_planner(name, **params)
     kept = p.plan(grid, s, t)  # not looked at yet: its path still lives in the search tree
-    fresh = make_planner(name)
+    fresh = make_planner(name, **params)
     for other in (p.plan(grid, t, s), fresh.plan(grid, s, s), p.plan_many(grid, [t], [s])):
         assert other is not None
-    again = make_planner(name).plan(grid, s, t)
+    again = make_planner(name, **params).plan(grid, s, t)
     assert kept.found == again.found
     if kept.found:
         assert np.array_equal(kept.path, again.path) and np.array_equal(kept.jump_points, again.jump_points)

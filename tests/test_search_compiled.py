@@ -95,3 +95,15 @@ def test_an_unusable_cache_folder_falls_back_to_jit(tmp_path):
     env["HOMENAV_KERNEL_DIR"] = str(blocker / "sub")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "homenav.search.kernels"
+
+
+@pytest.mark.parametrize("which", ["aot", "jit"])
+def test_expand_chain_writes_every_cell_and_never_past_the_end(built, which):
+    mod = built if which == "aot" else jit
+    chain = np.array([[0, 0], [0, 3], [2, 5], [2, 5], [1, 5]], dtype=np.int64)  # E, SE, (repeat), N
+    path = np.full((7, 2), -9, dtype=np.int64)
+    assert mod.expand_chain(chain, path) == 7
+    assert path.tolist() == [[0, 0], [0, 1], [0, 2], [0, 3], [1, 4], [2, 5], [1, 5]]
+    guarded = np.full((6, 2), -9, dtype=np.int64)
+    assert mod.expand_chain(chain, guarded[:5]) == -1  # 5 rows for 7 cells: refused
+    assert (guarded[5] == -9).all()  # and nothing written past them

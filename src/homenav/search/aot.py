@@ -35,6 +35,7 @@ SIGNATURES = {
     "batch_kernel": "i8(u1[::1], f8[::1], i8[:, ::1], i8[:, ::1], i8[:, ::1], f8[::1], i8[:, ::1])",
     "turning_points": "i8[:, ::1](i8[:, ::1])",
     "chain_kernel": "i8(u1[::1], i8[:, ::1])",
+    "expand_chain": "i8(i8[:, ::1], i8[:, ::1])",
 }
 
 

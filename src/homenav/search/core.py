@@ -97,7 +97,7 @@ import numpy as np
 
 from homenav.search import layout as K
 from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_mat, _set_t
+from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_chain, _set_mat, _set_t
 
 SQRT2 = math.sqrt(2.0)
 
@@ -207,7 +207,7 @@ class Workspace:
         self.bits[cbase: cbase + width * cw] = _pack(np.ascontiguousarray(f2.T), cw, False)
         self._stop_view(0)[:] = build_stops(f2, rw, cw, False)
         self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)  # (the setter records it in the header)
-        #: the last query's lazy path holder, materialised before the next query overwrites the tree
+        #: the last query's lazy result, its chain copied out before the next query overwrites the tree
         self.pending = None
 
     def _view(self, slot, dtype, count):
@@ -403,7 +403,7 @@ def _fast_path(call: Call):
     name, succ, cc = call.name, call.succ, call.cc
     # the kernel takes the settings by address (``call`` keeps both arrays alive)
     cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
-    get_ident, getrefcount, materialise, sole = _get_ident, _getrefcount, _materialise, SOLE_REFS
+    get_ident, getrefcount, detach, sole = _get_ident, _getrefcount, _detach, SOLE_REFS
     weakrefs = _getweakrefcount
     set_t, set_c, result_type, entry = _set_t, _set_c, _KernelResult, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
@@ -418,7 +418,7 @@ def _fast_path(call: Call):
         spare = None
         if pending is not None:
             if getrefcount(pending) > sole or weakrefs(pending):
-                materialise(pending)  # the previous result is still referenced: keep its path
+                detach(pending)  # the previous result is still referenced: keep its chain
             else:
                 c = pending._c
                 if c[0] is name and c[3] == succ:
@@ -475,17 +475,39 @@ def _fast_path(call: Call):
 
 
 def _materialise(res) -> None:
-    """Build a lazy result's (jump points, path) from its workspace's search tree, which is still
-    the tree of that query (the workspace materialises its pending result before the next one)."""
+    """Build a lazy result's (jump points, path): from its workspace's search tree while that is
+    still the tree of its query (one compiled walk writes both), else from the chain
+    :func:`_detach` kept."""
+    t = res._t[0]
+    ctx = res._c
+    k = t[4] + t[5] + 1  # path cells: diagonal + straight steps + the start
+    ws = ctx[2]
+    if ws.pending is res:  # its query's tree (a result stops pending when its chain is copied out)
+        path = _empty((k, 2), _INT64)
+        jumps = _empty((t[8], 2), _INT64)
+        kernels().extract_kernel(ws.mem, t[6], ctx[3] == SUCC_JPS, path, jumps)
+        ws.pending = None
+    elif ctx[3] == SUCC_JPS:  # the chain is the jump points (with their turning cells)
+        jumps = res._chain
+        path = _empty((k, 2), _INT64)
+        kernels().expand_chain(jumps, path)
+    else:  # an 8-neighbour search's chain is every cell of its path
+        path = res._chain
+        jumps = kernels().turning_points(path)
+    _set_mat(res, (jumps, path))
+
+
+def _detach(res) -> None:
+    """Before the next query overwrites the search tree of the still-referenced result ``res`` (its
+    workspace's pending result): copy its chain out of the tree, one small array (a compiled walk
+    of the chain). The path is built from it only if it is read: a result kept in a list and
+    never looked at costs this copy alone."""
     t = res._t[0]
     ws = res._c[2]
-    k = t[4] + t[5] + 1  # path cells: diagonal + straight steps + the start
-    path = _empty((k, 2), _INT64)
-    jumps = _empty((t[8], 2), _INT64)
-    kernels().extract_kernel(ws.mem, t[6], res._c[3] == SUCC_JPS, path, jumps)
-    _set_mat(res, (jumps, path))
-    if ws.pending is res:
-        ws.pending = None
+    chain = _empty((t[8] if res._c[3] == SUCC_JPS else t[4] + t[5] + 1, 2), _INT64)
+    kernels().chain_kernel(ws.mem, chain)
+    _set_chain(res, chain)
+    ws.pending = None
 
 
 _entry: list = [None]
@@ -587,7 +609,7 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     ws = workspace(grid)
     pending = ws.pending
     if pending is not None and _getrefcount(pending) > SOLE_REFS:
-        _materialise(pending)
+        _detach(pending)
     ws.pending = None
     ws.stops(corner_cutting)
     cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside,

@@ -1001,6 +1001,34 @@ def chain_kernel(mem, chain_buf):
 
 
 @numba.njit(cache=True)
+def expand_chain(chain, path):
+    """Every cell of the route through the cells of ``chain`` ``(m, 2)``, each segment straight or
+    diagonal (jump points with their turning cells), into ``path`` ``(k, 2)``; returns the cells
+    written, or -1 (nothing past ``path``'s end) if the segments need more than ``k``."""
+    k = path.shape[0]
+    if chain.shape[0] == 0 or k == 0:
+        return 0
+    r = chain[0, 0]
+    c = chain[0, 1]
+    path[0, 0] = r
+    path[0, 1] = c
+    i = 0
+    for j in range(1, chain.shape[0]):
+        dr = _sign(chain[j, 0] - r)
+        dc = _sign(chain[j, 1] - c)
+        n = max(abs(chain[j, 0] - r), abs(chain[j, 1] - c))
+        if i + n >= k:
+            return -1
+        for _ in range(n):
+            r += dr
+            c += dc
+            i += 1
+            path[i, 0] = r
+            path[i, 1] = c
+    return i + 1
+
+
+@numba.njit(cache=True)
 def _batch_clock(mem, hdr, t0):
     """Store the thread CPU nanoseconds since ``t0`` in the header's batch slot."""
     _clock_gettime(CLOCK_THREAD_CPUTIME_ID, mem.ctypes.data + 8 * H_TS)

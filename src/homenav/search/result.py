@@ -90,7 +90,8 @@ class _KernelResult(PlanResult):
     tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, goal id,
     search nanoseconds, jump points)``, held in a one-item list ``_t = [out]``, and the query's
     context ``_c = (planner, resolution_m, workspace, successor mode)``; its path / jump points are
-    built on first access (or by the workspace before the next query overwrites the search tree).
+    built on first access, from the search tree, or if the workspace has since run another query,
+    from the chain (``_chain``) it copied out of the tree before that query.
 
     Why so: ``plan()`` on a small map costs a few µs, and this object is a large share of its
     Python part. Two slots and a plain ``object.__init__`` (callable with no arguments) cost about
@@ -98,9 +99,10 @@ class _KernelResult(PlanResult):
     is held by its workspace alone (nobody can see it any more), ``plan()`` reuses it, storing the
     new tuple into the list (about 10 ns, where setting a slot of a frozen class costs 100)."""
 
-    __slots__ = ("_t", "_c", "_mat")
+    __slots__ = ("_t", "_c", "_chain", "_mat")
     _t: list[tuple]
     _c: tuple
+    _chain: np.ndarray  # the jump points (JPS) or path cells, copied out before the tree is reused
     _mat: tuple[np.ndarray, np.ndarray]
     __init__ = object.__init__  # type: ignore[assignment]
 
@@ -134,6 +136,8 @@ class _KernelResult(PlanResult):
 _set_t = _KernelResult.__dict__["_t"].__set__
 _set_c = _KernelResult.__dict__["_c"].__set__
 _set_mat = _KernelResult.__dict__["_mat"].__set__
+_set_chain = _KernelResult.__dict__["_chain"].__set__
+
 
 
 @dataclass(frozen=True, eq=False)
