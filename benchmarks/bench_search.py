@@ -523,7 +523,7 @@ def bench_overhead(args):
             kernel, ws, call = core._entry[0], core.workspace(grid), p._call
             args4 = [(int(s[0]), int(s[1]), int(g[0]), int(g[1])) for s, g in pairs]
             for _ in range(7):
-                ws.pending = None
+                ws.last = None
                 mem, cfg = ws.mem, call.cfg.ctypes.data
                 t0 = th()
                 for a in args4:

@@ -160,6 +160,26 @@ def test_a_plan_function_outlives_its_planner():
         assert (got.cost_cells, got.expanded) == (want.cost_cells, want.expanded)
 
 
+@pytest.mark.parametrize("name", ["jps", "astar"])
+def test_results_outlive_the_chain_arena_they_were_written_to(name):
+    # a tiny arena fills after a query or two: each full one is replaced, and the results written
+    # to the old ones still read their own paths (they keep their arena alive)
+    g = load_builtin("home").grid
+    free = np.argwhere(~g.occupied)
+    rng = np.random.default_rng(3)
+    pairs = [tuple(map(tuple, free[rng.integers(len(free), size=2)])) for _ in range(40)]
+    ws = workspace(g)
+    ws._arena_rows = 8
+    ws.arena = np.empty((8, 2), dtype=np.int64)
+    p = make_planner(name)
+    kept = [p.plan(g, a, b) for a, b in pairs]
+    assert len({id(r._c[2]) for r in kept if r.found}) > 5  # the arena was replaced again and again
+    fresh = GridMap(g.occupied, g.resolution_m)
+    for (a, b), r in zip(pairs, kept, strict=True):
+        want = make_planner(name).plan(fresh, a, b)
+        assert np.array_equal(r.path, want.path) and np.array_equal(r.jump_points, want.jump_points)
+
+
 def test_copies_and_pickles_of_a_map_leave_its_search_workspaces_behind():
     import copy
     import pickle

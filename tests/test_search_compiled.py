@@ -37,11 +37,11 @@ def _run(mod, ws, cfg, s, t):
     ws.heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
     out = mod.search_kernel(ws.mem, cfg.ctypes.data, 0, s[0], s[1], t[0], t[1])
     if out[0] != 1:
-        return out[:7] + out[8:], None
-    path = np.empty((out[4] + out[5] + 1, 2), dtype=np.int64)
-    jumps = np.empty((out[8], 2), dtype=np.int64)
-    mod.extract_kernel(ws.mem, out[6], bool(cfg[0]), path, jumps)
-    return out[:7] + out[8:], (path, jumps)
+        return out[:6] + out[8:], None
+    # the chain the kernel appended to the arena (jump points, or every path cell)
+    m = out[8] if cfg[0] else out[4] + out[5] + 1
+    chain = ws.arena[out[6]: out[6] + m].copy()
+    return out[:6] + out[8:], chain
 
 
 @SETTINGS
@@ -56,10 +56,10 @@ def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ign
                       "ignore" if ignore else "occupied", shortcut=shortcut)
     a_out, a_cells = _run(built, ws, cfg, s, t)
     b_out, b_cells = _run(jit, ws, cfg, s, t)
-    assert a_out == b_out  # (status, counts, steps, goal); the clock reading differs, of course
+    assert a_out == b_out  # (status, counts, steps); the clock reading differs, of course
     assert (a_cells is None) == (b_cells is None)
     if a_cells is not None:
-        assert all(np.array_equal(x, y) for x, y in zip(a_cells, b_cells, strict=True))
+        assert np.array_equal(a_cells, b_cells)
 
 
 def test_a_planning_process_on_the_aot_path_loads_no_numba(built, tmp_path):

@@ -51,24 +51,26 @@ counts): every node of an optimal route has the same f, and the tie on larger g 
 along one of them. (Summing g as floats made those f values differ in their last bits, and the
 search expanded up to twice the nodes, e.g. on random512-10-0.)
 
-Workspace (:class:`Workspace`, per map and per thread, cached on the GridMap: a workspace holds the
-search tree of its last query until that query's lazy result is built, so two threads sharing one --
-a Dask worker's threads planning on the same cached map -- would corrupt each other's trees; each
-thread gets its own): one byte buffer (:mod:`homenav.search.kernels` gives the layout) with g (two
-int32 step counts), parent (int32) and a generation stamp (uint16) per padded cell, the row and
-column bit sets of the free cells and the four stop bit sets of the diagonal rule in use
-(block-based jumps, 64 cells per word), about 14.9 bytes per cell at 512 x 512. The adaptive factor
+Workspace (:class:`Workspace`, per map and per thread, cached on the GridMap: a query writes its
+search tree into the workspace, so two threads sharing one -- a Dask worker's threads planning on
+the same cached map -- would corrupt each other's searches; each thread gets its own): one byte
+buffer (:mod:`homenav.search.kernels` gives the layout) with g (two int32 step counts), parent
+(int32) and a generation stamp (uint16) per padded cell, the row and column bit sets of the free
+cells and the four stop bit sets of the diagonal rule in use (block-based jumps, 64 cells per
+word), about 14.9 bytes per cell at 512 x 512. The adaptive factor
 1 + alpha (1 - rho) is computed for each generated node by counting the free bits of its window (no
 per-cell table). The open list is a binary heap with lazy deletion in a second buffer (20 bytes per
 entry) that doubles when a query fills it. A query bumps the generation instead of clearing the
-arrays, so repeated queries cost no O(rows x cols) reset.
+arrays, so repeated queries cost no O(rows x cols) reset. A third buffer, the chain arena, takes
+the chain of every found ``plan()`` query (its jump points; for the 8-neighbour planners every path
+cell), appended by the kernel as it counts the path's steps; a full arena is replaced by a new one,
+which the old one's results keep alive.
 
 Results. ``plan()`` runs the kernel and returns a :class:`PlanResult` whose ``path`` and
-``jump_points`` are built from the search tree on first access. The tree lives in the workspace
-until the next query on the same map; if the previous result is still referenced and not yet
-built, that query builds it first, so a result is always valid (and if nobody but the workspace
-holds it any more, the next query reuses the object for its own result: nobody can see the
-difference, and it saves ``plan()`` a third of its Python). The batch call
+``jump_points`` are built on first access from its chain in the arena, which no later query
+touches: a result costs the same whether it is kept or dropped, and stays valid. If the previous
+result is held by nobody but the workspace, the next query reuses the object for its own result
+(nobody can see the difference; it saves ``plan()`` a third of its Python). The batch call
 :func:`search_many` runs many queries in one compiled loop and returns arrays
 (:class:`~homenav.search.result.PlanBatch`), at most :data:`MAX_BATCH` per call.
 
@@ -97,7 +99,7 @@ import numpy as np
 
 from homenav.search import layout as K
 from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_chain, _set_mat, _set_t
+from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_mat, _set_t
 
 SQRT2 = math.sqrt(2.0)
 
@@ -118,24 +120,24 @@ _getrefcount = sys.getrefcount
 _getweakrefcount = weakref.getweakrefcount
 
 
-def _refs_of_a_sole_pending() -> int:
-    """What ``sys.getrefcount`` reads for a workspace's pending result that nobody else holds, in the
+def _refs_of_a_sole_result() -> int:
+    """What ``sys.getrefcount`` reads for a workspace's last result that nobody else holds, in the
     code shape ``plan()`` uses (the workspace's attribute, a local, and on CPython up to 3.13 the
-    call's argument; 3.14 borrows the argument's reference, so the count is one lower there).
-    Measured, not assumed: a count read one too low would leave a result the caller still holds
-    unbuilt, and its path would later be read from the next query's search tree."""
+    call's argument; 3.14 can borrow the argument's reference, so the count is one lower there).
+    Measured, not assumed: with a threshold one too high (a fixed 3 on 3.14) ``plan()`` would take a
+    result its caller still holds for an unheld one, and reuse, so change, it."""
 
     class Holder:
-        pending: object = None
+        last: object = None
 
     holder = Holder()
-    holder.pending = object()
-    pending = holder.pending
-    return _getrefcount(pending)
+    holder.last = object()
+    last = holder.last
+    return _getrefcount(last)
 
 
-#: ``getrefcount`` of a pending result held by its workspace alone (see above)
-SOLE_REFS = _refs_of_a_sole_pending()
+#: ``getrefcount`` of a last result held by its workspace alone (see above)
+SOLE_REFS = _refs_of_a_sole_result()
 _empty = np.empty
 _INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
@@ -206,9 +208,11 @@ class Workspace:
         self.bits[1: 1 + (rows + 2) * rw] = _pack(f2, rw, False)
         self.bits[cbase: cbase + width * cw] = _pack(np.ascontiguousarray(f2.T), cw, False)
         self._stop_view(0)[:] = build_stops(f2, rw, cw, False)
-        self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)  # (the setter records it in the header)
-        #: the last query's lazy result, its chain copied out before the next query overwrites the tree
-        self.pending = None
+        self.heap = np.zeros(20 * min(n, 1024), dtype=np.uint8)  # (the setters record these in the header)
+        self._arena_rows = max(4096, 4 * (rows + cols))  # 64 kB at least: replaced every ~200 queries
+        self.arena = np.empty((self._arena_rows, 2), dtype=np.int64)
+        #: the last query's result: the next query reuses the object if nobody else holds it
+        self.last = None
 
     def _view(self, slot, dtype, count):
         off = int(self.hdr[slot])
@@ -235,8 +239,8 @@ class Workspace:
 
     @property
     def nbytes(self) -> int:
-        """Bytes held: the map buffer and the heap."""
-        return self.mem.nbytes + self.heap.nbytes
+        """Bytes held: the map buffer, the heap and the chain arena."""
+        return self.mem.nbytes + self.heap.nbytes + self.arena.nbytes
 
     def stops(self, corner_cutting: bool) -> np.ndarray:
         """The stop bit sets of a diagonal rule: per row E and W, per column S and N, a bit per cell
@@ -267,6 +271,30 @@ class Workspace:
             raise ValueError("the heap buffer must be a contiguous 1-D uint8 array")
         self._heap = buf
         self.hdr[K.H_HEAP], self.hdr[K.H_HCAP] = buf.ctypes.data, buf.nbytes // 20
+
+    @property
+    def arena(self) -> np.ndarray:
+        """The chain arena, ``(rows, 2)`` int64: each found ``plan()`` query appends its chain (its
+        jump points; for the 8-neighbour planners every path cell) and its result reads its path
+        from there, so results never depend on the search tree later queries overwrite. When full,
+        a new arena replaces it; results keep the old one alive as long as they need it."""
+        return self._arena
+
+    @arena.setter
+    def arena(self, buf: np.ndarray) -> None:
+        if buf.dtype != np.int64 or buf.ndim != 2 or buf.shape[1] != 2 or not buf.flags.c_contiguous:
+            raise ValueError("the chain arena must be a contiguous (n, 2) int64 array")
+        self._arena = buf
+        self.hdr[K.H_ARENA], self.hdr[K.H_ACAP], self.hdr[K.H_AUSED] = buf.ctypes.data, len(buf), 0
+
+    def chain_to_new_arena(self, out: tuple) -> tuple:
+        """The last query was found but its chain did not fit the arena: start a new one and copy
+        the chain from the search tree (still this query's). Returns ``out`` with the chain's row."""
+        m = int(self.hdr[K.H_CHAIN])
+        self.arena = np.empty((max(self._arena_rows, 2 * m), 2), dtype=np.int64)
+        kernels().chain_kernel(self.mem, self._arena)
+        self.hdr[K.H_AUSED] = m
+        return out[:6] + (0,) + out[7:]
 
     def __reduce__(self):
         # the header holds the heap's address, valid only in this process: a copy would point at
@@ -403,7 +431,7 @@ def _fast_path(call: Call):
     name, succ, cc = call.name, call.succ, call.cc
     # the kernel takes the settings by address (``call`` keeps both arrays alive)
     cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
-    get_ident, getrefcount, detach, sole = _get_ident, _getrefcount, _detach, SOLE_REFS
+    get_ident, getrefcount, sole = _get_ident, _getrefcount, SOLE_REFS
     weakrefs = _getweakrefcount
     set_t, set_c, result_type, entry = _set_t, _set_c, _KernelResult, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
@@ -414,15 +442,12 @@ def _fast_path(call: Call):
         except KeyError:
             warmup()
             ws = workspace(grid)
-        pending = ws.pending
+        last = ws.last
         spare = None
-        if pending is not None:
-            if getrefcount(pending) > sole or weakrefs(pending):
-                detach(pending)  # the previous result is still referenced: keep its chain
-            else:
-                c = pending._c
-                if c[0] is name and c[3] == succ:
-                    spare = pending._t  # held by the workspace alone: it takes this query's values
+        if last is not None and getrefcount(last) <= sole and not weakrefs(last):
+            c = last._c
+            if c[0] is name and c[3] == succ and c[2] is ws._arena:
+                spare = last._t  # held by the workspace alone: it takes this query's values
         try:
             sr, sc = start
             gr, gc = goal
@@ -446,16 +471,19 @@ def _fast_path(call: Call):
             out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
             st = out[0]
         if st == found:
+            if out[6] < 0:  # the arena is full
+                out = ws.chain_to_new_arena(out)
+                spare = None
             if spare is None:
                 res = result_type()
-                set_c(res, (name, grid.resolution_m, ws, succ))
+                set_c(res, (name, grid.resolution_m, ws._arena, succ))
                 set_t(res, [out])
-                ws.pending = res
+                ws.last = res
             else:
                 spare[0] = out
-                res = pending
+                res = last
         elif st == not_found:
-            ws.pending = None
+            ws.last = None
             empty = np.zeros((0, 2), dtype=np.int64)
             res = PlanResult(name, False, empty, empty.copy(), math.inf, math.inf, out[1], out[2],
                              out[3], out[7] * 1e-9, UNREACHABLE)
@@ -464,7 +492,6 @@ def _fast_path(call: Call):
             grid.check_free((gr, gc), "goal")
             raise AssertionError(f"search kernel status {st}")  # pragma: no cover
         if trace:
-            res.path  # noqa: B018  (materialise now: the masks belong to this search)
             return res, ws.unpad(tr[: ws.n]), ws.unpad(tr[ws.n:])
         return res
 
@@ -475,54 +502,40 @@ def _fast_path(call: Call):
 
 
 def _materialise(res) -> None:
-    """Build a lazy result's (jump points, path): from its workspace's search tree while that is
-    still the tree of its query (one compiled walk writes both), else from the chain
-    :func:`_detach` kept."""
+    """Build a kernel result's (jump points, path) from its chain in the arena (rows from ``_t[6]``):
+    for JPS the chain is the jump points, expanded cell by cell into the path; for the 8-neighbour
+    planners it is the path, whose turning points are the jump points. Both are views into, or
+    built from, the arena the result holds, never the workspace's search tree."""
     t = res._t[0]
     ctx = res._c
+    arena = ctx[2]
+    at = t[6]
     k = t[4] + t[5] + 1  # path cells: diagonal + straight steps + the start
-    ws = ctx[2]
-    if ws.pending is res:  # its query's tree (a result stops pending when its chain is copied out)
-        path = _empty((k, 2), _INT64)
-        jumps = _empty((t[8], 2), _INT64)
-        kernels().extract_kernel(ws.mem, t[6], ctx[3] == SUCC_JPS, path, jumps)
-        ws.pending = None
-    elif ctx[3] == SUCC_JPS:  # the chain is the jump points (with their turning cells)
-        jumps = res._chain
+    if ctx[3] == SUCC_JPS:
+        jumps = arena[at: at + t[8]]
         path = _empty((k, 2), _INT64)
         kernels().expand_chain(jumps, path)
-    else:  # an 8-neighbour search's chain is every cell of its path
-        path = res._chain
+    else:
+        path = arena[at: at + k]
         jumps = kernels().turning_points(path)
     _set_mat(res, (jumps, path))
-
-
-def _detach(res) -> None:
-    """Before the next query overwrites the search tree of the still-referenced result ``res`` (its
-    workspace's pending result): copy its chain out of the tree, one small array (a compiled walk
-    of the chain). The path is built from it only if it is read: a result kept in a list and
-    never looked at costs this copy alone."""
-    t = res._t[0]
-    ws = res._c[2]
-    chain = _empty((t[8] if res._c[3] == SUCC_JPS else t[4] + t[5] + 1, 2), _INT64)
-    kernels().chain_kernel(ws.mem, chain)
-    _set_chain(res, chain)
-    ws.pending = None
 
 
 _entry: list = [None]
 
 
 def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside, clock=True,
-           shortcut=False) -> np.ndarray:
+           shortcut=False, keep=True) -> np.ndarray:
     """The kernel's settings array (float64, ``layout.C_*`` slots; integers and flags as exact floats).
 
     ``clock=False``: the search does not time itself (``time_s`` 0); the batch kernel times the batch.
-    The goal shortcut is on with ``shortcut`` or ``prune``.
+    The goal shortcut is on with ``shortcut`` or ``prune``. ``keep=False``: a found query's chain is
+    not appended to the workspace's arena (a batch writes its own buffer).
     """
-    cfg = np.zeros(12, dtype=np.float64)
+    cfg = np.zeros(K.N_CFG, dtype=np.float64)
     cfg[:] = (int(succ), int(hmode), bool(cc), bool(reopen), bool(prune), bool(trace), float(weight),
-              float(alpha), int(window), outside == "ignore", bool(clock), bool(prune) or bool(shortcut))
+              float(alpha), int(window), outside == "ignore", bool(clock), bool(prune) or bool(shortcut),
+              bool(keep))
     return cfg
 
 
@@ -607,13 +620,9 @@ def search_many(grid, starts, goals, *, name: str, succ: int, hmode: int, weight
     g = _as_cells(grid, goals, "goals")
     warmup()
     ws = workspace(grid)
-    pending = ws.pending
-    if pending is not None and _getrefcount(pending) > SOLE_REFS:
-        _detach(pending)
-    ws.pending = None
     ws.stops(corner_cutting)
     cfg = config(succ, hmode, corner_cutting, reopen, prune, False, weight, alpha, window, density_outside,
-                 clock=False, shortcut=goal_shortcut)
+                 clock=False, shortcut=goal_shortcut, keep=False)
     nq = len(s)
     out_i = np.zeros((nq, 6), dtype=np.int64)
     out_f = np.zeros(nq, dtype=np.float64)

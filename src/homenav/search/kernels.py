@@ -56,6 +56,7 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     C_HMODE,
     C_IGNORE,
     C_JPS,
+    C_KEEP,
     C_PRUNE,
     C_REOPEN,
     C_SHORTCUT,
@@ -68,6 +69,9 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     GEN_LIMIT,
     GOAL_BLOCKED,
     GOAL_OUTSIDE,
+    H_ACAP,
+    H_ARENA,
+    H_AUSED,
     H_BNS,
     H_CHAIN,
     H_COLS,
@@ -277,10 +281,12 @@ def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
 def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
     """One query from (sr, sc) to (gr, gc) (unpadded cells).
 
-    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, chain row,
     nanoseconds of the search, number of jump points)`` (status ``FOUND``; ``NOT_FOUND``;
     ``HEAP_FULL``: grow the heap and run again; negative: start or goal outside the map or
-    blocked), also in the header.
+    blocked), also in the header. With ``C_KEEP`` a found query's chain (``H_CHAIN`` rows: the
+    jump points, or for the 8-neighbour planners every path cell) is appended to the arena, at
+    the returned row; -1 if it did not fit (or without ``C_KEEP``).
 
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`; its header gives the open list's buffer, 20
@@ -780,6 +786,7 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
     nd_tot = 0
     ns_tot = 0
     njumps = 0
+    chain_at = -1
     if status == FOUND:
         # the path's step counts and the chain length (a diagonal-then-straight segment adds its
         # turning cell to the jump points)
@@ -813,86 +820,20 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
         hdr[H_NSTR] = ns_tot
         hdr[H_CHAIN] = m
         njumps = m if jps else min(m, 2) + turns
+        if cfg[C_KEEP] != 0.0:
+            chain_at = hdr[H_AUSED]
+            if chain_at + m <= hdr[H_ACAP]:
+                arena = numba.carray(_ptr(hdr[H_ARENA], np.int64), (hdr[H_ACAP], 2))
+                parent = numba.carray(_ptr(base + 4 * op, np.int32), n_cells)
+                _write_chain(hdr, parent, width, arena, chain_at, m)
+                hdr[H_AUSED] = chain_at + m
+            else:
+                chain_at = -1  # the arena is full: the caller starts a new one and copies the chain
     elapsed = 0
     if clock:
         _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
         elapsed = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1] - t_start
-    return status, expanded, generated, touched, nd_tot, ns_tot, goal, elapsed, njumps
-
-
-@numba.njit(cache=True)
-def extract_kernel(mem, goal, jps, path, jumps):
-    """Write the last query's path to ``goal`` (padded id) into ``path`` ``(k, 2)``, the ``k``
-    cells (row, col) from start to goal, and its jump points into ``jumps`` ``(m, 2)``
-    (``search_kernel`` returns ``k - 1`` as its step counts and ``m``). For JPS the jump points
-    are the search's chain plus the turning cell of every diagonal-then-straight segment;
-    otherwise the path's turning points. The caller allocates both (an array made here costs
-    more to hand back to Python than to make there).
-    """
-    hdr = mem.view(np.int64)
-    width = hdr[H_WIDTH]
-    i32 = mem.view(np.int32)
-    op = hdr[H_OP] // 4
-    divm = hdr[H_DIVM]
-    k = path.shape[0]
-    # the path (and for JPS the jump points), written backwards from the goal: each segment from
-    # its parent is diagonal first
-    v = goal
-    i = k - 1
-    j = jumps.shape[0] - 1
-    while True:
-        vr = _row(v, divm, width)
-        vc = v - vr * width
-        p = i32[op + v]
-        if jps:
-            jumps[j, 0] = vr - 1
-            jumps[j, 1] = vc - 1
-            j -= 1
-        if p == -1:
-            path[i, 0] = vr - 1
-            path[i, 1] = vc - 1
-            break
-        pr = _row(p, divm, width)
-        pc = p - pr * width
-        sr = _sign(vr - pr)
-        sc = _sign(vc - pc)
-        ar = abs(vr - pr)
-        ac = abs(vc - pc)
-        nd = min(ar, ac)
-        nst = max(ar, ac) - nd
-        if ar > ac:
-            tr, tc = sr, 0
-        else:
-            tr, tc = 0, sc
-        r = vr
-        c = vc
-        for _ in range(nst):
-            path[i, 0] = r - 1
-            path[i, 1] = c - 1
-            i -= 1
-            r -= tr
-            c -= tc
-        if jps and nd > 0 and nst > 0:
-            jumps[j, 0] = r - 1
-            jumps[j, 1] = c - 1
-            j -= 1
-        for _ in range(nd):
-            path[i, 0] = r - 1
-            path[i, 1] = c - 1
-            i -= 1
-            r -= sr
-            c -= sc
-        v = p
-    if not jps:
-        # the turning points of the path (start, every change of direction, goal)
-        j = 0
-        for q in range(k):
-            if q == 0 or q == k - 1 or (path[q, 0] - path[q - 1, 0] != path[q + 1, 0] - path[q, 0]) or (
-                    path[q, 1] - path[q - 1, 1] != path[q + 1, 1] - path[q, 1]):
-                jumps[j, 0] = path[q, 0]
-                jumps[j, 1] = path[q, 1]
-                j += 1
-    return k
+    return status, expanded, generated, touched, nd_tot, ns_tot, chain_at, elapsed, njumps
 
 
 @numba.njit(cache=True)
@@ -964,19 +905,22 @@ def batch_kernel(mem, cfg, starts, goals, out_i, out_f, chain_buf):
 @numba.njit(cache=True)
 def _write_chain(hdr, parent, width, chain_buf, used, m):
     """Write the last query's ``m`` jump points (its search chain with the turning cell of every
-    diagonal-then-straight segment) into ``chain_buf[used:used + m]``, backwards from the goal."""
+    diagonal-then-straight segment) into ``chain_buf[used:used + m]``, backwards from the goal.
+    Each node's row is found once, by ``_row``'s multiplication (a division per node cost a
+    ``plan()`` of 20 jump points about 0.5 us)."""
+    divm = hdr[H_DIVM]
     v = hdr[H_GOAL]
+    r = _row(v, divm, width)
+    c = v - r * width
     i = used + m - 1
     while True:
-        r = v // width
-        c = v - r * width
         chain_buf[i, 0] = r - 1
         chain_buf[i, 1] = c - 1
         i -= 1
         p = parent[v]
         if p == -1:
             break
-        pr = p // width
+        pr = _row(p, divm, width)
         pc = p - pr * width
         ar = r - pr if r > pr else pr - r
         ac = c - pc if c > pc else pc - c
@@ -986,6 +930,8 @@ def _write_chain(hdr, parent, width, chain_buf, used, m):
             chain_buf[i, 1] = pc - 1 + nd * _sign(c - pc)
             i -= 1
         v = p
+        r = pr
+        c = pc
 
 
 @numba.njit(cache=True)

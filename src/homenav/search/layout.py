@@ -26,17 +26,23 @@ H_DIVM = 31
 # kept here, not passed per query, because each array argument costs the compiled call about 0.15 us
 # to convert, a tenth of a few-us query
 H_HEAP, H_HCAP = 32, 33
+# the chain arena (int64 rows of (row, col), a third array): its address, rows, and rows used. With
+# ``C_KEEP`` the search appends each found query's chain (its jump points, or every path cell for
+# the 8-neighbour planners) there, so a result never depends on the search tree the next query
+# overwrites
+H_ARENA, H_ACAP, H_AUSED = 34, 35, 36
 # the configuration array of a planner (float64): successor mode, heuristic, corner cutting, reopen,
 # prune, trace, the weight, and for the adaptive heuristic alpha, the density window and whether
 # cells beyond the map are left out (``density_outside="ignore"``), and whether the search reads
 # its own clock (a batch reads it once around all its queries instead: each read of the thread's
 # CPU clock is a system call, about 0.8 us here, which would double a short query's cost)
 C_JPS, C_HMODE, C_CC, C_REOPEN, C_PRUNE, C_TRACE, C_WEIGHT, C_ALPHA, C_WINDOW, C_IGNORE, C_CLOCK = range(11)
-# and the goal shortcut (on with ``goal_shortcut`` or ``prune``)
-C_SHORTCUT = 11
-HEADER = 34
+# and the goal shortcut (on with ``goal_shortcut`` or ``prune``), and whether a found query's chain
+# is appended to the arena (``plan()``; a batch writes its own buffer)
+C_SHORTCUT, C_KEEP = 11, 12
+HEADER = 37
 #: settings per planner (float64 slots ``C_*``)
-N_CFG = 12
+N_CFG = 13
 
 #: kernel status codes
 FOUND, NOT_FOUND, HEAP_FULL = 1, 0, -1

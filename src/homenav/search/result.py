@@ -87,11 +87,11 @@ _SQRT2 = 2.0 ** 0.5
 
 class _KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from the kernel's own
-    tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, goal id,
+    tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, chain row,
     search nanoseconds, jump points)``, held in a one-item list ``_t = [out]``, and the query's
-    context ``_c = (planner, resolution_m, workspace, successor mode)``; its path / jump points are
-    built on first access, from the search tree, or if the workspace has since run another query,
-    from the chain (``_chain``) it copied out of the tree before that query.
+    context ``_c = (planner, resolution_m, chain arena, successor mode)``; its path / jump points
+    are built on first access from its chain, which the kernel appended to the workspace's arena
+    (so later queries, which overwrite the search tree, cannot change it).
 
     Why so: ``plan()`` on a small map costs a few µs, and this object is a large share of its
     Python part. Two slots and a plain ``object.__init__`` (callable with no arguments) cost about
@@ -99,10 +99,9 @@ class _KernelResult(PlanResult):
     is held by its workspace alone (nobody can see it any more), ``plan()`` reuses it, storing the
     new tuple into the list (about 10 ns, where setting a slot of a frozen class costs 100)."""
 
-    __slots__ = ("_t", "_c", "_chain", "_mat")
+    __slots__ = ("_t", "_c", "_mat")
     _t: list[tuple]
     _c: tuple
-    _chain: np.ndarray  # the jump points (JPS) or path cells, copied out before the tree is reused
     _mat: tuple[np.ndarray, np.ndarray]
     __init__ = object.__init__  # type: ignore[assignment]
 
@@ -136,7 +135,6 @@ class _KernelResult(PlanResult):
 _set_t = _KernelResult.__dict__["_t"].__set__
 _set_c = _KernelResult.__dict__["_c"].__set__
 _set_mat = _KernelResult.__dict__["_mat"].__set__
-_set_chain = _KernelResult.__dict__["_chain"].__set__
 
 
 
