@@ -119,12 +119,17 @@ def test_results_nobody_holds_may_be_reused_and_still_read_right(q, names):
     grid = GridMap(occ, 1.0)
     alone = {n: make_planner(n).plan(GridMap(occ, 1.0), s, t) for n in set(names)}
     planners = {n: make_planner(n) for n in set(names)}
+    back = {n: make_planner(n).plan(GridMap(occ, 1.0), t, s) for n in set(names)}
     for i, n in enumerate(names):
         a, b = (s, t) if i % 2 == 0 else (t, s)
+        want = alone[n] if i % 2 == 0 else back[n]
         cost = planners[n].plan(grid, a, b).cost_cells  # the result is dropped at once
-        want = alone[n].cost_cells
-        assert cost == want or (math.isinf(cost) and math.isinf(want))
-        assert np.array_equal(planners[n].plan(grid, s, t).path, alone[n].path)
+        assert cost == want.cost_cells or (math.isinf(cost) and math.isinf(want.cost_cells))
+        # its path read, then dropped: the next query's result, the other way, has its own path
+        assert np.array_equal(planners[n].plan(grid, a, b).path, want.path)
+        other = back[n] if i % 2 == 0 else alone[n]
+        assert np.array_equal(planners[n].plan(grid, b, a).path, other.path)
+        assert np.array_equal(planners[n].plan(grid, b, a).jump_points, other.jump_points)
 
 
 def test_a_result_watched_by_a_weak_reference_is_not_reused():

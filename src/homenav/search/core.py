@@ -446,8 +446,9 @@ def _fast_path(call: Call):
         spare = None
         if last is not None and getrefcount(last) <= sole and not weakrefs(last):
             c = last._c
-            if c[0] is name and c[3] == succ and c[2] is ws._arena:
-                spare = last._t  # held by the workspace alone: it takes this query's values
+            t = last._t
+            if c[0] is name and c[3] == succ and c[2] is ws._arena and len(t) == 1:
+                spare = t  # held by the workspace alone, its path never built: it takes this query's values
         try:
             sr, sc = start
             gr, gc = goal
@@ -519,6 +520,7 @@ def _materialise(res) -> None:
         path = arena[at: at + k]
         jumps = kernels().turning_points(path)
     _set_mat(res, (jumps, path))
+    res._t.append(None)  # a second item: this result has its path and may not be reused
 
 
 _entry: list = [None]

@@ -88,7 +88,8 @@ _SQRT2 = 2.0 ** 0.5
 class _KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from the kernel's own
     tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, chain row,
-    search nanoseconds, jump points)``, held in a one-item list ``_t = [out]``, and the query's
+    search nanoseconds, jump points)``, held in a list ``_t = [out]`` (a second item once the path
+    is built: such a result is never reused), and the query's
     context ``_c = (planner, resolution_m, chain arena, successor mode)``; its path / jump points
     are built on first access from its chain, which the kernel appended to the workspace's arena
     (so later queries, which overwrite the search tree, cannot change it).
