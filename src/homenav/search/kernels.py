@@ -106,8 +106,13 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     START_OUTSIDE,
 )
 
-_DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
-_DCT = (0, 1, 0, -1, 1, 1, -1, -1)
+# DIRS as packed bit fields, read with a shift and a mask: a tuple indexed by a variable compiles
+# to a jump table, whose indirect jump (on the direction of every jump of JPS) mispredicts often.
+# _DR2 / _DC2: 2 bits per direction k, the step + 1; _DIX: 4 bits per (dr + 1) * 3 + (dc + 1), the
+# index in DIRS of that step (the unused (0, 0) slot holds 0)
+_DR2 = sum((dr + 1) << (2 * k) for k, (dr, _) in enumerate(DIRS))
+_DC2 = sum((dc + 1) << (2 * k) for k, (_, dc) in enumerate(DIRS))
+_DIX = sum(k << (4 * ((dr + 1) * 3 + dc + 1)) for k, (dr, dc) in enumerate(DIRS))
 ALL_DIRS = 255
 ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -130,15 +135,13 @@ def _ptr(typingctx, address, dtype):
 @numba.njit(cache=True, inline="always")
 def _dir_index(dr, dc):
     """Index in DIRS of a unit step (dr, dc), both in {-1, 0, 1}, not both 0."""
-    if dr == -1:
-        if dc == 0:
-            return 0
-        return 4 if dc == 1 else 7
-    if dr == 1:
-        if dc == 0:
-            return 2
-        return 5 if dc == 1 else 6
-    return 1 if dc == 1 else 3
+    return (_DIX >> (4 * ((dr + 1) * 3 + dc + 1))) & 15
+
+
+@numba.njit(cache=True, inline="always")
+def _dir_step(k):
+    """The unit step (dr, dc) of direction k of DIRS."""
+    return ((_DR2 >> (2 * k)) & 3) - 1, ((_DC2 >> (2 * k)) & 3) - 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -424,8 +427,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
         ns = 0  # successors of n, generated first, then relaxed in order
         if jps == 0:
             for k in range(8):
-                dr = _DRT[k]
-                dc = _DCT[k]
+                dr, dc = _dir_step(k)
                 m = n + dr * width + dc
                 touched += 1
                 if tracing:
@@ -589,8 +591,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                     cnt = 0
             for kd in range(cnt):
                 k = (seq >> (4 * kd)) & 15
-                dr = _DRT[k]
-                dc = _DCT[k]
+                dr, dc = _dir_step(k)
                 diagonal = dr != 0 and dc != 0
                 a = n
                 b = n
