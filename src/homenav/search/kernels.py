@@ -284,7 +284,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
     slots); ``heap``: the open list's buffer (20 bytes per
-    entry);
+    entry; the last entry is the held slot, see below);
     ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
@@ -333,6 +333,9 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
     hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
     hn0 = 4 * hcap
+    if hcap < 2:  # the start's entry and the held slot (below)
+        hdr[H_STATUS] = HEAP_FULL
+        return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if u16[_ix(os_ + start)] == BLOCKED:
@@ -382,34 +385,48 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     size = 1
     peak = 1
     status = np.int64(NOT_FOUND)
-    while size > 0:
-        n = hiv[_ix(hn0 + 0)]
-        gpop = hfv[_ix(2 * 0 + 1)]
-        # ---- pop the root: sift the last entry down from the top
-        size -= 1
-        fv = hfv[_ix(2 * (size))]
-        gv = hfv[_ix(2 * (size) + 1)]
-        nv = hiv[_ix(hn0 + size)]
-        i = 0
-        while True:
-            c = 2 * i + 1
-            if c >= size:
-                break
-            if c + 1 < size:
-                # the lesser child without a branch (which child wins is unpredictable)
-                c += np.int64(_key_less_nb(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)], hiv[_ix(hn0 + c + 1)],
-                                           hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]))
-            if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
-                hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
-                hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
-                hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + c)]
-                i = c
-            else:
-                break
-        if size > 0:
-            hfv[_ix(2 * i)] = fv
-            hfv[_ix(2 * i + 1)] = gv
-            hiv[_ix(hn0 + i)] = nv
+    # ``held``: the open list's least entry, when the last expansion generated it - a successor
+    # that beats the heap's root waits here instead of being pushed and popped straight back
+    # (on a route that keeps f, the next node to expand is mostly the last one's successor). The
+    # slot always holds an entry less than all in the heap, so the nodes come out in the same order.
+    # Not for Dijkstra (h = 0): a successor's f = g then exceeds its parent's, and seldom the root's
+    hold = hmode != 0
+    held = False
+    hs = hcap - 1  # the held entry's place: the heap's last entry, kept out of its use
+    while size > 0 or held:
+        if held:
+            n = hiv[_ix(hn0 + hs)]
+            gpop = hfv[_ix(2 * hs + 1)]
+            held = False
+        else:
+            n = hiv[_ix(hn0 + 0)]
+            gpop = hfv[_ix(2 * 0 + 1)]
+            # ---- pop the root: sift the last entry down from the top
+            size -= 1
+            fv = hfv[_ix(2 * (size))]
+            gv = hfv[_ix(2 * (size) + 1)]
+            nv = hiv[_ix(hn0 + size)]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size:
+                    # the lesser child without a branch (which child wins is unpredictable)
+                    c += np.int64(_key_less_nb(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)],
+                                               hiv[_ix(hn0 + c + 1)],
+                                               hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]))
+                if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
+                    hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
+                    hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
+                    hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + c)]
+                    i = c
+                else:
+                    break
+            if size > 0:
+                hfv[_ix(2 * i)] = fv
+                hfv[_ix(2 * i + 1)] = gv
+                hiv[_ix(hn0 + i)] = nv
         # lazy deletion: an entry is stale once its node is closed or has a smaller g
         gs = i32[_ix(og + 2 * n)]
         gd = i32[_ix(og + 2 * n + 1)]
@@ -737,9 +754,6 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
             i32[_ix(og + 2 * m)] = ms
             i32[_ix(og + 2 * m + 1)] = md
             i32[_ix(op + m)] = n
-            if size == hcap:
-                hdr[H_STATUS] = HEAP_FULL
-                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             mr = _row(m, divm, width)
             if exact:
                 fv = _f_exact(ms, md, mr - pgr, m - mr * width - pgc)
@@ -748,6 +762,27 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
                 if hmode == 3:
                     hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
                 fv = ng + weight * hv
+            if hold:
+                if not held and (size == 0 or _key_less(fv, ng, m, hfv[_ix(0)], hfv[_ix(1)], hiv[_ix(hn0)])):
+                    held = True
+                    hfv[_ix(2 * hs)] = fv
+                    hfv[_ix(2 * hs + 1)] = ng
+                    hiv[_ix(hn0 + hs)] = m
+                    continue
+                if held and _key_less(fv, ng, m, hfv[_ix(2 * hs)], hfv[_ix(2 * hs + 1)], hiv[_ix(hn0 + hs)]):
+                    # m is the new least entry: the held one goes into the heap
+                    fh = hfv[_ix(2 * hs)]
+                    gh = hfv[_ix(2 * hs + 1)]
+                    nh = hiv[_ix(hn0 + hs)]
+                    hfv[_ix(2 * hs)] = fv
+                    hfv[_ix(2 * hs + 1)] = ng
+                    hiv[_ix(hn0 + hs)] = m
+                    fv = fh
+                    ng = gh
+                    m = nh
+            if size == hs:
+                hdr[H_STATUS] = HEAP_FULL
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             i = size
             size += 1
             if size > peak:
