@@ -284,7 +284,7 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`); ``cfg``: the planner's settings (``C_*``
     slots); ``heap``: the open list's buffer (20 bytes per
-    entry; the last entry is the held slot, see below);
+    entry, at least 2: the last entry is the held slot, see below; the workspace's has at least 9);
     ``trace``: 2 x cells uint8 (expanded, touched masks) when ``tracing``, else a dummy. Writes the
     counts, the path's diagonal / straight steps and chain length into the header. Start and goal
     are checked here (status < 0 names which is outside or blocked), so the caller need not.
@@ -333,9 +333,6 @@ def search_kernel(mem, heap, trace, cfg, sr, sc, gr, gc):
     hfv = numba.carray(_ptr(heap.ctypes.data, np.float64), 2 * hcap)
     hiv = numba.carray(_ptr(heap.ctypes.data, np.int32), 5 * hcap)
     hn0 = 4 * hcap
-    if hcap < 2:  # the start's entry and the held slot (below)
-        hdr[H_STATUS] = HEAP_FULL
-        return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
     start = (sr + 1) * width + sc + 1
     goal = (gr + 1) * width + gc + 1
     if u16[_ix(os_ + start)] == BLOCKED:
