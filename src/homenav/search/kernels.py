@@ -114,8 +114,13 @@ from homenav.search.layout import (  # noqa: F401  (the constants are part of th
     START_OUTSIDE,
 )
 
-_DRT = (-1, 0, 1, 0, -1, 1, 1, -1)
-_DCT = (0, 1, 0, -1, 1, 1, -1, -1)
+# DIRS as packed bit fields, read with a shift and a mask: a tuple indexed by a variable compiles
+# to a jump table, whose indirect jump (on the direction of every jump of JPS) mispredicts often.
+# _DR2 / _DC2: 2 bits per direction k, the step + 1; _DIX: 4 bits per (dr + 1) * 3 + (dc + 1), the
+# index in DIRS of that step (the unused (0, 0) slot holds 0)
+_DR2 = sum((dr + 1) << (2 * k) for k, (dr, _) in enumerate(DIRS))
+_DC2 = sum((dc + 1) << (2 * k) for k, (_, dc) in enumerate(DIRS))
+_DIX = sum(k << (4 * ((dr + 1) * 3 + dc + 1)) for k, (dr, dc) in enumerate(DIRS))
 ALL_DIRS = 255
 ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -138,15 +143,13 @@ def _ptr(typingctx, address, dtype):
 @numba.njit(cache=True, inline="always")
 def _dir_index(dr, dc):
     """Index in DIRS of a unit step (dr, dc), both in {-1, 0, 1}, not both 0."""
-    if dr == -1:
-        if dc == 0:
-            return 0
-        return 4 if dc == 1 else 7
-    if dr == 1:
-        if dc == 0:
-            return 2
-        return 5 if dc == 1 else 6
-    return 1 if dc == 1 else 3
+    return (_DIX >> (4 * ((dr + 1) * 3 + dc + 1))) & 15
+
+
+@numba.njit(cache=True, inline="always")
+def _dir_step(k):
+    """The unit step (dr, dc) of direction k of DIRS."""
+    return ((_DR2 >> (2 * k)) & 3) - 1, ((_DC2 >> (2 * k)) & 3) - 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -290,10 +293,11 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
 
     ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
     use, :func:`homenav.search.core.build_stops`; its header gives the open list's buffer, 20
-    bytes per entry); ``cfg_addr``: the address of the planner's settings (``N_CFG`` float64,
-    ``C_*`` slots); ``trace_addr``: when tracing, the address of 2 x cells uint8 (expanded,
-    touched masks), else unused. Addresses, not arrays: converting an array argument costs the
-    call about 0.15 us, a tenth of a short query; the caller keeps those buffers alive during the
+    bytes per entry, at least 2: the last entry is the held slot, see below; the workspace's has
+    at least 9); ``cfg_addr``: the address of the planner's settings (``N_CFG`` float64, ``C_*``
+    slots); ``trace_addr``: when tracing, the address of 2 x cells uint8 (expanded, touched
+    masks), else unused. Addresses, not arrays: the three array arguments this spares cost the
+    call 0.11-0.15 us to convert (measured); the caller keeps those buffers alive during the
     call. Writes the counts, the path's diagonal / straight steps and chain length into the
     header. Start and goal are checked here (status < 0 names which is outside or blocked), so
     the caller need not.
@@ -393,34 +397,48 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
     size = 1
     peak = 1
     status = np.int64(NOT_FOUND)
-    while size > 0:
-        n = hiv[_ix(hn0 + 0)]
-        gpop = hfv[_ix(2 * 0 + 1)]
-        # ---- pop the root: sift the last entry down from the top
-        size -= 1
-        fv = hfv[_ix(2 * (size))]
-        gv = hfv[_ix(2 * (size) + 1)]
-        nv = hiv[_ix(hn0 + size)]
-        i = 0
-        while True:
-            c = 2 * i + 1
-            if c >= size:
-                break
-            if c + 1 < size:
-                # the lesser child without a branch (which child wins is unpredictable)
-                c += np.int64(_key_less_nb(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)], hiv[_ix(hn0 + c + 1)],
-                                           hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]))
-            if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
-                hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
-                hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
-                hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + c)]
-                i = c
-            else:
-                break
-        if size > 0:
-            hfv[_ix(2 * i)] = fv
-            hfv[_ix(2 * i + 1)] = gv
-            hiv[_ix(hn0 + i)] = nv
+    # ``held``: the open list's least entry, when the last expansion generated it - a successor
+    # that beats the heap's root waits here instead of being pushed and popped straight back
+    # (on a route that keeps f, the next node to expand is mostly the last one's successor). The
+    # slot always holds an entry less than all in the heap, so the nodes come out in the same order.
+    # Not for Dijkstra (h = 0): a successor's f = g then exceeds its parent's, and seldom the root's
+    hold = hmode != 0
+    held = False
+    hs = hcap - 1  # the held entry's place: the heap's last entry, kept out of its use
+    while size > 0 or held:
+        if held:
+            n = hiv[_ix(hn0 + hs)]
+            gpop = hfv[_ix(2 * hs + 1)]
+            held = False
+        else:
+            n = hiv[_ix(hn0 + 0)]
+            gpop = hfv[_ix(2 * 0 + 1)]
+            # ---- pop the root: sift the last entry down from the top
+            size -= 1
+            fv = hfv[_ix(2 * (size))]
+            gv = hfv[_ix(2 * (size) + 1)]
+            nv = hiv[_ix(hn0 + size)]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size:
+                    # the lesser child without a branch (which child wins is unpredictable)
+                    c += np.int64(_key_less_nb(hfv[_ix(2 * c + 2)], hfv[_ix(2 * c + 3)],
+                                               hiv[_ix(hn0 + c + 1)],
+                                               hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)]))
+                if _key_less(hfv[_ix(2 * c)], hfv[_ix(2 * c + 1)], hiv[_ix(hn0 + c)], fv, gv, nv):
+                    hfv[_ix(2 * i)] = hfv[_ix(2 * c)]
+                    hfv[_ix(2 * i + 1)] = hfv[_ix(2 * c + 1)]
+                    hiv[_ix(hn0 + i)] = hiv[_ix(hn0 + c)]
+                    i = c
+                else:
+                    break
+            if size > 0:
+                hfv[_ix(2 * i)] = fv
+                hfv[_ix(2 * i + 1)] = gv
+                hiv[_ix(hn0 + i)] = nv
         # lazy deletion: an entry is stale once its node is closed or has a smaller g
         gs = i32[_ix(og + 2 * n)]
         gd = i32[_ix(og + 2 * n + 1)]
@@ -438,8 +456,7 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
         ns = 0  # successors of n, generated first, then relaxed in order
         if jps == 0:
             for k in range(8):
-                dr = _DRT[k]
-                dc = _DCT[k]
+                dr, dc = _dir_step(k)
                 m = n + dr * width + dc
                 touched += 1
                 if tracing:
@@ -603,8 +620,7 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
                     cnt = 0
             for kd in range(cnt):
                 k = (seq >> (4 * kd)) & 15
-                dr = _DRT[k]
-                dc = _DCT[k]
+                dr, dc = _dir_step(k)
                 diagonal = dr != 0 and dc != 0
                 a = n
                 b = n
@@ -750,9 +766,6 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
             i32[_ix(og + 2 * m)] = ms
             i32[_ix(og + 2 * m + 1)] = md
             i32[_ix(op + m)] = n
-            if size == hcap:
-                hdr[H_STATUS] = HEAP_FULL
-                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             mr = _row(m, divm, width)
             if exact:
                 fv = _f_exact(ms, md, mr - pgr, m - mr * width - pgc)
@@ -761,6 +774,27 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
                 if hmode == 3:
                     hv = hv * _density_factor(u64, ob, rw, rows, cols, mr, m - mr * width, hk, ignore, alpha)
                 fv = ng + weight * hv
+            if hold:
+                if not held and (size == 0 or _key_less(fv, ng, m, hfv[_ix(0)], hfv[_ix(1)], hiv[_ix(hn0)])):
+                    held = True
+                    hfv[_ix(2 * hs)] = fv
+                    hfv[_ix(2 * hs + 1)] = ng
+                    hiv[_ix(hn0 + hs)] = m
+                    continue
+                if held and _key_less(fv, ng, m, hfv[_ix(2 * hs)], hfv[_ix(2 * hs + 1)], hiv[_ix(hn0 + hs)]):
+                    # m is the new least entry: the held one goes into the heap
+                    fh = hfv[_ix(2 * hs)]
+                    gh = hfv[_ix(2 * hs + 1)]
+                    nh = hiv[_ix(hn0 + hs)]
+                    hfv[_ix(2 * hs)] = fv
+                    hfv[_ix(2 * hs + 1)] = ng
+                    hiv[_ix(hn0 + hs)] = m
+                    fv = fh
+                    ng = gh
+                    m = nh
+            if size == hs:
+                hdr[H_STATUS] = HEAP_FULL
+                return HEAP_FULL, 0, 0, 0, 0, 0, 0, 0, 0
             i = size
             size += 1
             if size > peak:

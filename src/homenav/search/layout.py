@@ -23,8 +23,8 @@ H_TS, H_BNS = 28, 30
 # ceil(2^40 / width) when (id * it) >> 40 == id // width for every padded id (else 0)
 H_DIVM = 31
 # the open list's buffer (a second array, grown by the caller): its address and capacity in entries;
-# kept here, not passed per query, because each array argument costs the compiled call about 0.15 us
-# to convert, a tenth of a few-us query
+# kept here, not passed per query: with the settings and trace masks also passed as addresses, the
+# compiled call converts one array argument instead of four (0.11-0.15 us less per call, measured)
 H_HEAP, H_HCAP = 32, 33
 # the chain arena (int64 rows of (row, col), a third array): its address, rows, and rows used. With
 # ``C_KEEP`` the search appends each found query's chain (its jump points, or every path cell for
