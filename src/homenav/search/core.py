@@ -267,8 +267,10 @@ class Workspace:
 
     @heap.setter
     def heap(self, buf: np.ndarray) -> None:
-        if buf.dtype != np.uint8 or buf.ndim != 1 or not buf.flags.c_contiguous:
-            raise ValueError("the heap buffer must be a contiguous 1-D uint8 array")
+        if buf.dtype != np.uint8 or buf.ndim != 1 or not buf.flags.c_contiguous or buf.nbytes < 40:
+            # (the kernel keeps its held entry in the last one of at least two, unchecked)
+            raise ValueError("the heap buffer must be a contiguous 1-D uint8 array of at least 2 entries "
+                             "(40 bytes)")
         self._heap = buf
         self.hdr[K.H_HEAP], self.hdr[K.H_HCAP] = buf.ctypes.data, buf.nbytes // 20
 
