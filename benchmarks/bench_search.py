@@ -499,8 +499,9 @@ def run_pathfinding(grid, queries):
 
 def bench_overhead(args):
     print("\n## Python overhead of one plan() call beyond the kernel\n")
-    print("Mean per query over the same queries: `plan()` in a loop (results dropped at once, or kept "
-          "in a list: then each call first builds the kept previous result's path and jump points), one "
+    print("Mean per query over the same queries: `plan()` in a loop (results dropped at once, when the "
+          "next call reuses the result object, or kept in a list: each a new object, its paths not "
+          "built, the kernel having written its chain to the workspace's arena), one "
           "`plan_many` call, the compiled search called directly from a Python loop with the same "
           "arguments `plan()` passes it (so `plan()` minus it is the Python of `plan()`), and the search "
           "time the kernel measures itself (`time_s`). Least of 7 rounds of the whole set.\n")
