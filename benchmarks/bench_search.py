@@ -528,7 +528,9 @@ def bench_overhead(args):
                 mem, cfg = ws.mem, call.cfg.ctypes.data
                 t0 = th()
                 for a in args4:
-                    kernel(mem, cfg, 0, a[0], a[1], a[2], a[3])
+                    # as plan() does, a full chain arena is replaced, so the kernel writes every chain
+                    if kernel(mem, cfg, 0, a[0], a[1], a[2], a[3])[6] < 0:
+                        ws.arena = np.empty_like(ws.arena)
                 direct = min(direct, (th() - t0) / len(pairs))
                 t0 = th()
                 for s, g in pairs:

@@ -288,6 +288,7 @@ class Workspace:
             raise ValueError("the chain arena must be a contiguous (n, 2) int64 array")
         self._arena = buf
         self.hdr[K.H_ARENA], self.hdr[K.H_ACAP], self.hdr[K.H_AUSED] = buf.ctypes.data, len(buf), 0
+        self.last = None  # so a result plan() may reuse always has its chain in the current arena
 
     def chain_to_new_arena(self, out: tuple) -> tuple:
         """The last query was found but its chain did not fit the arena: start a new one and copy
@@ -449,7 +450,7 @@ def _fast_path(call: Call):
         if last is not None and getrefcount(last) <= sole and not weakrefs(last):
             c = last._c
             t = last._t
-            if c[0] is name and c[3] == succ and c[2] is ws._arena and len(t) == 1:
+            if c[0] is name and c[3] == succ and len(t) == 1:
                 spare = t  # held by the workspace alone, its path never built: it takes this query's values
         try:
             sr, sc = start
