@@ -39,8 +39,9 @@ class PlanResult:
         reason: empty if found, else why not (e.g. "goal unreachable from start").
 
     A found result made by the search kernel is a read-only subclass whose ``path`` and
-    ``jump_points`` are built from the search tree on first access (see
-    :mod:`homenav.search.core`); the values are the same.
+    ``jump_points`` are built on first access from the chain the kernel kept for it (see
+    :mod:`homenav.search.core`); the values are the same. Either array may be a view into that
+    chain's buffer: copy it before changing it in place if other code reads the result too.
 
     >>> import numpy as np
     >>> r = PlanResult("jps", True, np.array([[0, 0], [1, 1]]), np.array([[0, 0], [1, 1]]), 2 ** 0.5,
