@@ -177,15 +177,16 @@ class PlanBatch:
 
     def path(self, i: int) -> np.ndarray:
         """Query ``i``'s cells ``(k, 2)``, start to goal (empty if not found)."""
-        jp = self.jumps(i)
+        from homenav.search.core import kernels  # (core imports this module)
+
+        jp = np.ascontiguousarray(self.jumps(i), dtype=np.int64)
         if len(jp) == 0:
             return np.zeros((0, 2), dtype=np.int64)
-        cells = [jp[0]]
-        for a, b in zip(jp[:-1], jp[1:], strict=True):
-            n = int(np.abs(b - a).max())
-            step = np.sign(b - a)
-            cells.extend(a + step * k for k in range(1, n + 1))
-        return np.array(cells, dtype=np.int64)
+        # each segment is straight or diagonal: its cells are its longer side
+        cells = 1 + int(np.abs(np.diff(jp, axis=0)).max(axis=1).sum())
+        path = np.empty((cells, 2), dtype=np.int64)
+        kernels().expand_chain(jp, path)
+        return path
 
     @classmethod
     def _empty(cls, planner: str, resolution_m: float) -> PlanBatch:
