@@ -161,13 +161,13 @@ def test_batch_above_the_documented_limit_is_refused():
 @given(queries(25), st.sampled_from([("jps", {}), ("jps", {"prune": True}), ("adaptive-jps", {}),
                                      ("astar", {}), ("dijkstra", {})]))
 def test_results_stay_valid_while_later_queries_reuse_the_workspace(q, planner):
-    # a kept result's chain is copied out of the search tree before the next query; its path and
-    # jump points are built from that copy when read
+    # a kept result's chain is in the workspace's chain arena, which later queries do not touch;
+    # its path and jump points are built from there when read
     occ, s, t = q
     grid = GridMap(occ, 1.0)
     name, params = planner
     p = make_planner(name, **params)
-    kept = p.plan(grid, s, t)  # not looked at yet: its path still lives in the search tree
+    kept = p.plan(grid, s, t)  # not looked at yet: its path is built when read, after the others
     fresh = make_planner(name, **params)
     for other in (p.plan(grid, t, s), fresh.plan(grid, s, s), p.plan_many(grid, [t], [s])):
         assert other is not None

@@ -940,8 +940,7 @@ def batch_kernel(mem, cfg, starts, goals, out_i, out_f, chain_buf):
 def _write_chain(hdr, parent, width, chain_buf, used, m):
     """Write the last query's ``m`` jump points (its search chain with the turning cell of every
     diagonal-then-straight segment) into ``chain_buf[used:used + m]``, backwards from the goal.
-    Each node's row is found once, by ``_row``'s multiplication (a division per node cost a
-    ``plan()`` of 20 jump points about 0.5 us)."""
+    Each node's row is found once, by ``_row``'s multiplication, as in the search."""
     divm = hdr[H_DIVM]
     v = hdr[H_GOAL]
     r = _row(v, divm, width)
