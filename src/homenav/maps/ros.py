@@ -140,8 +140,9 @@ def read_ros_map(
         if not ignore_yaw:
             raise MapFormatError(
                 yaml_path,
-                f"origin yaw {yaw!r} is not 0; rotated maps are not supported (pass ignore_yaw=True "
-                "to drop the rotation)",
+                f"origin yaw {yaw!r} is not 0; rotated maps are not supported (set the yaw to 0 in the "
+                "file to use the map unrotated, world axes along the image's, or pass ignore_yaw=True to "
+                "read_ros_map)",
                 key="origin",
             )
         warnings.warn(f"{yaml_path}: origin yaw {yaw} ignored; the map is used unrotated", stacklevel=2)
