@@ -67,6 +67,22 @@ def test_pairs_file_round_trip_is_bit_identical(tmp_path_factory, rows):
     assert read_pairs(p) == pairs
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(_coord, _coord, _coord, _coord, st.integers(0, 2**62)), min_size=1, max_size=5))
+def test_pairs_file_with_seeds_round_trip(tmp_path_factory, rows):
+    pairs = [NavPair("layout:3", (a, b), (c, d), seed) for a, b, c, d, seed in rows]
+    p = tmp_path_factory.mktemp("pairs") / "pairs.csv"
+    p.write_text(format_pairs(pairs))
+    assert p.read_text().splitlines()[0].endswith(",seed") and read_pairs(p) == pairs
+
+
+def test_pairs_with_and_without_seeds_are_not_written_together():
+    with pytest.raises(InvalidParameterError, match="some have a seed"):
+        format_pairs([NavPair("home", (0, 0), (1, 1), 3), NavPair("home", (0, 0), (1, 1))])
+    with pytest.raises(InvalidParameterError, match="seed must be an integer >= 0"):
+        NavPair("home", (0, 0), (1, 1), -1)
+
+
 @pytest.mark.parametrize("text, msg", [
     ("", "no header"),
     ("map,x\n", "line 1: expected the header"),
@@ -75,6 +91,9 @@ def test_pairs_file_round_trip_is_bit_identical(tmp_path_factory, rows):
     ("map,start_x_m,start_y_m,goal_x_m,goal_y_m\nhome,1,nan,3,4\n", "line 2: start_y_m 'nan' is not finite"),
     ("map,start_x_m,start_y_m,goal_x_m,goal_y_m\n,1,2,3,4\n", "line 2: empty map field"),
     ("map,start_x_m,start_y_m,goal_x_m,goal_y_m\n", "no pairs"),
+    ("map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\nhome,1,2,3,4\n", "line 2: expected 6 fields"),
+    ("map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\nhome,1,2,3,4,-1\n", "line 2: seed '-1' is not an"),
+    ("map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\nhome,1,2,3,4,2.5\n", "line 2: seed '2.5' is not an"),
 ])
 def test_malformed_pairs_file_names_file_and_line(tmp_path, text, msg):
     p = tmp_path / "pairs.csv"
@@ -201,6 +220,25 @@ def test_evaluate_runs_writes_files_and_reruns_the_same_pairs(tmp_path, capsys):
     rows2 = list(csv.DictReader((out2 / "episodes.csv").open()))
     keys = ("start_x_m", "start_y_m", "goal_x_m", "goal_y_m", "cause", "time_s", "travelled_m")
     assert code == 0 and [[r[k] for k in keys] for r in rows] == [[r[k] for k in keys] for r in rows2]
+
+
+def test_one_row_of_pairs_csv_alone_replays_its_episode_with_movers(tmp_path, capsys):
+    # the episode's seed places its movers; pairs.csv carries it, so a failing row can be rerun
+    # alone (it used to get --seed plus its new index, 0: other movers, another episode)
+    out = tmp_path / "e"
+    args = ("--obstacles", "2", "--config", "paper", "--policy", "fixed", "--time-limit", "8", "--no-figures")
+    code, _, _ = _run(capsys, "evaluate", "--map", "home", "--pairs", "3", "--seed", "11", *args,
+                      "--out", str(out))
+    assert code == 0
+    lines = (out / "pairs.csv").read_text().splitlines()
+    assert lines[0].endswith(",seed") and [ln.rsplit(",", 1)[1] for ln in lines[1:]] == ["11", "12", "13"]
+    (tmp_path / "last.csv").write_text(lines[0] + "\n" + lines[-1] + "\n")
+    code, _, _ = _run(capsys, "evaluate", "--pairs-file", str(tmp_path / "last.csv"), *args,
+                      "--out", str(tmp_path / "r"))
+    full = list(csv.DictReader((out / "episodes.csv").open()))[-1]
+    alone = next(csv.DictReader((tmp_path / "r" / "episodes.csv").open()))
+    keys = ("seed", "movers_placed", "cause", "cause_t_s", "time_s", "travelled_m", "clearance_min_m")
+    assert code == 0 and [alone[k] for k in keys] == [full[k] for k in keys]
 
 
 def test_evaluate_pairs_file_with_a_point_in_a_wall_names_the_line(tmp_path, capsys):

@@ -5,9 +5,10 @@ failure (stall, oscillation, wall or mover collision, timeout while progressing,
 and prints per map group and configuration the arrival rate with a 95 % confidence interval, the
 mean time and speed of the arrivals, travelled over planned length, the minimum clearance and the
 count per cause. Writes into ``--out``: ``episodes.csv`` (one row per episode), ``summary.md`` and
-``summary.csv``, ``pairs.csv`` (the pairs used: pass it back with ``--pairs-file`` to rerun the
-same queries) and ``failures/`` (one trajectory figure per failed episode, the failure point
-marked and the moving obstacles where they were at that moment).
+``summary.csv``, ``pairs.csv`` (the pairs used, each with its episode's seed: pass it back, or
+any of its rows, with ``--pairs-file`` to rerun the same episodes) and ``failures/`` (one
+trajectory figure per failed episode, the failure point marked and the moving obstacles where
+they were at that moment).
 """
 
 from __future__ import annotations
@@ -52,9 +53,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--pairs", type=int, default=10, metavar="N",
                    help="start/goal pairs per map (seeds for 'paper'; layouts take one each); default 10")
     p.add_argument("--pairs-file", action="append", default=None, metavar="CSV",
-                   help="run exactly the pairs of this file (written as pairs.csv by an earlier run); "
+                   help="run exactly the pairs of this file (written as pairs.csv by an earlier run, "
+                        "with each episode's seed: any of its rows alone replays that episode); "
                         "repeatable: the files' pairs one after another")
-    p.add_argument("--seed", type=int, default=0, help="seed of the pairs and of the episodes (default 0)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the pairs and of the episodes (default 0; a pairs file's seed column, "
+                        "when it has one, gives its episodes' seeds)")
     p.add_argument("--obstacles", type=int, default=0, metavar="K",
                    help="shuttling obstacles laid across each pair's global path (default 0)")
     p.add_argument("--config", default="default", metavar="NAMES",

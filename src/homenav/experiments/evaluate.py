@@ -178,8 +178,8 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
 
     if pairs is not None:
         for i, p in enumerate(pairs):
-            entry = by_spec.get(p.map) or MapEntry(p.map, _label(Path(p.map)), _label(Path(p.map)), unknown)
-            add(entry, i, p, seed + i)
+            entry = by_spec.get(p.map) or _entry_of_pair_spec(p.map, unknown)
+            add(entry, i, p, seed + i if p.seed is None else p.seed)
         return out
     for entry in entries:
         if entry.group == "paper":
@@ -190,6 +190,13 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
         for i, p in enumerate(entry_pairs(entry, grid, pairs_per_map, seed, inflation_m)):
             add(entry, i, p, seed + i)
     return out
+
+
+def _entry_of_pair_spec(spec: str, unknown: str) -> MapEntry:
+    """The entry of a pairs file's map that ``--map`` did not name (a layout keeps its group)."""
+    if spec.startswith("layout:"):
+        return MapEntry(spec, spec.replace(":", "-", 1), "layouts")
+    return MapEntry(spec, _label(Path(spec)), _label(Path(spec)), unknown)
 
 
 def entry_pairs(entry: MapEntry, grid: GridMap, n: int, seed: int, inflation_m: float) -> list[NavPair]:
@@ -204,11 +211,13 @@ def entry_pairs(entry: MapEntry, grid: GridMap, n: int, seed: int, inflation_m: 
 
 
 def suite_pairs(tasks: list[Task]) -> list[NavPair]:
-    """The distinct pairs of ``tasks`` in order (for the pairs file)."""
+    """The distinct pairs of ``tasks`` in order, each with its episode's seed (for the pairs file:
+    any of its rows run alone replays that episode)."""
     seen: dict = {}
     for t in tasks:
         if t.pair is not None:
-            seen.setdefault((t.entry.spec, t.pair), t.pair)
+            p = dataclasses.replace(t.pair, seed=t.seed)
+            seen.setdefault((t.entry.spec, p), p)
     return list(seen.values())
 
 

@@ -8,12 +8,16 @@ distance. Start and goal are at least ``min_separation_m`` apart (straight line)
 
 Pairs file (CSV, one header line, ``#`` comment lines allowed)::
 
-    map,start_x_m,start_y_m,goal_x_m,goal_y_m
-    home,0.5,0.5,7.5,7.1
+    map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed
+    home,0.5,0.5,7.5,7.1,0
 
-``map`` is the map spec the pair belongs to (a built-in name or a file path as given to
-``homenav evaluate --map``); metres are world coordinates. Numbers are written with ``repr`` so a
-pair read back is bit-identical.
+``map`` is the map spec the pair belongs to (a built-in name, a file path as given to
+``homenav evaluate --map``, or ``layout:SEED`` for a generated layout); metres are world
+coordinates. ``seed`` (an optional column: every row has one or none does) is the episode's seed,
+which places its moving obstacles: ``homenav evaluate`` writes it, so any row of its
+``pairs.csv`` run alone replays exactly that episode (without the column an episode's seed is
+``--seed`` plus the row's index, which changes when rows are taken out). Numbers are written with
+``repr`` so a pair read back is bit-identical.
 """
 
 from __future__ import annotations
@@ -31,20 +35,26 @@ from homenav.errors import InvalidParameterError, MapFormatError, QueryError
 from homenav.maps.grid import GridMap
 
 PAIRS_HEADER = ("map", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m")
+#: the header of a pairs file whose rows carry their episode's seed
+PAIRS_HEADER_SEEDED = (*PAIRS_HEADER, "seed")
 
 
 @dataclass(frozen=True)
 class NavPair:
-    """One navigation query: a map spec and a start and goal in world metres."""
+    """One navigation query: a map spec, a start and goal in world metres, and optionally the seed
+    of its episode (``None``: the suite's seed plus the pair's index)."""
 
     map: str
     start_xy_m: tuple[float, float]
     goal_xy_m: tuple[float, float]
+    seed: int | None = None
 
     def __post_init__(self) -> None:
         for key in ("start_xy_m", "goal_xy_m"):
             x, y = getattr(self, key)
             object.__setattr__(self, key, (float(x), float(y)))
+        if self.seed is not None:
+            object.__setattr__(self, "seed", _non_negative_int("seed", self.seed))
 
     @property
     def distance_m(self) -> float:
@@ -122,13 +132,23 @@ def sample_pairs(grid: GridMap, n: int, seed: int, inflation_m: float, map_spec:
 
 
 def format_pairs(pairs: list[NavPair]) -> str:
-    """The pairs file text of ``pairs``."""
+    """The pairs file text of ``pairs`` (with the ``seed`` column when the pairs have seeds).
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Some pairs have a seed and others not (a file has the column for every row or none).
+    """
+    seeded = {p.seed is not None for p in pairs}
+    if len(seeded) > 1:
+        raise InvalidParameterError("pairs to write: some have a seed and some not")
+    with_seed = seeded == {True}
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(PAIRS_HEADER)
+    w.writerow(PAIRS_HEADER_SEEDED if with_seed else PAIRS_HEADER)
     for p in pairs:
-        w.writerow([p.map, repr(p.start_xy_m[0]), repr(p.start_xy_m[1]), repr(p.goal_xy_m[0]),
-                    repr(p.goal_xy_m[1])])
+        row = [p.map, *(repr(v) for v in (*p.start_xy_m, *p.goal_xy_m))]
+        w.writerow([*row, str(p.seed)] if with_seed else row)
     return buf.getvalue()
 
 
@@ -143,8 +163,8 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
     Raises
     ------
     homenav.errors.MapFormatError
-        The file is missing, has no header, or a line has the wrong number of fields or a value
-        that is not a finite number.
+        The file is missing, has no header, or a line has the wrong number of fields, a value
+        that is not a finite number or a seed that is not an integer >= 0.
     """
     path = Path(path)
     try:
@@ -155,6 +175,7 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
         raise MapFormatError(path, f"cannot read pairs file: {exc}") from None
     out: list[tuple[int, NavPair]] = []
     header_seen = False
+    header: tuple[str, ...] = PAIRS_HEADER
     for lineno, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
@@ -164,14 +185,22 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
             raise MapFormatError(path, f"malformed CSV: {exc}", line=lineno) from None
         fields = [f.strip() for f in fields]
         if not header_seen:
-            if tuple(fields) != PAIRS_HEADER:
-                raise MapFormatError(path, f"expected the header {','.join(PAIRS_HEADER)}", line=lineno)
+            if tuple(fields) not in (PAIRS_HEADER, PAIRS_HEADER_SEEDED):
+                raise MapFormatError(path, f"expected the header {','.join(PAIRS_HEADER)}[,seed]",
+                                     line=lineno)
+            header = tuple(fields)
             header_seen = True
             continue
-        if len(fields) != len(PAIRS_HEADER):
-            raise MapFormatError(path, f"expected {len(PAIRS_HEADER)} fields, got {len(fields)}", line=lineno)
+        if len(fields) != len(header):
+            raise MapFormatError(path, f"expected {len(header)} fields, got {len(fields)}", line=lineno)
         if not fields[0]:
             raise MapFormatError(path, "empty map field", line=lineno)
+        seed = None
+        if len(header) == len(PAIRS_HEADER_SEEDED):
+            f = fields.pop()
+            if not (f.isascii() and f.isdigit()) or len(f) > 20:
+                raise MapFormatError(path, f"seed {f!r} is not an integer >= 0", line=lineno)
+            seed = int(f)
         vals = []
         for name, f in zip(PAIRS_HEADER[1:], fields[1:], strict=True):
             try:
@@ -181,7 +210,7 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
             if not math.isfinite(v):
                 raise MapFormatError(path, f"{name} {f!r} is not finite", line=lineno)
             vals.append(v)
-        out.append((lineno, NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3]))))
+        out.append((lineno, NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3]), seed)))
     if not header_seen:
         raise MapFormatError(path, "empty pairs file (no header)")
     if not out:

@@ -230,7 +230,8 @@ class Scenario:
             missing = "start" if self.start_xy_m is None else "goal"
             raise ScenarioError(
                 f"scenario on map '{self.map_label}' needs a {missing} in metres (only built-in maps have "
-                f"defaults): give --{missing} X,Y on the command line or '{missing}: [x, y]' in a scenario file"
+                f"defaults): give --{missing} X,Y on the command line or '{missing}: [x, y]' in a "
+                "scenario file"
             )
         b = load_builtin(self.map)
         return dataclasses.replace(self, start_xy_m=self.start_xy_m or b.start_xy_m,
