@@ -158,3 +158,30 @@ def test_goal_shortcut_alone_makes_the_goal_the_only_successor_without_intermedi
     assert hidden.found and hidden.expanded > 1
     with pytest.raises(InvalidParameterError, match="goal_shortcut"):
         make_planner("jps", goal_shortcut="yes")
+
+
+@pytest.mark.parametrize("shape", [(64, 90), (65, 90), (66, 90), (90, 65), (130, 7), (7, 130)])
+@pytest.mark.parametrize("corner_cutting", [False, True])
+def test_kernel_equals_reference_where_scans_cross_words_and_runs_reach_the_border(shape, corner_cutting):
+    """Maps whose padded rows or columns (66 to 68 cells, 132) span more than one 64-bit word of the
+    free and stop bit sets (the 30-cell maps of the property test never fill a word), taller than
+    wide and wider than tall, sparse enough that jumps and the goal shortcut run on to the edge."""
+    rng = np.random.default_rng(sum(shape))
+    occ = rng.random(shape) < 0.03
+    grid = GridMap(occ, 1.0)
+    free = np.argwhere(~occ)
+    corners = [(0, 0), (0, shape[1] - 1), (shape[0] - 1, 0), (shape[0] - 1, shape[1] - 1)]
+    pairs = [(tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j]))
+             for i, j in rng.integers(len(free), size=(6, 2))]
+    pairs += [(a, b) for a in corners for b in corners if a != b and not occ[a] and not occ[b]]
+    for rules in ("classic", "shortcut", "prune"):
+        params, ref_params = _reference_kwargs("jps", grid, 0.0, False, rules)
+        p = make_planner("jps", corner_cutting=corner_cutting, **params)
+        for s, t in pairs:
+            r = p.plan(grid, s, t)
+            ref = reference_search(occ, s, t, corner_cutting=corner_cutting, **ref_params)
+            assert (r.found, r.expanded, r.generated, r.touched) == (ref.found, ref.expanded, ref.generated,
+                                                                      ref.touched), (rules, s, t)
+            if r.found:
+                assert r.cost_cells == ref.cost_cells
+                assert [tuple(q) for q in r.path] == ref.path
