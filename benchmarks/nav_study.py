@@ -95,9 +95,6 @@ CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
 CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
 # K: J with the clearance term saturated at what the route itself keeps within the horizon's reach
 CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})   # the default configuration
-# K + a rollout may end in a mover's lane strip while the lane's mover is predicted away from its end
-CANDIDATES["L1"] = _plus("K", dwa={"lane_stop_s": 1.0})
-CANDIDATES["L2"] = _plus("K", dwa={"lane_stop_s": 2.0})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

@@ -216,36 +216,6 @@ def test_a_robot_touching_a_wall_may_leave_it():
     assert ev.any_admissible
 
 
-def _lane_case(lane_stop_s: float, mover_at):
-    """A robot 1 m before a lane across its way (x = 2, y 1..5); the lane's mover's predicted disc
-    stays at ``mover_at`` (a segment) for every check instant. Returns the evaluation and which
-    rollout ends lie inside the lane's strip."""
-    g = GridMap(np.zeros((60, 60), dtype=bool), 0.1)
-    cfg = DWAConfig(mover_hold_s=1.0, lane_stop_s=lane_stop_s)
-    dwa = DWA(config=cfg)
-    st0 = RobotState(1.0, 3.0, 0.0, v_mps=0.5)
-    seg = np.tile(np.asarray(mover_at, dtype=float), (1, len(dwa.hold_times()), 1))
-    lanes = np.array([[2.0, 1.0, 2.0, 5.0]])
-    snap = ObstacleSnapshot(np.array([[mover_at[0], mover_at[1]]]), np.zeros((1, 2)), np.array([0.2]))
-    ev = dwa.evaluate(st0, (4.0, 3.0), g, snap, obstacle_segments=seg, obstacle_lanes=lanes)
-    reach = 0.2 + 0.15 + cfg.lane_margin_m
-    in_strip = np.abs(ev.end_poses[:, 0] - 2.0) < reach
-    return ev, in_strip
-
-
-def test_a_rollout_may_end_in_a_lane_only_while_its_mover_is_predicted_away():
-    far = (2.0, 5.0, 2.0, 5.0)  # the mover at its lane's far end, staying there
-    ev, in_strip = _lane_case(0.0, far)
-    assert in_strip.any() and not (ev.admissible & in_strip).any()  # lane_stop_s 0: never in a strip
-    ev, in_strip = _lane_case(1.5, far)
-    assert (ev.admissible & in_strip).any()
-    # the mover predicted anywhere along its lane: its strip is no place to stop, as before
-    ev, in_strip = _lane_case(1.5, (2.0, 1.0, 2.0, 5.0))
-    assert not (ev.admissible & in_strip).any()
-    with pytest.raises(InvalidParameterError, match="lane_stop_s"):
-        DWAConfig(lane_stop_s=-1.0)
-
-
 # ------------------------------------------------------------------ prediction
 def _shuttle(a: float, b: float, s0: float, d: float, x: float) -> float:
     """Brute force: walk ``x`` metres from s0 in direction d, turning at a and b."""

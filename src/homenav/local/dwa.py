@@ -260,12 +260,6 @@ class DWAConfig:
     #: speed, the robot would leave every lane within this long without meeting a mover or a wall
     #: -- so two lanes side by side can be crossed in one go (0: no such continuation).
     mover_commit_s: float = 0.0
-    #: With lanes given: a rollout may also end inside a lane's strip if that lane's mover, as
-    #: predicted, keeps clear of the rollout's end (by ``lane_margin_m``) for this long after the
-    #: horizon. Why: a doorway or corridor the lane runs through is otherwise closed for good (the
-    #: robot waits beside it to the time limit), while the prediction knows when the mover is away
-    #: (0: no rollout ends in a strip unless it leaves one the robot is in).
-    lane_stop_s: float = 0.0
     #: ``"constant"`` (SPEC: each sample rolled out at constant (v, omega), sampled in one control
     #: period's window) or ``"ramp"`` (Trajectory Rollout: targets reachable within the horizon,
     #: each rollout accelerating toward its target; :mod:`homenav.local.trajectories`).
@@ -338,7 +332,6 @@ class DWAConfig:
         check_non_negative("DWA mover_hold_s", self.mover_hold_s)
         check_non_negative("DWA lane_margin_m", self.lane_margin_m)
         check_non_negative("DWA mover_commit_s", self.mover_commit_s)
-        check_non_negative("DWA lane_stop_s", self.lane_stop_s)
         if isinstance(self.critics, str | dict) or not hasattr(self.critics, "__iter__"):
             raise InvalidParameterError(f"DWA critics must be a list of critics, got {self.critics!r}")
         specs = tuple(CriticSpec.coerce(c) for c in self.critics)
@@ -429,15 +422,13 @@ class DWAEvaluation:
 
 def _after_horizon_ok(ro, grid: GridMap, seg: np.ndarray, lanes: np.ndarray, rad: np.ndarray,
                       robot_radius_m: float, margin_m: float, dt_s: float, n_hold: int,
-                      n_commit: int, n_lane: int = 0) -> np.ndarray:
+                      n_commit: int) -> np.ndarray:
     """Rollouts that leave the robot safe after the horizon (:class:`DWAConfig` ``mover_hold_s``,
     ``lane_margin_m``, ``mover_commit_s``): either *stop* -- the end keeps clear of every shuttle
     lane's strip (or gets out of a strip the robot is in) and of the predicted discs for ``n_hold``
     more checks -- or *drive on* straight at the end speed and be out of every strip within
-    ``n_commit`` checks, meeting no predicted disc and no wall on the way. With ``n_lane`` > 0 an
-    end inside lane j's strip also counts as clear of it if mover j's predicted discs keep
-    ``margin_m`` from it for ``n_lane`` checks. ``seg``: the predicted segments ``(m, k, 4)`` for
-    the checks after the horizon."""
+    ``n_commit`` checks, meeting no predicted disc and no wall on the way. ``seg``: the predicted
+    segments ``(m, k, 4)`` for the checks after the horizon."""
     from homenav.maps.distance import static_clearance_many
 
     n = len(ro)
@@ -464,15 +455,7 @@ def _after_horizon_ok(ro, grid: GridMap, seg: np.ndarray, lanes: np.ndarray, rad
         a, b = lanes[j, :2], lanes[j, 2:]
         d_end = _points_segment(end[:, :2], a, b)
         d_now = float(_points_segment(here[None], a, b)[0])
-        ok = (d_end >= reach[j]) | ((d_now < reach[j]) & (d_end > d_now + 1e-9))
-        if 0 < n_lane <= seg.shape[1] and not ok.all():
-            # the mover's predicted intervals fold at its known turning points, so "away for
-            # n_lane checks" is a window it cannot close (a turning point not yet seen widens them)
-            away = np.ones(n, dtype=bool)
-            for k in range(n_lane):
-                away &= _points_segment(end[:, :2], seg[j, k, :2], seg[j, k, 2:]) > reach[j]
-            ok |= away
-        stop &= ok
+        stop &= (d_end >= reach[j]) | ((d_now < reach[j]) & (d_end > d_now + 1e-9))
     for k in range(min(n_hold, seg.shape[1])):
         stop &= movers_clear(end[:, :2], k)
     if n_commit <= 0:
@@ -566,7 +549,7 @@ class DWA:
 
     def hold_times(self) -> np.ndarray:
         """The instants a predictor is asked for: the rollout's checks, then the hold checks."""
-        after = max(self.config.mover_hold_s, self.config.mover_commit_s, self.config.lane_stop_s)
+        after = max(self.config.mover_hold_s, self.config.mover_commit_s)
         n_hold = int(math.ceil(after / self.dt_s - 1e-9))
         return self.dt_s * np.arange(1, self.n_steps + n_hold + 1)
 
@@ -605,9 +588,8 @@ class DWA:
         perceived disc per check instant (:meth:`hold_times` gives the instants), replacing the
         constant-velocity prediction (:mod:`homenav.local.prediction`). ``obstacle_lanes``
         (``(m, 4)``, NaN rows ignored): the lanes of shuttling discs; no rollout may end within
-        the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is
-        in or, with ``lane_stop_s``, the lane's mover is predicted away from its end that long
-        (:func:`_after_horizon_ok`). ``goal_xy_m`` / ``goal_tolerance_m``: the episode's goal, for
+        the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is in,
+        (:func:`_lane_ok`). ``goal_xy_m`` / ``goal_tolerance_m``: the episode's goal, for
         ``goal_stop`` (ignored without it).
         """
         if not isinstance(state, RobotState):
@@ -681,8 +663,7 @@ class DWA:
             admissible &= _after_horizon_ok(
                 ro, grid, seg[:, self.n_steps:], lanes, rad, rb.radius_m, cfg.lane_margin_m, self.dt_s,
                 int(math.ceil(cfg.mover_hold_s / self.dt_s - 1e-9)),
-                int(math.ceil(cfg.mover_commit_s / self.dt_s - 1e-9)),
-                int(math.ceil(cfg.lane_stop_s / self.dt_s - 1e-9)))
+                int(math.ceil(cfg.mover_commit_s / self.dt_s - 1e-9)))
         if cfg.stationary_sample == "exclude":
             still = (np.abs(v) < 1e-9) & (np.abs(w) < 1e-9)
             if (admissible & ~still).any():
