@@ -588,8 +588,8 @@ class DWA:
         perceived disc per check instant (:meth:`hold_times` gives the instants), replacing the
         constant-velocity prediction (:mod:`homenav.local.prediction`). ``obstacle_lanes``
         (``(m, 4)``, NaN rows ignored): the lanes of shuttling discs; no rollout may end within
-        the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is in,
-        (:func:`_lane_ok`). ``goal_xy_m`` / ``goal_tolerance_m``: the episode's goal, for
+        the two bodies' reach of one (plus ``lane_margin_m``) unless it leaves a lane the robot is in
+        (:func:`_after_horizon_ok`). ``goal_xy_m`` / ``goal_tolerance_m``: the episode's goal, for
         ``goal_stop`` (ignored without it).
         """
         if not isinstance(state, RobotState):
