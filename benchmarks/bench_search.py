@@ -559,6 +559,35 @@ def bench_overhead(args):
           "but reads the clock only around the whole loop; the compiled call includes the per-query "
           "clock reads (each a system call) and the extension's argument conversion.")
     print("\nTarget (issue 12): at most 1 µs beyond the kernel on a small map.")
+    call_floor, clock_pair = call_floor_us()
+    print(f"\nThe floor of any one call: an empty compiled function (numba, JIT) with the kernel's "
+          f"arguments (a byte array, six integers; a 9-tuple back) costs {call_floor:.2f} µs to call from "
+          f"Python, and the two reads of the thread CPU clock that time a query {clock_pair:.2f} µs "
+          "(system calls). A native query shorter than these plus the kernel's own time cannot be "
+          "matched one `plan()` call at a time (warthog's on arena: about 0.3 µs; den312d and the mapf "
+          "rooms, 4-8 µs, where the kernel alone is level with it); `plan_many` is the like-for-like "
+          "comparison there.")
+
+
+def call_floor_us(rounds: int = 9, n: int = 20000) -> tuple[float, float]:
+    """Median µs of one call of an empty compiled function with the kernel's argument types, and of
+    one pair of thread-CPU clock reads (thread CPU time)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def empty(mem, a, b, c, d, e, f):  # pragma: no cover - compiled
+        return 1, 0, 0, 0, 0, 0, 0, 0, 0
+
+    mem = np.zeros(4096, np.uint8)
+    empty(mem, 1, 2, 3, 4, 5, 6)
+    th = time.thread_time
+    calls = []
+    for _ in range(rounds):
+        t0 = th()
+        for _ in range(n):
+            empty(mem, 1, 2, 3, 4, 5, 6)
+        calls.append((th() - t0) / n)
+    return statistics.median(calls) * 1e6, timer_cost() * 1e6
 
 
 PROBE = r"""
