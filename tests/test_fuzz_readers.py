@@ -1,4 +1,4 @@
-"""Seeded mutation fuzzing of every map reader and the scenario loader.
+"""Seeded mutation fuzzing of every map reader, the scenario loader and the pairs file reader.
 
 Each input is a valid file (a fixture, or one made here) put through 1-4 seeded mutations: byte
 and bit flips, insertions, deletions, duplicated runs (the file grows), truncation, and splices of
@@ -16,7 +16,7 @@ reader must, within the budget:
 
 A failure names the reader and the seed; ``mutate(seed_file, seed)`` rebuilds the input exactly.
 The default suite runs :data:`SHORT` inputs per reader; the long campaign (``-m fuzz``, see the
-README) runs :data:`LONG` per reader, 38,000 in all (``HOMENAV_FUZZ_INPUTS`` changes it).
+README) runs :data:`LONG` per reader, 40,000 in all (``HOMENAV_FUZZ_INPUTS`` changes it).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ import numpy as np
 import pytest
 
 from homenav.errors import HomenavError
+from homenav.experiments.pairs import read_pairs
 from homenav.maps import load_map, read_scen
 from homenav.maps.ros import read_pgm, read_ros_map
 from homenav.sim import load_scenario
@@ -191,6 +192,9 @@ def _targets() -> dict:
         "scenario-yaml": ("s.yaml", _scenario_text("yaml"), _validated, {}),
         "scenario-json": ("s.json", _scenario_text("json"), _validated, {}),
         "scenario-toml": ("s.toml", _scenario_text("toml"), _validated, {}),
+        "pairs-csv": ("pairs.csv", b"map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\n# comment\n"
+                      b"home,0.5,0.5,7.5,7.1,0\nlayout:3,2.5,7.300000000000001,2.3,0.9,7000\n"
+                      b'"a,b.yaml",-1e-3,2,3,4,18446744073709551615\n', read_pairs, {}),
     }
 
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, MapFormatError, QueryError
+from homenav.errors import InvalidParameterError, MapFormatError, QueryError, shorten
 from homenav.maps.grid import GridMap
 
 PAIRS_HEADER = ("map", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m")
@@ -199,16 +199,16 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
         if len(header) == len(PAIRS_HEADER_SEEDED):
             f = fields.pop()
             if not (f.isascii() and f.isdigit()) or len(f) > 20:
-                raise MapFormatError(path, f"seed {f!r} is not an integer >= 0", line=lineno)
+                raise MapFormatError(path, f"seed {shorten(f)} is not an integer >= 0", line=lineno)
             seed = int(f)
         vals = []
         for name, f in zip(PAIRS_HEADER[1:], fields[1:], strict=True):
             try:
                 v = float(f)
             except ValueError:
-                raise MapFormatError(path, f"{name} {f!r} is not a number", line=lineno) from None
+                raise MapFormatError(path, f"{name} {shorten(f)} is not a number", line=lineno) from None
             if not math.isfinite(v):
-                raise MapFormatError(path, f"{name} {f!r} is not finite", line=lineno)
+                raise MapFormatError(path, f"{name} {shorten(f)} is not finite", line=lineno)
             vals.append(v)
         out.append((lineno, NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3]), seed)))
     if not header_seen:
