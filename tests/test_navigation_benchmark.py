@@ -250,6 +250,15 @@ def test_evaluate_pairs_file_with_a_point_in_a_wall_names_the_line(tmp_path, cap
     assert code == 2 and "p.csv, line 3: start" in err and "in a wall" in err
 
 
+@pytest.mark.parametrize("spec", ["layout:x", "layout:-5", "layout:"])
+def test_evaluate_pairs_file_with_a_malformed_layout_name_is_one_error(tmp_path, capsys, spec):
+    # it was a bare ValueError from int() (or from numpy's seeding, for a negative seed)
+    p = tmp_path / "p.csv"
+    p.write_text(f"map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\n{spec},1,1,2,2,0\n")
+    code, _, err = _run(capsys, "evaluate", "--pairs-file", str(p), "--out", str(tmp_path / "o"))
+    assert code == 2 and err.count("\n") == 1 and "expected layout:SEED" in err
+
+
 def test_evaluate_runs_the_pairs_of_every_pairs_file_given(tmp_path, capsys):
     # --pairs-file repeated: the files' pairs one after another (it used to keep only the last)
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"

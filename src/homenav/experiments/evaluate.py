@@ -39,7 +39,7 @@ from typing import cast
 
 import numpy as np
 
-from homenav.errors import HomenavError, InvalidParameterError
+from homenav.errors import HomenavError, InvalidParameterError, shorten
 from homenav.experiments.pairs import NavPair, sample_pairs
 from homenav.maps.grid import GridMap
 
@@ -131,6 +131,19 @@ def _shared_set(name: str, data_dir: Path | None) -> list[MapEntry]:
 
 
 _LAYOUTS = re.compile(r"^layouts:(\d+)(?:-(\d+))?$")
+_LAYOUT = re.compile(r"^layout:(\d{1,18})$")
+
+
+def _layout_seed(spec: str) -> int:
+    """The seed of one generated layout's spec ``layout:SEED`` (as suites and pairs files name it)."""
+    m = _LAYOUT.match(spec)
+    if not m:
+        raise InvalidParameterError(f"map {shorten(spec)}: expected layout:SEED, SEED an integer >= 0")
+    return int(m.group(1))
+
+
+def _layout_entry(seed: int) -> MapEntry:
+    return MapEntry(f"layout:{seed}", f"layout-{seed}", "layouts")
 
 
 def _layouts(spec: str) -> list[MapEntry]:
@@ -143,7 +156,7 @@ def _layouts(spec: str) -> list[MapEntry]:
         raise InvalidParameterError(f"map '{spec}': an empty range of layout seeds")
     if len(seeds) > 100_000:
         raise InvalidParameterError(f"map '{spec}': at most 100000 layouts, got {len(seeds)}")
-    return [MapEntry(f"layout:{s}", f"layout-{s}", "layouts") for s in seeds]
+    return [_layout_entry(s) for s in seeds]
 
 
 @functools.lru_cache(maxsize=32)
@@ -153,7 +166,7 @@ def load_entry_grid(spec: str, unknown: str = "occupied") -> GridMap:
     if spec.startswith("layout:"):
         from homenav.experiments.layouts import generate_home
 
-        seed = int(spec.split(":")[1])
+        seed = _layout_seed(spec)
         return generate_home(seed, *LAYOUT_SIZE, LAYOUT_RESOLUTION_M, name=f"layout-{seed}")
     from homenav.maps import load_map
 
@@ -195,7 +208,7 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
 def _entry_of_pair_spec(spec: str, unknown: str) -> MapEntry:
     """The entry of a pairs file's map that ``--map`` did not name (a layout keeps its group)."""
     if spec.startswith("layout:"):
-        return MapEntry(spec, spec.replace(":", "-", 1), "layouts")
+        return _layout_entry(_layout_seed(spec))
     return MapEntry(spec, _label(Path(spec)), _label(Path(spec)), unknown)
 
 
