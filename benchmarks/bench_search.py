@@ -575,7 +575,7 @@ def call_floor_us(rounds: int = 9, n: int = 20000) -> tuple[float, float]:
     import numba
 
     @numba.njit(cache=False)
-    def empty(mem, a, b, c, d, e, f):  # pragma: no cover - compiled
+    def empty(mem, a, b, c, d, e, f):
         return 1, 0, 0, 0, 0, 0, 0, 0, 0
 
     mem = np.zeros(4096, np.uint8)
