@@ -4,7 +4,8 @@ Run:  .venv/bin/python benchmarks/bench_search.py [--quick] [--warthog PATH] [--
           [--pf-queries M] [--no-probes] [--cold]
 
 Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per query the least of
-``--rounds`` interleaved rounds, then the median over the queries):
+``--rounds`` interleaved rounds, default 3, 9 for the native comparison of part 1, then the
+median over the queries):
 
 1. JPS on every shared Moving AI map (a seeded sample of N ``.scen`` lines per map): homenav's
    ``jps`` (classic), ``jps`` with ``goal_shortcut=True`` (+S, warthog ``jps``'s rules) and with
@@ -13,8 +14,9 @@ Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per
    (ShortestPathLab's warthog, not part of homenav) - warthog's ``jps`` and ``jps2`` on exactly the
    same lines (its own per-query ``nanos``, least of the rounds, then the median), with the ratios;
    then the kernel speed: one ``plan_many`` batch over the same lines on the batch's own clock
-   (mean per query) beside warthog's mean. Beside them the native figures quoted in the project's
-   issue 12 (**not run here**). Every cost is checked against the scenario's optimal length.
+   (mean per query) beside warthog's mean of its per-query least over the runs. Beside them the
+   native figures quoted in the project's issue 12 (**not run here**). Every cost is checked
+   against the scenario's optimal length.
 2. The per-map table of all planners on the home map and five maps (as before) with
    python-pathfinding's A* on the first M queries, and the speed-up over it.
 3. Python overhead of one ``plan()`` call beyond the kernel: ``plan()`` minus the batch's per-query
@@ -235,8 +237,8 @@ def bench_native(args, n):
     tc = timer_cost()
     print(f"{n} seeded lines per map (seed {args.seed}); µs per query: homenav thread CPU time of one "
           f"`plan()` call, warthog its own per-query nanos (wall time inside its process); per query the "
-          f"least of {args.rounds} rounds (homenav's and warthog's rounds alternate), then the median over "
-          "the queries, less the timer's own cost (an empty timed region, median of 2001: "
+          f"least of {args.native_rounds} rounds (homenav's and warthog's rounds alternate), then the "
+          "median over the queries, less the timer's own cost (an empty timed region, median of 2001: "
           f"{tc * 1e6:.2f} µs). `+S` = `goal_shortcut=True` (the successor rules of warthog's `jps`: a node "
           "that sees the goal in a successor direction has it as its only successor); `+P` = `prune=True` "
           "(intermediate pruning and the goal shortcut, JPS B+P: the rules of warthog's `jps2`)"
@@ -247,7 +249,7 @@ def bench_native(args, n):
         headers += ["warthog jps", "warthog jps2", "exp w-jps / w-jps2", "jps / w-jps", "jps+S / w-jps",
                     "jps+P / w-jps", "jps+P / w-jps2"]
     headers += ["issue's native jps / jps2 (not run here)", "all optimal"]
-    rows, summary, krows, ksummary = [], [], [], []
+    rows, summary, krows, ksummary, kstrict = [], [], [], [], []
     th = time.thread_time
     for rel in SCEN_FILES:
         path = shared_data_dir() / "movingai" / rel
@@ -263,12 +265,16 @@ def bench_native(args, n):
         goals = np.array([q.goal for q in qs])
         bmean = dict.fromkeys(planners, math.inf)
         wmean = dict.fromkeys(wbest, math.inf)
+        # per round: each batch and warthog's mean of the run that follows it, for paired ratios
+        bround = {k: [] for k in planners}
+        wround = {a: [] for a in wbest}
         for p in planners.values():
             p.plan(grid, qs[0].start, qs[0].goal)
-        for _ in range(args.rounds):
+        for _ in range(args.native_rounds):
             for k, p in planners.items():
                 # kernel speed: the same lines in one batch, in warthog's order, on the batch's own clock
-                bmean[k] = min(bmean[k], p.plan_many(grid, starts, goals).time_s / len(qs))
+                bround[k].append(p.plan_many(grid, starts, goals).time_s / len(qs))
+                bmean[k] = min(bmean[k], bround[k][-1])
             for i, q in enumerate(qs):
                 for k, p in planners.items():
                     t0 = th()
@@ -281,7 +287,10 @@ def bench_native(args, n):
                 wres = run_warthog(args.warthog, mpath, header, qs)
                 for a in wbest:
                     wbest[a] = np.minimum(wbest[a], wres[a]["time"])
-                    wmean[a] = min(wmean[a], float(wres[a]["time"].mean()))
+                    # the strictest figure for warthog: per query its least over the runs, then the
+                    # mean (its per-query clock is wall time, which a busy shared core inflates)
+                    wmean[a] = float(wbest[a].mean())
+                    wround[a].append(float(wres[a]["time"].mean()))
         j, sc, p = med(best["jps"]), med(best["jps+S"]), med(best["jps+P"])
         ok = all(r.found and abs(r.cost_cells - q.optimal) <= q.tolerance
                  for k in planners for r, q in zip(res[k].values(), qs, strict=True))
@@ -295,11 +304,16 @@ def bench_native(args, n):
             summary.append((stem, j / wj, p / wj, p / w2, sc / wj))
         krow = [stem, fmt_us(bmean["jps"]), fmt_us(bmean["jps+S"]), fmt_us(bmean["jps+P"])]
         if args.warthog:
-            krow += [fmt_us(wmean["jps"]), fmt_us(wmean["jps2"]), fmt_ratio(bmean["jps"] / wmean["jps"]),
-                     fmt_ratio(bmean["jps+S"] / wmean["jps"]), fmt_ratio(bmean["jps+P"] / wmean["jps"]),
+            pr = {(k, a): statistics.median(_pairs(bround[k], wround[a])) for k, a in
+                  (("jps", "jps"), ("jps+S", "jps"), ("jps+P", "jps"), ("jps+P", "jps2"))}
+            rs = [min(_pairs(bround["jps+S"], wround["jps"])), max(_pairs(bround["jps+S"], wround["jps"]))]
+            krow += [fmt_us(wmean["jps"]), fmt_us(wmean["jps2"])] + [fmt_ratio(v) for v in pr.values()]
+            krow += [f"{fmt_ratio(rs[0])}–{fmt_ratio(rs[1])}", fmt_ratio(bmean["jps+S"] / wmean["jps"]),
                      fmt_ratio(bmean["jps+P"] / wmean["jps2"])]
-            ksummary.append((stem, bmean["jps"] / wmean["jps"], bmean["jps+P"] / wmean["jps"],
-                             bmean["jps+P"] / wmean["jps2"], bmean["jps+S"] / wmean["jps"]))
+            ksummary.append((stem, pr["jps", "jps"], pr["jps+P", "jps"], pr["jps+P", "jps2"],
+                             pr["jps+S", "jps"]))
+            kstrict.append((stem, bmean["jps"] / wmean["jps"], bmean["jps+P"] / wmean["jps"],
+                            bmean["jps+P"] / wmean["jps2"], bmean["jps+S"] / wmean["jps"]))
         krows.append(krow)
         ref = ISSUE_NATIVE_US.get(stem)
         row += [f"{ref[0][0]}–{ref[0][1]} / {ref[1][0]}–{ref[1][1]}" if ref else "-", "yes" if ok else "NO"]
@@ -313,15 +327,28 @@ def bench_native(args, n):
     print("\n### Kernel speed: one `plan_many` batch over the same lines\n")
     print("Mean µs per query: homenav's batch over the map's lines in warthog's order, on the batch's own "
           "clock (thread CPU time read once around the compiled loop: no Python and no clock per query), "
-          f"least of {args.rounds} rounds; warthog the mean of its per-query nanos, least of its runs. "
-          "Means, not medians: a batch has one time.\n")
+          f"least of {args.native_rounds} rounds; warthog per query the least of its nanos over its "
+          f"{args.native_rounds} runs, "
+          "then the mean (stricter than the least of its runs' means: each query gets its best run). "
+          "Means, not medians: a batch has one time. Ratios are paired: in each round, homenav's batch "
+          "over the mean of warthog's run right after it, then the median over the rounds (a drift of "
+          "the shared machine's speed slows both sides of a pair); beside them the range of the "
+          "jps+S pairs and the strict ratios of the least figures.\n")
     kh = ["map", "jps batch", "jps+S batch", "jps+P batch"]
     if args.warthog:
         kh += ["warthog jps", "warthog jps2", "jps / w-jps", "jps+S / w-jps", "jps+P / w-jps",
-               "jps+P / w-jps2"]
+               "jps+P / w-jps2", "jps+S / w-jps, range of pairs", "jps+S / w-jps, strict",
+               "jps+P / w-jps2, strict"]
     print_table(kh, krows)
     if ksummary:
-        print("\nBatch: " + _verdicts(ksummary))
+        print("\nBatch, paired medians: " + _verdicts(ksummary))
+        print("\nBatch, strict (least of homenav's rounds / warthog's per-query least): "
+              + _verdicts(kstrict))
+
+
+def _pairs(ours, theirs) -> list[float]:
+    """Per round, homenav's batch over the mean of warthog's run right after it."""
+    return [b / w for b, w in zip(ours, theirs, strict=True)]
 
 
 def _verdicts(summary) -> str:
@@ -346,7 +373,7 @@ def bench_native_astar(args, n):
           "in the JPS table (homenav one `plan()` less the timer's cost, warthog its own nanos; least of "
           f"{args.rounds} rounds, then the median). Both 8-connected without corner cutting, Octile "
           "heuristic for A*; expansions beside each other.\n")
-    rows, ratios = [], {"astar": [], "dijkstra": []}
+    rows, ratios, kratios = [], {"astar": [], "dijkstra": []}, {"astar": [], "dijkstra": []}
     th = time.thread_time
     for rel in SCEN_FILES:
         path = shared_data_dir() / "movingai" / rel
@@ -361,7 +388,11 @@ def bench_native_astar(args, n):
             best = np.full(len(sub_qs), np.inf)
             wbest = np.full(len(sub_qs), np.inf)
             exp = []
+            st = np.array([q.start for q in sub_qs])
+            go = np.array([q.goal for q in sub_qs])
+            bround, wround = [], []
             for r_ in range(args.rounds):
+                bround.append(p.plan_many(grid, st, go).time_s / len(sub_qs))
                 for i, q in enumerate(sub_qs):
                     t0 = th()
                     r = p.plan(grid, q.start, q.goal)
@@ -372,18 +403,27 @@ def bench_native_astar(args, n):
                     del r
                 w = run_warthog(args.warthog_core, mpath, header, sub_qs, algs=(alg,))
                 wbest = np.minimum(wbest, w[alg]["time"])
+                wround.append(float(w[alg]["time"].mean()))
                 ok_w = ok_w and w[alg]["optimal"]
             h, wh = med(best), med(wbest)
+            kb = statistics.median(_pairs(bround, wround))
             ratios[alg].append(h / wh)
-            row += [fmt_us(h), fmt_us(wh), f"{med(exp):.0f} / {w[alg]['expanded']:.0f}", fmt_ratio(h / wh)]
+            kratios[alg].append(kb)
+            row += [fmt_us(h), fmt_us(wh), f"{med(exp):.0f} / {w[alg]['expanded']:.0f}", fmt_ratio(h / wh),
+                    fmt_us(min(bround)), fmt_ratio(kb)]
         rows.append(row + [f"{'yes' if ok_h else 'NO'} / {'yes' if ok_w else 'NO'}"])
         print(f"  ({stem} done)", file=sys.stderr)
-    print_table(["map", "astar", "warthog astar", "exp astar / w", "astar / w", "dijkstra",
-                 "warthog dijkstra", "exp dijkstra / w", "dijkstra / w", "all optimal (homenav / warthog)"],
-                rows)
+    print_table(["map", "astar", "warthog astar", "exp astar / w", "astar / w", "astar batch",
+                 "astar batch / w (paired)", "dijkstra", "warthog dijkstra", "exp dijkstra / w",
+                 "dijkstra / w", "dijkstra batch", "dijkstra batch / w (paired)",
+                 "all optimal (homenav / warthog)"], rows)
     for alg, rs in ratios.items():
-        print(f"\n{alg}: faster than warthog-core's on {sum(r < 1 for r in rs)}/{len(rs)} maps; ratio "
-              f"median {statistics.median(rs):.2f}, range {min(rs):.2f}-{max(rs):.2f}.")
+        ks = kratios[alg]
+        print(f"\n{alg}: per call faster than warthog-core's on {sum(r < 1 for r in rs)}/{len(rs)} maps; "
+              f"ratio median {statistics.median(rs):.2f}, range {min(rs):.2f}-{max(rs):.2f}. One batch "
+              f"(mean per query, least of the rounds; ratio: per round the batch over warthog's mean of "
+              f"the run after it, median over the rounds): faster on {sum(r < 1 for r in ks)}/{len(ks)}; "
+              f"median {statistics.median(ks):.2f}, range {min(ks):.2f}-{max(ks):.2f}.")
 
 
 def bench_scaling(args, n):
@@ -682,7 +722,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="30 lines per map, 5 for pathfinding, 2 rounds")
     ap.add_argument("--queries", type=int, default=None, help="scen lines per map (default 200)")
     ap.add_argument("--pf-queries", type=int, default=None, help="python-pathfinding runs (default 20)")
-    ap.add_argument("--rounds", type=int, default=None, help="interleaved timing rounds (default 3)")
+    ap.add_argument("--rounds", type=int, default=None,
+                    help="interleaved timing rounds (default 3; 9 for the native comparison)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--warthog", default=os.environ.get("WARTHOG_JPS"),
                     help="path of a built warthog-jps binary to run on the same lines (env WARTHOG_JPS)")
@@ -695,6 +736,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
+    # the native comparison gets more rounds: its small maps' batches last a millisecond, and
+    # warthog's per-query clock is wall time, so a few rounds leave both at the mercy of a busy core
+    args.native_rounds = args.rounds or (2 if args.quick else 9)
     args.rounds = args.rounds or (2 if args.quick else 3)
     from importlib.metadata import version
 
