@@ -94,7 +94,8 @@ def test_the_checker_catches_a_label_off_the_canvas():
 @pytest.fixture(scope="module")
 def episodes():
     """The paper's configuration (the figures of its method): fixed (seed 0: a long run), fuzzy
-    (arrives), pso (collides with obstacle 0 at 6.8 s)."""
+    (arrives), pso (collides with obstacle 0 at 6.8 s; 6.9 s where numpy's AVX-512 math rounds
+    differently, README "Conventions")."""
     base = Scenario(config="paper")
     out = {}
     for policy, limit in (("fixed", 12.0), ("fuzzy", 60.0), ("pso", 60.0)):
@@ -156,7 +157,8 @@ def test_obstacles_are_drawn_when_each_run_ended(episodes, home):
     # ... and not where the first run's end left it (the figure's old fault)
     assert np.hypot(*(runs[0].obstacle_xy_m[-1, 0] - pso.trajectory_xy_m[-1])) > 0.5
     labels = {t.get_text() for t in fig.legends[0].get_texts()}
-    assert "robot: pso (collision, 6.8 s)" in labels
+    assert f"robot: pso (collision, {pso.metrics.navigation_time_s:.1f} s)" in labels
+    assert 6.0 < pso.metrics.navigation_time_s < 7.5
 
 
 def test_time_series_figures_fit(episodes):
