@@ -561,7 +561,9 @@ def bench_overhead(args):
             plan = p.plan
             plan(grid, *pairs[0])
             drop, keep, batch, direct = math.inf, math.inf, math.inf, math.inf
-            kernel, ws, call = core._entry[0], core.workspace(grid), p._call
+            # the compiled kernel plan() runs for these settings
+            v = core.kernel_variant(p._call.cc, False)
+            kernel, ws, call = core._entry[v] or core._entry_point(v), core.workspace(grid), p._call
             args4 = [(int(s[0]), int(s[1]), int(g[0]), int(g[1])) for s, g in pairs]
             for _ in range(7):
                 ws.last = None

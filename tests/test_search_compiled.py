@@ -33,9 +33,9 @@ def built():
     return mod
 
 
-def _run(mod, ws, cfg, s, t):
+def _run(mod, ws, cfg, s, t, kernel="search_kernel"):
     ws.heap = np.zeros(20 * ws.n + 20, dtype=np.uint8)  # never full: one run per query
-    out = mod.search_kernel(ws.mem, cfg.ctypes.data, 0, s[0], s[1], t[0], t[1])
+    out = getattr(mod, kernel)(ws.mem, cfg.ctypes.data, 0, s[0], s[1], t[0], t[1])
     if out[0] != 1:
         return out[:6] + out[8:], None
     # the chain the kernel appended to the arena (jump points, or every path cell)
@@ -60,6 +60,52 @@ def test_aot_and_jit_kernels_agree(built, q, mode, cc, prune, alpha, window, ign
     assert (a_cells is None) == (b_cells is None)
     if a_cells is not None:
         assert np.array_equal(a_cells, b_cells)
+
+
+@SETTINGS
+@given(queries(25), st.sampled_from([(1, 1), (1, 3), (0, 1), (0, 0), (0, 2)]), st.booleans(), st.booleans(),
+       st.booleans(), st.sampled_from([1.0, 1.5]), st.booleans())
+def test_the_plain_kernel_equals_the_generic_one(built, q, mode, prune, shortcut, reopen, weight, on_jit):
+    """``search_plain`` (compiled with corner cutting and tracing off) is the generic kernel's
+    search: the same status, counts, steps and chain, on both compiled paths."""
+    occ, s, t = q
+    mod = jit if on_jit else built
+    ws = core.Workspace(GridMap(occ, 1.0))
+    ws.stops(False)
+    cfg = core.config(mode[0], mode[1], False, reopen, prune, False, weight, 0.2, 5, "occupied",
+                      shortcut=shortcut)
+    a_out, a_cells = _run(mod, ws, cfg, s, t, "search_kernel")
+    b_out, b_cells = _run(mod, ws, cfg, s, t, "search_plain")
+    assert a_out == b_out
+    assert (a_cells is None) == (b_cells is None)
+    if a_cells is not None:
+        assert np.array_equal(a_cells, b_cells)
+
+
+def test_plans_run_the_plain_kernel_unless_they_trace_or_cut_corners():
+    from homenav.search import make_planner
+
+    grid = GridMap(np.zeros((12, 12), dtype=bool), 1.0)
+    calls = []
+
+    def spy(i):
+        inner = core._entry[i] or core._entry_point(i)
+
+        def run(*args):
+            calls.append(core.KERNEL_NAMES[i])
+            return inner(*args)
+        return run
+
+    saved = list(core._entry)
+    try:
+        core._entry[:] = [spy(0), spy(1)]
+        make_planner("jps").plan(grid, (0, 0), (11, 7))
+        make_planner("astar").plan(grid, (0, 0), (11, 7))
+        make_planner("jps").plan(grid, (0, 0), (11, 7), trace=True)
+        make_planner("jps", corner_cutting=True).plan(grid, (0, 0), (11, 7))
+    finally:
+        core._entry[:] = saved
+    assert calls == ["search_plain", "search_plain", "search_kernel", "search_kernel"]
 
 
 def test_a_planning_process_on_the_aot_path_loads_no_numba(built, tmp_path):

@@ -31,6 +31,7 @@ MODULE = "homenav_search_kernels"
 #: exported kernel -> numba signature (C-contiguous arrays, as the workspace passes them)
 SIGNATURES = {
     "search_kernel": "UniTuple(i8, 9)(u1[::1], i8, i8, i8, i8, i8, i8)",
+    "search_plain": "UniTuple(i8, 9)(u1[::1], i8, i8, i8, i8, i8, i8)",
     "batch_kernel": "i8(u1[::1], f8[::1], i8[:, ::1], i8[:, ::1], i8[:, ::1], f8[::1], i8[:, ::1])",
     "turning_points": "i8[:, ::1](i8[:, ::1])",
     "chain_kernel": "i8(u1[::1], i8[:, ::1])",

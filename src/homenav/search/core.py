@@ -432,6 +432,7 @@ def _fast_path(call: Call):
     and the cells read faster than attributes and module globals; on a few-µs query that is a tenth.
     """
     name, succ, cc = call.name, call.succ, call.cc
+    v_plain = kernel_variant(cc, False)
     # the kernel takes the settings by address (``call`` keeps both arrays alive)
     cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
     get_ident, getrefcount, sole = _get_ident, _getrefcount, SOLE_REFS
@@ -462,12 +463,12 @@ def _fast_path(call: Call):
             gr, gc = grid.check_free(goal, "goal")
         if trace:
             tr = np.zeros(2 * ws.n, dtype=np.uint8)  # alive until the masks are returned
-            cfg, tr_addr = cfg_trace, tr.ctypes.data
+            cfg, tr_addr, v = cfg_trace, tr.ctypes.data, 0
         else:
-            cfg, tr_addr = cfg_plain, 0
+            cfg, tr_addr, v = cfg_plain, 0, v_plain
         if cc and ws.hdr[K.H_OST1] == 0:
             ws.stops(True)
-        kernel = entry[0] or _entry_point()
+        kernel = entry[v] or _entry_point(v)
         out = kernel(ws.mem, cfg, tr_addr, sr, sc, gr, gc)
         st = out[0]
         while st == heap_full:
@@ -526,7 +527,15 @@ def _materialise(res) -> None:
     res._t.append(None)  # a second item: this result has its path and may not be reused
 
 
-_entry: list = [None]
+#: the compiled kernels' entry points, filled on first use: the generic one (every setting read at
+#: run time; tracing and corner cutting use it) and the one compiled for neither
+KERNEL_NAMES = ("search_kernel", "search_plain")
+_entry: list = [None, None]
+
+
+def kernel_variant(corner_cutting: bool, trace: bool) -> int:
+    """Which of :data:`KERNEL_NAMES` runs a query with these settings (both give the same result)."""
+    return 0 if trace or corner_cutting else 1
 
 
 def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside, clock=True,
@@ -544,14 +553,16 @@ def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside
     return cfg
 
 
-def _entry_point():
-    """The compiled search kernel's entry point (numba's wrapper for the one signature compiled,
-    without the dispatcher's type resolution); the dispatcher if there is not exactly one."""
+def _entry_point(variant: int = 0):
+    """The entry point of compiled search kernel ``KERNEL_NAMES[variant]`` (numba's wrapper for the
+    one signature compiled, without the dispatcher's type resolution); the dispatcher if there is
+    not exactly one."""
     warmup()
-    fn = kernels().search_kernel
-    sigs = list(getattr(fn, "overloads", {}).values())  # a numba dispatcher (JIT), not a built module
-    _entry[0] = sigs[0].entry_point if len(sigs) == 1 else fn
-    return _entry[0]
+    fn = getattr(kernels(), KERNEL_NAMES[variant])
+    # a numba dispatcher (JIT) or a built module's function; warmup's batch compiled both
+    sigs = list(getattr(fn, "overloads", {}).values())
+    _entry[variant] = sigs[0].entry_point if len(sigs) == 1 else fn
+    return _entry[variant]
 
 
 PlanResult._materialise = staticmethod(_materialise)

@@ -29,9 +29,17 @@ trailing (or leading) zeros, and the free bit there tells a jump point from a wa
 use the column sets, so they read consecutive words too (the block-based symmetry breaking of
 Harabor & Grastien 2014, as in warthog's online JPS; here with the stop bits precomputed).
 
+One source, two kernels. The search is written once (:func:`_search`) and compiled twice:
+:func:`search_kernel` reads every setting from the planner's settings array, and
+:func:`search_plain` has two of them fixed when compiled (no corner cutting, no tracing), so the
+compiler drops their branches and has the registers they held (as C++ templates do in
+warthog). Measured on the shared Moving AI maps, one JPS batch: 4-10 % less time than the
+generic kernel, with the same outputs. Tracing and corner cutting run the generic one. (Fixing
+the successor rule and the heuristic as well gained little more, for twice the compile time.)
+
 Only scalar helpers are inlined: a numba helper that takes arrays makes the loop take and drop
 array references (NRT incref / decref calls), which cost more than the search itself, so every
-array access of the hot loop is written out inside :func:`search_kernel` (one exception: the
+array access of the hot loop is written out inside :func:`_search` (one exception: the
 adaptive factor, one call per generated node). For the same reason the buffer has one view per
 element type, indexed with offsets, and the search kernel's views are ``numba.carray`` over the
 buffer's address (:func:`_ptr`), which hold no reference. Their indices are passed through
@@ -280,43 +288,26 @@ def _density_factor(bits, ob, rw, rows, cols, r, c, k, ignore, alpha):
     return 1.0 + alpha * (1.0 - rho)
 
 
-@numba.njit(cache=True)
-def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
-    """One query from (sr, sc) to (gr, gc) (unpadded cells).
-
-    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, chain row,
-    nanoseconds of the search, number of jump points)`` (status ``FOUND``; ``NOT_FOUND``;
-    ``HEAP_FULL``: grow the heap and run again; negative: start or goal outside the map or
-    blocked), also in the header. With ``C_KEEP`` a found query's chain (``H_CHAIN`` rows: the
-    jump points, or for the 8-neighbour planners every path cell) is appended to the arena, at
-    the returned row; -1 if it did not fit (or without ``C_KEEP``).
-
-    ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
-    use, :func:`homenav.search.core.build_stops`; its header gives the open list's buffer, 20
-    bytes per entry, at least 2: the last entry is the held slot, see below; the workspace's has
-    at least 9); ``cfg_addr``: the address of the planner's settings (``N_CFG`` float64, ``C_*``
-    slots); ``trace_addr``: when tracing, the address of 2 x cells uint8 (expanded, touched
-    masks), else unused. Addresses, not arrays: the three array arguments this spares cost the
-    call 0.11-0.15 us to convert (measured); the caller keeps those buffers alive during the
-    call. Writes the counts, the path's diagonal / straight steps and chain length into the
-    header. Start and goal are checked here (status < 0 names which is outside or blocked), so
-    the caller need not.
-    """
+@numba.njit(cache=True, inline="always")
+def _search(mem, cfg_addr, trace_addr, sr, sc, gr, gc, fixed_jps, fixed_cc, fixed_trace):
+    """The search of :func:`search_kernel`, with three settings either read from ``cfg`` (-1) or
+    fixed when compiled (0 / 1): inlined into each kernel below with constants, the compiler drops
+    the branches of the other settings (see the module docstring, "One source, two kernels")."""
     # one view of the buffer per element type, indexed with offsets (carrays: no reference taken)
     base = mem.ctypes.data
     nb = mem.shape[0]
+    cfg = numba.carray(_ptr(cfg_addr, np.float64), N_CFG)
+    jps = np.int64(cfg[C_JPS]) if fixed_jps < 0 else np.int64(fixed_jps)
+    cc = (cfg[C_CC] != 0.0) if fixed_cc < 0 else fixed_cc == 1
+    tracing = (cfg[C_TRACE] != 0.0) if fixed_trace < 0 else fixed_trace == 1
     hdr = numba.carray(_ptr(base, np.int64), nb // 8)
     i32 = numba.carray(_ptr(base, np.int32), nb // 4)
     u16 = numba.carray(_ptr(base, np.uint16), nb // 2)
     u64 = numba.carray(_ptr(base, np.uint64), nb // 8)
-    cfg = numba.carray(_ptr(cfg_addr, np.float64), N_CFG)
-    jps = np.int64(cfg[C_JPS])
     hmode = np.int64(cfg[C_HMODE])
-    cc = cfg[C_CC] != 0.0
     reopen = cfg[C_REOPEN] != 0.0
     prune = cfg[C_PRUNE] != 0.0
     shortcut = cfg[C_SHORTCUT] != 0.0
-    tracing = cfg[C_TRACE] != 0.0
     weight = cfg[C_WEIGHT]
     alpha = cfg[C_ALPHA]
     hk = np.int64(cfg[C_WINDOW]) // 2
@@ -871,6 +862,37 @@ def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
 
 
 @numba.njit(cache=True)
+def search_kernel(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
+    """One query from (sr, sc) to (gr, gc) (unpadded cells).
+
+    Returns ``(status, expanded, generated, touched, diagonal steps, straight steps, chain row,
+    nanoseconds of the search, number of jump points)`` (status ``FOUND``; ``NOT_FOUND``;
+    ``HEAP_FULL``: grow the heap and run again; negative: start or goal outside the map or
+    blocked), also in the header. With ``C_KEEP`` a found query's chain (``H_CHAIN`` rows: the
+    jump points, or for the 8-neighbour planners every path cell) is appended to the arena, at
+    the returned row; -1 if it did not fit (or without ``C_KEEP``).
+
+    ``mem``: the map's buffer (module docstring, with the stop bit sets of the diagonal rule in
+    use, :func:`homenav.search.core.build_stops`; its header gives the open list's buffer, 20
+    bytes per entry, at least 2: the last entry is the held slot, see below; the workspace's has
+    at least 9); ``cfg_addr``: the address of the planner's settings (``N_CFG`` float64, ``C_*``
+    slots); ``trace_addr``: when tracing, the address of 2 x cells uint8 (expanded, touched
+    masks), else unused. Addresses, not arrays: the three array arguments this spares cost the
+    call 0.11-0.15 us to convert (measured); the caller keeps those buffers alive during the
+    call. Writes the counts, the path's diagonal / straight steps and chain length into the
+    header. Start and goal are checked here (status < 0 names which is outside or blocked), so
+    the caller need not.
+    """
+    return _search(mem, cfg_addr, trace_addr, sr, sc, gr, gc, -1, -1, -1)
+
+
+@numba.njit(cache=True)
+def search_plain(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
+    """:func:`search_kernel` compiled for no corner cutting and no tracing (what planners mostly run)."""
+    return _search(mem, cfg_addr, trace_addr, sr, sc, gr, gc, -1, 0, 0)
+
+
+@numba.njit(cache=True)
 def turning_points(path):
     """Start, every cell where the move direction changes, and goal, of an 8-neighbour path."""
     k = path.shape[0]
@@ -906,9 +928,14 @@ def batch_kernel(mem, cfg, starts, goals, out_i, out_f, chain_buf):
     tsp = mem.ctypes.data + 8 * H_TS
     _clock_gettime(CLOCK_THREAD_CPUTIME_ID, tsp)
     t0 = hdr[H_TS] * 1_000_000_000 + hdr[H_TS + 1]
+    # the kernel compiled for these settings (a batch does not trace)
+    plain = cfg[C_CC] == 0.0 and cfg[C_TRACE] == 0.0
+    ca = cfg.ctypes.data
     for q in range(nq):
-        res = search_kernel(mem, cfg.ctypes.data, 0, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])
-        st = res[0]
+        if plain:
+            st = search_plain(mem, ca, 0, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])[0]
+        else:
+            st = search_kernel(mem, ca, 0, starts[q, 0], starts[q, 1], goals[q, 0], goals[q, 1])[0]
         out_i[q, 0] = st
         if st < 0:
             _batch_clock(mem, hdr, t0)
