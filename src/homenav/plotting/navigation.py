@@ -69,9 +69,10 @@ def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = No
         return
     obstacles = np.asarray(result.obstacle_xy_m)
     for k, xy in enumerate(obstacles[-1] if obstacles.size else np.zeros((0, 2))):
-        ax.add_patch(Circle((float(xy[0]), float(xy[1])), result.obstacle_radii_m[k], facecolor="#777777", alpha=0.55, zorder=4,
-                            edgecolor=color, linewidth=1.6, linestyle="--"))
-    ax.add_patch(Circle((float(t[-1, 0]), float(t[-1, 1])), result.scenario.robot.radius_m, color=color, alpha=0.75, zorder=6))
+        ax.add_patch(Circle((float(xy[0]), float(xy[1])), result.obstacle_radii_m[k], facecolor="#777777",
+                            alpha=0.55, zorder=4, edgecolor=color, linewidth=1.6, linestyle="--"))
+    ax.add_patch(Circle((float(t[-1, 0]), float(t[-1, 1])), result.scenario.robot.radius_m, color=color,
+                        alpha=0.75, zorder=6))
     ax.annotate(f"{result.metrics.navigation_time_s:.1f} s", t[-1], xytext=(6, -10),
                 textcoords="offset points", fontsize=7, color=color, zorder=8, clip_on=True,
                 annotation_clip=True)

@@ -8,7 +8,8 @@ when the first cached kernel loads) and about 0.6 s of start-up, which dominate 
 How: :func:`load` imports the module built for this exact kernel source, numba, Python and CPU
 from the cache directory (``HOMENAV_KERNEL_DIR``, default ``~/.cache/homenav/kernels``). If it is
 missing, :func:`ensure` builds it once in a separate interpreter (``python -m
-homenav.search.aot DIR``; about 20 s, it needs numba and a C compiler) into a temporary folder that
+homenav.search.aot DIR``; 40-60 s, it needs numba and a C compiler; on a terminal a line on
+standard error says so) into a temporary folder that
 is renamed into place, so concurrent first uses are safe. ``HOMENAV_JIT=1`` skips all this and uses
 numba's JIT; so does any failure to build or load (the search then runs as before, only the
 start-up and memory costs differ). Both paths run the same source; the tests compare them.
@@ -103,8 +104,17 @@ def ensure(timeout_s: float = 900.0):
             mod = load()
             if mod is not None:
                 return mod
+            # a first use waits for the build: say so on a terminal (as the progress bars do)
+            tty = sys.stderr is not None and sys.stderr.isatty()
+            if tty:
+                print("homenav: building the search kernels for this machine (once per version, "
+                      "up to a minute) ...", file=sys.stderr, flush=True)
             proc = subprocess.run([sys.executable, "-m", "homenav.search.aot", str(target)],
                                   capture_output=True, text=True, timeout=timeout_s, check=False)
+            if tty:
+                print("homenav: kernels " + ("built" if proc.returncode == 0 else
+                                             "not built: using numba's JIT instead"),
+                      file=sys.stderr, flush=True)
             if proc.returncode != 0:
                 return None
         return load()
