@@ -735,7 +735,16 @@ def main(argv=None) -> int:
     ap.add_argument("--cold", action="store_true", help="also time cold starts (builds the kernels; slow)")
     ap.add_argument("--only", choices=["native", "astar", "planners", "overhead", "memory", "scaling"],
                     default=None)
+    ap.add_argument("--cpu", type=int, default=None,
+                    help="CPU to pin this process and the native peers to (default: the last one allowed)")
+    ap.add_argument("--no-pin", action="store_true", help="do not pin to one CPU")
     args = ap.parse_args(argv)
+    pinned = None
+    if not args.no_pin and hasattr(os, "sched_setaffinity"):
+        # one CPU for both sides: the native peers' processes inherit the mask, so a busy sibling
+        # thread of a shared core (which slowed one side by 50 % in a run here) slows both alike
+        pinned = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {pinned})
     n = args.queries or (30 if args.quick else 200)
     n_pf = args.pf_queries if args.pf_queries is not None else (5 if args.quick else 20)
     # the native comparison gets more rounds: its small maps' batches last a millisecond, and
@@ -749,8 +758,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     warmup()
     print("# bench_search\n")
+    pin = f" (pinned to CPU {pinned}, the native peers too)" if pinned is not None else ""
     print(f"python {sys.version.split()[0]}, numba {version('numba')}, kernels `{core.kernels().__name__}`, "
-          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, seed {args.seed}; kernel load "
+          f"{os.cpu_count()} CPUs{pin}, load average {os.getloadavg()[0]:.1f}, seed {args.seed}; kernel load "
           f"{time.perf_counter() - t0:.2f} s (not timed below)")
     have_data = (shared_data_dir() / "movingai").is_dir()
     if not have_data:
