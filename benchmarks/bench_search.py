@@ -1,7 +1,11 @@
 """Global planner speed and memory: homenav's JPS beside a native C++ JPS and python-pathfinding's A*.
 
 Run:  .venv/bin/python benchmarks/bench_search.py [--quick] [--warthog PATH] [--queries N] [--seed S]
-          [--pf-queries M] [--no-probes] [--cold]
+          [--pf-queries M] [--no-probes] [--cold] [--cpu N | --no-pin]
+
+The process pins itself to one CPU (and so the native peers it starts, which inherit the mask):
+on a shared host two CPUs can run at different speeds, and an unpinned comparison measured
+that difference.
 
 Prints markdown tables (all times are thread CPU time, ``time.thread_time``; per query the least of
 ``--rounds`` interleaved rounds, default 3, 9 for the native comparison of part 1, then the
