@@ -95,6 +95,9 @@ CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
 CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
 # K: J with the clearance term saturated at what the route itself keeps within the horizon's reach
 CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})   # the default configuration
+# a later round: a longer drive-on after the horizon (2 -> 3 s), for routes that cross two lanes
+# whose strips touch (no place to wait between them)
+CANDIDATES["M"] = _plus("K", dwa={"mover_commit_s": 3.0})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:
