@@ -534,7 +534,26 @@ _entry: list = [None, None]
 
 
 def kernel_variant(corner_cutting: bool, trace: bool) -> int:
-    """Which of :data:`KERNEL_NAMES` runs a query with these settings (both give the same result)."""
+    """Which compiled kernel runs a query with these settings (both give the same result).
+
+    Parameters
+    ----------
+    corner_cutting : bool
+        The planner's diagonal rule allows cutting a blocked corner.
+    trace : bool
+        The query records its expanded and touched cells.
+
+    Returns
+    -------
+    int
+        An index into :data:`KERNEL_NAMES`: 0, the generic kernel, for either setting; 1,
+        ``search_plain``, compiled with both off.
+
+    Examples
+    --------
+    >>> [KERNEL_NAMES[kernel_variant(cc, tr)] for cc, tr in ((False, False), (True, False), (False, True))]
+    ['search_plain', 'search_kernel', 'search_kernel']
+    """
     return 0 if trace or corner_cutting else 1
 
 
