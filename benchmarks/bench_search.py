@@ -310,7 +310,8 @@ def bench_native(args, n):
         if args.warthog:
             pr = {(k, a): statistics.median(_pairs(bround[k], wround[a])) for k, a in
                   (("jps", "jps"), ("jps+S", "jps"), ("jps+P", "jps"), ("jps+P", "jps2"))}
-            rs = [min(_pairs(bround["jps+S"], wround["jps"])), max(_pairs(bround["jps+S"], wround["jps"]))]
+            sp = _pairs(bround["jps+S"], wround["jps"])
+            rs = [min(sp), max(sp)]
             krow += [fmt_us(wmean["jps"]), fmt_us(wmean["jps2"])] + [fmt_ratio(v) for v in pr.values()]
             krow += [f"{fmt_ratio(rs[0])}–{fmt_ratio(rs[1])}", fmt_ratio(bmean["jps+S"] / wmean["jps"]),
                      fmt_ratio(bmean["jps+P"] / wmean["jps2"])]

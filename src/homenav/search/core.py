@@ -572,7 +572,7 @@ def config(succ, hmode, cc, reopen, prune, trace, weight, alpha, window, outside
     return cfg
 
 
-def _entry_point(variant: int = 0):
+def _entry_point(variant: int):
     """The entry point of compiled search kernel ``KERNEL_NAMES[variant]`` (numba's wrapper for the
     one signature compiled, without the dispatcher's type resolution); the dispatcher if there is
     not exactly one."""
