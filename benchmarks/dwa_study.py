@@ -14,7 +14,8 @@ queries with two crossing obstacles (query k: seed 1000 + k) -- then on the TEST
 ``--static`` re-runs the static sets beside it.
 
 Run: ``.venv/bin/python benchmarks/dwa_study.py [--quick] [--configs NAME,...] [--test] [--moving]``;
-``... --dynamic [--static] [--test] --configs default,escape+dyn0.5``.
+``... --dynamic [--static] [--test] --configs default,maxclear``. Every configuration runs on
+the paper's method (``config="paper"``) with its DWA replaced: the readings studied are the DWA's.
 One process, sequential (the machine is shared).
 """
 
@@ -41,51 +42,50 @@ QUERY_CLEARANCE_M = 0.3
 POLICIES = ("fixed", "fuzzy", "pso")
 STRATEGIES = ("look-ahead", "all-jump-points")
 
-#: Configurations tried: name -> (dwa_params, strategy_params). "spec" is SPEC section 4 literally.
+def _spec(generator=None, selectors=None, cap_m=None, reach=False, **config) -> dict:
+    """SPEC's literal DWA (the ``spec`` pipeline) with the study's readings: the generator's arrival
+    radius, the selectors, the clearance cap, the velocity's saturation, DWAConfig fields."""
+    d: dict = {"pipeline": "spec", **config}
+    if generator:
+        d["generator"] = generator
+    if selectors:
+        d["selectors"] = selectors
+    critics = {}
+    if cap_m is not None:
+        critics["clearance"] = {"cap_m": cap_m}
+    if reach:
+        critics["velocity"] = {"saturation": "reachable"}
+    if critics:
+        d["critics"] = critics
+    return d
+
+
+_ARRIVAL = {"arrival_radius_m": 0.3}
+_RECOVER = ["best", "stall-recovery", "stop"]
+#: Configurations tried: name -> (dwa_params, strategy_params). "spec" is SPEC section 4 literally;
+#: "default" is the ``paper`` pipeline, the readings the study chose. (Three levers the study tried and
+#: found no gain in -- a DWA without the (0, 0) sample, a larger clearance cap for moving discs, their
+#: prediction held after a shorter time or swept both ways -- were deleted with their candidates.)
 CONFIGS: dict[str, tuple[dict, dict]] = {
-    "spec": ({"preset": "spec"}, {}),
-    "spec+arrival": ({"preset": "spec", "arrival_radius_m": 0.3}, {}),
-    "arrival+recover": ({"preset": "spec", "arrival_radius_m": 0.3, "stall_recovery": True}, {}),
-    "arrival+reach": ({"preset": "spec", "arrival_radius_m": 0.3, "vel_saturation": "reachable"}, {}),
-    "arrival+reach+recover": ({"preset": "spec", "arrival_radius_m": 0.3, "vel_saturation": "reachable",
-                               "stall_recovery": True}, {}),
-    "arrival+reach+recover+cap0.15": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                       "vel_saturation": "reachable", "stall_recovery": True,
-                                       "dist_cap_m": 0.15}, {}),
-    "arrival+reach+recover+cap0.1": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                      "vel_saturation": "reachable", "stall_recovery": True,
-                                      "dist_cap_m": 0.1}, {}),
-    "arrival+reach+recover+cap0.2": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                      "vel_saturation": "reachable", "stall_recovery": True,
-                                      "dist_cap_m": 0.2}, {}),
-    "arrival+reach+recover+cap0.3": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                      "vel_saturation": "reachable", "stall_recovery": True,
-                                      "dist_cap_m": 0.3}, {}),
-    "arrival+reach+recover+cap0.15+minmax": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                              "vel_saturation": "reachable", "stall_recovery": True,
-                                              "dist_cap_m": 0.15, "normalisation": "minmax"}, {}),
-    "arrival+reach+recover+cap0.15+h3": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                          "vel_saturation": "reachable", "stall_recovery": True,
-                                          "dist_cap_m": 0.15, "horizon_s": 3.0}, {}),
-    "arrival+reach+recover+cap0.15+nostill": ({"preset": "spec", "arrival_radius_m": 0.3,
-                                               "vel_saturation": "reachable", "stall_recovery": True,
-                                               "dist_cap_m": 0.15, "stationary_sample": "exclude"}, {}),
-    "default": ({}, {}),
+    "spec": (_spec(), {}),
+    "spec+arrival": (_spec(_ARRIVAL), {}),
+    "arrival+recover": (_spec(_ARRIVAL, _RECOVER), {}),
+    "arrival+reach": (_spec(_ARRIVAL, reach=True), {}),
+    "arrival+reach+recover": (_spec(_ARRIVAL, _RECOVER, reach=True), {}),
+    "arrival+reach+recover+cap0.15": (_spec(_ARRIVAL, _RECOVER, 0.15, True), {}),
+    "arrival+reach+recover+cap0.1": (_spec(_ARRIVAL, _RECOVER, 0.1, True), {}),
+    "arrival+reach+recover+cap0.2": (_spec(_ARRIVAL, _RECOVER, 0.2, True), {}),
+    "arrival+reach+recover+cap0.3": (_spec(_ARRIVAL, _RECOVER, 0.3, True), {}),
+    "arrival+reach+recover+cap0.15+minmax": (
+        _spec(_ARRIVAL, _RECOVER, 0.15, True, normalisation="minmax"), {}),
+    "arrival+reach+recover+cap0.15+h3": (_spec(_ARRIVAL, _RECOVER, 0.15, True, horizon_s=3.0), {}),
+    "default": ({"pipeline": "paper"}, {}),
     # The defaults before the escape fallback (the rows labelled 'default' in the static study and
-    # the first moving-obstacle tables of docs/dwa_study.md), and the disc margins on top of them.
-    "static-default": ({"fallback": "stop"}, {}),
-    "static-default+dyn0.3": ({"fallback": "stop", "dynamic_dist_cap_m": 0.3}, {}),
-    "static-default+dyn0.5": ({"fallback": "stop", "dynamic_dist_cap_m": 0.5}, {}),
-    # Moving-obstacle levers, each on top of the static defaults (docs/dwa_study.md, "Moving obstacles").
-    "escape": ({"fallback": "escape"}, {}),
-    "dyn0.3": ({"dynamic_dist_cap_m": 0.3}, {}),
-    "dyn0.5": ({"dynamic_dist_cap_m": 0.5}, {}),
-    "escape+dyn0.3": ({"fallback": "escape", "dynamic_dist_cap_m": 0.3}, {}),
-    "escape+dyn0.5": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5}, {}),
-    "escape+dyn1.0": ({"fallback": "escape", "dynamic_dist_cap_m": 1.0}, {}),
-    "maxclear+dyn0.5": ({"fallback": "max-clearance", "dynamic_dist_cap_m": 0.5}, {}),
-    "escape+dyn0.5+oh1": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5, "obstacle_horizon_s": 1.0}, {}),
-    "escape+swept0.5": ({"fallback": "escape", "dynamic_dist_cap_m": 0.5, "dynamic_clearance": "swept"}, {}),
+    # the first moving-obstacle tables of docs/dwa_study.md).
+    "static-default": ({"pipeline": "paper", "selectors": _RECOVER}, {}),
+    # Moving-obstacle fallbacks, each on top of the static defaults (docs/dwa_study.md, "Moving obstacles").
+    "escape": ({"pipeline": "paper", "selectors": ["best", "stall-recovery", "escape", "stop"]}, {}),
+    "maxclear": ({"pipeline": "paper", "selectors": ["best", "stall-recovery", "max-clearance", "stop"]}, {}),
 }
 
 
@@ -140,17 +140,6 @@ def _xy(g: GridMap, cell) -> tuple[float, float]:
     return float(x), float(y)
 
 
-def _dwa_params(params: dict) -> dict:
-    from homenav.local.dwa import DWAConfig
-
-    p = dict(params)
-    if p.pop("preset", None) == "spec":
-        base = {f.name: getattr(DWAConfig.spec(), f.name) for f in dataclasses.fields(DWAConfig)}
-        base.update(p)
-        return base
-    return p
-
-
 def _moving(spec, res, start, goal):
     from homenav.experiments.layouts import crossing_obstacle_paths
 
@@ -185,7 +174,7 @@ def run_set(qs, config: str, policy: str, strategy: str, moving: bool = False,
         obstacles = _moving_cached(spec, res, start, goal) if moving else ()
         s = Scenario(name="study", map=spec, map_resolution_m=res, start_xy_m=start, goal_xy_m=goal,
                      obstacles=obstacles, policy=policy, strategy=strategy, strategy_params=dict(strat),
-                     dwa_params=_dwa_params(dwa))
+                     dwa_params=dict(dwa), config="paper")
         m = run_episode(s, seed=first_seed + k if moving else 0).metrics
         n += 1
         ok += m.success
@@ -204,7 +193,7 @@ def run_paper(seeds, config: str, policy: str, strategy: str) -> dict:
     ok, times, coll, tout = 0, [], 0, 0
     for seed in seeds:
         s = Scenario(policy=policy, strategy=strategy, strategy_params=dict(strat),
-                     dwa_params=_dwa_params(dwa))
+                     dwa_params=dict(dwa), config="paper")
         m = run_episode(s, seed=seed).metrics
         ok += m.success
         coll += m.outcome == "collision"

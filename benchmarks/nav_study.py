@@ -2,8 +2,9 @@
 
 Runs candidate navigation configurations through the navigation benchmark
 (:mod:`homenav.experiments.evaluate`) on a TRAIN or a TEST set and prints one summary table per set.
-Candidates are named overrides of the ``paper`` configuration (DWA and navigator fields), listed in
-CANDIDATES below; a candidate is registered as a configuration for the run only.
+Candidates are named overrides of the ``paper`` configuration (its DWA pipeline's pieces, navigator
+and strategy fields), listed in CANDIDATES below; a candidate is registered as a configuration for
+the run only. ``K`` is the ``default`` configuration (a test checks that it builds the same DWA).
 
 Sets (maps and seeds disjoint between train and test):
 
@@ -30,47 +31,55 @@ import time
 from pathlib import Path
 
 from homenav.experiments import evaluate as ev
+from homenav.local.pipelines import PIPELINES
 from homenav.maps.shared_data import shared_data_dir
 from homenav.sim import presets
 
 DEG = math.pi / 180
 
-#: candidate -> {"dwa": {...}, "navigator": {...}} (overrides of the paper configuration)
+#: the paper configuration's DWA critics (homenav.local.pipelines), before any lever
+_PAPER_CRITICS = [c.as_data() for c in PIPELINES["paper"].critics]
+#: the path, costmap and oscillation critics of the first round
+_PATH = [{"name": "progress", "scale": 1.0}, {"name": "path-distance", "scale": 0.2},
+         {"name": "costmap", "scale": 0.3}, {"name": "oscillation", "scale": 0.05}]
+
+
+def _critics(*extra: dict, braking: str = "min-clearance", vetoes: tuple = (), lanes: bool = False,
+             route_cap: bool = False) -> list[dict]:
+    """The paper's critics with ``braking``'s rule, the constraints ``vetoes`` (and the mover lanes'),
+    the clearance term capped at the route's room if ``route_cap``, then ``extra``."""
+    out = [dict(c) for c in _PAPER_CRITICS]
+    for c in out:
+        if c["name"] == "braking":
+            c["rule"] = braking
+        if c["name"] == "clearance" and route_cap:
+            c["route_cap"] = True
+    lane = [{"name": "mover-lanes", "hold_s": 1.0, "commit_s": 2.0, "margin_m": 0.05}] if lanes else []
+    return out[:1] + [{"name": v} for v in vetoes] + out[1:2] + lane + out[2:] + list(extra)
+
+
+_NAV = {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True}
+_LOS = {"look-ahead": {"los_margin_m": 0.1}}
+#: candidate -> {"dwa": {...}, "navigator": {...}, "strategy": {...}} (overrides of the paper configuration)
 CANDIDATES: dict[str, dict] = {
     "paper": {},
-    "A": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05))},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True}},
+    "A": {"dwa": {"critics": _critics(*_PATH)}, "navigator": _NAV},
     # A + the look-ahead's line of sight keeps the robot's body (radius minus half a 0.1 m cell) off walls
-    "B": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05))},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    "B": {"dwa": {"critics": _critics(*_PATH)}, "navigator": _NAV, "strategy": _LOS},
     # B + global paths planned with safety margins where the map allows
-    "C": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05))},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "plan_margins_m": (0.15, 0.1, 0.05)},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    "C": {"dwa": {"critics": _critics(*_PATH)}, "navigator": {**_NAV, "plan_margins_m": (0.15, 0.1, 0.05)},
+          "strategy": _LOS},
     # C + Fox's braking rule (free distance along the rollout, not its minimum clearance)
-    "D": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05)), "braking": "along-rollout"},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "plan_margins_m": (0.15, 0.1, 0.05)},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    "D": {"dwa": {"critics": _critics(*_PATH, braking="along-rollout")},
+          "navigator": {**_NAV, "plan_margins_m": (0.15, 0.1, 0.05)}, "strategy": _LOS},
     # D with the route's least-cost course over the costmap (a 1 m tube) instead of safety margins
-    "E": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05)), "braking": "along-rollout"},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "refine_tube_m": 1.0},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    "E": {"dwa": {"critics": _critics(*_PATH, braking="along-rollout")},
+          "navigator": {**_NAV, "refine_tube_m": 1.0}, "strategy": _LOS},
     # E + movers predicted on their learned lanes, a 1 s hold check, a 0.5 m margin critic for movers
-    "F": {"dwa": {"critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3),
-                              ("oscillation", 0.05), ("movers", 0.5)), "braking": "along-rollout",
-                  "mover_hold_s": 1.0, "mover_commit_s": 2.0, "rollout_model": "ramp"},
-          "navigator": {"guide": True, "rotate_threshold_rad": 60 * DEG, "recovery": True,
-                        "refine_tube_m": 1.0, "prediction": "lane"},
-          "strategy": {"look-ahead": {"los_margin_m": 0.1}}},
+    "F": {"dwa": {"critics": _critics(*_PATH, {"name": "movers", "scale": 0.5}, braking="along-rollout",
+                                      lanes=True),
+                  "generator": {"name": "ramp", "arrival_radius_m": 0.3}},
+          "navigator": {**_NAV, "refine_tube_m": 1.0, "prediction": "lane"}, "strategy": _LOS},
 }
 
 
@@ -82,22 +91,28 @@ def _plus(base: str, **parts: dict) -> dict:
     return out
 
 
+_F_CRITICS = dict(braking="along-rollout", lanes=True)
+_MOVERS = {"name": "movers", "scale": 0.5}
+_STOP_AT_GOAL = {"name": "ramp", "arrival_radius_m": 0.3, "stop_at_goal": True}
 #: the second round (docs/navigation.md): F plus one lever each, and both
 # G: routes planned off the inscribed cells first (a 1 cm margin: cells whose centre lies exactly one
 #    radius from a wall, where a body touches it, are used only if no route avoids them)
 CANDIDATES["G"] = _plus("F", navigator={"plan_margins_m": (0.01,)})
-# I: rollouts that reach the goal judged as if the robot stopped there (DWA goal_stop)
-CANDIDATES["I"] = _plus("F", dwa={"goal_stop": True})
+# I: rollouts that reach the goal judged as if the robot stopped there (the generator's stop_at_goal)
+CANDIDATES["I"] = _plus("F", dwa={"generator": _STOP_AT_GOAL})
 # H = G + I (the second round's default)
-CANDIDATES["H"] = _plus("G", dwa={"goal_stop": True})
+CANDIDATES["H"] = _plus("G", dwa={"generator": _STOP_AT_GOAL})
 #: the third round: H plus one lever each
 # J: rollouts admitted only if the robot could still brake to a stop clear of walls after the horizon
-CANDIDATES["J"] = _plus("H", dwa={"terminal_brake": True})
+CANDIDATES["J"] = _plus("H", dwa={"critics": _critics(*_PATH, _MOVERS, vetoes=("terminal-brake",),
+                                                      **_F_CRITICS)})
 # K: J with the clearance term saturated at what the route itself keeps within the horizon's reach
-CANDIDATES["K"] = _plus("J", dwa={"dist_cap_route": True})   # the default configuration
+CANDIDATES["K"] = _plus("J", dwa={"critics": _critics(*_PATH, _MOVERS, vetoes=("terminal-brake",),
+                                                      route_cap=True, **_F_CRITICS)})  # = default
 # a later round: a longer drive-on after the horizon (2 -> 3 s), for routes that cross two lanes
 # whose strips touch (no place to wait between them)
-CANDIDATES["M"] = _plus("K", dwa={"mover_commit_s": 3.0})
+CANDIDATES["M"] = _plus("K", dwa={"critics": [
+    {**c, "commit_s": 3.0} if c["name"] == "mover-lanes" else c for c in CANDIDATES["K"]["dwa"]["critics"]]})
 
 
 def static_maps(which: str) -> list[ev.MapEntry]:

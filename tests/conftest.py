@@ -45,10 +45,14 @@ def fixtures_dir() -> Path:
 
 
 def pytest_collection_modifyitems(config, items):
-    """The long fuzz campaign (marker ``fuzz``) runs only when asked for with ``-m fuzz``."""
-    if "fuzz" in (config.getoption("-m") or ""):
-        return
-    skip = pytest.mark.skip(reason="the long fuzz campaign runs only with -m fuzz (see README, Tests)")
-    for item in items:
-        if "fuzz" in item.keywords:
-            item.add_marker(skip)
+    """The long fuzz campaign (marker ``fuzz``) and the whole behaviour battery (``battery``) run only
+    when asked for with ``-m fuzz`` / ``-m battery``."""
+    chosen = config.getoption("-m") or ""
+    for marker, why in (("fuzz", "the long fuzz campaign runs only with -m fuzz (see README, Tests)"),
+                        ("battery", "the whole behaviour battery runs only with -m battery (tests/battery.py)")):
+        if marker in chosen:
+            continue
+        skip = pytest.mark.skip(reason=why)
+        for item in items:
+            if marker in item.keywords:
+                item.add_marker(skip)

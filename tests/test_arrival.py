@@ -15,7 +15,7 @@ import pytest
 from homenav.errors import ScenarioError
 from homenav.maps import GridMap
 from homenav.sim import Scenario, run_episode
-from homenav.sim.episode import plan_path
+from homenav.sim.route import plan_path
 
 
 def _static(map_spec: str, start, goal, **kw) -> Scenario:

@@ -20,7 +20,7 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(homenav.__path__, "homena
 def test_every_module_is_found():
     # a sanity check on the walk: the layers and their algorithm modules are all there
     assert {"homenav.search.cost_to_go", "homenav.maps.distance", "homenav.experiments.evaluate",
-            "homenav.local.critics.path", "homenav.sim.navigator"} <= set(MODULES)
+            "homenav.local.critics.path_distance", "homenav.sim.navigator"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,12 +1,10 @@
-"""Episode jobs name their configuration and reading; SPEC-literal DWA rows get DWAConfig.spec();
+"""Episode jobs name their configuration and reading; SPEC-literal DWA rows get the ``spec`` pipeline;
 the report lists the DWA departures read from the code; the code digest is part of the fingerprint.
 
 Runtime: about 2 s (no episodes are run).
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import pytest
 
@@ -15,11 +13,13 @@ from homenav.experiments import configs
 from homenav.experiments.jobs import build_scenario, map_obstacles, resolve_map
 from homenav.experiments.report import dwa_departures, dwa_section
 from homenav.local.dwa import DWAConfig
-from homenav.sim.scenario import Scenario, _make_dwa_config
+from homenav.local.pipelines import PIPELINES
+from homenav.sim.pieces import split_dwa_params
+from homenav.sim.scenario import Scenario
 
 
-def _dwa_of(scenario: Scenario) -> DWAConfig:
-    return _make_dwa_config({"sensing_range_m": scenario.sensing_range_m, **scenario.dwa_params})
+def _dwa_of(scenario: Scenario):
+    return split_dwa_params({"sensing_range_m": scenario.sensing_range_m, **scenario.effective_dwa_params()})
 
 
 def test_every_episode_row_names_its_configuration_and_reading_explicitly():
@@ -35,9 +35,9 @@ def test_every_episode_row_names_its_configuration_and_reading_explicitly():
         assert s.inflation_m == default.inflation_m == default.robot.radius_m > 0
         assert s.plan_inflation_m is None  # not pinned: a change of the default is picked up
         if r.scope == configs.SPEC_DWA_SCOPE:
-            assert _dwa_of(s) == DWAConfig.spec()
+            assert _dwa_of(s) == (DWAConfig(), PIPELINES["spec"])
         else:
-            assert s.dwa_params == {} and _dwa_of(s) == DWAConfig()
+            assert s.dwa_params == {} and _dwa_of(s) == (DWAConfig(), PIPELINES[s.config])
         reading = next((rd for rd in configs.READINGS if rd.scope == r.scope), None)
         assert s.obstacle_motion == (reading.motion if reading and reading.motion else "shuttle")
         if s.strategy == "look-ahead":
@@ -110,20 +110,21 @@ def test_strong_baseline_rows_join_the_paper_scopes_only():
 
 def test_dwa_departures_are_read_from_the_code():
     deps = {name: (ours, lit) for name, ours, lit, _ in dwa_departures()}
-    ours, lit = DWAConfig(), DWAConfig.spec()
-    for f in dataclasses.fields(DWAConfig):
-        a, b = getattr(ours, f.name), getattr(lit, f.name)
-        assert (f.name in deps) == (a != b)
-        if a != b:
-            assert deps[f.name] == (a, b)
+    ours, lit = PIPELINES["paper"].as_data(), PIPELINES["spec"].as_data()
+    assert set(deps) == {"generator", "critic clearance", "critic velocity", "selectors"}
+    assert deps["generator"] == (ours["generator"], lit["generator"])
+    assert deps["selectors"] == (ours["selectors"], lit["selectors"])
+    mine = {c["name"]: c for c in ours["critics"]}
+    for name in ("heading", "collision", "braking"):  # the same in both: not a departure
+        assert f"critic {name}" not in deps and mine[name] == {c["name"]: c for c in lit["critics"]}[name]
     text = "\n".join(dwa_section())
-    assert "docs/dwa_study.md" in text and "DWAConfig.spec()" in text
+    assert "docs/dwa_study.md" in text and "`spec` pipeline" in text
     for name in deps:
         assert f"`{name}`" in text
 
 
 def test_generated_map_query_and_obstacles_are_valid_for_the_planning_grid():
-    from homenav.sim.episode import planning_grid
+    from homenav.sim.route import planning_grid
 
     for k in range(4):
         map_id = f"layout:{k}:40x40"

@@ -12,14 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError, QueryError
-from homenav.local.critics import CRITIC_NAMES, CriticInput, make_critic
-from homenav.local.dwa import DWA, DWAConfig
+from homenav.local.critics import CRITICS, Veto, make_critic
+from homenav.local.dwa import DWA
 from homenav.local.guide import Guide, PathTracker, bilinear
 from homenav.local.prediction import LanePredictor, _fold
 from homenav.local.recovery import BackUp, ProgressChecker, RecoveryConfig, Spin, Wait
 from homenav.local.robot import RobotConfig, RobotState, step
 from homenav.local.rotation import RotationShim
-from homenav.local.trajectories import TrajectoryGenerator, dynamic_window, profile_poses, ramp_profiles
+from homenav.local.trajectories import dynamic_window, profile_poses, ramp_profiles
 from homenav.local.types import Command, ObstacleSnapshot
 from homenav.maps import GridMap, load_builtin
 from homenav.maps.costmap import INSCRIBED, LETHAL, build_costmap, inflation_cost
@@ -28,6 +28,7 @@ from homenav.search.cost_to_go import cost_to_go, cost_to_go_reference
 from homenav.search.navfn import NavFnPlanner, pull_strings, refine_in_tube
 from homenav.sim import Scenario, run_episode
 from homenav.sim.episode import Episode, EpisodeEndedError
+from local_helpers import context, dwa, evaluate, judge, roll
 from search_helpers import oracle_cost as dijkstra_cost
 
 HOME = load_builtin("home").grid
@@ -131,10 +132,7 @@ def test_costmap_follows_nav2s_inflation_rule():
 # ------------------------------------------------------------------ critics
 def _rollouts(state=None, model="constant"):
     state = RobotState(1.0, 3.9, 0.0, 0.4, 0.0) if state is None else state
-    gen = TrajectoryGenerator(ROBOT, 5, 7, 2.0, model=model)
-    z = np.zeros((0, 2))
-    return gen.roll(state, (3.0, 3.9), HOME, z, z, np.zeros(0), cap_m=3.0, predict=True,
-                    arrival_radius_m=0.3, obstacle_horizon_s=math.inf, swept=False)
+    return roll(HOME, state, (3.0, 3.9), model, 5, 7, generator={"arrival_radius_m": 0.3})
 
 
 def _guide():
@@ -146,13 +144,18 @@ def _guide():
                  build_costmap(HOME, 0.15))
 
 
-def test_every_registered_critic_scores_in_unit_range_and_the_names_are_checked():
+def test_every_registered_critic_judges_every_rollout_and_the_names_are_checked():
     ro = _rollouts()
-    inp = CriticInput(ro, HOME, (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)), ROBOT, _guide(),
-                      Command(0.4, 0.2))
-    for name in CRITIC_NAMES:
-        s = make_critic(name).score(inp)
-        assert s.shape == (len(ro),) and (s >= 0).all() and (s <= 1).all(), name
+    ctx = context(HOME, ro.state, (3.0, 3.9), guide=_guide(), last_command=Command(0.4, 0.2))
+    assert {"collision", "braking", "terminal-brake", "mover-lanes", "heading", "clearance", "velocity",
+            "progress", "path-distance", "costmap", "movers", "oscillation"} <= set(CRITICS.names)
+    for name in CRITICS.names:
+        out = judge(make_critic(name), ro, ctx)
+        if isinstance(out, Veto):
+            assert getattr(CRITICS.factory(name), "veto", False), name
+            assert out.admissible.shape == (len(ro),) and out.admissible.dtype == bool, name
+        else:
+            assert out.shape == (len(ro),) and (out >= 0).all() and (out <= 1).all(), name
     with pytest.raises(InvalidParameterError, match="valid DWA critic names"):
         make_critic("progres")
     with pytest.raises(InvalidParameterError, match="has no parameter 'scale'"):
@@ -161,33 +164,39 @@ def test_every_registered_critic_scores_in_unit_range_and_the_names_are_checked(
 
 def test_progress_critic_prefers_the_rollout_that_gets_closer_along_the_map():
     ro = _rollouts()
-    inp = CriticInput(ro, HOME, (np.zeros((0, 2)),) * 2 + (np.zeros(0),), ROBOT, _guide())
-    s = make_critic("progress").score(inp)
+    s = judge(make_critic("progress"), ro, context(HOME, ro.state, (3.0, 3.9), guide=_guide()))
     end_gd = _guide().goal_distance_at(ro.end_poses[:, :2])
     assert np.argmax(s) == np.argmin(end_gd)
 
 
 def test_movers_and_oscillation_critics():
-    ro = _rollouts()
-    snap = (np.array([[2.0, 3.9]]), np.zeros((1, 2)), np.array([0.2]))
-    inp = CriticInput(ro, HOME, snap, ROBOT, None, Command(0.4, 0.3))
-    mv = make_critic("movers", margin_m=0.5).score(inp)
+    snap = ObstacleSnapshot(np.array([[2.0, 3.9]]), np.zeros((1, 2)), np.array([0.2]))
+    st0 = RobotState(1.0, 3.9, 0.0, 0.4, 0.0)
+    ro = roll(HOME, st0, (3.0, 3.9), "constant", 5, 7, obstacles=snap)
+    ctx = context(HOME, st0, (3.0, 3.9), obstacles=snap, last_command=Command(0.4, 0.3))
+    mv = judge(make_critic("movers", margin_m=0.5), ro, ctx)
     assert np.allclose(mv, np.clip(ro.min_dynamic_clearance_m, 0, 0.5) / 0.5)
-    osc = make_critic("oscillation").score(inp)
-    assert ((osc == 0) == (ro.omega_radps < -0.05)).all()
+    assert mv.min() < 1.0  # the disc ahead is within the margin of some rollouts
+    osc = judge(make_critic("oscillation"), ro, ctx)
+    assert ((osc == 0) == (ro.omega_radps < -0.05)).all() and (osc == 0).any()
 
 
-def test_dwa_config_takes_critics_by_name_and_refuses_bad_ones():
-    cfg = DWAConfig(critics=[("progress", 1.0), {"name": "path-distance", "weight": 0.2, "scale_m": 0.3}])
-    assert [c.name for c in cfg.critics] == ["progress", "path-distance"]
+def test_a_pipeline_takes_critics_by_name_with_their_scales_and_refuses_bad_ones():
+    d = dwa("paper", {"critics": [*[c.as_data() for c in dwa().pipeline.critics], ("progress", 1.0),
+                                  {"name": "path-distance", "scale": 0.2, "scale_m": 0.3}]})
+    assert [c.name for c in d.pipeline.critics][-2:] == ["progress", "path-distance"]
     with pytest.raises(InvalidParameterError, match="valid DWA critic names"):
-        DWAConfig(critics=[("nope", 1.0)])
-    with pytest.raises(InvalidParameterError, match="weight must be >= 0"):
-        DWAConfig(critics=[("progress", -1.0)])
-    ev = DWA(cfg).evaluate(RobotState(1.0, 3.9, 0.0), (3.0, 3.9), HOME, guide=_guide())
-    assert set(ev.extra_terms) == {"progress", "path-distance"}
-    w = ev.extra_terms["progress"][1] + 0.2 * ev.extra_terms["path-distance"][1]
-    assert np.allclose(ev.extra_score, w)
+        dwa("paper", {"critics": [("nope", 1.0)]})
+    with pytest.raises(InvalidParameterError, match="scale must be >= 0"):
+        dwa("paper", {"critics": [("progress", -1.0)]})
+    with pytest.raises(InvalidParameterError, match="policy weight beta weighs one critic"):
+        dwa("paper", {"critics": [("clearance", "beta"), ("movers", "beta")]})
+    with pytest.raises(InvalidParameterError, match="no such critic to change"):
+        dwa("paper", {"critics": {"progress": {"scale": 2.0}}})
+    ev = evaluate(d, RobotState(1.0, 3.9, 0.0), (3.0, 3.9), HOME, guide=_guide())
+    assert set(ev.terms) == {"heading", "clearance", "velocity", "progress", "path-distance"}
+    w = ev.term("progress", True) + 0.2 * ev.term("path-distance", True)
+    assert np.allclose(ev.offset, w)
 
 
 # ------------------------------------------------------------------ rollouts
@@ -212,7 +221,7 @@ def test_a_robot_touching_a_wall_may_leave_it():
     g = GridMap(occ, 0.1)
     st0 = RobotState(0.25, 1.0, math.pi / 2)  # 0.15 m from the wall face x = 0.1, facing along it
     assert abs(static_clearance_m(g, st0.xy) - 0.15) < CONTACT_TOLERANCE_M
-    ev = DWA().evaluate(st0, (0.25, 1.8), g)
+    ev = evaluate(DWA(), st0, (0.25, 1.8), g)
     assert ev.any_admissible
 
 
@@ -279,13 +288,13 @@ def test_rotation_shim_engages_past_its_threshold_and_releases_with_hysteresis()
     shim = RotationShim(math.radians(60), math.radians(20))
     d = DWA()
     st0 = RobotState(1.0, 3.9, 0.0)
-    ev = d.evaluate(st0, (1.0, 5.0), HOME)
+    ev = evaluate(d, st0, (1.0, 5.0), HOME)
     cmd = shim.command(ev, (1.0, 6.0), ROBOT)               # target 90 deg to the left
     assert shim.engaged and cmd is not None and cmd.v_mps <= 1e-9 and cmd.omega_radps > 0
     st1 = RobotState(1.0, 3.9, math.radians(75))           # 15 deg off: released
-    assert shim.command(d.evaluate(st1, (1.0, 5.0), HOME), (1.0, 6.0), ROBOT) is None and not shim.engaged
+    assert shim.command(evaluate(d, st1, (1.0, 5.0), HOME), (1.0, 6.0), ROBOT) is None and not shim.engaged
     st2 = RobotState(1.0, 3.9, math.radians(45))           # 45 deg off, not engaged: left to the DWA
-    assert shim.command(d.evaluate(st2, (1.0, 5.0), HOME), (1.0, 6.0), ROBOT) is None
+    assert shim.command(evaluate(d, st2, (1.0, 5.0), HOME), (1.0, 6.0), ROBOT) is None
 
 
 def _drive(behaviour, state, steps=300):
@@ -369,6 +378,6 @@ def test_a_replan_round_blocked_places_that_cover_the_robot_starts_where_it_stan
     x, y = state.xy
     # a lane straight through the robot and a point right on it, as the recoveries pass them
     for blocked, half in ((np.array([[x - 1.0, y, x + 1.0, y]]), 0.4), (np.array([[x, y, x, y]]), 0.5)):
-        assert ep._replan(state, blocked, half) is True
+        assert ep.navigator.replan(state, blocked, half) is True
         path = ep.navigator.path_xy_m
         assert np.allclose(path[0], state.xy) and np.allclose(path[-1], sc.goal_xy_m)

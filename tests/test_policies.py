@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.local.dwa import DWA, best_index, policy_context
+from homenav.local.dwa import DWA, best_index
 from homenav.local.policies import POLICY_NAMES, FixedPolicy, make_policy
+from homenav.local.policies.base import policy_context
 from homenav.local.policies.pso import PSOPolicy, project_to_simplex, tune_fixed_weights_pso
 from homenav.local.robot import RobotState
 from homenav.local.types import Command, ObstacleSnapshot, Weights
@@ -25,8 +27,9 @@ STATES = [RobotState(1.0, 1.0, 0.5, 0.4, 0.1), RobotState(2.5, 3.0, 0.0, 0.5, 0.
 
 
 def _ctx(state, last=None):
-    ev = DWA().evaluate(state, HOME.goal_xy_m, HOME.grid, TWO)
-    return policy_context(ev, HOME.grid, last)
+    d = DWA()
+    ev = d.evaluate(d.context(state, HOME.goal_xy_m, HOME.grid, TWO, last_command=last))
+    return policy_context(ev)
 
 
 def test_registry():
@@ -257,8 +260,8 @@ def _reading(name, state, snapshot, **kw):
     from homenav.local.policies.fuzzy import FuzzyPolicy
 
     echo = _Echo()
-    ev = DWA().evaluate(state, HOME.goal_xy_m, HOME.grid, snapshot)
-    ctx = policy_context(ev, HOME.grid, None, obstacles=snapshot, robot_radius_m=0.15)
+    d = DWA()
+    ctx = policy_context(d.evaluate(d.context(state, HOME.goal_xy_m, HOME.grid, snapshot)))
     FuzzyPolicy(controller=echo, distance_input=name, **kw).weights(ctx)
     return echo.seen[0], ctx
 
@@ -315,5 +318,7 @@ def test_fuzzy_distance_input_bad_names_and_missing_context():
         make_policy("fuzzy", distance_input="walls")
     with pytest.raises(InvalidParameterError, match="ahead_half_angle_deg"):
         make_policy("fuzzy", distance_input="ahead", ahead_half_angle_deg=120)
+    # a context built by hand without the robot's radius (policy_context always has it)
+    bare = dataclasses.replace(_ctx(STATES[0]), robot_radius_m=math.nan)
     with pytest.raises(InvalidParameterError, match="robot_radius_m"):
-        make_policy("fuzzy", distance_input="movers").weights(_ctx(STATES[0]))
+        make_policy("fuzzy", distance_input="movers").weights(bare)

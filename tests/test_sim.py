@@ -26,7 +26,7 @@ from homenav.sim import (
     run_episode,
     scenario_to_dict,
 )
-from homenav.sim.episode import planning_grid
+from homenav.sim.route import planning_grid
 
 # The paper's configuration: these tests pin SPEC behaviour (the default adds the arrival stack)
 SHORT = dataclasses.replace(Scenario(), time_limit_s=6.0, policy="fixed", config="paper")

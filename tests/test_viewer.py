@@ -121,14 +121,15 @@ def test_samples_may_be_dwa_evaluations_with_their_chosen_index(tmp_path, home):
     pairs = []
     for k in range(len(r.log)):
         st = RobotState(float(r.log.x_m[k]), float(r.log.y_m[k]), float(r.log.theta_rad[k]))
-        ev = dwa.evaluate(st, (float(r.log.waypoint_x_m[k]), float(r.log.waypoint_y_m[k])), grid)
+        ev = dwa.evaluate(dwa.context(st, (float(r.log.waypoint_x_m[k]), float(r.log.waypoint_y_m[k])), grid))
         pairs.append((ev, best_index(ev, Weights.normalised(0.05, 0.2, 0.1))))
     run = run_from_episode(r, samples=pairs)
     assert run.samples[2].rollouts_xy_m.shape == (dwa.config.n_samples, dwa.n_steps, 2)
     assert np.array_equal(run.samples[2].admissible, pairs[2][0].admissible)
     s = page_data(write_viewer(tmp_path / "v.html", [run], grid))["runs"][0]["samples"]
     assert list(arr(s["chosen"])) == [k for _, k in pairs]
-    no_traj = DWA(DWAConfig(), sc.robot).evaluate(RobotState(0.5, 0.5, 0.0), (1.0, 1.0), grid)
+    plain = DWA(DWAConfig(), sc.robot)
+    no_traj = plain.evaluate(plain.context(RobotState(0.5, 0.5, 0.0), (1.0, 1.0), grid))
     assert no_traj.trajectories is None
     with pytest.raises(InvalidParameterError, match="kept no trajectories"):
         run_from_episode(r, samples=[(no_traj, 0)] * len(r.log))

@@ -25,19 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
-from homenav.local.dwa import DWA, best_index
+from homenav.local.dwa import best_index
 from homenav.local.robot import RobotState
 from homenav.local.types import ObstacleSnapshot, Weights
 from homenav.plotting.viewer import StepSamples
-from homenav.sim.scenario import _make_dwa_config
+from homenav.sim.pieces import build_dwa
 
 
 def dwa_samples(result, every: int = 1) -> list[StepSamples]:
     """One :class:`StepSamples` per step of ``result`` (steps not a multiple of ``every`` get none)."""
     s = result.scenario
     grid = s.load_grid()
-    dwa = DWA(_make_dwa_config({"sensing_range_m": s.sensing_range_m, **s.dwa_params,
-                                "keep_trajectories": True}), s.robot)
+    dwa = build_dwa({"sensing_range_m": s.sensing_range_m, **s.effective_dwa_params(),
+                     "keep_trajectories": True}, s.robot)
     log = result.log
     dt = s.robot.dt_s
     obs = result.obstacle_xy_m
@@ -51,7 +51,8 @@ def dwa_samples(result, every: int = 1) -> list[StepSamples]:
         state = RobotState(float(log.x_m[k]), float(log.y_m[k]), float(log.theta_rad[k]), v0, w0)
         vel = (obs[k + 1] - obs[k]) / dt
         snap = ObstacleSnapshot(obs[k].copy(), vel, np.asarray(result.obstacle_radii_m, dtype=float))
-        ev = dwa.evaluate(state, (float(log.waypoint_x_m[k]), float(log.waypoint_y_m[k])), grid, snap)
+        ev = dwa.evaluate(dwa.context(state, (float(log.waypoint_x_m[k]), float(log.waypoint_y_m[k])), grid,
+                                      snap))
         w = Weights.normalised(float(log.alpha[k]), float(log.beta[k]), float(log.gamma[k]))
         out.append(StepSamples(ev.trajectories[:, :, :2].copy(), best_index(ev, w), ev.admissible.copy()))
     return out

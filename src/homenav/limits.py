@@ -104,3 +104,30 @@ def max_time_limit_s() -> float:
 def over_limit(what: str, value: object, limit: object, env: str) -> InvalidParameterError:
     """The error for ``value`` past a limit; it says which variable raises the limit."""
     return InvalidParameterError(f"{what} {value} exceeds the limit of {limit} (set {env} to raise it)")
+
+
+def check_seed(name: str, value: object, error: type[Exception] = InvalidParameterError) -> int:
+    """``value`` as a seed: a non-negative integer (numpy seeds any size), else ``error`` naming ``name``.
+
+    >>> check_seed("seed", 3)
+    3
+    >>> check_seed("seed", -1)
+    Traceback (most recent call last):
+    ...
+    homenav.errors.InvalidParameterError: seed must be a non-negative integer, got -1
+    """
+    import numpy as np
+
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise error(f"{name} must be a non-negative integer, got {value!r}")
+    return int(value)
+
+
+def steps_for(time_s: float, dt_s: float) -> int:
+    """Control steps of ``dt_s`` in ``time_s`` (at least one): ``ceil(time_s / dt_s)``, a step that
+    rounding leaves a hair past a whole number not counted again.
+
+    >>> steps_for(60.0, 0.1), steps_for(0.05, 0.1)
+    (600, 1)
+    """
+    return max(1, int(math.ceil(time_s / dt_s - 1e-9)))

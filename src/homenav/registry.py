@@ -1,5 +1,11 @@
 """One registry helper for every piece chosen by name (planners, waypoint strategies, weight
-policies, DWA critics): it lists the valid names on a typo and the valid parameters on a bad one.
+policies, DWA critics, trajectory generators, selectors): it lists the valid names on a typo and
+the valid parameters on a bad one.
+
+A registry made with ``discover="some.package"`` imports every module of that package the first
+time its names are needed, so a module that registers itself (``@REG.register_class``) is found
+without any other file naming it: adding a DWA critic is one new module in
+:mod:`homenav.local.critics` (docs/architecture.md shows one).
 
 >>> reg = Registry("greeting")
 >>> reg.register("hello", lambda who="world": f"hello {who}")
@@ -29,9 +35,22 @@ T = TypeVar("T")
 class Registry(Generic[T]):
     """Named factories of one kind (``kind`` is used in error messages), each building a ``T``."""
 
-    def __init__(self, kind: str):
+    def __init__(self, kind: str, discover: str | None = None):
         self.kind = kind
         self._factories: dict[str, Callable[..., T] | str] = {}
+        self._discover = discover
+
+    def _discovered(self) -> dict[str, Callable[..., T] | str]:
+        """The factories, after importing every module of the ``discover`` package once."""
+        if self._discover is not None:
+            package, self._discover = self._discover, None
+            import pkgutil
+
+            pkg = importlib.import_module(package)
+            for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
+                if not info.name.startswith("_"):
+                    importlib.import_module(f"{package}.{info.name}")
+        return self._factories
 
     def register(self, name: str, factory: Callable[..., T] | str) -> None:
         """Register ``factory`` (a class or function taking keyword parameters) as ``name``.
@@ -45,25 +64,31 @@ class Registry(Generic[T]):
             raise ValueError(f"a lazy {self.kind} factory is 'module:attribute', got {factory!r}")
         self._factories[name] = factory
 
+    def register_class(self, cls: type) -> type:
+        """Class decorator: register ``cls`` under its ``name`` attribute; returns ``cls``."""
+        self.register(cls.name, cls)  # type: ignore[attr-defined]
+        return cls
+
     @property
     def names(self) -> tuple[str, ...]:
-        """Every registered name, in registration order."""
-        return tuple(self._factories)
+        """Every registered name, in registration order (discovered modules in name order)."""
+        return tuple(self._discovered())
 
     def __contains__(self, name: object) -> bool:
-        return name in self._factories
+        return name in self._discovered()
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._factories)
+        return iter(self._discovered())
 
     def __len__(self) -> int:
-        return len(self._factories)
+        return len(self._discovered())
 
     def factory(self, name: str) -> Callable[..., T]:
         """The factory registered as ``name`` (imported now if it was registered lazily)."""
-        if name not in self._factories:
-            raise unknown_name(self.kind, name, self._factories)
-        f = self._factories[name]
+        factories = self._discovered()
+        if name not in factories:
+            raise unknown_name(self.kind, name, factories)
+        f = factories[name]
         if isinstance(f, str):
             module, _, attr = f.partition(":")
             # a lazy factory: registered as a string, so its type is the registry's promise

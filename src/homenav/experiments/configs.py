@@ -20,7 +20,7 @@ Scopes of the navigation tables (T6, T7, T10, T11), one set of rows each (:func:
 * ``paper/<reading>`` -- ``paper`` with one other reading of the paper's text (:data:`READINGS`:
   look-ahead switching on arrival for T6 and T10; movers crossing once for T10 and T11; the fuzzy
   distance input as the nearest mover or the nearest obstacle ahead for T11); docs/readings.md.
-* ``spec-dwa`` -- Table 11's three policies with ``DWAConfig.spec()`` (SPEC section 4 read
+* ``spec-dwa`` -- Table 11's three policies with the ``spec`` DWA pipeline (SPEC section 4 read
   literally), configuration ``paper``, on the main map.
 
 Every episode job names its configuration (``config`` in the job), so nothing falls back to the
@@ -77,7 +77,7 @@ PLANNERS_T9: tuple[tuple[str, str, dict[str, object]], ...] = (
 )
 
 
-#: DWA presets an episode job can name instead of the defaults: "spec" = ``DWAConfig.spec()``
+#: DWA presets an episode job can name instead of the defaults: "spec" = the ``spec`` DWA pipeline
 DWA_PRESETS = ("spec",)
 #: Table 11's extra scope: the three policies with SPEC section 4's literal DWA, on the main map only
 SPEC_DWA_SCOPE = "spec-dwa"
@@ -268,7 +268,7 @@ def episode_config(
 ) -> dict:
     """An episode job: map, waypoint strategy, weight policy and the named navigation configuration
     ``config`` (``paper`` or ``default``, always written into the job); everything else is the
-    Scenario default (planning inflation = robot radius). ``dwa="spec"``: ``DWAConfig.spec()``.
+    Scenario default (planning inflation = robot radius). ``dwa="spec"``: the ``spec`` DWA pipeline.
     ``strategy_params`` (look-ahead only) / ``motion`` / ``policy_params``: a reading's or a
     baseline's settings (left out of the job when empty, so SPEC's readings keep their keys)."""
     from homenav.sim.presets import CONFIG_NAMES

@@ -269,9 +269,9 @@ def crossing_movers(scenario, count: int) -> tuple:
     corridor is a blockade; fewer movers if nowhere allows)."""
     from homenav.experiments.layouts import crossing_obstacle_paths
     from homenav.maps.distance import segment_clearance_m
-    from homenav.sim.episode import plan_path
     from homenav.sim.navigator import NavigatorConfig
     from homenav.sim.obstacles import ObstacleSpec
+    from homenav.sim.route import plan_path
 
     grid = scenario.load_grid()
     # across the route the robot will take (its configuration's safety margins, not the refinement:
@@ -320,7 +320,7 @@ def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
         s = scenario_of(task)
         s = s.validate()
         if task.time_limit_s is None:
-            from homenav.sim.episode import plan_path
+            from homenav.sim.route import plan_path
 
             plan, _ = plan_path(s)
             limit = auto_time_limit_s(plan.length_m if plan.found else 0.0, s.robot.v_max_mps)

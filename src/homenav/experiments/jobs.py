@@ -297,7 +297,7 @@ def map_obstacles(map_id: str) -> tuple:
     if map_id == "home":
         return tuple(PAPER_OBSTACLES)
     from homenav.maps.distance import segment_clearance_m
-    from homenav.sim.episode import planning_grid
+    from homenav.sim.route import planning_grid
 
     info = resolve_map(map_id)
     # the path the episode will plan: on the grid inflated by the robot radius
@@ -328,9 +328,9 @@ def build_scenario(cfg: dict, seed: int):
     map (its query and its movers, :func:`map_obstacles`), adaptive JPS with the paper's alpha and
     window, the job's strategy, policy and their parameters, the named navigation configuration
     (``cfg["config"]``, required: ``paper`` or ``default``, :mod:`homenav.sim.presets`), the
-    obstacle motion (``cfg["motion"]``, default ``shuttle``) and, for ``dwa: spec``, every
-    ``DWAConfig.spec()`` field. The rest (robot, limits, planning inflation = robot radius) is
-    ``Scenario()``'s.
+    obstacle motion (``cfg["motion"]``, default ``shuttle``) and, for ``dwa: spec``, the ``spec`` DWA
+    pipeline (SPEC section 4 literally, :mod:`homenav.local.pipelines`). The rest (robot, limits,
+    planning inflation = robot radius) is ``Scenario()``'s.
     """
     from homenav.sim.scenario import Scenario
 
@@ -345,10 +345,7 @@ def build_scenario(cfg: dict, seed: int):
         })
     dwa_params: dict = {}
     if cfg.get("dwa") == "spec":
-        from homenav.local.dwa import DWAConfig
-
-        # every field of the literal reading, so nothing falls back to the (different) defaults
-        dwa_params = {f.name: getattr(DWAConfig.spec(), f.name) for f in dataclasses.fields(DWAConfig)}
+        dwa_params = {"pipeline": "spec"}
     elif cfg.get("dwa") is not None:
         raise HomenavError(f"unknown DWA preset {cfg['dwa']!r} in episode job")
     base = Scenario()

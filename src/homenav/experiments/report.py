@@ -269,7 +269,7 @@ def scope_text(scope: str, where: str = "the map's") -> str:
         "episodes paired by seed",
         "default": "configuration **default** (everything that makes the robot arrive, SPEC's readings; "
         "beside the verdicts, not judged), episodes paired by seed",
-        SPEC_DWA_SCOPE: "configuration paper with the **SPEC-literal DWA** (`DWAConfig.spec()`), episodes "
+        SPEC_DWA_SCOPE: "configuration paper with the **SPEC-literal DWA** (the `spec` pipeline), episodes "
         "on the same seeds",
     }.get(scope, scope)
 
@@ -612,40 +612,36 @@ DIFFERENCES = _unwrap("""
   the paper's Table 11 fuzzy row).
 """)
 
-#: what each DWA departure from SPEC section 4 means (homenav.local.dwa's docstring has the why)
-DWA_FIELD_READINGS = {
-    "arrival_radius_m": "heading judged at arrival for a rollout that reaches the waypoint (SPEC: at the "
+#: what each DWA departure from SPEC section 4 means (homenav.local.pipelines has the why)
+DWA_PIECE_READINGS = {
+    "generator": "heading judged at arrival for a rollout that reaches the waypoint (SPEC: at the "
     "rollout's end)",
-    "dist_cap_m": "clearance term saturates at this safety margin (SPEC: at the sensing range)",
-    "vel_saturation": "velocity term saturates at the speed from which the waypoint can still be turned "
+    "clearance": "clearance term saturates at a safety margin (SPEC: at the sensing range)",
+    "velocity": "velocity term saturates at the speed from which the waypoint can still be turned "
     "onto (SPEC: v / v_max)",
-    "stall_recovery": "a standing robot whose best sample keeps it standing takes the best forward "
-    "sample, or turns in place (SPEC: none)",
-    "stationary_sample": "whether the (0, 0) sample is kept",
-    "fallback": "with no admissible sample: take the sample whose first predicted collision comes latest "
+    "selectors": "a standing robot whose best sample keeps it standing takes the best forward sample, or "
+    "turns in place; with no admissible sample: the sample whose first predicted collision comes latest "
     "(SPEC: stop and turn toward the waypoint)",
-    "dynamic_dist_cap_m": "clearance to moving discs saturates at its own margin",
-    "obstacle_horizon_s": "moving discs predicted only this long, then held",
-    "dynamic_clearance": "how clearance to a moving disc is measured",
-    "normalisation": "normalisation of the three terms",
-    "horizon_s": "rollout horizon",
 }
 
 
 def dwa_departures() -> list[tuple[str, object, object, str]]:
-    """``(field, our default, SPEC-literal value, reading)`` for every field where ``DWAConfig()`` and
-    ``DWAConfig.spec()`` differ, read from the code now (so a new departure shows up by itself)."""
-    import dataclasses
+    """``(piece, ours, SPEC-literal, reading)`` for every piece where the ``paper`` DWA pipeline and the
+    ``spec`` one differ, read from the code now (so a new departure shows up by itself)."""
+    from homenav.local.pipelines import PIPELINES
 
-    from homenav.local.dwa import DWAConfig
-
-    ours, lit = DWAConfig(), DWAConfig.spec()
+    ours, lit = PIPELINES["paper"].as_data(), PIPELINES["spec"].as_data()
     out = []
-    for f in dataclasses.fields(DWAConfig):
-        a, b = getattr(ours, f.name), getattr(lit, f.name)
-        if a != b:
-            reading = DWA_FIELD_READINGS.get(f.name, "see the homenav.local.dwa module docstring")
-            out.append((f.name, a, b, reading))
+    if ours["generator"] != lit["generator"]:
+        out.append(("generator", ours["generator"], lit["generator"], DWA_PIECE_READINGS["generator"]))
+    mine = {c["name"]: c for c in ours["critics"]}
+    theirs = {c["name"]: c for c in lit["critics"]}
+    for name in dict.fromkeys([*mine, *theirs]):
+        if mine.get(name) != theirs.get(name):
+            out.append((f"critic {name}", mine.get(name), theirs.get(name),
+                        DWA_PIECE_READINGS.get(name, "see homenav.local.pipelines")))
+    if ours["selectors"] != lit["selectors"]:
+        out.append(("selectors", ours["selectors"], lit["selectors"], DWA_PIECE_READINGS["selectors"]))
     return out
 
 
@@ -654,24 +650,24 @@ def dwa_section() -> list[str]:
     L = [
         "- **DWA: our defaults depart from SPEC §4 read literally.** With the literal reading the robot "
         "rarely reached the goal even without moving obstacles (it stalled in front of waypoints at "
-        "corners, orbited close waypoints, overshot corridor turns). The defaults were chosen by "
+        "corners, orbited close waypoints, overshot corridor turns). The departures were chosen by "
         "functional criteria (success, then time, on training queries of the home map and generated "
         "layouts, without and with moving obstacles; reported on disjoint test seeds), never by the "
         "paper's tables: see "
-        "docs/dwa_study.md for the study and the `homenav.local.dwa` module docstring for each "
+        "docs/dwa_study.md for the study and the `homenav.local.pipelines` module docstring for each "
         "reason. The fuzzy sets and rules, the fixed weights and the robot limits are unchanged. "
-        "Fields where `DWAConfig()` (ours) differs from `DWAConfig.spec()` (SPEC literal), read "
+        "Pieces where the `paper` DWA pipeline (ours) differs from the `spec` one (SPEC literal), read "
         "from the code of this run:",
         "",
-        "| DWAConfig field | ours (default) | SPEC literal | reading |",
+        "| DWA piece | ours (paper) | SPEC literal | reading |",
         "|---|---|---|---|",
     ]
     L += [f"| `{n}` | `{a!r}` | `{b!r}` | {r} |" for n, a, b, r in deps]
     if not deps:
-        L.append("| (none) | | | the defaults equal SPEC's literal reading |")
+        L.append("| (none) | | | the pipelines are equal |")
     L += [
         "",
-        "Table 11's *SPEC-literal DWA* section runs the three policies with `DWAConfig.spec()` on the "
+        "Table 11's *SPEC-literal DWA* section runs the three policies with the `spec` pipeline on the "
         "same seeds, so the effect of these departures is visible beside our default rows.",
         "",
     ]

@@ -241,7 +241,7 @@ class HomeNavEnv(gymnasium.Env):
             s = dataclasses.replace(s, obstacles=obs)
         if self._time_limit == "auto":
             from homenav.experiments.evaluate import auto_time_limit_s
-            from homenav.sim.episode import plan_path
+            from homenav.sim.route import plan_path
 
             plan, _ = plan_path(s.validate())
             limit = auto_time_limit_s(plan.length_m if plan.found else 0.0, s.robot.v_max_mps)

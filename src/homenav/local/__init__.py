@@ -1,11 +1,11 @@
-"""Local layer: the robot, the Dynamic Window Approach, its critics and its weight policies.
+"""Local layer: the robot, the Dynamic Window Approach (generator, critics, selectors), its weight policies.
 
 The main names, loaded on first use (importing this package loads none of the compiled kernels)::
 
-    from homenav.local import DWA, DWAConfig, RobotConfig, RobotState, make_policy
-    dwa = DWA(DWAConfig(), RobotConfig())
-    ev = dwa.evaluate(RobotState(0.5, 0.5, 0.0), (2.0, 0.5), grid, ObstacleSnapshot())
-    command = dwa.choose(ev, make_policy("fuzzy").weights(policy_context(ev, grid, Command(0, 0))))
+    from homenav.local import DWA, DWAConfig, RobotConfig, RobotState, make_policy, policy_context
+    dwa = DWA(DWAConfig(), RobotConfig(), pipeline="paper")
+    ev = dwa.evaluate(dwa.context(RobotState(0.5, 0.5, 0.0), (2.0, 0.5), grid))
+    command = dwa.choose(ev, make_policy("fuzzy").weights(policy_context(ev)))
 
 >>> from homenav.local import POLICY_NAMES, Weights
 >>> POLICY_NAMES, Weights.normalised(1, 1, 2).gamma
@@ -22,20 +22,24 @@ if TYPE_CHECKING:  # pragma: no cover
 
 _LAZY = {
     "DWA": "homenav.local.dwa",
-    "DWAConfig": "homenav.local.dwa",
-    "DWAEvaluation": "homenav.local.dwa",
-    "policy_context": "homenav.local.dwa",
+    "DWAConfig": "homenav.local.config",
+    "DWAEvaluation": "homenav.local.evaluation",
+    "DWAPipeline": "homenav.local.pipelines",
+    "PIPELINES": "homenav.local.pipelines",
+    "StepContext": "homenav.local.context",
+    "policy_context": "homenav.local.policies.base",
     "RobotConfig": "homenav.local.robot",
     "RobotState": "homenav.local.robot",
     "Command": "homenav.local.types",
     "ObstacleSnapshot": "homenav.local.types",
-    "PolicyContext": "homenav.local.types",
+    "PolicyContext": "homenav.local.policies.base",
     "Weights": "homenav.local.types",
     "POLICIES": "homenav.local.policies",
     "POLICY_NAMES": "homenav.local.policies",
     "make_policy": "homenav.local.policies",
-    "CRITIC_NAMES": "homenav.local.critics",
+    "CRITICS": "homenav.local.critics",
     "make_critic": "homenav.local.critics",
+    "register_critic": "homenav.local.critics",
     "paper_controller": "homenav.local.fuzzy",
 }
 __all__ = sorted(_LAZY)

@@ -8,13 +8,11 @@ instead of two trig calls (drift ~1e-15 over a horizon). At each check the clear
     min(static clearance of the robot centre - radius,
         min over moving discs of |centre - disc centre(t)| - radius - disc radius)
 
-with the discs at ``p + v min(t, obs_t_max)`` (constant velocity up to the obstacle prediction
-horizon, then held) or ``p`` (frozen). Per sample the kernel keeps three minima, each capped at
-``cap_m``: over static squares, over moving discs, and of both (the clearance); with ``swept`` the
-moving-disc minimum is instead to the segment ``p +- v min(t, obs_t_max)`` (where a disc that may
-turn back along its line can be by then; the clearance and collisions keep the one-way
-prediction); and ``t_hit``, the
-time of the first check with clearance <= 0 (``inf`` if none). Without trajectories the rollout
+with the discs at ``p + v t`` (constant velocity), ``p`` (frozen), or anywhere on the predicted
+segment of their line at that instant (``obs_seg``, :mod:`homenav.local.prediction`). Per sample the
+kernel keeps three minima, each capped at ``cap_m``: over static squares, over moving discs, and of
+both (the clearance); and ``t_hit``, the time of the first check with clearance <= 0 (``inf`` if
+none). Without trajectories the rollout
 stops at that first colliding check (the minima stored are those up to it); with them it runs to
 the end and stores the true minima. End poses are always the exact pose at the horizon.
 
@@ -43,7 +41,7 @@ def _wrap(a: float) -> float:
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
     occ, offsets, cand_centres, affine, resolution_m,
-    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_t_max, swept, obs_seg, v_prof, w_prof,
+    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_seg, v_prof, w_prof,
 ):
     """Return ``(min_clear, min_static, min_dynamic, t_hit)`` (each ``(n,)``), ``end (n, 3)`` and
     ``head (n, 3)``; if ``traj.shape[0] == n`` also fill ``traj (n, steps, 3)``. ``head`` is the pose
@@ -144,7 +142,6 @@ def rollout_kernel(
                 best_s = cs
             c = cs
             cd = cap_m
-            to = min(t, obs_t_max)
             for o in range(m):
                 if use_seg:
                     # the disc anywhere on the predicted segment of its line at this instant
@@ -166,17 +163,11 @@ def rollout_kernel(
                 ux = 0.0
                 uy = 0.0
                 if predict:
-                    ux = obs_vel[o, 0] * to
-                    uy = obs_vel[o, 1] * to
+                    ux = obs_vel[o, 0] * t
+                    uy = obs_vel[o, 1] * t
                 d = math.sqrt((x - ox - ux) ** 2 + (y - oy - uy) ** 2) - robot_radius_m - obs_r[o]
                 if d < c:
                     c = d
-                if swept:
-                    # distance to the segment p +- u: where the disc can be by t if it may turn back
-                    uu = ux * ux + uy * uy
-                    s_ = 0.0 if uu == 0.0 else max(-1.0, min(1.0, ((x - ox) * ux + (y - oy) * uy) / uu))
-                    d = math.sqrt((x - ox - s_ * ux) ** 2 + (y - oy - s_ * uy) ** 2) \
-                        - robot_radius_m - obs_r[o]
                 if d < cd:
                     cd = d
             if cd < best_d:
@@ -214,8 +205,8 @@ def rollout_kernel(
 
 
 def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, grid,
-                      obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0, obs_t_max=math.inf,
-                      swept=False, obs_seg=None, v_prof=None, w_prof=None):
+                      obs_pos, obs_vel, obs_r, predict, wx=0.0, wy=0.0, arrive_r=0.0, obs_seg=None,
+                      v_prof=None, w_prof=None):
     """Plain-Python :func:`rollout_kernel`: iterated exact arcs, brute-force clearance.
 
     Returns ``(min_clear, min_static, min_dynamic, t_hit, end (n, 3), head (n, 3),
@@ -246,7 +237,7 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
             t = step * dt
             cs = static_clearance_reference(grid, (x, y)) - robot_radius_m
             c, cd = cs, cap_m
-            to = min(t, obs_t_max) if predict else 0.0
+            to = t if predict else 0.0
             for o in range(len(obs_r)):
                 if obs_seg is not None and len(obs_seg) == len(obs_r):
                     a = np.asarray(obs_seg[o, step - 1, :2], dtype=float)
@@ -260,10 +251,6 @@ def rollout_reference(x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m, gri
                 u = np.asarray(obs_vel[o], dtype=float) * to
                 d = math.hypot(x - p[0] - u[0], y - p[1] - u[1]) - robot_radius_m - obs_r[o]
                 c = min(c, d)
-                if swept:  # brute force over the segment p + s u, s in [-1, 1]
-                    s_ = np.linspace(-1.0, 1.0, 2001)
-                    d = float(np.min(np.hypot(x - p[0] - s_ * u[0], y - p[1] - s_ * u[1]))) \
-                        - robot_radius_m - obs_r[o]
                 cd = min(cd, d)
             best, best_s, best_d = min(best, c), min(best_s, cs), min(best_d, cd)
             if c <= 0.0 and t_hit[k] == math.inf:

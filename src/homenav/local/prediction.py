@@ -1,4 +1,13 @@
-"""Where each moving obstacle can be over the DWA's horizon: one segment of its line per instant.
+"""How the local planner predicts the movers it perceives: chosen by name (:data:`PREDICTORS`).
+
+* ``constant-velocity`` -- the paper's ``p + v t`` (the rollout kernel computes it inline);
+* ``frozen`` -- the movers held where they are seen;
+* ``lane`` -- :class:`LanePredictor`, below: one segment of each mover's line per instant.
+
+Each has ``predict(snapshot, times_s, grid) -> MoverPrediction`` (once per control step, in time
+order: ``lane`` learns from the track) and ``reset()``.
+
+Where each moving obstacle can be over the DWA's horizon, by :class:`LanePredictor`:
 
 The paper's DWA predicts a perceived disc at constant velocity, ``p + v t``. People in a home turn
 back, and a disc that does at the end of its lane walks into a robot that planned to pass behind
@@ -30,11 +39,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from homenav.errors import check_non_negative
+from homenav.local.context import MoverPrediction
 from homenav.local.types import ObstacleSnapshot
+from homenav.registry import Registry
 
 _PARALLEL = 0.05  # |sin| between the velocity and the learned line beyond which the track restarts
 
@@ -57,8 +69,54 @@ class _Track:
         return float(np.dot(p - self.origin, self.u))
 
 
+class MoverPredictor(Protocol):
+    """A mover prediction (module docstring)."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget what was learned (a new episode)."""
+        ...
+
+    def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
+        """The movers' prediction at ``times_s`` after this step (called once per step, in order)."""
+        ...
+
+
+PREDICTORS: Registry[MoverPredictor] = Registry("mover prediction")
+
+
+@PREDICTORS.register_class
+class ConstantVelocityPredictor:
+    """The paper's prediction: each mover keeps its velocity, ``p + v t``."""
+
+    name = "constant-velocity"
+
+    def reset(self) -> None:
+        pass
+
+    def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
+        return MoverPrediction()
+
+
+@PREDICTORS.register_class
+class FrozenPredictor:
+    """Each mover held where it is seen."""
+
+    name = "frozen"
+
+    def reset(self) -> None:
+        pass
+
+    def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
+        return MoverPrediction("frozen")
+
+
+@PREDICTORS.register_class
 class LanePredictor:
     """Tracks movers and predicts their reachable interval of line per instant (module docstring)."""
+
+    name = "lane"
 
     def __init__(self, sigmas: float = 2.0, speed_correlation_s: float = 1.0, margin_m: float = 0.1,
                  min_speed_sd_mps: float = 0.05):
@@ -70,6 +128,15 @@ class LanePredictor:
 
     def reset(self) -> None:
         self.tracks.clear()
+
+    def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
+        """Learn from ``snapshot``, then the segments of every mover at ``times_s`` and their lanes
+        (the constant-velocity prediction when no mover is perceived)."""
+        self.observe(snapshot)
+        if not len(snapshot):
+            return MoverPrediction()
+        return MoverPrediction("segments", self.segments(snapshot, times_s),
+                               self.lanes(snapshot, grid, snapshot.radii_m))
 
     def observe(self, snapshot: ObstacleSnapshot) -> None:
         """Update the tracks with one snapshot (call once per control step, in time order)."""
@@ -216,3 +283,18 @@ def _fold(s0: float, d: float, x: float, ahead: float, behind: float | None) -> 
     if int(n) % 2 == 0:
         return ahead - d * r
     return behind + d * r
+
+
+#: the mover predictions by name
+PREDICTOR_NAMES = PREDICTORS.names
+
+
+def make_predictor(name: str, **params):
+    """The mover prediction ``name`` (one of :data:`PREDICTOR_NAMES`) built with ``params``.
+
+    Examples
+    --------
+    >>> make_predictor("lane", sigmas=1.0).sigmas
+    1.0
+    """
+    return PREDICTORS.make(name, **params)

@@ -1,22 +1,13 @@
-"""The DWA's trajectory generator: the dynamic window, its samples, and their rollouts.
+"""Rollouts and the geometry of trajectories: what the trajectory generators produce and the critics score.
 
-Dynamic window ``V_d`` (SPEC section 4): ``v in [max(v_min, v_t - a_max dt), min(v_max, v_t + a_max
-dt)]``, ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t + alpha_max dt)]``, sampled on a
-``v_samples x omega_samples`` grid (both ends included; an axis narrower than 1e-12 is sampled once).
-Every sample is rolled out for the horizon with constant (v, omega) on exact arcs and checked every
-rollout step (:mod:`homenav.local.dwa_kernels`: clearances, first collision, arrival pose).
-
-``model="ramp"`` is the Trajectory Rollout variant (Gerkey & Konolige 2008; ROS base_local_planner
-with ``use_dwa: false``): samples are *target* velocities anywhere the robot can reach within the
-horizon, and each rollout accelerates toward its target at the robot's limits, step by step. A
-robot standing still then also considers driving off at speed, not just the 0.08 m/s one control
-period allows -- what it needs to cross a person's lane in one go. The command of a sample is its
-rollout's first step (always inside the one-period dynamic window).
-
-:class:`Rollouts` is what the critics score: per sample the command, the clearance minima, the
+Dynamic window ``V_d`` (SPEC section 4, :func:`dynamic_window`): ``v in [max(v_min, v_t - a_max
+dt), min(v_max, v_t + a_max dt)]``, ``omega in [max(-w_max, w_t - alpha_max dt), min(w_max, w_t +
+alpha_max dt)]``. The generators (:mod:`homenav.local.generators`) sample it and roll every
+sample out; :class:`Rollouts` holds the result: per sample the command, the clearance minima, the
 time of the first predicted collision, the end pose, the pose the heading is judged at, and (on
-first access) every checked pose. Cost: one numba call, O(samples x steps x (static candidates +
-discs)).
+first access) every checked pose. Beside it: exact arc poses, ramp profiles, and two judgements of
+a rollout's ending -- :func:`stop_at_goal` (it stops at the goal) and
+:func:`braking_tail_clearance` (it can still brake to a stop clear of walls after the horizon).
 """
 
 from __future__ import annotations
@@ -29,14 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from homenav.errors import InvalidParameterError
-from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
 from homenav.local.robot import RobotConfig, RobotState
-from homenav.maps.distance import clearance_index
 from homenav.maps.grid import GridMap
-
-_EMPTY_TRAJ = np.zeros((0, 0, 3))
-_NO_SEGMENTS = np.zeros((0, 0, 4))
-_NO_PROFILE = np.zeros((0, 0))
 
 
 def sample_axis(lo: float, hi: float, n: int) -> np.ndarray:
@@ -174,96 +159,6 @@ class Rollouts:
         return arc_poses(st.x_m, st.y_m, st.theta_rad, self.v_mps, self.omega_radps, self.dt_s, self.n_steps)
 
 
-class TrajectoryGenerator:
-    """Samples the dynamic window and rolls every sample out (module docstring).
-
-    Parameters
-    ----------
-    robot : RobotConfig
-    v_samples, omega_samples : int
-        The sampling grid (SPEC gives no number; 11 x 21 by default in :class:`DWAConfig`).
-    horizon_s : float
-        Rollout length; checks every ``dt_s`` (default: the robot's control period).
-    """
-
-    def __init__(self, robot: RobotConfig, v_samples: int, omega_samples: int, horizon_s: float,
-                 dt_s: float | None = None, model: str = "constant"):
-        self.robot = robot
-        self.v_samples = v_samples
-        self.omega_samples = omega_samples
-        self.dt_s = dt_s or robot.dt_s
-        self.n_steps = max(1, int(math.ceil(horizon_s / self.dt_s - 1e-9)))
-        if model not in ("constant", "ramp"):
-            raise InvalidParameterError(f"rollout model must be 'constant' or 'ramp', got {model!r}")
-        self.model = model
-
-    def window(self, state: RobotState) -> tuple[float, float, float, float]:
-        """The sampled velocity range: one control period's dynamic window, or for ``ramp`` what
-        the robot can reach within the horizon."""
-        if self.model == "constant":
-            return dynamic_window(self.robot, state)
-        rb, T = self.robot, self.n_steps * self.dt_s
-        v_lo = max(rb.v_min_mps, min(state.v_mps, rb.v_max_mps) - rb.accel_max_mps2 * T)
-        v_hi = min(rb.v_max_mps, max(state.v_mps, rb.v_min_mps) + rb.accel_max_mps2 * T)
-        w_lo = max(-rb.omega_max_radps,
-                   min(state.omega_radps, rb.omega_max_radps) - rb.angular_accel_max_radps2 * T)
-        w_hi = min(rb.omega_max_radps, max(state.omega_radps, -rb.omega_max_radps)
-                   + rb.angular_accel_max_radps2 * T)
-        return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
-
-    def check_times(self) -> np.ndarray:
-        """The instants ``dt .. n_steps dt`` every rollout is checked at."""
-        return self.dt_s * np.arange(1, self.n_steps + 1)
-
-    def samples(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
-        """The sampled window as flat ``(v, omega)`` arrays, v-major (v outer, omega inner)."""
-        v_lo, v_hi, w_lo, w_hi = self.window(state)
-        vs = sample_axis(v_lo, v_hi, self.v_samples)
-        ws = sample_axis(w_lo, w_hi, self.omega_samples)
-        return np.repeat(vs, len(ws)), np.tile(ws, len(vs))
-
-    def roll(self, state: RobotState, waypoint_xy_m: tuple[float, float], grid: GridMap, pos: np.ndarray,
-             vel: np.ndarray, rad: np.ndarray, *, cap_m: float, predict: bool, arrival_radius_m: float,
-             obstacle_horizon_s: float, swept: bool, keep_trajectories: bool = False,
-             reference: bool = False, segments: np.ndarray | None = None) -> Rollouts:
-        """Roll out every sample from ``state`` (discs ``pos``/``vel``/``rad``: checked arrays).
-
-        ``segments`` (``(m, n_steps, 4)``, optional): per disc and check, the segment of positions
-        it may hold then (:mod:`homenav.local.prediction`); it replaces ``pos + vel t``.
-        """
-        seg = _NO_SEGMENTS if segments is None else np.ascontiguousarray(segments, dtype=np.float64)
-        wx, wy = waypoint_xy_m
-        v, w = self.samples(state)
-        rb = self.robot
-        vp = wp = None
-        if self.model == "ramp":
-            vp, wp = ramp_profiles(state.v_mps, state.omega_radps, v, w, rb.accel_max_mps2,
-                                   rb.angular_accel_max_radps2, rb.dt_s, self.n_steps)
-            vp = np.ascontiguousarray(vp)
-            wp = np.ascontiguousarray(wp)
-        if reference:
-            min_clear, min_s, min_d, t_hit, end, head, traj = rollout_reference(
-                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
-                grid, pos, vel, rad, predict, wx, wy, arrival_radius_m, obstacle_horizon_s, swept,
-                None if segments is None else seg, vp, wp,
-            )
-            if not keep_trajectories:
-                traj = None
-        else:
-            ix = clearance_index(grid)
-            buf = np.empty((len(v), self.n_steps, 3)) if keep_trajectories else _EMPTY_TRAJ
-            min_clear, min_s, min_d, t_hit, end, head = rollout_kernel(
-                state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap_m,
-                ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, pos, vel, rad,
-                predict, buf, wx, wy, arrival_radius_m, obstacle_horizon_s, swept, seg,
-                _NO_PROFILE if vp is None else vp, _NO_PROFILE if wp is None else wp,
-            )
-            traj = buf if keep_trajectories else None
-        cv, cw = (v, w) if vp is None or wp is None else (vp[:, 0].copy(), wp[:, 0].copy())  # both or neither
-        return Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,
-                        self.dt_s, self.n_steps, cap_m, traj, cv, cw, vp, wp)
-
-
 def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: float, grid: GridMap,
                  radius_m: float, decel_mps2: float) -> Rollouts:
     """``ro`` with every rollout that reaches the goal and could stop there judged as if the robot
@@ -290,10 +185,12 @@ def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: floa
     >>> from homenav.local.robot import RobotConfig, RobotState
     >>> occ = np.zeros((20, 20), dtype=bool); occ[:, 12:] = True          # a wall at x = 1.2 m
     >>> grid = GridMap(occ, 0.1)
-    >>> gen = TrajectoryGenerator(RobotConfig(), 3, 3, horizon_s=2.0, model="ramp")
+    >>> from homenav.local.context import StepContext
+    >>> from homenav.local.dwa import DWAConfig
+    >>> from homenav.local.generators import make_generator
+    >>> gen = make_generator("ramp", RobotConfig(), DWAConfig(v_samples=3, omega_samples=3))
     >>> st = RobotState(0.7, 1.0, 0.0, 0.2, 0.0)
-    >>> ro = gen.roll(st, (0.85, 1.0), grid, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), cap_m=3.0,
-    ...               predict=True, arrival_radius_m=0.0, obstacle_horizon_s=np.inf, swept=False)
+    >>> ro = gen.roll(StepContext(st, (0.85, 1.0), grid))
     >>> cut = stop_at_goal(ro, (0.85, 1.0), 0.1, grid, 0.15, decel_mps2=0.5)
     >>> int(np.isfinite(ro.collision_time_s).sum()) > int(np.isfinite(cut.collision_time_s).sum())
     True
@@ -352,10 +249,12 @@ def braking_tail_clearance(ro: Rollouts, grid: GridMap, radius_m: float, decel_m
     >>> from homenav.local.robot import RobotConfig, RobotState
     >>> occ = np.zeros((40, 40), dtype=bool); occ[:, 30:] = True          # a wall at x = 3.0 m
     >>> grid = GridMap(occ, 0.1)
-    >>> gen = TrajectoryGenerator(RobotConfig(), 3, 1, horizon_s=2.0)
+    >>> from homenav.local.context import StepContext
+    >>> from homenav.local.dwa import DWAConfig
+    >>> from homenav.local.generators import make_generator
+    >>> gen = make_generator("constant", RobotConfig(), DWAConfig(v_samples=3, omega_samples=1))
     >>> st = RobotState(1.24, 2.0, 0.0, 0.8, 0.0)     # 2 s at 0.72, 0.76, 0.8 m/s straight at it
-    >>> ro = gen.roll(st, (2.5, 2.0), grid, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), cap_m=3.0,
-    ...               predict=True, arrival_radius_m=0.0, obstacle_horizon_s=np.inf, swept=False)
+    >>> ro = gen.roll(StepContext(st, (2.5, 2.0), grid))
     >>> (ro.min_static_clearance_m > 0).tolist(), (braking_tail_clearance(ro, grid, 0.15, 0.8) > 0).tolist()
     ([True, True, True], [False, False, False])
     """

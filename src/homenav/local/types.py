@@ -1,26 +1,16 @@
-"""Plain data passed between the local planner, its weight policies and the simulation.
-
-Flow of one control step (see docs/architecture.md)::
-
-    evaluation = dwa.evaluate(state, waypoint_xy_m, grid, obstacles)   # every sample's terms
-    weights    = policy.weights(PolicyContext(...))                     # (alpha, beta, gamma)
-    command    = dwa.choose(evaluation, weights)                        # best admissible sample
-"""
+"""Plain data passed between the local planner, its weight policies and the simulation: the
+policy's :class:`Weights`, the perceived movers (:class:`ObstacleSnapshot`) and the :class:`Command`
+of a step. (What a policy looks at, :class:`homenav.local.policies.base.PolicyContext`, and what a
+step is, :class:`homenav.local.context.StepContext`, build on these.)"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from homenav.errors import InvalidParameterError
-from homenav.local.robot import RobotState
-
-if TYPE_CHECKING:  # homenav.local.dwa imports this module
-    from homenav.local.dwa import DWAEvaluation
-    from homenav.maps.grid import GridMap
 
 
 @dataclass(frozen=True)
@@ -77,48 +67,9 @@ class ObstacleSnapshot:
 @dataclass(frozen=True)
 class Command:
     """The velocity command chosen for this step; ``fallback`` if no sample was admissible;
-    ``recovery`` if the DWA's stall recovery overrode its choice (:class:`homenav.local.dwa.DWAConfig`)."""
+    ``recovery`` if a stall recovery overrode the DWA's choice (:mod:`homenav.local.selection`)."""
 
     v_mps: float
     omega_radps: float
     fallback: bool = False
     recovery: bool = False
-
-
-@dataclass(frozen=True, eq=False)
-class PolicyContext:
-    """What a weight policy may look at.
-
-    Attributes:
-        state: the robot now.
-        waypoint_xy_m: the waypoint the DWA tracks.
-        heading_error_rad: |heading - bearing to waypoint| in [0, pi].
-        clearance_m: distance from the robot's surface to the nearest obstacle surface.
-        density: local obstacle density rho at the robot's cell.
-        evaluation: the DWA's evaluation of every sample this step (a ``DWAEvaluation``).
-        last_command: the command applied in the previous step.
-        obstacles: the moving obstacles perceived this step (None: not given).
-        grid: the static map (None: not given).
-        robot_radius_m: the robot's radius (NaN: not given).
-    """
-
-    state: RobotState
-    waypoint_xy_m: tuple[float, float]
-    heading_error_rad: float
-    clearance_m: float
-    density: float
-    evaluation: DWAEvaluation
-    last_command: Command
-    obstacles: ObstacleSnapshot | None = None
-    grid: GridMap | None = None
-    robot_radius_m: float = math.nan
-
-
-class WeightPolicy(Protocol):
-    """A weight policy: a plain object with one method, chosen by name."""
-
-    name: str
-
-    def weights(self, ctx: PolicyContext) -> Weights:
-        """The (alpha, beta, gamma) to score this step's samples with."""
-        ...

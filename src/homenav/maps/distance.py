@@ -763,7 +763,24 @@ def sector_clearance_reference(grid: GridMap, xy, heading_rad: float, half_angle
     return float(best)
 
 
-# ------------------------------------------------------------------ polylines
+# ------------------------------------------------------------------ segments and polylines
+def points_segment_distance(points_xy: np.ndarray, a_xy, b_xy) -> np.ndarray:
+    """Distance of each of ``points_xy`` ``(n, 2)`` to the segment from ``a_xy`` to ``b_xy`` (a point
+    when they coincide); vectorised, O(n).
+
+    Examples
+    --------
+    >>> points_segment_distance(np.array([[0.0, 1.0], [3.0, 0.0], [-1.0, 0.0]]), (0.0, 0.0), (2.0, 0.0))
+    array([1., 1., 1.])
+    """
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    a = np.asarray(a_xy, dtype=float)
+    ab = np.asarray(b_xy, dtype=float) - a
+    ll = float(ab @ ab)
+    t = np.zeros(len(p)) if ll == 0 else np.clip((p - a) @ ab / ll, 0.0, 1.0)
+    return np.hypot(*(p - a - t[:, None] * ab).T)
+
+
 def point_polyline_distance(points_xy: np.ndarray, polyline_xy: np.ndarray) -> np.ndarray:
     """Distance of each of ``points_xy`` (n, 2) to the polyline ``polyline_xy`` (k, 2); vectorised."""
     p = np.asarray(points_xy, dtype=float).reshape(-1, 2)

@@ -288,6 +288,20 @@ class GridMap:
             self._cache[key] = rho
         return self._cache[key]
 
+    def density_at(self, xy, window: int = 5) -> float:
+        """The local obstacle density rho (:meth:`density`) at the cell holding world point ``xy``;
+        1 outside the map (the edge is a wall). The one per-step density lookup of the navigation
+        stack (the waypoint strategy and the weight policy read the same value).
+
+        >>> g = GridMap(np.eye(5, dtype=bool), 1.0)
+        >>> g.density_at((2.5, 2.5), 3), g.density_at((-1.0, 2.5))
+        (0.3333333333333333, 1.0)
+        """
+        r, c = (int(v) for v in self.world_to_cell(xy))
+        if 0 <= r < self.rows and 0 <= c < self.cols:
+            return float(self.density(window)[r, c])
+        return 1.0
+
     def distance_field_m(self) -> np.ndarray:
         """Euclidean distance in metres from each cell centre to the nearest occupied cell centre.
 

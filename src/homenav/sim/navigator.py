@@ -1,37 +1,47 @@
-"""The robot's navigation stack in an episode: global plan, waypoints, DWA, weights, overrides.
+"""The robot's navigation stack in an episode: global route, waypoints, DWA, weights, overrides.
 
 One :meth:`Navigator.decide` per control step, in this order (each quantity computed once):
 
-1. the local obstacle density at the robot's cell;
-2. the waypoint strategy picks the waypoint (coordination layer);
+1. the local obstacle density at the robot's cell, and the waypoint strategy's choice of waypoint
+   (coordination layer);
+2. the movers' prediction over the DWA's horizon (:mod:`homenav.local.prediction`);
 3. a running recovery behaviour, if any, gives the command (and nothing below runs);
-4. the DWA rolls out and scores its window toward the waypoint (local layer); the weight policy
-   gives (alpha, beta, gamma); the DWA chooses;
+4. the DWA rolls out and judges its samples toward the waypoint (local layer: one
+   :class:`~homenav.local.context.StepContext`); the weight policy gives (alpha, beta, gamma); the
+   DWA's selectors choose;
 5. the rotation shim may replace that by a turn in place toward the path;
-6. the progress checker may declare a stall and start the next recovery behaviour.
+6. the progress checker may declare a stall and start the next recovery behaviour (a replan is
+   :meth:`Navigator.replan`: a new route from where the robot is, optionally round blocked places).
 
-What runs is set by :class:`NavigatorConfig`; the ``paper`` configuration has steps 3, 5 and 6 off
-and the DWA with the paper's critics only, which is the paper's method exactly.
+What runs is set by :class:`NavigatorConfig` and the DWA's pipeline; the ``paper`` configuration
+has steps 3, 5 and 6 off and the DWA with the paper's critics only, which is the paper's method
+exactly. The pieces are built by :func:`homenav.sim.stack.build_stack`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from homenav.coordination import WaypointContext
 from homenav.errors import InvalidParameterError, check_non_negative, check_positive, unknown_name
-from homenav.local.dwa import DWA, DWAEvaluation, density_at, policy_context
+from homenav.local.context import StepContext
+from homenav.local.evaluation import DWAEvaluation
 from homenav.local.guide import Guide, PathTracker
+from homenav.local.policies.base import policy_context
+from homenav.local.prediction import PREDICTOR_NAMES
 from homenav.local.recovery import BackUp, ProgressChecker, RecoveryConfig, Spin, Wait
 from homenav.local.robot import RobotState, wrap_angle
-from homenav.local.rotation import RotationShim
 from homenav.local.types import Command, ObstacleSnapshot, Weights
 from homenav.maps.grid import GridMap
+from homenav.sim.route import Route, with_segments_blocked
 
-PREDICTIONS = ("constant-velocity", "lane")
+if TYPE_CHECKING:
+    from homenav.sim.stack import NavigationStack
+
 #: what produced a step's command (the ``mode`` column of the step log)
 MODES = ("dwa", "rotate", "spin", "backup", "wait", "external")
 
@@ -64,9 +74,10 @@ class NavigatorConfig:
     refine_tube_m : float or None
         Follow the planned route by its least-cost course over the costmap within this distance of
         it (:func:`homenav.search.navfn.refine_in_tube`); None: the planner's path as it is.
-    prediction : {"constant-velocity", "lane"}
-        How the DWA predicts the movers: the paper's ``p + v t`` (the DWA's own setting), or the
-        segment of its line each can reach, learned from its track (:mod:`homenav.local.prediction`).
+    prediction : {"constant-velocity", "frozen", "lane"}
+        How the movers are predicted over the DWA's horizon (:mod:`homenav.local.prediction`): the
+        paper's ``p + v t``, held where they are, or the segment of its line each can reach, learned
+        from its track.
     """
 
     guide: bool = False
@@ -82,18 +93,25 @@ class NavigatorConfig:
     prediction: str = "constant-velocity"
 
     def refiner(self, robot_radius_m: float):
-        """The path refinement of :func:`homenav.sim.episode.plan_path` (None when off)."""
+        """The route refinement of :class:`homenav.sim.route.Router` (None when off)."""
         if self.refine_tube_m is None:
             return None
         from homenav.search.navfn import NavFnPlanner
 
         planner = NavFnPlanner(max(self.inflation_radius_m - robot_radius_m, 0.0), self.cost_scaling_factor,
                                self.costmap_penalty)
-        return _Refine(planner, self.refine_tube_m)
+        return Refine(planner, self.refine_tube_m)
+
+    def costmap(self, grid: GridMap, robot_radius_m: float):
+        """The graded-inflation costmap of ``grid`` this configuration's guide and cost-to-go use."""
+        from homenav.maps.costmap import build_costmap
+
+        return build_costmap(grid, robot_radius_m, max(self.inflation_radius_m, robot_radius_m),
+                             self.cost_scaling_factor)
 
     def __post_init__(self) -> None:
-        if self.prediction not in PREDICTIONS:
-            raise unknown_name("navigator prediction", self.prediction, PREDICTIONS)
+        if self.prediction not in PREDICTOR_NAMES:
+            raise unknown_name("navigator prediction", self.prediction, PREDICTOR_NAMES)
         if self.refine_tube_m is not None:
             check_positive("navigator refine_tube_m", self.refine_tube_m)
         margins = tuple(check_non_negative("navigator plan margin", m) for m in self.plan_margins_m)
@@ -123,7 +141,9 @@ class NavigatorConfig:
 
 
 @dataclass(frozen=True)
-class _Refine:
+class Refine:
+    """A route refinement: the least-cost course of ``planner`` within ``tube_m`` of the route."""
+
     planner: object
     tube_m: float
 
@@ -146,155 +166,168 @@ class Decision:
     extra: dict = field(default_factory=dict)
 
 
+#: the weights logged for a step whose command no weight policy chose
+NO_WEIGHTS = Weights(1 / 3, 1 / 3, 1 - 2 / 3)
+#: a mover whose surface is this close to the robot's centre stretches the stall check's window
+MOVER_NEAR_M = 1.5
+#: ... by this factor
+MOVER_WAIT_SCALE = 3.0
+
+
 class Navigator:
-    """The navigation stack of one episode (module docstring). Stateful: waypoint index, recovery."""
+    """The navigation stack of one episode (module docstring). Stateful: waypoint index, recovery,
+    the route and its navigation function.
 
-    def __init__(self, grid: GridMap, robot, strategy, policy, dwa: DWA, config: NavigatorConfig,
-                 replan=None, goal_tolerance_m: float | None = None):
-        self.grid = grid
-        #: the episode's goal tolerance (for the DWA's ``goal_stop``; None: not known)
-        self.goal_tolerance_m = goal_tolerance_m
-        self.robot = robot
-        self.strategy = strategy
-        self.policy = policy
-        self.dwa = dwa
-        self.config = config
-        self._replan = replan
-        self.density = grid.density(5)
-        self.shim = (RotationShim(config.rotate_threshold_rad, min(config.rotate_release_rad,
-                                                                   config.rotate_threshold_rad))
-                     if config.rotate_threshold_rad is not None else None)
-        rc = config.recovery
+    Parameters
+    ----------
+    stack : homenav.sim.stack.NavigationStack
+        The pieces (planner and router, strategy, policy, DWA, predictor, shim, recovery, costmap).
+    route : homenav.sim.route.Route
+        The first route (found).
+    distance_field : numpy.ndarray
+        The plain cost-to-go over the route's grid (the navigation function when the configuration
+        weighs no costmap into it).
+    """
+
+    def __init__(self, stack: NavigationStack, route: Route, distance_field: np.ndarray):
+        self.stack = stack
+        self.grid = stack.grid
+        self.robot = stack.robot
+        self.config = stack.navigator_config
+        self.dwa = stack.dwa
+        self._times = stack.dwa.prediction_times()
+        rc = self.config.recovery
         self.progress = ProgressChecker(rc.progress_m, rc.window_s) if rc is not None else None
-        self.predictor = None
-        if config.prediction == "lane":
-            from homenav.local.prediction import LanePredictor
-
-            self.predictor = LanePredictor()
-            self._times = dwa.hold_times()
+        self.goal_xy = (float(stack.router.goal_xy[0]), float(stack.router.goal_xy[1]))
+        self._goal_cell = tuple(int(v) for v in route.plan.path[-1])
         self.guide: Guide | None = None
-        self.goal_field: np.ndarray | None = None
         self.tracker: PathTracker | None = None
-        self.waypoints = np.zeros((0, 2))
-        self.index = 0
+        self.goal_field: np.ndarray | None = None
+        if self.config.needs_goal_distance:
+            self.goal_field = distance_field if self.config.costmap_penalty == 0 else self._field_of(route)
         self._behaviour: Spin | BackUp | Wait | None = None
         self._behaviour_name = ""
         self._next_recovery = 0
         self._last_weights: Weights | None = None
         self.replans = 0
         self.recoveries = 0
+        self.set_route(route)
 
-    # ------------------------------------------------------------------ plan
-    def set_plan(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray, goal_xy_m) -> None:
-        """A new global path: waypoints from the strategy, index 0, guide and tracker rebuilt."""
-        wps = np.ascontiguousarray(self.strategy.waypoints(path_xy_m, jump_points_xy_m), dtype=float)
-        wps[-1] = goal_xy_m
+    # ------------------------------------------------------------------ route
+    def _field_of(self, route: Route) -> np.ndarray:
+        """The navigation function over ``route``'s grid, weighted by that grid's costmap."""
+        cfg = self.config
+        if cfg.costmap_penalty == 0:
+            return self.stack.router.goal_field(route, self._goal_cell)
+        cm = (self.stack.costmap if route.grid is self.grid and self.stack.costmap is not None
+              else cfg.costmap(route.grid, self.robot.radius_m))
+        return self.stack.router.goal_field(route, self._goal_cell, cm.penalty(cfg.costmap_penalty))
+
+    def set_route(self, route: Route) -> None:
+        """Follow ``route``: waypoints from the strategy (index 0), guide and tracker rebuilt."""
+        self.route = route
+        wps = np.ascontiguousarray(self.stack.strategy.waypoints(route.path_xy_m, route.jump_points_xy_m),
+                                   dtype=np.float64)
+        wps[-1] = self.goal_xy
         self.waypoints = wps
         self.index = 0
-        self.path_xy_m = path_xy_m
+        self.path_xy_m = route.path_xy_m
         if self.goal_field is not None:
-            from homenav.maps.costmap import build_costmap
+            cm = self.stack.costmap if self.config.guide else None
+            self.guide = Guide(self.grid, route.path_xy_m, self.goal_xy, self.goal_field, cm)
+            self.tracker = PathTracker(route.path_xy_m)
 
-            cm = build_costmap(self.grid, self.robot.radius_m, max(self.config.inflation_radius_m,
-                                                                   self.robot.radius_m),
-                               self.config.cost_scaling_factor) if self.config.guide else None
-            self.guide = Guide(self.grid, path_xy_m, (float(goal_xy_m[0]), float(goal_xy_m[1])),
-                               self.goal_field, cm)
-            self.tracker = PathTracker(path_xy_m)
+    def replan(self, state: RobotState, blocked: np.ndarray | None = None,
+               half_width_m: float = 0.25) -> bool:
+        """A new route from where the robot is; with ``blocked`` ``(k, 4)`` segments (movers' lanes,
+        or a point as a zero-length segment) round everything within ``half_width_m`` of them,
+        which the navigation function then avoids too. False (nothing changed) if there is none."""
+        grid = self.grid
+        if blocked is not None and len(blocked):
+            grid = with_segments_blocked(self.grid, blocked, half_width_m, keep_xy=state.xy,
+                                         keep_m=2 * self.robot.radius_m + self.grid.resolution_m)
+        route = self.stack.router.plan(state.xy, grid)
+        if not route.found:
+            return False
+        margin_changed = route.margin_m != self.route.margin_m
+        if (grid is not self.grid or margin_changed) and self.goal_field is not None:
+            self.goal_field = self._field_of(route)
+        self.replans += 1
+        self.set_route(route)
+        return True
 
-    def set_goal_field(self, field_: np.ndarray) -> None:
-        """The cost-to-go to the goal on the grid's cells (for the guide and the progress checker)."""
-        self.goal_field = field_
-
+    # ---------------------------------------------------------------- decide
     def select_waypoint(self, state: RobotState) -> tuple[int, bool, float]:
-        """The coordination step alone, for a step whose command comes from elsewhere (an external
-        controller): the waypoint strategy selects the tracked waypoint as :meth:`decide` does.
+        """The coordination step: the waypoint strategy selects the tracked waypoint (also for a step
+        whose command comes from elsewhere, an external controller).
 
         Returns ``(index, switched, density)``: the new waypoint index, whether it changed, and the
         local obstacle density at the robot's cell.
         """
-        rows, cols = self.grid.shape
-        cell_r, cell_c = (int(v) for v in self.grid.world_to_cell((state.x_m, state.y_m)))
-        rho = float(self.density[cell_r, cell_c]) if 0 <= cell_r < rows and 0 <= cell_c < cols else 1.0
+        rho = self.grid.density_at(state.xy, 5)
         if not len(self.waypoints):
             return self.index, False, rho
-        ctx = WaypointContext((state.x_m, state.y_m), state.v_mps, self.robot.v_max_mps, rho, self.index,
+        ctx = WaypointContext(state.xy, state.v_mps, self.robot.v_max_mps, rho, self.index,
                               self.waypoints, self.grid)
-        new_idx = int(self.strategy.select(ctx))
+        new_idx = int(self.stack.strategy.select(ctx))
         switched = new_idx != self.index
         self.index = new_idx
         return new_idx, switched, rho
 
-    # ---------------------------------------------------------------- decide
     def decide(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, last_command: Command,
                clearance_now_m: float) -> Decision:
-        x, y = state.x_m, state.y_m
-        rows, cols = self.grid.shape
-        cell_r, cell_c = (int(v) for v in self.grid.world_to_cell((x, y)))
-        rho = float(self.density[cell_r, cell_c]) if 0 <= cell_r < rows and 0 <= cell_c < cols else 1.0
-        ctx = WaypointContext((x, y), state.v_mps, self.robot.v_max_mps, rho, self.index, self.waypoints,
-                              self.grid)
-        new_idx = int(self.strategy.select(ctx))
-        switched = new_idx != self.index
-        self.index = new_idx
-        wp = (float(self.waypoints[new_idx, 0]), float(self.waypoints[new_idx, 1]))
-        gd = math.nan
-        if self.guide is not None:
-            gd = float(self.guide.goal_distance_at(np.array((x, y))))
-        segments = lanes = None
-        if self.predictor is not None:
-            self.predictor.observe(snapshot)
-            if len(snapshot):
-                segments = self.predictor.segments(snapshot, self._times)
-                lanes = self.predictor.lanes(snapshot, self.grid, snapshot.radii_m)
-
+        """The command of the step at ``t_s`` (module docstring)."""
+        idx, switched, rho = self.select_waypoint(state)
+        wp = (float(self.waypoints[idx, 0]), float(self.waypoints[idx, 1]))
+        gd = math.nan if self.guide is None else float(self.guide.goal_distance_at(np.array(state.xy)))
+        prediction = self.stack.predictor.predict(snapshot, self._times, self.grid)
         if self._behaviour is not None:
             cmd = self._behaviour.command(state)
             if cmd is not None:
-                return Decision(cmd, self._last_weights or _nan_weights(), new_idx, switched, rho,
+                return Decision(cmd, self._last_weights or NO_WEIGHTS, idx, switched, rho,
                                 self._behaviour_name, wp, None, gd)
             self._behaviour = None
             if self.progress is not None:
                 self.progress.reset(t_s, gd)
-
-        ev = self.dwa.evaluate(state, wp, self.grid, snapshot, guide=self.guide, last_command=last_command,
-                               clearance_m=clearance_now_m, obstacle_segments=segments,
-                               obstacle_lanes=lanes, goal_xy_m=self.waypoints[-1],
-                               goal_tolerance_m=self.goal_tolerance_m)
-        pctx = policy_context(ev, self.grid, last_command, density=rho, obstacles=snapshot,
-                              robot_radius_m=self.robot.radius_m)
-        w = self.policy.weights(pctx)
+        ctx = StepContext(state, wp, self.grid, self.robot, snapshot, prediction, self.guide, last_command,
+                          clearance_now_m, self.waypoints[-1], self.stack.goal_tolerance_m)
+        ev = self.dwa.evaluate(ctx)
+        w = self.stack.policy.weights(policy_context(ev, rho))
         self._last_weights = w
-        cmd = self.dwa.choose(ev, w)
-        mode = "dwa"
-        if self.shim is not None and self.tracker is not None:
-            carrot = self.tracker.carrot((x, y), self.config.carrot_m, self.grid, self.robot.radius_m)
-            c = self.shim.command(ev, carrot, self.robot)
+        cmd, mode = self.dwa.choose(ev, w), "dwa"
+        shim = self.stack.shim
+        if shim is not None and self.tracker is not None:
+            carrot = self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
+            c = shim.command(ev, carrot, self.robot)
             if c is not None:
                 cmd, mode = c, "rotate"
-        dec = Decision(cmd, w, new_idx, switched, rho, mode, wp, ev, gd)
-        if self.progress is not None:
-            near = _mover_near(state, snapshot, MOVER_NEAR_M)
-            # waiting for a person to pass is no stall yet: a longer window while one is close, and
-            # then no spinning or backing up next to them -- a route round their lane, if any
-            if self.progress.update(t_s, gd, MOVER_WAIT_SCALE if near else 1.0):
-                if near:
-                    self._around_movers(t_s, state, lanes, dec)
-                else:
-                    self._start_recovery(t_s, state, snapshot, dec)
+        dec = Decision(cmd, w, idx, switched, rho, mode, wp, ev, gd)
+        self._check_progress(t_s, state, snapshot, prediction.lanes, dec)
         return dec
+
+    def _check_progress(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, lanes,
+                        dec: Decision) -> None:
+        """The stall check (waiting for a person to pass is no stall yet: a longer window while one is
+        close, and then no spinning or backing up next to them -- a route round their lane, if any)."""
+        if self.progress is None:
+            return
+        near = _mover_near(state, snapshot, MOVER_NEAR_M)
+        if self.progress.update(t_s, dec.goal_distance, MOVER_WAIT_SCALE if near else 1.0):
+            if near:
+                self._around_movers(t_s, state, lanes, dec)
+            else:
+                self._start_recovery(t_s, state, snapshot, dec)
 
     def _around_movers(self, t_s: float, state: RobotState, lanes, dec: Decision) -> None:
         """Stalled beside movers: plan round the strips of their lanes (a person pacing in a doorway
         blocks it); with no such route, go on waiting."""
-        assert self.progress is not None  # called by decide's stall check only
+        assert self.progress is not None  # called by the stall check only
         self.progress.reset(t_s, dec.goal_distance)
-        if lanes is None or self._replan is None:
+        if lanes is None:
             return
         live = np.asarray(lanes, dtype=float).reshape(-1, 4)
         live = live[np.isfinite(live).all(axis=1)]
-        if len(live) and self._replan(state, live):
-            self.replans += 1
+        if len(live) and self.replan(state, live):
             self.recoveries += 1
             dec.replanned = True
             dec.behaviour_started = "replan-around-movers"
@@ -302,25 +335,15 @@ class Navigator:
     def _start_recovery(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot,
                         dec: Decision) -> None:
         rc = self.config.recovery
-        # called by decide's stall check only: there is a progress checker, so a recovery config
+        # called by the stall check only: there is a progress checker, so a recovery config
         assert rc is not None and self.progress is not None
         name = rc.sequence[self._next_recovery % len(rc.sequence)]
         self._next_recovery += 1
         self.recoveries += 1
         dec.behaviour_started = name
         self.progress.reset(t_s, dec.goal_distance)
-        if name == "replan":
-            if self._replan is not None and self._replan(state):
-                self.replans += 1
-                dec.replanned = True
-            return
-        if name == "detour":
-            if self._replan is not None and self.tracker is not None:
-                ahead = self.tracker.point_at(self.tracker.update(state.xy) + rc.detour_ahead_m)
-                spot = np.array([[ahead[0], ahead[1], ahead[0], ahead[1]]])
-                if self._replan(state, spot, rc.detour_radius_m):
-                    self.replans += 1
-                    dec.replanned = True
+        if name in ("replan", "detour"):
+            dec.replanned = self._replan_recovery(name, state)
             return
         if name == "spin":
             target = (self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
@@ -335,6 +358,18 @@ class Navigator:
             b = Wait(self.robot, rc.wait_s)
         b.start(state)
         self._behaviour, self._behaviour_name = b, name
+
+    def _replan_recovery(self, name: str, state: RobotState) -> bool:
+        """``replan``: a new route from here; ``detour``: one round the stretch just ahead."""
+        rc = self.config.recovery
+        assert rc is not None
+        if name == "replan":
+            return self.replan(state)
+        if self.tracker is None:
+            return False
+        ahead = self.tracker.point_at(self.tracker.update(state.xy) + rc.detour_ahead_m)
+        spot = np.array([[ahead[0], ahead[1], ahead[0], ahead[1]]])
+        return self.replan(state, spot, rc.detour_radius_m)
 
     def _rear_clear(self, state: RobotState, snapshot: ObstacleSnapshot, distance_m: float) -> bool:
         from homenav.maps.distance import segment_clearance_m
@@ -353,12 +388,6 @@ class Navigator:
         self._behaviour = None
 
 
-#: a mover whose surface is this close to the robot's centre stretches the stall check's window
-MOVER_NEAR_M = 1.5
-#: ... by this factor
-MOVER_WAIT_SCALE = 3.0
-
-
 def _mover_near(state: RobotState, snapshot: ObstacleSnapshot, within_m: float) -> bool:
     if len(snapshot) == 0:
         return False
@@ -367,8 +396,4 @@ def _mover_near(state: RobotState, snapshot: ObstacleSnapshot, within_m: float) 
     return bool((d < within_m).any())
 
 
-def _nan_weights() -> Weights:
-    return Weights(1 / 3, 1 / 3, 1 - 2 / 3)
-
-
-__all__ = ["MODES", "Decision", "Navigator", "NavigatorConfig", "density_at"]
+__all__ = ["MODES", "NO_WEIGHTS", "Decision", "Navigator", "NavigatorConfig", "Refine"]

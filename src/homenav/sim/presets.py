@@ -2,13 +2,14 @@
 
 * ``paper`` -- the paper's method as SPEC settles it: adaptive JPS, look-ahead waypoints, the DWA
   with the paper's three critics weighed by the policy, and only the departures it needs to run at
-  all (the five DWA readings listed in :mod:`homenav.local.dwa`, each documented there). The
+  all (the five DWA readings of the ``paper`` pipeline, :mod:`homenav.local.pipelines`). The
   reproduction of the paper's tables runs this.
-* ``default`` -- everything that makes the robot arrive: the paper's method plus the path critics,
-  the costmap, the rotation shim, the recovery behaviours, rollouts judged up to the goal, routes
-  kept off the inscribed cells, rollouts that can still stop clear of walls after their horizon and
-  a clearance term capped at the route's own room, chosen by the navigation benchmark
-  (docs/navigation.md).
+* ``default`` -- everything that makes the robot arrive: the paper's method plus the ``default``
+  DWA pipeline (path, costmap, movers and oscillation critics, ramped rollouts judged up to the
+  goal, rollouts that can still stop clear of walls and of the movers' lanes after their horizon,
+  a clearance term capped at the route's own room), the rotation shim, the recovery behaviours,
+  mover lanes learned from their tracks and routes kept off the inscribed cells, chosen by the
+  navigation benchmark (docs/navigation.md).
 
 A configuration fills the DWA and navigator parameters that a scenario's ``dwa_params`` /
 ``navigator_params`` leave unset (the scenario's own values win).
@@ -21,27 +22,18 @@ import math
 
 from homenav.errors import unknown_name
 
-#: per configuration: ``dwa`` (DWAConfig fields), ``navigator`` (NavigatorConfig fields) and
-#: ``strategy`` (per waypoint-strategy name, its parameters)
+#: per configuration: ``dwa`` (the DWA pipeline, :mod:`homenav.local.pipelines`, and DWAConfig
+#: fields), ``navigator`` (NavigatorConfig fields) and ``strategy`` (per waypoint-strategy name, its
+#: parameters)
 PRESETS: dict[str, dict] = {
-    "paper": {"dwa": {}, "navigator": {}},
+    "paper": {"dwa": {"pipeline": "paper"}, "navigator": {}},
     # candidate "K" of benchmarks/nav_study.py (docs/navigation.md): "F", chosen on the training
     # set, plus rollouts judged up to the goal (faster on training, no loss), routes planned off
     # the inscribed cells where a route allows (Nav2's rule; neutral on training) -- together "H",
     # the second round's -- and the third round's rollouts that must leave a stop clear of walls
     # and the clearance term capped at what the route keeps (narrow passages; no loss on training)
     "default": {
-        "dwa": {
-            "critics": (("progress", 1.0), ("path-distance", 0.2), ("costmap", 0.3), ("oscillation", 0.05),
-                        ("movers", 0.5)),
-            "braking": "along-rollout",
-            "rollout_model": "ramp",
-            "mover_hold_s": 1.0,
-            "mover_commit_s": 2.0,
-            "goal_stop": True,
-            "terminal_brake": True,
-            "dist_cap_route": True,
-        },
+        "dwa": {"pipeline": "default"},
         "navigator": {
             "guide": True,
             "rotate_threshold_rad": math.radians(60.0),

@@ -33,7 +33,7 @@ no code runs, no alias bombs); ``limits.time_s`` is at most :func:`homenav.limit
     planner: adaptive-jps          # or {name: adaptive-jps, alpha: 0.25}
     strategy: {name: look-ahead, base_distance_m: 1.2}
     policy: fuzzy
-    dwa: {}                        # DWAConfig fields
+    dwa: {horizon_s: 2.0}          # DWAConfig fields; pipeline, generator, critics, selectors
     limits: {time_s: 60, goal_tolerance_m: 0.2, sensing_range_m: 3.0}
 
 :meth:`Scenario.validate` checks what needs the map (start, goal and obstacle endpoints free and
@@ -53,9 +53,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from homenav.coordination import STRATEGY_NAMES, make_strategy
+from homenav.coordination import STRATEGY_NAMES
 from homenav.errors import (
     HomenavError,
     InvalidParameterError,
@@ -65,16 +63,23 @@ from homenav.errors import (
     check_finite,
     check_non_negative,
     check_positive,
-    cut,
     shorten,
     unknown_name,
 )
 from homenav.formats import kind_of, read_document
-from homenav.limits import max_time_limit_s
+from homenav.limits import check_seed, max_time_limit_s
 from homenav.local.robot import RobotConfig
 from homenav.maps.distance import CONTACT_TOLERANCE_M, segment_clearance_m
 from homenav.maps.grid import GridMap
 from homenav.sim.obstacles import ObstacleSpec
+from homenav.sim.pieces import (
+    build_navigator_config,
+    build_planner,
+    build_policy,
+    build_strategy,
+    check_pieces,
+    split_dwa_params,
+)
 
 #: The paper-scenario obstacles on the home map (metres): living room, top-right room.
 PAPER_OBSTACLES = (
@@ -164,9 +169,7 @@ class Scenario:
 
         if self.obstacle_motion not in MOTIONS:
             raise unknown_name("obstacle motion", self.obstacle_motion, MOTIONS)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) or self.seed < 0:
-            raise ScenarioError(f"scenario seed must be a non-negative integer, got {self.seed!r}")
-        object.__setattr__(self, "seed", int(self.seed))
+        object.__setattr__(self, "seed", check_seed("scenario seed", self.seed, ScenarioError))
         for key in ("time_limit_s", "goal_tolerance_m", "sensing_range_m", "obstacle_redraw_period_s"):
             object.__setattr__(self, key, check_positive(key, getattr(self, key)))
         if self.time_limit_s > max_time_limit_s():  # an episode preallocates its log for the whole limit
@@ -269,11 +272,8 @@ class Scenario:
                     f"obstacle {k} starts at {_fmt(o.start_xy_m)}, overlapping the robot at the start "
                     f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
                 )
-        _make_strategy(s.strategy, s.effective_strategy_params())
-        _make_planner(s.planner, s.planner_params)
-        _make_policy(s.policy, s.policy_params)
-        _make_dwa_config(s.effective_dwa_params())
-        _make_navigator_config(s.effective_navigator_params())
+        check_pieces((s.strategy, s.effective_strategy_params()), (s.planner, s.planner_params),
+                     (s.policy, s.policy_params), s.effective_dwa_params(), s.effective_navigator_params())
         return s
 
 
@@ -281,7 +281,7 @@ def _check_goal_reachable(s: Scenario, grid: GridMap, d_goal: float) -> None:
     """A goal closer than the robot radius to a wall: accepted if a position the robot's centre may
     hold (free on the planning grid) lies within the goal tolerance of it, else refused with the
     distances (the episode then plans to the nearest such cell, :mod:`homenav.sim.episode`)."""
-    from homenav.sim.episode import goal_cells_within
+    from homenav.sim.route import goal_cells_within
 
     near = goal_cells_within(grid, grid.inflated(s.inflation_m), s.goal_xy_m, s.goal_tolerance_m)
     if near:
@@ -292,49 +292,6 @@ def _check_goal_reachable(s: Scenario, grid: GridMap, d_goal: float) -> None:
         f"{r:g} m, and no position the robot's centre can hold lies within the goal tolerance "
         f"{s.goal_tolerance_m:g} m of it"
     )
-
-
-def _make_planner(name: str, params: dict):
-    from homenav.search import make_planner
-
-    return _with_params("planner", name, make_planner, params)
-
-
-def _make_strategy(name: str, params: dict):
-    return _with_params("waypoint strategy", name, make_strategy, params)
-
-
-def _make_policy(name: str, params: dict):
-    from homenav.local.policies import make_policy
-
-    return _with_params("policy", name, make_policy, params)
-
-
-def _make_dwa_config(params: dict):
-    from homenav.local.dwa import DWAConfig
-
-    try:
-        return DWAConfig(**params)
-    except TypeError as exc:
-        raise InvalidParameterError(f"bad dwa parameters {shorten(params)}: {cut(exc)}") from None
-
-
-def _make_navigator_config(params: dict):
-    from homenav.sim.navigator import NavigatorConfig
-
-    try:
-        return NavigatorConfig(**params)
-    except TypeError as exc:
-        raise InvalidParameterError(f"bad navigator parameters {params!r}: {exc}") from None
-
-
-def _with_params(kind: str, name: str, factory, params: dict):
-    try:
-        return factory(name, **params)
-    except TypeError as exc:
-        raise InvalidParameterError(
-            f"bad parameters for {kind} '{name}' {shorten(params)}: {cut(exc)}"
-        ) from None
 
 
 @functools.lru_cache(maxsize=16)
@@ -515,7 +472,7 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
         if not isinstance(d, dict):
             raise bad("navigator", f"must be a mapping of navigator parameters, got {d!r}")
         try:
-            _make_navigator_config(d)
+            build_navigator_config(d)
         except HomenavError as exc:
             raise bad("navigator", str(exc)) from None
         kw["navigator_params"] = dict(d)
@@ -531,7 +488,7 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
             raise bad("limits.time_s", f"must be at most {max_time_limit_s():g} s, got "
                       f"{kw['time_limit_s']:g} (set HOMENAV_MAX_TIME_LIMIT_S to raise the limit)")
     # Names and parameters need no map: check them here, so that the error names the key.
-    checks = (("planner", _make_planner), ("strategy", _make_strategy), ("policy", _make_policy))
+    checks = (("planner", build_planner), ("strategy", build_strategy), ("policy", build_policy))
     for key, make in checks:
         if key in kw:
             try:
@@ -540,7 +497,7 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
                 raise bad(key, str(exc)) from None
     if "dwa_params" in kw:
         try:
-            _make_dwa_config(kw["dwa_params"])
+            split_dwa_params(kw["dwa_params"])
         except HomenavError as exc:
             raise bad("dwa", str(exc)) from None
     try:

@@ -1,47 +1,14 @@
-"""DWA critics, chosen by name: each a small object scoring every rollout of a step.
+"""DWA critics, one module each, chosen by name (:data:`CRITICS`; the interface: :mod:`.base`).
 
-The paper's critics ``heading``, ``clearance`` and ``velocity`` are built by the DWA from its
-configuration and weighed by the weight policy; the others are added by name with a fixed weight
-(``DWAConfig(critics=(("progress", 0.5), ...))``): ``progress``, ``path-distance``, ``costmap``,
-``movers``, ``oscillation``. :func:`make_critic` builds one; an unknown name or parameter raises,
-listing the valid ones.
+Constraints (they veto rollouts): ``collision``, ``braking``, ``terminal-brake``, ``mover-lanes``.
+The paper's terms, weighed by the weight policy: ``heading`` (alpha), ``clearance`` (beta),
+``velocity`` (gamma). Terms with a fixed scale: ``progress``, ``path-distance``, ``costmap``,
+``movers``, ``oscillation``, ``keep-right``. Which of them a DWA uses, with which scale and
+parameters, is data: :mod:`homenav.local.pipelines`.
 """
 
 from __future__ import annotations
 
-from homenav.local.critics.base import Critic, CriticInput
-from homenav.local.critics.obstacles import CostmapCritic, MoverClearanceCritic, OscillationCritic
-from homenav.local.critics.paper import ClearanceCritic, HeadingCritic, VelocityCritic, reachable_speed_mps
-from homenav.local.critics.path import PathDistanceCritic, ProgressCritic
-from homenav.registry import Registry
+from homenav.local.critics.base import CRITICS, POLICY_WEIGHTS, Critic, Veto, make_critic, register_critic
 
-CRITICS: Registry[Critic] = Registry("DWA critic")
-for _cls in (ProgressCritic, PathDistanceCritic, CostmapCritic, MoverClearanceCritic, OscillationCritic):
-    CRITICS.register(_cls.name, _cls)
-#: the critics that can be added by name (the paper's three are part of every DWA)
-CRITIC_NAMES = CRITICS.names
-#: the paper's critics, weighed by the weight policy
-PAPER_CRITICS = ("heading", "clearance", "velocity")
-
-
-def make_critic(name: str, **params) -> Critic:
-    """The critic registered as ``name`` (one of :data:`CRITIC_NAMES`), built with ``params``."""
-    return CRITICS.make(name, **params)
-
-
-__all__ = [
-    "CRITIC_NAMES",
-    "PAPER_CRITICS",
-    "ClearanceCritic",
-    "CostmapCritic",
-    "Critic",
-    "CriticInput",
-    "HeadingCritic",
-    "MoverClearanceCritic",
-    "OscillationCritic",
-    "PathDistanceCritic",
-    "ProgressCritic",
-    "VelocityCritic",
-    "make_critic",
-    "reachable_speed_mps",
-]
+__all__ = ["CRITICS", "POLICY_WEIGHTS", "Critic", "Veto", "make_critic", "register_critic"]

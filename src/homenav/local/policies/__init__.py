@@ -7,8 +7,8 @@
 
 from __future__ import annotations
 
+from homenav.local.policies.base import WeightPolicy
 from homenav.local.policies.fixed import FixedPolicy, default_weights
-from homenav.local.types import WeightPolicy
 from homenav.registry import Registry
 
 #: the weight policies by name (fuzzy and pso are imported on first use)

@@ -7,7 +7,8 @@ normalised to sum 1 (1/7, 4/7, 2/7); the paper gives no numbers. O(1) per step.
 from __future__ import annotations
 
 from homenav.errors import InvalidParameterError, check_finite
-from homenav.local.types import PolicyContext, Weights
+from homenav.local.policies.base import PolicyContext
+from homenav.local.types import Weights
 
 #: The classic MATLAB DWA example's raw ratio (heading, dist, velocity).
 MATLAB_RATIO = (0.05, 0.2, 0.1)

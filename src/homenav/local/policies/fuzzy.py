@@ -27,7 +27,8 @@ import math
 import numpy as np
 
 from homenav.errors import InvalidParameterError, check_positive, unknown_name
-from homenav.local.types import PolicyContext, Weights
+from homenav.local.policies.base import PolicyContext
+from homenav.local.types import Weights
 
 #: the readings of the distance input (module docstring); the first is SPEC's and the default
 DISTANCE_INPUTS = ("any", "movers", "ahead")

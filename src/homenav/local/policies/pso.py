@@ -43,8 +43,9 @@ from homenav.errors import (
     check_positive,
     unknown_name,
 )
+from homenav.local.policies.base import PolicyContext
 from homenav.local.policies.fixed import default_weights
-from homenav.local.types import PolicyContext, Weights
+from homenav.local.types import Weights
 
 
 def project_to_simplex(x: np.ndarray) -> np.ndarray:
@@ -281,8 +282,9 @@ class PSOPolicy:
             raise InvalidParameterError("PSO policy needs ctx.evaluation (a DWAEvaluation)")
         if not ev.admissible.any():
             return _weights_from(self._last) if self._last is not None else default_weights()
-        f_samples = self.objective(ev, ctx.last_command.omega_radps, ev.v_max_mps, ev.omega_max_radps,
-                                   ev.sensing_range_m)
+        rb = ev.context.robot
+        f_samples = self.objective(ev, ctx.last_command.omega_radps, rb.v_max_mps, rb.omega_max_radps,
+                                   ev.rollouts.cap_m)
         mask = ev.admissible
         seed_particle = self._last if (self.warm_start and self._last is not None) else None
         best, _ = self.swarm.run_on_samples(ev.terms_norm[mask], f_samples[mask], self._rng, seed_particle,

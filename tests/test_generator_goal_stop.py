@@ -1,4 +1,5 @@
-"""Rollouts judged up to the goal (``DWAConfig.goal_stop``, :func:`homenav.local.trajectories.stop_at_goal`).
+"""Rollouts judged up to the goal (the generators' ``stop_at_goal``,
+:func:`homenav.local.trajectories.stop_at_goal`).
 
 An episode ends when the robot comes within the goal tolerance, so a rollout's part after that
 never happens; cut there, the last centimetres to a goal beside a wall are not scored as a drive
@@ -16,15 +17,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.local.dwa import DWA, DWAConfig
-from homenav.local.robot import RobotConfig, RobotState
-from homenav.local.trajectories import TrajectoryGenerator, stop_at_goal
+from homenav.local.dwa import DWAConfig
+from homenav.local.generators import make_generator
+from homenav.local.robot import RobotState
+from homenav.local.trajectories import stop_at_goal
 from homenav.maps import GridMap
 from homenav.maps.distance import static_clearance_reference
 from homenav.sim import Scenario, run_episode
-
-ROBOT = RobotConfig()
-Z2, Z1 = np.zeros((0, 2)), np.zeros(0)
+from local_helpers import ROBOT, dwa, evaluate, roll
 
 
 def _corner_room() -> GridMap:
@@ -35,9 +35,7 @@ def _corner_room() -> GridMap:
 
 
 def _roll(grid, state, goal, model="ramp"):
-    gen = TrajectoryGenerator(ROBOT, 7, 9, 2.0, model=model)
-    return gen.roll(state, goal, grid, Z2, Z2, Z1, cap_m=3.0, predict=True, arrival_radius_m=0.0,
-                    obstacle_horizon_s=math.inf, swept=False)
+    return roll(grid, state, goal, model)
 
 
 GOAL = (2.65, 2.65)   # the corner: exactly one robot radius from both walls (faces at x, y = 2.8 m)
@@ -116,15 +114,16 @@ def test_the_cut_never_admits_a_rollout_that_hits_something_before_the_goal(x, y
 def test_goal_stop_lets_the_dwa_drive_the_last_centimetres_into_a_corner():
     g = _corner_room()
     state = RobotState(2.45, 2.45, math.pi / 4, 0.0, 0.0)
-    base = DWAConfig(rollout_model="ramp", braking="along-rollout")
-    plain = DWA(base, ROBOT).evaluate(state, GOAL, g, goal_xy_m=GOAL, goal_tolerance_m=0.2)
-    stop = DWA(dataclasses.replace(base, goal_stop=True), ROBOT).evaluate(state, GOAL, g, goal_xy_m=GOAL,
-                                                                         goal_tolerance_m=0.2)
+    base = {"critics": {"braking": {"rule": "along-rollout"}}}
+    stopping = dwa("paper", {**base, "generator": {"name": "ramp", "stop_at_goal": True}})
+    plain = evaluate(dwa("paper", {**base, "generator": "ramp"}), state, GOAL, g, goal_xy_m=GOAL,
+                     goal_tolerance_m=0.2)
+    stop = evaluate(stopping, state, GOAL, g, goal_xy_m=GOAL, goal_tolerance_m=0.2)
     fwd = plain.v_mps > 0.05
     # judged whole every forward rollout ends up near the corner's walls; cut at the goal they keep room
     assert stop.min_clearance_m[fwd].max() > plain.min_clearance_m[fwd].max() + 0.02
     # without the goal the option changes nothing
-    again = DWA(dataclasses.replace(base, goal_stop=True), ROBOT).evaluate(state, GOAL, g)
+    again = evaluate(stopping, state, GOAL, g)
     assert np.array_equal(again.min_clearance_m, plain.min_clearance_m)
 
 
@@ -133,20 +132,20 @@ def test_a_goal_in_a_corner_is_reached_with_goal_stop(policy):
     g = _corner_room()
     s = dataclasses.replace(Scenario(), name="corner", map=g, start_xy_m=(0.8, 0.9), goal_xy_m=GOAL,
                             obstacles=(), policy=policy, time_limit_s=60.0,
-                            dwa_params={"goal_stop": True})
+                            dwa_params={"generator": {"stop_at_goal": True}})
     r = run_episode(s, 0)
     assert r.outcome == "reached", r.metrics.reason
 
 
-def test_goal_stop_must_be_a_bool():
-    with pytest.raises(InvalidParameterError, match="goal_stop must be True or False"):
-        DWAConfig(goal_stop="yes")
+def test_stop_at_goal_must_be_a_bool():
+    with pytest.raises(InvalidParameterError, match="stop_at_goal must be true or false"):
+        make_generator("ramp", ROBOT, DWAConfig(), stop_at_goal="yes")
 
 
 @pytest.mark.parametrize("goal, tol, match", [((float("nan"), 1.0), 0.2, "goal x"),
                                               ((1.0, float("inf")), 0.2, "goal y"),
                                               (GOAL, -0.1, "goal tolerance")])
 def test_a_bad_goal_for_goal_stop_is_refused_by_name(goal, tol, match):
-    dwa = DWA(DWAConfig(goal_stop=True), ROBOT)
+    d = dwa("paper", {"generator": {"stop_at_goal": True}})
     with pytest.raises(InvalidParameterError, match=match):
-        dwa.evaluate(RobotState(1.0, 1.0, 0.0), GOAL, _corner_room(), goal_xy_m=goal, goal_tolerance_m=tol)
+        evaluate(d, RobotState(1.0, 1.0, 0.0), GOAL, _corner_room(), goal_xy_m=goal, goal_tolerance_m=tol)

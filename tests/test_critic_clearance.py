@@ -1,9 +1,7 @@
-"""The clearance term saturated at what the route keeps (``DWAConfig.dist_cap_route``,
-:meth:`homenav.local.critics.paper.ClearanceCritic.static_cap_m`; docs/navigation.md)."""
+"""The ``clearance`` critic (the paper's "dist"): saturated at its cap, and with ``route_cap`` at what
+the route keeps (:meth:`homenav.local.critics.clearance.ClearanceCritic.static_cap_m`; docs/navigation.md)."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -11,17 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.local.critics.base import CriticInput
-from homenav.local.critics.paper import ROUTE_CAP_FLOOR_M, ClearanceCritic
-from homenav.local.dwa import DWA, DWAConfig
+from homenav.local.critics.clearance import ROUTE_CAP_FLOOR_M, ClearanceCritic
+from homenav.local.dwa import DWAConfig
 from homenav.local.guide import Guide
-from homenav.local.robot import RobotConfig, RobotState
-from homenav.local.trajectories import TrajectoryGenerator
+from homenav.local.robot import RobotState
 from homenav.maps import GridMap
 from homenav.maps.distance import static_clearance_reference
-
-ROBOT = RobotConfig()
-Z2, Z1 = np.zeros((0, 2)), np.zeros(0)
+from local_helpers import context, dwa, evaluate, judge, roll
 
 
 def _gap_room(gap_cells: int = 4) -> GridMap:
@@ -51,10 +45,16 @@ def test_the_route_clearance_ahead_is_the_least_wall_distance_of_the_route_in_th
 
 
 def _input(grid, state, guide):
-    gen = TrajectoryGenerator(ROBOT, 5, 7, 2.0, model="ramp")
-    ro = gen.roll(state, (5.5, 1.5), grid, Z2, Z2, Z1, cap_m=0.1, predict=True, arrival_radius_m=0.0,
-                  obstacle_horizon_s=math.inf, swept=False)
-    return CriticInput(ro, grid, (Z2, Z2, Z1), ROBOT, guide, None)
+    """The rollouts (clearances capped at 0.1 m) and the step's context."""
+    ro = roll(grid, state, (5.5, 1.5), "ramp", config=DWAConfig(v_samples=5, omega_samples=7,
+                                                                 sensing_range_m=0.1), guide=guide)
+    return ro, context(grid, state, (5.5, 1.5), guide=guide)
+
+
+def _cap(critic, inp) -> float:
+    ro, ctx = inp
+    critic.prepare(ctx)
+    return critic.static_cap_m(ro)
 
 
 @settings(max_examples=30, deadline=None)
@@ -63,41 +63,48 @@ def test_the_cap_is_the_route_room_clipped_to_the_floor_and_the_fixed_cap(x, gap
     g = _gap_room(gap)
     guide = _guide(g, [[0.5, 1.5], [5.5, 1.5]])
     inp = _input(g, RobotState(x, 1.5, 0.0, 0.2, 0.0), guide)
-    crit = ClearanceCritic(0.1, route_ahead_m=1.6)
-    room = guide.route_clearance_ahead((x, 1.5), 1.6, 0.3) - ROBOT.radius_m
-    cap = crit.static_cap_m(inp)
+    crit = ClearanceCritic(0.1, route_cap=True)   # the horizon's reach: 2 s x 0.8 m/s = 1.6 m
+    room = guide.route_clearance_ahead((x, 1.5), 1.6, 0.3) - 0.15
+    cap = _cap(crit, inp)
     assert cap == pytest.approx(min(0.1, max(room, ROUTE_CAP_FLOOR_M)))
-    score = crit.score(inp)
-    assert np.allclose(score, np.clip(inp.rollouts.min_clearance_m, 0.0, cap) / cap)
+    score = crit.score(inp[0])
+    assert np.allclose(score, np.clip(inp[0].min_clearance_m, 0.0, cap) / cap)
     # never above the fixed cap: off the narrow stretch, the paper's term as it was
     assert cap <= 0.1
     if room >= 0.1:
-        assert np.array_equal(score, ClearanceCritic(0.1).score(inp))
+        assert np.array_equal(score, judge(ClearanceCritic(0.1), inp[0], inp[1]))
 
 
 def test_without_a_guide_or_the_option_the_cap_is_the_fixed_one():
     g = _gap_room(4)
     inp = _input(g, RobotState(2.5, 1.5, 0.0, 0.2, 0.0), None)
-    assert ClearanceCritic(0.1, route_ahead_m=1.6).static_cap_m(inp) == 0.1
+    assert _cap(ClearanceCritic(0.1, route_cap=True), inp) == 0.1
     inp2 = _input(g, RobotState(2.5, 1.5, 0.0, 0.2, 0.0), _guide(g, [[0.5, 1.5], [5.5, 1.5]]))
-    assert ClearanceCritic(0.1).static_cap_m(inp2) == 0.1
+    assert _cap(ClearanceCritic(0.1), inp2) == 0.1
+    # no cap, or a larger one: the sensing range (SPEC's reading), here the rollouts' 0.1 m
+    assert _cap(ClearanceCritic(), inp2) == 0.1 and _cap(ClearanceCritic(0.5), inp2) == 0.1
 
 
 def test_before_a_narrow_gap_rollouts_into_it_are_no_longer_scored_below_standing():
     g = _gap_room(4)                                    # 0.4 m: 0.05 m each side of the robot
     guide = _guide(g, [[0.5, 1.5], [5.5, 1.5]])
     state = RobotState(2.6, 1.5, 0.0, 0.0, 0.0)
-    plain = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout"), ROBOT)
-    capped = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout", dist_cap_route=True), ROBOT)
-    e0 = plain.evaluate(state, (3.5, 1.5), g, None, guide=guide)
-    e1 = capped.evaluate(state, (3.5, 1.5), g, None, guide=guide)
+    base = {"generator": "ramp", "critics": {"braking": {"rule": "along-rollout"}}}
+    plain = dwa("paper", base)
+    capped = dwa("paper", {**base, "critics": {"braking": {"rule": "along-rollout"},
+                                               "clearance": {"route_cap": True}}})
+    e0 = evaluate(plain, state, (3.5, 1.5), g, guide=guide)
+    e1 = evaluate(capped, state, (3.5, 1.5), g, guide=guide)
     ahead = e0.admissible & (e0.v_mps > 0.1) & (np.abs(e0.omega_radps) < 1e-9)
     still = e0.admissible & (e0.v_mps == 0.0) & (np.abs(e0.omega_radps) < 1e-9)
     assert ahead.any() and still.any()
-    assert e0.dist[ahead].max() < e0.dist[still].max()          # the paper's cap: entering loses
-    assert e1.dist[ahead].max() == pytest.approx(e1.dist[still].max())   # capped: no loss
+    d0, d1 = e0.term("clearance"), e1.term("clearance")
+    assert d0[ahead].max() < d0[still].max()          # the paper's cap: entering loses
+    assert d1[ahead].max() == pytest.approx(d1[still].max())   # capped: no loss
 
 
-def test_dist_cap_route_must_be_a_bool():
-    with pytest.raises(InvalidParameterError, match="dist_cap_route"):
-        DWAConfig(dist_cap_route=1)
+@pytest.mark.parametrize("kw, match", [(dict(route_cap=1), "route_cap"), (dict(cap_m=0.0), "cap_m"),
+                                       (dict(cap_m=float("nan")), "cap_m")])
+def test_bad_options_are_refused_by_name(kw, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        ClearanceCritic(**kw)

@@ -1,5 +1,5 @@
-"""Rollouts admitted only if the robot could still stop after them (``DWAConfig.terminal_brake``,
-:func:`homenav.local.trajectories.braking_tail_clearance`; docs/navigation.md, "A wall collision")."""
+"""The ``terminal-brake`` critic: rollouts admitted only if the robot could still stop after them
+(:func:`homenav.local.trajectories.braking_tail_clearance`; docs/navigation.md, "A wall collision")."""
 
 from __future__ import annotations
 
@@ -13,15 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.local.dwa import DWA, DWAConfig
-from homenav.local.robot import RobotConfig, RobotState, arc_step
-from homenav.local.trajectories import TrajectoryGenerator, braking_tail_clearance, stop_at_goal
+from homenav.local.critics import Veto, make_critic
+from homenav.local.robot import RobotState, arc_step
+from homenav.local.trajectories import braking_tail_clearance, stop_at_goal
 from homenav.maps import GridMap
 from homenav.maps.distance import static_clearance_reference
 from homenav.sim import Scenario, run_episode
-
-ROBOT = RobotConfig()
-Z2, Z1 = np.zeros((0, 2)), np.zeros(0)
+from local_helpers import ROBOT, context, dwa, evaluate, judge, roll
 
 
 def _room(wall_col: int = 30) -> GridMap:
@@ -33,9 +31,7 @@ def _room(wall_col: int = 30) -> GridMap:
 
 
 def _roll(grid, state, model="ramp", v_samples=7, w_samples=9):
-    gen = TrajectoryGenerator(ROBOT, v_samples, w_samples, 2.0, model=model)
-    return gen.roll(state, (0.5, 2.0), grid, Z2, Z2, Z1, cap_m=3.0, predict=True, arrival_radius_m=0.0,
-                    obstacle_horizon_s=math.inf, swept=False)
+    return roll(grid, state, (0.5, 2.0), model, v_samples, w_samples)
 
 
 def _tail_reference(ro, grid, radius_m, decel):
@@ -90,21 +86,38 @@ def test_with_terminal_brake_no_admissible_rollout_ends_unable_to_stop():
     g = _room()
     # 0.8 m/s toward the wall 1.75 m ahead: rollouts that slow down a little stay clear over 2 s
     state = RobotState(1.1, 2.0, 0.0, 0.8, 0.0)
-    plain = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout"), ROBOT)
-    braked = DWA(DWAConfig(rollout_model="ramp", braking="along-rollout", terminal_brake=True), ROBOT)
-    ev0 = plain.evaluate(state, (2.8, 2.0), g, None)
-    ev1 = braked.evaluate(state, (2.8, 2.0), g, None)
+    ramp = {"generator": "ramp"}
+    plain = dwa("paper", {**ramp, "critics": {"braking": {"rule": "along-rollout"}}})
+    braked = dwa("paper", {**ramp, "critics": [*plain.pipeline.critics, "terminal-brake"]})
+    ev0 = evaluate(plain, state, (2.8, 2.0), g)
+    ev1 = evaluate(braked, state, (2.8, 2.0), g)
     tail = braking_tail_clearance(ev0.rollouts, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
     unable = ev0.admissible & (tail <= 0.0)
     assert unable.any()                                  # the plain DWA admits some of those
     assert not (ev1.admissible & unable).any()
     assert np.array_equal(ev1.admissible, ev0.admissible & ~unable)
     assert ev1.admissible.any()                          # braking harder now is still admitted
+    # the fallbacks rank rollouts by the least clearance any critic judged: here the tail's
+    np.testing.assert_array_equal(ev1.min_clearance_m, np.minimum(ev0.min_clearance_m, tail))
 
 
-def test_terminal_brake_must_be_a_bool():
-    with pytest.raises(InvalidParameterError, match="terminal_brake"):
-        DWAConfig(terminal_brake="yes")
+def test_the_critic_vetoes_by_the_tail_and_reports_its_clearance():
+    g = _room()
+    state = RobotState(1.1, 2.0, 0.0, 0.8, 0.0)
+    ro = _roll(g, state)
+    out = judge(make_critic("terminal-brake"), ro, context(g, state, (2.8, 2.0)))
+    tail = braking_tail_clearance(ro, g, ROBOT.radius_m, ROBOT.accel_max_mps2)
+    assert isinstance(out, Veto)
+    np.testing.assert_array_equal(out.admissible, tail > 0.0)
+    np.testing.assert_array_equal(out.clearance_m, tail)
+    assert out.admissible.any() and not out.admissible.all()
+
+
+def test_the_critic_takes_no_parameters_and_no_scale():
+    with pytest.raises(InvalidParameterError, match="no parameter"):
+        make_critic("terminal-brake", margin_m=0.1)
+    with pytest.raises(InvalidParameterError, match="takes no scale"):
+        dwa("paper", {"critics": [("terminal-brake", 0.5)]})
 
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
