@@ -434,8 +434,8 @@ def route_carrots(grid: GridMap, goal_xy_m, radius_m: float, lookahead_m: float 
     >>> import numpy as np
     >>> from homenav.maps import GridMap
     >>> g = GridMap(np.zeros((5, 5), dtype=bool), 0.2)
-    >>> route_carrots(g, (0.9, 0.5), 0.1)[2 * 5 + 2].round(2).tolist()   # the goal is in sight
-    [0.9, 0.5]
+    >>> route_carrots(g, (0.7, 0.5), 0.1)[2 * 5 + 2].round(2).tolist()   # the goal is in sight
+    [0.7, 0.5]
     """
     gx, gy = _pair("goal_xy_m", goal_xy_m)
     key = (float(radius_m), float(lookahead_m), gx, gy)
@@ -495,11 +495,11 @@ class People:
     >>> import numpy as np
     >>> from homenav.maps import load_builtin
     >>> grid = load_builtin("home").grid
-    >>> people = People([PersonSpec((1.0, 1.0), goals_xy_m=((3.0, 1.0),), speed_mps=1.0)], grid, rng=1)
-    >>> for _ in range(30):
+    >>> people = People([PersonSpec((1.0, 1.0), goals_xy_m=((4.0, 1.0),), speed_mps=1.0)], grid, rng=1)
+    >>> for _ in range(60):
     ...     people.advance(0.1)
-    >>> bool(people.positions_xy_m[0, 0] > 2.5), round(people.t_s, 6)
-    (True, 3.0)
+    >>> bool(np.hypot(*(people.positions_xy_m[0] - (4.0, 1.0))) < 0.3), round(people.t_s, 6)
+    (True, 6.0)
     """
 
     def __init__(self, specs: Sequence[PersonSpec], grid: GridMap, config: PeopleConfig | None = None,

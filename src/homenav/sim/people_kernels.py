@@ -350,7 +350,8 @@ def build_carrots(raw_occ, blocked, dist_cells, res, ox, oy, radius, lookahead_c
                 kr = k // cols
                 kc = k % cols
                 if dist_cells[kr, kc] == 0.0:
-                    if segment_clearance_kernel(raw_occ, res, ox, oy, x0, y0, gx, gy, radius) >= radius:
+                    clear = segment_clearance_kernel(raw_occ, res, ox, oy, x0, y0, gx, gy, radius)
+                    if clear >= radius - WALL_SLACK_M:
                         bx = gx
                         by = gy
                     break
@@ -360,7 +361,8 @@ def build_carrots(raw_occ, blocked, dist_cells, res, ox, oy, radius, lookahead_c
                     break
                 nx_ = ox + (nxt % cols + 0.5) * res
                 ny_ = oy + (rows - nxt // cols - 0.5) * res
-                if segment_clearance_kernel(raw_occ, res, ox, oy, x0, y0, nx_, ny_, radius) < radius:
+                clear = segment_clearance_kernel(raw_occ, res, ox, oy, x0, y0, nx_, ny_, radius)
+                if clear < radius - WALL_SLACK_M:
                     break
                 bx = nx_
                 by = ny_
@@ -419,7 +421,7 @@ def build_carrots_reference(grid, blocked, dist_cells, radius, lookahead_cells, 
         return arg if best <= dist_cells[r, c] + 1e-9 else None
 
     def visible(p, q):
-        return segment_clearance_reference(grid, p, q, radius) >= radius
+        return segment_clearance_reference(grid, p, q, radius) >= radius - WALL_SLACK_M
 
     out = np.full((rows * cols, 2), np.nan)
     for r in range(rows):
