@@ -6,7 +6,8 @@ repelled by the other people, the walls and (if it is *reactive*) the robot (Hel
     dv_i/dt = (v0_i e_i - v_i) / tau_i  +  sum_j f_ij  +  f_iW  [+ f_iR]  [+ f_i^group]
 
 * **Desired velocity** ``v0_i e_i``: the preferred speed ``v0_i`` (drawn per person, 0.6-1.3 m/s by
-  default) along ``e_i``, the direction from the person to their *carrot*. Routing uses homenav's own
+  default) along ``e_i``, the direction from the person to their *carrot*, slowed on the last metres
+  to at most (distance to the goal) / ``tau_i`` so that they stop at it. Routing uses homenav's own
   global layer: the NF1 cost-to-go to the person's current goal (:func:`homenav.search.cost_to_go`)
   on the map inflated by the person's radius, cached per (goal, radius); every cell steers at the
   farthest cell down the cost-to-go's steepest descent that the disc can still reach in a straight
@@ -15,10 +16,12 @@ repelled by the other people, the walls and (if it is *reactive*) the robot (Hel
   included) have a route. While a person pauses at a goal the desired velocity is zero.
 * **People** ``f_ij``, one of :data:`INTERACTIONS` (``PeopleConfig.interaction``), ``r = x_i - x_j``:
 
-  - ``"helbing-molnar-1995"`` (default): the elliptical potential ``V(b) = V0 exp(-b/sigma)`` with
+  - ``"helbing-molnar-1995"``: the elliptical potential ``V(b) = V0 exp(-b/sigma)`` with
     ``2b = sqrt((|r| + |r - s_j e_j|)^2 - s_j^2)``, ``s_j = |v_j| dt``; ``f = -grad_r V``, weighted by
     1 inside the field of view (``e_i . (-f) >= |f| cos phi``) and ``c`` outside. Values of the paper:
-    ``V0 = 2.1 m^2/s^2``, ``sigma = 0.3 m``, ``dt = 2 s``, ``phi = 100 deg``, ``c = 0.5``.
+    ``V0 = 2.1 m^2/s^2``, ``sigma = 0.3 m``, ``dt = 2 s``, ``phi = 100 deg``, ``c = 0.5``. Its 2 s
+    step ellipse is long for a home: in CrowdNav's circle crossing (5 people, 4 m) half of the people
+    are still locked together after 20 s (with ``hm_step_s = 1`` all arrive; docs/people.md).
   - ``"johansson-2007"``: Johansson, Helbing & Shukla's elliptical specification with the
     *relative* displacement ``y = (v_j - v_i) dt``: ``2b = sqrt((|r| + |r - y|)^2 - |y|^2)``,
     ``f = A exp(-b/B) (|r| + |r - y|)/(2b) * (r/|r| + (r - y)/|r - y|)/2`` times the anisotropy
@@ -27,16 +30,24 @@ repelled by the other people, the walls and (if it is *reactive*) the robot (Hel
     Complexity and Systems Science): ``A = 0.04 m/s^2``, ``B = 3.22 m``, ``lambda = 0.06``; the
     look-ahead ``dt = 0.5 s`` is homenav's choice. The fitted force is weak (it was fitted on
     open-space video): raise ``js_strength_mps2`` for a home.
-  - ``"moussaid-2009"``: Moussaid et al.'s velocity-dependent anisotropic law:
+  - ``"moussaid-2009"`` (the default): Moussaid et al.'s velocity-dependent anisotropic law:
     ``D = lambda (v_i - v_j) + e_ij`` (e_ij the unit vector from i to j), ``t = D/|D|``, ``n`` the left
     normal of ``t``, ``theta`` the angle from ``t`` to ``e_ij``, ``B = gamma |D|``, ``d = |r|``:
     ``f = -A exp(-d/B) [exp(-(n' B theta)^2) t + sign(theta) exp(-(n B theta)^2) n]``. Values of the
     paper: ``A = 4.5 m/s^2``, ``gamma = 0.35``, ``n = 2``, ``n' = 3``, ``lambda = 2``.
+
+  Each repulsion between people (and from the robot) is turned ``evade_bias_deg`` (5 deg)
+  counter-clockwise, homenav's addition: it breaks the symmetry of an exact head-on meeting, which
+  every law above leaves a stand-off, toward the right-hand side Moussaid et al. 2009 observed.
 * **Walls** ``f_iW``: Helbing & Molnar's ``(U0/R) exp(-d/R)`` along ``(x_i - q)/d``, ``q`` the nearest
   point of the nearest occupied cell square (the map edge a wall) and ``d = |x_i - q|``, from
-  :mod:`homenav.maps.distance`'s candidate index; ``U0 = 10 m^2/s^2``, ``R = 0.2 m`` (the paper's).
-  Only the nearest square pushes, so in a passage a person at its middle line feels the push flip
-  sides (a lateral jitter of a few cm/s; the carrot keeps them near the middle anyway).
+  :mod:`homenav.maps.distance`'s candidate index. The paper's ``U0 = 10 m^2/s^2``, ``R = 0.2 m``
+  hold a walker about ``R ln(U0 / (R v0 / tau)) = 0.6 m`` off a wall it walks at, which closes a home's
+  0.6-0.8 m doorways (people stall at the door's corners); homenav's defaults ``U0 = 2 m^2/s^2``,
+  ``R = 0.1 m`` bring that to 0.23 m. Only the nearest square pushes, so in a passage a person on
+  its middle line feels the push flip sides (a lateral jitter; the carrot keeps them near the
+  middle anyway). A person standing at a goal feels no wall force (keeping off walls is a walker's
+  behaviour; without this a person pausing by a counter drifts away from it).
 * **The robot**: ``advance(dt, robot=(x, y, vx, vy, radius))``; a reactive person treats it as one
   more agent of the same law (its desired direction that of its velocity); an inattentive one
   ignores it (``PersonSpec.reactive``, or drawn with probability ``PeopleConfig.inattentive_share``).
@@ -52,7 +63,8 @@ disc is clear of every wall; otherwise it is slid out along the wall normal (the
 wall removed), or, if that is not clear either, the person stays where they were (clear by
 induction) and stops. ``advance(dt)`` runs the internal steps whose end is at or before ``t_s + dt``
 (so a 0.1 s control step is two of them). Events (a person at the goal: a pause drawn from
-``pause_range_s``; a pause over: the next goal) are handled between internal steps. Goals: the
+``pause_range_s``; a pause over: the next goal; ``patience_s`` walking without arriving: given up,
+as if arrived) are handled between internal steps. Goals: the
 person's explicit sequence (cycled, or the person leaves the world after the last one when
 ``repeat`` is False: :attr:`People.active` False, as a ``one-pass`` mover), or, when none is given,
 drawn from the map's *places* (:func:`home_places`: room centres, spots beside furniture and walls,
@@ -82,7 +94,7 @@ from homenav.maps.grid import GridMap
 from homenav.search.cost_to_go import cost_to_go
 from homenav.sim import people_kernels as K
 
-#: the interaction laws between people (module docstring); the first is the default
+#: the interaction laws between people (module docstring); the default is ``"moussaid-2009"``
 INTERACTIONS = ("helbing-molnar-1995", "johansson-2007", "moussaid-2009")
 #: kinds of place a drawn goal comes from (:func:`home_places`)
 PLACE_KINDS = ("room", "surface", "doorway")
@@ -188,9 +200,13 @@ class PeopleConfig:
             gamma [0.05, 2], n [0, 10], n' [0, 10], lambda [0, 10].
         wall_strength_m2ps2, wall_range_m: the wall's U0 [0, 100] and R [0.02, 2].
         group_strength_mps2: the group attraction beta [0, 20].
+        evade_bias_deg: every repulsion from a person or the robot is turned this much
+            counter-clockwise, [0, 45] deg, so that two people meeting head on evade to the right.
         inattentive_share: probability that a person whose ``reactive`` is None ignores the robot [0, 1].
         goal_tolerance_m: a person is at the goal within this, [0.02, 1] m.
         follow_stop_m: a follower waits within this of the goal while the leader pauses, [0.1, 5] m.
+        patience_s: a person who has not reached the goal this long after leaving for it (blocked in a
+            doorway, say) gives up and acts as if there: pauses, then the next goal; [1, 3600] s.
         lookahead_m: the carrot's reach along the route, [0.2, 10] m.
         speed_cap: the speed limit as a multiple of the preferred speed, [1, 3].
         max_fill: the largest share of the free floor the people's discs may cover, [0.01, 0.9].
@@ -198,7 +214,7 @@ class PeopleConfig:
             all 0; a kind the map lacks is skipped).
     """
 
-    interaction: str = "helbing-molnar-1995"
+    interaction: str = "moussaid-2009"
     step_s: float = 0.05
     hm_strength_m2ps2: float = 2.1
     hm_range_m: float = 0.3
@@ -214,12 +230,14 @@ class PeopleConfig:
     mo_n: float = 2.0
     mo_n_prime: float = 3.0
     mo_lambda: float = 2.0
-    wall_strength_m2ps2: float = 10.0
+    wall_strength_m2ps2: float = 2.0
     wall_range_m: float = 0.1
     group_strength_mps2: float = 3.0
+    evade_bias_deg: float = 5.0
     inattentive_share: float = 0.0
     goal_tolerance_m: float = 0.2
     follow_stop_m: float = 1.0
+    patience_s: float = 60.0
     lookahead_m: float = 2.0
     speed_cap: float = 1.3
     max_fill: float = 0.25
@@ -231,9 +249,11 @@ class PeopleConfig:
         "js_strength_mps2": (0.0, 50.0), "js_range_m": (0.05, 10.0), "js_step_s": (0.0, 5.0),
         "js_anisotropy": (0.0, 1.0), "mo_strength_mps2": (0.0, 50.0), "mo_gamma": (0.05, 2.0),
         "mo_n": (0.0, 10.0), "mo_n_prime": (0.0, 10.0), "mo_lambda": (0.0, 10.0),
-        "wall_strength_m2ps2": (0.0, 100.0), "wall_range_m": (0.02, 2.0), "group_strength_mps2": (0.0, 20.0),
+        "wall_strength_m2ps2": (0.0, 100.0), "wall_range_m": (0.02, 2.0),
+        "group_strength_mps2": (0.0, 20.0), "evade_bias_deg": (0.0, 45.0),
         "inattentive_share": (0.0, 1.0), "goal_tolerance_m": (0.02, 1.0), "follow_stop_m": (0.1, 5.0),
-        "lookahead_m": (0.2, 10.0), "speed_cap": (1.0, 3.0), "max_fill": (0.01, 0.9),
+        "patience_s": (1.0, MAX_PAUSE_S), "lookahead_m": (0.2, 10.0), "speed_cap": (1.0, 3.0),
+        "max_fill": (0.01, 0.9),
     }
 
     def __post_init__(self) -> None:
@@ -267,6 +287,8 @@ class PeopleConfig:
         lp[K.P_WALL_U0], lp[K.P_WALL_R] = self.wall_strength_m2ps2, self.wall_range_m
         lp[K.P_GROUP_BETA] = self.group_strength_mps2
         lp[K.P_GOAL_TOL], lp[K.P_FOLLOW_STOP] = self.goal_tolerance_m, self.follow_stop_m
+        lp[K.P_COS_BIAS] = math.cos(math.radians(self.evade_bias_deg))
+        lp[K.P_SIN_BIAS] = math.sin(math.radians(self.evade_bias_deg))
         return lp
 
 
@@ -686,9 +708,10 @@ class People:
             self._goal[j] = goal
             self._carrots[j] = route_carrots(self.grid, goal, self.specs[j].radius_m, self.config.lookahead_m)
             self._mode[j] = K.WALK
+        self._timer[i] = self.config.patience_s
 
     def _handle(self, i: int) -> None:
-        if self._mode[i] == K.WALK:  # at the goal
+        if self._mode[i] == K.WALK:  # at the goal, or given up on it
             lo, hi = self.specs[i].pause_range_s
             self._mode[i] = K.PAUSE
             self._timer[i] = lo + (hi - lo) * self._rng.random()

@@ -48,7 +48,8 @@ P_LAW, P_HM_V0, P_HM_SIGMA, P_HM_DT, P_COS_PHI, P_FOV_C = 0, 1, 2, 3, 4, 5
 P_JS_A, P_JS_B, P_JS_DT, P_JS_LAMBDA = 6, 7, 8, 9
 P_MO_A, P_MO_GAMMA, P_MO_N, P_MO_NP, P_MO_LAMBDA = 10, 11, 12, 13, 14
 P_WALL_U0, P_WALL_R, P_GROUP_BETA, P_GOAL_TOL, P_FOLLOW_STOP = 15, 16, 17, 18, 19
-N_PARAMS = 20
+P_COS_BIAS, P_SIN_BIAS = 20, 21
+N_PARAMS = 22
 
 # Per-person fixed parameters ``fp``: preferred speed, relaxation time, radius, speed cap, reactive,
 # group size (1 alone).
@@ -498,7 +499,10 @@ def _desires(st, fp, goal, mode, leader, carrots, rows, cols, affine, lp, e_out,
         ex, ey = desired_direction(st[i, 0], st[i, 1], carrots[i], rows, cols, affine)
         e_out[i, 0] = ex
         e_out[i, 1] = ey
-        s_out[i] = fp[i, F_V0]
+        # slow down on the last metres so as to stop at the goal (speed at most distance / tau)
+        gdx = goal[i, 0] - st[i, 0]
+        gdy = goal[i, 1] - st[i, 1]
+        s_out[i] = min(fp[i, F_V0], math.sqrt(gdx * gdx + gdy * gdy) / fp[i, F_TAU])
 
 
 @numba.njit(cache=True)
@@ -518,8 +522,9 @@ def _accelerations(st, fp, mode, leader, e, s, robot, lp, occ, offsets, cand, af
                 continue
             fx, fy = pair_accel(lp, xi, yi, st[i, 2], st[i, 3], e[i, 0], e[i, 1],
                                 st[j, 0], st[j, 1], st[j, 2], st[j, 3], e[j, 0], e[j, 1])
-            ax += fx
-            ay += fy
+            # turned a little counter-clockwise: a person meeting someone head on evades to the right
+            ax += lp[P_COS_BIAS] * fx - lp[P_SIN_BIAS] * fy
+            ay += lp[P_SIN_BIAS] * fx + lp[P_COS_BIAS] * fy
         if robot[5] > 0.0 and fp[i, F_REACTIVE] > 0.0:
             sp = math.sqrt(robot[2] * robot[2] + robot[3] * robot[3])
             rex = 0.0
@@ -529,11 +534,13 @@ def _accelerations(st, fp, mode, leader, e, s, robot, lp, occ, offsets, cand, af
                 rey = robot[3] / sp
             fx, fy = pair_accel(lp, xi, yi, st[i, 2], st[i, 3], e[i, 0], e[i, 1],
                                 robot[0], robot[1], robot[2], robot[3], rex, rey)
-            ax += fx
-            ay += fy
-        wx, wy, _ = wall_accel(lp, xi, yi, occ, offsets, cand, affine, res)
-        ax += wx
-        ay += wy
+            ax += lp[P_COS_BIAS] * fx - lp[P_SIN_BIAS] * fy
+            ay += lp[P_SIN_BIAS] * fx + lp[P_COS_BIAS] * fy
+        if mode[i] == WALK:
+            # keeping off walls is a walker's behaviour: a person standing at a goal stays put
+            wx, wy, _ = wall_accel(lp, xi, yi, occ, offsets, cand, affine, res)
+            ax += wx
+            ay += wy
         if fp[i, F_GROUP_N] > 1.0:
             # Moussaid et al. 2010: pulled toward the group's centre of mass beyond (N - 1)/2 m
             cx = 0.0
@@ -557,7 +564,8 @@ def _accelerations(st, fp, mode, leader, e, s, robot, lp, occ, offsets, cand, af
 
 @numba.njit(cache=True)
 def _event(st, goal, mode, leader, timer, lp):
-    """The first person whose state must change now (at the goal, or the pause over), or -1."""
+    """The first group leader (or person alone) whose state must change now, or -1: at the goal
+    or out of patience for it (``timer`` counts down the walk too), or at the end of a pause."""
     for i in range(st.shape[0]):
         if leader[i] != i:
             continue
@@ -566,7 +574,7 @@ def _event(st, goal, mode, leader, timer, lp):
         if mode[i] == WALK:
             dx = goal[i, 0] - st[i, 0]
             dy = goal[i, 1] - st[i, 1]
-            if math.sqrt(dx * dx + dy * dy) <= lp[P_GOAL_TOL]:
+            if math.sqrt(dx * dx + dy * dy) <= lp[P_GOAL_TOL] or timer[i] <= 0.0:
                 return i
     return -1
 
@@ -606,8 +614,7 @@ def advance_people(n_sub, h, st, fp, goal, mode, leader, timer, carrots, rows, c
             st[i, 3] = vy
             newp[i, 0] = st[i, 0] + h * vx
             newp[i, 1] = st[i, 1] + h * vy
-            if mode[i] == PAUSE:
-                timer[i] -= h
+            timer[i] -= h
         _separate(newp, fp, mode)
         for i in range(k):
             if mode[i] == GONE:
@@ -683,8 +690,8 @@ def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrot
         for i in range(k):
             if leader[i] != i:
                 continue
-            if (mode[i] == PAUSE and timer[i] <= 0.0) or (
-                    mode[i] == WALK and math.hypot(*(goal[i] - st[i, :2])) <= lp[P_GOAL_TOL]):
+            at_goal = math.hypot(*(goal[i] - st[i, :2])) <= lp[P_GOAL_TOL]
+            if (mode[i] == PAUSE and timer[i] <= 0.0) or (mode[i] == WALK and (at_goal or timer[i] <= 0.0)):
                 return step, i
         e = np.zeros((k, 2))
         s = np.zeros(k)
@@ -700,10 +707,11 @@ def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrot
                 n = float(np.hypot(*dvec))
                 if n > 1e-9:
                     e[i] = dvec / n
-                    s[i] = fp[i, F_V0]
+                    s[i] = min(fp[i, F_V0], math.hypot(*(goal[i] - st[i, :2])) / fp[i, F_TAU])
         live = mode != GONE
         idx = np.flatnonzero(live)
-        pair = pair_accel_reference(lp, st[idx, :2], st[idx, 2:], e[idx]).sum(axis=1)
+        rot = np.array([[lp[P_COS_BIAS], -lp[P_SIN_BIAS]], [lp[P_SIN_BIAS], lp[P_COS_BIAS]]])
+        pair = pair_accel_reference(lp, st[idx, :2], st[idx, 2:], e[idx]).sum(axis=1) @ rot.T
         acc = np.zeros((k, 2))
         acc[idx] = (s[idx, None] * e[idx] - st[idx, 2:]) / fp[idx, F_TAU, None] + pair
         rsp = math.hypot(robot[2], robot[3])
@@ -712,9 +720,9 @@ def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrot
             if robot[5] > 0 and fp[i, F_REACTIVE] > 0:
                 two = pair_accel_reference(lp, np.array([st[i, :2], robot[:2]]),
                                            np.array([st[i, 2:], robot[2:4]]), np.array([e[i], re]))
-                acc[i] += two[0, 1]
+                acc[i] += rot @ two[0, 1]
             d, qx, qy = nearest_wall_reference(grid, st[i, 0], st[i, 1])
-            if d > _EPS and np.isfinite(d):
+            if mode[i] == WALK and d > _EPS and np.isfinite(d):
                 a = lp[P_WALL_U0] / lp[P_WALL_R] * math.exp(-d / lp[P_WALL_R])
                 acc[i] += a * (st[i, :2] - (qx, qy)) / d
             if fp[i, F_GROUP_N] > 1:
@@ -732,8 +740,7 @@ def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrot
                 v = v * (fp[i, F_VMAX] / sp)
             st[i, 2:] = v
             newp[i] = st[i, :2] + h * v
-            if mode[i] == PAUSE:
-                timer[i] -= h
+            timer[i] -= h
         shift = np.zeros((k, 2))
         for a_ in idx:
             for b_ in idx:
