@@ -747,6 +747,16 @@ class People:
     def advance(self, dt: float, robot=None) -> None:
         """Move everyone ``dt`` seconds; ``robot = (x, y, vx, vy, radius)`` is seen by reactive people.
 
+        The interaction laws are centre to centre, so the robot's radius is checked but does not enter
+        them (as a person's does not).
+
+        Parameters
+        ----------
+        dt : float
+            Seconds, in [0, 3600].
+        robot : (x, y, vx, vy, radius), optional
+            The robot now (m, m/s); None: no robot.
+
         Raises
         ------
         homenav.errors.InvalidParameterError
@@ -801,6 +811,31 @@ def circle_crossing(n: int = 5, radius_m: float = 4.0, rng: np.random.Generator 
     of an earlier person's is drawn again. CrowdNav's people stop at the goal; here they walk back
     (goals ``(far side, start)``, cycled), which keeps the crossing going for a long episode.
 
+    Parameters
+    ----------
+    n : int
+        People, in [1, 100].
+    radius_m : float
+        The circle's radius (m).
+    rng : numpy.random.Generator or int, optional
+        The draws.
+    centre_xy_m : (float, float)
+        The circle's centre (m).
+    person_radius_m, speed_mps : float
+        Every person's radius (m) and preferred speed (m/s); CrowdNav's 0.3 m and 1 m/s.
+    discomfort_m : float
+        The extra gap kept between starts and between goals (m).
+
+    Returns
+    -------
+    tuple of PersonSpec
+        The people, for :class:`People`.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A value out of its range (the message names it).
+
     Examples
     --------
     >>> specs = circle_crossing(4, rng=0)
@@ -850,6 +885,29 @@ def hallway_head_on(grid: GridMap, route_xy_m, radius_m: float = 0.25, speed_mps
     The person starts at the cell centre of the route point nearest its end whose cell has room for
     them (the map inflated by ``radius_m``) and walks to the one nearest its start; ``repeat`` False.
 
+    Parameters
+    ----------
+    grid : GridMap
+        The map.
+    route_xy_m : array (m, 2)
+        The robot's route (m), from its start to its goal.
+    radius_m, speed_mps : float
+        The person's radius (m) and preferred speed (m/s).
+    reactive : bool or None
+        Whether the person avoids the robot (None: drawn).
+
+    Returns
+    -------
+    tuple of PersonSpec
+        The people, for :class:`People`.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A value out of its range.
+    homenav.errors.ScenarioError
+        No point of the route has room for the person.
+
     Examples
     --------
     >>> import numpy as np
@@ -873,6 +931,29 @@ def standing_person(xy_m, leave_after_s: float, exit_xy_m=None, radius_m: float 
     """A person standing at ``xy_m`` for ``leave_after_s`` seconds, then walking away: to
     ``exit_xy_m`` and out of the world, or (None) on to goals drawn from the map's places.
 
+    Parameters
+    ----------
+    xy_m : (float, float)
+        Where the person stands (m).
+    leave_after_s : float
+        How long (s, [0, 3600]).
+    exit_xy_m : (float, float), optional
+        Where they go then, and leave the world; None: on to goals drawn from the map's places.
+    radius_m : float
+        Their radius (m).
+    reactive : bool or None
+        Whether they avoid the robot (None: drawn).
+
+    Returns
+    -------
+    tuple of PersonSpec
+        The people, for :class:`People`.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A value out of its range (the message names it).
+
     Examples
     --------
     >>> (s,) = standing_person((1.0, 2.0), 5.0, exit_xy_m=(3.0, 2.0))
@@ -889,6 +970,31 @@ def walking_pair(start_xy_m, goals_xy_m=(), group: int = 0, spacing_m: float = 0
                  radius_m: float = 0.25, speed_mps: float | None = None) -> tuple[PersonSpec, ...]:
     """Two people walking together (one group): the leader at ``start_xy_m`` with the goals, the
     follower ``spacing_m`` to the leader's left (facing the first goal, or +x without goals).
+
+    Parameters
+    ----------
+    start_xy_m : (float, float)
+        The leader's start (m).
+    goals_xy_m : sequence of (float, float)
+        The pair's goals; empty: drawn.
+    group : int
+        Their group id.
+    spacing_m : float
+        The follower's offset (m), at least both radii.
+    radius_m : float
+        Both radii (m).
+    speed_mps : float or None
+        Both preferred speeds (None: drawn each).
+
+    Returns
+    -------
+    tuple of PersonSpec
+        The people, for :class:`People`.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A value out of its range (the message names it).
 
     Examples
     --------
@@ -911,6 +1017,31 @@ def kitchen(grid: GridMap, counters, k: int = 2, radius_m: float = 0.25,
     """``k`` people working at the ``counters`` (standing spots, m): person j starts at counter
     ``j mod m`` and visits the others in turn, pausing ``pause_range_s`` at each, for ever. Each
     spot is moved to the centre of the nearest cell within 0.5 m that has room for the person.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map.
+    counters : array (m, 2)
+        Standing spots at the counters (m), at least two.
+    k : int
+        People, in [1, m].
+    radius_m : float
+        Their radius (m).
+    pause_range_s : (float, float)
+        The pause at each spot (s).
+
+    Returns
+    -------
+    tuple of PersonSpec
+        The people, for :class:`People`.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A value out of its range.
+    homenav.errors.ScenarioError
+        A spot with no room for a person within 0.5 m.
 
     Examples
     --------

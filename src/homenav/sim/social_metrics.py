@@ -72,6 +72,29 @@ def separations_m(robot_xy_m, people_xy_m, robot_radius_m, people_radii_m, activ
 
     ``inf`` where a person is not active. Negative where the discs overlap.
 
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    people_xy_m : array (n+1, k, 2)
+        The people's positions (m).
+    robot_radius_m : float
+        The robot's radius (m, >= 0).
+    people_radii_m : array (k,)
+        The people's radii (m, >= 0).
+    active : array (n+1, k) of bool, optional
+        Whether each person is in the world at each sample (default: always).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n+1, k)`` separations (m).
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Shapes that do not match, a NaN or infinite value, a negative radius or ``dt_s <= 0``.
+
     Examples
     --------
     >>> import numpy as np
@@ -86,6 +109,29 @@ def separations_m(robot_xy_m, people_xy_m, robot_radius_m, people_radii_m, activ
 def min_separation_m(robot_xy_m, people_xy_m, robot_radius_m, people_radii_m, active=None) -> float:
     """The smallest surface-to-surface distance between the robot and any person over the run
     (``inf`` with nobody there); negative if they overlapped.
+
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    people_xy_m : array (n+1, k, 2)
+        The people's positions (m).
+    robot_radius_m : float
+        The robot's radius (m, >= 0).
+    people_radii_m : array (k,)
+        The people's radii (m, >= 0).
+    active : array (n+1, k) of bool, optional
+        Whether each person is in the world at each sample (default: always).
+
+    Returns
+    -------
+    float
+        The smallest separation (m).
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Shapes that do not match, a NaN or infinite value, a negative radius or ``dt_s <= 0``.
 
     Examples
     --------
@@ -141,6 +187,35 @@ def collisions(robot_xy_m, robot_vel_mps, people_xy_m, people_vel_mps, robot_rad
     per minute of the run (``n dt``). Collision rate over runs, as CrowdNav reports it (Chen et al.
     2019), is the share of runs with :attr:`Collisions.any`.
 
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    people_xy_m : array (n+1, k, 2)
+        The people's positions (m).
+    robot_radius_m : float
+        The robot's radius (m, >= 0).
+    people_radii_m : array (k,)
+        The people's radii (m, >= 0).
+    robot_vel_mps : array (n+1, 2)
+        The robot's velocities (m/s, world frame), sample by sample.
+    people_vel_mps : array (n+1, k, 2)
+        The people's velocities (m/s).
+    dt_s : float
+        The sampling period (s).
+    active : array (n+1, k) of bool, optional
+        Whether each person is in the world at each sample (default: always).
+
+    Returns
+    -------
+    Collisions
+        The contacts, their split by fault and their rates per minute.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Shapes that do not match, a NaN or infinite value, a negative radius or ``dt_s <= 0``.
+
     Examples
     --------
     >>> import numpy as np
@@ -190,6 +265,33 @@ def time_in_danger(robot_xy_m, people_xy_m, robot_radius_m, people_radii_m, dt_s
     Counted over samples 1..n (each the end of one step of ``dt_s``): ``time_s = dt * count``,
     ``fraction = count / n`` -- CrowdNav's *discomfort frequency* (Chen et al. 2019) with its 0.2 m.
 
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    people_xy_m : array (n+1, k, 2)
+        The people's positions (m).
+    robot_radius_m : float
+        The robot's radius (m, >= 0).
+    people_radii_m : array (k,)
+        The people's radii (m, >= 0).
+    dt_s : float
+        The sampling period (s).
+    threshold_m : float
+        The danger distance (m).
+    active : array (n+1, k) of bool, optional
+        Whether each person is in the world at each sample (default: always).
+
+    Returns
+    -------
+    Danger
+        Time (s) and share of the run.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Shapes that do not match, a NaN or infinite value, a negative radius or ``dt_s <= 0``.
+
     Examples
     --------
     >>> import numpy as np
@@ -215,6 +317,33 @@ def intrusions_per_min(robot_xy_m, people_xy_m, robot_radius_m, people_radii_m, 
     An intrusion is one (person, sample) where the separation drops below ``threshold_m`` (default
     0.45 m, the outer edge of Hall's intimate zone, 1966) having been at or above it at the previous
     sample (or at sample 0 if already below). Divided by the run's length ``n dt`` in minutes.
+
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    people_xy_m : array (n+1, k, 2)
+        The people's positions (m).
+    robot_radius_m : float
+        The robot's radius (m, >= 0).
+    people_radii_m : array (k,)
+        The people's radii (m, >= 0).
+    dt_s : float
+        The sampling period (s).
+    threshold_m : float
+        The personal-space distance (m).
+    active : array (n+1, k) of bool, optional
+        Whether each person is in the world at each sample (default: always).
+
+    Returns
+    -------
+    float
+        Intrusions per minute.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Shapes that do not match, a NaN or infinite value, a negative radius or ``dt_s <= 0``.
 
     Examples
     --------
@@ -252,6 +381,21 @@ def time_lost(times_with_robot_s, times_without_robot_s) -> TimeLost:
     part). NaN marks a leg not finished in a run: such legs are left out of the totals and counted
     in ``unfinished`` (finished without the robot but not with it). A negative entry is time gained.
 
+    Parameters
+    ----------
+    times_with_robot_s, times_without_robot_s : array (m,)
+        Each leg's path time (s) in the run with the robot and in the run without it; NaN unfinished.
+
+    Returns
+    -------
+    TimeLost
+        Per leg and totals.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        Arrays of different lengths, a negative or infinite time.
+
     Examples
     --------
     >>> t = time_lost([5.0, 7.5, np.nan], [5.0, 6.0, 4.0])
@@ -279,6 +423,25 @@ def path_irregularity_rad_per_m(robot_xy_m, goal_xy_m, heading_rad=None) -> floa
     the necessary part is the turn from the first heading to the straight line to the goal,
     ``T0 = |wrap(atan2(goal - x0) - h[0])|``; irregularity ``= max(T - T0, 0) / L``, ``L`` the path
     length (0 for a path shorter than 1 mm).
+
+    Parameters
+    ----------
+    robot_xy_m : array (n+1, 2)
+        The robot's positions (m).
+    goal_xy_m : (float, float)
+        The goal (m).
+    heading_rad : array (n+1,), optional
+        The robot's headings (rad); default: from the motion.
+
+    Returns
+    -------
+    float
+        Unnecessary turning per metre (rad/m).
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A wrong shape or a NaN.
 
     Examples
     --------
@@ -322,6 +485,23 @@ def jerk(robot_vel_mps, dt_s: float) -> Jerk:
     """The robot's jerk from its velocity samples by second differences: ``j_t = (v[t+2] - 2 v[t+1]
     + v[t]) / dt^2`` for t = 0..n-2 (zeros for fewer than three samples). A smoothness measure.
 
+    Parameters
+    ----------
+    robot_vel_mps : array (n+1, 2)
+        The robot's velocities (m/s, world frame).
+    dt_s : float
+        The sampling period (s).
+
+    Returns
+    -------
+    Jerk
+        Mean, RMS and maximum of the jerk's magnitude (m/s^3).
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        A wrong shape, a NaN or ``dt_s <= 0``.
+
     Examples
     --------
     >>> import numpy as np
@@ -354,6 +534,25 @@ class SocialMetrics:
 def social_metrics(robot_xy_m, robot_vel_mps, people_xy_m, people_vel_mps, robot_radius_m, people_radii_m,
                    dt_s: float, goal_xy_m, active=None, heading_rad=None) -> SocialMetrics:
     """All of this module's per-run metrics at once (the time lost needs a second run: :func:`time_lost`).
+
+    Parameters
+    ----------
+    robot_xy_m, robot_vel_mps, people_xy_m, people_vel_mps, robot_radius_m, people_radii_m, dt_s, active
+        As :func:`collisions`.
+    goal_xy_m : (float, float)
+        The robot's goal (m), for the path irregularity.
+    heading_rad : array (n+1,), optional
+        The robot's headings, for the path irregularity.
+
+    Returns
+    -------
+    SocialMetrics
+        Every metric of the run.
+
+    Raises
+    ------
+    homenav.errors.InvalidParameterError
+        As the functions it calls.
 
     Examples
     --------
