@@ -277,6 +277,34 @@ def test_drawn_speeds_and_inattentive_share_follow_their_distributions():
     assert abs(v.mean() - 0.95) < 4 * (0.7 / math.sqrt(12)) / math.sqrt(400)
 
 
+def test_each_person_draws_the_same_goals_whatever_the_robot_does():
+    specs = [PersonSpec((1.0, 1.0)), PersonSpec((3.0, 2.0)), PersonSpec((1.2, 6.0))]
+    alone, shared = People(specs, HOME, rng=8), People(specs, HOME, rng=8)
+    for k in range(900):
+        alone.advance(0.1)
+        shared.advance(0.1, robot=(2.0 + 1.5 * math.sin(0.01 * k), 2.5, 0.0, 0.0, 0.15))
+    a = {(leg.person, leg.index): leg.goal_xy_m for leg in alone.legs}
+    b = {(leg.person, leg.index): leg.goal_xy_m for leg in shared.legs}
+    common = set(a) & set(b)
+    assert len(common) >= 9 and all(a[k] == b[k] for k in common)
+    assert [leg.end_s for leg in alone.legs] != [leg.end_s for leg in shared.legs]  # the robot mattered
+
+
+def test_time_lost_to_a_robot_in_the_way():
+    from homenav.sim.social_metrics import time_lost_from_legs
+
+    grid = open_map(30, 60)
+    spec = PersonSpec((1.1, 3.1), goals_xy_m=((11.1, 3.1), (1.1, 3.1)), speed_mps=1.0, pause_range_s=(1, 1))
+    alone, shared = People([spec], grid, rng=0), People([spec], grid, rng=0)
+    for _ in range(300):
+        alone.advance(0.1)
+        shared.advance(0.1, robot=(6.1, 3.1, 0.0, 0.0, 0.3))  # standing on the person's line
+    t = time_lost_from_legs(shared.legs, alone.legs)
+    assert len(t.per_leg_s) >= 2 and t.unfinished == 0
+    assert (t.per_leg_s > 0.05).all()  # the detour around it, both ways
+    assert alone.legs[0].time_s == pytest.approx(10.0 / 1.0, rel=0.15)
+
+
 # ------------------------------------------------------------------------ goals and pauses
 def test_pauses_at_goals_last_their_drawn_time():
     grid = open_map(30, 30)

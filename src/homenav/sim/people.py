@@ -69,7 +69,11 @@ person's explicit sequence (cycled, or the person leaves the world after the las
 ``repeat`` is False: :attr:`People.active` False, as a ``one-pass`` mover), or, when none is given,
 drawn from the map's *places* (:func:`home_places`: room centres, spots beside furniture and walls,
 doorways). All draws come from the one ``numpy.random.Generator``: the same seed gives the same
-walk, bit for bit.
+walk, bit for bit. It draws the preferred speeds and who is inattentive, then one stream per person
+for that person's goals and pauses, so what the others or the robot do never changes them (a drawn
+goal avoids the person's previous goal, not their position): the legs of a run with the robot and of
+one of the same seed without it (:attr:`People.legs`) go to the same goals, and
+:func:`homenav.sim.social_metrics.time_lost_from_legs` compares their times.
 
 Cost: O(k^2) per internal step for k people (compiled, :mod:`homenav.sim.people_kernels`); a route
 costs one cost-to-go and one carrot field (a few ms on the 40 x 40 home map) the first time a
@@ -480,6 +484,24 @@ def route_carrots(grid: GridMap, goal_xy_m, radius_m: float, lookahead_m: float 
 
 
 # --------------------------------------------------------------------------------------------- people
+@dataclass(frozen=True)
+class Leg:
+    """One walk of a person (a group's leader) to a goal: leg ``index`` of person ``person``, left
+    at ``depart_s`` and ended at ``end_s``, ``reached`` False if given up (``patience_s``)."""
+
+    person: int
+    index: int
+    goal_xy_m: tuple[float, float]
+    depart_s: float
+    end_s: float
+    reached: bool
+
+    @property
+    def time_s(self) -> float:
+        """The leg's path time (s); NaN if given up."""
+        return self.end_s - self.depart_s if self.reached else math.nan
+
+
 @dataclass
 class _Person:
     spec: PersonSpec
@@ -492,7 +514,8 @@ class _Person:
 class People:
     """The people of one episode: the interface of :class:`homenav.sim.obstacles.MovingObstacles`
     (``positions_xy_m``, ``velocities_xy_mps``, ``radii_m``, ``active``, ``advance``, ``snapshot``,
-    ``t_s``) plus ``goals_xy_m``; the model is the module docstring's.
+    ``t_s``) plus ``goals_xy_m``, and ``legs`` (each finished walk to a goal, :class:`Leg`); the model is
+    the module docstring's.
 
     Parameters
     ----------
@@ -555,6 +578,12 @@ class People:
                 reactive[i] = bool(s.reactive)
         self.preferred_speeds_mps = speeds
         self.reactive = reactive
+        # each person's goals and pauses come from a stream of their own, so that what the others
+        # (or the robot) do never changes them: runs of one seed with and without the robot compare
+        self._streams = [np.random.default_rng(int(v)) for v in self._rng.integers(0, 2**62, size=n)]
+        self.legs: list[Leg] = []
+        self._leg_start = np.zeros(n)
+        self._leg_count = np.zeros(n, dtype=np.int64)
         self._st = np.zeros((n, 4))
         self._st[:, :2] = np.array([s.start_xy_m for s in self.specs], dtype=float).reshape(n, 2)
         self._fp = np.zeros((n, K.N_FIXED))
@@ -676,15 +705,16 @@ class People:
     # ------------------------------------------------------------------ events
     def _draw_goal(self, i: int) -> tuple[float, float]:
         kinds = self._reachable_places(i)
-        here = self._st[i, :2]
+        here = self._goal[i]  # the last goal (the start at first): not where the person now is
         w = np.array([wt if len(p) else 0.0 for wt, p in zip(self.config.place_weights, kinds, strict=True)])
         if w.sum() <= 0:  # every kind the map has was given weight 0: use them all
             w = np.array([1.0 if len(p) else 0.0 for p in kinds])
-        kind = int(self._rng.choice(len(kinds), p=w / w.sum()))
+        stream = self._streams[i]
+        kind = int(stream.choice(len(kinds), p=w / w.sum()))
         pts = kinds[kind]
         far = np.hypot(pts[:, 0] - here[0], pts[:, 1] - here[1]) > 1.0
         pool = pts[far] if far.any() else pts
-        g = pool[int(self._rng.integers(len(pool)))]
+        g = pool[int(stream.integers(len(pool)))]
         return float(g[0]), float(g[1])
 
     def _next_goal(self, i: int) -> None:
@@ -709,12 +739,18 @@ class People:
             self._carrots[j] = route_carrots(self.grid, goal, self.specs[j].radius_m, self.config.lookahead_m)
             self._mode[j] = K.WALK
         self._timer[i] = self.config.patience_s
+        self._leg_start[i] = self._steps * self.config.step_s
 
     def _handle(self, i: int) -> None:
         if self._mode[i] == K.WALK:  # at the goal, or given up on it
+            now = self._steps * self.config.step_s
+            reached = math.hypot(*(self._goal[i] - self._st[i, :2])) <= self.config.goal_tolerance_m
+            goal = (float(self._goal[i, 0]), float(self._goal[i, 1]))
+            self.legs.append(Leg(i, int(self._leg_count[i]), goal, float(self._leg_start[i]), now, reached))
+            self._leg_count[i] += 1
             lo, hi = self.specs[i].pause_range_s
             self._mode[i] = K.PAUSE
-            self._timer[i] = lo + (hi - lo) * self._rng.random()
+            self._timer[i] = lo + (hi - lo) * self._streams[i].random()
         else:  # the pause is over
             self._next_goal(i)
 

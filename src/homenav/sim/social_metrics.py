@@ -415,6 +415,36 @@ def time_lost(times_with_robot_s, times_without_robot_s) -> TimeLost:
     return TimeLost(d, total, total / int(both.sum()) if both.any() else 0.0, unfinished)
 
 
+def time_lost_from_legs(legs_with_robot, legs_without_robot) -> TimeLost:
+    """:func:`time_lost` over the legs of two runs of one seed (``People.legs``): each leg of the run
+    without the robot, matched by (person, leg index) with the same leg of the run with it (NaN
+    where that run did not finish it, or gave it up).
+
+    Parameters
+    ----------
+    legs_with_robot, legs_without_robot : sequence of homenav.sim.people.Leg
+        Anything with ``person``, ``index`` and ``time_s`` (NaN if given up).
+
+    Returns
+    -------
+    TimeLost
+        As :func:`time_lost`, legs ordered by (person, index).
+
+    Examples
+    --------
+    >>> from homenav.sim.people import Leg
+    >>> alone = [Leg(0, 0, (1.0, 1.0), 0.0, 4.0, True), Leg(0, 1, (2.0, 1.0), 5.0, 8.0, True)]
+    >>> shared = [Leg(0, 0, (1.0, 1.0), 0.0, 6.5, True)]
+    >>> t = time_lost_from_legs(shared, alone)
+    >>> t.total_s, t.unfinished
+    (2.5, 1)
+    """
+    with_robot = {(leg.person, leg.index): leg.time_s for leg in legs_with_robot}
+    keys = sorted((leg.person, leg.index) for leg in legs_without_robot)
+    alone = {(leg.person, leg.index): leg.time_s for leg in legs_without_robot}
+    return time_lost([with_robot.get(k, math.nan) for k in keys], [alone[k] for k in keys])
+
+
 def path_irregularity_rad_per_m(robot_xy_m, goal_xy_m, heading_rad=None) -> float:
     """Guzzi et al. 2013's path irregularity: unnecessary turning per metre of path (rad/m).
 
