@@ -90,11 +90,9 @@ def test_nearest_wall_matches_brute_force_and_distance_module(x, y):
     assert d == pytest.approx(rd, abs=1e-12)
     assert d == static_clearance_many(HOME, np.array([[x, y]]))[0]  # the distance module's, bit for bit
     if d > 1e-9:
-        # the point lies on an occupied square's boundary (or the map edge) at that distance
+        # the point is at that distance and on the obstacles' boundary (an occupied square or the edge)
         assert math.hypot(x - qx, y - qy) == pytest.approx(d, abs=1e-12)
-        if rd > 1e-9:
-            same = (qx, qy) == pytest.approx((rqx, rqy), abs=1e-9)
-            assert same or math.hypot(x - rqx, y - rqy) == pytest.approx(d)  # or a tie
+        assert static_clearance_many(HOME, np.array([[qx, qy]]))[0] <= 1e-9
 
 
 def test_carrots_kernel_matches_reference():
