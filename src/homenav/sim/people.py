@@ -20,8 +20,9 @@ repelled by the other people, the walls and (if it is *reactive*) the robot (Hel
     ``2b = sqrt((|r| + |r - s_j e_j|)^2 - s_j^2)``, ``s_j = |v_j| dt``; ``f = -grad_r V``, weighted by
     1 inside the field of view (``e_i . (-f) >= |f| cos phi``) and ``c`` outside. Values of the paper:
     ``V0 = 2.1 m^2/s^2``, ``sigma = 0.3 m``, ``dt = 2 s``, ``phi = 100 deg``, ``c = 0.5``. Its 2 s
-    step ellipse is long for a home: in CrowdNav's circle crossing (5 people, 4 m) half of the people
-    are still locked together after 20 s (with ``hm_step_s = 1`` all arrive; docs/people.md).
+    step ellipse is long for a home: in CrowdNav's circle crossing (5 people, 4 m, 20 seeds) 48 of
+    100 people are not across after 20 s, locked in pairs (with ``hm_step_s = 1`` all are;
+    docs/people.md).
   - ``"johansson-2007"``: Johansson, Helbing & Shukla's elliptical specification with the
     *relative* displacement ``y = (v_j - v_i) dt``: ``2b = sqrt((|r| + |r - y|)^2 - |y|^2)``,
     ``f = A exp(-b/B) (|r| + |r - y|)/(2b) * (r/|r| + (r - y)/|r - y|)/2`` times the anisotropy
@@ -59,24 +60,25 @@ repelled by the other people, the walls and (if it is *reactive*) the robot (Hel
 Integration: fixed internal steps of ``step_s`` (0.05 s) by semi-implicit Euler (velocity first,
 then position with the new velocity), speeds capped at ``speed_cap`` (1.3) x the preferred speed,
 one pass pushing overlapping people apart, and a hard wall rule: a new position is taken only if the
-disc is clear of every wall; otherwise it is slid out along the wall normal (the velocity into the
-wall removed), or, if that is not clear either, the person stays where they were (clear by
-induction) and stops. ``advance(dt)`` runs the internal steps whose end is at or before ``t_s + dt``
-(so a 0.1 s control step is two of them). Events (a person at the goal: a pause drawn from
-``pause_range_s``; a pause over: the next goal; ``patience_s`` walking without arriving: given up,
-as if arrived) are handled between internal steps. Goals: the
-person's explicit sequence (cycled, or the person leaves the world after the last one when
-``repeat`` is False: :attr:`People.active` False, as a ``one-pass`` mover), or, when none is given,
-drawn from the map's *places* (:func:`home_places`: room centres, spots beside furniture and walls,
-doorways). All draws come from the one ``numpy.random.Generator``: the same seed gives the same
-walk, bit for bit. It draws the preferred speeds and who is inattentive, then one stream per person
-for that person's goals and pauses, so what the others or the robot do never changes them (a drawn
-goal avoids the person's previous goal, not their position): the legs of a run with the robot and of
-one of the same seed without it (:attr:`People.legs`) go to the same goals, and
+disc is clear of every wall; otherwise it is slid out along the nearest wall's normal (up to three
+times, for a corner; the velocity into the wall removed), or, if that is not clear either, the
+person stays where they were (clear by induction) and stops. ``advance(dt)`` runs the internal
+steps whose end is at or before ``t_s + dt`` (so a 0.1 s control step is two of them). Events are
+handled between internal steps: a person at the goal pauses for a time drawn from
+``pause_range_s``; at the end of the pause they leave for the next goal; a person still walking
+``patience_s`` after leaving gives up, as if arrived. Goals: the person's explicit sequence
+(cycled, or the person leaves the world after the last one when ``repeat`` is False:
+:attr:`People.active` False, as a ``one-pass`` mover), or, when none is given, drawn from the map's
+*places* (:func:`home_places`: room centres, spots beside furniture and walls, doorways). All draws
+come from the one ``numpy.random.Generator``: the same seed gives the same walk, bit for bit. It
+draws the preferred speeds and who is inattentive, then one stream per person for that person's
+goals and pauses, so what the others or the robot do never changes them (a drawn goal avoids the
+person's previous goal, not their position): the legs of a run with the robot and of one of the
+same seed without it (:attr:`People.legs`) go to the same goals, and
 :func:`homenav.sim.social_metrics.time_lost_from_legs` compares their times.
 
 Cost: O(k^2) per internal step for k people (compiled, :mod:`homenav.sim.people_kernels`); a route
-costs one cost-to-go and one carrot field (a few ms on the 40 x 40 home map) the first time a
+costs one cost-to-go and one carrot field (0.3-0.6 ms on a 40 x 40 map) the first time a
 (goal, radius) is used. ``benchmarks/bench_people.py`` measures ``advance(0.1)``.
 """
 
