@@ -6,31 +6,45 @@ stay inside keep their state, cells that enter start unknown, cells that leave a
 rolling costmap does). Each scan, seen from the robot's (estimated) pose, updates it:
 
 * **marking** -- a return within ``obstacle_range_m`` marks its *end cell*: the cell of the
-  reading's point, or the next cell along the beam if the point lies within ``face_tolerance_m``
-  of the boundary where the beam leaves its cell and nearer to it than to the boundary where it
-  entered. (An obstacle's surface lies on a cell face here, and a noisy reading falls on either
-  side of it; without this, the short half of the readings would mark the free cell in front of
-  the face, and a reading that grazes past a corner must not be pushed into the free cell beside
-  it.) A return is *not* marked if it lies within ``static_tolerance_m`` of a static obstacle of
-  the map (the map explains it and the merge adds the wall anyway), or if the caller excludes it
-  (returns it attributes to tracked movers, so people are not burnt into the map);
-* **clearing** -- every beam clears the cells it passes before its end cell (an Amanatides-Woo
-  traversal of the window: the cells whose squares the beam crosses, in order), up to
-  ``raytrace_range_m``; a beam with no return clears up to ``raytrace_range_m`` only if
-  ``clear_no_return`` (a dropout is then taken for free space, as Nav2's ``inf_is_valid``).
+  reading's point, or the next cell along the beam if the point lies within the face tolerance
+  ``face_tolerance_m + face_tolerance_fraction * range`` of the boundary where the beam leaves its
+  cell and nearer to that boundary than to the one where it entered. (An obstacle's surface lies
+  on a cell face here and a noisy reading falls on either side of it: the short readings must not
+  mark the free cell in front of the face, and a reading just past a face, whose beam would leave
+  the cell through a corner soon after, must not be pushed into the free cell beside it.) A
+  return is *not* marked if it lies within ``static_tolerance_m + static_tolerance_fraction *
+  range`` of a static obstacle of the map (the map explains it, the merge adds the wall anyway,
+  and a noisy reading short of a wall must not grow it), or if the caller excludes it (returns it
+  attributes to tracked movers, so people are not burnt into the map);
+* **clearing** -- every beam clears the cells it enters before its end cell (an Amanatides-Woo
+  traversal of the window: the cells whose squares the beam crosses, in order), those it enters
+  more than the face tolerance short of its reading (a reading may lie that far past the face it
+  hit: the cell it overshot through is not free), at most up to ``raytrace_range_m``. A beam with
+  no return clears up to ``raytrace_range_m`` only if ``clear_no_return`` (as Nav2's
+  ``inf_is_valid``: nothing within the sensor's range), and then only cells no return ended in
+  this scan (the vote below counts its passes as none), so that a dropout does not clear a box.
   So a mover's trail is cleared as soon as beams pass through where it was.
 
 The rule per cell and scan (clamped log-odds, the occupancy-grid update of Thrun et al. section
-9.2 with OctoMap's clamping; the scan's beams vote): a cell that the scan's beams end in (marks) at
-least as often as they pass through it (clears), and at least once, gains ``hit_log_odds``; a cell
-only passed through, or passed more often than marked, loses ``miss_log_odds``; the result is
-clamped to ``[min_log_odds, max_log_odds]``. The vote keeps a few noisy short readings in front of
-a face from marking the cell that the face's other readings pass through. A cell is believed
-occupied while its log-odds exceed ``occupied_above``. New cells start at 0 (unknown, not
-occupied). With the defaults (0.85, 0.4, [-2, 2], 0): one scan marks an unknown cell; a cell marked
-for a while clears after 5 scans through it; a cell seen free for a while needs 3 marking scans in a
-row (one spurious return does not mark it). A box that stays is marked by every scan and stays
-marked; the marks of a mover that left decay.
+9.2 with OctoMap's clamping; the scan's beams vote): a cell the scan touched whose returns end in
+it no more often than returning beams pass through it loses ``miss_log_odds``; one they end in
+more often gains ``hit_log_odds`` if a markable return ends there, and otherwise keeps its value
+(a return beyond ``obstacle_range_m``, one the map explains or one the caller excludes is evidence
+against clearing, not for marking); the result is clamped to ``[min_log_odds, max_log_odds]``.
+(No beam passes through a truly occupied cell, bar a reading long by more than the tolerance; the
+cell in front of a face is passed by the face's other beams, so the vote keeps its few short
+readings from marking it.) A cell is believed occupied while its log-odds exceed
+``occupied_above``; new cells start at 0 (unknown). With the defaults (0.85, 0.4, [-2, 2], 1.0)
+two marking scans in a row mark an unknown cell (a single spurious return never does); a cell
+marked for a while clears after 3 scans through it; a cell seen free for a while needs 4 marking
+scans in a row. A box that stays is marked by every scan and stays marked; the marks of a mover
+that left clear within a few scans.
+
+Limits: where the range sigma approaches the cell size (LDS-01 beyond about 2 m on a 5 cm grid) a
+face's cells and the cells in front of it are told apart by the vote only: a cell next to a face,
+or just beyond a corner cell a reading overshot, is marked now and then (the defaults keep the
+face marked rather than keep its neighbours free). Without ``clear_no_return``, where nothing lies
+within the sensor's range behind a mover its trail is not cleared (no beam returns through it).
 
 :meth:`LocalGrid.merged` is the static map with the local marks added (never removing a static
 wall): what the planner and the costmap critic read.
@@ -78,18 +92,24 @@ class LocalGridConfig:
         Beams clear up to this range, in (0, 100] (Nav2's ``raytrace_max_range``, default 3.0).
     clear_no_return : bool
         Whether a beam with no return clears up to ``raytrace_range_m``.
-    face_tolerance_m : float
-        A reading this close to the boundary where its beam leaves its cell (and nearer to it than
-        to the entry boundary) ends in the next cell, in [0, 0.5]; about two range sigmas.
-    static_tolerance_m : float
-        Returns this close to a static obstacle are the map's and do not mark, in [0, 1]; 0 marks
-        every return.
+    face_tolerance_m, face_tolerance_fraction : float
+        The band ``face_tolerance_m + face_tolerance_fraction * range`` around a reading where the
+        face it hit may lie (about two range sigmas): a reading this close to the boundary where
+        its beam leaves its cell (and nearer to it than to the entry boundary) ends in the next
+        cell, and its beam clears only the cells it enters this far short of the reading. In
+        [0, 0.5] each. Wider keeps a noisy face marked, narrower keeps the cell in front of it
+        unmarked: with a range sigma near the cell size not both (the defaults keep the face).
+    static_tolerance_m, static_tolerance_fraction : float
+        A return within ``static_tolerance_m + static_tolerance_fraction * range`` of a static
+        obstacle is the map's and does not mark; in [0, 1] and [0, 0.5] (the fraction: about three
+        times the sensor's proportional range sigma). Both 0 marks every return.
     hit_log_odds, miss_log_odds : float
         Added when a scan marks a cell / subtracted when it only clears it, each in (0, 10].
     min_log_odds, max_log_odds : float
         The clamp, in [-20, 0) and (0, 20].
     occupied_above : float
-        A cell is occupied while its log-odds exceed this, in [min_log_odds, max_log_odds).
+        A cell is occupied while its log-odds exceed this, in [min_log_odds, max_log_odds); the
+        default 1.0 takes two marking scans from unknown.
 
     Examples
     --------
@@ -106,12 +126,14 @@ class LocalGridConfig:
     raytrace_range_m: float = 3.0
     clear_no_return: bool = False
     face_tolerance_m: float = 0.05
+    face_tolerance_fraction: float = 0.02
     static_tolerance_m: float = 0.05
+    static_tolerance_fraction: float = 0.05
     hit_log_odds: float = 0.85
     miss_log_odds: float = 0.4
     min_log_odds: float = -2.0
     max_log_odds: float = 2.0
-    occupied_above: float = 0.0
+    occupied_above: float = 1.0
 
     def __post_init__(self) -> None:
         own = "LocalGridConfig"
@@ -120,7 +142,9 @@ class LocalGridConfig:
             "obstacle_range_m": (0.0, 100.0, True, False),
             "raytrace_range_m": (0.0, 100.0, True, False),
             "face_tolerance_m": (0.0, 0.5, False, False),
+            "face_tolerance_fraction": (0.0, 0.5, False, False),
             "static_tolerance_m": (0.0, 1.0, False, False),
+            "static_tolerance_fraction": (0.0, 0.5, False, False),
             "hit_log_odds": (0.0, 10.0, True, False),
             "miss_log_odds": (0.0, 10.0, True, False),
             "min_log_odds": (-20.0, 0.0, False, True),
@@ -171,8 +195,8 @@ def _end_cell(x, y, dx, dy, r, ox, oy, res, tol):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _update_kernel(logodds, hits, passes, touched, r0, c0, rows, res, ox, oy, x, y, dxs, dys, ranges, limit_r,
-                   mark, tol, hit, miss, lo, hi):  # pragma: no cover - compiled
+def _update_kernel(logodds, ends, flags, passes, touched, r0, c0, rows, res, ox, oy, x, y, dxs, dys, ranges,
+                   limit_r, mark, tol, hit, miss, lo, hi):  # pragma: no cover - compiled
     """One scan's marks and clears on the window ``logodds`` (see :func:`update_window_reference`)."""
     n_r, n_c = logodds.shape
     fx = (x - ox) / res
@@ -184,17 +208,18 @@ def _update_kernel(logodds, hits, passes, touched, r0, c0, rows, res, ox, oy, x,
         ecx = -(1 << 62)
         ecy = -(1 << 62)
         if ranges[k] < np.inf:
-            ecx, ecy = _end_cell(x, y, dx, dy, ranges[k], ox, oy, res, tol)
-            if mark[k]:
-                i = rows - 1 - ecy - r0
-                j = ecx - c0
-                if 0 <= i < n_r and 0 <= j < n_c:
-                    if hits[i, j] == 0 and passes[i, j] == 0:
-                        touched[n_touched] = i * n_c + j
-                        n_touched += 1
-                    hits[i, j] += 1
+            ecx, ecy = _end_cell(x, y, dx, dy, ranges[k], ox, oy, res, tol[k])
+            i = rows - 1 - ecy - r0
+            j = ecx - c0
+            if 0 <= i < n_r and 0 <= j < n_c:
+                if flags[i, j] == 0:
+                    touched[n_touched] = i * n_c + j
+                    n_touched += 1
+                ends[i, j] += 1
+                flags[i, j] |= 3 if mark[k] else 1
         if not limit_r[k] > 0.0:
             continue
+        returned = ranges[k] < np.inf
         cx = int(math.floor(fx))
         cy = int(math.floor(fy))
         if dx > 0.0:
@@ -228,10 +253,12 @@ def _update_kernel(logodds, hits, passes, touched, r0, c0, rows, res, ox, oy, x,
             j = cx - c0
             if not (0 <= i < n_r and 0 <= j < n_c):
                 break
-            if hits[i, j] == 0 and passes[i, j] == 0:
+            if flags[i, j] == 0:
                 touched[n_touched] = i * n_c + j
                 n_touched += 1
-            passes[i, j] += 1
+                flags[i, j] = 1
+            if returned:
+                passes[i, j] += 1
             if t_x < t_y:
                 if t_x >= limit_r[k]:
                     break
@@ -245,10 +272,12 @@ def _update_kernel(logodds, hits, passes, touched, r0, c0, rows, res, ox, oy, x,
     for m in range(n_touched):
         i = touched[m] // n_c
         j = touched[m] % n_c
-        h = hits[i, j]
-        v = logodds[i, j] + (hit if h > 0 and h >= passes[i, j] else -miss)
-        logodds[i, j] = min(max(v, lo), hi)
-        hits[i, j] = 0
+        if ends[i, j] <= passes[i, j]:
+            logodds[i, j] = max(logodds[i, j] - miss, lo)
+        elif flags[i, j] & 2:
+            logodds[i, j] = min(logodds[i, j] + hit, hi)
+        ends[i, j] = 0
+        flags[i, j] = 0
         passes[i, j] = 0
 
 
@@ -277,7 +306,7 @@ def _end_cell_reference(x: float, y: float, dx: float, dy: float, r: float, ox: 
 
 
 def update_window_reference(logodds: np.ndarray, r0: int, c0: int, rows: int, res: float, ox: float,
-                            oy: float, x: float, y: float, dxs, dys, ranges, limit_r, mark, tol: float,
+                            oy: float, x: float, y: float, dxs, dys, ranges, limit_r, mark, tol,
                             hit: float, miss: float, lo: float, hi: float) -> None:
     """Plain-Python reference of the compiled window update (same arguments, ``logodds`` in place).
 
@@ -285,27 +314,30 @@ def update_window_reference(logodds: np.ndarray, r0: int, c0: int, rows: int, re
     ``ranges[k]`` (``inf``: none): its *end cell* is the map cell of the reading's point, or the
     next cell along the beam if the point lies within ``tol`` of the boundary where the beam leaves
     its cell and nearer to that boundary than to the one where the beam entered (the face the
-    reading fell short of). If ``mark[k]``, the end cell counts a hit. Walking the cells the beam
-    enters, in order, from the robot's cell: stop at the end cell, on leaving the window, or before
-    entering a cell at a beam parameter ``>= limit_r[k]``; every other cell walked counts a pass.
+    reading fell short of). The end cell counts an end, and is marked if ``mark[k]``. Walking the
+    cells the beam enters, in order, from the robot's cell: stop at the end cell, on leaving the
+    window, or before entering a cell at a beam parameter ``>= limit_r[k]``; every other cell walked
+    counts a pass if the beam returned (else it is only touched).
     Window cell ``(i, j)`` is map cell ``(r0 + i, c0 + j)``; map rows count from the top
     (``rows`` of them), so a point's row is ``rows - 1 - floor((y - oy) / res)``. Then each cell
-    with a count moves by ``+hit`` if it has hits and at least as many as passes, else by
-    ``-miss``, and is clamped to ``[lo, hi]``.
+    touched with no more ends than passes moves by ``-miss``; one with more ends than passes moves
+    by ``+hit`` if marked, else keeps its value; all clamped to ``[lo, hi]``.
 
     Examples
     --------
     >>> L = np.zeros((3, 5))
-    >>> update_window_reference(L, 0, 0, 3, 1.0, 0.0, 0.0, 0.5, 1.5, [1.0], [0.0], [3.0], [3.1], [True],
-    ...                         0.1, 0.85, 0.4, -2.0, 2.0)
+    >>> update_window_reference(L, 0, 0, 3, 1.0, 0.0, 0.0, 0.5, 1.5, [1.0], [0.0], [3.0], [2.9], [True],
+    ...                         [0.1], 0.85, 0.4, -2.0, 2.0)
     >>> L.tolist()          # a beam east along the middle row: three cells cleared, the fourth hit
     [[0.0, 0.0, 0.0, 0.0, 0.0], [-0.4, -0.4, -0.4, 0.85, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0]]
     """
     n_r, n_c = logodds.shape
     fx = (x - ox) / res
     fy = (y - oy) / res
-    hits: dict[tuple[int, int], int] = {}
-    passes: dict[tuple[int, int], int] = {}
+    ends: dict[tuple[int, int], int] = {}
+    marked: set[tuple[int, int]] = set()
+    passes: dict[tuple[int, int], int] = {}  # by beams that returned
+    voids: set[tuple[int, int]] = set()  # walked by beams that did not
 
     def window(cx: int, cy: int) -> tuple[int, int] | None:
         i, j = rows - 1 - cy - r0, cx - c0
@@ -315,10 +347,12 @@ def update_window_reference(logodds: np.ndarray, r0: int, c0: int, rows: int, re
         dx, dy = float(dxs[k]), float(dys[k])
         end = None
         if math.isfinite(ranges[k]):
-            end = _end_cell_reference(x, y, dx, dy, float(ranges[k]), ox, oy, res, tol)
+            end = _end_cell_reference(x, y, dx, dy, float(ranges[k]), ox, oy, res, float(tol[k]))
             cell = window(*end)
-            if mark[k] and cell is not None:
-                hits[cell] = hits.get(cell, 0) + 1
+            if cell is not None:
+                ends[cell] = ends.get(cell, 0) + 1
+                if mark[k]:
+                    marked.add(cell)
         if not limit_r[k] > 0.0:
             continue
         cx, cy = math.floor(fx), math.floor(fy)
@@ -333,7 +367,10 @@ def update_window_reference(logodds: np.ndarray, r0: int, c0: int, rows: int, re
             cell = window(cx, cy)
             if cell is None:
                 break
-            passes[cell] = passes.get(cell, 0) + 1
+            if end is not None:
+                passes[cell] = passes.get(cell, 0) + 1
+            else:
+                voids.add(cell)
             if t_x < t_y:
                 if t_x >= limit_r[k]:
                     break
@@ -342,10 +379,11 @@ def update_window_reference(logodds: np.ndarray, r0: int, c0: int, rows: int, re
                 if t_y >= limit_r[k]:
                     break
                 cy, t_y = cy + sy, t_y + dt_y
-    for i, j in set(hits) | set(passes):
-        h = hits.get((i, j), 0)
-        step = hit if h > 0 and h >= passes.get((i, j), 0) else -miss
-        logodds[i, j] = min(max(logodds[i, j] + step, lo), hi)
+    for cell in set(ends) | set(passes) | voids:
+        if ends.get(cell, 0) <= passes.get(cell, 0):
+            logodds[cell] = max(logodds[cell] - miss, lo)
+        elif cell in marked:
+            logodds[cell] = min(logodds[cell] + hit, hi)
 
 
 class LocalGrid:
@@ -366,8 +404,12 @@ class LocalGrid:
     >>> static = GridMap(occ, 0.1)
     >>> world = static.with_occupied(occ | (np.arange(30)[:, None] // 2 == 7) & (np.arange(30) // 2 == 10))
     >>> local = LocalGrid(static, LocalGridConfig(size_m=2.1))
-    >>> local.update(Lidar("ideal", rng=0).scan(world, (1.5, 1.5, 0.0)), (1.5, 1.5, 0.0))
-    >>> local.observed_occupied().tolist()          # the unmapped 2 x 2 box's two faces seen
+    >>> scan = Lidar("ideal", rng=0).scan(world, (1.5, 1.5, 0.0))
+    >>> local.update(scan, (1.5, 1.5, 0.0))
+    >>> len(local.observed_occupied())              # one scan is not enough to mark a cell
+    0
+    >>> local.update(scan, (1.5, 1.5, 0.0))
+    >>> local.observed_occupied().tolist()          # the unmapped 2 x 2 box's face seen twice
     [[14, 20], [15, 20]]
     >>> bool(local.merged().occupied[14, 20]), bool(static.occupied[14, 20])
     (True, False)
@@ -384,7 +426,8 @@ class LocalGrid:
         n = max(3, int(round(self.config.size_m / static_grid.resolution_m)))
         n += 1 - n % 2
         self._logodds = np.zeros((n, n))
-        self._hits = np.zeros((n, n), dtype=np.int32)
+        self._ends = np.zeros((n, n), dtype=np.int32)
+        self._flags = np.zeros((n, n), dtype=np.int8)
         self._passes = np.zeros((n, n), dtype=np.int32)
         self._touched = np.zeros(n * n, dtype=np.int64)
         self._origin: tuple[int, int] | None = None
@@ -516,19 +559,21 @@ class LocalGrid:
         a = scan.angles_rad + th
         dxs = np.cos(a)
         dys = np.sin(a)
-        if c.static_tolerance_m > 0.0 and markable.any():
+        if (c.static_tolerance_m > 0.0 or c.static_tolerance_fraction > 0.0) and markable.any():
             idx = np.flatnonzero(markable)
             pts = np.stack([x + r[idx] * dxs[idx], y + r[idx] * dys[idx]], axis=1)
-            markable[idx[static_clearance_many(self.grid, pts) <= c.static_tolerance_m]] = False
+            tolerance = c.static_tolerance_m + c.static_tolerance_fraction * r[idx]
+            markable[idx[static_clearance_many(self.grid, pts) <= tolerance]] = False
         no_return = c.raytrace_range_m if c.clear_no_return else 0.0
-        limit_r = np.where(valid, np.minimum(r + c.face_tolerance_m, c.raytrace_range_m), no_return)
+        tol = c.face_tolerance_m + c.face_tolerance_fraction * np.where(valid, r, 0.0)
+        limit_r = np.where(valid, np.minimum(r - tol, c.raytrace_range_m), no_return)
         self._recentre(x, y)
         assert self._origin is not None
         r0, c0 = self._origin
         ox, oy = self.grid.origin_xy_m
         args = (r0, c0, self.grid.rows, self.grid.resolution_m, ox, oy, x, y, dxs, dys, r, limit_r, markable,
-                c.face_tolerance_m, c.hit_log_odds, c.miss_log_odds, c.min_log_odds, c.max_log_odds)
+                tol, c.hit_log_odds, c.miss_log_odds, c.min_log_odds, c.max_log_odds)
         if self.reference:
             update_window_reference(self._logodds, *args)
         else:
-            _update_kernel(self._logodds, self._hits, self._passes, self._touched, *args)
+            _update_kernel(self._logodds, self._ends, self._flags, self._passes, self._touched, *args)
