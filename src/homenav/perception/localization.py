@@ -573,7 +573,7 @@ def _match(grid: GridMap, scan: Scan, prior_pose, config: LocalizerConfig | None
 
 
 def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return a if -math.pi <= a < math.pi else (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def match_scan(grid: GridMap, scan: Scan, prior_pose, config: LocalizerConfig | None = None) -> PoseEstimate:
