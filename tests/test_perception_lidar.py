@@ -165,6 +165,15 @@ def test_the_compiled_ray_cast_equals_the_plain_python_reference(seed):
         assert np.array_equal(exact, exact_ranges_reference(grid, pose, angles, 2.0, movers, radii))
 
 
+def test_a_reference_lidar_draws_the_same_scans():
+    grid = _room()
+    fast, slow = Lidar("lds-01", 8), Lidar("lds-01", 8, reference=True)
+    for pose in (POSE, (3.5, 1.0, -2.0)):
+        movers = ([(2.5, 2.5)], [0.25])
+        a, b = fast.scan(grid, pose, *movers), slow.scan(grid, pose, *movers)
+        assert np.array_equal(a.ranges_m, b.ranges_m)
+
+
 def test_same_seed_same_scans():
     grid = _room()
     a, b, c = Lidar("lds-01", 5), Lidar("lds-01", 5), Lidar("lds-01", 6)

@@ -299,6 +299,9 @@ class Lidar:
         The model, or a preset name (:data:`LIDAR_PRESETS`).
     rng : numpy.random.Generator or int
         Where every random draw comes from (a seed makes one); the same seed gives the same scans.
+    reference : bool
+        Cast the rays with the plain-Python :func:`exact_ranges_reference` instead of the compiled
+        caster (for the tests and the benchmark; the same ranges, slowly).
 
     Examples
     --------
@@ -311,7 +314,7 @@ class Lidar:
     0.3
     """
 
-    def __init__(self, config: LidarConfig | str, rng: np.random.Generator | int):
+    def __init__(self, config: LidarConfig | str, rng: np.random.Generator | int, reference: bool = False):
         if isinstance(config, str):
             config = LidarConfig.preset(config)
         if not isinstance(config, LidarConfig):
@@ -319,6 +322,7 @@ class Lidar:
                 f"config must be a LidarConfig or a preset name, got {shorten(config)}")
         self.config = config
         self.rng = as_generator(rng)
+        self.reference = bool(reference)
         self._angles = config.beam_angles_rad()
         self._angles.setflags(write=False)
 
@@ -334,8 +338,8 @@ class Lidar:
         Arguments as :meth:`scan`. This is the truth a scan's readings are drawn around.
         """
         pose = as_pose(true_pose, "true_pose")
-        return range_scan(world_grid, pose, self._angles, self.config.range_max_m, movers_xy_m,
-                          movers_radii_m)
+        cast = exact_ranges_reference if self.reference else range_scan
+        return cast(world_grid, pose, self._angles, self.config.range_max_m, movers_xy_m, movers_radii_m)
 
     def scan(self, world_grid: GridMap, true_pose, movers_xy_m=None, movers_radii_m=None,
              t_s: float = 0.0) -> Scan:
