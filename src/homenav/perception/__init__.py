@@ -12,45 +12,51 @@
   bounded, with its uncertainty.
 
 Every piece is plain data in and out (numpy arrays, frozen dataclasses) and seeded where it draws.
-The parameters and their sources: ``docs/perception.md``.
+The parameters and their sources: ``docs/perception.md``. The main names, loaded on first use
+(importing this package loads none of the compiled kernels):
+
+>>> from homenav.perception import LIDAR_PRESETS, MOTION_NOISE_PRESETS
+>>> sorted(LIDAR_PRESETS), sorted(MOTION_NOISE_PRESETS)
+(['ideal', 'lds-01', 'lds-02', 'rplidar-a1m8'], ['low', 'none', 'typical'])
 """
 
 from __future__ import annotations
 
-from homenav.perception.lidar import LIDAR_PRESETS, Lidar, LidarConfig, Scan
-from homenav.perception.local_grid import LocalGrid, LocalGridConfig
-from homenav.perception.localization import (
-    Localizer,
-    LocalizerConfig,
-    PoseEstimate,
-    distance_field,
-    match_scan,
-)
-from homenav.perception.odometry import (
-    MOTION_NOISE_PRESETS,
-    Executed,
-    MotionNoise,
-    MotionNoiseConfig,
-    Odometry,
-    WheelEncoders,
-)
+import importlib
 
-__all__ = [
-    "LIDAR_PRESETS",
-    "MOTION_NOISE_PRESETS",
-    "Executed",
-    "Lidar",
-    "LidarConfig",
-    "LocalGrid",
-    "LocalGridConfig",
-    "Localizer",
-    "LocalizerConfig",
-    "MotionNoise",
-    "MotionNoiseConfig",
-    "Odometry",
-    "PoseEstimate",
-    "Scan",
-    "WheelEncoders",
-    "distance_field",
-    "match_scan",
-]
+TYPE_CHECKING = False
+if TYPE_CHECKING:  # pragma: no cover
+    from typing import Any
+
+_LAZY = {
+    "LIDAR_PRESETS": "homenav.perception.lidar",
+    "Lidar": "homenav.perception.lidar",
+    "LidarConfig": "homenav.perception.lidar",
+    "Scan": "homenav.perception.lidar",
+    "LocalGrid": "homenav.perception.local_grid",
+    "LocalGridConfig": "homenav.perception.local_grid",
+    "Localizer": "homenav.perception.localization",
+    "LocalizerConfig": "homenav.perception.localization",
+    "PoseEstimate": "homenav.perception.localization",
+    "distance_field": "homenav.perception.localization",
+    "match_scan": "homenav.perception.localization",
+    "MOTION_NOISE_PRESETS": "homenav.perception.odometry",
+    "Executed": "homenav.perception.odometry",
+    "MotionNoise": "homenav.perception.odometry",
+    "MotionNoiseConfig": "homenav.perception.odometry",
+    "Odometry": "homenav.perception.odometry",
+    "WheelEncoders": "homenav.perception.odometry",
+}
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'homenav.perception' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
