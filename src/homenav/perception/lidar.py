@@ -7,8 +7,8 @@ comes from :func:`homenav.sim.sensors.range_scan` (Amanatides & Woo grid travers
 ray-disc intersections), so a beam stops at the first occupied square, the map edge or a mover: what
 lies behind a wall or behind a person is not seen. Then, per beam, independently:
 
-1. with probability ``dropout_prob`` the beam returns nothing; else with probability
-   ``spurious_prob`` it returns a spurious short reading, uniform in
+1. with probability ``dropout_prob`` the beam returns nothing, with probability ``spurious_prob``
+   (the two exclusive) it returns a spurious short reading, uniform in
    ``[range_min_m, min(true range, range_max_m)]`` (dust, a glint, the robot's own mast); else
 2. a hit (true range below ``range_max_m``) is read as ``r + sigma(r) * N(0, 1)`` with
    ``sigma(r) = max(range_sigma_m, range_sigma_fraction * r)``;

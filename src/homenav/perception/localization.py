@@ -36,8 +36,9 @@ estimate is the prior with the prior's uncertainty (``matched`` False).
 ``map -> odom``): each scan corrects the odometry's pose, and between scans the corrected pose is
 the odometry's moved by the last correction.
 
-Complexity: the field O(nodes x candidates of the distance index), once per map. Per scan
-O(n) for the gate, O(candidates x search_points) for the search, O(iterations x n) for the
+Complexity: the field O(nodes x candidates of the distance index), once per map; it holds 8 bytes
+per node, ``(resolution / h)^2`` nodes per cell (4 on a 5 cm map, 64 on the home map's 20 cm).
+Per scan O(n) for the gate, O(candidates x search_points) for the search, O(iterations x n) for the
 refinement, ``n`` the returns. The compiled kernel :func:`_match_kernel` has the plain-Python
 reference :func:`match_reference` beside it; the tests check they agree.
 
@@ -265,14 +266,16 @@ def _build_field(grid: GridMap, step: float, margin: float) -> DistanceField:
     nx = (grid.cols + 2 * m) * k + 1
     ny = (grid.rows + 2 * m) * k + 1
     xs = x0 + np.arange(nx) * h
-    ys = y0 + np.arange(ny) * h
-    pts = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None]), axis=-1).reshape(-1, 2)
     outside = np.pad(~grid.occupied, m, constant_values=False)
     complement = GridMap(outside, res, (x0, y0))
     # the complement's own edge lies m cells out, where the field is never read near a surface
-    free_side = static_clearance_many(grid, pts)
-    occupied_side = static_clearance_many(complement, pts)
-    values = (free_side - occupied_side).reshape(ny, nx)
+    values = np.empty((ny, nx))
+    rows_per_chunk = max(1, (1 << 18) // nx)  # bounds the query arrays to about 4 MB
+    for j0 in range(0, ny, rows_per_chunk):
+        ys = y0 + np.arange(j0, min(ny, j0 + rows_per_chunk)) * h
+        pts = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None]), axis=-1).reshape(-1, 2)
+        values[j0:j0 + len(ys)] = (static_clearance_many(grid, pts)
+                                   - static_clearance_many(complement, pts)).reshape(len(ys), nx)
     values.setflags(write=False)
     return DistanceField(values, x0, y0, h)
 
