@@ -1,0 +1,1 @@
+"""Perception: what the robot knows from its sensors."""
