@@ -538,7 +538,7 @@ class Tracker:
         for i, tr in enumerate(self._meta):
             if not hit[i]:
                 tr.misses += tr.id < 0
-                if (tr.id < 0 and tr.misses > max_misses) or t - tr.last_hit_s > cfg.max_coast_s:
+                if (tr.id < 0 and tr.misses > max_misses) or t - tr.last_hit_s > cfg.max_coast_s + 1e-9:
                     keep[i] = False
         if not keep.all():
             self._x = self._x[keep]

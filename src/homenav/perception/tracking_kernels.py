@@ -71,14 +71,32 @@ def _joined(px, py, rho, phi, cand, i, j, incidence, noise3):  # pragma: no cove
 
 
 @numba.njit(cache=True)
-def _edge(rho, phi, n, inner, outer, angular_res, margin):  # pragma: no cover - compiled
-    if abs(_wrap(phi[inner] - phi[outer])) > 1.5 * angular_res:
+def _edge(rho, phi, n, inner, outer, angular_res, incidence, margin):  # pragma: no cover - compiled
+    gap = abs(_wrap(phi[inner] - phi[outer]))
+    if rho[outer] < rho[inner] - margin and gap < incidence:
+        return EDGE_OCCLUDED  # the next return is nearer (beyond a dropped beam or two, maybe)
+    if gap > 1.5 * angular_res:
         return EDGE_UNKNOWN  # no adjacent return: a dropout or nothing within range
-    if rho[outer] < rho[inner] - margin:
-        return EDGE_OCCLUDED
     if rho[outer] > rho[inner] + margin:
         return EDGE_CLEAR
     return EDGE_UNKNOWN
+
+
+@numba.njit(cache=True)
+def _bridged(px, py, rho, n, start, a, b, reach, margin):  # pragma: no cover - compiled
+    """Whether walk positions ``a`` < ``b`` (the facing ends of two segments) have returns
+    between them, all nearer than both by ``margin``, and lie within ``reach`` of each other."""
+    if b - a < 2:
+        return False
+    i = (start + a) % n
+    j = (start + b) % n
+    if math.hypot(px[j] - px[i], py[j] - py[i]) > reach:
+        return False
+    limit = min(rho[i], rho[j]) - margin
+    for w in range(a + 1, b):
+        if rho[(start + w) % n] >= limit:
+            return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -187,15 +205,38 @@ def detect_kernel(points, ox, oy, cand, angular_res, range_sd, incidence, min_po
             seg_first[n_seg] = t
             seg_len[n_seg] = 1
             n_seg += 1
+    # segments cut by something nearer between them (a table leg in front of a person) are one
+    # object if their facing ends are within a mover's diameter
+    grp_first = np.empty(n_seg, dtype=np.int64)
+    grp_last = np.empty(n_seg, dtype=np.int64)
+    n_grp = 0
+    for g in range(n_seg):
+        if n_grp > 0 and _bridged(px, py, rho, n, start, seg_first[g - 1] + seg_len[g - 1] - 1, seg_first[g],
+                                  2.0 * max_radius, margin):
+            grp_last[n_grp - 1] = g
+        else:
+            grp_first[n_grp] = g
+            grp_last[n_grp] = g
+            n_grp += 1
+    # ... also across the walk's start (the last group's end and the first group's beginning)
+    wrap_merge = n_grp > 1 and _bridged(px, py, rho, n, start, seg_first[n_seg - 1] + seg_len[n_seg - 1] - 1,
+                                        seg_first[0] + n, 2.0 * max_radius, margin)
     idx = np.empty(n, dtype=np.int64)
     fit = np.empty(5)
     n_det = 0
-    for g in range(n_seg):
-        length = seg_len[g]
+    for gr in range(1 if wrap_merge else 0, n_grp):
+        length = 0
+        for g in range(grp_first[gr], grp_last[gr] + 1):
+            for m in range(seg_len[g]):
+                idx[length] = (start + seg_first[g] + m) % n
+                length += 1
+        if wrap_merge and gr == n_grp - 1:
+            for g in range(grp_first[0], grp_last[0] + 1):
+                for m in range(seg_len[g]):
+                    idx[length] = (start + seg_first[g] + m) % n
+                    length += 1
         if length < min_points or ring:
             continue
-        for m in range(length):
-            idx[m] = (start + seg_first[g] + m) % n
         first = idx[0]
         last = idx[length - 1]
         span = 0.0
@@ -211,8 +252,8 @@ def detect_kernel(points, ox, oy, cand, angular_res, range_sd, incidence, min_po
         e_first = EDGE_UNKNOWN
         e_last = EDGE_UNKNOWN
         if length < n:
-            e_first = _edge(rho, phi, n, first, (first - 1) % n, angular_res, margin)
-            e_last = _edge(rho, phi, n, last, (last + 1) % n, angular_res, margin)
+            e_first = _edge(rho, phi, n, first, (first - 1) % n, angular_res, incidence, margin)
+            e_last = _edge(rho, phi, n, last, (last + 1) % n, angular_res, incidence, margin)
         occ_first = e_first == EDGE_OCCLUDED
         occ_last = e_last == EDGE_OCCLUDED
         occluded = occ_first or occ_last
@@ -356,18 +397,34 @@ def detect_reference(points, origin, cand, angular_res, range_sd, incidence, min
         else:
             segments.append([i])
     margin = 3.0 * math.sqrt(2.0) * range_sd
+    # two segments with only nearer returns between their facing ends, within a diameter: one object
+    def bridged(i, j, wrap_around=False):
+        a, b = order.index(i), order.index(j) + (n if wrap_around else 0)
+        between = [rho[order[w % n]] for w in range(a + 1, b)]
+        return bool(between) and max(between) < min(rho[i], rho[j]) - margin and \
+            math.dist(pts[i], pts[j]) <= 2.0 * max_radius
+
+    groups: list[list[int]] = []
+    for seg in segments:
+        if groups and bridged(groups[-1][-1], seg[0]):
+            groups[-1] = groups[-1] + seg
+        else:
+            groups.append(list(seg))
+    if len(groups) > 1 and bridged(groups[-1][-1], groups[0][0], wrap_around=True):
+        groups = groups[1:-1] + [groups[-1] + groups[0]]
 
     def edge(inner, outer):
-        if abs(wrap(phi[inner] - phi[outer])) > 1.5 * angular_res:
-            return EDGE_UNKNOWN
-        if rho[outer] < rho[inner] - margin:
+        gap = abs(wrap(phi[inner] - phi[outer]))
+        if rho[outer] < rho[inner] - margin and gap < incidence:
             return EDGE_OCCLUDED
+        if gap > 1.5 * angular_res:
+            return EDGE_UNKNOWN
         if rho[outer] > rho[inner] + margin:
             return EDGE_CLEAR
         return EDGE_UNKNOWN
 
     rows = []
-    for seg in segments:
+    for seg in groups:
         if len(seg) < min_points:
             continue
         span = sum(wrap(phi[b] - phi[a]) for a, b in zip(seg[:-1], seg[1:], strict=True))
