@@ -4,9 +4,10 @@ Run: ``.venv/bin/python benchmarks/bench_tracking.py [--steps N] [--seed S] [--n
 
 The robot stands in the home map's large lower room (at (2.8, 2.0), heading +x) and scans 360
 beams (1 degree, 8 m, 2 cm range noise, 10 % of the beams dropped); 0, 2 or 5 discs (r 0.2 m)
-shuttle at 0.5-1.3 m/s on seeded straight lanes in that room, each lane clear of the furniture
-by 0.3 m, of the robot by 0.6 m and of the other lanes by 0.5 m, at least 1 m long (discs do not pass through each
-other; they do turn back at once at the lane ends, as the simulator's movers do). All scans are cast first; then one tracker per mover count takes its scans, the
+shuttle at 0.5-1.3 m/s on seeded straight lanes in that room, each lane at least 1 m long and
+clear of the furniture by 0.3 m, of the robot by 0.6 m and of the other lanes by 0.5 m (discs do
+not pass through each other; they do turn back at once at the lane ends, as the simulator's
+movers do). All scans are cast first; then one tracker per mover count takes its scans, the
 counts interleaved step by step in one thread, each update timed with ``time.thread_time_ns``.
 Reported per mover count: median and 99th percentile of the update's CPU time (less the
 timer's own cost, the median of empty timed regions, printed), the same for ``detect`` alone
@@ -173,7 +174,8 @@ def main() -> None:
     from homenav.maps.distance import static_clearance_many
     cand = static_clearance_many(grid, pts) > cfg.static_tolerance_m
     kargs = (cfg.angular_resolution_rad, cfg.range_sd_m, cfg.breakpoint_incidence_rad, cfg.min_points,
-             cfg.min_radius_m, cfg.max_radius_m, cfg.default_radius_m, cfg.radius_sd_m, cfg.min_measurement_sd_m)
+             cfg.min_radius_m, cfg.max_radius_m, cfg.default_radius_m, cfg.radius_sd_m,
+             cfg.min_measurement_sd_m)
     buf, labels = np.empty((len(pts), K.N_FEATURES)), np.empty(len(pts), dtype=np.int64)
     kt, rt = [], []
     for _ in range(20):
@@ -197,8 +199,8 @@ def main() -> None:
     for n in counts[1:]:
         q = tracking_quality(episodes[n][1][skip:], out[n][skip:])
         print(f"| {n} | {100 * q.position_error_median_m:.2f} | {100 * q.position_error_p95_m:.2f} "
-              f"| {q.velocity_error_median_mps:.3f} | {q.velocity_error_p95_mps:.3f} | {q.missed_per_min:.1f} "
-              f"| {q.false_per_min:.1f} | {q.id_switches} | {q.mota:.3f} |")
+              f"| {q.velocity_error_median_mps:.3f} | {q.velocity_error_p95_mps:.3f} "
+              f"| {q.missed_per_min:.1f} | {q.false_per_min:.1f} | {q.id_switches} | {q.mota:.3f} |")
     if not math.isfinite(q.mota):
         raise SystemExit("no mover was ever in view")
 

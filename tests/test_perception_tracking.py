@@ -43,7 +43,8 @@ def _room(walls=()) -> GridMap:
     occ[[0, -1], :] = True
     occ[:, [0, -1]] = True
     for x0, y0, x1, y1 in walls:
-        occ[60 - int(round(y1 / 0.1)):60 - int(round(y0 / 0.1)), int(round(x0 / 0.1)):int(round(x1 / 0.1))] = True
+        r0, r1 = 60 - int(round(y1 / 0.1)), 60 - int(round(y0 / 0.1))
+        occ[r0:r1, int(round(x0 / 0.1)):int(round(x1 / 0.1))] = True
     return GridMap(occ, 0.1)
 
 
@@ -159,7 +160,8 @@ def test_detect_kernel_matches_its_reference(seed):
     out = np.empty((len(pts), K.N_FEATURES))
     labels = np.empty(len(pts), dtype=np.int64)
     args = (cfg.angular_resolution_rad, cfg.range_sd_m, cfg.breakpoint_incidence_rad, cfg.min_points,
-            cfg.min_radius_m, cfg.max_radius_m, cfg.default_radius_m, cfg.radius_sd_m, cfg.min_measurement_sd_m)
+            cfg.min_radius_m, cfg.max_radius_m, cfg.default_radius_m, cfg.radius_sd_m,
+            cfg.min_measurement_sd_m)
     m = K.detect_kernel(pts, pose[0], pose[1], cand, *args, out, labels)
     rows, ref_labels = K.detect_reference(pts, pose[:2], cand, *args)
     assert m == len(rows)
@@ -186,7 +188,8 @@ def _spd(rng, n):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(0, 10_000), st.integers(1, 5), st.integers(1, 4), st.floats(0.01, 0.5), st.floats(0.01, 50))
+@given(st.integers(0, 10_000), st.integers(1, 5), st.integers(1, 4), st.floats(0.01, 0.5),
+       st.floats(0.01, 50))
 def test_filter_kernels_match_their_references(seed, n, k, dt, q):
     rng = np.random.default_rng(seed)
     x = rng.normal(size=(n, 4))
@@ -221,11 +224,12 @@ def test_fixed_radius_fit_is_exact_on_an_arc_and_matches_its_reference(seed, r, 
     start = c + rng.normal(0, 0.03, 2)
     labels = np.zeros(len(pts), dtype=np.int64)
     out = np.empty((1, 5))
-    K.refit_kernel(pts, labels, np.zeros(1, dtype=np.int64), start[None], np.array([r]), np.array([1e-4]), 0.01,
-                   0.001, out)
+    K.refit_kernel(pts, labels, np.zeros(1, dtype=np.int64), start[None], np.array([r]), np.array([1e-4]),
+                   0.01, 0.001, out)
     ref_c, ref_cov = K.fit_circle_reference(pts, start, r, 1e-4, 0.01, 0.001)
     np.testing.assert_allclose(out[0, :2], ref_c, atol=1e-9)
-    np.testing.assert_allclose(out[0, 2:], [ref_cov[0, 0], ref_cov[0, 1], ref_cov[1, 1]], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(out[0, 2:], [ref_cov[0, 0], ref_cov[0, 1], ref_cov[1, 1]], rtol=1e-6,
+                               atol=1e-12)
     if noise == 0.0 and arc >= 1.0:
         np.testing.assert_allclose(out[0, :2], c, atol=1e-7)
 
@@ -465,6 +469,44 @@ def test_a_disc_split_by_a_pole_in_front_is_one_detection_and_one_track():
         truth, tracks = _episode(paths, [0.3], seed, 0.01, 30, grid=grid)
         assert max(int(t.confirmed.sum()) for t in tracks) == 1
         assert tracking_quality(truth[5:], tracks[5:]).false_positives == 0
+
+
+def test_a_burst_of_dropped_beams_across_a_disc_makes_no_second_track():
+    # dark clothing can swallow a run of beams: a disc 1 m ahead loses its middle 11 beams for a
+    # second, so it reads as two half-arcs (nothing between them: not bridged), two detections;
+    # the one not assigned lies inside the tracked body and starts no track
+    pose = (1.0, 3.0, 0.0)
+    rng = np.random.default_rng(9)
+    tr = Tracker()
+    whole = []
+    for k in range(30):
+        pts, _ = _scan(ROOM, pose, [(2.0, 3.0)], [0.3], rng, 0.01, 0.0)
+        if k >= 10:
+            bearing = np.degrees(np.arctan2(pts[:, 1] - 3.0, pts[:, 0] - 1.0))
+            pts = pts[np.abs(bearing) > 5.5]
+        out = tr.update(pts, pose[:2], k * DT, ROOM)
+        whole.append(len(out.detections))
+    assert whole[5] == 1 and min(whole[10:]) == 2
+    assert len(out) == 1 and out.ids.tolist() == [0]
+
+
+def test_association_prefers_the_likelier_track_to_the_wider_one():
+    # one detection, 2 sd from a well-tracked disc and 1.2 sd from a long-coasting track: the
+    # squared Mahalanobis distance alone would give it to the coasting track; the likelihood
+    # (d^2 + ln det S) gives it to the tracked one
+    from homenav.perception.tracking import Detections, _gnn
+
+    x = np.array([[3.0, 3.0, 0.0, 0.0], [3.0, 3.6, 0.0, 0.0]])
+    P = np.stack([np.diag([0.015 ** 2, 0.015 ** 2, 0.01, 0.01]), np.diag([0.25, 0.25, 1.0, 1.0])])
+    z = np.array([[3.0, 3.0 + 2 * 0.015 * math.sqrt(2)]])
+    R = np.zeros((1, 2, 2))
+    empty = np.zeros(0, dtype=bool)
+    det = Detections(z, np.array([0.2]), np.array([True]), np.array([5]), R, np.array([0.0]), empty,
+                     np.zeros(0, dtype=np.int64))
+    d2 = [(z[0] - x[t, :2]) @ np.linalg.solve(P[t, :2, :2], z[0] - x[t, :2]) for t in range(2)]
+    assert d2[1] < d2[0] < TrackerConfig().gate
+    rows, cols = _gnn(x, P, det, TrackerConfig().gate)
+    assert rows.tolist() == [0] and cols.tolist() == [0]
 
 
 def test_a_track_unseen_longer_than_the_coast_time_is_deleted():

@@ -11,47 +11,61 @@ one call of :meth:`Tracker.update` per scan:
    the range noise and the pose error (3 sigma of the noise at least).
 2. **Clusters.** Candidates adjacent in scan order form a segment while their distance stays
    within the adaptive breakpoint threshold of Borges & Aldon (2004); a full-circle scan is
-   cyclic. A segment of at least ``min_points`` returns becomes a disc detection
+   cyclic. Two segments whose facing ends lie within ``2 max_radius_m`` of each other with only
+   nearer returns between them (a table leg in front of a person) are one object. A cluster of
+   at least ``min_points`` returns, no wider than ``2 max_radius_m``, becomes a disc detection
    (:mod:`homenav.perception.tracking_kernels`).
 3. **Disc fit.** A LiDAR sees only the near side of a disc, so the mean of its returns lies about
-   ``pi r / 4`` short of the centre. The fit places the centre on the bearing of the middle of the
-   segment at the depth ``D`` that puts every return on the disc's visible arc
-   (``D = mean(a + sqrt(r^2 - s^2))``, ``a`` and ``s`` a return's depth and offset along and
-   across that bearing), with ``r = D sin(beta)`` from the angular width ``2 beta`` (the span
-   plus one beam spacing). Exact for a noise-free disc at any distance; an edge hidden behind a
-   nearer return makes the width a lower bound, and the radius the configured default.
-4. **Measurement noise.** In the (depth, offset) frame of the bearing: depth variance
-   ``max(spread^2, sigma_r^2) / n + (pi/2)^2 var(r)`` (the returns' scatter about the fit, at least
-   the range noise, averaged over ``n`` returns; a radius error ``dr`` moves the depth by about
-   ``pi/2 dr``); offset variance ``(D dtheta)^2 / 24`` (the two edge beams each lie uniformly
-   within one spacing ``dtheta`` of the silhouette's edges); ``min_measurement_sd_m`` is added to
-   both; an occluded edge adds the default radius's uncertainty ``radius_sd_m``.
+   ``pi r / 4`` short of the centre. The radius comes from the angular width ``2 beta`` (the
+   span of the bearings plus one beam spacing, since each edge beam lies on average half a
+   spacing inside the silhouette): ``r = D sin(beta)``, ``D`` the centre's distance. The centre
+   is the least-squares circle of that fixed radius through the returns (Gauss-Newton on the
+   geometric residuals ``|p - c| - r``), started from the bearing of the middle of the cluster at
+   the depth that puts the returns on the disc's visible arc. Noise-free it is exact up to the
+   width's beam quantisation (``|dr| <= D dtheta / 2``). If the beam beside an edge returned
+   nearer, that edge is occluded: the width is a lower bound, the radius is
+   ``default_radius_m`` (or the visible width if larger) and the start is that radius's
+   half-angle from the clear edge. Once a track has a radius (the running mean of its detections'
+   radii measured with both edges seen clear), its detections are refitted with it, which
+   averages out one scan's quantisation.
+4. **Measurement noise.** The fit's own covariance, ``s^2 (J'J)^-1`` with ``J`` the unit
+   vectors from the centre to the returns and ``s^2`` the residuals' variance (at least the range
+   variance ``range_sd_m^2``), plus ``var(r) g g'`` with ``g = (J'J)^-1 J' 1`` (how far the
+   centre moves per metre of radius), plus ``min_measurement_sd_m^2`` on both axes. ``var(r)`` is
+   the width's quantisation ``(D cos(beta) dtheta)^2 / 24`` (each edge uniform within a spacing),
+   ``radius_sd_m^2`` with an occluded edge, and a track's radius variance over its count once
+   refitted.
 5. **Filter.** Per track a constant-velocity Kalman filter, state ``(x, y, vx, vy)``, driven by
    white acceleration of spectral density ``q = accel_psd_m2ps3``: over a step ``dt``
    ``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]] (x) I_2`` (Bar-Shalom, Li & Kirubarajan, *Estimation
    with Applications to Tracking and Navigation*, Wiley 2001, section 6.2.2). ``q`` is the
-   velocity variance a mover gains per second: the default 0.5 m^2/s^3 lets a person change speed
-   by about 0.7 m/s within a second; a constant-velocity disc is then tracked to about 0.1 m/s
-   (measured, docs/tracking.md). Updates use the Joseph form.
+   velocity variance a mover gains per second: the default 0.25 m^2/s^3 lets a person change
+   speed by about 0.5 m/s within a second, and tracks a constant-velocity disc to about
+   0.07 m/s (docs/tracking.md). Updates use the Joseph form.
 6. **Association.** Global nearest neighbour: a pair (track, detection) is admissible if the
-   squared Mahalanobis distance of the detection from the prediction, under the innovation
-   covariance ``S = P_pos + R``, is within the chi-square gate with 2 degrees of freedom,
-   ``gamma = -2 ln(1 - gate_probability)``; the assignment minimises the sum of
-   ``d^2 + ln det S`` (the negative log-likelihood, so that a wide coasting track does not
-   attract every detection) over admissible pairs, solved by
+   squared Mahalanobis distance ``d^2`` of the detection from the prediction, under the
+   innovation covariance ``S = P_pos + R``, is within the chi-square gate with 2 degrees of
+   freedom, ``gamma = -2 ln(1 - gate_probability)``; the assignment minimises the sum of
+   ``d^2 + ln det S`` (the negative log-likelihood, so that a wide coasting track does not take
+   a detection from a precise one) over admissible pairs, solved by
    :func:`scipy.optimize.linear_sum_assignment` (shortest augmenting paths, Crouse, IEEE Trans.
-   AES 52(4), 2016). Cost: gating O(n k), assignment O(n k min(n, k)) for n tracks and k
-   detections; with a handful of movers it is microseconds.
+   AES 52(4), 2016). A mover that turns back or stops at once (as the simulator's movers do)
+   leaves the gate sized for ``q``: the tracks left without a detection then try the detections
+   left over once more, under the covariance predicted with the maneuver density
+   ``maneuver_psd_m2ps3``, and keep that covariance if one is taken, so that the velocity is
+   learnt anew (the switch to a higher process-noise level of Bar-Shalom et al. 2001, section
+   11.2). Cost: gating O(n k), each assignment O(min(n, k)^2 max(n, k)) for n tracks and k
+   detections; with a handful of movers, microseconds.
 7. **Track management** (M-of-N logic, Blackman & Popoli, *Design and Analysis of Modern Tracking
    Systems*, Artech House 1999, section 6.2): an unassigned detection starts a tentative track
-   (velocity 0 with standard deviation ``initial_speed_sd_mps``) unless it overlaps a track's
-   disc (two bodies cannot overlap); a tentative track is confirmed by ``confirm_hits`` detections
-   within its first ``confirm_window`` scans and deleted as soon as it cannot be; a confirmed
-   track that is not detected coasts on its prediction, its covariance growing by ``Q`` every
-   scan, and is deleted when it has not been detected for more than ``max_coast_s``. A confirmed
-   track gets the next integer id (0, 1, ...) of its tracker and keeps it for life. The radius of
-   a track is the running mean of its detections' radii measured with both edges in view, else
-   ``default_radius_m``.
+   (velocity 0 with standard deviation ``initial_speed_sd_mps``) unless it overlaps a tracked
+   disc (two bodies cannot overlap: it is a second piece of that one); a tentative track is
+   confirmed by ``confirm_hits`` detections within its first ``confirm_window`` scans and
+   deleted as soon as it cannot be; a confirmed track that is not detected coasts on its
+   prediction, its covariance growing by ``Q`` every scan, and is deleted when it has not been
+   detected for more than ``max_coast_s``. A confirmed track gets the next integer id
+   (0, 1, ...) of its tracker and keeps it for life. Its radius is the running mean described in
+   3, else ``default_radius_m``.
 
 A stationary object the map does not know (a box put down in a room) is detected and tracked like
 any other: its track's velocity converges to zero (within the noise, docs/tracking.md), so the

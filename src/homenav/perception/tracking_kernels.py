@@ -1,15 +1,16 @@
 """The tracker's hot loops: scan segmentation into disc detections, and the Kalman filter's steps.
 
 :func:`detect_kernel` turns one scan's returns into disc detections in one pass over the returns
-(O(k) for k returns, plus O(points of the cluster) per cluster for the fit);
+(O(k) for k returns, plus O(returns of the cluster) per cluster for the fit; :func:`refit_kernel`
+fits a detection again with a given radius, O(k) per detection);
 :func:`predict_kernel`, :func:`gate_kernel` and :func:`update_kernel` are the constant-velocity
 Kalman filter's prediction, the Mahalanobis gate and the measurement update for all tracks at
 once (O(n), O(n k), O(assigned pairs)). The algorithms are described in
 :mod:`homenav.perception.tracking`, which is the module to call; this one holds the compiled
 kernels and, beside each, the plain-Python reference the tests compare it with
-(:func:`detect_reference`, :func:`predict_reference`, :func:`gate_reference`,
-:func:`update_reference`). The references are written independently (lists, numpy matrices), not
-as copies of the kernels.
+(:func:`detect_reference`, :func:`fit_circle_reference` for :func:`refit_kernel`,
+:func:`predict_reference`, :func:`gate_reference`, :func:`update_reference`). The references are
+written independently (lists, numpy matrices), not as copies of the kernels.
 
 Segmentation (Borges & Aldon, "Line extraction in 2D range images for mobile robotics", J.
 Intelligent and Robotic Systems 40, 2004, the adaptive breakpoint detector): two returns adjacent
@@ -18,19 +19,21 @@ in scan order belong to one segment if both are mover candidates and their dista
 bearing difference, ``lambda`` the shallowest incidence a surface may be seen at and still count
 as continuous, ``sigma_r`` the range noise). A full-circle scan is cyclic: the last and the first
 return are adjacent too (a partial field of view has a gap of at least ``lambda`` there, which
-breaks it).
+breaks it). The walk starts at a candidate its predecessor does not join, so no segment is cut
+by the start of the list. Consecutive segments are one object (*bridged*) if every return between
+their facing ends is nearer than both by ``3 sqrt(2) sigma_r`` and the ends lie within a mover's
+diameter; this is checked across the walk's start too.
 
-A segment becomes a disc detection (the near-side fit, module :mod:`homenav.perception.tracking`):
-in the frame of the centre's bearing ``phi_c`` a return at range ``rho`` and bearing ``phi`` has
-depth ``a = rho cos(phi - phi_c)`` and offset ``s = rho sin(phi - phi_c)``; a point on the visible
-arc of a disc of radius ``r`` centred at depth ``D`` satisfies ``D = a + sqrt(r^2 - s^2)`` exactly,
-so ``D`` is the mean of that over the points. ``phi_c`` is the middle of the segment's bearings
-and ``r = D sin(beta)`` with ``beta`` half the angular width (the segment's span plus one beam
-spacing: each edge beam lies on average half a spacing inside the silhouette); three fixed-point
-rounds settle ``D`` and ``r`` (``r << D`` makes it contract fast). An edge whose neighbouring beam
-returned nearer is occluded: then the width is only a lower bound, the radius is the configured
-default (or the visible one if larger) and the centre's bearing is placed that radius's half-angle
-from the clear edge.
+An edge of a cluster is *occluded* if the next return beyond it (within ``lambda``) is nearer by
+``3 sqrt(2) sigma_r``, *clear* if the adjacent beam's return is farther by as much, else
+unknown (a dropped beam, nothing in range, or a surface at the same range). A cluster becomes a
+disc detection: its radius from the angular width, ``r = D sin(beta)``, ``beta`` half the span
+plus half a beam spacing, ``D`` the centre's distance (three fixed-point rounds on ``D`` and
+``r``, where ``D`` is the mean of ``a + sqrt(r^2 - s^2)`` over the returns at depth ``a`` and
+offset ``s`` along and across the centre's bearing: exact for a point of the visible arc); then
+the fixed-radius least-squares circle (:func:`_fit_circle`, Gauss-Newton) from that start. With an
+occluded edge the radius is the default (or the visible width if larger) and the start bearing
+that radius's half-angle from the clear edge.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ import numpy as np
 D_X, D_Y, D_R, D_RELIABLE, D_N, D_RXX, D_RXY, D_RYY, D_VAR_R = range(9)
 N_FEATURES = 9
 
-_GN_ITERATIONS = 4  # Gauss-Newton rounds of the fixed-radius circle fit (2-3 reach 1e-9 m)
+_GN_ITERATIONS = 6  # Gauss-Newton rounds of the fixed-radius circle fit (from a centimetre off: 1e-9 m)
 
 # an edge of a segment, judged by the neighbouring beam outside it
 EDGE_CLEAR, EDGE_OCCLUDED, EDGE_UNKNOWN = 0, 1, 2
