@@ -510,22 +510,35 @@ def test_association_prefers_the_likelier_track_to_the_wider_one():
 
 
 def test_a_track_unseen_longer_than_the_coast_time_is_deleted():
+    # the disc stays where it is but its returns are explained by something else (a local grid):
+    # not in plain view, so the track coasts, and goes when unseen for more than max_coast_s
     cfg = TrackerConfig(max_coast_s=0.5)
-
-    def paths(t):
-        return np.array([[3.0, 2.0 + 0.8 * t]]), np.array([[0.0, 0.8]])
-
     rng = np.random.default_rng(4)
     tr = Tracker(cfg)
-    for k in range(10):
-        pos, _ = paths(k * DT)
-        out = tr.update(_scan(ROOM, (1.0, 3.0, 0.0), pos, [0.2], rng, 0.01)[0], (1.0, 3.0), k * DT, ROOM)
-    assert out.confirmed.sum() == 1
-    empty, _ = _scan(ROOM, (1.0, 3.0, 0.0), [], [], rng, 0.01)
-    for k in range(10, 20):
-        out = tr.update(empty, (1.0, 3.0), k * DT, ROOM)
-        unseen = (k - 9) * DT
-        assert len(out) == (1 if unseen <= cfg.max_coast_s + 1e-9 else 0), k
+    for k in range(20):
+        pts, _ = _scan(ROOM, (1.0, 3.0, 0.0), [(3.0, 3.0)], [0.2], rng, 0.01)
+        explained = static_clearance_many(ROOM, pts) > 0.1 if k >= 10 else None
+        out = tr.update(pts, (1.0, 3.0), k * DT, ROOM, explained=explained)
+        if k == 9:
+            assert out.confirmed.sum() == 1
+        if k >= 10:
+            unseen = (k - 9) * DT
+            assert len(out) == (1 if unseen <= cfg.max_coast_s + 1e-9 else 0), k
+
+
+@pytest.mark.parametrize("absent", [1, 3, 5])
+def test_a_track_whose_disc_is_in_plain_view_and_gone_is_deleted_sooner(absent):
+    # the disc vanishes where the robot sees through: the beams pass its predicted place, so the
+    # track goes after max_absent_scans scans although max_coast_s is long
+    cfg = TrackerConfig(max_coast_s=5.0, max_absent_scans=absent)
+    rng = np.random.default_rng(4)
+    tr = Tracker(cfg)
+    for k in range(20):
+        movers = [(3.0, 3.0)] if k < 10 else []
+        pts, _ = _scan(ROOM, (1.0, 3.0, 0.0), movers, [0.2], rng, 0.01)
+        out = tr.update(pts, (1.0, 3.0), k * DT, ROOM)
+        if k >= 9:
+            assert len(out) == (1 if k - 9 < absent else 0), k
 
 
 def test_m_of_n_confirmation_and_consecutive_ids():
@@ -605,15 +618,16 @@ def test_walls_and_furniture_produce_no_tracks(seed):
 
 
 def test_two_discs_passing_each_other_keep_their_ids():
-    """Two discs in lanes 0.6-1.0 m apart (in depth) pass each other right in front of the robot:
-    the near one hides the far one for a few scans. Both ids survive in most seeded runs; the rate
-    is in docs/tracking.md."""
+    """Two discs (r 0.2 m) in lanes 0.4-1.0 m apart in depth pass each other right in front of the
+    robot, in opposite directions at 0.5-1.3 m/s: the near one hides the far one for a few scans.
+    Both ids survive in most seeded runs: 100 of 100 seeds (docs/tracking.md); 90 % of 40 is
+    required."""
     kept = 0
-    runs = 30
+    runs = 40
     for seed in range(runs):
         rng = np.random.default_rng(20_000 + seed)
-        near, far = rng.uniform(1.5, 2.5), 0.0
-        far = near + rng.uniform(0.6, 1.0)
+        near = rng.uniform(1.5, 2.5)
+        far = near + rng.uniform(0.4, 1.0)
         v = rng.uniform(0.5, 1.3, 2)
         meet = 2.0
 

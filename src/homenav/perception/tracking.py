@@ -63,7 +63,10 @@ one call of :meth:`Tracker.update` per scan:
    confirmed by ``confirm_hits`` detections within its first ``confirm_window`` scans and
    deleted as soon as it cannot be; a confirmed track that is not detected coasts on its
    prediction, its covariance growing by ``Q`` every scan, and is deleted when it has not been
-   detected for more than ``max_coast_s``. A confirmed track gets the next integer id
+   detected for more than ``max_coast_s``, or sooner, when for ``max_absent_scans`` scans in a
+   row its predicted disc was in plain view and empty (at least ``min_points`` returns within its
+   angular width, all beyond its centre: the beams went through where it should be; a nearer
+   return there means it may be hidden, and it coasts on). A confirmed track gets the next integer id
    (0, 1, ...) of its tracker and keeps it for life. Its radius is the running mean described in
    3, else ``default_radius_m``.
 
@@ -143,9 +146,10 @@ CONFIG_RANGES: dict[str, tuple[float, float]] = {
     "confirm_hits": (1, 100),
     "confirm_window": (1, 100),
     "max_coast_s": (0.0, 60.0),
+    "max_absent_scans": (1, 1000),
 }
 
-_INT_FIELDS = ("min_points", "confirm_hits", "confirm_window")
+_INT_FIELDS = ("min_points", "confirm_hits", "confirm_window", "max_absent_scans")
 _NOT_GATED = 1e12  # the cost of an inadmissible pair: larger than any sum of admissible costs
 
 
@@ -177,6 +181,8 @@ class TrackerConfig:
             [0.01, 10] m/s.
         confirm_hits, confirm_window: M and N of the M-of-N confirmation, 1 <= M <= N <= 100.
         max_coast_s: a track not detected for longer than this is deleted, in [0, 60] s.
+        max_absent_scans: a confirmed track is deleted sooner, after this many consecutive scans
+            in which its predicted disc was in plain view and not there, in [1, 1000].
     """
 
     range_sd_m: float = 0.02
@@ -196,6 +202,7 @@ class TrackerConfig:
     confirm_hits: int = 3
     confirm_window: int = 5
     max_coast_s: float = 2.0
+    max_absent_scans: int = 3
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -456,6 +463,7 @@ class _Track:
     last_hit_s: float
     hits: int = 1
     misses: int = 0
+    absent: int = 0  # consecutive scans its predicted disc was in plain view and not there
     radius_mean_m: float = 0.0
     radius_var_m2: float = 0.0  # the mean variance of the radius measurements averaged
     radius_count: int = 0
@@ -549,11 +557,20 @@ class Tracker:
                 tr.add_radius(float(det.radii_m[c]), float(det.radius_var_m2[c]))
         keep = np.ones(len(self._meta), dtype=bool)
         max_misses = cfg.confirm_window - cfg.confirm_hits
+        polar = None
         for i, tr in enumerate(self._meta):
-            if not hit[i]:
-                tr.misses += tr.id < 0
-                if (tr.id < 0 and tr.misses > max_misses) or t - tr.last_hit_s > cfg.max_coast_s + 1e-9:
-                    keep[i] = False
+            if hit[i]:
+                tr.absent = 0
+                continue
+            tr.misses += tr.id < 0
+            if tr.id >= 0:
+                if polar is None:
+                    rel = pts - np.asarray(origin_xy_m, dtype=np.float64)
+                    polar = np.hypot(rel[:, 0], rel[:, 1]), np.arctan2(rel[:, 1], rel[:, 0])
+                tr.absent = tr.absent + 1 if self._in_plain_view(i, origin_xy_m, *polar) else 0
+            if (tr.id < 0 and tr.misses > max_misses) or t - tr.last_hit_s > cfg.max_coast_s + 1e-9 \
+                    or tr.absent >= cfg.max_absent_scans:
+                keep[i] = False
         if not keep.all():
             self._x = self._x[keep]
             self._P = self._P[keep]
@@ -634,6 +651,20 @@ class Tracker:
         if xs:
             self._x = np.concatenate([self._x, np.array(xs)])
             self._P = np.concatenate([self._P, np.array(Ps)])
+
+    def _in_plain_view(self, i: int, origin, rho: np.ndarray, phi: np.ndarray) -> bool:
+        """Whether the beams towards track ``i``'s predicted disc all went past its centre: at
+        least ``min_points`` returns within its angular half-width, every one farther than the
+        centre. A return nearer than that (an occluder, the mover itself undetected) or too few
+        returns (dropouts, nothing in range) leave the question open."""
+        cx, cy = self._x[i, 0] - float(origin[0]), self._x[i, 1] - float(origin[1])
+        depth = math.hypot(cx, cy)
+        r = self._radius(self._meta[i])
+        if depth <= r:
+            return False
+        window = np.abs(np.remainder(phi - math.atan2(cy, cx) + math.pi, 2.0 * math.pi) - math.pi) \
+            <= math.asin(r / depth)
+        return int(window.sum()) >= self.config.min_points and bool((rho[window] > depth).all())
 
     def _radius(self, tr: _Track) -> float:
         return tr.radius_mean_m if tr.radius_count else self.config.default_radius_m
