@@ -10,9 +10,12 @@
 * :mod:`~homenav.perception.localization` -- scan-to-map correction (a correlative search and a
   robust Gauss-Newton refinement on the map's signed distance field) that keeps the pose error
   bounded, with its uncertainty.
+* :mod:`~homenav.perception.tracking` -- movers from the returns the map does not explain
+  (clustering, gated global-nearest-neighbour association, constant-velocity Kalman filters) and
+  the CLEAR-MOT tracking quality.
 
 Every piece is plain data in and out (numpy arrays, frozen dataclasses) and seeded where it draws.
-The parameters and their sources: ``docs/perception.md``. The main names, loaded on first use
+The parameters and their sources: ``docs/perception.md`` and ``docs/tracking.md``. The main names, loaded on first use
 (importing this package loads none of the compiled kernels):
 
 >>> from homenav.perception import LIDAR_PRESETS, MOTION_NOISE_PRESETS
@@ -46,6 +49,10 @@ _LAZY = {
     "MotionNoiseConfig": "homenav.perception.odometry",
     "Odometry": "homenav.perception.odometry",
     "WheelEncoders": "homenav.perception.odometry",
+    "Tracker": "homenav.perception.tracking",
+    "TrackerConfig": "homenav.perception.tracking",
+    "Tracks": "homenav.perception.tracking",
+    "tracking_quality": "homenav.perception.tracking",
 }
 __all__ = sorted(_LAZY)
 
