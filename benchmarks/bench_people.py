@@ -22,10 +22,10 @@ import time
 
 import numpy as np
 
-from homenav.experiments.layouts import generate_home
 from homenav.maps import load_builtin
 from homenav.sim import people_kernels as K
 from homenav.sim.people import PLACE_KINDS, People, PeopleConfig, PersonSpec, home_places, route_carrots
+from homenav.tasks.layouts import generate_home
 
 RADIUS_M = 0.25
 

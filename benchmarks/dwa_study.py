@@ -2,11 +2,11 @@
 
 Criterion (functional, never the paper's tables): success rate, then mean time, of STATIC episodes
 (no moving obstacles) over a TRAINING set of random free, reachable start/goal queries on the
-built-in home map and on generated layouts (:func:`homenav.experiments.layouts.generate_home`),
+built-in home map and on generated layouts (:func:`homenav.tasks.layouts.generate_home`),
 seeds 1000-1999. The chosen configuration is then reported on a disjoint TEST set (seeds 2000+),
 on the two ROS maps (turtlebot3_world, aws_small_house) as a sanity check, and -- for information
 only -- on the same test queries with the scenario's moving obstacles (two obstacles laid across
-each global path by :func:`homenav.experiments.layouts.crossing_obstacle_paths`).
+each global path by :func:`homenav.tasks.layouts.crossing_obstacle_paths`).
 
 Moving obstacles (``--dynamic``, docs/dwa_study.md "Moving obstacles"): success WITH the moving
 obstacles on a TRAINING set -- the paper's scenario on the home map (seeds 1000-1049) and the training
@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from homenav.experiments.layouts import choose_queries, generate_home, largest_free_component
 from homenav.maps import load_builtin, write_map
 from homenav.maps.grid import GridMap
 from homenav.sim import Scenario, run_episode
+from homenav.tasks.layouts import choose_queries, generate_home, largest_free_component
 
 QUERY_CLEARANCE_M = 0.3
 POLICIES = ("fixed", "fuzzy", "pso")
@@ -141,7 +141,7 @@ def _xy(g: GridMap, cell) -> tuple[float, float]:
 
 
 def _moving(spec, res, start, goal):
-    from homenav.experiments.layouts import crossing_obstacle_paths
+    from homenav.tasks.layouts import crossing_obstacle_paths
 
     s = Scenario(map=spec, map_resolution_m=res, start_xy_m=start, goal_xy_m=goal, obstacles=())
     r = run_episode(dataclasses.replace(s, time_limit_s=0.1))

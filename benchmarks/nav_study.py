@@ -34,6 +34,9 @@ from homenav.experiments import evaluate as ev
 from homenav.local.pipelines import PIPELINES
 from homenav.maps.shared_data import shared_data_dir
 from homenav.sim import presets
+from homenav.tasks.maps import MapEntry, load_grid
+from homenav.tasks.pairs import sample_pairs
+from homenav.tasks.task import Task, entry_pairs
 
 DEG = math.pi / 180
 
@@ -115,7 +118,7 @@ CANDIDATES["M"] = _plus("K", dwa={"critics": [
     {**c, "commit_s": 3.0} if c["name"] == "mover-lanes" else c for c in CANDIDATES["K"]["dwa"]["critics"]]})
 
 
-def static_maps(which: str) -> list[ev.MapEntry]:
+def static_maps(which: str) -> list[MapEntry]:
     root = shared_data_dir()
     pngs = sorted((root / "houseexpo" / "png").glob("*.png"))
     jsons = sorted((root / "houseexpo" / "json").glob("*.json"))
@@ -126,8 +129,8 @@ def static_maps(which: str) -> list[ev.MapEntry]:
     else:
         hx = pngs[1::2] + jsons[2:]
         rs = [ros["nav2_depot"], ros["willow_garage"]]
-    return ([ev.MapEntry(str(p), p.stem[:8], "houseexpo") for p in hx]
-            + [ev.MapEntry(str(p), p.parent.name, p.parent.name) for p in rs])
+    return ([MapEntry(str(p), p.stem[:8], "houseexpo") for p in hx]
+            + [MapEntry(str(p), p.parent.name, p.parent.name) for p in rs])
 
 
 def main(argv=None) -> int:
@@ -157,17 +160,17 @@ def main(argv=None) -> int:
                                          for k in ("dwa", "navigator", "strategy")}
     configs = [f"study-{c}" for c in cands]
     policies = args.policies.split(",")
-    tasks: list[ev.Task] = []
+    tasks: list[Task] = []
     parts = args.parts.split(",")
     if "static" in parts:
         maps = static_maps(args.set)
         for e in maps:
             n = args.pairs * (4 if e.group != "houseexpo" else 1)
-            grid = ev.load_entry_grid(e.spec)
-            for i, p in enumerate(ev.sample_pairs(grid, n, seed, 0.15, map_spec=e.spec)):
+            grid = load_grid(e.spec)
+            for i, p in enumerate(sample_pairs(grid, n, seed, 0.15, map_spec=e.spec)):
                 for cfg in configs:
                     for pol in policies:
-                        tasks.append(ev.Task(e, i, p, seed + i, cfg, pol, 0, None))
+                        tasks.append(Task(e, i, p, seed + i, cfg, pol, 0, None))
     if "pinch" in parts:
         # the narrow-passage family (benchmarks/pinch_family.py): train seeds 2000-2039, test 3000-3039
         import tempfile
@@ -177,28 +180,28 @@ def main(argv=None) -> int:
         first = 2000 if args.set == "train" else 3000
         folder = Path(args.out or tempfile.mkdtemp(prefix="homenav-pinch-")) / f"pinch-{args.set}"
         for spec, meta in make_family(folder, first, first + args.pinch_maps).items():
-            e = ev.MapEntry(spec, Path(spec).stem, "pinch")
-            grid = ev.load_entry_grid(spec)
-            pairs = crossing_pairs(ev.sample_pairs(grid, 60, meta["seed"], 0.15, map_spec=spec), meta, 2)
+            e = MapEntry(spec, Path(spec).stem, "pinch")
+            grid = load_grid(spec)
+            pairs = crossing_pairs(sample_pairs(grid, 60, meta["seed"], 0.15, map_spec=spec), meta, 2)
             for i, p in enumerate(pairs):
                 for cfg in configs:
                     for pol in policies:
-                        tasks.append(ev.Task(e, i, p, meta["seed"] + i, cfg, pol, 0, None))
+                        tasks.append(Task(e, i, p, meta["seed"] + i, cfg, pol, 0, None))
     if "paper" in parts:
-        e = ev.MapEntry("home", "paper", "paper")
+        e = MapEntry("home", "paper", "paper")
         for k in range(args.paper_seeds):
             for cfg in configs:
                 for pol in policies:
-                    tasks.append(ev.Task(e, k, None, seed + k, cfg, pol, -1, None))
+                    tasks.append(Task(e, k, None, seed + k, cfg, pol, -1, None))
     if "layouts" in parts:
         lo = 1000 if args.set == "train" else 0
         for s_ in range(lo, lo + args.layouts):
-            e = ev.MapEntry(f"layout:{s_}", f"layout-{s_}", "layouts")
-            grid = ev.load_entry_grid(e.spec)
-            (p,) = ev.entry_pairs(e, grid, 1, seed, 0.15)
+            e = MapEntry(f"layout:{s_}", f"layout-{s_}", "layouts")
+            grid = load_grid(e.spec)
+            (p,) = entry_pairs(e, grid, 1, seed, 0.15)
             for cfg in configs:
                 for pol in policies:
-                    tasks.append(ev.Task(e, 0, p, seed, cfg, pol, 2, None))
+                    tasks.append(Task(e, 0, p, seed, cfg, pol, 2, None))
     t0 = time.time()
     done = [0]
 

@@ -75,7 +75,8 @@ def machine_signature(flavour: str) -> str:
             info.setdefault(key.strip(), value.strip())
     except OSError:
         pass
-    model = f"{info.get('model name', '')} family {info.get('cpu family', '?')} model {info.get('model', '?')}"
+    model = (f"{info.get('model name', '')} family {info.get('cpu family', '?')} "
+             f"model {info.get('model', '?')}")
     py = ".".join(map(str, _sys.version_info[:2]))
     return (f"{platform.machine()}; {model or platform.processor()}; numpy {np.__version__}; "
             f"numba {numba.__version__}; python {py}; {flavour}")
@@ -91,7 +92,8 @@ def portable_env() -> dict:
 
 def _tasks(part: str) -> list:
     """The battery's tasks of ``part`` in a fixed order."""
-    from homenav.experiments.evaluate import build_tasks, expand_maps
+    from homenav.tasks.maps import expand_maps
+    from homenav.tasks.task import build_tasks
 
     configs, policies = list(CONFIGS), list(POLICIES)
     if part == "static":

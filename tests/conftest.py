@@ -48,8 +48,9 @@ def pytest_collection_modifyitems(config, items):
     """The long fuzz campaign (marker ``fuzz``) and the whole behaviour battery (``battery``) run only
     when asked for with ``-m fuzz`` / ``-m battery``."""
     chosen = config.getoption("-m") or ""
-    for marker, why in (("fuzz", "the long fuzz campaign runs only with -m fuzz (see README, Tests)"),
-                        ("battery", "the whole behaviour battery runs only with -m battery (tests/battery.py)")):
+    reasons = (("fuzz", "the long fuzz campaign runs only with -m fuzz (see README, Tests)"),
+               ("battery", "the whole behaviour battery runs only with -m battery (tests/battery.py)"))
+    for marker, why in reasons:
         if marker in chosen:
             continue
         skip = pytest.mark.skip(reason=why)

@@ -17,8 +17,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import battery
 import pytest
+
+import battery
 
 DIGEST = battery.read_digest()
 EVERY = 8

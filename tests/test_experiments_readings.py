@@ -129,7 +129,7 @@ def test_sweep_counts_are_bounded():
 
 
 def test_size_at_the_generator_minimum_is_accepted(monkeypatch):
-    from homenav.experiments.layouts import MIN_LAYOUT_CELLS
+    from homenav.tasks.layouts import MIN_LAYOUT_CELLS
 
     s = configs.parse_sweep(f"size={MIN_LAYOUT_CELLS}", 1, 1)
     assert s.levels[0].level == MIN_LAYOUT_CELLS

@@ -95,8 +95,8 @@ def test_beyond_one_map_reports_per_map_and_pooled(tmp_path):
 
 @pytest.mark.shared_data
 def test_real_home_maps_in_the_shared_data(shared_data, tmp_path):
-    res = reproduce(tmp_path / "r", reps=1, only="T9,T10", maps="ros,houseexpo:1", workers=1, progress=False,
-                    figures=False, **LEAN)
+    res = reproduce(tmp_path / "r", reps=1, only="T9,T10", maps="ros-homes,houseexpo:1", workers=1,
+                    progress=False, figures=False, **LEAN)
     rows = _rows(res.files["csv"])
     assert {r["map"] for r in rows} >= {"home", "turtlebot3_world", "aws_small_house"}
     assert len({r["map"] for r in rows}) == 4

@@ -35,11 +35,11 @@ import numpy as np
 import pytest
 
 from homenav.errors import HomenavError
-from homenav.experiments.pairs import read_pairs
 from homenav.maps import load_map, read_scen
 from homenav.maps.ros import read_pgm, read_ros_map
 from homenav.sim import load_scenario
 from homenav.sim.scenario import default_scenario_path
+from homenav.tasks.pairs import read_pairs
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 TIME_BUDGET_S = 10.0

@@ -168,7 +168,7 @@ def test_render_frames():
 
 
 def test_maps_from_files_grids_and_lists(tmp_path):
-    from homenav.experiments.layouts import generate_home
+    from homenav.tasks.layouts import generate_home
 
     grid = generate_home(3)
     env = _make(map=[grid, "home"], obstacles=1)
@@ -221,7 +221,9 @@ def test_step_before_reset():
 
 
 def test_a_learned_policy_runs_in_the_navigation_benchmark_beside_the_expert():
-    from homenav.experiments.evaluate import build_tasks, expand_maps, run_tasks, summarise
+    from homenav.experiments.evaluate import run_tasks, summarise
+    from homenav.tasks.maps import expand_maps
+    from homenav.tasks.task import build_tasks
 
     def towards_waypoint(obs):  # stands in for a trained policy: it sees only the observation
         x, y = (float(v) for v in obs["waypoint"])

@@ -13,16 +13,18 @@ from hypothesis import strategies as st
 from homenav.cli import main
 from homenav.errors import InvalidParameterError, MapFormatError, QueryError
 from homenav.experiments import evaluate as ev
-from homenav.experiments.pairs import (
+from homenav.maps import GridMap, load_builtin
+from homenav.search.cost_to_go import cost_to_go
+from homenav.sim.diagnosis import CAUSES, diagnose
+from homenav.tasks.maps import MapEntry, expand_maps, load_grid
+from homenav.tasks.pairs import (
     NavPair,
     check_pair_on_map,
     format_pairs,
     read_pairs,
     sample_pairs,
 )
-from homenav.maps import GridMap, load_builtin
-from homenav.search.cost_to_go import cost_to_go
-from homenav.sim.diagnosis import CAUSES, diagnose
+from homenav.tasks.task import CROSSING_HALF_LENGTH_M, Task, entry_pairs, scenario_of
 
 HOME = load_builtin("home").grid
 
@@ -276,21 +278,21 @@ def test_evaluate_runs_the_pairs_of_every_pairs_file_given(tmp_path, capsys):
 
 
 def test_expand_maps_names():
-    entries = ev.expand_maps(["home", "paper", "layouts:3", "layouts:7-8"])
+    entries = expand_maps(["home", "paper", "layouts:3", "layouts:7-8"])
     assert [e.group for e in entries] == ["home", "paper"] + ["layouts"] * 5
     assert [e.spec for e in entries[2:]] == ["layout:0", "layout:1", "layout:2", "layout:7", "layout:8"]
-    with pytest.raises(InvalidParameterError, match="layouts:N or layouts:A-B"):
-        ev.expand_maps(["layouts:x"])
+    with pytest.raises(InvalidParameterError, match="layouts:N, layouts:A-B"):
+        expand_maps(["layouts:x"])
 
 
 def test_crossing_movers_cross_the_path_on_long_enough_lanes():
-    entry = ev.MapEntry("layout:3", "layout-3", "layouts")
-    grid = ev.load_entry_grid(entry.spec)
-    (pair,) = ev.entry_pairs(entry, grid, 1, 0, 0.15)
-    s = ev.scenario_of(ev.Task(entry, 0, pair, 0, "paper", "fuzzy", 2, None))
+    entry = MapEntry("layout:3", "layout-3", "layouts")
+    grid = load_grid(entry.spec)
+    (pair,) = entry_pairs(entry, grid, 1, 0, 0.15)
+    s = scenario_of(Task(entry, 0, pair, 0, "paper", "fuzzy", 2, None))
     assert 1 <= len(s.obstacles) <= 2
     for o in s.obstacles:
-        assert o.length_m >= 2 * ev.CROSSING_HALF_LENGTH_M[0] - 1e-9
+        assert o.length_m >= 2 * CROSSING_HALF_LENGTH_M[0] - 1e-9
     s.validate()  # endpoints clear of walls, none on the robot's start
 
 

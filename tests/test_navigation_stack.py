@@ -16,7 +16,8 @@ from homenav.local.critics import CRITICS, Veto, make_critic
 from homenav.local.dwa import DWA
 from homenav.local.guide import Guide, PathTracker, bilinear
 from homenav.local.prediction import LanePredictor, _fold
-from homenav.local.recovery import BackUp, ProgressChecker, RecoveryConfig, Spin, Wait
+from homenav.local.progress import ProgressChecker
+from homenav.local.recovery import BackUp, RecoveryConfig, Spin, Wait
 from homenav.local.robot import RobotConfig, RobotState, step
 from homenav.local.rotation import RotationShim
 from homenav.local.trajectories import dynamic_window, profile_poses, ramp_profiles

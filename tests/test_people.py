@@ -11,7 +11,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError, ScenarioError
-from homenav.experiments.layouts import generate_home
 from homenav.maps import GridMap, load_builtin
 from homenav.maps.distance import clearance_index, static_clearance_many
 from homenav.sim import people_kernels as K
@@ -29,6 +28,7 @@ from homenav.sim.people import (
     standing_person,
     walking_pair,
 )
+from homenav.tasks.layouts import generate_home
 
 HOME = load_builtin("home").grid
 

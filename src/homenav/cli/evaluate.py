@@ -24,12 +24,15 @@ from pathlib import Path
 from homenav.errors import InvalidParameterError
 from homenav.fileio import atomic_write_text
 
-EPILOG = """map names:
+EPILOG = """map names (the grammar of every command, homenav.tasks.maps):
   FILE               a map file (.yaml ROS map, .map Moving AI, .json/.png HouseExpo, image)
   home               the built-in home map
-  ros, houseexpo     every shared ROS map / HouseExpo plan under $HOMENAV_DATA (../shared/data)
   paper              the paper scenario: home map, fixed query, two shuttling obstacles (--pairs = seeds)
+  layout:SEED        one generated home layout (layout:SEED:RxC another size), one pair
   layouts:N, layouts:A-B   generated home layouts with seeds 0..N-1 or A..B, one pair each
+  ros, ros:NAME, ros-homes every shared ROS map under $HOMENAV_DATA (../shared/data), one, the two homes
+  houseexpo, houseexpo:N   every shared HouseExpo plan, the first N renders
+  shared             ros and houseexpo
 
 examples:
   homenav evaluate --map ros --pairs 20 --seed 0 --workers 2
@@ -124,11 +127,13 @@ def _check(args) -> None:
 
 def run(args) -> int:
     from homenav.experiments import evaluate as ev
-    from homenav.experiments.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
     from homenav.fileio import OutputFolder
     from homenav.local.policies import POLICY_NAMES
     from homenav.maps import check_unknown
     from homenav.sim.presets import CONFIG_NAMES
+    from homenav.tasks.maps import expand_maps, load_grid
+    from homenav.tasks.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
+    from homenav.tasks.task import build_tasks, suite_pairs
 
     _check(args)
     configs = _names(args.config, "configuration", CONFIG_NAMES)
@@ -138,17 +143,17 @@ def run(args) -> int:
 
     specs = [s for m in (args.map or []) for s in m.split(",")]
     unknown = "occupied" if args.unknown is None else check_unknown(args.unknown, "--unknown")
-    entries = [dataclasses.replace(e, unknown=unknown) for e in ev.expand_maps(specs)] if specs else []
+    entries = [dataclasses.replace(e, unknown=unknown) for e in expand_maps(specs)] if specs else []
     pairs = None
     if args.pairs_file is not None:
         pairs = []
         for path in args.pairs_file:
             lines = read_pairs_with_lines(path)
             for line, p in lines:
-                grid = ev.load_entry_grid(p.map, unknown)
+                grid = load_grid(p.map, unknown)
                 check_pair_on_map(p, grid, f"{path}, line {line}")
             pairs += [p for _, p in lines]
-    tasks = ev.build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
+    tasks = build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                            pairs=pairs, unknown=unknown)
 
     # checked and locked before the work; everything is written into a staging folder and moved
@@ -190,7 +195,7 @@ def run(args) -> int:
             atomic_write_text(folder.stage("episodes.csv"), _csv(rows, ev.EPISODE_COLUMNS))
             atomic_write_text(folder.stage("summary.csv"), _csv(summary, list(summary[0]) if summary else []))
             atomic_write_text(folder.stage("summary.md"), table + "\n")
-            atomic_write_text(folder.stage("pairs.csv"), format_pairs(ev.suite_pairs(tasks)))
+            atomic_write_text(folder.stage("pairs.csv"), format_pairs(suite_pairs(tasks)))
         folder.commit()
     finally:
         folder.close()

@@ -82,7 +82,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--scenario", metavar="FILE", default=None,
                    help="scenario file (.yaml/.toml/.json); default: the paper's scenario on the home map")
     p.add_argument("--map", metavar="NAME|FILE", default=None,
-                   help="replace the scenario's map (built-in name or map file); drops its obstacles")
+                   help="replace the scenario's map: a built-in name, a map file, layout:SEED, ros:NAME, or "
+                        "paper (the paper scenario); drops the scenario's obstacles")
     p.add_argument("--unknown", metavar="free|occupied", default=None,
                    help="what a ROS map's unknown cells become (default: the scenario's, occupied)")
     p.add_argument("--start", metavar="X,Y", type=float_pair, default=None, help="start in metres")
@@ -155,12 +156,7 @@ def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
     if unknown is not None:
         repl["unknown"] = unknown
     if args.map is not None and args.map != base.map:
-        from homenav.maps import BUILTIN_NAMES, expand_user
-        from homenav.sim.scenario import _load_grid
-
-        m = args.map if args.map in BUILTIN_NAMES else str(expand_user(args.map).resolve())
-        _load_grid(m, None, unknown or base.unknown)  # a bad map fails here, with its own message
-        repl.update(map=m, obstacles=(), start_xy_m=None, goal_xy_m=None, name=_map_label(args.map))
+        repl.update(_map_fields(args.map, unknown or base.unknown))
     if args.start is not None:
         repl["start_xy_m"] = args.start
     if args.goal is not None:
@@ -194,6 +190,23 @@ def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
         label = ",".join(f"{k}={v}" for k, v in combo)
         runs.append((label, dataclasses.replace(base, **change).validate()))
     return base, runs
+
+
+def _map_fields(spec: str, unknown: str) -> dict:
+    """The scenario fields of ``--map SPEC`` (the map grammar, :mod:`homenav.tasks.maps`): the map,
+    its name and no obstacles, start or goal (the built-in map's query unless given) -- or, for
+    ``paper``, the paper scenario's map, query and obstacles."""
+    from homenav.sim.scenario import PAPER_OBSTACLES
+    from homenav.tasks.maps import entry_of, load_grid
+
+    entry = entry_of(spec, unknown)
+    if entry.group == "paper":
+        return {"map": "home", "obstacles": PAPER_OBSTACLES, "start_xy_m": None, "goal_xy_m": None,
+                "name": "paper-home"}
+    grid = load_grid(entry.spec, unknown)  # a bad map fails here, with its own message
+    m = grid if entry.group == "layouts" else entry.spec
+    label = entry.label if entry.group == "layouts" else _map_label(entry.spec)
+    return {"map": m, "obstacles": (), "start_xy_m": None, "goal_xy_m": None, "name": label}
 
 
 def _map_label(spec: str) -> str:

@@ -34,8 +34,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--maps",
         default=None,
-        help="run Tables 9-11 over more maps: home, layouts:N[:RxC], ros, houseexpo:N, shared, all, "
-        "or map files, comma-separated (default: the home map only)",
+        help="run Tables 9-11 over more maps: home, layouts:N[:RxC], ros, ros-homes, houseexpo:N, shared, "
+        "all (= home,layouts:10,ros-homes,houseexpo:5), or map files, comma-separated (default: the home "
+        "map only)",
     )
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: CPU count; at most 4 per core, "

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypedDict
 
 from homenav.errors import InvalidParameterError
@@ -397,86 +398,49 @@ def _sim_rows(table: str, m: str, sc: EpisodeScope | None = None, baselines=None
 
 
 def parse_maps(spec: str | None, data_dir=None) -> tuple[str, ...]:
-    """``--maps`` text -> map ids (the first is the main map).
+    """``--maps`` text -> the reproduction's map ids (the first is the main map).
 
-    Items, comma-separated: ``home``; ``layouts:N`` or ``layouts:N:RxC`` (N seeded generated homes,
-    seeds 0..N-1, default 40x40); ``ros`` (the ROS home maps in the shared data: turtlebot3_world,
-    aws_small_house); ``houseexpo:N`` (the first N HouseExpo renders, sorted by id); ``shared``
-    (= ``ros,houseexpo:5``); ``all`` (= ``home,layouts:10,ros,houseexpo:5``); or a map file path.
-    ``home`` is always included first (the paper's map).
+    Items, comma-separated, in the map grammar of every command (:mod:`homenav.tasks.maps`):
+    ``home``, ``layouts:N`` / ``layouts:N:RxC`` (generated homes, seeds 0..N-1), ``ros`` (every
+    shared ROS map), ``ros-homes`` (turtlebot3_world, aws_small_house), ``houseexpo:N`` (the first N
+    HouseExpo renders), ``shared``, a map file -- and ``all`` (``home,layouts:10,ros-homes,
+    houseexpo:5``). ``home`` is always included first (the paper's map). The ids: ``home``,
+    ``layout:SEED:RxC[:cLEVEL]`` and ``file:PATH``.
     """
-    from pathlib import Path
-
-    from homenav.maps.shared_data import shared_data_dir
+    from homenav.limits import max_reps, over_limit
+    from homenav.tasks.maps import expand_maps, parse_layout_spec
 
     if spec is None or not spec.strip():
         return ("home",)
-    data = Path(data_dir) if data_dir is not None else shared_data_dir()
-    items = [s.strip() for s in spec.split(",") if s.strip()]
-    expanded: list[str] = []
-    for it in items:
-        if it == "all":
-            expanded += ["home", "layouts:10", "ros", "houseexpo:5"]
-        elif it == "shared":
-            expanded += ["ros", "houseexpo:5"]
-        else:
-            expanded.append(it)
+    words: list[str] = []
+    for it in (s.strip() for s in spec.split(",") if s.strip()):
+        words += ["home", "layouts:10", "ros-homes", "houseexpo:5"] if it.lower() == "all" else [it]
     out: list[str] = ["home"]
-    for it in expanded:
-        low = it.lower()
-        if low == "home":
-            continue
-        if low.startswith("layouts:"):
-            parts = it.split(":")
-            try:
-                n = int(parts[1])
-                size = parts[2] if len(parts) > 2 else "40x40"
-                r, c = (int(v) for v in size.lower().split("x"))
-            except (ValueError, IndexError):
-                raise InvalidParameterError(
-                    f"bad --maps item '{it}'; use layouts:N or layouts:N:40x40"
-                ) from None
-            if n < 1 or r < 12 or c < 12:
-                raise InvalidParameterError(f"bad --maps item '{it}': need N >= 1 and at least 12x12 cells")
-            from homenav.limits import max_cells, max_reps, over_limit
-
-            if r * c > max_cells():
-                raise over_limit(f"--maps {it}: layout size", f"{r} x {c} = {r * c} cells",
-                                 f"{max_cells()} cells", "HOMENAV_MAX_CELLS")
-            if n > max_reps():
-                raise over_limit(f"--maps {it}: number of layouts", n, max_reps(), "HOMENAV_MAX_REPS")
-            out += [f"layout:{k}:{r}x{c}" for k in range(n)]
-        elif low == "ros":
-            for sub in ("turtlebot3_world/map.yaml", "aws_small_house/map.yaml"):
-                p = data / "ros" / sub
-                if not p.is_file():
-                    raise InvalidParameterError(
-                        f"--maps ros: {p} not found (set HOMENAV_DATA to the shared data)"
-                    )
-                out.append(f"file:{p.resolve()}")
-        elif low.startswith("houseexpo:"):
-            try:
-                n = int(it.split(":", 1)[1])
-            except ValueError:
-                raise InvalidParameterError(f"bad --maps item '{it}'; use houseexpo:N") from None
-            pngs = sorted((data / "houseexpo" / "png").glob("*.png"))
-            if not pngs:
-                raise InvalidParameterError(
-                    f"--maps {it}: no HouseExpo renders under {data / 'houseexpo' / 'png'}"
-                )
-            out += [f"file:{p.resolve()}" for p in pngs[: max(0, n)]]
-        else:
-            p = Path(it).expanduser()
-            if not p.is_file():
-                raise InvalidParameterError(
-                    f"unknown --maps item '{it}': not home, layouts:N, ros, houseexpo:N, shared, all "
-                    "or a map file"
-                )
-            out.append(f"file:{p.resolve()}")
+    for word in words:
+        entries = expand_maps([word], data_dir)
+        if len(entries) > max_reps():
+            raise over_limit(f"--maps {word}: number of maps", len(entries), max_reps(), "HOMENAV_MAX_REPS")
+        for e in entries:
+            if e.group == "layouts":
+                out.append(layout_id(*parse_layout_spec(e.spec)))
+            elif e.spec == "home":
+                continue
+            elif e.group in ("paper",) or not Path(e.spec).is_file():
+                raise InvalidParameterError(f"--maps {word}: the reproduction runs on home, generated "
+                                            "layouts and map files")
+            else:
+                out.append(f"file:{Path(e.spec).resolve()}")
     seen: dict[str, None] = {}
     for m in out:
         seen.setdefault(m, None)
     return tuple(seen)
+
+
+def layout_id(seed: int, rows: int = 40, cols: int = 40, clutter: float | None = None) -> str:
+    """The reproduction's map id of a generated layout: ``layout:SEED:RxC`` or, with a clutter level,
+    ``layout:SEED:RxC:cLEVEL`` (its size always written: it is part of the results' keys)."""
+    base = f"layout:{int(seed)}:{int(rows)}x{int(cols)}"
+    return base if clutter is None else f"{base}:c{float(clutter):g}"
 
 
 def map_label(map_id: str) -> str:
@@ -586,14 +550,13 @@ def parse_sweep(text: str | None, layouts: int = 4, reps: int = 10, data_dir=Non
     ------
     InvalidParameterError
         An unknown axis (the valid ones are listed), an empty range, a clutter level outside [0, 1),
-        a side below :data:`homenav.experiments.layouts.MIN_LAYOUT_CELLS`, a count below 1, or no
+        a side below :data:`homenav.tasks.layouts.MIN_LAYOUT_CELLS`, a count below 1, or no
         real maps found.
     """
     from pathlib import Path
 
-    from homenav.experiments.jobs import layout_id
-    from homenav.experiments.layouts import MIN_LAYOUT_CELLS, check_clutter
     from homenav.maps.shared_data import shared_data_dir
+    from homenav.tasks.layouts import MIN_LAYOUT_CELLS, check_clutter
 
     if text is None or not text.strip():
         return None

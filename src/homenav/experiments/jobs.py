@@ -35,9 +35,9 @@ import numpy as np
 
 from homenav.errors import HomenavError
 from homenav.experiments import configs
-from homenav.experiments.layouts import choose_queries, coarsen, crossing_obstacle_paths, generate_home
 from homenav.experiments.runner import Job
 from homenav.maps.grid import GridMap
+from homenav.tasks.layouts import choose_queries, coarsen, crossing_obstacle_paths, generate_home
 
 WORK_RESOLUTION_M = 0.2
 #: clearance of the generated start/goal cells: robot radius 0.15 m plus a margin
@@ -97,36 +97,22 @@ def _load_other(map_id: str) -> GridMap:
             g = coarsen(g, round(WORK_RESOLUTION_M / g.resolution_m) * g.resolution_m)
     else:
         raise HomenavError(f"unknown map id '{map_id}'")
-    from homenav.experiments.layouts import largest_free_component
+    from homenav.tasks.layouts import largest_free_component
 
     # only the largest free region is used: unreachable pockets are walled off
     occ = g.occupied | ~largest_free_component(g.occupied)
     return GridMap(occ, g.resolution_m, (0.0, 0.0), configs.map_label(map_id))
 
 
-def layout_id(seed: int, rows: int = 40, cols: int = 40, clutter: float | None = None) -> str:
-    """The map id of a generated layout: ``layout:SEED:RxC`` or, with a clutter level,
-    ``layout:SEED:RxC:cLEVEL`` (:func:`homenav.experiments.layouts.generate_home`)."""
-    base = f"layout:{int(seed)}:{int(rows)}x{int(cols)}"
-    return base if clutter is None else f"{base}:c{float(clutter):g}"
-
-
 def parse_layout_id(map_id: str) -> tuple[int, int, int, float | None]:
-    """``(seed, rows, cols, clutter or None)`` of a :func:`layout_id`."""
-    parts = map_id.split(":")
+    """``(seed, rows, cols, clutter or None)`` of a layout map id
+    (:func:`homenav.experiments.configs.layout_id`, the map grammar's ``layout:SEED:RxC[:cLEVEL]``)."""
+    from homenav.tasks.maps import parse_layout_spec
+
     try:
-        if parts[0] != "layout" or len(parts) not in (3, 4):
-            raise ValueError
-        r, c = (int(v) for v in parts[2].split("x"))
-        clutter = None
-        if len(parts) == 4:
-            if not parts[3].startswith("c"):
-                raise ValueError
-            clutter = float(parts[3][1:])
-        return int(parts[1]), r, c, clutter
-    except ValueError:
-        raise HomenavError(
-            f"bad layout map id '{map_id}'; use layout:SEED:RxC or layout:SEED:RxC:cLEVEL") from None
+        return parse_layout_spec(map_id)
+    except HomenavError as exc:
+        raise HomenavError(f"bad layout map id '{map_id}': {exc}") from None
 
 
 @functools.lru_cache(maxsize=64)

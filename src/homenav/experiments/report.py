@@ -594,7 +594,7 @@ DIFFERENCES = _unwrap("""
   the robot's body off the walls, as any robot navigation stack does. The global-search tables
   (4, 5, 9) and Figure 5 search the raw grid, as the paper's Table 9 does (the cost the paper reports
   implies a path along the walls).
-- **Other maps.** Generated layouts (`homenav.experiments.layouts.generate_home`) are regenerated from
+- **Other maps.** Generated layouts (`homenav.tasks.layouts.generate_home`) are regenerated from
   their seed: 3-4-cell (0.6-0.8 m) doorways and corridors, free space connected on the raw and on
   the inflated grid. ROS maps are coarsened to 0.2 m (a coarse cell is blocked if any fine cell is;
   unknown space is blocked) and HouseExpo renders rasterised at 0.2 m; only the largest free region

@@ -59,7 +59,7 @@ def achieved_clutter(map_id: str) -> float:
     if not map_id.startswith("layout:"):
         return math.nan
     from homenav.experiments.jobs import WORK_RESOLUTION_M, parse_layout_id
-    from homenav.experiments.layouts import home_layout
+    from homenav.tasks.layouts import home_layout
 
     seed, r, c, clutter = parse_layout_id(map_id)
     return home_layout(seed, r, c, WORK_RESOLUTION_M, clutter=clutter).clutter_fraction

@@ -16,7 +16,9 @@ The environment (:class:`HomeNavEnv`), its observation and actions
 homenav's own episodes, so that the navigation benchmark (:mod:`homenav.experiments.evaluate`)
 compares it with the expert on the same tasks::
 
-    from homenav.experiments.evaluate import build_tasks, expand_maps, run_tasks, summarise
+    from homenav.experiments.evaluate import run_tasks, summarise
+    from homenav.tasks.maps import expand_maps
+    from homenav.tasks.task import build_tasks
     tasks = build_tasks(expand_maps(["layouts:20"]), 1, 0, ["paper"], ["fuzzy"], movers=2,
                         time_limit_s=None)
     expert = run_tasks(tasks)                                     # the paper's fuzzy DWA

@@ -8,15 +8,15 @@ policy's. Observation and actions: :mod:`homenav.gym.observation`.
 
 Maps (``map=``): a built-in name (``"home"``, the default), a map file, a
 :class:`~homenav.maps.GridMap`, ``"layouts"`` (a new seeded home layout of
-:func:`homenav.experiments.layouts.generate_home` every reset), ``"shared"`` (one of the shared
+:func:`homenav.tasks.layouts.generate_home` every reset), ``"shared"`` (one of the shared
 real maps, ROS and HouseExpo, under ``HOMENAV_DATA``, drawn every reset) or a list of any of these
 (one drawn every reset). Start and goal (``start``/``goal``, metres) default to the built-in map's
 query on ``home`` and are otherwise drawn every reset as a connected pair of the planning grid at
-least ``min_pair_distance_m`` apart (:func:`homenav.experiments.pairs.sample_pairs`).
+least ``min_pair_distance_m`` apart (:func:`homenav.tasks.pairs.sample_pairs`).
 
 Moving obstacles (``obstacles=``): None (the paper's two shuttling obstacles on ``home`` with its
 default query, none elsewhere), an integer ``K`` (``K`` movers shuttling across the global path,
-:func:`homenav.experiments.evaluate.crossing_movers`), or a tuple of
+:func:`homenav.tasks.task.crossing_movers`), or a tuple of
 :class:`~homenav.sim.ObstacleSpec`.
 
 Reward (:class:`RewardConfig`, every term configurable), per step::
@@ -187,7 +187,7 @@ class HomeNavEnv(gymnasium.Env):
         out: list = []
         for s in items:
             if s == "shared":
-                from homenav.experiments.evaluate import expand_maps
+                from homenav.tasks.maps import expand_maps
 
                 out.extend(e.spec for e in expand_maps(["ros", "houseexpo"]))
             else:
@@ -198,15 +198,17 @@ class HomeNavEnv(gymnasium.Env):
     def _grid_of(spec) -> GridMap:
         if isinstance(spec, GridMap):
             return spec
-        from homenav.experiments.evaluate import load_entry_grid
+        from homenav.tasks.maps import load_grid
 
-        return load_entry_grid(spec)
+        return load_grid(spec)
 
     def _draw_scenario(self) -> Scenario:
         rng = self.np_random
         spec = self._maps[int(rng.integers(len(self._maps)))] if len(self._maps) > 1 else self._maps[0]
         if spec == "layouts":
-            spec = f"layout:{int(rng.integers(2**31 - 1))}"
+            from homenav.tasks.maps import layout_spec
+
+            spec = layout_spec(int(rng.integers(2**31 - 1)))
         from homenav.maps import BUILTIN_NAMES
 
         builtin = isinstance(spec, str) and spec in BUILTIN_NAMES
@@ -222,7 +224,7 @@ class HomeNavEnv(gymnasium.Env):
             s = dataclasses.replace(s, start_xy_m=b.start_xy_m, goal_xy_m=b.goal_xy_m)
             default_query = True
         else:
-            from homenav.experiments.pairs import sample_pairs
+            from homenav.tasks.pairs import sample_pairs
 
             (pair,) = sample_pairs(s.load_grid(), 1, int(rng.integers(2**31 - 1)), s.inflation_m,
                                    min_separation_m=self._min_pair)
@@ -234,20 +236,15 @@ class HomeNavEnv(gymnasium.Env):
         elif isinstance(obs, int):
             s = dataclasses.replace(s, obstacles=())
             if obs > 0:
-                from homenav.experiments.evaluate import crossing_movers
+                from homenav.tasks.task import crossing_movers
 
                 s = dataclasses.replace(s, obstacles=crossing_movers(s, obs))
         else:
             s = dataclasses.replace(s, obstacles=obs)
-        if self._time_limit == "auto":
-            from homenav.experiments.evaluate import auto_time_limit_s
-            from homenav.sim.route import plan_path
+        from homenav.tasks.task import with_time_limit
 
-            plan, _ = plan_path(s.validate())
-            limit = auto_time_limit_s(plan.length_m if plan.found else 0.0, s.robot.v_max_mps)
-        else:
-            limit = float(self._time_limit)
-        return dataclasses.replace(s, time_limit_s=limit, seed=int(rng.integers(2**31 - 1)))
+        s = with_time_limit(s, None if self._time_limit == "auto" else float(self._time_limit))
+        return dataclasses.replace(s, seed=int(rng.integers(2**31 - 1)))
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None):

@@ -1,9 +1,9 @@
 """Stall detection and recovery behaviours (Nav2's progress checker and behavior server, in small).
 
-:class:`ProgressChecker` watches the cost-to-go to the goal (the distance along the map that is
-left): when it has not fallen by ``progress_m`` within ``window_s`` the robot is *stalled*. The
-navigator then runs the next behaviour of its recovery sequence and gives the local planner a new
-window afterwards; once the robot makes progress again the sequence starts over.
+:class:`homenav.local.progress.ProgressChecker` declares the robot *stalled* (no progress along
+the map within a window); the navigator then runs the next behaviour of the recovery sequence
+configured here and gives the local planner a new window afterwards; once the robot makes
+progress again the sequence starts over.
 
 Behaviours (each a small object: ``start(state)``, then ``command(state, dt)`` every step until it
 returns None):
@@ -66,30 +66,6 @@ class RecoveryConfig:
             if b not in BEHAVIOURS:
                 raise unknown_name("recovery behaviour", b, BEHAVIOURS)
         object.__setattr__(self, "sequence", seq)
-
-
-class ProgressChecker:
-    """Stalled when the best cost-to-go has not fallen by ``progress_m`` within ``window_s``."""
-
-    def __init__(self, progress_m: float, window_s: float):
-        self.progress_m = progress_m
-        self.window_s = window_s
-        self.reset(0.0, math.inf)
-
-    def reset(self, t_s: float, goal_distance: float) -> None:
-        """Start a new window at ``t_s`` from ``goal_distance``."""
-        self._t0 = t_s
-        self._ref = goal_distance
-        self.best = goal_distance
-
-    def update(self, t_s: float, goal_distance: float, window_scale: float = 1.0) -> bool:
-        """Record the cost-to-go at ``t_s``; True if the robot is stalled (no progress within
-        ``window_scale`` times the window)."""
-        self.best = min(self.best, goal_distance)
-        if self._ref - self.best >= self.progress_m:
-            self.reset(t_s, self.best)
-            return False
-        return t_s - self._t0 >= self.window_s * window_scale
 
 
 def _toward(current: float, target: float, step: float) -> float:

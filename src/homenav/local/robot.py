@@ -58,21 +58,6 @@ class RobotState:
         return self.x_m, self.y_m
 
 
-#: below this turn rate a robot counts as not turning (a window's omega axis converges on 0 without
-#: ever sampling it exactly, so "exactly 0" would never hold)
-STANDING_OMEGA_RADPS = 0.05
-
-
-def is_standing(v_mps: float, omega_radps: float, speed_mps: float) -> bool:
-    """Whether velocities ``(v, omega)`` leave a robot standing: ``|v| < speed_mps`` and ``|omega| <``
-    :data:`STANDING_OMEGA_RADPS` (the DWA's stall recovery asks it of the robot and of its choice).
-
-    >>> is_standing(0.01, 0.02, 0.02), is_standing(0.01, 0.2, 0.02)
-    (True, False)
-    """
-    return abs(v_mps) < speed_mps and abs(omega_radps) < STANDING_OMEGA_RADPS
-
-
 def wrap_angle(a: float) -> float:
     """``a`` wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi

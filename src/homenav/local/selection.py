@@ -9,7 +9,7 @@ None. Built in:
 * ``best`` -- the best admissible sample (ties: the first in sample order, v-major ascending);
   none when no sample is admissible (SPEC section 4);
 * ``stall-recovery`` -- when the robot stands (v below ``speed_mps`` and |omega| below
-  :data:`homenav.local.robot.STANDING_OMEGA_RADPS`) and the choice keeps it standing, the best
+  :data:`homenav.local.progress.STANDING_OMEGA_RADPS`) and the choice keeps it standing, the best
   admissible sample that moves forward instead, or, if none, a turn in place toward the waypoint
   (PythonRobotics' DWA turns when stuck); ``Command.recovery`` marks it. Not in SPEC;
 * ``escape`` -- with nothing chosen: the sample whose first predicted collision comes latest, ties
@@ -35,7 +35,8 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from homenav.errors import check_positive
-from homenav.local.robot import is_standing, wrap_angle
+from homenav.local.progress import is_standing
+from homenav.local.robot import wrap_angle
 from homenav.local.types import Command
 from homenav.registry import Registry
 

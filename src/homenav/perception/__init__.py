@@ -15,8 +15,8 @@
   the CLEAR-MOT tracking quality.
 
 Every piece is plain data in and out (numpy arrays, frozen dataclasses) and seeded where it draws.
-The parameters and their sources: ``docs/perception.md`` and ``docs/tracking.md``. The main names, loaded on first use
-(importing this package loads none of the compiled kernels):
+The parameters and their sources: ``docs/perception.md`` and ``docs/tracking.md``. The main names,
+loaded on first use (importing this package loads none of the compiled kernels):
 
 >>> from homenav.perception import LIDAR_PRESETS, MOTION_NOISE_PRESETS
 >>> sorted(LIDAR_PRESETS), sorted(MOTION_NOISE_PRESETS)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homenav.local.progress import window_progress_m
 from homenav.maps.grid import GridMap
 
 #: every cause an episode can end in, in the order the benchmark tables list them
@@ -134,11 +135,7 @@ def diagnose(outcome: str, reason: str, t_s: np.ndarray, xy_m: np.ndarray, goal_
         return Diagnosis(f"{kind}-collision", end_t, end_x, end_y, reason)
     if outcome != "timeout":
         raise ValueError(f"unknown outcome {outcome!r}")
-    # best-so-far cost-to-go: progress is the lowest value reached, not the current one
-    best = np.minimum.accumulate(gd)
-    k0 = int(np.searchsorted(t, end_t - window_s, side="left"))
-    k0 = min(max(k0, 0), len(t) - 1)
-    gained = float(best[k0] - best[-1])
+    gained, best, k0 = window_progress_m(t, gd, window_s)
     if gained >= min_progress_m:
         return Diagnosis("timeout-progressing", end_t, end_x, end_y,
                          f"{gained:.2f} m closer in the last {window_s:g} s; {float(best[-1]):.2f} m to go")

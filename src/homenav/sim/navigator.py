@@ -33,7 +33,8 @@ from homenav.local.evaluation import DWAEvaluation
 from homenav.local.guide import Guide, PathTracker
 from homenav.local.policies.base import policy_context
 from homenav.local.prediction import PREDICTOR_NAMES
-from homenav.local.recovery import BackUp, ProgressChecker, RecoveryConfig, Spin, Wait
+from homenav.local.progress import ProgressChecker
+from homenav.local.recovery import BackUp, RecoveryConfig, Spin, Wait
 from homenav.local.robot import RobotState, wrap_angle
 from homenav.local.types import Command, ObstacleSnapshot, Weights
 from homenav.maps.grid import GridMap

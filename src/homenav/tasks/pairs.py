@@ -64,7 +64,7 @@ class NavPair:
 
 def connected_free_cells(grid: GridMap, inflation_m: float) -> np.ndarray:
     """``(n, 2)`` cells free on ``grid.inflated(inflation_m)`` in its largest connected region."""
-    from homenav.experiments.layouts import largest_free_component
+    from homenav.tasks.layouts import largest_free_component
 
     plan = grid.inflated(inflation_m)
     return np.argwhere(largest_free_component(plan.occupied))

@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from homenav.errors import InvalidParameterError
-from homenav.experiments.layouts import (
+from homenav.maps.grid import GridMap
+from homenav.tasks.layouts import (
     choose_queries,
     coarsen,
     crossing_obstacle_paths,
@@ -16,7 +17,6 @@ from homenav.experiments.layouts import (
     generate_home,
     is_connected,
 )
-from homenav.maps.grid import GridMap
 
 
 def _bfs_reachable(occ: np.ndarray, start) -> np.ndarray:
@@ -237,7 +237,7 @@ def test_obstacle_paths_on_generated_homes_cross_the_planned_path(seed):
 
 @pytest.mark.parametrize("clutter", [0.0, 0.03, 0.07, 0.10])
 def test_clutter_level_is_reached_and_keeps_the_guarantees(clutter):
-    from homenav.experiments.layouts import home_layout, is_connected, planning_free
+    from homenav.tasks.layouts import home_layout, is_connected, planning_free
 
     for seed in range(3):
         lay = home_layout(seed, clutter=clutter)
@@ -254,7 +254,7 @@ def test_clutter_level_is_reached_and_keeps_the_guarantees(clutter):
 
 
 def test_clutter_default_layouts_unchanged_and_measured():
-    from homenav.experiments.layouts import home_layout
+    from homenav.tasks.layouts import home_layout
 
     lay = home_layout(3)
     assert lay.clutter_target is None and 0 < lay.clutter_fraction < 0.2
@@ -268,7 +268,7 @@ def test_clutter_outside_the_unit_interval_is_refused_with_the_limit(bad):
 
 
 def test_size_below_the_generator_minimum_is_refused_with_the_limit():
-    from homenav.experiments.layouts import MIN_LAYOUT_CELLS
+    from homenav.tasks.layouts import MIN_LAYOUT_CELLS
 
     with pytest.raises(InvalidParameterError, match=f"at least {MIN_LAYOUT_CELLS} x {MIN_LAYOUT_CELLS}"):
         generate_home(0, MIN_LAYOUT_CELLS - 1, 40)

@@ -39,6 +39,7 @@ import numpy as np
 from scipy import ndimage
 
 from homenav.errors import InvalidParameterError, QueryError
+from homenav.maps.distance import points_segment_distance
 from homenav.maps.grid import GridMap
 
 _FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
@@ -519,7 +520,7 @@ def crossing_obstacle_paths(
     dense = p[idx] + frac[:, None] * seg[idx]
 
     def shared_path_m(a: np.ndarray, b: np.ndarray) -> float:
-        return float((_points_segment_m(dense, a, b) < band_m).sum()) * dense_step
+        return float((points_segment_distance(dense, a, b) < band_m).sum()) * dense_step
 
     def clear(xy) -> bool:
         return distance_fn(xy) >= clearance_m
@@ -552,7 +553,7 @@ def crossing_obstacle_paths(
                     continue
                 if any(_segments_apart_m(a, b, a0, b0) < 2 * band_m for a0, b0 in out):
                     continue  # two obstacles on one track would act as one
-                if all(_point_segment_m(q, a, b) >= avoid_m for q in avoid):
+                if all(points_segment_distance(q, a, b)[0] >= avoid_m for q in avoid):
                     return a, b
         return None
 
@@ -571,26 +572,12 @@ def crossing_obstacle_paths(
     return [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in out]
 
 
-def _point_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    den = float(np.dot(ab, ab))
-    t = 0.0 if den == 0 else float(np.clip(np.dot(q - a, ab) / den, 0.0, 1.0))
-    return float(np.hypot(*(a + t * ab - q)))
-
-
 def _segments_apart_m(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> float:
     """Distance between segments ab and cd, sampled finely enough for obstacle spacing (2 cm)."""
     n = int(max(np.hypot(*(b - a)), np.hypot(*(d - c))) / 0.02) + 2
     t = np.linspace(0.0, 1.0, n)[:, None]
-    one = _points_segment_m(a + t * (b - a), c, d).min()
-    return float(min(one, _points_segment_m(c + t * (d - c), a, b).min()))
-
-
-def _points_segment_m(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ab = b - a
-    den = float(np.dot(ab, ab))
-    t = np.zeros(len(q)) if den == 0 else np.clip((q - a) @ ab / den, 0.0, 1.0)
-    return np.hypot(*(a + t[:, None] * ab - q).T)
+    one = points_segment_distance(a + t * (b - a), c, d).min()
+    return float(min(one, points_segment_distance(c + t * (d - c), a, b).min()))
 
 
 def _search(crossing, s0: float, total: float, mode: str):
