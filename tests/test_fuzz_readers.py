@@ -38,7 +38,7 @@ from homenav.errors import HomenavError
 from homenav.maps import load_map, read_scen
 from homenav.maps.ros import read_pgm, read_ros_map
 from homenav.sim import load_scenario
-from homenav.sim.scenario import default_scenario_path
+from homenav.sim.scenario_file import default_scenario_path
 from homenav.tasks.pairs import read_pairs
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"

@@ -774,7 +774,7 @@ def test_navigate_help_map_example_runs(tmp_path, capsys, shared_data, monkeypat
 def test_the_new_modules_examples_run():
     for name in ("homenav.limits", "homenav.formats", "homenav.fileio", "homenav.errors", "homenav.maps.grid",
                  "homenav.maps.ros", "homenav.maps.houseexpo", "homenav.maps", "homenav.cli.common",
-                 "homenav.cli", "homenav.experiments.runner", "homenav.sim.scenario"):
+                 "homenav.cli", "homenav.experiments.runner", "homenav.sim.scenario_file"):
         mod = importlib.import_module(name)
         res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
         assert res.failed == 0, name

@@ -144,7 +144,8 @@ def navigate(scenario: Scenario | dict | str | os.PathLike | None = None, seed: 
         A bad scenario (a start in a wall, an unknown name, a malformed file ...).
     """
     from homenav.sim.episode import run_episode
-    from homenav.sim.scenario import Scenario, load_scenario
+    from homenav.sim.scenario import Scenario
+    from homenav.sim.scenario_file import load_scenario
 
     if scenario is None:
         s = Scenario()

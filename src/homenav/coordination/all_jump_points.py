@@ -19,7 +19,7 @@ class AllJumpPoints:
         self.reach_tolerance_m = check_positive("reach_tolerance_m", reach_tolerance_m)
 
     def waypoints(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray) -> np.ndarray:
-        return _drop_start(jump_points_xy_m)
+        return drop_start(jump_points_xy_m)
 
     def select(self, ctx: WaypointContext) -> int:
         return advance_reached(ctx, self.reach_tolerance_m)
@@ -28,7 +28,7 @@ class AllJumpPoints:
         return f"AllJumpPoints(reach_tolerance_m={self.reach_tolerance_m})"
 
 
-def _drop_start(jump_points_xy_m: np.ndarray) -> np.ndarray:
+def drop_start(jump_points_xy_m: np.ndarray) -> np.ndarray:
     """The jump points without the start (the robot stands on it), or the goal alone."""
     jp = np.asarray(jump_points_xy_m, dtype=float).reshape(-1, 2)
     return jp[1:].copy() if len(jp) > 1 else jp.copy()

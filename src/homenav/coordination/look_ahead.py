@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.coordination.all_jump_points import _drop_start
+from homenav.coordination.all_jump_points import drop_start
 from homenav.coordination.base import WaypointContext, advance_reached
 from homenav.errors import check_non_negative, check_positive, unknown_name
 from homenav.maps.distance import segment_clearance_kernel
@@ -70,7 +70,7 @@ class LookAhead:
         self.los_margin_m = check_non_negative("los_margin_m", los_margin_m)
 
     def waypoints(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray) -> np.ndarray:
-        return _drop_start(jump_points_xy_m)
+        return drop_start(jump_points_xy_m)
 
     def d_min(self, resolution_m: float) -> float:
         if self.min_distance_m is not None:

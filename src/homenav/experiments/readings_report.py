@@ -61,7 +61,7 @@ def _cell(c: Comparison | None) -> str:
         return "–"
     if not c.n:
         return f"– ({c.note})"
-    from homenav.experiments.report import fmt
+    from homenav.experiments.text import fmt
 
     lo, hi = c.ci_pct
     base = f" vs {c.claim.baseline}" if c.claim.cid.endswith("s") else ""
@@ -141,7 +141,7 @@ def readings_md(comps: list[Comparison], samp: dict, rows: list) -> list[str]:
 
 def _table6_by_reading(samp: dict, rows: list, rs: list) -> list[str]:
     from homenav.experiments import paper
-    from homenav.experiments.report import fmt
+    from homenav.experiments.text import fmt
 
     t6 = [r for r in rows if r.table == "T6"]
     if not t6:
@@ -167,7 +167,7 @@ def _table6_by_reading(samp: dict, rows: list, rs: list) -> list[str]:
 
 def baselines_md(baselines, comps: list[Comparison]) -> list[str]:
     """How the strong baselines were found and which was strongest per claim."""
-    from homenav.experiments.report import fmt
+    from homenav.experiments.text import fmt
 
     L = ["", "## Strong baselines", ""]
     if baselines is None:

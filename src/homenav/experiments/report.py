@@ -46,6 +46,7 @@ from homenav.experiments.tables import (
     sections,
     timing_index,
 )
+from homenav.experiments.text import fmt, unwrap
 from homenav.fileio import atomic_open, atomic_write_text
 
 ID_COLUMNS = ("table", "scope", "map", "label", "kind", "seed", "config")
@@ -99,23 +100,6 @@ def _csv_value(v):
     if isinstance(v, float):
         return repr(v)
     return v
-
-
-def fmt(x: float, digits: int = 3) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    if isinstance(x, float) and math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    if x == 0:
-        return "0"
-    mag = abs(x)
-    if mag >= 1000:
-        return f"{x:.0f}"
-    if mag >= 1:
-        return f"{x:.{max(digits - 1, 2)}f}" if mag < 100 else f"{x:.1f}"
-    if mag >= 0.001:
-        return f"{x:.{digits}f}"
-    return f"{x:.2e}"
 
 
 def _cell(s: Summary, full_n: int | None = None) -> str:
@@ -308,7 +292,7 @@ def _cmp_row(c: Comparison) -> str:
 def verdict_rule_md(n_tests: int) -> list[str]:
     """The verdict rule, as the report prints it (the numbers come from homenav.experiments.stats)."""
     frac = f"{EQUIVALENCE_PAPER_FRACTION:g}"
-    return _unwrap(f"""
+    return unwrap(f"""
 Verdict rule (α = {ALPHA:g}, applied in this order). Our effect is the change of the treatment
   against the baseline in per cent of our baseline mean, paired by seed; its 95 % CI is the paired-t
   CI of the mean difference (Newcombe's paired score interval for success and other 0/1 metrics) on
@@ -344,7 +328,7 @@ def timing_md(comps: list[Comparison]) -> list[str]:
     of the two timing passes alone."""
     tc = [(c, c.halves_pct) for c in comps if c.halves_pct is not None]
     L = ["## Timing: how the planner times were measured, and their noise", ""]
-    L += _unwrap("""
+    L += unwrap("""
 Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in one process:
   after two warm-up calls each, the planners run in interleaved rounds, in the table's order on
   even rounds and in reverse on odd ones (ABC CBA ABC ...), so a drift of the machine's speed falls
@@ -374,7 +358,7 @@ Every planner of a table (4, 5, 9) is timed in one job per query (per seed), in 
 def robustness_md(rb, scope: str = "paper") -> list[str]:
     judged = "the verdict of record" if scope == "paper" else "beside the verdict of record, not judged"
     L = ["", f"### Table 7 robustness statement — configuration {scope} ({judged})", ""]
-    L += _unwrap(f"""
+    L += unwrap(f"""
 The paper: under every perturbed set the navigation time deviates from the nominal controller's
   by no more than {ROBUST_TIME_PCT:g} % and the success rate by no more than {ROBUST_SUCCESS_PP:g}
   percentage points. Judged here by tests on every set, paired by seed with the nominal controller:
@@ -453,7 +437,7 @@ def build_markdown(
         "time: compare ratios, not absolute times."
     )
     L.append("")
-    L += _unwrap("""
+    L += unwrap("""
 Every navigation number says which **configuration** it comes from: **paper** (the paper's method
   with only the DWA departures it needs to run at all; the verdicts of record are judged on it) or
   **default** (everything that makes the robot arrive; shown beside, not judged), and which
@@ -558,22 +542,7 @@ FIGURE_TITLES = {
     "F10": "linear and angular velocity of the three DWA variants",
 }
 
-def _unwrap(text: str) -> list[str]:
-    """Lines of ``text``; outside code blocks a line starting with two spaces continues the previous one."""
-    out: list[str] = []
-    in_code = False
-    for line in text.strip("\n").splitlines():
-        if line.startswith("```"):
-            in_code = not in_code
-            out.append(line)
-        elif not in_code and line.startswith("  ") and out and out[-1]:
-            out[-1] += " " + line.strip()
-        else:
-            out.append(line)
-    return out
-
-
-DIFFERENCES = _unwrap("""
+DIFFERENCES = unwrap("""
 ## How our setup differs from the paper's
 
 - **Map.** The paper's 40 × 40 home map is not published. We use homenav's own 40 × 40, 0.2 m home
@@ -674,7 +643,7 @@ def dwa_section() -> list[str]:
     return L
 
 
-MORE_DIFFERENCES = _unwrap("""
+MORE_DIFFERENCES = unwrap("""
 - **Times.** The paper's are MATLAB R2021a milliseconds; ours are numba-compiled milliseconds of
   thread CPU time of the search alone, the minimum over interleaved rounds in which the planners
   of a table are timed together (see *Timing*), on a shared 2-core machine with other jobs running
@@ -690,7 +659,7 @@ MORE_DIFFERENCES = _unwrap("""
   metric, clipped to [0, 1]; the comparisons use Newcombe's paired score interval for them.
 """)
 
-RECOMPUTE = _unwrap("""
+RECOMPUTE = unwrap("""
 ## Recomputing every number
 
 `results.csv` holds one line per planner query or episode: `table, scope, map, label, kind, seed,

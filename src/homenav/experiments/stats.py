@@ -298,7 +298,7 @@ def _newcombe(n11: int, n10: int, n01: int, n00: int, z: float) -> tuple[float, 
     return max(-1.0, lo), min(1.0, hi)
 
 
-def _counts(xa: np.ndarray, xb: np.ndarray) -> tuple[int, int, int, int]:
+def pair_counts(xa: np.ndarray, xb: np.ndarray) -> tuple[int, int, int, int]:
     return (int(np.sum(xa & xb)), int(np.sum(xa & ~xb)), int(np.sum(~xa & xb)), int(np.sum(~xa & ~xb)))
 
 
@@ -334,7 +334,7 @@ def newcombe_paired_ci(a, b, confidence: float = CONFIDENCE) -> tuple[float, flo
     if xa.size == 0:
         return (math.nan, math.nan)
     z = float(_st.norm.ppf(0.5 + confidence / 2))
-    return _newcombe(*_counts(xa, xb), z)
+    return _newcombe(*pair_counts(xa, xb), z)
 
 
 def _check_margin(margin) -> float:
@@ -388,7 +388,7 @@ def tost_paired(a, b, margin: float) -> Equivalence:
     return Equivalence(n, m, pl, pu, max(pl, pu))
 
 
-def _ci_p(ci_at, accept, steps: int = 60) -> float:
+def ci_and_p(ci_at, accept, steps: int = 60) -> float:
     """Smallest α in (0, 0.5] with ``accept(ci_at(1 - 2α))``, by bisection (1.0 if none)."""
     if not accept(ci_at(0.0)):
         return 1.0
@@ -402,7 +402,7 @@ def _ci_p(ci_at, accept, steps: int = 60) -> float:
     return hi
 
 
-def _newcombe_at(counts: tuple[int, int, int, int], confidence: float) -> tuple[float, float]:
+def newcombe_interval_at(counts: tuple[int, int, int, int], confidence: float) -> tuple[float, float]:
     z = float(_st.norm.ppf(0.5 + confidence / 2)) if confidence > 0 else 0.0
     return _newcombe(*counts, z)
 
@@ -442,14 +442,14 @@ def tost_paired_binary(a, b, margin: float) -> Equivalence:
     n = int(xa.size)
     if n < 2:
         return Equivalence(n, m, math.nan, math.nan, math.nan, f"n = {n}: no test")
-    counts = _counts(xa, xb)
+    counts = pair_counts(xa, xb)
 
     def at(conf: float) -> tuple[float, float]:
-        return _newcombe_at(counts, conf)
+        return newcombe_interval_at(counts, conf)
 
     # each bound's one-sided p: the smallest α at which a (1 - 2α) two-sided bound clears the margin
-    pl = _ci_p(at, lambda ci: ci[0] > -m)
-    pu = _ci_p(at, lambda ci: ci[1] < m)
+    pl = ci_and_p(at, lambda ci: ci[0] > -m)
+    pu = ci_and_p(at, lambda ci: ci[1] < m)
     return Equivalence(n, m, pl, pu, max(pl, pu))
 
 

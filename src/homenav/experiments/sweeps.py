@@ -145,11 +145,11 @@ def make_sweep_figures(out: Path, sweep: configs.Sweep, comps: list[Comparison])
 
 def sweep_md(sweep: configs.Sweep, comps: list[Comparison], figures: dict[str, Path]) -> list[str]:
     """The report section of a sweep: the rule, a table per axis, a figure per claim."""
-    from homenav.experiments.report import _unwrap, fmt
+    from homenav.experiments.text import fmt, unwrap
 
     effects = condition_effects(sweep, comps)
     L = ["", "## When does each claim hold: sweeps", ""]
-    L += _unwrap(f"""
+    L += unwrap(f"""
 Each condition runs Table 9's JPS and adaptive JPS on {sweep.reps} seeded random pairs per map and
   Tables 10 and 11's rows on {sweep.reps} episodes per map (configuration paper, SPEC's readings,
   the map's own fixed query and two movers crossing its path), {sweep.layouts} generated layouts

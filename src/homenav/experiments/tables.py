@@ -545,17 +545,17 @@ def _outside_p_t(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
 
 def _outside_p_binary(xa: np.ndarray, xb: np.ndarray, margin: float) -> float:
     """Two-sided p of "the success difference lies beyond ±margin" by the Newcombe interval."""
-    from homenav.experiments.stats import _ci_p, _counts, _newcombe_at
+    from homenav.experiments.stats import ci_and_p, newcombe_interval_at, pair_counts
 
     if len(xa) < 2:
         return math.nan
-    counts = _counts(xa.astype(bool), xb.astype(bool))
+    counts = pair_counts(xa.astype(bool), xb.astype(bool))
 
     def at(conf):
-        return _newcombe_at(counts, conf)
+        return newcombe_interval_at(counts, conf)
 
-    hi = _ci_p(at, lambda ci: ci[0] > margin)
-    lo = _ci_p(at, lambda ci: ci[1] < -margin)
+    hi = ci_and_p(at, lambda ci: ci[0] > margin)
+    lo = ci_and_p(at, lambda ci: ci[1] < -margin)
     return min(1.0, 2.0 * min(hi, lo))
 
 

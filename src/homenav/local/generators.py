@@ -43,8 +43,8 @@ from homenav.maps.distance import clearance_index
 from homenav.registry import Registry
 
 if TYPE_CHECKING:
+    from homenav.local.config import DWAConfig
     from homenav.local.context import StepContext
-    from homenav.local.dwa import DWAConfig
 
 _EMPTY_TRAJ = np.zeros((0, 0, 3))
 _NO_SEGMENTS = np.zeros((0, 0, 4))
@@ -80,7 +80,7 @@ class ConstantVelocityGenerator:
     Parameters
     ----------
     robot : RobotConfig
-    config : homenav.local.dwa.DWAConfig
+    config : homenav.local.config.DWAConfig
         Samples, horizon, check period, clearance cap (the sensing range), kept trajectories.
     arrival_radius_m : float
         Record each rollout's pose before it reaches the waypoint (0: none).
@@ -201,7 +201,7 @@ def make_generator(name: str, robot: RobotConfig, config: DWAConfig, **params) -
     ----------
     name : str
     robot : RobotConfig
-    config : homenav.local.dwa.DWAConfig
+    config : homenav.local.config.DWAConfig
     **params
         The generator's own options (``arrival_radius_m``, ``stop_at_goal``).
 
@@ -212,7 +212,7 @@ def make_generator(name: str, robot: RobotConfig, config: DWAConfig, **params) -
 
     Examples
     --------
-    >>> from homenav.local.dwa import DWAConfig
+    >>> from homenav.local.config import DWAConfig
     >>> gen = make_generator("ramp", RobotConfig(), DWAConfig(v_samples=3, omega_samples=1))
     >>> gen.n_steps, [round(float(v), 2) for v in gen.samples(RobotState(0, 0, 0))[0]]
     (20, [0.0, 0.4, 0.8])

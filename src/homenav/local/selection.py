@@ -41,7 +41,7 @@ from homenav.local.types import Command
 from homenav.registry import Registry
 
 if TYPE_CHECKING:
-    from homenav.local.dwa import DWAEvaluation
+    from homenav.local.evaluation import DWAEvaluation
 
 
 @dataclass(frozen=True)

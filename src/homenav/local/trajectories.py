@@ -186,7 +186,7 @@ def stop_at_goal(ro: Rollouts, goal_xy_m: tuple[float, float], tolerance_m: floa
     >>> occ = np.zeros((20, 20), dtype=bool); occ[:, 12:] = True          # a wall at x = 1.2 m
     >>> grid = GridMap(occ, 0.1)
     >>> from homenav.local.context import StepContext
-    >>> from homenav.local.dwa import DWAConfig
+    >>> from homenav.local.config import DWAConfig
     >>> from homenav.local.generators import make_generator
     >>> gen = make_generator("ramp", RobotConfig(), DWAConfig(v_samples=3, omega_samples=3))
     >>> st = RobotState(0.7, 1.0, 0.0, 0.2, 0.0)
@@ -250,7 +250,7 @@ def braking_tail_clearance(ro: Rollouts, grid: GridMap, radius_m: float, decel_m
     >>> occ = np.zeros((40, 40), dtype=bool); occ[:, 30:] = True          # a wall at x = 3.0 m
     >>> grid = GridMap(occ, 0.1)
     >>> from homenav.local.context import StepContext
-    >>> from homenav.local.dwa import DWAConfig
+    >>> from homenav.local.config import DWAConfig
     >>> from homenav.local.generators import make_generator
     >>> gen = make_generator("constant", RobotConfig(), DWAConfig(v_samples=3, omega_samples=1))
     >>> st = RobotState(1.24, 2.0, 0.0, 0.8, 0.0)     # 2 s at 0.72, 0.76, 0.8 m/s straight at it

@@ -263,7 +263,7 @@ def read_houseexpo_png(
 
     ``resolution_m * px_per_m`` must be a whole number of pixels per cell.
     """
-    from homenav.maps.ros import _quiet_decoder, decode_error, open_pillow
+    from homenav.maps.ros import decode_error, open_pillow, quiet_decoder
 
     path = Path(path)
     res = check_positive("resolution_m", resolution_m)
@@ -273,7 +273,7 @@ def read_houseexpo_png(
             f"resolution_m {resolution_m} must be a whole multiple of the render's "
             f"{1 / px_per_m:g} m per pixel"
         )
-    with _quiet_decoder() as c_messages:
+    with quiet_decoder() as c_messages:
         try:
             with open_pillow(path) as im:
                 if im.mode not in ("L", "P", "RGB", "RGBA", "LA", "1"):
@@ -312,11 +312,11 @@ def downsample_free(
 
 def is_houseexpo_render(path) -> bool:
     """True if ``path`` looks like a HouseExpo render: greyscale, canvas padding 128 in the corners."""
-    from homenav.maps.ros import _quiet_decoder, open_pillow
+    from homenav.maps.ros import open_pillow, quiet_decoder
 
     try:
         # an oversized or damaged image is not a render; the plain reader then reports why
-        with _quiet_decoder(), open_pillow(path) as im:
+        with quiet_decoder(), open_pillow(path) as im:
             if im.mode != "L":
                 return False
             w, h = im.size

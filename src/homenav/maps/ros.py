@@ -313,7 +313,7 @@ _FD2_LOCK = threading.RLock()
 
 
 @contextmanager
-def _quiet_decoder():
+def quiet_decoder():
     """Silence an image decoder: Python warnings (Pillow's "Corrupt EXIF data" and the like) and
     what C libraries print straight to file descriptor 2 (libtiff's "ZIPDecode: Decoding
     error ..."). Yields a function returning the captured C text, for an error message; whether
@@ -393,7 +393,7 @@ def decode_error(path, exc: BaseException, c_messages: str = "") -> MapFormatErr
 
 
 def _read_pillow(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    with _quiet_decoder() as c_messages:
+    with quiet_decoder() as c_messages:
         try:
             with open_pillow(path) as im:
                 check_map_size(im.size[1], im.size[0], path, "image size", width_first=True)  # px = cells

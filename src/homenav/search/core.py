@@ -98,8 +98,9 @@ from threading import get_ident as _get_ident
 import numpy as np
 
 from homenav.search import layout as K
+from homenav.search.compiled import kernels
 from homenav.search.layout import DIRS  # noqa: F401  (re-exported: the reference uses it)
-from homenav.search.result import PlanResult, _KernelResult, _set_c, _set_mat, _set_t
+from homenav.search.result import KernelResult, PlanResult, set_c_slot, set_mat_slot, set_t_slot
 
 SQRT2 = math.sqrt(2.0)
 
@@ -141,27 +142,6 @@ SOLE_REFS = _refs_of_a_sole_result()
 _empty = np.empty
 _INT64 = np.int64
 _FOUND, _HEAP_FULL = K.FOUND, K.HEAP_FULL
-_kern: list = [None]
-
-
-def kernels():
-    """The compiled kernels: the ahead-of-time built module (:mod:`homenav.search.aot`, built on
-    first use), or numba's JIT (:mod:`homenav.search.kernels`) with ``HOMENAV_JIT=1`` or when the
-    module cannot be built or loaded."""
-    mod = _kern[0]
-    if mod is None:
-        import os
-
-        if os.environ.get("HOMENAV_JIT", "") != "1":
-            from homenav.search import aot
-
-            mod = aot.ensure()
-        if mod is None:
-            from homenav.search import kernels as mod
-        _kern[0] = mod
-    return mod
-
-
 def turning_points(path: np.ndarray) -> np.ndarray:
     """Start, every cell where the move direction changes, and goal, of an 8-neighbour path ``(k, 2)``."""
     return kernels().turning_points(np.ascontiguousarray(path, dtype=np.int64))
@@ -437,7 +417,7 @@ def _fast_path(call: Call):
     cfg_plain, cfg_trace = call.cfg.ctypes.data, call.cfg_trace.ctypes.data
     get_ident, getrefcount, sole = _get_ident, _getrefcount, SOLE_REFS
     weakrefs = _getweakrefcount
-    set_t, set_c, result_type, entry = _set_t, _set_c, _KernelResult, _entry
+    set_t, set_c, result_type, entry = set_t_slot, set_c_slot, KernelResult, _entry
     found, heap_full, not_found = _FOUND, _HEAP_FULL, K.NOT_FOUND
 
     def run(grid, start, goal, trace=False):
@@ -523,7 +503,7 @@ def _materialise(res) -> None:
     else:
         path = arena[at: at + k]
         jumps = kernels().turning_points(path)
-    _set_mat(res, (jumps, path))
+    set_mat_slot(res, (jumps, path))
     res._t.append(None)  # a second item: this result has its path and may not be reused
 
 

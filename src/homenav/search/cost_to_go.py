@@ -32,8 +32,8 @@ from homenav.errors import InvalidParameterError
 from homenav.maps.grid import GridMap
 
 _SQRT2 = math.sqrt(2.0)
-_DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
-_DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+NEIGHBOUR_DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
+NEIGHBOUR_DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
 
 
 @numba.njit(cache=True)
@@ -163,7 +163,7 @@ def cost_to_go(grid: GridMap, goal_cell, penalty=None) -> np.ndarray:
     goal, p = _check(grid, goal_cell, penalty)
     use = p is not None
     pen = p if use else np.zeros((1, 1))
-    d = _cost_to_go_kernel(grid.occupied, goal[0], goal[1], pen, use, _DR, _DC)
+    d = _cost_to_go_kernel(grid.occupied, goal[0], goal[1], pen, use, NEIGHBOUR_DR, NEIGHBOUR_DC)
     return d * grid.resolution_m
 
 
@@ -180,7 +180,7 @@ def cost_to_go_reference(grid: GridMap, goal_cell, penalty=None) -> np.ndarray:
         if d > dist[r, c]:
             continue
         for k in range(8):
-            rr, cc = r + int(_DR[k]), c + int(_DC[k])
+            rr, cc = r + int(NEIGHBOUR_DR[k]), c + int(NEIGHBOUR_DC[k])
             if not (0 <= rr < rows and 0 <= cc < cols) or occ[rr, cc]:
                 continue
             step = 1.0

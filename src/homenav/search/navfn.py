@@ -29,7 +29,7 @@ import numpy as np
 
 from homenav.errors import check_non_negative, check_positive
 from homenav.maps.grid import GridMap
-from homenav.search.cost_to_go import _DC, _DR, cost_to_go
+from homenav.search.cost_to_go import NEIGHBOUR_DC, NEIGHBOUR_DR, cost_to_go
 from homenav.search.result import PlanResult
 
 
@@ -83,7 +83,7 @@ def descend(occ: np.ndarray, field: np.ndarray, start, goal, penalty: np.ndarray
     while (r, c) != tuple(goal) and len(out) <= limit:
         best, nxt = math.inf, None
         for k in range(8):
-            rr, cc = r + int(_DR[k]), c + int(_DC[k])
+            rr, cc = r + int(NEIGHBOUR_DR[k]), c + int(NEIGHBOUR_DC[k])
             if not (0 <= rr < rows and 0 <= cc < cols) or occ[rr, cc]:
                 continue
             step = 1.0

@@ -86,7 +86,7 @@ class PlanResult:
 _SQRT2 = 2.0 ** 0.5
 
 
-class _KernelResult(PlanResult):
+class KernelResult(PlanResult):
     """A found result straight from the search kernel: its fields are read from the kernel's own
     tuple ``out = (status, expanded, generated, touched, diagonal steps, straight steps, chain row,
     search nanoseconds, jump points)``, held in a list ``_t = [out]`` (a second item once the path
@@ -133,10 +133,11 @@ class _KernelResult(PlanResult):
             return self._mat
 
 
-# the slots' descriptors, from the class dict (mypy types "_KernelResult._t" as the slot's value)
-_set_t = _KernelResult.__dict__["_t"].__set__
-_set_c = _KernelResult.__dict__["_c"].__set__
-_set_mat = _KernelResult.__dict__["_mat"].__set__
+# the slots' descriptors, from the class dict (mypy types "KernelResult._t" as the slot's value); the
+# search core sets a result's fields through them (a frozen class's setattr costs about 100 ns more)
+set_t_slot = KernelResult.__dict__["_t"].__set__
+set_c_slot = KernelResult.__dict__["_c"].__set__
+set_mat_slot = KernelResult.__dict__["_mat"].__set__
 
 
 
@@ -177,7 +178,7 @@ class PlanBatch:
 
     def path(self, i: int) -> np.ndarray:
         """Query ``i``'s cells ``(k, 2)``, start to goal (empty if not found)."""
-        from homenav.search.core import kernels  # (core imports this module)
+        from homenav.search.compiled import kernels
 
         jp = np.ascontiguousarray(self.jumps(i), dtype=np.int64)
         if len(jp) == 0:

@@ -3,9 +3,8 @@
 from homenav.sim.episode import Episode, EpisodeEndedError, EpisodeResult, Observation, StepLog, run_episode
 from homenav.sim.metrics import OUTCOMES, EpisodeMetrics
 from homenav.sim.obstacles import MovingObstacles, ObstacleSpec
-from homenav.sim.scenario import (
-    PAPER_OBSTACLES,
-    Scenario,
+from homenav.sim.scenario import PAPER_OBSTACLES, Scenario
+from homenav.sim.scenario_file import (
     default_scenario_path,
     load_scenario,
     scenario_from_dict,

@@ -389,6 +389,26 @@ def home_places(grid: GridMap, radius_m: float = 0.25) -> Places:
     surf = free & (clear >= radius_m + 0.05) & (clear < radius_m + 0.05 + res)
     sc = np.argwhere(surf)
     surfaces = _thin(sc, -clear[surf], 1.5 / res)
+    doors = _doorway_cells(grid, cells)
+    if len(doors):
+        doorways = _thin(doors, clear[doors[:, 0], doors[:, 1]], 1.0 / res)
+    else:
+        doorways = np.zeros((0, 2), dtype=np.int64)
+
+    def xy(c: np.ndarray) -> np.ndarray:
+        out = grid.cell_to_world(c).reshape(-1, 2)
+        out.setflags(write=False)
+        return out
+
+    places = Places(xy(rooms), xy(surfaces), xy(doorways))
+    per_grid[radius_m] = places
+    return places
+
+
+def _doorway_cells(grid: GridMap, cells: np.ndarray) -> np.ndarray:
+    """``(k, 2)`` the candidate cells that sit in the middle of a passage at most 1.2 m wide which
+    opens to more than twice its width 0.4 m to either side along it (:func:`home_places`)."""
+    res = grid.resolution_m
     raw_free = ~grid.occupied
     width_cap = max(1, round(1.2 / res))
     side = max(1, round(0.4 / res))
@@ -410,21 +430,8 @@ def home_places(grid: GridMap, radius_m: float = 0.25) -> Places:
                 w2 = _run(raw_free, rr, cc, -ar, -ac, cap) + _run(raw_free, rr, cc, ar, ac, cap) + 1
                 wide.append(w2 > 2 * width)
             if all(wide):
-                doors.append((r, c, width))
-    if doors:
-        dc_ = np.array([(r, c) for r, c, _ in doors], dtype=np.int64)
-        doorways = _thin(dc_, clear[dc_[:, 0], dc_[:, 1]], 1.0 / res)
-    else:
-        doorways = np.zeros((0, 2), dtype=np.int64)
-
-    def xy(c: np.ndarray) -> np.ndarray:
-        out = grid.cell_to_world(c).reshape(-1, 2)
-        out.setflags(write=False)
-        return out
-
-    places = Places(xy(rooms), xy(surfaces), xy(doorways))
-    per_grid[radius_m] = places
-    return places
+                doors.append((r, c))
+    return np.array(doors, dtype=np.int64).reshape(-1, 2)
 
 
 # --------------------------------------------------------------------------------------------- routes

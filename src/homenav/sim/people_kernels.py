@@ -684,54 +684,13 @@ def _keep_off_walls(i, st, newp, fp, occ, offsets, cand, affine, res):
 
 def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrots, grid, robot, lp):
     """Reference of :func:`advance_people` in plain Python over the reference pieces (in place)."""
-    k = st.shape[0]
-    rows, cols = grid.shape
     for step in range(n_sub):
-        for i in range(k):
-            if leader[i] != i:
-                continue
-            at_goal = math.hypot(*(goal[i] - st[i, :2])) <= lp[P_GOAL_TOL]
-            if (mode[i] == PAUSE and timer[i] <= 0.0) or (mode[i] == WALK and (at_goal or timer[i] <= 0.0)):
-                return step, i
-        e = np.zeros((k, 2))
-        s = np.zeros(k)
-        for i in range(k):
-            if mode[i] != WALK:
-                continue
-            if leader[i] != i and mode[leader[i]] == PAUSE and math.hypot(*(goal[i] - st[i, :2])) <= lp[
-                    P_FOLLOW_STOP]:
-                continue
-            cell = grid.world_to_cell(st[i, :2])
-            if grid.in_bounds(cell):
-                dvec = carrots[i, int(cell[0]) * cols + int(cell[1])] - st[i, :2]
-                n = float(np.hypot(*dvec))
-                if n > 1e-9:
-                    e[i] = dvec / n
-                    s[i] = min(fp[i, F_V0], math.hypot(*(goal[i] - st[i, :2])) / fp[i, F_TAU])
-        live = mode != GONE
-        idx = np.flatnonzero(live)
-        rot = np.array([[lp[P_COS_BIAS], -lp[P_SIN_BIAS]], [lp[P_SIN_BIAS], lp[P_COS_BIAS]]])
-        pair = pair_accel_reference(lp, st[idx, :2], st[idx, 2:], e[idx]).sum(axis=1) @ rot.T
-        acc = np.zeros((k, 2))
-        acc[idx] = (s[idx, None] * e[idx] - st[idx, 2:]) / fp[idx, F_TAU, None] + pair
-        rsp = math.hypot(robot[2], robot[3])
-        re = np.array([robot[2], robot[3]]) / rsp if rsp > 1e-9 else np.zeros(2)
-        for i in idx:
-            if robot[5] > 0 and fp[i, F_REACTIVE] > 0:
-                two = pair_accel_reference(lp, np.array([st[i, :2], robot[:2]]),
-                                           np.array([st[i, 2:], robot[2:4]]), np.array([e[i], re]))
-                acc[i] += rot @ two[0, 1]
-            d, qx, qy = nearest_wall_reference(grid, st[i, 0], st[i, 1])
-            if mode[i] == WALK and d > _EPS and np.isfinite(d):
-                a = lp[P_WALL_U0] / lp[P_WALL_R] * math.exp(-d / lp[P_WALL_R])
-                acc[i] += a * (st[i, :2] - (qx, qy)) / d
-            if fp[i, F_GROUP_N] > 1:
-                members = [j for j in idx if leader[j] == leader[i]]
-                if len(members) > 1:
-                    u = st[members, :2].mean(axis=0) - st[i, :2]
-                    un = float(np.hypot(*u))
-                    if un > 0.5 * (len(members) - 1):
-                        acc[i] += lp[P_GROUP_BETA] * u / un
+        due = _due_reference(st, goal, mode, leader, timer, lp)
+        if due >= 0:
+            return step, due
+        e, s = _desired_reference(st, fp, goal, mode, leader, carrots, grid, lp)
+        idx = np.flatnonzero(mode != GONE)
+        acc = _accel_reference(st, fp, mode, leader, e, s, idx, grid, robot, lp)
         newp = st[:, :2].copy()
         for i in idx:
             v = st[i, 2:] + h * acc[i]
@@ -741,36 +700,107 @@ def advance_people_reference(n_sub, h, st, fp, goal, mode, leader, timer, carrot
             st[i, 2:] = v
             newp[i] = st[i, :2] + h * v
             timer[i] -= h
-        shift = np.zeros((k, 2))
-        for a_ in idx:
-            for b_ in idx:
-                if b_ <= a_:
-                    continue
-                rv = newp[a_] - newp[b_]
-                d = float(np.hypot(*rv))
-                over = fp[a_, F_RADIUS] + fp[b_, F_RADIUS] - d
-                if over > 0 and d > _EPS:
-                    shift[a_] += 0.5 * over * rv / d
-                    shift[b_] -= 0.5 * over * rv / d
-        newp += shift
-        for i in idx:
-            r = fp[i, F_RADIUS]
-            p = newp[i].copy()
-            v = st[i, 2:].copy()
-            for _ in range(SLIDES + 1):
-                d, qx, qy = nearest_wall_reference(grid, *p)
-                if d >= r - WALL_SLACK_M:
-                    st[i, :2] = p
-                    st[i, 2:] = v
-                    break
-                if not d > _EPS:
-                    st[i, 2:] = 0.0
-                    break
-                n = (p - (qx, qy)) / d
-                p = np.array([qx, qy]) + n * r
-                vn = float(v @ n)
-                if vn < 0:
-                    v = v - vn * n
-            else:
-                st[i, 2:] = 0.0
+        newp += _separation_reference(newp, fp, idx)
+        _slide_reference(st, fp, newp, idx, grid)
     return n_sub, -1
+
+
+def _due_reference(st, goal, mode, leader, timer, lp) -> int:
+    """The first leader whose pause or walk ends now (-1: none)."""
+    for i in range(st.shape[0]):
+        if leader[i] != i:
+            continue
+        at_goal = math.hypot(*(goal[i] - st[i, :2])) <= lp[P_GOAL_TOL]
+        if (mode[i] == PAUSE and timer[i] <= 0.0) or (mode[i] == WALK and (at_goal or timer[i] <= 0.0)):
+            return i
+    return -1
+
+
+def _desired_reference(st, fp, goal, mode, leader, carrots, grid, lp):
+    """Each walker's desired direction (toward its cell's carrot) and speed (slowing near the goal)."""
+    k = st.shape[0]
+    cols = grid.shape[1]
+    e = np.zeros((k, 2))
+    s = np.zeros(k)
+    for i in range(k):
+        if mode[i] != WALK:
+            continue
+        if leader[i] != i and mode[leader[i]] == PAUSE and math.hypot(*(goal[i] - st[i, :2])) <= lp[
+                P_FOLLOW_STOP]:
+            continue
+        cell = grid.world_to_cell(st[i, :2])
+        if grid.in_bounds(cell):
+            dvec = carrots[i, int(cell[0]) * cols + int(cell[1])] - st[i, :2]
+            n = float(np.hypot(*dvec))
+            if n > 1e-9:
+                e[i] = dvec / n
+                s[i] = min(fp[i, F_V0], math.hypot(*(goal[i] - st[i, :2])) / fp[i, F_TAU])
+    return e, s
+
+
+def _accel_reference(st, fp, mode, leader, e, s, idx, grid, robot, lp):
+    """The social force on every person in the world: driving, other people, the robot, walls, group."""
+    k = st.shape[0]
+    rot = np.array([[lp[P_COS_BIAS], -lp[P_SIN_BIAS]], [lp[P_SIN_BIAS], lp[P_COS_BIAS]]])
+    pair = pair_accel_reference(lp, st[idx, :2], st[idx, 2:], e[idx]).sum(axis=1) @ rot.T
+    acc = np.zeros((k, 2))
+    acc[idx] = (s[idx, None] * e[idx] - st[idx, 2:]) / fp[idx, F_TAU, None] + pair
+    rsp = math.hypot(robot[2], robot[3])
+    re = np.array([robot[2], robot[3]]) / rsp if rsp > 1e-9 else np.zeros(2)
+    for i in idx:
+        if robot[5] > 0 and fp[i, F_REACTIVE] > 0:
+            two = pair_accel_reference(lp, np.array([st[i, :2], robot[:2]]),
+                                       np.array([st[i, 2:], robot[2:4]]), np.array([e[i], re]))
+            acc[i] += rot @ two[0, 1]
+        d, qx, qy = nearest_wall_reference(grid, st[i, 0], st[i, 1])
+        if mode[i] == WALK and d > _EPS and np.isfinite(d):
+            a = lp[P_WALL_U0] / lp[P_WALL_R] * math.exp(-d / lp[P_WALL_R])
+            acc[i] += a * (st[i, :2] - (qx, qy)) / d
+        if fp[i, F_GROUP_N] > 1:
+            members = [j for j in idx if leader[j] == leader[i]]
+            if len(members) > 1:
+                u = st[members, :2].mean(axis=0) - st[i, :2]
+                un = float(np.hypot(*u))
+                if un > 0.5 * (len(members) - 1):
+                    acc[i] += lp[P_GROUP_BETA] * u / un
+    return acc
+
+
+def _separation_reference(newp, fp, idx):
+    """The shifts that push overlapping bodies apart, half each."""
+    shift = np.zeros_like(newp)
+    for a_ in idx:
+        for b_ in idx:
+            if b_ <= a_:
+                continue
+            rv = newp[a_] - newp[b_]
+            d = float(np.hypot(*rv))
+            over = fp[a_, F_RADIUS] + fp[b_, F_RADIUS] - d
+            if over > 0 and d > _EPS:
+                shift[a_] += 0.5 * over * rv / d
+                shift[b_] -= 0.5 * over * rv / d
+    return shift
+
+
+def _slide_reference(st, fp, newp, idx, grid) -> None:
+    """Move every person to its new position, slid along any wall it would enter (or stopped)."""
+    for i in idx:
+        r = fp[i, F_RADIUS]
+        p = newp[i].copy()
+        v = st[i, 2:].copy()
+        for _ in range(SLIDES + 1):
+            d, qx, qy = nearest_wall_reference(grid, *p)
+            if d >= r - WALL_SLACK_M:
+                st[i, :2] = p
+                st[i, 2:] = v
+                break
+            if not d > _EPS:
+                st[i, 2:] = 0.0
+                break
+            n = (p - (qx, qy)) / d
+            p = np.array([qx, qy]) + n * r
+            vn = float(v @ n)
+            if vn < 0:
+                v = v - vn * n
+        else:
+            st[i, 2:] = 0.0

@@ -108,8 +108,8 @@ def build_dwa(params: dict, robot):
 
 
 def build_navigator_config(params: dict):
-    """The :class:`homenav.sim.navigator.NavigatorConfig` of a scenario's ``navigator`` mapping."""
-    from homenav.sim.navigator import NavigatorConfig
+    """The :class:`homenav.sim.navigator_config.NavigatorConfig` of a scenario's ``navigator`` mapping."""
+    from homenav.sim.navigator_config import NavigatorConfig
 
     try:
         return NavigatorConfig(**params)

@@ -7,7 +7,8 @@ JPS + look-ahead + fuzzy DWA, 60 s limit, 0.2 m goal tolerance. The paper's own 
 are not published; ours are chosen so that each obstacle's segment crosses the planned path (one in
 the living room, one in the top-right room), which a test checks.
 
-Scenario files (YAML ``.yaml``/``.yml`` or TOML ``.toml``; JSON also accepted) have the keys below;
+Scenario files (YAML ``.yaml``/``.yml`` or TOML ``.toml``; JSON also accepted; read and written by
+:mod:`homenav.sim.scenario_file`) have the keys below;
 every key is optional, missing ones take the defaults, with one exception: the default obstacles
 are the paper's two on the home map, so a file that names another map and no ``obstacles`` gets
 no obstacles (``obstacles: []`` says the same explicitly). A map path is relative to the file.
@@ -49,15 +50,9 @@ import functools
 import math
 import os
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
-from typing import Any
 
 from homenav.coordination import STRATEGY_NAMES
 from homenav.errors import (
-    HomenavError,
-    InvalidParameterError,
-    MapFormatError,
     QueryError,
     ScenarioError,
     check_finite,
@@ -66,19 +61,13 @@ from homenav.errors import (
     shorten,
     unknown_name,
 )
-from homenav.formats import kind_of, read_document
 from homenav.limits import check_seed, max_time_limit_s
 from homenav.local.robot import RobotConfig
 from homenav.maps.distance import CONTACT_TOLERANCE_M, segment_clearance_m
 from homenav.maps.grid import GridMap
 from homenav.sim.obstacles import ObstacleSpec
 from homenav.sim.pieces import (
-    build_navigator_config,
-    build_planner,
-    build_policy,
-    build_strategy,
     check_pieces,
-    split_dwa_params,
 )
 
 #: The paper-scenario obstacles on the home map (metres): living room, top-right room.
@@ -124,7 +113,7 @@ class Scenario:
     #: that makes the robot arrive) or ``"paper"`` (the paper's method); it fills the DWA and
     #: navigator parameters that ``dwa_params`` / ``navigator_params`` leave unset.
     config: str = "default"
-    #: :class:`homenav.sim.navigator.NavigatorConfig` fields (rotation shim, recovery, guide).
+    #: :class:`homenav.sim.navigator_config.NavigatorConfig` fields (rotation shim, recovery, guide).
     navigator_params: dict = field(default_factory=dict)
     #: What the unknown cells of a map loaded from a file become: ``"occupied"`` (the safe
     #: default) or ``"free"`` (only ROS maps have unknown cells; a GridMap is used as given).
@@ -326,311 +315,3 @@ def _check_point(grid: GridMap, xy, what: str, err=QueryError) -> None:
     r, c = (int(v) for v in grid.world_to_cell(xy))
     if grid.occupied[r, c]:
         raise err(f"{what} {_fmt(xy)} is in an obstacle (cell row {r}, col {c}) of the map{label}")
-
-
-# ------------------------------------------------------------------ files
-_TOP_KEYS = {
-    "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
-    "obstacles", "obstacle_redraw_period_s", "obstacle_motion", "robot", "planner", "strategy", "policy",
-    "dwa", "limits", "plan_inflation_m", "config", "navigator", "unknown",
-}
-_LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
-               "sensing_range_m": "sensing_range_m"}
-_OBSTACLE_KEYS = {"start", "end", "radius_m", "speed_mps"}
-
-
-def default_scenario_path() -> Path:
-    """The shipped scenario file of the paper's experiment (equal to ``Scenario()``)."""
-    return Path(str(resources.files("homenav.sim") / "data" / "paper_home.yaml"))
-
-
-def load_scenario(path: str | os.PathLike) -> Scenario:
-    """Read a scenario file (YAML, TOML or JSON by suffix); errors name the file and the key.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A ``.yaml``/``.yml``, ``.toml`` or ``.json`` file with the keys of the module doc.
-
-    Returns
-    -------
-    Scenario
-        Not yet validated against its map (see :meth:`Scenario.validate`).
-
-    Raises
-    ------
-    MapFormatError
-        A missing, unreadable, oversized or malformed file, an unknown key or a bad value.
-
-    Examples
-    --------
-    >>> s = load_scenario(default_scenario_path())
-    >>> s.name, s.map, len(s.obstacles)
-    ('paper-home', 'home', 2)
-    """
-    path = Path(path)
-    kind = kind_of(path)
-    if kind is None:
-        raise MapFormatError(path, f"unknown scenario format {path.suffix or '(none)'!r}; "
-                             "use .yaml, .toml or .json")
-    data = read_document(path, kind)
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise MapFormatError(path, f"a scenario must be a mapping of keys, got {type(data).__name__}")
-    return scenario_from_dict(data, path)
-
-
-def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Scenario:
-    """A :class:`Scenario` from the file layout above; ``path`` for messages and relative map paths."""
-    path = Path(path)
-
-    def bad(key: str, msg: str):
-        return MapFormatError(path, msg, key=key)
-
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise bad(_key(key), f"unknown key; valid keys: {', '.join(sorted(_TOP_KEYS))}")
-    kw: dict = {}
-    try_field = _FieldReader(path)
-    if "name" in data:
-        n = data["name"]
-        if isinstance(n, bool) or not isinstance(n, str | int | float) or len(str(n)) > _MAX_NAME_CHARS:
-            raise bad("name", f"must be a text of at most {_MAX_NAME_CHARS} characters, got {shorten(n)}")
-        kw["name"] = str(n)
-    if "map" in data:
-        m = data["map"]
-        if not isinstance(m, str) or not m or "\0" in m:
-            raise bad("map", f"must be a built-in map name or a file path, got {shorten(m)}")
-        from homenav.maps import BUILTIN_NAMES
-
-        if m not in BUILTIN_NAMES and not Path(m).is_absolute():
-            m = str((path.parent / m).resolve())
-        kw["map"] = m
-    if "unknown" in data:
-        u = data["unknown"]
-        if not isinstance(u, str) or u not in ("occupied", "free"):
-            raise bad("unknown", f"must be free or occupied, got {shorten(u)}")
-        kw["unknown"] = u
-    if "map_resolution_m" in data:
-        kw["map_resolution_m"] = try_field.positive("map_resolution_m", data["map_resolution_m"])
-    if "plan_inflation_m" in data:
-        v = try_field.number("plan_inflation_m", data["plan_inflation_m"])
-        if v < 0:
-            raise bad("plan_inflation_m", f"must be >= 0, got {v!r}")
-        kw["plan_inflation_m"] = v
-    for key, field_name in (("start", "start_xy_m"), ("goal", "goal_xy_m")):
-        if key in data:
-            kw[field_name] = try_field.pair(key, data[key])
-    if "start_heading_deg" in data and "start_heading_rad" in data:
-        raise bad("start_heading_deg", "give start_heading_deg or start_heading_rad, not both")
-    if "start_heading_deg" in data:
-        deg = try_field.number("start_heading_deg", data["start_heading_deg"])
-        kw["start_heading_rad"] = math.radians(deg)
-    if "start_heading_rad" in data:
-        kw["start_heading_rad"] = try_field.number("start_heading_rad", data["start_heading_rad"])
-    if "seed" in data:
-        s = data["seed"]
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise bad("seed", f"must be a non-negative integer, got {shorten(s)}")
-        kw["seed"] = s
-    if "obstacle_redraw_period_s" in data:
-        kw["obstacle_redraw_period_s"] = try_field.positive("obstacle_redraw_period_s",
-                                                            data["obstacle_redraw_period_s"])
-    if "obstacle_motion" in data:
-        from homenav.sim.obstacles import MOTIONS
-
-        m = data["obstacle_motion"]
-        if m not in MOTIONS:
-            raise bad("obstacle_motion", f"unknown obstacle motion {m!r}; valid obstacle motion names: "
-                      f"{', '.join(sorted(MOTIONS))}")
-        kw["obstacle_motion"] = m
-    if "obstacles" in data:
-        kw["obstacles"] = _read_obstacles(data["obstacles"], path)
-    elif kw.get("map", "home") != "home":
-        kw["obstacles"] = ()  # the default obstacles are placed on the home map only
-    if "robot" in data:
-        kw["robot"] = _read_robot(data["robot"], path)
-    for key in ("planner", "strategy", "policy"):
-        if key in data:
-            kw[key], kw[f"{key}_params"] = _read_choice(key, data[key], path)
-    if "dwa" in data:
-        d = data["dwa"]
-        if not isinstance(d, dict):
-            raise bad("dwa", f"must be a mapping of DWA parameters, got {shorten(d)}")
-        kw["dwa_params"] = dict(d)
-    if "config" in data:
-        from homenav.sim.presets import CONFIG_NAMES
-
-        c = data["config"]
-        if c not in CONFIG_NAMES:
-            raise bad("config", f"unknown configuration {c!r}; valid configuration names: "
-                      f"{', '.join(sorted(CONFIG_NAMES))}")
-        kw["config"] = c
-    if "navigator" in data:
-        d = data["navigator"]
-        if not isinstance(d, dict):
-            raise bad("navigator", f"must be a mapping of navigator parameters, got {d!r}")
-        try:
-            build_navigator_config(d)
-        except HomenavError as exc:
-            raise bad("navigator", str(exc)) from None
-        kw["navigator_params"] = dict(d)
-    if "limits" in data:
-        lim = data["limits"]
-        if not isinstance(lim, dict):
-            raise bad("limits", f"must be a mapping with keys {', '.join(_LIMIT_KEYS)}, got {shorten(lim)}")
-        for k, v in lim.items():
-            if k not in _LIMIT_KEYS:
-                raise bad(f"limits.{_key(k)}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
-            kw[_LIMIT_KEYS[k]] = try_field.positive(f"limits.{k}", v)
-        if "time_limit_s" in kw and kw["time_limit_s"] > max_time_limit_s():
-            raise bad("limits.time_s", f"must be at most {max_time_limit_s():g} s, got "
-                      f"{kw['time_limit_s']:g} (set HOMENAV_MAX_TIME_LIMIT_S to raise the limit)")
-    # Names and parameters need no map: check them here, so that the error names the key.
-    checks = (("planner", build_planner), ("strategy", build_strategy), ("policy", build_policy))
-    for key, make in checks:
-        if key in kw:
-            try:
-                make(kw[key], kw[f"{key}_params"])
-            except HomenavError as exc:
-                raise bad(key, str(exc)) from None
-    if "dwa_params" in kw:
-        try:
-            split_dwa_params(kw["dwa_params"])
-        except HomenavError as exc:
-            raise bad("dwa", str(exc)) from None
-    try:
-        return Scenario(**kw)
-    except HomenavError as exc:
-        raise MapFormatError(path, str(exc)) from None
-
-
-_MAX_NAME_CHARS = 200
-
-
-def _key(k: object) -> str:
-    """A key as it may appear in a message (keys in files are short; a fuzzed one may not be)."""
-    text = " ".join(str(k).split())
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-class _FieldReader:
-    def __init__(self, path: Path):
-        self.path = path
-
-    def number(self, key: str, v) -> float:
-        if not isinstance(v, bool) and isinstance(v, int | float):
-            try:
-                x = float(v)
-            except OverflowError:  # an int beyond a double (scenario_from_dict called directly)
-                x = math.inf
-            if math.isfinite(x):
-                return x
-        raise MapFormatError(self.path, f"must be a finite number, got {shorten(v)}", key=key)
-
-    def positive(self, key: str, v) -> float:
-        x = self.number(key, v)
-        if x <= 0:
-            raise MapFormatError(self.path, f"must be > 0, got {shorten(v)}", key=key)
-        return x
-
-    def pair(self, key: str, v) -> tuple[float, float]:
-        if not isinstance(v, list | tuple) or len(v) != 2:
-            raise MapFormatError(self.path, f"must be an [x, y] pair in metres, got {shorten(v)}", key=key)
-        return self.number(key, v[0]), self.number(key, v[1])
-
-
-def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
-    f = _FieldReader(path)
-    if not isinstance(v, list):
-        raise MapFormatError(path, f"must be a list of obstacles, got {shorten(v)}", key="obstacles")
-    out = []
-    for k, o in enumerate(v):
-        key = f"obstacles[{k}]"
-        if not isinstance(o, dict):
-            raise MapFormatError(path, f"must be a mapping with start and end, got {shorten(o)}", key=key)
-        for sub in o:
-            if sub not in _OBSTACLE_KEYS:
-                raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(_OBSTACLE_KEYS))}",
-                                     key=f"{key}.{_key(sub)}")
-        for sub in ("start", "end"):
-            if sub not in o:
-                raise MapFormatError(path, "missing", key=f"{key}.{sub}")
-        kw: dict[str, Any] = {"start_xy_m": f.pair(f"{key}.start", o["start"]),
-                              "end_xy_m": f.pair(f"{key}.end", o["end"])}
-        if "radius_m" in o:
-            kw["radius_m"] = f.positive(f"{key}.radius_m", o["radius_m"])
-        if "speed_mps" in o:
-            lo, hi = f.pair(f"{key}.speed_mps", o["speed_mps"])
-            if not 0 <= lo <= hi or hi <= 0:
-                raise MapFormatError(
-                    path, f"must be [min, max] with 0 <= min <= max, max > 0, got {shorten(o['speed_mps'])}",
-                    key=f"{key}.speed_mps")
-            kw["speed_min_mps"], kw["speed_max_mps"] = lo, hi
-        out.append(ObstacleSpec(**kw))
-    return tuple(out)
-
-
-def _read_robot(v, path: Path) -> RobotConfig:
-    if not isinstance(v, dict):
-        raise MapFormatError(path, f"must be a mapping of RobotConfig fields, got {shorten(v)}", key="robot")
-    names = {f.name for f in dataclasses.fields(RobotConfig)}
-    for k in v:
-        if k not in names:
-            raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(names))}",
-                                 key=f"robot.{_key(k)}")
-    f = _FieldReader(path)
-    kw = {k: f.number(f"robot.{k}", x) for k, x in v.items()}
-    try:
-        return RobotConfig(**kw)
-    except InvalidParameterError as exc:
-        raise MapFormatError(path, str(exc), key="robot") from None
-
-
-def _read_choice(key: str, v, path: Path) -> tuple[str, dict]:
-    if isinstance(v, str):
-        return v, {}
-    if isinstance(v, dict):
-        if "name" not in v or not isinstance(v["name"], str):
-            raise MapFormatError(path, f"a mapping needs a 'name' string, got {shorten(v)}",
-                                 key=f"{key}.name")
-        params = {k: x for k, x in v.items() if k != "name"}
-        return v["name"], params
-    raise MapFormatError(path, f"must be a name or a mapping with 'name' and parameters, got {shorten(v)}",
-                         key=key)
-
-
-def scenario_to_dict(s: Scenario) -> dict:
-    """The file layout of :func:`load_scenario` for ``s`` (for metrics records and round trips)."""
-    out = {
-        "name": s.name, "map": s.map_label, "start": list(s.start_xy_m) if s.start_xy_m else None,
-        "goal": list(s.goal_xy_m) if s.goal_xy_m else None, "seed": s.seed,
-        "obstacles": [{"start": list(o.start_xy_m), "end": list(o.end_xy_m), "radius_m": o.radius_m,
-                       "speed_mps": [o.speed_min_mps, o.speed_max_mps]} for o in s.obstacles],
-        "obstacle_redraw_period_s": s.obstacle_redraw_period_s,
-        "obstacle_motion": s.obstacle_motion,
-        "robot": dataclasses.asdict(s.robot),
-        "planner": {"name": s.planner, **s.planner_params},
-        "strategy": {"name": s.strategy, **s.strategy_params},
-        "policy": {"name": s.policy, **s.policy_params},
-        "dwa": dict(s.dwa_params),
-        "config": s.config,
-        "limits": {"time_s": s.time_limit_s, "goal_tolerance_m": s.goal_tolerance_m,
-                   "sensing_range_m": s.sensing_range_m},
-    }
-    if s.navigator_params:
-        out["navigator"] = dict(s.navigator_params)
-    if s.map_resolution_m is not None:
-        out["map_resolution_m"] = s.map_resolution_m
-    if s.unknown != "occupied":
-        out["unknown"] = s.unknown
-    if s.plan_inflation_m is not None:
-        out["plan_inflation_m"] = s.plan_inflation_m
-    if s.start_heading_rad is not None:
-        out["start_heading_rad"] = s.start_heading_rad
-    if out["start"] is None:
-        del out["start"]
-    if out["goal"] is None:
-        del out["goal"]
-    return out

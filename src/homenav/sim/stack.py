@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from homenav.maps.costmap import Costmap
     from homenav.maps.grid import GridMap
     from homenav.search.result import Planner
-    from homenav.sim.navigator import NavigatorConfig
+    from homenav.sim.navigator_config import NavigatorConfig
     from homenav.sim.scenario import Scenario
 
 
