@@ -40,15 +40,37 @@ def test_the_route_clearance_ahead_is_the_least_wall_distance_of_the_route_in_th
     d = np.array([static_clearance_reference(g, (x, 1.5)) for x in xs])
     for x0, ahead, back in [(1.0, 1.6, 0.3), (2.5, 1.6, 0.3), (3.05, 0.2, 0.3), (4.5, 1.6, 0.3)]:
         win = (xs >= x0 - back - 1e-9) & (xs <= x0 + ahead + 1e-9)
-        assert guide.route_clearance_ahead((x0, 1.5), ahead, back) == pytest.approx(d[win].min(), abs=0.03)
-    assert guide.route_clearance_ahead((3.05, 1.5), 0.2, 0.3) == pytest.approx(0.2)   # inside the gap
+        s = x0 - 0.5                                     # the robot's arc length along the route
+        assert guide.route_clearance_at(s, ahead, back) == pytest.approx(d[win].min(), abs=0.03)
+    assert guide.route_clearance_at(2.55, 0.2, 0.3) == pytest.approx(0.2)   # inside the gap
+
+
+def test_the_route_position_is_the_trackers_projection_also_on_a_u_turn():
+    """One projection of the robot on the route: on a U-turn round a wall the leg the robot is on
+    counts, not the nearest point of the other leg behind the wall."""
+    occ = np.zeros((30, 60), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[14:16, 1:50] = True                              # a thin wall between two legs
+    g = GridMap(occ, 0.1)
+    path = np.array([[0.5, 1.0], [5.5, 1.0], [5.5, 2.0], [0.5, 2.0]])  # out below the wall, back above it
+    guide = _guide(g, path)
+    for x in np.linspace(0.6, 5.4, 25):                 # drive the first leg, projecting every step
+        s = guide.tracker.update((x, 1.05))
+        assert s == pytest.approx(x - 0.5, abs=1e-9)
+    # the projection the critics read is the tracker's, history and all: tracked onto the way back
+    # (s = 9.5 is (2.0, 2.0)), it stays there although the first leg's point is nearer
+    guide.tracker.s_m = 9.0
+    ctx = context(g, RobotState(2.0, 1.05, 0.0), (5.5, 1.0), guide=guide)
+    assert ctx.route_position_m == pytest.approx(9.5, abs=1e-9)
 
 
 def _input(grid, state, guide):
-    """The rollouts (clearances capped at 0.1 m) and the step's context."""
+    """The rollouts (clearances capped at 0.1 m) and the step's context (its route position the
+    robot's x less the route's start: the route runs along y = 1.5 from x = 0.5)."""
     ro = roll(grid, state, (5.5, 1.5), "ramp", config=DWAConfig(v_samples=5, omega_samples=7,
                                                                  sensing_range_m=0.1), guide=guide)
-    return ro, context(grid, state, (5.5, 1.5), guide=guide)
+    s = None if guide is None else state.x_m - 0.5
+    return ro, context(grid, state, (5.5, 1.5), guide=guide, route_s_m=s)
 
 
 def _cap(critic, inp) -> float:
@@ -64,7 +86,7 @@ def test_the_cap_is_the_route_room_clipped_to_the_floor_and_the_fixed_cap(x, gap
     guide = _guide(g, [[0.5, 1.5], [5.5, 1.5]])
     inp = _input(g, RobotState(x, 1.5, 0.0, 0.2, 0.0), guide)
     crit = ClearanceCritic(0.1, route_cap=True)   # the horizon's reach: 2 s x 0.8 m/s = 1.6 m
-    room = guide.route_clearance_ahead((x, 1.5), 1.6, 0.3) - 0.15
+    room = guide.route_clearance_at(x - 0.5, 1.6, 0.3) - 0.15
     cap = _cap(crit, inp)
     assert cap == pytest.approx(min(0.1, max(room, ROUTE_CAP_FLOOR_M)))
     score = crit.score(inp[0])

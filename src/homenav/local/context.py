@@ -116,6 +116,9 @@ class StepContext:
         The command applied in the previous step (None: the state's own velocities).
     clearance_m : float or None
         The robot's clearance now (surface to surface) if the caller measured it; else computed.
+    route_s_m : float or None
+        The robot's projection on the global route (arc length, the guide's tracker) if the caller
+        made it this step; else the guide's tracker makes it when a critic needs it.
     goal_xy_m : (float, float) or None
     goal_tolerance_m : float or None
 
@@ -139,6 +142,7 @@ class StepContext:
     clearance_m: float | None = None
     goal_xy_m: tuple[float, float] | None = None
     goal_tolerance_m: float | None = None
+    route_s_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, RobotState):
@@ -194,6 +198,15 @@ class StepContext:
         if wx == st.x_m and wy == st.y_m:
             return 0.0
         return abs(wrap_angle(st.theta_rad - math.atan2(wy - st.y_m, wx - st.x_m)))
+
+    @functools.cached_property
+    def route_position_m(self) -> float:
+        """The robot's arc length along the global route (the caller's, or the guide's tracker's)."""
+        if self.route_s_m is not None:
+            return float(self.route_s_m)
+        if self.guide is None:
+            raise InvalidParameterError("the robot's position on the route needs a guide")
+        return self.guide.tracker.update(self.state.xy)
 
     @property
     def command_now(self) -> Command:

@@ -68,10 +68,18 @@ class Guide:
         pts = np.column_stack([np.interp(s, cum, p[:, 0]), np.interp(s, cum, p[:, 1])])
         return pts, s, static_clearance_many(self.grid, pts)
 
-    def route_clearance_ahead(self, xy, ahead_m: float, back_m: float = 0.0) -> float:
+    @functools.cached_property
+    def tracker(self) -> PathTracker:
+        """Where along the path the robot is: the one projection of the robot on the route, which the
+        navigator updates once per step (:meth:`PathTracker.update`) and every consumer reads."""
+        return PathTracker(self.path_xy_m)
+
+    def route_clearance_at(self, s_m: float, ahead_m: float, back_m: float = 0.0) -> float:
         """Least distance to a wall (from the path's centre line) of the global path from ``back_m``
-        before to ``ahead_m`` beyond the path point nearest to world point ``xy``: how much room the
-        route itself leaves the robot there (subtract the radius for the clearance of its body).
+        before to ``ahead_m`` beyond arc length ``s_m`` (the robot's projection, :attr:`tracker`):
+        how much room the route itself leaves the robot there (subtract the radius for the
+        clearance of its body). The path is resampled every half cell; the window starts from the
+        sample nearest ``s_m``.
 
         Examples
         --------
@@ -80,14 +88,12 @@ class Guide:
         >>> occ[:8, 20] = occ[12:, 20] = True                 # a wall at x = 2.0 m, a 0.4 m gap in it
         >>> g = GridMap(occ, 0.1)
         >>> guide = Guide(g, np.array([[0.5, 1.0], [3.5, 1.0]]), (3.5, 1.0), np.zeros((20, 40)))
-        >>> round(guide.route_clearance_ahead((1.0, 1.0), 0.3), 2)     # the gap's edge, out of reach
-        0.73
-        >>> round(guide.route_clearance_ahead((1.0, 1.0), 1.6), 2)     # the gap within reach
-        0.2
+        >>> s = guide.tracker.update((1.0, 1.0))
+        >>> round(guide.route_clearance_at(s, 0.3), 2), round(guide.route_clearance_at(s, 1.6), 2)
+        (0.73, 0.2)
         """
-        pts, s, clear = self._route_clearance
-        x = np.asarray(xy, dtype=float).reshape(2)
-        k = int(np.argmin(np.hypot(pts[:, 0] - x[0], pts[:, 1] - x[1])))
+        _, s, clear = self._route_clearance
+        k = int(np.argmin(np.abs(s - s_m)))
         window = (s >= s[k] - back_m) & (s <= s[k] + ahead_m)
         return float(clear[window].min())
 
@@ -175,7 +181,11 @@ class PathTracker:
         farthest point up to there that the robot can drive to in a straight line (the segment keeps
         ``clearance_m``, the robot radius, from every wall), so that a target round a doorway's frame
         does not turn the robot toward the frame."""
-        s0 = self.update(xy)
+        return self.carrot_from(self.update(xy), xy, distance_m, grid, clearance_m)
+
+    def carrot_from(self, s0: float, xy, distance_m: float, grid: GridMap | None = None,
+                    clearance_m: float = 0.0) -> np.ndarray:
+        """:meth:`carrot` from the projection ``s0`` of ``xy`` already made this step."""
         target = self.point_at(s0 + distance_m)
         if grid is None:
             return target

@@ -131,7 +131,7 @@ class Navigator:
         if self.goal_field is not None:
             cm = self.stack.costmap if self.config.guide else None
             self.guide = Guide(self.grid, route.path_xy_m, self.goal_xy, self.goal_field, cm)
-            self.tracker = PathTracker(route.path_xy_m)
+            self.tracker = self.guide.tracker
 
     def replan(self, state: RobotState, blocked: np.ndarray | None = None,
                half_width_m: float = 0.25) -> bool:
@@ -185,15 +185,18 @@ class Navigator:
             self._behaviour = None
             if self.progress is not None:
                 self.progress.reset(t_s, gd)
+        # the robot's one projection on the route this step (the clearance critic and the shim read it)
+        route_s = None if self.tracker is None else self.tracker.update(state.xy)
         ctx = StepContext(state, wp, self.grid, self.robot, snapshot, prediction, self.guide, last_command,
-                          clearance_now_m, self.waypoints[-1], self.stack.goal_tolerance_m)
+                          clearance_now_m, self.waypoints[-1], self.stack.goal_tolerance_m, route_s)
         ev = self.dwa.evaluate(ctx)
         w = self.stack.policy.weights(policy_context(ev, rho))
         self._last_weights = w
         cmd, mode = self.dwa.choose(ev, w), "dwa"
         shim = self.stack.shim
-        if shim is not None and self.tracker is not None:
-            carrot = self.tracker.carrot(state.xy, self.config.carrot_m, self.grid, self.robot.radius_m)
+        if shim is not None and self.tracker is not None and route_s is not None:
+            carrot = self.tracker.carrot_from(route_s, state.xy, self.config.carrot_m, self.grid,
+                                              self.robot.radius_m)
             c = shim.command(ev, carrot, self.robot)
             if c is not None:
                 cmd, mode = c, "rotate"

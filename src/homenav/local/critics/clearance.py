@@ -51,7 +51,7 @@ class ClearanceCritic:
         if not self.route_cap or ctx.guide is None:
             return cap
         ahead = rollouts.horizon_s * ctx.robot.v_max_mps
-        room = ctx.guide.route_clearance_ahead(rollouts.state.xy, ahead, ROUTE_BACK_M) - ctx.robot.radius_m
+        room = ctx.guide.route_clearance_at(ctx.route_position_m, ahead, ROUTE_BACK_M) - ctx.robot.radius_m
         return float(min(cap, max(room, ROUTE_CAP_FLOOR_M)))
 
     def score(self, rollouts) -> np.ndarray:
