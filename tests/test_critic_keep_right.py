@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from local_helpers import context, dwa, evaluate, judge, roll
 
 from homenav.errors import InvalidParameterError
 from homenav.local.critics import CRITICS, make_critic
@@ -13,6 +12,7 @@ from homenav.local.guide import Guide
 from homenav.local.robot import RobotState
 from homenav.local.types import Weights
 from homenav.maps import GridMap
+from local_helpers import context, dwa, evaluate, judge, roll
 
 
 def _corridor(width_cells: int = 10) -> GridMap:
