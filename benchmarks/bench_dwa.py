@@ -1,13 +1,14 @@
 """DWA step time on the built-in home map with two moving obstacles, per weight policy.
 
-Run: ``.venv/bin/python benchmarks/bench_dwa.py [--steps N] [--reference-steps N]``
+Run: ``.venv/bin/python benchmarks/bench_dwa.py [--steps N] [--reference-steps N] [--pipeline NAME]``
 
 States come from a closed-loop drive (fixed weights, waypoint = the map's goal) among two obstacles
 moving back and forth across the room; every policy is then timed on the same states. Reported:
 JIT warm-up (first call: compile or cache load), median wall time of one full step (evaluate +
 policy + choose) per policy, the policy's own overhead, and the numba kernel against the
-plain-Python reference. The target (issue 3) is a median step of at most 1 ms, i.e. at least 100x
-faster than the 0.1 s control period.
+plain-Python reference; times are thread CPU time. The DWA is the ``paper`` pipeline
+(:mod:`homenav.local.pipelines`) unless ``--pipeline`` names another. The target (issue 3) is a
+median step of at most 1 ms, i.e. at least 100x faster than the 0.1 s control period.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from homenav.local.dwa import DWA, DWAConfig, policy_context
 from homenav.local.policies import make_policy
 from homenav.local.robot import RobotState, step
-from homenav.local.types import Command, ObstacleSnapshot
+from homenav.local.types import ObstacleSnapshot
 from homenav.maps import load_builtin
 
 
@@ -50,7 +51,7 @@ def _states(dwa: DWA, home, n: int) -> list[tuple[RobotState, ObstacleSnapshot]]
     for k in range(n):
         obs = _obstacles(k * 0.1)
         out.append((st, obs))
-        cmd, _, _ = dwa.step_with_policy(st, home.goal_xy_m, home.grid, obs, pol)
+        cmd, _, _ = dwa.step_with_policy(dwa.context(st, home.goal_xy_m, home.grid, obs), pol)
         st = step(st, cmd.v_mps, cmd.omega_radps, dwa.robot.dt_s)
         if np.hypot(st.x_m - home.goal_xy_m[0], st.y_m - home.goal_xy_m[1]) < 0.2:
             st = RobotState(*home.start_xy_m, 0.8)
@@ -61,9 +62,9 @@ def _time(fn, items, repeat=1) -> float:
     ts = []
     for it in items:
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0 = time.thread_time_ns()
             fn(it)
-            ts.append(time.perf_counter() - t0)
+            ts.append((time.thread_time_ns() - t0) * 1e-9)
     return statistics.median(ts)
 
 
@@ -71,36 +72,42 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--reference-steps", type=int, default=3)
+    ap.add_argument("--pipeline", default="paper", help="the DWA pipeline: spec, paper or default")
     args = ap.parse_args()
 
     home = load_builtin("home")
     cfg = DWAConfig()
-    dwa = DWA(cfg)
+    dwa = DWA(cfg, pipeline=args.pipeline)
     print(f"DWA: {cfg.v_samples} x {cfg.omega_samples} = {cfg.n_samples} samples, horizon {cfg.horizon_s} s "
-          f"at dt {dwa.dt_s} s ({dwa.n_steps} checks per rollout), map {home.grid.shape}, 2 moving obstacles")
+          f"at dt {dwa.dt_s} s ({dwa.n_steps} checks per rollout), map {home.grid.shape}, 2 moving obstacles, "
+          f"pipeline {args.pipeline}")
+
+    def ev(so, reference=False):
+        return dwa.evaluate(dwa.context(so[0], home.goal_xy_m, home.grid, so[1]), reference=reference)
+
 
     t0 = time.perf_counter()
-    st0, obs0 = RobotState(*home.start_xy_m, 0.8), _obstacles(0.0)
-    dwa.evaluate(st0, home.goal_xy_m, home.grid, obs0)
+    so0 = (RobotState(*home.start_xy_m, 0.8), _obstacles(0.0))
+    ev(so0)
     warm_dwa = time.perf_counter() - t0
-    ev0 = dwa.evaluate(st0, home.goal_xy_m, home.grid, obs0)
+    ev0 = ev(so0)
     warm = {}
     policies = {name: make_policy(name) for name in ("fixed", "fuzzy", "pso")}
     for name, pol in policies.items():
         t0 = time.perf_counter()
-        pol.weights(policy_context(ev0, home.grid))
+        pol.weights(policy_context(ev0))
         warm[name] = time.perf_counter() - t0
     print(f"JIT warm-up (first call; compile, or load from numba's cache): DWA {warm_dwa * 1e3:.1f} ms, "
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in warm.items()))
 
     states = _states(dwa, home, args.steps)
-    evals = [dwa.evaluate(s, home.goal_xy_m, home.grid, o) for s, o in states]
-    ctxs = [policy_context(e, home.grid, Command(e.state.v_mps, e.state.omega_radps)) for e in evals]
+    evals = [ev(so) for so in states]
+    ctxs = [policy_context(e) for e in evals]
     print(f"states: {len(states)} from a closed-loop drive; admissible samples per step: median "
           f"{int(np.median([e.admissible.sum() for e in evals]))}, fallback steps "
           f"{sum(not e.admissible.any() for e in evals)}")
 
-    t_eval = _time(lambda so: dwa.evaluate(so[0], home.goal_xy_m, home.grid, so[1]), states)
+    t_eval = _time(ev, states)
     rows = [("evaluate only (numba)", t_eval, None)]
     for name, pol in policies.items():
         if hasattr(pol, "reset"):
@@ -108,15 +115,12 @@ def main() -> None:
         t_pol = _time(lambda c, p=pol: p.weights(c), ctxs)
 
         def full(so, p=pol):
-            ev = dwa.evaluate(so[0], home.goal_xy_m, home.grid, so[1])
-            dwa.choose(ev, p.weights(policy_context(ev, home.grid)))
+            e = ev(so)
+            dwa.choose(e, p.weights(policy_context(e)))
 
         rows.append((f"step with {name} policy", _time(full, states), t_pol))
 
     ref_states = states[:: max(1, len(states) // max(1, args.reference_steps))][: args.reference_steps]
-    def ev(so, reference=False):
-        return dwa.evaluate(so[0], home.goal_xy_m, home.grid, so[1], reference=reference)
-
     t_ref = _time(lambda so: ev(so, True), ref_states)
     t_num_same = _time(ev, ref_states, repeat=20)
 

@@ -90,8 +90,10 @@ def check_obstacles(obstacles: ObstacleSnapshot | None) -> tuple[np.ndarray, np.
 def _pair(what: str, xy) -> tuple[float, float]:
     try:
         x, y = (float(c) for c in xy)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InvalidParameterError(f"{what} must be an (x, y) pair, got {xy!r}") from None
+    if math.isfinite(x) and math.isfinite(y):  # the common case, checked once per step
+        return x, y
     return check_finite(f"{what} x", x), check_finite(f"{what} y", y)
 
 

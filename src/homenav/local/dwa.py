@@ -155,17 +155,18 @@ class DWA:
         mode = self.config.normalisation
         n = len(ro)
         terms: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        policy = np.zeros((n, 3))
+        policy = np.zeros((3, n))
         offset = None
         for name, (term, scale) in raw.items():
             norm = normalise(term, admissible, mode)
             terms[name] = (term, norm)
             if isinstance(scale, str):
-                policy[:, POLICY_WEIGHTS.index(scale)] = norm
+                policy[POLICY_WEIGHTS.index(scale)] = norm
             else:
                 offset = (np.zeros(n) if offset is None else offset) + scale * norm
-        return DWAEvaluation(ctx, ro, dynamic_window(self.robot, ctx.state), admissible, clearance, terms,
-                             policy, offset, vetoes)
+        # the one-period window (the constant-velocity generator's rollouts were sampled in it)
+        window = ro.window if self.generator.name == "constant" else dynamic_window(self.robot, ctx.state)
+        return DWAEvaluation(ctx, ro, window, admissible, clearance, terms, policy, offset, vetoes)
 
     def choose(self, evaluation: DWAEvaluation, weights: Weights) -> Command:
         """The command of the step under ``weights``: the selectors' choice (module docstring)."""
@@ -196,7 +197,7 @@ class DWA:
 def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:
     """``G`` of every sample; ``-inf`` where inadmissible."""
     t = evaluation.policy_terms
-    g = weights.alpha * t[:, 0] + weights.beta * t[:, 1] + weights.gamma * t[:, 2]
+    g = weights.alpha * t[0] + weights.beta * t[1] + weights.gamma * t[2]
     if evaluation.offset is not None:
         g = g + evaluation.offset
     return np.where(evaluation.admissible, g, -np.inf)
@@ -204,7 +205,7 @@ def scores(evaluation: DWAEvaluation, weights: Weights) -> np.ndarray:
 
 def score_matrix(evaluation: DWAEvaluation, weight_rows: np.ndarray) -> np.ndarray:
     """``G`` for many weight vectors at once: ``(p, 3) -> (p, n)``; ``-inf`` where inadmissible."""
-    g = np.asarray(weight_rows, dtype=np.float64) @ evaluation.policy_terms.T
+    g = np.asarray(weight_rows, dtype=np.float64) @ evaluation.terms_norm.T
     if evaluation.offset is not None:
         g = g + evaluation.offset[None, :]
     return np.where(evaluation.admissible[None, :], g, -np.inf)

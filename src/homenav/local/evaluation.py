@@ -37,8 +37,8 @@ class DWAEvaluation:
     terms : dict
         Each scoring critic's name -> ``(raw, normalised)`` terms (normalised: 0 where inadmissible).
     policy_terms : numpy.ndarray
-        ``(n, 3)`` the normalised terms the policy's (alpha, beta, gamma) weigh (zeros for a weight
-        no critic takes).
+        ``(3, n)`` the normalised terms the policy's (alpha, beta, gamma) weigh, one row each (zeros
+        for a weight no critic takes).
     offset : numpy.ndarray or None
         ``(n,)`` the fixed-scale critics' weighted sum (None: there are none).
     vetoes : dict
@@ -116,7 +116,7 @@ class DWAEvaluation:
     @property
     def terms_norm(self) -> np.ndarray:
         """``(n, 3)`` the normalised (head, dist, vel): what the policy's weights multiply."""
-        return self.policy_terms
+        return np.ascontiguousarray(self.policy_terms.T)
 
     def term(self, name: str, normalised: bool = False) -> np.ndarray:
         """The raw (or normalised) term of the scoring critic ``name``."""

@@ -13,6 +13,7 @@ further along a corridor scores better even on a 0.2 m grid.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,10 @@ class Guide:
     def goal_distance_at(self, xy) -> np.ndarray:
         """Cost-to-go at world points ``xy`` (``(..., 2)``), bilinear between cell centres."""
         return bilinear(self.grid, self.goal_distance, xy)
+
+    def goal_distance_here(self, xy) -> float:
+        """The cost-to-go at one world point ``(x, y)`` (:func:`bilinear_at`: the same value, faster)."""
+        return bilinear_at(self.grid, self.goal_distance, float(xy[0]), float(xy[1]))
 
     def path_distance_at(self, xy) -> np.ndarray:
         """Distance of world points ``xy`` (``(n, 2)``) to the global path polyline."""
@@ -123,6 +128,34 @@ def bilinear(grid: GridMap, field: np.ndarray, xy) -> np.ndarray:
         rn = np.where(a < 0.5, r0, r1)
         cn = np.where(b < 0.5, c0, c1)
         out = np.where(bad, field[rn, cn], out)
+    return out
+
+
+def bilinear_at(grid: GridMap, field: np.ndarray, x: float, y: float) -> float:
+    """:func:`bilinear` at one world point, in plain floats (the same operations in the same order,
+    so the same value; about ten times faster than the array version for one point).
+
+    >>> from homenav.maps import GridMap
+    >>> g = GridMap(np.zeros((3, 3), dtype=bool), 1.0)
+    >>> f = np.arange(9.0).reshape(3, 3)
+    >>> bilinear_at(g, f, 1.25, 1.5) == float(bilinear(g, f, np.array([1.25, 1.5])))
+    True
+    """
+    rows, cols = grid.rows, grid.cols
+    res = grid.resolution_m
+    fc = (x - grid.origin_xy_m[0]) / res
+    fr = rows - (y - grid.origin_xy_m[1]) / res
+    fr = min(max(fr - 0.5, 0.0), rows - 1)
+    fc = min(max(fc - 0.5, 0.0), cols - 1)
+    r0 = min(math.floor(fr), rows - 2) if rows > 1 else 0
+    c0 = min(math.floor(fc), cols - 2) if cols > 1 else 0
+    r1, c1 = min(r0 + 1, rows - 1), min(c0 + 1, cols - 1)
+    a, b = fr - r0, fc - c0
+    f00, f01 = float(field[r0, c0]), float(field[r0, c1])
+    f10, f11 = float(field[r1, c0]), float(field[r1, c1])
+    out = (1 - a) * ((1 - b) * f00 + b * f01) + a * ((1 - b) * f10 + b * f11)
+    if not math.isfinite(out):  # the nearest corner's own value, as bilinear does
+        out = float(field[r0 if a < 0.5 else r1, c0 if b < 0.5 else c1])
     return out
 
 

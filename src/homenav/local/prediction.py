@@ -91,12 +91,13 @@ class ConstantVelocityPredictor:
     """The paper's prediction: each mover keeps its velocity, ``p + v t``."""
 
     name = "constant-velocity"
+    _PREDICTION = MoverPrediction()
 
     def reset(self) -> None:
         pass
 
     def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
-        return MoverPrediction()
+        return self._PREDICTION
 
 
 @PREDICTORS.register_class
@@ -104,12 +105,13 @@ class FrozenPredictor:
     """Each mover held where it is seen."""
 
     name = "frozen"
+    _PREDICTION = MoverPrediction("frozen")
 
     def reset(self) -> None:
         pass
 
     def predict(self, snapshot: ObstacleSnapshot, times_s: np.ndarray, grid=None) -> MoverPrediction:
-        return MoverPrediction("frozen")
+        return self._PREDICTION
 
 
 @PREDICTORS.register_class
@@ -134,7 +136,7 @@ class LanePredictor:
         (the constant-velocity prediction when no mover is perceived)."""
         self.observe(snapshot)
         if not len(snapshot):
-            return MoverPrediction()
+            return ConstantVelocityPredictor._PREDICTION
         return MoverPrediction("segments", self.segments(snapshot, times_s),
                                self.lanes(snapshot, grid, snapshot.radii_m))
 

@@ -299,7 +299,8 @@ class GridMap:
         """
         r, c = (int(v) for v in self.world_to_cell(xy))
         if 0 <= r < self.rows and 0 <= c < self.cols:
-            return float(self.density(window)[r, c])
+            rho = self._cache.get(("density", window, "occupied"))  # per step: skip the checks once built
+            return float((self.density(window) if rho is None else rho)[r, c])
         return 1.0
 
     def distance_field_m(self) -> np.ndarray:

@@ -418,9 +418,9 @@ class Episode:
         return Decision(cmd, NO_WEIGHTS, idx, switched, rho, "external", (float(wp[0]), float(wp[1])))
 
     def _goal_distance(self, xy) -> float:
-        from homenav.local.guide import bilinear
+        from homenav.local.guide import bilinear_at
 
-        return float(bilinear(self.grid, self._distance_field, np.asarray(xy, dtype=float)))
+        return bilinear_at(self.grid, self._distance_field, float(xy[0]), float(xy[1]))
 
     # ------------------------------------------------------------------ result
     def result(self) -> EpisodeResult:

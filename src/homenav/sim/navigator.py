@@ -175,7 +175,7 @@ class Navigator:
         """The command of the step at ``t_s`` (module docstring)."""
         idx, switched, rho = self.select_waypoint(state)
         wp = (float(self.waypoints[idx, 0]), float(self.waypoints[idx, 1]))
-        gd = math.nan if self.guide is None else float(self.guide.goal_distance_at(np.array(state.xy)))
+        gd = math.nan if self.guide is None else self.guide.goal_distance_here(state.xy)
         prediction = self.stack.predictor.predict(snapshot, self._times, self.grid)
         if self._behaviour is not None:
             cmd = self._behaviour.command(state)

@@ -52,6 +52,7 @@ class World:
         self.sensing_range_m = float(sensing_range_m)
         left, right, bottom, top = grid.extent_m()
         self._bounds = (left, right, bottom, top)
+        self._last_static: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
     def static_distance_m(self, xy, cap: float | None = None) -> float:
         """Distance from point ``xy`` to the nearest occupied cell square or the map edge (capped)."""
@@ -65,9 +66,19 @@ class World:
         d = np.hypot(p[:, 0] - xy[0], p[:, 1] - xy[1]) - self.obstacles.radii_m
         return np.where(self.obstacles.active, d, np.inf)
 
+    def _static_m(self, x: float, y: float) -> float:
+        """``static_clearance_m`` at ``(x, y)``, remembered for the last point asked (a step's
+        collision check and the next step's measurement ask at the same pose)."""
+        last = self._last_static
+        if last[0] == x and last[1] == y:
+            return last[2]
+        d = static_clearance_m(self.grid, (x, y))
+        self._last_static = (x, y, d)
+        return d
+
     def measure(self, xy) -> Distances:
         """The robot centre's distances now (static and to every mover), computed once."""
-        return Distances(static_clearance_m(self.grid, xy), self.moving_distances_m(xy))
+        return Distances(self._static_m(float(xy[0]), float(xy[1])), self.moving_distances_m(xy))
 
     def clearance_m(self, xy, distances: Distances | None = None) -> float:
         """Distance from the robot's surface to the nearest obstacle surface, capped at the sensing range."""
@@ -96,7 +107,7 @@ class World:
         left, right, bottom, top = self._bounds
         if not (left <= x <= right and bottom <= y <= top):
             return "wall", f"robot left the map at ({x:.2f}, {y:.2f})"
-        if r > 0 and static_clearance_m(self.grid, (x, y)) < r - CONTACT_TOLERANCE_M:
+        if r > 0 and self._static_m(x, y) < r - CONTACT_TOLERANCE_M:
             cell = self.grid.world_to_cell((x, y))
             return "wall", f"robot hit a wall near ({x:.2f}, {y:.2f}) m, cell (row {cell[0]}, col {cell[1]})"
         if r == 0 and self.grid.occupied[tuple(self.grid.world_to_cell((x, y)))]:

@@ -29,7 +29,7 @@ class ProgressCritic:
         guide = self._guide
         if guide is None:
             return np.ones(len(rollouts))
-        now = float(guide.goal_distance_at(np.array(rollouts.state.xy)))
+        now = guide.goal_distance_here(rollouts.state.xy)
         end = guide.goal_distance_at(rollouts.end_poses[:, :2])
         scale = self._v_max * rollouts.horizon_s
         return 0.5 + 0.5 * np.clip((now - end) / scale, -1.0, 1.0)
