@@ -79,8 +79,8 @@ def main() -> None:
     cfg = DWAConfig()
     dwa = DWA(cfg, pipeline=args.pipeline)
     print(f"DWA: {cfg.v_samples} x {cfg.omega_samples} = {cfg.n_samples} samples, horizon {cfg.horizon_s} s "
-          f"at dt {dwa.dt_s} s ({dwa.n_steps} checks per rollout), map {home.grid.shape}, 2 moving obstacles, "
-          f"pipeline {args.pipeline}")
+          f"at dt {dwa.dt_s} s ({dwa.n_steps} checks per rollout), map {home.grid.shape}, "
+          f"2 moving obstacles, pipeline {args.pipeline}")
 
     def ev(so, reference=False):
         return dwa.evaluate(dwa.context(so[0], home.goal_xy_m, home.grid, so[1]), reference=reference)

@@ -29,9 +29,9 @@ import numpy as np
 
 from homenav.maps import load_builtin
 from homenav.maps.distance import segment_clearance_m, static_clearance_m
+from homenav.maps.raycast import beam_angles, range_scan
 from homenav.perception import tracking_kernels as K
 from homenav.perception.tracking import Tracker, TrackerConfig, TruthStep, detect, tracking_quality
-from homenav.sim.sensors import beam_angles, range_scan
 
 POSE = (2.8, 2.0, 0.0)
 ROOM = (0.4, 5.0, 0.4, 4.0)  # x0, x1, y0, y1 of the lanes (the lower-left room)

@@ -20,7 +20,7 @@ from homenav.errors import InvalidParameterError, QueryError
 README = Path(__file__).resolve().parents[1] / "README.md"
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
-MODULES = ["homenav", "homenav.registry", "homenav.extras", "homenav.pathio", "homenav.sim.sensors",
+MODULES = ["homenav", "homenav.registry", "homenav.extras", "homenav.pathio", "homenav.maps.raycast",
            "homenav.sim.episode", "homenav.local", "homenav.local.policies", "homenav.coordination.base",
            "homenav.search"]
 OPTIONAL = {"homenav.gym": "gymnasium", "homenav.gym.env": "gymnasium", "homenav.gym.controller": "gymnasium",

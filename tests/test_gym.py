@@ -15,8 +15,8 @@ gymnasium = pytest.importorskip("gymnasium", reason="the gym extra is not instal
 import homenav.gym  # noqa: E402
 from homenav.errors import InvalidParameterError  # noqa: E402
 from homenav.gym import ExpertPolicy, ObservationConfig, PolicyController, RewardConfig  # noqa: E402
+from homenav.maps.raycast import range_scan  # noqa: E402
 from homenav.sim import Scenario, run_episode  # noqa: E402
-from homenav.sim.sensors import range_scan  # noqa: E402
 
 ENV = homenav.gym.ENV_ID
 

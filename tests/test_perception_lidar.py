@@ -10,8 +10,8 @@ import pytest
 from homenav.errors import InvalidParameterError
 from homenav.maps.distance import static_clearance_many
 from homenav.maps.grid import GridMap
+from homenav.maps.raycast import beam_angles, range_scan
 from homenav.perception.lidar import LIDAR_PRESETS, Lidar, LidarConfig, Scan, exact_ranges_reference
-from homenav.sim.sensors import beam_angles, range_scan
 
 
 def _room(rows: int = 40, cols: int = 50, res: float = 0.1) -> GridMap:

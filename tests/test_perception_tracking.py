@@ -1,7 +1,7 @@
 """The mover tracker (homenav.perception.tracking) against scripted ground truth, its kernels
 against their references, and the CLEAR-MOT metrics on hand-made cases.
 
-Scans come from :func:`homenav.sim.sensors.range_scan` (exact ray casts) with seeded Gaussian
+Scans come from :func:`homenav.maps.raycast.range_scan` (exact ray casts) with seeded Gaussian
 range noise and 10 % of the beams dropped; the points handed to the tracker are those of the
 remaining beams that hit something, in beam order.
 """
@@ -21,6 +21,7 @@ from homenav.errors import InvalidParameterError
 from homenav.local.types import ObstacleSnapshot
 from homenav.maps import GridMap, load_builtin
 from homenav.maps.distance import static_clearance_many
+from homenav.maps.raycast import beam_angles, range_scan
 from homenav.perception import tracking_kernels as K
 from homenav.perception.tracking import (
     CONFIG_RANGES,
@@ -30,7 +31,6 @@ from homenav.perception.tracking import (
     detect,
     tracking_quality,
 )
-from homenav.sim.sensors import beam_angles, range_scan
 
 ANGLES = beam_angles(360)
 DT = 0.1

@@ -28,6 +28,23 @@ topic               type                                 content
                                                          every pose, ``n + 1``
 ==================  ===================================  =============================================
 
+An episode of a robot sensing through a LiDAR (``sensing: lidar``) is recorded as a real robot's
+bag would be: ``/tf`` and ``/odom`` carry its *estimated* pose (what it navigated by), and four more
+topics carry the truth and its perception:
+
+=======================  ===================================  ========================================
+topic                    type                                 content
+=======================  ===================================  ========================================
+``/ground_truth/odom``   nav_msgs/msg/Odometry                the true pose at every pose, ``n + 1``
+``/scan``                sensor_msgs/msg/LaserScan            each scan (frame ``base_link``), stamped
+                                                              when taken; no return: ``+inf``
+``/tracks``              visualization_msgs/msg/MarkerArray   per scan, one CYLINDER per confirmed
+                                                              track (id = track id) and one flat
+                                                              SPHERE of its 2-sigma position ellipse
+``/local_map``           nav_msgs/msg/OccupancyGrid           per scan, the local map's cells the map
+                                                              lacks (100), cut to their bounding box
+=======================  ===================================  ========================================
+
 Step ``k`` is stamped ``start_time_ns + k dt`` (``dt`` the control period). Unknown cells:
 :func:`occupancy_grid_data` writes -1 where the grid carries an ``unknown`` mask
 (:attr:`GridMap.unknown`, kept by :func:`~homenav.maps.read_ros_map`); a grid without one has no -1.
@@ -76,6 +93,13 @@ BAG_TOPICS = {
     "/waypoint": "geometry_msgs/msg/PointStamped",
     "/dwa/weights": "std_msgs/msg/Float64MultiArray",
     "/movers": "visualization_msgs/msg/MarkerArray",
+}
+#: the topics an episode of a LiDAR robot adds (module docstring)
+PERCEPTION_TOPICS = {
+    "/ground_truth/odom": "nav_msgs/msg/Odometry",
+    "/scan": "sensor_msgs/msg/LaserScan",
+    "/tracks": "visualization_msgs/msg/MarkerArray",
+    "/local_map": OCCUPANCY_GRID,
 }
 _LATCHED = ("/map", "/plan", "/goal_pose", "/tf_static")
 _DISTROS = ("humble", "iron", "jazzy", "kilted")
@@ -154,19 +178,21 @@ class _Msgs:
             header=self.header(ns, parent), child_frame_id=child, transform=tf
         )
 
-    def cylinder(self, ns: int, marker_id: int, xy, radius_m: float):
-        """A mover as a CYLINDER marker (the fields a distribution's Marker has, all set)."""
+    def cylinder(self, ns: int, marker_id: int, xy, radius_m: float, group: str = "movers",
+                 kind: int = 3, scale=None, yaw: float = 0.0, rgba=(0.55, 0.24, 0.78, 0.9)):
+        """A mover as a CYLINDER marker (or ``kind``, ``scale``: another shape) with every field a
+        distribution's Marker has set."""
         T = self.T
         cls = T["visualization_msgs/msg/Marker"]
         kw: dict[str, Any] = dict(
             header=self.header(ns, "map"),
-            ns="movers",
+            ns=group,
             id=int(marker_id),
-            type=3,
+            type=int(kind),
             action=0,
-            pose=self.pose(xy[0], xy[1], 0.0),
-            scale=self.vec(2 * radius_m, 2 * radius_m, 1.0),
-            color=T["std_msgs/msg/ColorRGBA"](r=0.55, g=0.24, b=0.78, a=0.9),
+            pose=self.pose(xy[0], xy[1], yaw),
+            scale=self.vec(*(scale or (2 * radius_m, 2 * radius_m, 1.0))),
+            color=T["std_msgs/msg/ColorRGBA"](r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]),
             lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
             frame_locked=False,
             points=[],
@@ -289,6 +315,7 @@ def write_episode_bag(
     if out.exists() and not overwrite:
         raise OutputExistsError(f"bag {out} exists; pass overwrite=True (--force) to replace it")
     grid = result.scenario.load_grid() if grid is None else grid
+    pl = getattr(result, "perception", None)
     m = _Msgs(ts)
     T = m.T
     dt_ns = int(round(result.scenario.robot.dt_s * 1e9))
@@ -307,11 +334,12 @@ def write_episode_bag(
                 topic: w.add_connection(
                     topic, typ, typestore=ts, offered_qos_profiles=_qos(topic in _LATCHED)
                 )
-                for topic, typ in BAG_TOPICS.items()
+                for topic, typ in {**BAG_TOPICS, **(PERCEPTION_TOPICS if pl is not None else {})}.items()
             }
 
             def put(topic: str, ns: int, msg) -> None:
-                w.write(conns[topic], ns, ts.serialize_cdr(msg, BAG_TOPICS[topic]))
+                typ = BAG_TOPICS.get(topic) or PERCEPTION_TOPICS[topic]
+                w.write(conns[topic], ns, ts.serialize_cdr(msg, typ))
 
             put("/map", t0, m.grid(grid, t0))
             path_xy = np.asarray(result.path_xy_m, dtype=float).reshape(-1, 2)
@@ -333,8 +361,11 @@ def write_episode_bag(
             )
             log = result.log
             n = len(log)
-            traj = np.asarray(result.trajectory_xy_m, dtype=float)
-            theta = np.append(log.theta_rad, result.final_state.theta_rad)
+            true_traj = np.asarray(result.trajectory_xy_m, dtype=float)
+            true_theta = np.append(log.theta_rad, result.final_state.theta_rad)
+            # a LiDAR robot's /tf and /odom are its estimate; the truth has its own topic
+            traj = true_traj if pl is None else np.asarray(pl.est_xy_m, dtype=float)
+            theta = true_theta if pl is None else np.asarray(pl.est_theta_rad, dtype=float)
             # the velocities at pose k are those applied in step k - 1 (at rest before step 0)
             v_at = np.concatenate([[0.0], log.v_mps])
             w_at = np.concatenate([[0.0], log.omega_radps])
@@ -360,6 +391,15 @@ def write_episode_bag(
                     ),
                 )
                 put("/odom", ns, odom)
+                if pl is not None:
+                    truth = T["nav_msgs/msg/Odometry"](
+                        header=m.header(ns, "map"), child_frame_id="base_link",
+                        pose=T["geometry_msgs/msg/PoseWithCovariance"](
+                            pose=m.pose(true_traj[k, 0], true_traj[k, 1], true_theta[k]),
+                            covariance=zero_cov),
+                        twist=T["geometry_msgs/msg/TwistWithCovariance"](
+                            twist=m.twist(v_at[k], w_at[k]), covariance=zero_cov))
+                    put("/ground_truth/odom", ns, truth)
                 markers = [m.cylinder(ns, j, obs_xy[k, j], float(radii[j])) for j in range(len(radii))]
                 put("/movers", ns, T["visualization_msgs/msg/MarkerArray"](markers=markers))
                 if k == n:
@@ -384,12 +424,63 @@ def write_episode_bag(
                         data=np.array([log.alpha[k], log.beta[k], log.gamma[k]], dtype=np.float64),
                     ),
                 )
+            if pl is not None:
+                _put_perception(put, m, pl, grid, t0, dt_ns)
         if out.exists():
             shutil.rmtree(out)
         os.replace(tmp, out)
     finally:
         shutil.rmtree(tmp_root, ignore_errors=True)
     return out
+
+
+def _put_perception(put, m: _Msgs, pl, grid: GridMap, t0: int, dt_ns: int) -> None:
+    """The scans, tracks and local-map marks of a LiDAR episode (module docstring)."""
+    T = m.T
+    angles = np.asarray(pl.angles_rad, dtype=float)
+    inc = float(angles[1] - angles[0]) if len(angles) > 1 else 0.0
+    for i, k in enumerate(pl.scan_steps):
+        ns = t0 + int(k) * dt_ns
+        ranges = np.asarray(pl.ranges_m[i], dtype=np.float32)
+        put("/scan", ns, T["sensor_msgs/msg/LaserScan"](
+            header=m.header(ns, "base_link"), angle_min=float(angles[0]), angle_max=float(angles[-1]),
+            angle_increment=inc, time_increment=0.0, scan_time=0.0, range_min=0.0,
+            range_max=float(pl.range_max_m), ranges=ranges, intensities=np.zeros(0, dtype=np.float32)))
+        snap, cov = pl.tracks[i], pl.track_cov_m2[i]
+        markers = []
+        for j in range(len(snap)):
+            tid, xy, r = int(snap.track_ids[j]), snap.positions_xy_m[j], float(snap.radii_m[j])
+            markers.append(m.cylinder(ns, tid, xy, r, group="tracks", rgba=(0.44, 0.28, 0.91, 0.8)))
+            if j < len(cov):
+                w, v = np.linalg.eigh(cov[j])
+                a, b = 4.0 * np.sqrt(np.maximum(w, 1e-12))  # 2-sigma, as diameters
+                markers.append(m.cylinder(ns, tid, xy, r, group="track_uncertainty", kind=2,
+                                          scale=(float(b), float(a), 0.02),
+                                          yaw=math.atan2(v[1, 1], v[0, 1]) - math.pi / 2,
+                                          rgba=(0.44, 0.28, 0.91, 0.35)))
+        put("/tracks", ns, T["visualization_msgs/msg/MarkerArray"](markers=markers))
+        put("/local_map", ns, _marks_grid(m, grid, np.asarray(pl.marks[i]).reshape(-1, 2), ns))
+
+
+def _marks_grid(m: _Msgs, grid: GridMap, marks: np.ndarray, ns: int):
+    """An OccupancyGrid of the marked cells cut to their bounding box (one free cell: none)."""
+    if len(marks):
+        r0, c0 = marks.min(axis=0)
+        r1, c1 = marks.max(axis=0)
+    else:
+        r0 = c0 = r1 = c1 = 0
+    sub = np.zeros((int(r1 - r0 + 1), int(c1 - c0 + 1)), dtype=bool)
+    if len(marks):
+        sub[marks[:, 0] - r0, marks[:, 1] - c0] = True
+    res = grid.resolution_m
+    x0 = grid.origin_xy_m[0] + c0 * res
+    y0 = grid.origin_xy_m[1] + (grid.rows - 1 - r1) * res  # the bottom row of the box
+    piece = GridMap(sub, res, (float(x0), float(y0)))
+    T = m.T
+    info = T["nav_msgs/msg/MapMetaData"](map_load_time=m.time(ns), resolution=float(res),
+                                          width=int(piece.cols), height=int(piece.rows),
+                                          origin=m.pose(x0, y0, 0.0))
+    return T[OCCUPANCY_GRID](header=m.header(ns, "map"), info=info, data=occupancy_grid_data(piece))
 
 
 def _open(path: str | os.PathLike):

@@ -40,6 +40,9 @@ examples:
   homenav evaluate --map paper --pairs 100 --out eval-paper
   homenav evaluate --map layouts:50 --obstacles 2
   homenav evaluate --pairs-file eval/pairs.csv --config default --out rerun
+  homenav evaluate --map shared --pairs 10 --sensing lidar --workers 2
+  homenav evaluate --map ros-homes --pairs 20 --sensing lidar --unmapped 2
+  homenav evaluate --map houseexpo --pairs 5 --sensing lidar --closed-doors alt
 """
 
 
@@ -70,6 +73,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="weight policy/policies, comma-separated: fixed, fuzzy, pso (default fuzzy)")
     p.add_argument("--time-limit", default="auto", metavar="S|auto",
                    help="episode time limit in seconds; auto = max(60, 4 x plan length / v_max)")
+    p.add_argument("--sensing", default="ground-truth", metavar="MODE",
+                   help="ground-truth (the simulator tells the robot the truth; default), lidar (a LiDAR, "
+                        "odometry and tracking: the LDS-01 preset) or lidar:PRESET (ideal, lds-01, lds-02, "
+                        "rplidar-a1m8)")
+    world = p.add_mutually_exclusive_group()
+    world.add_argument("--unmapped", type=int, default=0, metavar="K",
+                       help="lay K boxes the map does not have on each route, where a way round exists (1-5)")
+    world.add_argument("--closed-doors", nargs="?", const="any", default=None, metavar="any|alt|none",
+                       help="close a doorway of each route that the map shows open: any, one with another "
+                            "route (alt), or one without (none; the episode should end 'blocked')")
     p.add_argument("--unknown", metavar="free|occupied", default=None,
                    help="what a ROS map's unknown cells become (default occupied)")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
@@ -125,6 +138,29 @@ def _check(args) -> None:
         raise InvalidParameterError("give --map (e.g. --map ros) or --pairs-file")
 
 
+def _sensing_and_world(args) -> tuple[str, str]:
+    """The ``--sensing`` text (checked) and the world change of ``--unmapped`` / ``--closed-doors``."""
+    from homenav.sim.sensing import SensingConfig
+    from homenav.tasks.world_changes import parse_world
+
+    try:
+        SensingConfig.coerce(args.sensing)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"--sensing: {exc}") from None
+    world = ""
+    if args.unmapped:
+        world = f"unmapped:{args.unmapped}"
+    elif args.closed_doors is not None:
+        world = f"door:{args.closed_doors}"
+    if world:
+        try:
+            parse_world(world)
+        except InvalidParameterError as exc:
+            flag = "unmapped" if args.unmapped else "closed-doors"
+            raise InvalidParameterError(f"--{flag}: {exc}") from None
+    return args.sensing, world
+
+
 def run(args) -> int:
     from homenav.experiments import evaluate as ev
     from homenav.fileio import OutputFolder
@@ -136,6 +172,7 @@ def run(args) -> int:
     from homenav.tasks.task import build_tasks, suite_pairs
 
     _check(args)
+    sensing, world = _sensing_and_world(args)
     configs = _names(args.config, "configuration", CONFIG_NAMES)
     policies = _names(args.policy, "policy", POLICY_NAMES)
     limit = _time_limit(args.time_limit)
@@ -154,7 +191,7 @@ def run(args) -> int:
                 check_pair_on_map(p, grid, f"{path}, line {line}")
             pairs += [p for _, p in lines]
     tasks = build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
-                           pairs=pairs, unknown=unknown)
+                        pairs=pairs, unknown=unknown, sensing=sensing, world=world)
 
     # checked and locked before the work; everything is written into a staging folder and moved
     # into place at the end, so an error or Ctrl-C leaves the folder as it was

@@ -64,7 +64,7 @@ OUTPUT_NAMES = ("trajectory.png", "velocity.png", "weights.png", "metrics.json",
                 "plan.json", "plan_*.json", "path.csv", "path_*.csv", "episode", "episode_*")
 DEFAULT_OUT = "homenav-out"
 
-COMPARE_KEYS = ("planner", "strategy", "policy", "config")
+COMPARE_KEYS = ("planner", "strategy", "policy", "config", "sensing")
 #: the compare keys whose scenario field has a ``<key>_params`` companion (reset with the name)
 _PARAM_KEYS = ("planner", "strategy", "policy")
 SUMMARY = ("outcome", "success", "waypoint_switches", "clearance_mean_m", "clearance_min_m",
@@ -98,8 +98,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help=f"episode time limit [s], at most {max_time_limit_s():g} (HOMENAV_MAX_TIME_LIMIT_S)")
     p.add_argument("--compare", action="append", default=None, metavar="KEY=V1,V2",
-                   help="compare configurations on the same seed (KEY: planner, strategy, policy, config); "
-                        "repeatable")
+                   help="compare configurations on the same seed (KEY: planner, strategy, policy, config, "
+                        "sensing); repeatable")
+    p.add_argument("--sensing", default=None, metavar="MODE",
+                   help="ground-truth (the simulator tells the robot the truth; default), lidar (a LiDAR, "
+                        "odometry and tracking) or lidar:PRESET (ideal, lds-01, lds-02, rplidar-a1m8)")
+    world = p.add_mutually_exclusive_group()
+    world.add_argument("--unmapped", type=int, default=0, metavar="K",
+                       help="lay K boxes the map does not have on the route, where a way round exists (1-5)")
+    world.add_argument("--closed-doors", nargs="?", const="any", default=None, metavar="any|alt|none",
+                       help="close a doorway of the route that the map shows open (alt: one with another "
+                            "route; none: one without)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help=f"output folder (default {DEFAULT_OUT}; with --json, files only if --out is given)")
     p.add_argument("--force", action="store_true",
@@ -177,6 +186,7 @@ def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
         repl["time_limit_s"] = args.time_limit
     base = dataclasses.replace(base, **repl) if repl else base
     base = base.validate()
+    base = _with_world(base, args)
     axes = parse_compare(args.compare)
     if not axes:
         return base, [("", base)]
@@ -190,6 +200,24 @@ def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
         label = ",".join(f"{k}={v}" for k, v in combo)
         runs.append((label, dataclasses.replace(base, **change).validate()))
     return base, runs
+
+
+def _with_world(base: Scenario, args) -> Scenario:
+    """``base`` with the boxes of ``--unmapped`` or the door of ``--closed-doors`` on its route."""
+    from homenav.tasks.world_changes import with_world_changes
+
+    spec = ""
+    if getattr(args, "unmapped", 0):
+        spec = f"unmapped:{args.unmapped}"
+    elif getattr(args, "closed_doors", None) is not None:
+        spec = f"door:{args.closed_doors}"
+    if not spec:
+        return base
+    s, label = with_world_changes(base, spec, base.seed)
+    if label in ("door:unplaced", "unmapped:0"):
+        raise InvalidParameterError(f"--{'unmapped' if args.unmapped else 'closed-doors'}: the route from "
+                                    f"{base.start_xy_m} to {base.goal_xy_m} has no room for it ({label})")
+    return s.validate()
 
 
 def _map_fields(spec: str, unknown: str) -> dict:

@@ -36,7 +36,7 @@ from typing import cast
 import numpy as np
 
 from homenav.errors import HomenavError
-from homenav.tasks.task import Task, scenario_of, with_time_limit
+from homenav.tasks.task import Task, scenario_and_world, with_time_limit
 
 #: the episode columns of episodes.csv, in order
 EPISODE_COLUMNS = (
@@ -45,7 +45,11 @@ EPISODE_COLUMNS = (
     "cause_t_s", "cause_x_m", "cause_y_m", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m",
     "time_s", "time_limit_s", "travelled_m", "plan_length_m", "length_ratio", "speed_fraction",
     "clearance_min_m", "clearance_mean_m", "recovery_steps", "fallback_steps", "wall_s",
+    "sensing", "world", "pose_err_mean_m", "pose_err_max_m", "track_pos_med_m", "track_vel_med_mps",
+    "missed_per_min", "false_per_min", "change_seen_s", "blocked_after_s",
 )
+#: the perception columns (NaN for a ground-truth episode)
+PERCEPTION_COLUMNS = EPISODE_COLUMNS[EPISODE_COLUMNS.index("pose_err_mean_m"):]
 
 
 def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
@@ -60,9 +64,11 @@ def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
     row = {"group": task.entry.group, "map": task.entry.label, "pair": task.pair_index, "seed": task.seed,
            "config": task.config,
            "policy": task.policy if controller is None else str(getattr(controller, "name", "controller")),
-           "movers": task.movers}
+           "movers": task.movers, "sensing": task.sensing, "world": task.world}
+    row.update({c: math.nan for c in PERCEPTION_COLUMNS})
     try:
-        s = with_time_limit(scenario_of(task), task.time_limit_s)
+        s, row["world"] = scenario_and_world(task)
+        s = with_time_limit(s, task.time_limit_s)
         limit = s.time_limit_s
         res = run_episode(s, task.seed, controller=controller)
         row["movers_placed"] = len(s.obstacles)
@@ -98,9 +104,40 @@ def run_task(task: Task, keep_result: bool = False, controller=None) -> dict:
         clearance_min_m=m.clearance_min_m, clearance_mean_m=m.clearance_mean_m,
         recovery_steps=m.recovery_steps, fallback_steps=m.fallback_steps, wall_s=time.perf_counter() - t0,
     )
+    if res.perception is not None:
+        row.update(perception_row(res))
     if keep_result:
         row["result"] = res
     return row
+
+
+def perception_row(res) -> dict:
+    """The perception columns of a LiDAR episode, and (keys starting ``_``, not written) its track
+    errors and track events for the summary to pool."""
+    from homenav.sim.world import door_cells, object_cells
+
+    pl = res.perception
+    err = pl.pose_error_m(res.trajectory_xy_m)
+    pos, vel = pl.tracking_errors()
+    q = pl.tracking_quality()
+    out = {"pose_err_mean_m": float(err.mean()), "pose_err_max_m": float(err.max()),
+           "track_pos_med_m": float(np.median(pos)) if len(pos) else math.nan,
+           "track_vel_med_mps": float(np.median(vel)) if len(vel) else math.nan,
+           "missed_per_min": q.missed_per_min if q else math.nan,
+           "false_per_min": q.false_per_min if q else math.nan,
+           "_track_pos": pos, "_track_vel": vel,
+           "_track_events": ((0.0, 0.0, 0.0) if q is None else
+                             (q.missed_per_min * q.duration_s / 60.0, q.false_per_min * q.duration_s / 60.0,
+                              q.duration_s))}
+    s = res.scenario
+    if s.unmapped or s.closed_doors:
+        grid = s.load_grid()
+        cells = [object_cells(grid, o) for o in s.unmapped] + [door_cells(grid, d) for d in s.closed_doors]
+        seen = pl.first_marked_s(np.concatenate(cells))
+        out["change_seen_s"] = seen
+        if res.metrics.outcome == "blocked" and math.isfinite(seen):
+            out["blocked_after_s"] = res.metrics.navigation_time_s - seen
+    return out
 
 
 # ------------------------------------------------------------------ running
@@ -155,14 +192,16 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
 
 
 def summarise(rows: list[dict], long_pair_m: float = 3.0) -> list[dict]:
-    """One summary row per (group, config, policy, movers)."""
+    """One summary row per (group, config, policy, movers, sensing, world family)."""
     from homenav.sim.diagnosis import CAUSES
 
     keys: dict = {}
     for r in rows:
-        keys.setdefault((r["group"], r["config"], r["policy"], r["movers"]), []).append(r)
+        world = r.get("world", "")  # unmapped:K, door:alt and door:none apart: their targets differ
+        keys.setdefault((r["group"], r["config"], r["policy"], r["movers"], r.get("sensing", "ground-truth"),
+                         world), []).append(r)
     out = []
-    for (group, cfg, pol, movers), rs in keys.items():
+    for (group, cfg, pol, movers, sensing, world), rs in keys.items():
         n = len(rs)
         arrived = [r for r in rs if r["cause"] == "reached"]
         k = len(arrived)
@@ -177,11 +216,37 @@ def summarise(rows: list[dict], long_pair_m: float = 3.0) -> list[dict]:
             "clearance_min_m": min((r["clearance_min_m"] for r in rs if math.isfinite(r["clearance_min_m"])),
                                    default=math.nan),
             "movers_placed_mean": _mean([float(r.get("movers_placed", 0)) for r in rs]),
+            "sensing": sensing, "world": world,
         }
         for c in CAUSES[1:]:
             row[c] = sum(1 for r in rs if r["cause"] == c)
+        row.update(_perception_summary(rs))
         out.append(row)
     return out
+
+
+def _perception_summary(rs: list[dict]) -> dict:
+    """Pooled over the group's LiDAR episodes: the track errors' median and 95th percentile, the
+    missed and false tracks per minute, the largest pose error, and how long after first seeing
+    what blocked it a blocked episode ended (the largest)."""
+    pos = [r["_track_pos"] for r in rs if "_track_pos" in r]
+    vel = [r["_track_vel"] for r in rs if "_track_vel" in r]
+    ev = np.array([r["_track_events"] for r in rs if "_track_events" in r]).reshape(-1, 3)
+    p = np.concatenate(pos) if pos else np.zeros(0)
+    v = np.concatenate(vel) if vel else np.zeros(0)
+    minutes = ev[:, 2].sum() / 60.0 if len(ev) else 0.0
+
+    def pct(a, q):
+        return float(np.percentile(a, q)) if len(a) else math.nan
+
+    blocked = [r["blocked_after_s"] for r in rs if math.isfinite(r.get("blocked_after_s", math.nan))]
+    return {"track_pos_med_m": pct(p, 50), "track_pos_p95_m": pct(p, 95),
+            "track_vel_med_mps": pct(v, 50), "track_vel_p95_mps": pct(v, 95),
+            "missed_per_min": float(ev[:, 0].sum() / minutes) if minutes > 0 else math.nan,
+            "false_per_min": float(ev[:, 1].sum() / minutes) if minutes > 0 else math.nan,
+            "pose_err_max_m": max((r["pose_err_max_m"] for r in rs
+                                   if math.isfinite(r.get("pose_err_max_m", math.nan))), default=math.nan),
+            "blocked_after_max_s": max(blocked, default=math.nan)}
 
 
 def _mean(v) -> float:
@@ -193,16 +258,32 @@ def format_summary(summary: list[dict]) -> str:
     """The summary as a Markdown table."""
     from homenav.sim.diagnosis import CAUSES
 
-    cols = ["group", "config", "policy", "movers", "placed", "arrived", "rate [95% CI]", "time_s",
-            "len_ratio", "speed>3m", "min_clear_m", *CAUSES[1:]]
+    extra = any(s.get("sensing", "ground-truth") != "ground-truth" or s.get("world") for s in summary)
+    cols = ["group", *(["sensing", "world"] if extra else []), "config", "policy", "movers", "placed",
+            "arrived", "rate [95% CI]", "time_s", "len_ratio", "speed>3m", "min_clear_m", *CAUSES[1:]]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for s in summary:
-        vals = [s["group"], s["config"], s["policy"], "paper" if s["movers"] < 0 else str(s["movers"]),
+        vals = [s["group"], *([s.get("sensing", ""), s.get("world", "") or "-"] if extra else []),
+                s["config"], s["policy"], "paper" if s["movers"] < 0 else str(s["movers"]),
                 _f(s["movers_placed_mean"], 2), f"{s['arrived']}/{s['episodes']}",
                 f"{s['arrival_rate']:.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}]",
                 _f(s["mean_time_s"], 1), _f(s["length_ratio"], 2), _f(s["speed_fraction_long"], 2),
                 _f(s["clearance_min_m"], 3), *(str(s[c]) for c in CAUSES[1:])]
         lines.append("| " + " | ".join(vals) + " |")
+    lidar = [s for s in summary if s.get("sensing", "ground-truth") != "ground-truth"]
+    if lidar:
+        cols = ["group", "sensing", "world", "config", "policy", "track pos err med / p95 [m]",
+                "track vel err med / p95 [m/s]", "missed/min", "false/min", "max pose err [m]",
+                "blocked after seeing [s]"]
+        lines += ["", "Perception (pooled over the group's episodes):", "",
+                  "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for s in lidar:
+            lines.append("| " + " | ".join([
+                s["group"], s["sensing"], s.get("world") or "-", s["config"], s["policy"],
+                f"{_f(s['track_pos_med_m'], 3)} / {_f(s['track_pos_p95_m'], 3)}",
+                f"{_f(s['track_vel_med_mps'], 3)} / {_f(s['track_vel_p95_mps'], 3)}",
+                _f(s["missed_per_min"], 2), _f(s["false_per_min"], 2), _f(s["pose_err_max_m"], 3),
+                _f(s["blocked_after_max_s"], 1)]) + " |")
     return "\n".join(lines)
 
 

@@ -104,6 +104,10 @@ class HomeNavEnv(gymnasium.Env):
     min_pair_distance_m : float
         Smallest start-goal distance of a drawn pair.
     render_mode : {None, "rgb_array"}
+    sensing : str or mapping, optional
+        How the robot senses (:class:`homenav.sim.sensing.SensingConfig`; default the base
+        scenario's, the truth): with ``"lidar"`` the observation's pose, movers and scan are the
+        robot's estimate, tracks and noisy scan, and the expert drives on them too.
 
     Raises
     ------
@@ -129,7 +133,7 @@ class HomeNavEnv(gymnasium.Env):
                  time_limit_s: float | str = "auto", action: str = "continuous",
                  discrete_samples: tuple[int, int] = (11, 21), reward: RewardConfig | None = None,
                  observation: ObservationConfig | None = None, min_pair_distance_m: float = 2.0,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, sensing=None):
         base = Scenario() if scenario is None else scenario
         if not isinstance(base, Scenario):
             raise InvalidParameterError(f"scenario must be a Scenario, got {type(base).__name__}")
@@ -138,6 +142,8 @@ class HomeNavEnv(gymnasium.Env):
             repl["config"] = config
         if policy is not None:
             repl.update(policy=policy, policy_params={})
+        if sensing is not None:  # the robot's own LiDAR: the scan observation is its noisy scan
+            repl["sensing"] = sensing
         self._base = dataclasses.replace(base, **repl) if repl else base
         self._maps = self._map_choices(map)
         if (start is None) != (goal is None):

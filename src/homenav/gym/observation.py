@@ -11,9 +11,11 @@ y to the left, metres, m/s, radians):
 ``goal`` ``(3,)``
     the goal ``[x_m, y_m]`` and the cost-to-go left to it along the planning grid [m].
 ``scan`` ``(n_beams,)``
-    ranges [m] of a simulated range sensor (:func:`homenav.sim.sensors.range_scan`: occupied
-    squares, the map edge and the movers), beams evenly over ``fov_rad`` from the heading,
-    capped at ``scan_range_m``.
+    ranges [m], beams evenly over ``fov_rad`` from the heading, capped at ``scan_range_m``: with
+    ``sensing: ground-truth`` an exact range sensor (:func:`homenav.maps.raycast.range_scan`:
+    occupied squares, the map edge and the movers); with ``sensing: lidar`` the robot's own noisy
+    LiDAR scan (:attr:`homenav.sim.episode.Episode.scan`), each beam the nearest LiDAR beam's range
+    (no return: ``scan_range_m``).
 ``movers`` ``(n_movers, 6)``
     the nearest moving obstacles within sensing range, nearest first, one row each
     ``[x_m, y_m, vx_mps, vy_mps, radius_m, present]`` (velocity: the mover's own, rotated into the
@@ -44,7 +46,7 @@ import numpy as np
 from homenav.errors import InvalidParameterError, check_positive
 from homenav.local.robot import RobotConfig
 from homenav.local.types import Command
-from homenav.sim.sensors import beam_angles, range_scan
+from homenav.maps.raycast import beam_angles, range_scan
 
 __all__ = ["ActionMap", "ObservationConfig", "Observer"]
 
@@ -167,8 +169,12 @@ class Observer:
             "goal": np.array((*to_robot(obs.goal_xy_m), clip(gd, 0.0, 2 * lim)), f32),
         }
         snap = obs.obstacles
-        scan = range_scan(episode.grid, (x0, y0, st.theta_rad), self.angles, self.scan_range_m,
-                          snap.positions_xy_m, snap.radii_m)
+        lidar = getattr(episode, "scan", None)
+        if lidar is not None:
+            scan = self._resample(lidar)
+        else:
+            scan = range_scan(episode.grid, (x0, y0, st.theta_rad), self.angles, self.scan_range_m,
+                              snap.positions_xy_m, snap.radii_m)
         out["scan"] = scan.astype(f32)
         if c.n_movers:
             movers = np.zeros((c.n_movers, 6), dtype=f32)
@@ -188,8 +194,19 @@ class Observer:
                     movers[i] = (*row[1:], 1.0)
             out["movers"] = movers
         if c.patch_cells:
-            out["patch"] = self._patch(episode.grid, x0, y0, cos_t, sin_t)
+            out["patch"] = self._patch(getattr(episode, "known_grid", episode.grid), x0, y0, cos_t, sin_t)
         return out
+
+    def _resample(self, lidar) -> np.ndarray:
+        """The LiDAR scan at the observation's beams: each the range of the nearest LiDAR beam
+        (angles compared on the circle), no return as the cap."""
+        a = np.asarray(lidar.angles_rad, dtype=float)
+        key = (len(a), float(a[0]), float(a[-1]))
+        if getattr(self, "_beam_key", None) != key:  # the same LiDAR every step: map its beams once
+            d = np.abs(np.angle(np.exp(1j * (self.angles[:, None] - a[None, :]))))
+            self._beam_key, self._beam_of = key, np.argmin(d, axis=1)
+        r = np.asarray(lidar.ranges_m, dtype=float)[self._beam_of]
+        return np.minimum(np.where(np.isfinite(r), r, self.scan_range_m), self.scan_range_m)
 
     def _patch(self, grid, x: float, y: float, cos_t: float, sin_t: float) -> np.ndarray:
         n, res = self.config.patch_cells, self.config.patch_resolution_m

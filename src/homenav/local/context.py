@@ -121,6 +121,9 @@ class StepContext:
     route_s_m : float or None
         The robot's projection on the global route (arc length, the guide's tracker) if the caller
         made it this step; else the guide's tracker makes it when a critic needs it.
+    safety_margin_m : float
+        Clearance to keep from static obstacles beyond the contact rule (the robot's pose uncertainty,
+        where the passage allows it; 0 with the truth).
     goal_xy_m : (float, float) or None
     goal_tolerance_m : float or None
 
@@ -145,6 +148,7 @@ class StepContext:
     goal_xy_m: tuple[float, float] | None = None
     goal_tolerance_m: float | None = None
     route_s_m: float | None = None
+    safety_margin_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.state, RobotState):
@@ -192,6 +196,17 @@ class StepContext:
         leaving stays admissible: otherwise no sample at all would be and it could never leave."""
         now = self.clearance_now_m
         return 0.0 if now > CONTACT_TOLERANCE_M else now - CONTACT_TOLERANCE_M
+
+    @functools.cached_property
+    def static_threshold_m(self) -> float:
+        """The static clearance a rollout must keep: more than ``safety_margin_m`` -- or, for a robot
+        already closer than that to a wall, no closer than it is now (the contact rule's reason)."""
+        m = self.safety_margin_m
+        if m <= 0.0:
+            return self.contact_threshold_m
+        now = max(0.0, static_clearance_m(self.grid, self.state.xy) - self.robot.radius_m)
+        need = m if now > m + CONTACT_TOLERANCE_M else now - CONTACT_TOLERANCE_M
+        return max(self.contact_threshold_m, need)
 
     @functools.cached_property
     def heading_error_rad(self) -> float:

@@ -41,12 +41,13 @@ def _wrap(a: float) -> float:
 def rollout_kernel(
     x0, y0, th0, v, w, dt, n_steps, robot_radius_m, cap_m,
     occ, offsets, cand_centres, affine, resolution_m,
-    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_seg, v_prof, w_prof,
+    obs_pos, obs_vel, obs_r, predict, traj, wx, wy, arrive_r, obs_seg, v_prof, w_prof, marks, mark_half,
 ):
     """Return ``(min_clear, min_static, min_dynamic, t_hit)`` (each ``(n,)``), ``end (n, 3)`` and
     ``head (n, 3)``; if ``traj.shape[0] == n`` also fill ``traj (n, steps, 3)``. ``head`` is the pose
     the heading term is measured at: the last check before the rollout first comes within
-    ``arrive_r`` of ``(wx, wy)``, else the end pose."""
+    ``arrive_r`` of ``(wx, wy)``, else the end pose. ``marks`` ``(k, 2)``: world centres of extra
+    occupied squares of half side ``mark_half`` (cells the sensors saw that the map lacks)."""
     n = v.shape[0]
     m = obs_r.shape[0]
     use_seg = obs_seg.shape[0] == m and m > 0
@@ -138,6 +139,13 @@ def rollout_kernel(
                         dc = max(abs(pc - cand_centres[q, 1]) - 0.5, 0.0)
                         best2 = min(best2, dr * dr + dc * dc)
             cs = math.sqrt(best2) * resolution_m - robot_radius_m
+            # the squares of cells seen occupied that the map does not have (a MarkedGrid's marks)
+            for q in range(marks.shape[0]):
+                mx = max(abs(x - marks[q, 0]) - mark_half, 0.0)
+                my = max(abs(y - marks[q, 1]) - mark_half, 0.0)
+                dm = math.sqrt(mx * mx + my * my) - robot_radius_m
+                if dm < cs:
+                    cs = dm
             if cs < best_s:
                 best_s = cs
             c = cs

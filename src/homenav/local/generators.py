@@ -40,6 +40,7 @@ from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
 from homenav.local.robot import RobotConfig, RobotState
 from homenav.local.trajectories import Rollouts, dynamic_window, ramp_profiles, sample_axis, stop_at_goal
 from homenav.maps.distance import clearance_index
+from homenav.maps.grid import MarkedGrid
 from homenav.registry import Registry
 
 if TYPE_CHECKING:
@@ -47,8 +48,16 @@ if TYPE_CHECKING:
     from homenav.local.context import StepContext
 
 _EMPTY_TRAJ = np.zeros((0, 0, 3))
+_NO_MARKS = np.zeros((0, 2))
 _NO_SEGMENTS = np.zeros((0, 0, 4))
 _NO_PROFILE = np.zeros((0, 0))
+
+
+def _marks_of(grid) -> tuple[np.ndarray, float]:
+    """The extra occupied squares a :class:`~homenav.maps.grid.MarkedGrid` has (none for a plain map)."""
+    if isinstance(grid, MarkedGrid) and len(grid.marks):
+        return grid.marks_xy_m, 0.5 * grid.resolution_m
+    return _NO_MARKS, 0.0
 
 
 class TrajectoryGenerator(Protocol):
@@ -153,7 +162,8 @@ class ConstantVelocityGenerator:
                 state.x_m, state.y_m, state.theta_rad, v, w, self.dt_s, self.n_steps, rb.radius_m, cap,
                 ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, pos, vel, rad,
                 predict, buf, wx, wy, self.arrival_radius_m, seg,
-                _NO_PROFILE if vp is None else vp, _NO_PROFILE if wp is None else wp)
+                _NO_PROFILE if vp is None else vp, _NO_PROFILE if wp is None else wp,
+                *_marks_of(ctx.grid))
             traj = buf if keep else None
         cv, cw = (v, w) if vp is None or wp is None else (vp[:, 0].copy(), wp[:, 0].copy())
         ro = Rollouts(state, (wx, wy), self.window(state), v, w, min_clear, min_s, min_d, t_hit, end, head,

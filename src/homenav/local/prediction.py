@@ -33,11 +33,22 @@ strip of that lane (:meth:`LanePredictor.lanes`, as wide as the two bodies) is n
 the DWA admits no rollout that ends in it, unless it gets out of a strip the robot is already in.
 This learns nothing a robot could not see: positions and velocities over time. Cost: O(movers x
 instants) per step.
+
+Estimated movers (a tracker's, ``ObstacleSnapshot.velocity_sd_mps`` given) wobble about their
+line, so a velocity a little off it is no turn: the line is then the principal axis of the
+positions measured (the estimates taken back by their ``age_s``; refitted as they spread), a
+track starts over only when the mover is more than :data:`LANE_TOLERANCE_M` (or three position
+standard deviations) off its line, and a direction counts -- for turning points -- only when the
+speed along the line exceeds two standard deviations of its estimate. A filter's estimate runs on
+past a turn before it follows it back, so a learned turning point lies beyond the true one: the
+interval is the hull of the fold at the learned points and at points :data:`TURN_SLACK_M` (or two
+position standard deviations) inside them. Exact movers (the simulator's truth) keep the rules above.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -49,6 +60,19 @@ from homenav.local.types import ObstacleSnapshot
 from homenav.registry import Registry
 
 _PARALLEL = 0.05  # |sin| between the velocity and the learned line beyond which the track restarts
+#: an estimated mover this far off its learned line (m) left it: the track starts over
+LANE_TOLERANCE_M = 0.3
+#: the positions of an estimated track span this much (m) before its line is refitted to them
+_REFIT_SPAN_M = 0.5
+#: an estimated mover's direction: its displacement along its line over this long (s) ...
+_DIRECTION_WINDOW_S = 0.5
+_DIRECTION_STEPS = 8  # measurements kept at most
+#: measurements after a turn before its speed counts again
+_SINCE_TURN = 3
+#: ... when larger than this (m) and three position standard deviations
+DIRECTION_MIN_M = 0.1
+#: an estimated mover's speed: its displacement over at least this long a window (s) without a turn
+_SPEED_WINDOW_S = 0.4
 
 
 @dataclass
@@ -64,9 +88,41 @@ class _Track:
     v_sq: float = 0.0
     seen: int = 0
     extra: dict = field(default_factory=dict)
+    #: of an estimated track: the sums of its positions (n, x, y, xx, xy, yy) for the line's fit
+    moments: np.ndarray | None = None
 
     def s(self, p: np.ndarray) -> float:
         return float(np.dot(p - self.origin, self.u))
+
+    def off_line_m(self, p: np.ndarray) -> float:
+        q = p - self.origin
+        return abs(float(q[0] * self.u[1] - q[1] * self.u[0]))
+
+    def refit(self) -> None:
+        """The line through the positions' centroid along their principal axis (an estimated track,
+        once they spread); the stretch seen and the turning points carried over to the new line."""
+        m = self.moments
+        assert m is not None
+        n = m[0]
+        cx, cy = m[1] / n, m[2] / n
+        sxx, sxy, syy = m[3] / n - cx * cx, m[4] / n - cx * cy, m[5] / n - cy * cy
+        major = 0.5 * (sxx + syy) + math.sqrt(0.25 * (sxx - syy) ** 2 + sxy * sxy)
+        if 12.0 * major < _REFIT_SPAN_M ** 2:  # a uniform spread of length L has variance L^2 / 12
+            return
+        u = np.array([sxy, major - sxx]) if abs(sxy) > 1e-12 else (
+            np.array([1.0, 0.0]) if sxx >= syy else np.array([0.0, 1.0]))
+        u /= np.hypot(*u)
+        if np.dot(u, self.u) < 0:
+            u = -u
+        c = np.array([cx, cy])
+
+        def moved(s: float) -> float:
+            return float(np.dot(self.origin + s * self.u - c, u))
+
+        self.s_min, self.s_max = moved(self.s_min), moved(self.s_max)
+        self.lo_end = None if self.lo_end is None else moved(self.lo_end)
+        self.hi_end = None if self.hi_end is None else moved(self.hi_end)
+        self.origin, self.u = c, u
 
 
 class MoverPredictor(Protocol):
@@ -142,6 +198,9 @@ class LanePredictor:
 
     def observe(self, snapshot: ObstacleSnapshot) -> None:
         """Update the tracks with one snapshot (call once per control step, in time order)."""
+        if snapshot.velocity_sd_mps is not None:
+            self._observe_estimates(snapshot)
+            return
         pos = np.asarray(snapshot.positions_xy_m, dtype=float).reshape(-1, 2)
         vel = np.asarray(snapshot.velocities_xy_mps, dtype=float).reshape(-1, 2)
         for j, tid in enumerate(snapshot.track_ids):
@@ -169,6 +228,71 @@ class LanePredictor:
             tr.v_sq += speed * speed
             tr.seen += 1
 
+    def _observe_estimates(self, snapshot: ObstacleSnapshot) -> None:
+        """:meth:`observe` of estimated movers (module docstring)."""
+        pos = np.asarray(snapshot.positions_xy_m, dtype=float).reshape(-1, 2)
+        vel = np.asarray(snapshot.velocities_xy_mps, dtype=float).reshape(-1, 2)
+        n = len(pos)
+        psd = np.zeros(n) if snapshot.position_sd_m is None else np.asarray(snapshot.position_sd_m, float)
+        age = np.zeros(n) if snapshot.age_s is None else np.asarray(snapshot.age_s, float)
+        now = snapshot.time_s
+        for j, tid in enumerate(snapshot.track_ids):
+            v = vel[j]
+            p = pos[j] - age[j] * v  # where it was measured: an estimate runs on past a turn
+            t = math.nan if now is None else now - float(age[j])
+            tr = self.tracks.get(int(tid))
+            if tr is not None and tr.off_line_m(p) > max(LANE_TOLERANCE_M, 3.0 * psd[j]):
+                tr = None
+            if tr is None:
+                speed = float(np.hypot(*v))
+                u = v / speed if speed > 1e-9 else np.array([1.0, 0.0])
+                tr = _Track(p.copy(), u, moments=np.zeros(6))
+                tr.extra["recent"] = deque(maxlen=_DIRECTION_STEPS)
+                self.tracks[int(tid)] = tr
+            recent = tr.extra["recent"]
+            if recent and recent[-1][0] == t:
+                continue  # the same measurement (no scan since the last step)
+            m = tr.moments
+            assert m is not None
+            m += (1.0, p[0], p[1], p[0] * p[0], p[0] * p[1], p[1] * p[1])
+            tr.refit()
+            recent.append((t, p.copy()))
+            while len(recent) > 2 and not t - recent[1][0] < _DIRECTION_WINDOW_S:
+                recent.popleft()
+            s = tr.s(p)
+            # the direction from the displacement over the last measurements (positions are far
+            # better known than velocities), none while it is within the noise
+            t0, p0 = recent[0]
+            moved = s - tr.s(p0)
+            d = float(np.sign(moved)) if abs(moved) > max(DIRECTION_MIN_M, 3.0 * psd[j]) else 0.0
+            since = tr.extra.get("since_turn", _SINCE_TURN)
+            if tr.seen and d != 0.0 and tr.last_dir != 0.0 and d != tr.last_dir:
+                if tr.last_dir > 0:
+                    tr.hi_end = max(tr.s_max, s)
+                else:
+                    tr.lo_end = min(tr.s_min, s)
+                since = 0
+            tr.extra["since_turn"] = since + 1
+            tr.s_min, tr.s_max = (min(tr.s_min, s), max(tr.s_max, s)) if tr.seen else (s, s)
+            walking = d != 0.0
+            if walking:
+                tr.last_dir = d
+            elif tr.hi_end is not None and s > tr.hi_end - 3.0 * DIRECTION_MIN_M:
+                d = -1.0  # turning at a known end: it goes back
+            elif tr.lo_end is not None and s < tr.lo_end + 3.0 * DIRECTION_MIN_M:
+                d = 1.0
+            tr.extra["d"] = d
+            # its walking speed from the displacement over a window without a turn (a filter's
+            # velocity is noisy, and passes through 0 at every turn)
+            span = t - t0
+            if span >= _SPEED_WINDOW_S and since >= _SINCE_TURN and walking:
+                speed = abs(moved) / span
+                tr.extra["speed"] = speed
+                tr.v_sum += speed
+                tr.v_sq += speed * speed
+                tr.extra["walks"] = tr.extra.get("walks", 0) + 1
+            tr.seen += 1
+
     def segments(self, snapshot: ObstacleSnapshot, times_s: np.ndarray) -> np.ndarray:
         """``(m, k, 4)``: for each perceived mover and instant, the ends ``(ax, ay, bx, by)`` of the
         segment of its line it can occupy then (a point for an untracked or still mover)."""
@@ -176,6 +300,7 @@ class LanePredictor:
         vel = np.asarray(snapshot.velocities_xy_mps, dtype=float).reshape(-1, 2)
         times = np.asarray(times_s, dtype=float).reshape(-1)
         out = np.empty((len(pos), len(times), 4))
+        noisy = snapshot.velocity_sd_mps is not None
         for j, tid in enumerate(snapshot.track_ids):
             tr = self.tracks.get(int(tid))
             p, v = pos[j], vel[j]
@@ -186,9 +311,24 @@ class LanePredictor:
                 continue
             s0 = tr.s(p)
             speed = float(np.hypot(*v))
-            d = float(np.sign(np.dot(v, tr.u))) if speed > 1e-9 else 0.0
-            mean = tr.v_sum / tr.seen
-            sd = max(math.sqrt(max(tr.v_sq / tr.seen - mean * mean, 0.0)), self.min_speed_sd_mps)
+            if noisy:
+                d = tr.extra.get("d", 0.0)
+                # an estimate extrapolated past a known turning point is turning there
+                s0 = min(max(s0, -math.inf if tr.lo_end is None else tr.lo_end),
+                         math.inf if tr.hi_end is None else tr.hi_end)
+            else:
+                d = float(np.sign(np.dot(v, tr.u))) if speed > 1e-9 else 0.0
+            if noisy:
+                n = tr.extra.get("walks", 0)
+                speed = tr.extra.get("speed", speed)
+                if n == 0:  # no walk measured yet: its estimate, as uncertain as itself
+                    mean, sd = speed, max(speed, self.min_speed_sd_mps)
+                else:
+                    mean = tr.v_sum / n
+                    sd = max(math.sqrt(max(tr.v_sq / n - mean * mean, 0.0)), self.min_speed_sd_mps)
+            else:
+                mean = tr.v_sum / tr.seen
+                sd = max(math.sqrt(max(tr.v_sq / tr.seen - mean * mean, 0.0)), self.min_speed_sd_mps)
             tau = self.speed_correlation_s
             for k, t in enumerate(times):
                 t1 = min(t, tau / 2)

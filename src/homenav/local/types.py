@@ -48,13 +48,21 @@ class ObstacleSnapshot:
     """Moving obstacles as perceived now: discs with positions, velocities and radii (metres, m/s).
 
     ``ids`` (optional, ``(m,)`` int) identify each disc across steps, as a tracker would, so that a
-    predictor can learn from its history; None means ``0 .. m-1``.
+    predictor can learn from its history; None means ``0 .. m-1``. ``position_sd_m`` and
+    ``velocity_sd_mps`` (optional, ``(m,)``): the standard deviation of each coordinate of the
+    estimates (a tracker's); None means the values are exact (the simulator's truth).
+    ``age_s`` (optional, ``(m,)``): how far past its last measurement each estimate is predicted
+    (a tracker's scan time to now); None means 0. ``time_s`` (optional): when the snapshot holds.
     """
 
     positions_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     velocities_xy_mps: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     radii_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ids: np.ndarray | None = None
+    position_sd_m: np.ndarray | None = None
+    velocity_sd_mps: np.ndarray | None = None
+    age_s: np.ndarray | None = None
+    time_s: float | None = None
 
     def __len__(self) -> int:
         return len(self.radii_m)

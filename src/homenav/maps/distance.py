@@ -63,7 +63,7 @@ import numpy as np
 from scipy import ndimage
 
 from homenav.errors import InvalidParameterError
-from homenav.maps.grid import GridMap
+from homenav.maps.grid import GridMap, MarkedGrid
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +93,10 @@ _INDEX_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def clearance_index(grid: GridMap) -> ClearanceIndex:
-    """The (cached) :class:`ClearanceIndex` of ``grid``."""
+    """The (cached) :class:`ClearanceIndex` of ``grid`` (of its base map for a
+    :class:`~homenav.maps.grid.MarkedGrid`: its marks are measured apart, :func:`marks_clearance`)."""
+    if isinstance(grid, MarkedGrid) and grid.base is not None:
+        grid = grid.base
     idx = _INDEX_CACHE.get(grid)
     if idx is None:
         idx = _build_index(grid)
@@ -268,26 +271,59 @@ def _as_points(xy, what: str = "xy") -> np.ndarray:
 def static_clearance_m(grid: GridMap, xy) -> float:
     """Distance (m) from world point ``xy`` to the nearest occupied square or the map edge.
 
-    0 inside an occupied cell or outside the map. Exact (floating-point) point–square distance.
+    0 inside an occupied cell or outside the map. Exact (floating-point) point–square distance. On a
+    :class:`~homenav.maps.grid.MarkedGrid` the marked cells' squares count too.
     """
     p = _as_points(xy)
     if p.shape[0] != 1:
         raise InvalidParameterError(f"xy must be one (x, y) point, got shape {np.shape(xy)}")
     ix = clearance_index(grid)
-    return float(
+    d = float(
         static_clearance_kernel(
             p[0, 0], p[0, 1], ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m, np.inf
         )
     )
+    if isinstance(grid, MarkedGrid) and len(grid.marks):
+        d = min(d, float(_marks_clearance(p, grid.marks_xy_m, 0.5 * grid.resolution_m)[0]))
+    return d
 
 
 def static_clearance_many(grid: GridMap, xy_array) -> np.ndarray:
     """:func:`static_clearance_m` for each row of an ``(n, 2)`` array (numba, one call)."""
     p = _as_points(xy_array, "xy_array")
     ix = clearance_index(grid)
-    return _static_clearance_many(
+    d = _static_clearance_many(
         p, ix.padded_occ, ix.offsets, ix.cand_centres, ix.affine, ix.resolution_m
     )
+    if isinstance(grid, MarkedGrid) and len(grid.marks):
+        d = np.minimum(d, _marks_clearance(p, grid.marks_xy_m, 0.5 * grid.resolution_m))
+    return d
+
+
+@numba.njit(cache=True)
+def _marks_clearance(xy, centres, half):
+    """Distance of each point ``xy`` ``(n, 2)`` to the nearest of the squares of half side ``half``
+    centred at ``centres`` ``(k, 2)`` (world metres; ``inf`` with none)."""
+    out = np.full(xy.shape[0], np.inf)
+    for n in range(xy.shape[0]):
+        best2 = np.inf
+        for q in range(centres.shape[0]):
+            dx = max(abs(xy[n, 0] - centres[q, 0]) - half, 0.0)
+            dy = max(abs(xy[n, 1] - centres[q, 1]) - half, 0.0)
+            best2 = min(best2, dx * dx + dy * dy)
+        out[n] = math.sqrt(best2)
+    return out
+
+
+def marks_clearance(xy, centres_xy_m, half_m: float) -> np.ndarray:
+    """Distance of each point ``xy`` ``(n, 2)`` to the nearest square of half side ``half_m`` centred
+    at ``centres_xy_m`` ``(k, 2)`` (the marked cells of a :class:`~homenav.maps.grid.MarkedGrid`).
+
+    >>> marks_clearance([[0.0, 0.0], [1.0, 0.05]], [[1.0, 0.0]], 0.05).round(6).tolist()
+    [0.95, 0.0]
+    """
+    centres = np.ascontiguousarray(centres_xy_m, dtype=np.float64).reshape(-1, 2)
+    return _marks_clearance(_as_points(xy), centres, float(half_m))
 
 
 def static_clearance_reference(grid: GridMap, xy) -> float:

@@ -372,6 +372,60 @@ class GridMap:
         return GridMap(occupied, self.resolution_m, self.origin_xy_m, self.name if name is None else name,
                        unknown)
 
+    def with_marks(self, cells) -> MarkedGrid:
+        """This map with the cells ``cells`` ``(k, 2)`` (row, col) also occupied: what a robot's
+        sensors saw that the map does not have (:class:`MarkedGrid`).
+
+        >>> g = GridMap(np.zeros((3, 4), dtype=bool), 1.0)
+        >>> m = g.with_marks([(1, 2)])
+        >>> int(m.occupied.sum()), m.base is g, m.marks_xy_m.tolist()
+        (1, True, [[2.5, 1.5]])
+        """
+        base = self.base if isinstance(self, MarkedGrid) else self
+        assert base is not None  # a MarkedGrid always has its base
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        inside = (c[:, 0] >= 0) & (c[:, 0] < base.rows) & (c[:, 1] >= 0) & (c[:, 1] < base.cols)
+        c = c[inside]
+        c = c[~base.occupied[c[:, 0], c[:, 1]]] if len(c) else c
+        occ = base.occupied.copy()
+        occ[c[:, 0], c[:, 1]] = True
+        return MarkedGrid(occ, base.resolution_m, base.origin_xy_m, base.name, base.unknown, base=base,
+                          marks=c)
+
+
+@dataclass(frozen=True, eq=False)
+class MarkedGrid(GridMap):
+    """A map with cells marked occupied that it does not have -- obstacles a robot's sensors saw
+    (:meth:`GridMap.with_marks`). Its ``occupied`` is the base's plus the marks, so planning on it
+    goes round them; the distance functions (:mod:`homenav.maps.distance`) measure to the base's
+    obstacles through the base's (cached) index and to the marks' squares directly, so a new set of
+    marks costs no index rebuild.
+
+    Attributes:
+        base: the map without the marks.
+        marks: ``(k, 2)`` int (row, col) of the marked cells, none of them occupied on ``base``.
+    """
+
+    base: GridMap | None = None
+    marks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.base, GridMap) or self.base.shape != self.shape:
+            raise InvalidParameterError("a MarkedGrid needs its base map, of the same shape")
+        m = np.ascontiguousarray(self.marks, dtype=np.int64).reshape(-1, 2)
+        m.setflags(write=False)
+        object.__setattr__(self, "marks", m)
+
+    @property
+    def marks_xy_m(self) -> np.ndarray:
+        """``(k, 2)`` the marked cells' centres in world metres."""
+        if "marks_xy" not in self._cache:
+            xy = np.ascontiguousarray(self.cell_to_world(self.marks).reshape(-1, 2), dtype=np.float64)
+            xy.setflags(write=False)
+            self._cache["marks_xy"] = xy
+        return self._cache["marks_xy"]
+
 
 def _clipped_box_counts(occupied: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
     """Per cell: occupied cells and in-map cells of the ``window`` x ``window`` box centred on it

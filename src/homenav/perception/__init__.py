@@ -52,6 +52,7 @@ _LAZY = {
     "Tracker": "homenav.perception.tracking",
     "TrackerConfig": "homenav.perception.tracking",
     "Tracks": "homenav.perception.tracking",
+    "tracking_errors": "homenav.perception.tracking",
     "tracking_quality": "homenav.perception.tracking",
 }
 __all__ = sorted(_LAZY)

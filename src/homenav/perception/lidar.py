@@ -3,7 +3,7 @@
 What it computes: one :class:`Scan` per call, from the sensor's true pose against the *truth* -- a
 :class:`~homenav.maps.GridMap` in which everything that stops a beam (the map's walls, unmapped
 boxes, closed doors) is occupied -- and the moving obstacles as discs. The exact range of each beam
-comes from :func:`homenav.sim.sensors.range_scan` (Amanatides & Woo grid traversal plus closed-form
+comes from :func:`homenav.maps.raycast.range_scan` (Amanatides & Woo grid traversal plus closed-form
 ray-disc intersections), so a beam stops at the first occupied square, the map edge or a mover: what
 lies behind a wall or behind a person is not seen. Then, per beam, independently:
 
@@ -62,8 +62,8 @@ import numpy as np
 
 from homenav.errors import InvalidParameterError, check_finite, shorten, unknown_name
 from homenav.maps.grid import GridMap
+from homenav.maps.raycast import beam_angles, range_scan
 from homenav.perception._common import as_generator, as_pose, check_count, check_field, check_probability
-from homenav.sim.sensors import beam_angles, range_scan
 
 __all__ = ["LIDAR_PRESETS", "Lidar", "LidarConfig", "Scan", "exact_ranges_reference"]
 
@@ -366,8 +366,22 @@ class Lidar:
         homenav.errors.InvalidParameterError
             A non-finite pose or time, or movers of mismatched shapes.
         """
+        return self.read(self.exact_ranges_m(world_grid, true_pose, movers_xy_m, movers_radii_m), t_s)
+
+    def read(self, exact_ranges_m: np.ndarray, t_s: float = 0.0) -> Scan:
+        """The scan the sensor reports of the noise-free ranges ``exact_ranges_m``
+        (:meth:`exact_ranges_m`): ``scan(...)`` is ``read(exact_ranges_m(...))``, with the same draws.
+
+        >>> lidar = Lidar("ideal", rng=0)
+        >>> exact = np.full(len(lidar.angles_rad), 2.0)
+        >>> float(lidar.read(exact, 0.5).ranges_m[0])
+        2.0
+        """
         t = check_finite("t_s", t_s)
-        true = self.exact_ranges_m(world_grid, true_pose, movers_xy_m, movers_radii_m)
+        true = np.asarray(exact_ranges_m, dtype=np.float64)
+        if true.shape != self._angles.shape:
+            raise InvalidParameterError(f"exact_ranges_m must hold {len(self._angles)} ranges, got shape "
+                                        f"{true.shape}")
         c = self.config
         n = len(true)
         hit = true < c.range_max_m
@@ -391,7 +405,7 @@ class Lidar:
 
 def exact_ranges_reference(world_grid: GridMap, pose, angles_rad, max_range_m: float, movers_xy_m=None,
                            movers_radii_m=None) -> np.ndarray:
-    """Plain-Python reference of the exact ranges (:func:`homenav.sim.sensors.range_scan`).
+    """Plain-Python reference of the exact ranges (:func:`homenav.maps.raycast.range_scan`).
 
     Per beam: walk the cells it enters from the origin's cell, in order (Amanatides & Woo), until
     an occupied cell, the map edge or ``max_range_m``; then the nearest entry into a mover disc.

@@ -83,7 +83,7 @@ Examples
 --------
 >>> import numpy as np
 >>> from homenav.maps import GridMap
->>> from homenav.sim.sensors import beam_angles, range_scan
+>>> from homenav.maps.raycast import beam_angles, range_scan
 >>> occ = np.zeros((50, 50), dtype=bool); occ[[0, -1], :] = True; occ[:, [0, -1]] = True  # a 5 m room
 >>> grid, angles, robot = GridMap(occ, 0.1), beam_angles(360), np.array([1.0, 2.5])
 >>> tracker = Tracker()
@@ -828,6 +828,24 @@ def tracking_quality(truth: Sequence[TruthStep], estimates: Sequence,
     >>> round(q.position_error_median_m, 3), round(q.velocity_error_median_mps, 3), q.id_switches
     (0.05, 0.1, 1)
     """
+    return _clear_mot(truth, estimates, match_m)[0]
+
+
+def tracking_errors(truth: Sequence[TruthStep], estimates: Sequence,
+                    match_m: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """``(position errors (m), velocity errors (m/s))`` of every match :func:`tracking_quality` makes
+    (to pool over episodes). Same arguments and errors.
+
+    >>> truth = [TruthStep(0.1 * k, [(1.0, 0.0)], [(0.0, 0.0)], [1]) for k in range(3)]
+    >>> est = [ObstacleSnapshot(np.array([[1.1, 0.0]]), np.zeros((1, 2)), np.array([0.2]), np.array([5]))] * 3
+    >>> tracking_errors(truth, est)[0].round(3).tolist()
+    [0.1, 0.1, 0.1]
+    """
+    _, pos, vel = _clear_mot(truth, estimates, match_m)
+    return np.array(pos), np.array(vel)
+
+
+def _clear_mot(truth, estimates, match_m: float) -> tuple[TrackingQuality, list[float], list[float]]:
     match = check_range("match_m", match_m, 1e-9, 10.0)
     truth, estimates = list(truth), list(estimates)
     if len(truth) != len(estimates):
@@ -888,7 +906,7 @@ def tracking_quality(truth: Sequence[TruthStep], estimates: Sequence,
     def stat(v: list[float], p: float) -> float:
         return float(np.percentile(v, p)) if v else math.nan
 
-    return TrackingQuality(
+    return (TrackingQuality(
         steps=len(truth), duration_s=duration, visible=visible, matches=len(pos_err),
         position_error_median_m=stat(pos_err, 50), position_error_p95_m=stat(pos_err, 95),
         velocity_error_median_mps=stat(vel_err, 50), velocity_error_p95_mps=stat(vel_err, 95),
@@ -896,4 +914,4 @@ def tracking_quality(truth: Sequence[TruthStep], estimates: Sequence,
         false_per_min=false_events * per_min, id_switches=switches,
         mota=1.0 - (misses + fps + switches) / visible if visible else math.nan,
         motp_m=float(np.mean(pos_err)) if pos_err else math.nan,
-    )
+    ), pos_err, vel_err)

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from homenav.fileio import atomic_save
-from homenav.plotting.style import COLORS, draw_grid, layout_map_figure, point_label
+from homenav.plotting.style import COLORS, draw_cells, draw_grid, layout_map_figure, point_label
 from homenav.plotting.view import view_limits_of
 
 _RUN_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
@@ -53,18 +53,24 @@ def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = No
         ax.scatter(j[:, 0], j[:, 1], s=26, c=COLORS["jump_points"], zorder=4,
                    label=point_label(result.scenario.planner), edgecolors="white", linewidths=0.5)
     if show_obstacles:
+        _draw_world_changes(ax, result)
         for k, spec in enumerate(result.scenario.obstacles):
             ax.plot([spec.start_xy_m[0], spec.end_xy_m[0]], [spec.start_xy_m[1], spec.end_xy_m[1]],
                     color="#777777", lw=5, alpha=0.25, zorder=2, solid_capstyle="round",
                     label="obstacle paths" if k == 0 else None)
-    used = np.unique(result.log.waypoint_index) if len(result.log) else np.zeros(0, dtype=int)
-    if len(used):
-        w = result.waypoints_xy_m[used]
+    # the waypoints as logged: a replan replaces the navigator's list, so indices alone are ambiguous
+    log = result.log
+    w = (np.unique(np.stack([log.waypoint_x_m, log.waypoint_y_m], axis=1), axis=0) if len(log)
+         else np.zeros((0, 2)))
+    if len(w):
         ax.scatter(w[:, 0], w[:, 1], s=70, facecolors="none", edgecolors=color, linewidths=1.5, zorder=5,
                    label="waypoints tracked")
     t = result.trajectory_xy_m
     ax.plot(t[:, 0], t[:, 1], color=color, lw=2, zorder=6,
             label=f"robot: {label} ({_end_label(result)})" if label else f"robot ({_end_label(result)})")
+    if getattr(result, "perception", None) is not None:
+        e = result.perception.est_xy_m
+        ax.plot(e[:, 0], e[:, 1], ":", color="black", lw=1.0, zorder=6, label="pose estimate")
     if not show_end:
         return
     obstacles = np.asarray(result.obstacle_xy_m)
@@ -76,6 +82,17 @@ def draw_episode(ax, result, color: str = _RUN_COLORS[0], label: str | None = No
     ax.annotate(f"{result.metrics.navigation_time_s:.1f} s", t[-1], xytext=(6, -10),
                 textcoords="offset points", fontsize=7, color=color, zorder=8, clip_on=True,
                 annotation_clip=True)
+
+
+def _draw_world_changes(ax, result) -> None:
+    """The world's cells the map lacks (unmapped objects, closed doors), in their own colour."""
+    s = result.scenario
+    if not (getattr(s, "unmapped", ()) or getattr(s, "closed_doors", ())):
+        return
+    grid = s.load_grid()
+    extra = s.world_grid().occupied & ~grid.occupied
+    draw_cells(ax, grid, extra, COLORS["unmapped"], alpha=0.9, zorder=2)
+    ax.plot([], [], "s", color=COLORS["unmapped"], label="not on the map (box, closed door)")
 
 
 def legend_handles(ax, n_runs: int) -> list:

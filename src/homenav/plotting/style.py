@@ -23,6 +23,7 @@ COLORS = {
     "jump_points": "#1d3557",
     "start": "#2a9d8f",
     "goal": "#e9c46a",
+    "unmapped": "#b5651d",  # what the world has and the map lacks (a box, a closed door)
 }
 
 

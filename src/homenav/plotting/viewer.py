@@ -96,6 +96,10 @@ class ViewerRun:
         path_xy_m / jump_points_xy_m: the global path and its points (``point_kind`` names them).
         obstacle_xy_m: ``(n + 1, k, 2)`` moving-obstacle centres; ``obstacle_radii_m`` ``(k,)``.
         samples: optional, one :class:`StepSamples` per step (``n`` of them).
+        perception: optional, what a LiDAR robot perceived (:func:`perception_layers`): its pose
+            estimate, its scans, its tracks and its local map's marks.
+        world_cells_xy_m: optional ``(c, 2)`` centres of the world's cells the map lacks (unmapped
+            objects, closed doors).
     """
 
     label: str
@@ -120,6 +124,8 @@ class ViewerRun:
     obstacle_radii_m: np.ndarray
     point_kind: str = "jump points"
     samples: tuple[StepSamples, ...] | None = None
+    perception: dict | None = None
+    world_cells_xy_m: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -168,6 +174,18 @@ def run_from_episode(result, label: str | None = None, samples=None) -> ViewerRu
         samples = [StepSamples(np.zeros((0, 1, 2)), -1, None) if rec is None else StepSamples(*rec)
                    for rec in result.samples]
     theta = np.append(np.asarray(log.theta_rad, dtype=float), float(result.final_state.theta_rad))
+    # the waypoints as logged, in order of first use: a replan replaces the navigator's list, so
+    # the logged indices alone may point past the first plan's waypoints
+    if n:
+        logged = np.stack([np.asarray(log.waypoint_x_m, float), np.asarray(log.waypoint_y_m, float)], axis=1)
+        wp_xy, first, wp_index = np.unique(logged, axis=0, return_index=True, return_inverse=True)
+        order = np.argsort(first)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        wp_xy, wp_index = wp_xy[order], rank[np.asarray(wp_index).reshape(-1)].astype(np.int64)
+    else:
+        wp_xy = np.asarray(result.waypoints_xy_m, dtype=float).reshape(-1, 2)
+        wp_index = np.zeros(0, dtype=np.int64)
     return ViewerRun(
         label=label if label is not None else f"{s.strategy} / {s.policy}",
         outcome=str(result.metrics.outcome),
@@ -183,15 +201,63 @@ def run_from_episode(result, label: str | None = None, samples=None) -> ViewerRu
         alpha=np.asarray(log.alpha, dtype=float),
         beta=np.asarray(log.beta, dtype=float),
         gamma=np.asarray(log.gamma, dtype=float),
-        waypoint_index=np.asarray(log.waypoint_index, dtype=np.int64),
-        waypoints_xy_m=np.asarray(result.waypoints_xy_m, dtype=float).reshape(-1, 2),
+        waypoint_index=wp_index,
+        waypoints_xy_m=wp_xy,
         path_xy_m=np.asarray(result.path_xy_m, dtype=float).reshape(-1, 2),
         jump_points_xy_m=np.asarray(result.jump_points_xy_m, dtype=float).reshape(-1, 2),
         obstacle_xy_m=np.asarray(result.obstacle_xy_m, dtype=float).reshape(n + 1, -1, 2),
         obstacle_radii_m=np.asarray(result.obstacle_radii_m, dtype=float).reshape(-1),
         point_kind=point_label(s.planner),
         samples=_normalise_samples(samples, n),
+        perception=perception_layers(result),
+        world_cells_xy_m=_world_cells(s),
     )
+
+
+def _world_cells(scenario) -> np.ndarray | None:
+    if not (getattr(scenario, "unmapped", ()) or getattr(scenario, "closed_doors", ())):
+        return None
+    grid = scenario.load_grid()
+    extra = np.argwhere(scenario.world_grid().occupied & ~grid.occupied)
+    return grid.cell_to_world(extra).reshape(-1, 2)
+
+
+def perception_layers(result) -> dict | None:
+    """The viewer's perception layers of an episode (None with ground-truth sensing): the pose
+    estimate ``est_xy_m`` ``(n + 1, 2)``; per scan (at steps ``scan_steps``) its returns as world
+    points seen from the estimate, the confirmed tracks ``(x, y, radius, 2-sigma ellipse a, b,
+    angle)`` and the local map's marked cells (centres); the cell size ``cell_m``."""
+    pl = getattr(result, "perception", None)
+    if pl is None:
+        return None
+    grid = result.scenario.load_grid()
+    pts, tracks, marks = [], [], []
+    for i, k in enumerate(pl.scan_steps):
+        r = pl.ranges_m[i].astype(np.float64)
+        ok = np.isfinite(r)
+        a = pl.angles_rad[ok] + pl.est_theta_rad[k]
+        x, y = pl.est_xy_m[k]
+        pts.append(np.stack([x + r[ok] * np.cos(a), y + r[ok] * np.sin(a)], axis=1))
+        snap, cov = pl.tracks[i], pl.track_cov_m2[i]
+        rows = []
+        for j in range(len(snap)):
+            w, v = np.linalg.eigh(cov[j]) if len(cov) > j else (np.zeros(2), np.eye(2))
+            sd = 2.0 * np.sqrt(np.maximum(w, 0.0))
+            rows.append([*snap.positions_xy_m[j], snap.radii_m[j], sd[1], sd[0],
+                         math.atan2(v[1, 1], v[0, 1])])
+        tracks.append(np.array(rows, dtype=float).reshape(-1, 6))
+        m = np.asarray(pl.marks[i]).reshape(-1, 2)
+        marks.append(grid.cell_to_world(m).reshape(-1, 2) if len(m) else np.zeros((0, 2)))
+    return {"est_xy_m": np.asarray(pl.est_xy_m, dtype=float), "scan_steps": np.asarray(pl.scan_steps),
+            "points": pts, "tracks": tracks, "marks": marks, "cell_m": float(grid.resolution_m)}
+
+
+def _ragged(parts: list, cols: int, dtype: str) -> dict:
+    """Rows of per-scan arrays as one array and its counts (for the page)."""
+    counts = np.array([len(p) for p in parts], dtype=np.int64)
+    rows = np.concatenate([np.asarray(p, dtype=float).reshape(-1, cols) for p in parts]) if parts else \
+        np.zeros((0, cols))
+    return {"counts": _array(counts, "i4"), "rows": _array(rows, dtype)}
 
 
 def _normalise_samples(samples, n: int) -> tuple[StepSamples, ...] | None:
@@ -393,8 +459,22 @@ def _run_data(run: ViewerRun, color: str, sample_budget: int) -> tuple[dict, lis
         "waypoint_index": _array(wp, "i4"), "waypoints": _f4(run.waypoints_xy_m),
         "path": _f4(run.path_xy_m), "points": _f4(run.jump_points_xy_m),
         "obstacles": _f4(obs), "obstacle_radii_m": [float(r) for r in run.obstacle_radii_m],
-        "samples": None,
+        "samples": None, "perception": None,
+        "world_cells": None if run.world_cells_xy_m is None else _f4(run.world_cells_xy_m),
     }
+    P = run.perception
+    if P is not None:
+        if np.shape(P["est_xy_m"]) != (n + 1, 2):
+            raise InvalidParameterError(f"viewer run '{run.label}': est_xy_m has shape "
+                                        f"{np.shape(P['est_xy_m'])}, expected {(n + 1, 2)}")
+        data["perception"] = {
+            "est": _f4(P["est_xy_m"]), "scan_steps": _array(np.asarray(P["scan_steps"]), "i4"),
+            "cell_m": P["cell_m"],
+            # returns stored to a centimetre (two bytes a coordinate within 327 m of the origin)
+            "points": _ragged([np.round(np.asarray(p) * 100.0) for p in P["points"]], 2, "i2")
+            if _fits_cm(P["points"]) else _ragged(P["points"], 2, "f4"),
+            "points_unit_m": 0.01 if _fits_cm(P["points"]) else 1.0,
+            "tracks": _ragged(P["tracks"], 6, "f4"), "marks": _ragged(P["marks"], 2, "f4")}
     if run.samples is not None:
         if len(run.samples) != n:
             raise InvalidParameterError(
@@ -406,6 +486,10 @@ def _run_data(run: ViewerRun, color: str, sample_budget: int) -> tuple[dict, lis
             notes.append(f"{run.label}: the DWA's samples are thinned to every {stride}th of each step "
                          f"(the chosen one always kept) to keep the page small.")
     return data, notes
+
+
+def _fits_cm(parts) -> bool:
+    return all(not len(p) or float(np.abs(p).max()) < 327.0 for p in parts)
 
 
 def _page(payload: dict) -> str:

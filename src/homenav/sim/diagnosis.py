@@ -10,6 +10,12 @@ Every episode ends in exactly one *cause*:
     the global planner found no path.
 ``wall-collision`` / ``mover-collision``
     the robot touched a static obstacle (or left the map) / a moving obstacle.
+``unseen-collision``
+    (a robot sensing through a LiDAR) it hit something that was not in its perception the step
+    before: a wall neither on its map nor in its local map, a mover it had no track of.
+``blocked``
+    what the robot saw blocks its route (a box, a closed door) and no other route is known: the
+    episode ends :data:`homenav.sim.navigator.BLOCKED_AFTER_S` after it first saw so.
 ``stall``
     time ran out and, over the last ``window_s`` seconds, the robot neither got ``min_progress_m``
     closer to the goal (along the map) nor travelled ``oscillation_length_m``: it stood, or crept.
@@ -38,8 +44,8 @@ from homenav.local.progress import window_progress_m
 from homenav.maps.grid import GridMap
 
 #: every cause an episode can end in, in the order the benchmark tables list them
-CAUSES = ("reached", "stall", "oscillation", "wall-collision", "mover-collision", "timeout-progressing",
-          "no-path", "refused")
+CAUSES = ("reached", "stall", "oscillation", "wall-collision", "mover-collision", "unseen-collision",
+          "blocked", "timeout-progressing", "no-path", "refused")
 #: the causes that count as a failure
 FAILURES = CAUSES[1:]
 
@@ -101,7 +107,7 @@ def diagnose(outcome: str, reason: str, t_s: np.ndarray, xy_m: np.ndarray, goal_
     Parameters
     ----------
     outcome : str
-        The episode's outcome (``reached``, ``collision``, ``timeout``, ``no-path``).
+        The episode's outcome (``reached``, ``collision``, ``blocked``, ``timeout``, ``no-path``).
     reason : str
         Its reason text (a collision's names what was hit).
     t_s : array (n,)
@@ -112,7 +118,7 @@ def diagnose(outcome: str, reason: str, t_s: np.ndarray, xy_m: np.ndarray, goal_
         Cost-to-go to the goal at each pose.
     window_s, min_progress_m, oscillation_length_m : float
         The stall/oscillation thresholds (module docstring).
-    collision_kind : {"wall", "mover"}, optional
+    collision_kind : {"wall", "mover", "unseen"}, optional
         What a collision hit; read from ``reason`` when not given.
 
     Returns
@@ -130,6 +136,8 @@ def diagnose(outcome: str, reason: str, t_s: np.ndarray, xy_m: np.ndarray, goal_
         return Diagnosis("no-path", 0.0, end_x, end_y, reason)
     if outcome == "refused":
         return Diagnosis("refused", 0.0, math.nan, math.nan, reason)
+    if outcome == "blocked":
+        return Diagnosis("blocked", end_t, end_x, end_y, reason)
     if outcome == "collision":
         kind = collision_kind or ("mover" if "moving obstacle" in reason else "wall")
         return Diagnosis(f"{kind}-collision", end_t, end_x, end_y, reason)

@@ -39,13 +39,15 @@ from homenav.limits import check_seed, steps_for
 from homenav.local.robot import RobotState, wrap_angle
 from homenav.local.robot import step as robot_step
 from homenav.local.types import Command, ObstacleSnapshot
-from homenav.maps.distance import point_polyline_distance
+from homenav.maps.distance import point_polyline_distance, static_clearance_m
 from homenav.sim.navigator import NO_WEIGHTS, Decision, Navigator
 from homenav.sim.obstacles import MovingObstacles
 from homenav.sim.scenario import Scenario
+from homenav.sim.sensing import Perceived, PerceptionRecorder, RobotSensing, TruthMarks
 from homenav.sim.stack import build_stack
 from homenav.sim.steplog import EpisodeResult, StepLog, StepRecorder, empty_log, episode_metrics
-from homenav.sim.world import World
+from homenav.sim.world import World, touched_cells
+from homenav.sim.world import world_grid as world_grid_of
 
 __all__ = ["Episode", "EpisodeEndedError", "EpisodeResult", "Observation", "StepLog", "run_episode"]
 
@@ -134,7 +136,8 @@ class Episode:
         """Build the stack, plan the global route and place robot and obstacles; returns the robot's
         start state."""
         s = self.scenario
-        obstacle_ss, policy_ss = np.random.SeedSequence(self.seed).spawn(2)
+        # spawn(3)'s first two children are spawn(2)'s: adding the sensing stream changed no episode
+        obstacle_ss, policy_ss, sensing_ss = np.random.SeedSequence(self.seed).spawn(3)
         self.stack = stack = build_stack(s, policy_ss)
         self.grid, self.robot, self.dt_s = stack.grid, stack.robot, stack.robot.dt_s
         self.start_xy = np.array(s.start_xy_m, dtype=float)
@@ -144,7 +147,14 @@ class Episode:
         self.navigator: Navigator | None = None
         self.obstacles = MovingObstacles(s.obstacles, np.random.default_rng(obstacle_ss),
                                          s.obstacle_redraw_period_s, s.obstacle_motion)
-        self.world = World(self.grid, self.obstacles, self.robot.radius_m, s.sensing_range_m)
+        world_grid = world_grid_of(self.grid, s.unmapped, s.closed_doors)
+        self.world = World(world_grid, self.obstacles, self.robot.radius_m, s.sensing_range_m)
+        self._truth_marks = (TruthMarks(self.grid, world_grid, s.sensing_range_m)
+                             if world_grid is not self.grid and not s.sensing.hides_truth else None)
+        self.sensing: RobotSensing | None = None
+        self._perception: PerceptionRecorder | None = None
+        self._perceived: tuple[int, Perceived] | None = None
+        self._blocked: tuple[float, float, float] | None = None
         self._k = 0
         self._outcome, self._reason, self._collision_kind = "", "", ""
         self._last_cmd = Command(0.0, 0.0)
@@ -164,6 +174,9 @@ class Episode:
             d = self.waypoints_xy[0] - self.start_xy
             heading = math.atan2(d[1], d[0]) if np.hypot(*d) > 1e-12 else 0.0
         self.state = RobotState(float(self.start_xy[0]), float(self.start_xy[1]), wrap_angle(heading))
+        if s.sensing.hides_truth:
+            self.sensing = RobotSensing(s.sensing, self.grid, self.robot, self.state, sensing_ss)
+            self._perception = PerceptionRecorder(self._max_steps, self.sensing)
         self._record = StepRecorder(self._max_steps, len(s.obstacles), self.start_xy,
                                     self.obstacles.positions_xy_m, self.dt_s, self.record_samples)
         return self.state
@@ -187,7 +200,7 @@ class Episode:
 
     @property
     def outcome(self) -> str:
-        """``""`` while running, then ``reached``, ``collision``, ``timeout`` or ``no-path``."""
+        """``""`` while running, then ``reached``, ``collision``, ``blocked``, ``timeout`` or ``no-path``."""
         return self._outcome
 
     @property
@@ -270,13 +283,33 @@ class Episode:
         cached = self._observed
         if cached is not None and cached[0] == k and cached[1].waypoint_index == self.navigator_index:
             return cached[1]
-        dist, snap = self._sense()
-        gd = self._goal_distance(self.state.xy) if self.plan.found else math.inf
-        obs = Observation(k * self.dt_s, k, self.state, self.waypoint_index, self.waypoint_xy_m,
-                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(dist.static_m),
-                          float(gd))
+        p = self._perceive()
+        if self.sensing is None:
+            dist, snap = self._sense()
+            static = float(dist.static_m)
+        else:
+            snap = p.movers
+            static = static_clearance_m(p.view if p.view is not None else self.grid, p.state.xy)
+        gd = self._goal_distance(p.state.xy) if self.plan.found else math.inf
+        obs = Observation(k * self.dt_s, k, p.state, self.waypoint_index, self.waypoint_xy_m,
+                          (float(self.goal_xy[0]), float(self.goal_xy[1])), snap, float(static), float(gd))
         self._observed = (k, obs)
         return obs
+
+    @property
+    def scan(self):
+        """The robot's latest LiDAR scan at the current step (:class:`homenav.perception.lidar.Scan`;
+        None when it senses the truth)."""
+        self._check_started("scan")
+        return None if self.sensing is None else self._perceive().scan
+
+    @property
+    def known_grid(self):
+        """The map as the robot knows it now: the map, with what its sensors saw that the map lacks
+        marked (:class:`homenav.maps.grid.MarkedGrid`), or the map itself."""
+        self._check_started("known_grid")
+        view = self._perceive().view
+        return self.grid if view is None else view
 
     @property
     def pending(self) -> Decision | None:
@@ -300,24 +333,53 @@ class Episode:
         """
         self._check_running()
         if self._pending is None or self._pending[0] != self._k:
-            k, state = self._k, self.state
+            k = self._k
+            p = self._perceive()
+            assert self.navigator is not None  # running: there is a route
+            dec = self.navigator.decide(k * self.dt_s, p.decide_state, p.decide_movers, self._last_cmd,
+                                        max(0.0, self._nearest_m(p) - self.robot.radius_m), p.view,
+                                        p.pose_std_m)
+            self._pending = (k, dec)
+        return self._pending[1]
+
+    def _nearest_m(self, p: Perceived) -> float:
+        """The distance from the robot's centre to the nearest obstacle it knows of."""
+        if self.sensing is None:
             dist, snap = self._sense()
             near = dist.static_m
             if len(snap):
                 near = min(near, float(np.min(dist.movers_m[dist.movers_m <= self.world.sensing_range_m])))
-            assert self.navigator is not None  # running: there is a route
-            dec = self.navigator.decide(k * self.dt_s, state, snap, self._last_cmd,
-                                        max(0.0, near - self.robot.radius_m))
-            self._pending = (k, dec)
-        return self._pending[1]
+            return near
+        st, m = p.decide_state, p.decide_movers
+        near = static_clearance_m(p.view if p.view is not None else self.grid, st.xy)
+        if len(m):
+            d = np.hypot(m.positions_xy_m[:, 0] - st.x_m, m.positions_xy_m[:, 1] - st.y_m) - m.radii_m
+            near = min(near, float(d.min()))
+        return near
 
     def _sense(self):
-        """``(Distances, ObstacleSnapshot)`` of the current step (measured once per step)."""
+        """``(Distances, ObstacleSnapshot)`` of the current step, the truth (measured once per step)."""
         if self._sensed is None or self._sensed[0] != self._k:
             xy = (self.state.x_m, self.state.y_m)
             dist = self.world.measure(xy)
             self._sensed = (self._k, dist, self.world.perceive(xy, dist))
         return self._sensed[1], self._sensed[2]
+
+    def _perceive(self) -> Perceived:
+        """What the robot knows at the current step (once per step): the truth, or its senses'."""
+        k = self._k
+        if self._perceived is not None and self._perceived[0] == k:
+            return self._perceived[1]
+        if self.sensing is None:
+            _, snap = self._sense()
+            view = None if self._truth_marks is None else self._truth_marks.view(self.state.xy)
+            p = Perceived(self.state, snap, view)
+        else:
+            p = self.sensing.perceive(k, k * self.dt_s, self.state, self.world)
+            assert self._perception is not None
+            self._perception.record(k, p, self.world)
+        self._perceived = (k, p)
+        return p
 
     def _check_started(self, what: str) -> None:
         if not self._started:
@@ -363,13 +425,20 @@ class Episode:
         k, state = self._k, self.state
         dist, _ = self._sense()
         clearance = self.world.clearance_m(state.xy, dist)
-        dec = self.decide() if command is None else self._external(command, state)
+        p = self._perceive()
+        dec = self.decide() if command is None else self._external(command, p.decide_state)
         self._pending = None
         seen = self._observed
-        gd = seen[1].goal_distance_m if seen is not None and seen[0] == k else self._goal_distance(state.xy)
+        gd = (seen[1].goal_distance_m if seen is not None and seen[0] == k and self.sensing is None
+              else self._goal_distance(state.xy))
         self._record.record(k, state, dec, clearance, gd)
         cmd = dec.command
-        self.state = robot_step(state, cmd.v_mps, cmd.omega_radps, self.dt_s)
+        if self.sensing is None:
+            self.state = robot_step(state, cmd.v_mps, cmd.omega_radps, self.dt_s)
+        else:
+            self.state = self.sensing.actuate(state, cmd.v_mps, cmd.omega_radps, self.dt_s)
+        if dec.blocked is not None:
+            self._blocked = dec.blocked
         self.obstacles.advance(self.dt_s)
         self._last_cmd = cmd
         self._k = k = k + 1
@@ -385,13 +454,38 @@ class Episode:
         gd = math.hypot(self.state.x_m - self.goal_xy[0], self.state.y_m - self.goal_xy[1])
         tol = self.scenario.goal_tolerance_m
         if hit:
-            self._outcome, self._collision_kind = "collision", kind
-            self._reason = f"{hit} at t = {k * self.dt_s:.1f} s"
+            unseen = self.sensing is not None and not self._was_seen(kind)
+            self._outcome, self._collision_kind = "collision", "unseen" if unseen else kind
+            self._reason = f"{hit} at t = {k * self.dt_s:.1f} s" + (
+                " (not in the robot's perception the step before)" if unseen else "")
         elif gd <= tol:
             self._outcome = "reached"
             self._reason = f"goal reached within {tol:g} m at t = {k * self.dt_s:.1f} s"
+        elif self._blocked is not None:
+            x, y, since = self._blocked
+            self._outcome = "blocked"
+            self._reason = (f"the route is blocked near ({x:.2f}, {y:.2f}) m since t = {since:.1f} s and no "
+                            f"other route is known (t = {k * self.dt_s:.1f} s)")
         elif k >= self._max_steps:
             self._outcome, self._reason = "timeout", f"time limit {self.scenario.time_limit_s:g} s reached"
+
+    def _was_seen(self, kind: str) -> bool:
+        """Whether what the robot (now in collision) hit was in its perception of the step before:
+        a wall on the map or in its local map's marks; a mover it had a track of."""
+        p = self._perceived[1] if self._perceived is not None else None
+        x, y = self.state.x_m, self.state.y_m
+        if kind == "mover":
+            md = self.world.moving_distances_m((x, y))
+            j = int(np.argmin(md))
+            c, r = self.obstacles.positions_xy_m[j], float(self.obstacles.radii_m[j])
+            m = p.movers if p is not None else None
+            if m is None or not len(m):
+                return False
+            return bool((np.hypot(m.positions_xy_m[:, 0] - c[0], m.positions_xy_m[:, 1] - c[1])
+                         <= r + m.radii_m + 0.3).any())
+        known = self.grid.occupied if p is None or p.view is None else p.view.occupied
+        touched = touched_cells(self.world.grid, (x, y), self.robot.radius_m)
+        return bool(known[touched[:, 0], touched[:, 1]].any()) if len(touched) else True
 
     def _external(self, command, state: RobotState) -> Decision:
         """A caller's command, clipped to the dynamic window, as a Decision."""
@@ -448,9 +542,13 @@ class Episode:
                                   rec.fallback_steps, gd, len(self.waypoints_xy), rec.recovery_steps,
                                   self._collision_kind, nav.replans, nav.recoveries)
         gdist = np.append(steplog.goal_distance_m, self._goal_distance(self.state.xy))
+        perception = None
+        if self.sensing is not None and self._perception is not None:
+            self._perception.final(n, self.sensing.estimate_pose(), self.sensing.pose_std_m)
+            perception = self._perception.log(n, self.dt_s)
         return EpisodeResult(s, self.seed, metrics, steplog, traj, rec.movers[: n + 1].copy(), radii,
                              self.state, self.path_xy, self.jump_xy, self.waypoints_xy, self.plan, gdist,
-                             rec.samples)
+                             rec.samples, perception)
 
 
 def run_episode(scenario: Scenario, seed: int | None = None,

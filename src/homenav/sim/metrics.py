@@ -16,7 +16,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-OUTCOMES = ("reached", "collision", "timeout", "no-path")
+OUTCOMES = ("reached", "collision", "blocked", "timeout", "no-path")
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,8 @@ class EpisodeMetrics:
     #: steps whose command came from the DWA's stall recovery or a recovery behaviour (not counted
     #: in ``fallback_steps``)
     recovery_steps: int = 0
-    #: what a collision hit: ``"wall"`` (static obstacle, map edge) or ``"mover"``; ``""`` otherwise
+    #: what a collision hit: ``"wall"`` (static obstacle, map edge) or ``"mover"``; ``"unseen"``
+    #: when the robot senses through a LiDAR and what it hit was not in its perception; ``""`` otherwise
     collision_with: str = ""
     #: global replans and recovery behaviours started (the navigator's recovery sequence)
     replans: int = 0

@@ -35,6 +35,7 @@ from homenav.local.progress import ProgressChecker
 from homenav.local.recovery import BackUp, Spin, Wait
 from homenav.local.robot import RobotState, wrap_angle
 from homenav.local.types import Command, ObstacleSnapshot, Weights
+from homenav.maps.grid import GridMap
 from homenav.sim.route import Route, with_segments_blocked
 
 if TYPE_CHECKING:
@@ -60,10 +61,18 @@ class Decision:
     replanned: bool = False
     behaviour_started: str = ""
     extra: dict = field(default_factory=dict)
+    #: the route is blocked by what the sensors saw and no other exists: ``(x, y, since_s)``
+    blocked: tuple[float, float, float] | None = None
 
 
 #: the weights logged for a step whose command no weight policy chose
 NO_WEIGHTS = Weights(1 / 3, 1 / 3, 1 - 2 / 3)
+#: how far ahead along the route the sensors' marks are watched for (m)
+ROUTE_WATCH_M = 3.0
+#: a mark this close to the route (a fraction of the robot radius) blocks it
+ROUTE_BLOCK_FRACTION = 0.5
+#: with no route round what the sensors saw for this long, the episode ends ``blocked`` (s)
+BLOCKED_AFTER_S = 10.0
 #: a mover whose surface is this close to the robot's centre stretches the stall check's window
 MOVER_NEAR_M = 1.5
 #: ... by this factor
@@ -103,6 +112,9 @@ class Navigator:
             self.goal_field = distance_field if self.config.costmap_penalty == 0 else self._field_of(route)
         self._behaviour: Spin | BackUp | Wait | None = None
         self._behaviour_name = ""
+        self._view: GridMap | None = None
+        self._marks_seen: int = -1
+        self._blocked: tuple[float, float, float] | None = None
         self._next_recovery = 0
         self._last_weights: Weights | None = None
         self.replans = 0
@@ -138,9 +150,10 @@ class Navigator:
         """A new route from where the robot is; with ``blocked`` ``(k, 4)`` segments (movers' lanes,
         or a point as a zero-length segment) round everything within ``half_width_m`` of them,
         which the navigation function then avoids too. False (nothing changed) if there is none."""
-        grid = self.grid
+        base = self.grid if self._view is None else self._view   # what the sensors saw counts too
+        grid = base
         if blocked is not None and len(blocked):
-            grid = with_segments_blocked(self.grid, blocked, half_width_m, keep_xy=state.xy,
+            grid = with_segments_blocked(base, blocked, half_width_m, keep_xy=state.xy,
                                          keep_m=2 * self.robot.radius_m + self.grid.resolution_m)
         route = self.stack.router.plan(state.xy, grid)
         if not route.found:
@@ -171,8 +184,13 @@ class Navigator:
         return new_idx, switched, rho
 
     def decide(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, last_command: Command,
-               clearance_now_m: float) -> Decision:
-        """The command of the step at ``t_s`` (module docstring)."""
+               clearance_now_m: float, view: GridMap | None = None, pose_std_m: float = 0.0) -> Decision:
+        """The command of the step at ``t_s`` (module docstring). ``view``: the map with what the
+        sensors saw marked (None: the map is the world); ``pose_std_m``: the uncertainty of ``state``'s
+        position (0: it is the truth)."""
+        if view is not None:
+            self._view = view
+            self._watch_route(t_s, state, view)
         idx, switched, rho = self.select_waypoint(state)
         wp = (float(self.waypoints[idx, 0]), float(self.waypoints[idx, 1]))
         gd = math.nan if self.guide is None else self.guide.goal_distance_here(state.xy)
@@ -187,8 +205,9 @@ class Navigator:
                 self.progress.reset(t_s, gd)
         # the robot's one projection on the route this step (the clearance critic and the shim read it)
         route_s = None if self.tracker is None else self.tracker.update(state.xy)
-        ctx = StepContext(state, wp, self.grid, self.robot, snapshot, prediction, self.guide, last_command,
-                          clearance_now_m, self.waypoints[-1], self.stack.goal_tolerance_m, route_s)
+        ctx = StepContext(state, wp, self.grid if view is None else view, self.robot, snapshot, prediction,
+                          self.guide, last_command, clearance_now_m, self.waypoints[-1],
+                          self.stack.goal_tolerance_m, route_s, self._pose_margin(route_s, pose_std_m))
         ev = self.dwa.evaluate(ctx)
         w = self.stack.policy.weights(policy_context(ev, rho))
         self._last_weights = w
@@ -202,7 +221,46 @@ class Navigator:
                 cmd, mode = c, "rotate"
         dec = Decision(cmd, w, idx, switched, rho, mode, wp, ev, gd)
         self._check_progress(t_s, state, snapshot, prediction.lanes, dec)
+        if self._blocked is not None and t_s - self._blocked[2] >= BLOCKED_AFTER_S:
+            dec.blocked = self._blocked
         return dec
+
+    def _pose_margin(self, route_s: float | None, pose_std_m: float) -> float:
+        """The clearance the robot keeps for its pose uncertainty: ``pose_margin_sigmas`` standard
+        deviations, but no more than the route's own room where it passes (a narrow door)."""
+        if pose_std_m <= 0.0:
+            return 0.0
+        margin = self.stack.pose_margin_sigmas * pose_std_m
+        if self.guide is not None and route_s is not None:
+            room = self.guide.route_clearance_at(route_s, 0.5, 0.3) - self.robot.radius_m - 0.01
+            margin = min(margin, max(room, 0.0))
+        return margin
+
+    def _watch_route(self, t_s: float, state: RobotState, view: GridMap) -> None:
+        """What the sensors saw on the route ahead (a box, a closed door): replan round it; with no
+        route round it, note since when (the episode ends ``blocked`` after :data:`BLOCKED_AFTER_S`)."""
+        from homenav.maps.distance import marks_clearance
+
+        marks = getattr(view, "marks_xy_m", None)
+        if marks is None or not len(marks) or self.tracker is None:
+            self._blocked = None
+            return
+        s0 = self.tracker.s_m
+        step = 0.5 * self.grid.resolution_m
+        ahead = np.array([self.tracker.point_at(s) for s in np.arange(s0, s0 + ROUTE_WATCH_M, step)])
+        d = marks_clearance(ahead, marks, 0.5 * self.grid.resolution_m)
+        if d.min() >= ROUTE_BLOCK_FRACTION * self.robot.radius_m:
+            self._blocked = None
+            return
+        if len(marks) == self._marks_seen and self._blocked is not None:
+            return  # nothing new seen since the last try: no new route either
+        self._marks_seen = len(marks)
+        if self.replan(state):
+            self._blocked = None
+            return
+        if self._blocked is None:
+            k = int(np.argmin(d))
+            self._blocked = (float(ahead[k, 0]), float(ahead[k, 1]), float(t_s))
 
     def _check_progress(self, t_s: float, state: RobotState, snapshot: ObstacleSnapshot, lanes,
                         dec: Decision) -> None:

@@ -69,6 +69,8 @@ from homenav.sim.obstacles import ObstacleSpec
 from homenav.sim.pieces import (
     check_pieces,
 )
+from homenav.sim.sensing import SensingConfig
+from homenav.sim.world import ClosedDoor, UnmappedObject, world_grid
 
 #: The paper-scenario obstacles on the home map (metres): living room, top-right room.
 PAPER_OBSTACLES = (
@@ -118,6 +120,13 @@ class Scenario:
     #: What the unknown cells of a map loaded from a file become: ``"occupied"`` (the safe
     #: default) or ``"free"`` (only ROS maps have unknown cells; a GridMap is used as given).
     unknown: str = "occupied"
+    #: How the robot senses the world (:class:`homenav.sim.sensing.SensingConfig`): the truth
+    #: (``"ground-truth"``, the paper's setting) or a LiDAR with odometry (``"lidar"``).
+    sensing: SensingConfig = field(default_factory=SensingConfig)
+    #: Static objects in the world that the map does not have (:class:`homenav.sim.world.UnmappedObject`).
+    unmapped: tuple[UnmappedObject, ...] = ()
+    #: Doors closed in the world, open on the map (:class:`homenav.sim.world.ClosedDoor`).
+    closed_doors: tuple[ClosedDoor, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.map, GridMap):
@@ -136,6 +145,12 @@ class Scenario:
         if not all(isinstance(o, ObstacleSpec) for o in obs):
             raise ScenarioError("scenario obstacles must be ObstacleSpec objects")
         object.__setattr__(self, "obstacles", obs)
+        object.__setattr__(self, "sensing", SensingConfig.coerce(self.sensing))
+        for key, cls in (("unmapped", UnmappedObject), ("closed_doors", ClosedDoor)):
+            items = tuple(getattr(self, key))
+            if not all(isinstance(o, cls) for o in items):
+                raise ScenarioError(f"scenario {key} must be {cls.__name__} objects")
+            object.__setattr__(self, key, items)
         if not isinstance(self.robot, RobotConfig):
             raise ScenarioError(f"scenario robot must be a RobotConfig, got {type(self.robot).__name__}")
         if not isinstance(self.unknown, str) or self.unknown not in ("occupied", "free"):
@@ -261,9 +276,36 @@ class Scenario:
                     f"obstacle {k} starts at {_fmt(o.start_xy_m)}, overlapping the robot at the start "
                     f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
                 )
+        _check_world_changes(s, grid)
         check_pieces((s.strategy, s.effective_strategy_params()), (s.planner, s.planner_params),
                      (s.policy, s.policy_params), s.effective_dwa_params(), s.effective_navigator_params())
         return s
+
+    def world_grid(self) -> GridMap:
+        """The world's truth: the map with the unmapped objects and closed doors in it."""
+        return world_grid(self.load_grid(), self.unmapped, self.closed_doors)
+
+
+def _check_world_changes(s: Scenario, grid: GridMap) -> None:
+    """Unmapped objects and closed doors inside the map, and clear of the robot's start and goal."""
+    from homenav.maps.distance import static_clearance_m
+
+    for k, o in enumerate(s.unmapped):
+        _check_point(grid, o.centre_xy_m, f"unmapped object {k} centre", err=ScenarioError)
+    for k, d in enumerate(s.closed_doors):
+        for end in ("a", "b"):
+            xy = getattr(d, f"{end}_xy_m")
+            left, right, bottom, top = grid.extent_m()
+            if not (left <= xy[0] <= right and bottom <= xy[1] <= top):
+                raise ScenarioError(f"closed door {k} end {end} {_fmt(xy)} is outside the map")
+    if not s.unmapped and not s.closed_doors:
+        return
+    world = s.world_grid()
+    r = s.robot.radius_m
+    for what, xy in (("start", s.start_xy_m), ("goal", s.goal_xy_m)):
+        if static_clearance_m(world, xy) < r - CONTACT_TOLERANCE_M:
+            raise ScenarioError(f"an unmapped object or closed door is on the robot at the {what} {_fmt(xy)} "
+                                f"(closer than its radius {r:g} m)")
 
 
 def _check_goal_reachable(s: Scenario, grid: GridMap, d_goal: float) -> None:

@@ -32,7 +32,8 @@ from homenav.sim.scenario import Scenario
 _TOP_KEYS = {
     "name", "map", "map_resolution_m", "start", "goal", "start_heading_deg", "start_heading_rad", "seed",
     "obstacles", "obstacle_redraw_period_s", "obstacle_motion", "robot", "planner", "strategy", "policy",
-    "dwa", "limits", "plan_inflation_m", "config", "navigator", "unknown",
+    "dwa", "limits", "plan_inflation_m", "config", "navigator", "unknown", "sensing", "unmapped",
+    "closed_doors",
 }
 _LIMIT_KEYS = {"time_s": "time_limit_s", "goal_tolerance_m": "goal_tolerance_m",
                "sensing_range_m": "sensing_range_m"}
@@ -91,7 +92,7 @@ def scenario_from_dict(data: dict, path: str | os.PathLike = "<scenario>") -> Sc
                                  key=_key(key))
     f = _FieldReader(path)
     kw: dict = {}
-    for reader in (_read_where, _read_query, _read_movers, _read_pieces, _read_limits):
+    for reader in (_read_where, _read_query, _read_movers, _read_pieces, _read_limits, _read_world):
         kw.update(reader(data, f, kw))
     _check_pieces_named(kw, path)
     try:
@@ -217,6 +218,54 @@ def _read_limits(data: dict, f: _FieldReader, kw: dict) -> dict:
     return out
 
 
+def _read_world(data: dict, f: _FieldReader, kw: dict) -> dict:
+    """``sensing`` (a mode, ``lidar:PRESET`` or a mapping), ``unmapped`` (objects the map does not
+    have: ``{centre: [x, y], size_m: [w, h], name: ...}``) and ``closed_doors`` (``[x1, y1, x2, y2]``
+    or ``{a: [x, y], b: [x, y]}``)."""
+    from homenav.sim.sensing import SensingConfig
+    from homenav.sim.world import ClosedDoor, UnmappedObject
+
+    out: dict = {}
+    if "sensing" in data:
+        try:
+            out["sensing"] = SensingConfig.coerce(data["sensing"])
+        except HomenavError as exc:
+            raise f.bad("sensing", str(exc)) from None
+    if "unmapped" in data:
+        items = data["unmapped"]
+        if not isinstance(items, list):
+            raise f.bad("unmapped", f"must be a list of objects, got {shorten(items)}")
+        objs = []
+        for k, o in enumerate(items):
+            key = f"unmapped[{k}]"
+            if not isinstance(o, dict) or "centre" not in o or set(o) - {"centre", "size_m", "name"}:
+                raise f.bad(key, f"must be a mapping with centre and optionally size_m, name, "
+                            f"got {shorten(o)}")
+            size = f.pair(f"{key}.size_m", o["size_m"]) if "size_m" in o else (0.4, 0.4)
+            try:
+                centre = f.pair(f"{key}.centre", o["centre"])
+                objs.append(UnmappedObject(centre, size, str(o.get("name", "box"))[:60]))
+            except HomenavError as exc:
+                raise f.bad(key, str(exc)) from None
+        out["unmapped"] = tuple(objs)
+    if "closed_doors" in data:
+        items = data["closed_doors"]
+        if not isinstance(items, list):
+            raise f.bad("closed_doors", f"must be a list of doors, got {shorten(items)}")
+        doors = []
+        for k, d in enumerate(items):
+            key = f"closed_doors[{k}]"
+            if isinstance(d, dict) and set(d) == {"a", "b"}:
+                a, b = f.pair(f"{key}.a", d["a"]), f.pair(f"{key}.b", d["b"])
+            elif isinstance(d, list) and len(d) == 4:
+                a, b = f.pair(key, d[:2]), f.pair(key, d[2:])
+            else:
+                raise f.bad(key, f"must be [x1, y1, x2, y2] or {{a: [x, y], b: [x, y]}}, got {shorten(d)}")
+            doors.append(ClosedDoor(a, b))
+        out["closed_doors"] = tuple(doors)
+    return out
+
+
 def _check_pieces_named(kw: dict, path: Path) -> None:
     """Names and parameters need no map: build each piece once here, so that the error names the key."""
     checks = (("planner", build_planner), ("strategy", build_strategy), ("policy", build_policy))
@@ -337,7 +386,7 @@ def _read_choice(key: str, v, path: Path) -> tuple[str, dict]:
 
 def scenario_to_dict(s: Scenario) -> dict:
     """The file layout of :func:`load_scenario` for ``s`` (for metrics records and round trips)."""
-    out = {
+    out: dict[str, Any] = {
         "name": s.name, "map": s.map_label, "start": list(s.start_xy_m) if s.start_xy_m else None,
         "goal": list(s.goal_xy_m) if s.goal_xy_m else None, "seed": s.seed,
         "obstacles": [{"start": list(o.start_xy_m), "end": list(o.end_xy_m), "radius_m": o.radius_m,
@@ -355,6 +404,16 @@ def scenario_to_dict(s: Scenario) -> dict:
     }
     if s.navigator_params:
         out["navigator"] = dict(s.navigator_params)
+    if s.sensing.hides_truth:
+        c = s.sensing
+        out["sensing"] = {"mode": c.mode, "lidar": dataclasses.asdict(c.lidar_config),
+                          "motion_noise": dataclasses.asdict(c.motion_config), "localization": c.localization,
+                          "pose_margin_sigmas": c.pose_margin_sigmas}
+    if s.unmapped:
+        out["unmapped"] = [{"centre": list(o.centre_xy_m), "size_m": list(o.size_m), "name": o.name}
+                           for o in s.unmapped]
+    if s.closed_doors:
+        out["closed_doors"] = [[*d.a_xy_m, *d.b_xy_m] for d in s.closed_doors]
     if s.map_resolution_m is not None:
         out["map_resolution_m"] = s.map_resolution_m
     if s.unknown != "occupied":

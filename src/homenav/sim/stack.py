@@ -52,6 +52,8 @@ class NavigationStack:
     shim: RotationShim | None
     costmap: Costmap | None
     goal_tolerance_m: float
+    #: the clearance kept for the pose uncertainty, in its standard deviations (0: the truth)
+    pose_margin_sigmas: float = 0.0
 
 
 def build_stack(scenario: Scenario, seed_seq: np.random.SeedSequence) -> NavigationStack:
@@ -81,4 +83,5 @@ def build_stack(scenario: Scenario, seed_seq: np.random.SeedSequence) -> Navigat
         policy=build_policy(s.policy, s.policy_params, seed_seq),
         dwa=build_dwa({"sensing_range_m": s.sensing_range_m, **s.effective_dwa_params()}, robot),
         navigator_config=nav, predictor=make_predictor(nav.prediction), shim=shim, costmap=costmap,
-        goal_tolerance_m=s.goal_tolerance_m)
+        goal_tolerance_m=s.goal_tolerance_m,
+        pose_margin_sigmas=s.sensing.pose_margin_sigmas if s.sensing.hides_truth else 0.0)

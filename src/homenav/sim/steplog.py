@@ -21,6 +21,7 @@ from homenav.sim.navigator import MODES, Decision
 
 if TYPE_CHECKING:
     from homenav.sim.scenario import Scenario
+    from homenav.sim.sensing import PerceptionLog
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +81,9 @@ class EpisodeResult:
         plan: the planner's :class:`~homenav.search.result.PlanResult`.
         goal_distance_m: ``(n + 1,)`` distance left to the goal along the planning grid at each pose
             of ``trajectory_xy_m`` (``inf`` without a plan).
+        perception: with ``sensing: lidar``, what the robot perceived
+            (:class:`homenav.sim.sensing.PerceptionLog`: pose estimates, scans, tracks, local-map
+            marks); None with the truth.
         samples: with ``record_samples``, per step ``(xy float32 (n_samples, steps, 2), chosen index
             (-1: the command was not a sample), admissible mask)`` of the DWA's rollouts (None for
             steps without a DWA evaluation: a recovery behaviour or an external command).
@@ -99,6 +103,7 @@ class EpisodeResult:
     plan: object
     goal_distance_m: np.ndarray | None = None
     samples: list | None = None
+    perception: PerceptionLog | None = None
 
     @property
     def outcome(self) -> str:

@@ -35,14 +35,17 @@ class Task:
     policy: str
     movers: int  # crossing movers; -1: the paper scenario's shuttling obstacles
     time_limit_s: float | None  # None: auto
+    sensing: str = "ground-truth"  # homenav.sim.sensing.SensingConfig.coerce's text
+    world: str = ""  # what the map lacks: "", "unmapped:K", "door[:alt|:none]" (tasks.world_changes)
 
 
 def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs: list[str],
                 policies: list[str], movers: int, time_limit_s: float | None,
                 pairs: list[NavPair] | None = None, inflation_m: float = 0.15,
-                unknown: str = "occupied") -> list[Task]:
+                unknown: str = "occupied", sensing: str = "ground-truth", world: str = "") -> list[Task]:
     """The episodes of a suite (``pairs`` given: exactly those, on the maps they name; ``unknown``
-    applies to the maps of the pairs that ``entries`` do not name)."""
+    applies to the maps of the pairs that ``entries`` do not name; ``sensing`` and ``world`` as
+    :class:`Task`'s)."""
     out: list[Task] = []
     by_spec = {e.spec: e for e in entries}
 
@@ -50,7 +53,7 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
         for cfg in configs:
             for pol in policies:
                 out.append(Task(entry, i, pair, s, cfg, pol, -1 if entry.group == "paper" else movers,
-                                time_limit_s))
+                                time_limit_s, sensing, world))
 
     if pairs is not None:
         for i, p in enumerate(pairs):
@@ -89,8 +92,15 @@ def suite_pairs(tasks: list[Task]) -> list[NavPair]:
 
 
 def scenario_of(task: Task):
-    """The :class:`homenav.sim.Scenario` of a task (movers laid across its path if asked; its time
-    limit still the Scenario's: :func:`with_time_limit` sets the task's)."""
+    """The :class:`homenav.sim.Scenario` of a task (movers laid across its path and the world's
+    changes on it if asked; its time limit still the Scenario's: :func:`with_time_limit` sets the
+    task's)."""
+    return scenario_and_world(task)[0]
+
+
+def scenario_and_world(task: Task):
+    """``(scenario, world label)`` of a task (:func:`scenario_of`;
+    :func:`homenav.tasks.world_changes.with_world_changes`'s label)."""
     from homenav.sim.presets import apply_config
     from homenav.sim.scenario import Scenario
 
@@ -105,7 +115,14 @@ def scenario_of(task: Task):
     s = apply_config(s, task.config)
     if task.movers > 0:
         s = dataclasses.replace(s, obstacles=crossing_movers(s, task.movers))
-    return s
+    label = ""
+    if task.world:
+        from homenav.tasks.world_changes import with_world_changes
+
+        s, label = with_world_changes(s, task.world, task.seed)
+    if task.sensing != "ground-truth":
+        s = dataclasses.replace(s, sensing=task.sensing)
+    return s, label
 
 
 #: half-length range of a crossing mover's lane (m): at least 1.5 m long. A mover shuttling on a

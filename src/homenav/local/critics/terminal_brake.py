@@ -25,7 +25,7 @@ class TerminalBrakeCritic:
     def prepare(self, ctx) -> None:
         self._grid = ctx.grid
         self._robot = ctx.robot
-        self._threshold_m = ctx.contact_threshold_m
+        self._threshold_m = ctx.static_threshold_m
 
     def score(self, rollouts) -> Veto:
         rb = self._robot

@@ -16,13 +16,18 @@
   const api = (window.homenavViewer = { ready: false, error: null });
   const $ = (id) => document.getElementById(id);
   const COLORS = { free: "#ffffff", occupied: "#3a3a3a", inflated: "#f3d2b3", path: "#d62828",
-    points: "#1d3557", start: "#2a9d8f", goal: "#e9c46a", obstacle: "#5a5a5a" };
+    points: "#1d3557", start: "#2a9d8f", goal: "#e9c46a", obstacle: "#5a5a5a", unmapped: "#b5651d",
+    scan: "#d6336c", track: "#7048e8", mark: "#f08c00" };
   const LAYERS = [
     ["map", "map", true], ["inflated", "inflated map", true], ["path", "global path", true],
     ["points", "jump points", true], ["waypoints", "waypoints", true], ["waypoint", "tracked waypoint", true],
     ["trail", "robot trail", true], ["obstacles", "moving obstacles", true], ["samples", "DWA samples", true],
     ["robot", "robot", true], ["ends", "start and goal", true],
+    ["world", "not on the map", true], ["scan", "LiDAR scan", true], ["tracks", "tracked movers", true],
+    ["marks", "local map", true], ["estimate", "pose estimate", true],
   ];
+  // the perception layers appear only for a run that sensed through a LiDAR
+  const PERCEPTION_LAYERS = ["scan", "tracks", "marks", "estimate"];
 
   function note(text, cls) {
     const p = document.createElement("p");
@@ -57,6 +62,19 @@
     const run = Object.assign({}, r);
     keys.forEach((k, i) => (run[k] = vals[i]));
     run.nObstacles = r.obstacle_radii_m.length;
+    run.world = await inflate(r.world_cells);
+    if (r.perception) {
+      const P = r.perception;
+      const ragged = async (g) => {
+        const [counts, rows] = await Promise.all([inflate(g.counts), inflate(g.rows)]);
+        const offsets = new Int32Array(counts.length + 1);
+        for (let i = 0; i < counts.length; i++) offsets[i + 1] = offsets[i] + counts[i];
+        return { rows, offsets };
+      };
+      const [est, steps, points, tracks, marks] = await Promise.all(
+        [inflate(P.est), inflate(P.scan_steps), ragged(P.points), ragged(P.tracks), ragged(P.marks)]);
+      run.perception = { est, steps, points, tracks, marks, cell: P.cell_m, unit: P.points_unit_m };
+    }
     if (r.samples) {
       const s = r.samples;
       const [counts, chosen, delta, adm] = await Promise.all(
@@ -192,8 +210,15 @@
       }
       const box = $("layers");
       const anySamples = this.runs.some((r) => r.samples);
+      const anyPerception = this.runs.some((r) => r.perception);
+      const anyWorld = this.runs.some((r) => r.world);
       this.layerChecks = {};
       LAYERS.forEach(([key, name]) => {
+        // a layer nothing recorded is not offered at all (most runs sense the truth)
+        if ((PERCEPTION_LAYERS.includes(key) && !anyPerception) || (key === "world" && !anyWorld)) {
+          this.layers[key] = false;
+          return;
+        }
         const lab = document.createElement("label");
         const cb = document.createElement("input");
         cb.type = "checkbox";
@@ -447,6 +472,7 @@
 
     drawStatic(run, i) {
       const L = this.layers;
+      if (L.world && run.world) this.cells(run.world, this.M.resolution_m, COLORS.unmapped + "dd");
       if (L.path && run.path) this.poly(run.path, run.path.length / 2, COLORS.path, 1.6, [6, 4]);
       if (L.points && run.points) {
         for (let j = 0; j < run.points.length / 2; j++) {
@@ -467,6 +493,7 @@
       const n = run.n_steps;
       const out = { run: i, index: j, x: run.xy[2 * j], y: run.xy[2 * j + 1], theta: run.theta[j], shown: !!L.robot };
       if (phase === "plan") this.drawPlanPhase(run, j, n, out);
+      if (phase === "obstacles" && run.perception) this.drawPerception(run, j);
       if (phase === "obstacles" && L.obstacles) {
         const k = run.nObstacles;
         for (let o = 0; o < k; o++) {
@@ -475,6 +502,13 @@
           this.disc(run.obstacles[base], run.obstacles[base + 1], rPx, COLORS.obstacle + "cc",
             several ? run.color : "#333", several ? 2 : 1);
         }
+      }
+      if (phase === "robot" && L.estimate && run.perception) {
+        const e = run.perception.est;
+        const rPx = Math.max(2, run.robot_radius_m * this.view.s);
+        ctx.setLineDash([3, 3]);
+        this.disc(e[2 * j], e[2 * j + 1], rPx, null, "#000000", 1.4);
+        ctx.setLineDash([]);
       }
       if (phase === "robot" && L.robot) {
         const rPx = Math.max(2, run.robot_radius_m * this.view.s);
@@ -497,6 +531,57 @@
         }
       }
       return out;
+    }
+
+    // the latest scan at or before step j: its returns, the tracks after it, the local map's marks
+    drawPerception(run, j) {
+      const L = this.layers;
+      const P = run.perception;
+      const ctx = this.ctx;
+      let lo = 0, hi = P.steps.length - 1, s = -1;
+      while (lo <= hi) {
+        const mid = (lo + hi) >> 1;
+        if (P.steps[mid] <= j) { s = mid; lo = mid + 1; } else hi = mid - 1;
+      }
+      if (s < 0) return;
+      if (L.marks) {
+        const m = P.marks;
+        this.cells(m.rows.subarray(2 * m.offsets[s], 2 * m.offsets[s + 1]), P.cell, COLORS.mark + "99");
+      }
+      if (L.scan) {
+        const g = P.points;
+        ctx.fillStyle = COLORS.scan;
+        for (let q = g.offsets[s]; q < g.offsets[s + 1]; q++) {
+          const [px, py] = this.w2c(g.rows[2 * q] * P.unit, g.rows[2 * q + 1] * P.unit);
+          ctx.fillRect(px - 1.2, py - 1.2, 2.4, 2.4);
+        }
+      }
+      if (L.tracks) {
+        const t = P.tracks;
+        for (let q = t.offsets[s]; q < t.offsets[s + 1]; q++) {
+          const [x, y, r, a, b, ang] = t.rows.subarray(6 * q, 6 * q + 6);
+          const [px, py] = this.w2c(x, y);
+          ctx.setLineDash([4, 3]);
+          this.disc(x, y, Math.max(2, r * this.view.s), null, COLORS.track, 1.6);
+          ctx.setLineDash([]);
+          ctx.beginPath();
+          ctx.ellipse(px, py, Math.max(1, a * this.view.s), Math.max(1, b * this.view.s), -ang, 0, 2 * Math.PI);
+          ctx.strokeStyle = COLORS.track;
+          ctx.lineWidth = 1;
+          ctx.stroke();
+        }
+      }
+    }
+
+    cells(xy, size, color) {
+      if (!xy) return;
+      const ctx = this.ctx;
+      const w = size * this.view.s;
+      ctx.fillStyle = color;
+      for (let q = 0; q < xy.length / 2; q++) {
+        const [px, py] = this.w2c(xy[2 * q], xy[2 * q + 1]);
+        ctx.fillRect(px - w / 2, py - w / 2, w, w);
+      }
     }
 
     drawPlanPhase(run, j, n, out) {

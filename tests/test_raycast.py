@@ -10,7 +10,7 @@ import pytest
 from homenav.errors import InvalidParameterError
 from homenav.maps.distance import segment_clearance_m, static_clearance_m
 from homenav.maps.grid import GridMap
-from homenav.sim.sensors import beam_angles, range_scan
+from homenav.maps.raycast import beam_angles, range_scan
 
 
 def _random_grid(seed: int) -> GridMap:

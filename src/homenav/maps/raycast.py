@@ -1,4 +1,4 @@
-"""A simulated range sensor: exact ray casts against the occupied squares, the map edge and movers.
+"""The exact ray caster of a range sensor: rays against the occupied squares, the map edge and movers.
 
 Conventions are those of :mod:`homenav.maps.distance` (the one module every layer measures
 obstacles with): static obstacles are the occupied cells' **squares**, and **the map edge is a
