@@ -8,11 +8,28 @@ when the first cached kernel loads) and about 0.6 s of start-up, which dominate 
 How: :func:`load` imports the module built for this exact kernel source, numba, Python and CPU
 from the cache directory (``HOMENAV_KERNEL_DIR``, default ``~/.cache/homenav/kernels``). If it is
 missing, :func:`ensure` builds it once in a separate interpreter (``python -m
-homenav.search.aot DIR``; 40-60 s, it needs numba and a C compiler; on a terminal a line on
-standard error says so) into a temporary folder that
-is renamed into place, so concurrent first uses are safe. ``HOMENAV_JIT=1`` skips all this and uses
-numba's JIT; so does any failure to build or load (the search then runs as before, only the
-start-up and memory costs differ). Both paths run the same source; the tests compare them.
+homenav.search.aot DIR``; it needs numba, setuptools and a C compiler; on a terminal a line on
+standard error says so) into a temporary folder that is renamed into place, so concurrent first
+uses are safe. ``HOMENAV_JIT=1`` skips all this and uses numba's JIT; so does any failure to build
+or load (the search then runs as before, only the start-up and memory costs differ). Both paths
+run the same source; the tests compare them. ``python -m homenav.search.aot`` (no folder) builds
+the module into the cache directory now, for an image or a CI job that wants the first
+``homenav`` command not to wait for it.
+
+What the build costs, and why it is laid out so: nearly all of it is numba compiling the search
+loop (:func:`homenav.search.kernels._search`, about 12 s on this project's 2-core reference
+machine, three quarters of it numba copying the IR of the helpers it inlines), and the module
+needs it twice: the generic ``search_kernel`` and ``search_plain`` (compiled with corner cutting and
+tracing off). Exported as they stand, each would be compiled twice more, once as an export and once
+again as what ``batch_kernel`` calls (numba types that call with an unsigned settings address and
+a literal 0, a signature of its own): 52 s in all. :func:`build` instead compiles each of the two
+once, through numba's JIT with the export's signature, disables further compilation of those two
+dispatchers so that ``batch_kernel``'s calls resolve to the same compiled code (the unsigned
+address converts to the signed one: the same bits, as user-space addresses are below 2^63), and
+exports thin wrappers that call them, which numba links into the module. On two or more CPUs the
+generic kernel compiles in a helper interpreter at the same time as the plain one (numba's compiler
+is single-threaded), and reaches the build through numba's on-disk cache, kept in the build's own
+temporary folder. On the reference machine: 18 s instead of 52 s on two idle cores, 30 s on one.
 """
 
 from __future__ import annotations
@@ -22,6 +39,7 @@ import importlib.machinery
 import importlib.util
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -38,6 +56,12 @@ SIGNATURES = {
     "chain_kernel": "i8(u1[::1], i8[:, ::1])",
     "expand_chain": "i8(i8[:, ::1], i8[:, ::1])",
 }
+
+#: the two compilations of the search loop, each compiled once (see the module docstring); the
+#: first is the one a helper interpreter compiles when there is a second CPU
+SHARED = ("search_kernel", "search_plain")
+
+_JIT_CACHE = ".jit-cache"  # numba's cache inside the build's temporary folder (removed when done)
 
 
 def _version(dist: str) -> str:
@@ -108,7 +132,7 @@ def ensure(timeout_s: float = 900.0):
             tty = sys.stderr is not None and sys.stderr.isatty()
             if tty:
                 print("homenav: building the search kernels for this machine (once per version, "
-                      "up to a minute) ...", file=sys.stderr, flush=True)
+                      "about 20 s) ...", file=sys.stderr, flush=True)
             proc = subprocess.run([sys.executable, "-m", "homenav.search.aot", str(target)],
                                   capture_output=True, text=True, timeout=timeout_s, check=False)
             if tty:
@@ -122,28 +146,94 @@ def ensure(timeout_s: float = 900.0):
         return None
 
 
-def build(target: Path) -> None:
-    """Compile the kernels into ``target`` (a folder, renamed into place when complete)."""
-    from numba.pycc import CC
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
+
+def _compile_shared(name: str) -> None:
+    """Compile ``kernels.<name>`` through numba's JIT with its export's signature (cached on disk)."""
     from homenav.search import kernels
 
+    getattr(kernels, name).compile(SIGNATURES[name])
+
+
+def _wrapper(dispatcher):
+    """A function calling ``dispatcher`` with the export's arguments: exported, it adds no compile
+    of the search loop, only a call into the one compiled already (numba links it in)."""
+
+    def call(mem, cfg_addr, trace_addr, sr, sc, gr, gc):
+        return dispatcher(mem, cfg_addr, trace_addr, sr, sc, gr, gc)
+
+    return call
+
+
+def build(target: Path, jobs: int | None = None) -> None:
+    """Compile the kernels into ``target`` (a folder, renamed into place when complete).
+
+    Run it in a fresh interpreter (``python -m homenav.search.aot DIR``, as :func:`ensure` does):
+    the two search compilations meet through numba's cache, whose folder is chosen before numba
+    is imported. ``jobs``: interpreters compiling at once, 1 or 2 (default: 2 if this process may
+    run on two CPUs). In a process that has imported numba already, or with ``jobs=1``, everything
+    is compiled here, one after the other (the same module, about 12 s slower).
+    """
     target = Path(target)
     tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
-    cc = CC(MODULE)
-    cc.output_dir = str(tmp)
-    cc.target_cpu = "host"
-    cc.verbose = False
-    for name, sig in SIGNATURES.items():
-        cc.export(name, sig)(getattr(kernels, name).py_func)
-    cc.compile()
+    try:
+        jit_cache = tmp / _JIT_CACHE
+        jobs = min(2, _cpus()) if jobs is None else jobs
+        helper = None
+        fresh = "numba" not in sys.modules
+        if fresh:  # numba reads its cache folder when imported
+            os.environ["NUMBA_CACHE_DIR"] = str(jit_cache)
+        if jobs > 1 and fresh:
+            helper = subprocess.Popen([sys.executable, "-m", "homenav.search.aot", "--compile", SHARED[0]],
+                                      stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL)
+        from numba.pycc import CC
+
+        from homenav.search import kernels
+
+        for name in reversed(SHARED):  # the helper's first: this process takes the other meanwhile
+            if helper is not None and name == SHARED[0]:
+                helper.wait()  # on failure the next line compiles it here (numba's cache misses)
+            _compile_shared(name)
+            getattr(kernels, name).disable_compile()
+        cc = CC(MODULE)
+        cc.output_dir = str(tmp)
+        cc.target_cpu = "host"
+        cc.verbose = False
+        for name, sig in SIGNATURES.items():
+            fn = _wrapper(getattr(kernels, name)) if name in SHARED else getattr(kernels, name).py_func
+            cc.export(name, sig)(fn)
+        cc.compile()
+        shutil.rmtree(jit_cache, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     try:
         tmp.rename(target)
     except OSError:  # another process finished first: use its module
-        import shutil
-
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _main(argv: list[str]) -> int:
+    if argv[:1] == ["--compile"]:  # the helper interpreter of build()
+        _compile_shared(argv[1])
+        return 0
+    if argv:
+        build(Path(argv[0]))
+        return 0
+    mod = ensure()
+    if mod is None:
+        print("homenav: the search kernels could not be built here (numba's JIT will run them)",
+              file=sys.stderr)
+        return 1
+    print(mod.__file__)
+    return 0
+
+
 if __name__ == "__main__":
-    build(Path(sys.argv[1]))
+    sys.exit(_main(sys.argv[1:]))
