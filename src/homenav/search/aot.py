@@ -5,16 +5,20 @@ when the first cached kernel loads) and about 0.6 s of start-up, which dominate 
 ``homenav plan --map home``. numba's ahead-of-time compiler (``numba.pycc``) turns the kernels of
 :mod:`homenav.search.kernels` into an extension module that needs only numpy at run time.
 
-How: :func:`load` imports the module built for this exact kernel source, numba, Python and CPU
-from the cache directory (``HOMENAV_KERNEL_DIR``, default ``~/.cache/homenav/kernels``). If it is
-missing, :func:`ensure` builds it once in a separate interpreter (``python -m
-homenav.search.aot DIR``; it needs numba, setuptools and a C compiler; on a terminal a line on
+How: :func:`load` imports the module built for this exact kernel source, numba, numpy, Python
+and CPU from the cache directory (``HOMENAV_KERNEL_DIR``, default ``~/.cache/homenav/kernels``).
+``pip install`` builds it there (:mod:`homenav._build`, the project's build backend); if it is
+missing, :func:`ensure` builds it once in a separate interpreter (this file run as a script,
+``python .../aot.py DIR``; it needs numba, setuptools and a C compiler; on a terminal a line on
 standard error says so) into a temporary folder that is renamed into place, so concurrent first
 uses are safe. ``HOMENAV_JIT=1`` skips all this and uses numba's JIT; so does any failure to build
 or load (the search then runs as before, only the start-up and memory costs differ). Both paths
 run the same source; the tests compare them. ``python -m homenav.search.aot`` (no folder) builds
-the module into the cache directory now, for an image or a CI job that wants the first
-``homenav`` command not to wait for it.
+the module into the cache directory now if it is not there, and prints its path.
+
+A build interpreter imports the kernels from this file's folder without running the packages'
+``__init__`` modules (:func:`_bare_packages`): ``homenav.search`` imports the maps, hence scipy and
+yaml, which pip's isolated build environment (setuptools, numba, numpy) does not have.
 
 What the build costs, and why it is laid out so: nearly all of it is numba compiling the search
 loop (:func:`homenav.search.kernels._search`, about 12 s on this project's 2-core reference
@@ -79,7 +83,9 @@ def tag() -> str:
     h = hashlib.sha256()
     for name in ("kernels.py", "layout.py", "aot.py"):
         h.update((here / name).read_bytes())
-    h.update(f"{_version('numba')} {sys.version} {platform.machine()} {platform.processor()}".encode())
+    # numpy too: pip's build environment may hold another numpy than the one the module loads into
+    h.update(f"{_version('numba')} {_version('numpy')} {sys.version} {platform.machine()} "
+             f"{platform.processor()}".encode())
     return h.hexdigest()[:16]
 
 
@@ -133,7 +139,7 @@ def ensure(timeout_s: float = 900.0):
             if tty:
                 print("homenav: building the search kernels for this machine (once per version, "
                       "about 20 s) ...", file=sys.stderr, flush=True)
-            proc = subprocess.run([sys.executable, "-m", "homenav.search.aot", str(target)],
+            proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), str(target)],
                                   capture_output=True, text=True, timeout=timeout_s, check=False)
             if tty:
                 print("homenav: kernels " + ("built" if proc.returncode == 0 else
@@ -173,7 +179,7 @@ def _wrapper(dispatcher):
 def build(target: Path, jobs: int | None = None) -> None:
     """Compile the kernels into ``target`` (a folder, renamed into place when complete).
 
-    Run it in a fresh interpreter (``python -m homenav.search.aot DIR``, as :func:`ensure` does):
+    Run it in a fresh interpreter (``python .../aot.py DIR``, as :func:`ensure` does):
     the two search compilations meet through numba's cache, whose folder is chosen before numba
     is imported. ``jobs``: interpreters compiling at once, 1 or 2 (default: 2 if this process may
     run on two CPUs). In a process that has imported numba already, or with ``jobs=1``, everything
@@ -189,7 +195,7 @@ def build(target: Path, jobs: int | None = None) -> None:
         if fresh:  # numba reads its cache folder when imported
             os.environ["NUMBA_CACHE_DIR"] = str(jit_cache)
         if jobs > 1 and fresh:
-            helper = subprocess.Popen([sys.executable, "-m", "homenav.search.aot", "--compile", SHARED[0]],
+            helper = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--compile", SHARED[0]],
                                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL)
         from numba.pycc import CC
@@ -219,12 +225,30 @@ def build(target: Path, jobs: int | None = None) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _bare_packages() -> None:
+    """Let ``homenav.search.kernels`` be imported from this file's folder without running the
+    ``__init__`` of ``homenav`` or ``homenav.search`` (packages already imported stay as they are)."""
+    import types
+
+    search = Path(__file__).resolve().parent
+    for name, folder in (("homenav", search.parent), ("homenav.search", search)):
+        if name not in sys.modules:
+            pkg = types.ModuleType(name)
+            pkg.__path__ = [str(folder)]
+            sys.modules[name] = pkg
+
+
 def _main(argv: list[str]) -> int:
-    if argv[:1] == ["--compile"]:  # the helper interpreter of build()
+    """``DIR``: build into DIR; ``--jobs N DIR``: with N interpreters; ``--compile NAME``: the
+    helper of :func:`build`; nothing: :func:`ensure`, printing the module's path."""
+    if argv[:1] == ["--compile"]:
         _compile_shared(argv[1])
         return 0
+    jobs = None
+    if argv[:1] == ["--jobs"]:
+        jobs, argv = int(argv[1]), argv[2:]
     if argv:
-        build(Path(argv[0]))
+        build(Path(argv[0]), jobs)
         return 0
     mod = ensure()
     if mod is None:
@@ -236,4 +260,8 @@ def _main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
+    # run as a script, this folder heads sys.path: its modules are not top-level ones
+    _here = str(Path(__file__).resolve().parent)
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _here]
+    _bare_packages()
     sys.exit(_main(sys.argv[1:]))
