@@ -1,12 +1,16 @@
-"""The package as it installs: one version, licence, typing marker, metadata, and an sdist that tests.
+"""The package as it installs: one version, licence, typing marker, metadata, and an sdist that tests;
+the build backend (``homenav._build``: setuptools', then the search kernels).
 
 The sdist and the wheel are built from a copy of the repository's files (as a fresh clone has
-them) with setuptools' PEP 517 hooks, offline, in a subprocess.
+them) with the project's PEP 517 backend as pip loads it (from ``backend-path``), offline, in a
+subprocess, without the kernel build (``HOMENAV_BUILD_KERNELS=0``; the build itself is tested in
+test_search_compiled.py).
 """
 
 from __future__ import annotations
 
 import email
+import os
 import shutil
 import subprocess
 import sys
@@ -26,10 +30,13 @@ import homenav
 REPO = Path(__file__).resolve().parents[1]
 
 _BUILD = """
-import sys
-from setuptools import build_meta
+import importlib, os, sys, tomllib
+system = tomllib.load(open("pyproject.toml", "rb"))["build-system"]
+sys.path[:0] = [os.path.abspath(p) for p in system["backend-path"]]  # as pip loads an in-tree backend
+backend = importlib.import_module(system["build-backend"])
+assert backend.__file__.startswith(sys.path[0]), backend.__file__
 out = sys.argv[1]
-names = build_meta.build_sdist(out), build_meta.build_wheel(out)
+names = backend.build_sdist(out), backend.build_wheel(out)
 print("BUILT", *names)
 """
 
@@ -47,8 +54,9 @@ def built(tmp_path_factory) -> tuple[Path, Path]:
             (src / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(REPO / rel, src / rel)
     out = tmp_path_factory.mktemp("dist")
+    env = dict(os.environ, HOMENAV_BUILD_KERNELS="0")
     proc = subprocess.run([sys.executable, "-c", _BUILD, str(out)], cwd=src, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     line = next(ln for ln in proc.stdout.splitlines() if ln.startswith("BUILT "))
     sdist_name, wheel_name = line.split()[1:]
@@ -109,3 +117,85 @@ def test_wheel_metadata(built):
     requires = meta.get_all("Requires-Dist")
     assert any(r.startswith("tomli") and 'python_version < "3.11"' in r for r in requires), requires
     assert any(r.lower().startswith("pillow>=9.1") for r in requires), requires
+
+
+# --- the build backend ------------------------------------------------------------------------
+
+
+def test_the_build_backend_is_homenavs_in_tree_one():
+    system = tomllib.loads((REPO / "pyproject.toml").read_text())["build-system"]
+    assert system["build-backend"] == "homenav._build" and system["backend-path"] == ["src"]
+    assert any(r.startswith("setuptools") for r in system["requires"])
+    assert (REPO / "src" / "homenav" / "_build.py").is_file()
+
+
+def test_the_backend_asks_for_the_runtime_numba_range():
+    from homenav import _build
+
+    deps = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]
+    numba_dep = next(d for d in deps if d.split(">")[0].strip() == "numba")
+    assert _build.KERNEL_REQUIRES == [numba_dep]
+
+
+def test_numba_is_asked_for_only_when_the_kernels_are_built(monkeypatch):
+    pytest.importorskip("setuptools", minversion="77")
+    from homenav import _build
+
+    monkeypatch.delenv("HOMENAV_BUILD_KERNELS", raising=False)
+    assert "numba>=0.59" in _build.get_requires_for_build_wheel()
+    assert "numba>=0.59" in _build.get_requires_for_build_editable()
+    assert not any(r.startswith("numba") for r in _build.get_requires_for_build_sdist())
+    monkeypatch.setenv("HOMENAV_BUILD_KERNELS", "0")
+    assert not any(r.startswith("numba") for r in _build.get_requires_for_build_wheel())
+    assert not any(r.startswith("numba") for r in _build.get_requires_for_build_editable())
+
+
+class _FakeSetuptools:
+    """setuptools.build_meta's wheel hooks, recording their calls instead of building."""
+
+    def __init__(self):
+        self.calls = []
+
+    def build_wheel(self, wheel_directory, config_settings=None, metadata_directory=None):
+        self.calls.append("wheel")
+        return "homenav-0-py3-none-any.whl"
+
+    def build_editable(self, wheel_directory, config_settings=None, metadata_directory=None):
+        self.calls.append("editable")
+        return "homenav-0-0.editable-py3-none-any.whl"
+
+
+@pytest.mark.parametrize("hook", ["build_wheel", "build_editable"])
+@pytest.mark.parametrize("outcome", ["built", "fails", "skipped"])
+def test_the_wheel_hooks_build_the_kernels_and_a_failed_build_fails_no_install(
+        hook, outcome, tmp_path, monkeypatch, capsys):
+    from homenav import _build
+
+    marker = tmp_path / "ran"
+    script = tmp_path / "aot.py"
+    script.write_text(f"import sys, pathlib\n"
+                      f"pathlib.Path({str(marker)!r}).write_text(' '.join(sys.argv[1:]))\n"
+                      f"print('/somewhere/kernels.so')\nsys.exit({1 if outcome == 'fails' else 0})\n")
+    fake = _FakeSetuptools()
+    monkeypatch.setattr(_build, "_setuptools", lambda: fake)
+    monkeypatch.setattr(_build, "_AOT", script)
+    if outcome == "skipped":
+        monkeypatch.setenv("HOMENAV_BUILD_KERNELS", "0")
+    else:
+        monkeypatch.delenv("HOMENAV_BUILD_KERNELS", raising=False)
+    name = getattr(_build, hook)(str(tmp_path))
+    assert name.endswith(".whl") and fake.calls == [hook.split("_")[1]]
+    # the kernel build runs after setuptools' wheel, as the script with no argument (ensure)
+    assert marker.exists() == (outcome != "skipped")
+    if marker.exists():
+        assert marker.read_text() == ""
+    err = capsys.readouterr().err
+    assert ("kernels in /somewhere/kernels.so" in err) == (outcome == "built")
+    assert ("kernels not built" in err) == (outcome == "fails")
+
+
+def test_the_backends_kernel_script_is_the_aot_module():
+    from homenav import _build
+    from homenav.search import aot
+
+    assert _build._AOT == Path(aot.__file__).resolve()
