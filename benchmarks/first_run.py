@@ -7,13 +7,14 @@ command, ``python3 -m venv .venv && .venv/bin/pip install -q -e . && .venv/bin/h
 cache beside the sources is new with the clone). It prints the wall time of the venv and install
 and of the ``navigate`` command (from its start to its exit, after it printed the episode's metrics),
 per run and their medians, with the load average before each run (the machine is shared: the
-other work running shows there).
+other work running shows there). Several ``--ref`` take turns, run by run, so that they share the
+machine's conditions.
 
 Run from the repository root with any Python 3.10+::
 
-    python3 benchmarks/first_run.py                 # 3 runs of this checkout's HEAD
-    python3 benchmarks/first_run.py --ref f5d8058   # 3 runs of an older commit, the same way
-    python3 benchmarks/first_run.py --runs 1 --keep # keep the clones (printed) to look at
+    python3 benchmarks/first_run.py                             # 3 runs of this checkout's HEAD
+    python3 benchmarks/first_run.py --ref f5d8058 --ref HEAD    # before and after, in turns
+    python3 benchmarks/first_run.py --runs 1 --keep             # keep the clones (printed)
 """
 
 from __future__ import annotations
@@ -66,28 +67,31 @@ def one_run(ref: str, root: Path) -> tuple[float, float, str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=3, help="fresh runs (default 3)")
-    ap.add_argument("--ref", default="HEAD", help="the commit to clone and run (default HEAD)")
+    ap.add_argument("--ref", action="append", help="a commit to clone and run (repeatable; default HEAD)")
     ap.add_argument("--keep", action="store_true", help="keep the clones (default: removed)")
     args = ap.parse_args(argv)
-    ref = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.ref], capture_output=True,
-                         text=True, check=True).stdout.strip()
-    rows = []
-    print(f"first run of {ref}: {args.runs} fresh clones\n")
-    print("| run | load avg (1 min) | venv + install s | navigate s | outcome |")
-    print("|---|---|---|---|---|")
+    refs = [subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", r], capture_output=True,
+                           text=True, check=True).stdout.strip() for r in (args.ref or ["HEAD"])]
+    rows: dict[str, list[tuple[float, float]]] = {ref: [] for ref in refs}
+    print(f"first run of {', '.join(refs)}: {args.runs} fresh clones each\n")
+    print("| run | commit | load avg (1 min) | venv + install s | navigate s | both s | outcome |")
+    print("|---|---|---|---|---|---|---|")
     for i in range(args.runs):
-        root = Path(tempfile.mkdtemp(prefix=f"homenav-first-run-{ref}-"))
-        load = os.getloadavg()[0]
-        try:
-            install, navigate, outcome = one_run(ref, root)
-        finally:
-            if not args.keep:
-                shutil.rmtree(root, ignore_errors=True)
-        rows.append((install, navigate))
-        print(f"| {i + 1} | {load:.2f} | {install:.1f} | {navigate:.1f} | {outcome} |"
-              + (f" {root}" if args.keep else ""), flush=True)
-    print(f"| median | | {statistics.median(r[0] for r in rows):.1f} "
-          f"| {statistics.median(r[1] for r in rows):.1f} | |")
+        for ref in refs:
+            root = Path(tempfile.mkdtemp(prefix=f"homenav-first-run-{ref}-"))
+            load = os.getloadavg()[0]
+            try:
+                install, navigate, outcome = one_run(ref, root)
+            finally:
+                if not args.keep:
+                    shutil.rmtree(root, ignore_errors=True)
+            rows[ref].append((install, navigate))
+            print(f"| {i + 1} | {ref} | {load:.2f} | {install:.1f} | {navigate:.1f} "
+                  f"| {install + navigate:.1f} | {outcome} |" + (f" {root}" if args.keep else ""), flush=True)
+    for ref, got in rows.items():
+        cols = ([r[0] for r in got], [r[1] for r in got], [r[0] + r[1] for r in got])
+        med = [statistics.median(c) for c in cols]
+        print(f"| median | {ref} | | {med[0]:.1f} | {med[1]:.1f} | {med[2]:.1f} | |")
     return 0
 
 
