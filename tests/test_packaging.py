@@ -30,7 +30,11 @@ import homenav
 REPO = Path(__file__).resolve().parents[1]
 
 _BUILD = """
-import importlib, os, sys, tomllib
+import importlib, os, sys
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the declared backport
+    import tomli as tomllib
 system = tomllib.load(open("pyproject.toml", "rb"))["build-system"]
 sys.path[:0] = [os.path.abspath(p) for p in system["backend-path"]]  # as pip loads an in-tree backend
 backend = importlib.import_module(system["build-backend"])
