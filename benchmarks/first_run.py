@@ -15,6 +15,7 @@ Run from the repository root with any Python 3.10+::
     python3 benchmarks/first_run.py                             # 3 runs of this checkout's HEAD
     python3 benchmarks/first_run.py --ref f5d8058 --ref HEAD    # before and after, in turns
     python3 benchmarks/first_run.py --runs 1 --keep             # keep the clones (printed)
+    python3 benchmarks/first_run.py --env HOMENAV_BUILD_KERNELS=0  # the kernels built on first use
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def _timed(cmd: str, cwd: Path, env: dict) -> float:
     return wall
 
 
-def one_run(ref: str, root: Path) -> tuple[float, float, str]:
+def one_run(ref: str, root: Path, extra: dict[str, str]) -> tuple[float, float, str]:
     """(install s, navigate s, outcome line) of one fresh clone at ``ref`` under ``root``."""
     clone = root / "clone"
     subprocess.run(["git", "clone", "-q", str(REPO), str(clone)], check=True)
@@ -53,6 +54,7 @@ def one_run(ref: str, root: Path) -> tuple[float, float, str]:
                NUMBA_CACHE_DIR=str(root / "numba"))
     if "HOMENAV_DATA" in os.environ:
         env["HOMENAV_DATA"] = os.environ["HOMENAV_DATA"]
+    env.update(extra)
     install = _timed("python3 -m venv .venv && .venv/bin/pip install -q -e .", clone, env)
     t0 = time.perf_counter()
     proc = subprocess.run([str(clone / ".venv/bin/homenav"), "navigate", "--out", "homenav-out", "--force"],
@@ -69,11 +71,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=3, help="fresh runs (default 3)")
     ap.add_argument("--ref", action="append", help="a commit to clone and run (repeatable; default HEAD)")
     ap.add_argument("--keep", action="store_true", help="keep the clones (default: removed)")
+    ap.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
+                    help="an environment variable for the install and the run (repeatable)")
     args = ap.parse_args(argv)
+    extra = dict(kv.split("=", 1) for kv in args.env)
     refs = [subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", r], capture_output=True,
                            text=True, check=True).stdout.strip() for r in (args.ref or ["HEAD"])]
     rows: dict[str, list[tuple[float, float]]] = {ref: [] for ref in refs}
-    print(f"first run of {', '.join(refs)}: {args.runs} fresh clones each\n")
+    print(f"first run of {', '.join(refs)}: {args.runs} fresh clones each"
+          + (f", with {' '.join(args.env)}" if args.env else "") + "\n")
     print("| run | commit | load avg (1 min) | venv + install s | navigate s | both s | outcome |")
     print("|---|---|---|---|---|---|---|")
     for i in range(args.runs):
@@ -81,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
             root = Path(tempfile.mkdtemp(prefix=f"homenav-first-run-{ref}-"))
             load = os.getloadavg()[0]
             try:
-                install, navigate, outcome = one_run(ref, root)
+                install, navigate, outcome = one_run(ref, root, extra)
             finally:
                 if not args.keep:
                     shutil.rmtree(root, ignore_errors=True)
