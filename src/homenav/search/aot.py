@@ -24,16 +24,17 @@ What the build costs, and why it is laid out so: nearly all of it is numba compi
 loop (:func:`homenav.search.kernels._search`, about 12 s on this project's 2-core reference
 machine, three quarters of it numba copying the IR of the helpers it inlines), and the module
 needs it twice: the generic ``search_kernel`` and ``search_plain`` (compiled with corner cutting and
-tracing off). Exported as they stand, each would be compiled twice more, once as an export and once
-again as what ``batch_kernel`` calls (numba types that call with an unsigned settings address and
-a literal 0, a signature of its own): 52 s in all. :func:`build` instead compiles each of the two
+tracing off). Exported as they stand, each is compiled twice, once as an export and once again as
+what ``batch_kernel`` calls (numba types that call with an unsigned settings address and a literal
+0, a signature of its own): four compilations, 52 s in all. :func:`build` instead compiles each of the two
 once, through numba's JIT with the export's signature, disables further compilation of those two
 dispatchers so that ``batch_kernel``'s calls resolve to the same compiled code (the unsigned
 address converts to the signed one: the same bits, as user-space addresses are below 2^63), and
 exports thin wrappers that call them, which numba links into the module. On two or more CPUs the
 generic kernel compiles in a helper interpreter at the same time as the plain one (numba's compiler
 is single-threaded), and reaches the build through numba's on-disk cache, kept in the build's own
-temporary folder. On the reference machine: 18 s instead of 52 s on two idle cores, 30 s on one.
+temporary folder. On the reference machine: 18 s instead of 52 s on two idle cores, 29 s of CPU on
+one.
 """
 
 from __future__ import annotations
@@ -78,7 +79,18 @@ def _version(dist: str) -> str:
 
 
 def tag() -> str:
-    """A key of everything the built module depends on: kernel source, numba, Python, machine."""
+    """A key of everything the built module depends on: kernel source, numba, numpy, Python, machine.
+
+    Returns
+    -------
+    str
+        16 hexadecimal digits (of a SHA-256).
+
+    Examples
+    --------
+    >>> len(tag()), tag() == tag()
+    (16, True)
+    """
     here = Path(__file__).parent
     h = hashlib.sha256()
     for name in ("kernels.py", "layout.py", "aot.py"):
@@ -90,6 +102,18 @@ def tag() -> str:
 
 
 def cache_dir() -> Path:
+    """The folder of the module built for this :func:`tag` (it may not exist yet).
+
+    Returns
+    -------
+    pathlib.Path
+        ``$HOMENAV_KERNEL_DIR/<tag>``, by default ``~/.cache/homenav/kernels/<tag>``.
+
+    Examples
+    --------
+    >>> cache_dir().name == tag()
+    True
+    """
     root = os.environ.get("HOMENAV_KERNEL_DIR") or Path.home() / ".cache" / "homenav" / "kernels"
     return Path(root) / tag()
 
@@ -103,7 +127,19 @@ def _module_file(folder: Path) -> Path | None:
 
 
 def load():
-    """The built module for this source, or None if there is none."""
+    """The built module for this source, or None if there is none (nothing is built here).
+
+    Returns
+    -------
+    module or None
+        The extension module (:data:`MODULE`), whose functions are those of :data:`SIGNATURES`.
+
+    Examples
+    --------
+    >>> mod = load()
+    >>> mod is None or sorted(SIGNATURES) <= sorted(dir(mod))
+    True
+    """
     f = _module_file(cache_dir())
     if f is None:
         return None
@@ -117,6 +153,23 @@ def ensure(timeout_s: float = 900.0):
     """The built module, building it first (in a separate interpreter) if needed; None on failure.
 
     Processes that start together wait on a lock file for the one build instead of each building.
+
+    Parameters
+    ----------
+    timeout_s : float
+        Longest wait for a build, in seconds.
+
+    Returns
+    -------
+    module or None
+        As :func:`load`; None if the module can be neither loaded nor built (no numba, setuptools
+        or C compiler, an unusable cache folder): the caller then runs numba's JIT.
+
+    Examples
+    --------
+    >>> mod = ensure()   # doctest: +SKIP
+    >>> mod is None or mod.__name__ == MODULE   # doctest: +SKIP
+    True
     """
     try:
         mod = load()
@@ -181,9 +234,24 @@ def build(target: Path, jobs: int | None = None) -> None:
 
     Run it in a fresh interpreter (``python .../aot.py DIR``, as :func:`ensure` does):
     the two search compilations meet through numba's cache, whose folder is chosen before numba
-    is imported. ``jobs``: interpreters compiling at once, 1 or 2 (default: 2 if this process may
-    run on two CPUs). In a process that has imported numba already, or with ``jobs=1``, everything
-    is compiled here, one after the other (the same module, about 12 s slower).
+    is imported. In a process that has imported numba already, or with ``jobs=1``, everything is
+    compiled here, one after the other (the same module, about 12 s slower).
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The folder to create, holding only the module (its parent must exist).
+    jobs : int, optional
+        Interpreters compiling at once, 1 or 2 (default: 2 if this process may run on two CPUs).
+
+    Raises
+    ------
+    Exception
+        Whatever numba or the C compiler raise; the temporary folder is removed first.
+
+    Examples
+    --------
+    >>> build(Path(tempfile.mkdtemp()) / "module")   # doctest: +SKIP
     """
     target = Path(target)
     tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
