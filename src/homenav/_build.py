@@ -71,10 +71,14 @@ def build_kernels(timeout_s: float = 900.0) -> bool:
     Examples
     --------
     >>> import os
+    >>> saved = os.environ.get("HOMENAV_BUILD_KERNELS")
     >>> os.environ["HOMENAV_BUILD_KERNELS"] = "0"
     >>> build_kernels()
     False
-    >>> del os.environ["HOMENAV_BUILD_KERNELS"]
+    >>> if saved is None:
+    ...     del os.environ["HOMENAV_BUILD_KERNELS"]
+    ... else:
+    ...     os.environ["HOMENAV_BUILD_KERNELS"] = saved
     """
     if not kernels_wanted():
         return False
