@@ -137,7 +137,7 @@ def load():
     Examples
     --------
     >>> mod = load()
-    >>> mod is None or sorted(SIGNATURES) <= sorted(dir(mod))
+    >>> mod is None or set(SIGNATURES) <= set(dir(mod))
     True
     """
     f = _module_file(cache_dir())
