@@ -77,7 +77,7 @@ class LocalizerConfig:
     explained_m : float
         Returns farther than this from a mapped surface at the prior get no weight, in [0.01, 1].
     search_xy_m, search_theta_rad : float
-        Half-widths of the correlative search window, in [0, 0.5] each; 0 skips that axis.
+        Half-widths of the correlative search window, in [0, 2] m and [0, 0.5] rad; 0 skips that axis.
     search_step_xy_m, search_step_theta_rad : float
         The search grid's steps, in (0, 0.1] each.
     search_points : int
@@ -129,7 +129,7 @@ class LocalizerConfig:
         own = "LocalizerConfig"
         spec = {
             "explained_m": (0.01, 1.0, False),
-            "search_xy_m": (0.0, 0.5, False),
+            "search_xy_m": (0.0, 2.0, False),
             "search_step_xy_m": (0.0, 0.1, True),
             "search_theta_rad": (0.0, 0.5, False),
             "search_step_theta_rad": (0.0, 0.1, True),
@@ -671,6 +671,20 @@ class Localizer:
         c, s = math.cos(tt), math.sin(tt)
         self._t = (mx - (c * ox - s * oy), my - (s * ox + c * oy), _wrap(tt))
 
+    @staticmethod
+    def _consistent(est: PoseEstimate, prior, scan: Scan, cfg: LocalizerConfig, std_xy_m: float,
+                    std_theta_rad: float) -> bool:
+        """A match within :data:`GATE_SIGMAS` of the prior (a jump beyond it is a scan laid on the
+        wrong wall), which, from a widened search, explains :data:`RELOCALISE_SHARE` of the returns."""
+        moved = math.hypot(est.x_m - prior[0], est.y_m - prior[1])
+        turned = abs(_wrap(est.theta_rad - prior[2]))
+        if moved > max(GATE_SIGMAS * std_xy_m, GATE_FLOOR_XY_M):
+            return False
+        if turned > max(GATE_SIGMAS * std_theta_rad, GATE_FLOOR_THETA_RAD):
+            return False
+        return not (cfg.search_xy_m > LocalizerConfig().search_xy_m
+                    and est.n_points < RELOCALISE_SHARE * int(scan.valid.sum()))
+
     def pose(self, odom_pose) -> tuple[float, float, float]:
         """The map pose of an odometry pose under the current correction."""
         ox, oy, ot = as_pose(odom_pose, "odom_pose")
@@ -678,10 +692,63 @@ class Localizer:
         c, s = math.cos(tt), math.sin(tt)
         return tx + c * ox - s * oy, ty + s * ox + c * oy, _wrap(tt + ot)
 
-    def update(self, odom_pose, scan: Scan) -> PoseEstimate:
-        """Correct the odometry's pose with ``scan`` and keep the correction (when matched)."""
-        est = match_scan(self.grid, scan, self.pose(odom_pose), self.config)
+    def update(self, odom_pose, scan: Scan, uncertainty: tuple[float, float] | None = None) -> PoseEstimate:
+        """Correct the odometry's pose with ``scan`` and keep the correction (when matched).
+
+        ``uncertainty``: ``(std_xy_m, std_theta_rad)`` of the pose before the scan (it grows while
+        no scan matches: open space beyond the sensor's range, a crowd). The search window, the
+        gate of the returns that count and the prior then widen to three standard deviations
+        (:func:`widened`), so that a scan seen again after a stretch of dead reckoning re-localises
+        the robot; such a match must explain at least half the returns.
+        """
+        cfg = self.config if uncertainty is None else widened(self.config, *uncertainty)
+        prior = self.pose(odom_pose)
+        est = match_scan(self.grid, scan, prior, cfg)
+        if est.matched and uncertainty is not None and not self._consistent(est, prior, scan, cfg,
+                                                                            *uncertainty):
+            est = PoseEstimate(*prior, est.cov, est.n_points, False)
         if est.matched:
             self.reset(est.pose, odom_pose)
         self.last = est
         return est
+
+
+#: a match may move the prior by at most this many of its standard deviations ...
+GATE_SIGMAS = 3.0
+#: ... and never less than this far (m, rad): the search's own reach
+GATE_FLOOR_XY_M = 0.05
+GATE_FLOOR_THETA_RAD = math.radians(2.0)
+#: a widened search (:func:`widened`) reaches at most this far (m, rad)
+MAX_SEARCH_XY_M = 1.5
+MAX_SEARCH_THETA_RAD = 0.35
+#: candidates per side of a widened search
+_WIDE_STEPS = 6
+#: a match from a widened search must use this share of the scan's returns
+RELOCALISE_SHARE = 0.5
+
+
+def widened(cfg: LocalizerConfig, std_xy_m: float, std_theta_rad: float) -> LocalizerConfig:
+    """``cfg`` for a prior of standard deviations ``std_xy_m`` and ``std_theta_rad``: the
+    correlative search over three of them (at most :data:`MAX_SEARCH_XY_M`,
+    :data:`MAX_SEARCH_THETA_RAD`; :data:`_WIDE_STEPS` candidates a side), the gate of explained
+    returns as wide, the prior as loose; ``cfg`` itself when it already covers them.
+
+    >>> w = widened(LocalizerConfig(), 0.1, 0.05)
+    >>> round(w.search_xy_m, 3), round(w.search_step_xy_m, 3), round(w.explained_m, 3)
+    (0.3, 0.05, 0.3)
+    >>> widened(LocalizerConfig(), 0.001, 0.001) is not None
+    True
+    """
+    import dataclasses
+
+    xy = min(max(3.0 * std_xy_m, cfg.search_xy_m), MAX_SEARCH_XY_M)
+    th = min(max(3.0 * std_theta_rad, cfg.search_theta_rad), MAX_SEARCH_THETA_RAD)
+    if xy <= cfg.search_xy_m and th <= cfg.search_theta_rad:
+        return cfg
+    return dataclasses.replace(
+        cfg, search_xy_m=xy, search_step_xy_m=min(max(cfg.search_step_xy_m, xy / _WIDE_STEPS), 0.1),
+        search_theta_rad=th,
+        search_step_theta_rad=min(max(cfg.search_step_theta_rad, th / _WIDE_STEPS), 0.1),
+        explained_m=min(max(cfg.explained_m, xy), 1.0),
+        prior_sigma_xy_m=max(cfg.prior_sigma_xy_m, std_xy_m),
+        prior_sigma_theta_rad=max(cfg.prior_sigma_theta_rad, std_theta_rad))

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from homenav.coordination import WaypointContext
+from homenav.errors import QueryError
 from homenav.local.context import StepContext
 from homenav.local.evaluation import DWAEvaluation
 from homenav.local.guide import Guide, PathTracker
@@ -112,6 +113,8 @@ class Navigator:
             self.goal_field = distance_field if self.config.costmap_penalty == 0 else self._field_of(route)
         self._behaviour: Spin | BackUp | Wait | None = None
         self._behaviour_name = ""
+        #: the grid the navigation function was built on (a replan on another rebuilds it)
+        self._field_grid: GridMap = self.grid
         self._view: GridMap | None = None
         self._marks_seen: int = -1
         self._blocked: tuple[float, float, float] | None = None
@@ -155,12 +158,20 @@ class Navigator:
         if blocked is not None and len(blocked):
             grid = with_segments_blocked(base, blocked, half_width_m, keep_xy=state.xy,
                                          keep_m=2 * self.robot.radius_m + self.grid.resolution_m)
-        route = self.stack.router.plan(state.xy, grid)
+        try:
+            route = self.stack.router.plan(state.xy, grid)
+        except QueryError:
+            # the goal (or the start) lies in what is blocked -- a mover's lane reaching the goal,
+            # a box the sensors saw on it: there is no route round it from here
+            return False
         if not route.found:
             return False
         margin_changed = route.margin_m != self.route.margin_m
-        if (grid is not self.grid or margin_changed) and self.goal_field is not None:
+        # rebuilt whenever the route's grid is not the one the field was built on -- also a plain
+        # replan after one round the movers' lanes, which would otherwise keep that round's field
+        if (grid is not self._field_grid or margin_changed) and self.goal_field is not None:
             self.goal_field = self._field_of(route)
+            self._field_grid = grid
         self.replans += 1
         self.set_route(route)
         return True

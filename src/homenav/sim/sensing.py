@@ -43,6 +43,7 @@ from homenav.maps.distance import marks_clearance
 from homenav.maps.grid import GridMap
 from homenav.perception.lidar import LidarConfig
 from homenav.perception.local_grid import LocalGridConfig
+from homenav.perception.localization import LocalizerConfig
 from homenav.perception.odometry import MotionNoiseConfig
 from homenav.perception.tracking import TrackerConfig
 
@@ -61,6 +62,11 @@ MARK_EXPLAINS_M = 0.05
 #: the growth of the position uncertainty per metre driven without a scan-match fix (wheel
 #: odometry's error is typically 1-3 % of the distance; the robot assumes the upper end)
 DRIFT_STD_PER_M = 0.03
+#: ... and of the heading, per metre driven and per radian turned (two wheels' 0.2 % radius errors
+#: turn the heading by up to about 0.03 rad a metre on a 16 cm track; the track's 1 % error, 0.01 rad
+#: a radian turned)
+DRIFT_RAD_PER_M = 0.03
+DRIFT_RAD_PER_RAD = 0.01
 
 
 @dataclass(frozen=True)
@@ -76,6 +82,11 @@ class SensingConfig:
         Actuation and encoder noise (a preset name: ``none``, ``low``, ``typical``).
     localization : bool
         Correct the odometry by matching scans against the map (False: dead reckoning alone).
+    localizer : LocalizerConfig
+        The scan matcher (a mapping of its fields in files). homenav's default uses a scan from 8
+        returns on (the matcher's own default wants 20): where a short-range LiDAR sees one wall,
+        matching it against that wall, under the odometry's prior, still fixes the heading and the
+        distance to the wall, which is most of dead reckoning's error.
     tracker : TrackerConfig
     local_grid : LocalGridConfig
     pose_margin_sigmas : float
@@ -94,6 +105,7 @@ class SensingConfig:
     lidar: LidarConfig | str = "lds-01"
     motion_noise: MotionNoiseConfig | str = "typical"
     localization: bool = True
+    localizer: LocalizerConfig | None = None
     tracker: TrackerConfig | None = None
     local_grid: LocalGridConfig | None = None
     pose_margin_sigmas: float = 2.0
@@ -108,6 +120,8 @@ class SensingConfig:
         object.__setattr__(self, "motion_noise",
                            _config_of("sensing motion_noise", self.motion_noise, MotionNoiseConfig))
         object.__setattr__(self, "tracker", _config_of("sensing tracker", self.tracker, TrackerConfig))
+        object.__setattr__(self, "localizer", LocalizerConfig(min_points=8) if self.localizer is None else
+                           _config_of("sensing localizer", self.localizer, LocalizerConfig))
         object.__setattr__(self, "local_grid",
                            _config_of("sensing local_grid", self.local_grid, LocalGridConfig))
         for key in ("localization", "compensate_latency"):
@@ -155,6 +169,10 @@ class SensingConfig:
     @property
     def tracker_config(self) -> TrackerConfig:
         return cast(TrackerConfig, self.tracker)
+
+    @property
+    def localizer_config(self) -> LocalizerConfig:
+        return cast(LocalizerConfig, self.localizer)
 
     @property
     def local_grid_config(self) -> LocalGridConfig:
@@ -261,7 +279,7 @@ class RobotSensing:
         self.motion = MotionNoise(noise, np.random.default_rng(motion_ss), robot)
         self.encoders = WheelEncoders(noise, np.random.default_rng(encoder_ss))
         self.odometry = Odometry((start.x_m, start.y_m, start.theta_rad))
-        self.localizer = Localizer(known_grid) if config.localization else None
+        self.localizer = Localizer(known_grid, config.localizer_config) if config.localization else None
         self.tracker = Tracker(dataclasses.replace(
             track, range_sd_m=max(track.range_sd_m, lidar.range_sigma_m),
             angular_resolution_rad=float(np.radians(lidar.fov_deg)) / lidar.n_beams))
@@ -283,6 +301,8 @@ class RobotSensing:
         self._view: GridMap = known_grid
         self._pose_std = 0.0
         self._since_fix_m = 0.0
+        self._since_fix_rad = 0.0
+        self._heading_std = 0.0
         #: per mover in the world at the last scan: enough of its surface was in the beams to track it
         self.visible = np.zeros(0, dtype=bool)
 
@@ -309,13 +329,23 @@ class RobotSensing:
         self.odometry.update(v_m, w_m, dt_s)
         self._measured = (v_m, w_m)
         self._since_fix_m += abs(v_m) * dt_s
+        self._since_fix_rad += abs(w_m) * dt_s
         return nxt
 
     @property
     def pose_std_m(self) -> float:
-        """The standard deviation of the position estimate: the last scan match's, grown by
-        :data:`DRIFT_STD_PER_M` per metre driven since (dead reckoning alone: from 0 at the start)."""
-        return self._pose_std + DRIFT_STD_PER_M * self._since_fix_m
+        """The standard deviation of the position estimate: the last scan match's, grown with the
+        distance ``d`` driven since by :data:`DRIFT_STD_PER_M` per metre and by the heading's
+        error carried along it, ``sigma_theta d + DRIFT_RAD_PER_M d^2 / 2`` (dead reckoning alone:
+        from 0 at the start)."""
+        d = self._since_fix_m
+        return self._pose_std + (DRIFT_STD_PER_M + self._heading_std) * d + 0.5 * DRIFT_RAD_PER_M * d * d
+
+    @property
+    def heading_std_rad(self) -> float:
+        """The standard deviation of the heading estimate, grown as :attr:`pose_std_m` is."""
+        return (self._heading_std + DRIFT_RAD_PER_M * self._since_fix_m
+                + DRIFT_RAD_PER_RAD * self._since_fix_rad)
 
     # ------------------------------------------------------------------ sensing
     def perceive(self, k: int, t_s: float, true_state: RobotState, world) -> Perceived:
@@ -367,10 +397,11 @@ class RobotSensing:
         self.visible = movers_seen(exact, self.lidar.angles_rad, true_pose, movers_xy, radii,
                                    self.config.lidar_config.range_max_m, self.tracker.config.min_points)
         if self.localizer is not None:
-            loc = self.localizer.update(self.odometry.pose, scan)
+            loc = self.localizer.update(self.odometry.pose, scan, (self.pose_std_m, self.heading_std_rad))
             if loc.matched:
                 self._pose_std = float(math.hypot(loc.std_x_m, loc.std_y_m))
-                self._since_fix_m = 0.0
+                self._heading_std = float(loc.std_theta_rad)
+                self._since_fix_m = self._since_fix_rad = 0.0
         pose = self.estimate_pose()
         points = scan.points_xy_m(pose)
         marks = self._view.marks_xy_m if hasattr(self._view, "marks_xy_m") else np.zeros((0, 2))
