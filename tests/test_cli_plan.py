@@ -408,11 +408,11 @@ def test_bad_files_give_one_line_errors_naming_file_and_place(tmp_path, capsys, 
         (["--window", "-3"], "window must be an odd positive integer, got -3"),
         (["--alpha", "-0.1"], "alpha must be in [0, 0.414214]"),
         (["--alpha", "0.4143"], "alpha must be in [0, 0.414214]"),
-        (["--alpha", "nan"], "alpha must be finite"),
+        (["--alpha", "nan"], "alpha must be in [0, 0.414214], got nan"),
         (["--start", "-1,0"], "start (x -1, y 0) (row 0, col -1) is outside the 40 x 40 map"),
         (["--goal", "3,-2"], "goal (x 3, y -2) (row -2, col 3) is outside"),
         (["--goal", "2,0"], "goal (x 2, y 0) (row 0, col 2) is in an obstacle"),
-        (["--planner", "weighted-astar", "--weight", "0.5"], "weight must be >= 1"),
+        (["--planner", "weighted-astar", "--weight", "0.5"], "weight must be in [1, 100], got 0.5"),
     ],
 )
 def test_bad_parameters_and_cells_are_one_line_errors(capsys, argv, needle):

@@ -188,7 +188,7 @@ def test_a_pipeline_takes_critics_by_name_with_their_scales_and_refuses_bad_ones
     assert [c.name for c in d.pipeline.critics][-2:] == ["progress", "path-distance"]
     with pytest.raises(InvalidParameterError, match="valid DWA critic names"):
         dwa("paper", {"critics": [("nope", 1.0)]})
-    with pytest.raises(InvalidParameterError, match="scale must be >= 0"):
+    with pytest.raises(InvalidParameterError, match=r"scale must be in \[0, 1000\], got -1"):
         dwa("paper", {"critics": [("progress", -1.0)]})
     with pytest.raises(InvalidParameterError, match="policy weight beta weighs one critic"):
         dwa("paper", {"critics": [("clearance", "beta"), ("movers", "beta")]})

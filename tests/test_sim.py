@@ -285,7 +285,7 @@ def test_validation_of_names_and_limits():
     ("dwa: {horizon_s: -1}\n", "dwa"),
     ("plan_inflation_m: -1\n", "plan_inflation_m"),
     ("obstacle_redraw_period_s: 0\n", "obstacle_redraw_period_s"),
-    ("robot: {v_max_mps: 0}\n", "robot"),
+    ("robot: {v_max_mps: 0}\n", "robot.v_max_mps"),
     ("limits: {sensing_range_m: -3}\n", "limits.sensing_range_m"),
 ])
 def test_bad_choices_and_limits_in_files_name_the_key(tmp_path, text, key):

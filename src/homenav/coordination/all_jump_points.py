@@ -9,14 +9,14 @@ from __future__ import annotations
 import numpy as np
 
 from homenav.coordination.base import WaypointContext, advance_reached
-from homenav.errors import check_positive
+from homenav.limits import check_value
 
 
 class AllJumpPoints:
     name = "all-jump-points"
 
     def __init__(self, reach_tolerance_m: float = 0.3):
-        self.reach_tolerance_m = check_positive("reach_tolerance_m", reach_tolerance_m)
+        self.reach_tolerance_m = check_value("strategy.reach_tolerance_m", reach_tolerance_m)
 
     def waypoints(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray) -> np.ndarray:
         return drop_start(jump_points_xy_m)

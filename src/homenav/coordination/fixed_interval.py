@@ -10,15 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from homenav.coordination.base import WaypointContext, advance_reached
-from homenav.errors import check_positive
+from homenav.limits import check_value
 
 
 class FixedInterval:
     name = "fixed-interval"
 
     def __init__(self, interval_m: float = 1.0, reach_tolerance_m: float = 0.3):
-        self.interval_m = check_positive("interval_m", interval_m)
-        self.reach_tolerance_m = check_positive("reach_tolerance_m", reach_tolerance_m)
+        self.interval_m = check_value("strategy.interval_m", interval_m)
+        self.reach_tolerance_m = check_value("strategy.reach_tolerance_m", reach_tolerance_m)
 
     def waypoints(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray) -> np.ndarray:
         return resample_polyline(path_xy_m, self.interval_m)

@@ -41,7 +41,8 @@ import numpy as np
 
 from homenav.coordination.all_jump_points import drop_start
 from homenav.coordination.base import WaypointContext, advance_reached
-from homenav.errors import check_non_negative, check_positive, unknown_name
+from homenav.errors import unknown_name
+from homenav.limits import check_optional, check_value
 from homenav.maps.distance import segment_clearance_kernel
 
 #: the readings of the selection rule (module docstring); the first is SPEC's and the default
@@ -63,11 +64,10 @@ class LookAhead:
         if switch_rule not in SWITCH_RULES:
             raise unknown_name("look-ahead switch rule", switch_rule, SWITCH_RULES)
         self.switch_rule = switch_rule
-        self.base_distance_m = check_positive("base_distance_m", base_distance_m)
-        self.reach_tolerance_m = check_positive("reach_tolerance_m", reach_tolerance_m)
-        self.min_distance_m = None if min_distance_m is None else check_positive("min_distance_m",
-                                                                                  min_distance_m)
-        self.los_margin_m = check_non_negative("los_margin_m", los_margin_m)
+        self.base_distance_m = check_value("strategy.base_distance_m", base_distance_m)
+        self.reach_tolerance_m = check_value("strategy.reach_tolerance_m", reach_tolerance_m)
+        self.min_distance_m = check_optional("strategy.min_distance_m", min_distance_m)
+        self.los_margin_m = check_value("strategy.los_margin_m", los_margin_m)
 
     def waypoints(self, path_xy_m: np.ndarray, jump_points_xy_m: np.ndarray) -> np.ndarray:
         return drop_start(jump_points_xy_m)

@@ -5,18 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from homenav.errors import InvalidParameterError, check_positive, unknown_name
+from homenav.errors import InvalidParameterError, unknown_name
+from homenav.limits import check_optional, check_value
 
 #: how the DWA normalises each critic's term over the admissible samples (:mod:`homenav.local.dwa`)
 NORMALISATIONS = ("sum", "minmax")
-
-
-def _check_count(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise InvalidParameterError(f"DWA {name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -26,13 +19,17 @@ class DWAConfig:
     Attributes
     ----------
     v_samples, omega_samples : int
-        The sampling grid (SPEC gives no number; 11 x 21).
+        The sampling grid (SPEC gives no number; 11 x 21), each in [1, 5000].
     horizon_s : float
-        Rollout length.
+        Rollout length, in (0, 10] s.
     rollout_dt_s : float or None
-        Check period (None: the robot's control period).
+        Check period, in [0.005, 1] s (None: the robot's control period).
     sensing_range_m : float
-        Clearances are capped here (the clearance term saturates here at most).
+        Clearances are capped here (the clearance term saturates here at most), in (0, 100] m.
+
+    The samples times the checks along the horizon are bounded per control step and per simulated
+    second (:data:`homenav.limits.MAX_ROLLOUT_CHECKS_PER_STEP`, ``MAX_ROLLOUT_CHECKS_PER_S``),
+    checked when a trajectory generator is built for a robot.
     normalisation : {"sum", "minmax"}
         How each term is normalised over the admissible samples (module docstring).
     keep_trajectories : bool
@@ -51,12 +48,11 @@ class DWAConfig:
     use_numba: bool = True
 
     def __post_init__(self) -> None:
-        _check_count("v_samples", self.v_samples)
-        _check_count("omega_samples", self.omega_samples)
-        check_positive("DWA horizon_s", self.horizon_s)
-        check_positive("DWA sensing_range_m", self.sensing_range_m)
-        if self.rollout_dt_s is not None:
-            check_positive("DWA rollout_dt_s", self.rollout_dt_s)
+        # ranges: homenav.limits; the work they imply together is bounded where the robot's control
+        # period is known (homenav.local.generators)
+        for name in ("v_samples", "omega_samples", "horizon_s", "sensing_range_m"):
+            check_value(f"dwa.{name}", getattr(self, name))
+        check_optional("dwa.rollout_dt_s", self.rollout_dt_s)
         if self.normalisation not in NORMALISATIONS:
             raise unknown_name("DWA normalisation", self.normalisation, NORMALISATIONS)
         for name in ("keep_trajectories", "use_numba"):

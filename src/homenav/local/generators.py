@@ -25,7 +25,9 @@ Options of both:
 The rollouts are checked every ``rollout_dt_s`` (default: the robot's control period) against
 the static map and the movers as the step's :class:`~homenav.local.context.MoverPrediction` has
 them, in one compiled call (:mod:`homenav.local.dwa_kernels`). Cost: O(samples x steps x (static
-candidates + movers)).
+candidates + movers)), at most :data:`homenav.limits.MAX_ROLLOUT_CHECKS_PER_STEP` checks a step and
+:data:`~homenav.limits.MAX_ROLLOUT_CHECKS_PER_S` per simulated second
+(:func:`homenav.limits.check_rollout_work`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_non_negative
+from homenav.errors import InvalidParameterError
+from homenav.limits import check_rollout_work, check_value
 from homenav.local.dwa_kernels import rollout_kernel, rollout_reference
 from homenav.local.robot import RobotConfig, RobotState
 from homenav.local.trajectories import Rollouts, dynamic_window, ramp_profiles, sample_axis, stop_at_goal
@@ -96,8 +99,8 @@ class ConstantVelocityGenerator:
         self.config = config
         self.dt_s = config.rollout_dt_s or robot.dt_s
         self.n_steps = max(1, int(math.ceil(config.horizon_s / self.dt_s - 1e-9)))
-        self.arrival_radius_m = check_non_negative(f"{self.name} generator arrival_radius_m",
-                                                   arrival_radius_m)
+        check_rollout_work(config.v_samples, config.omega_samples, self.n_steps, robot.dt_s)
+        self.arrival_radius_m = check_value("dwa.generator.arrival_radius_m", arrival_radius_m)
         if not isinstance(stop_at_goal, bool):
             raise InvalidParameterError(f"{self.name} generator stop_at_goal must be true or false, "
                                         f"got {stop_at_goal!r}")

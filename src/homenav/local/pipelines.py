@@ -27,7 +27,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from homenav.errors import InvalidParameterError, check_non_negative, shorten, unknown_name
+from homenav.errors import InvalidParameterError, shorten, unknown_name
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS, POLICY_WEIGHTS
 
 
@@ -130,8 +131,8 @@ class CriticSpec:
             raise InvalidParameterError(f"DWA critic '{self.name}' needs a scale (a weight >= 0 or one of "
                                         f"{', '.join(POLICY_WEIGHTS)}), got {shorten(self.scale)}")
         else:
-            object.__setattr__(self, "scale", check_non_negative(f"DWA critic '{self.name}' scale",
-                                                                 self.scale))
+            object.__setattr__(self, "scale", check_value("dwa.critics.*.scale", self.scale,
+                                                          f"dwa.critics.{self.name}.scale"))
         self.build()  # an unknown parameter or a bad value fails here, naming it
 
     def build(self):

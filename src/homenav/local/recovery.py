@@ -23,12 +23,14 @@ Every command respects the robot's acceleration limits.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_non_negative, check_positive, unknown_name
+from homenav.errors import InvalidParameterError, shorten, unknown_name
+from homenav.limits import MAX_RECOVERY_BEHAVIOURS, check_value
 from homenav.local.robot import RobotConfig, RobotState, wrap_angle
 from homenav.local.types import Command
 
@@ -51,17 +53,18 @@ class RecoveryConfig:
     detour_ahead_m: float = 0.4
 
     def __post_init__(self) -> None:
-        check_positive("recovery progress_m", self.progress_m)
-        check_positive("recovery window_s", self.window_s)
-        check_positive("recovery spin_rad", self.spin_rad)
-        check_non_negative("recovery backup_m", self.backup_m)
-        check_positive("recovery backup_speed_mps", self.backup_speed_mps)
-        check_non_negative("recovery wait_s", self.wait_s)
-        check_positive("recovery detour_radius_m", self.detour_radius_m)
-        check_non_negative("recovery detour_ahead_m", self.detour_ahead_m)
-        seq = (self.sequence,) if isinstance(self.sequence, str) else tuple(self.sequence)
+        for f in dataclasses.fields(self):  # ranges: homenav.limits
+            if f.name != "sequence":
+                check_value(f"navigator.recovery.{f.name}", getattr(self, f.name))
+        seq = (self.sequence,) if isinstance(self.sequence, str) else self.sequence
+        if not isinstance(seq, list | tuple):
+            raise InvalidParameterError(f"recovery sequence must be a list of behaviours, got {shorten(seq)}")
+        seq = tuple(seq)
         if not seq:
             raise InvalidParameterError("recovery sequence must name at least one behaviour")
+        if len(seq) > MAX_RECOVERY_BEHAVIOURS:
+            raise InvalidParameterError(f"recovery sequence must name at most {MAX_RECOVERY_BEHAVIOURS} "
+                                        f"behaviours, got {len(seq)}")
         for b in seq:
             if b not in BEHAVIOURS:
                 raise unknown_name("recovery behaviour", b, BEHAVIOURS)

@@ -7,10 +7,12 @@ Defaults are the paper's Table 3; the radius is not given there (SPEC section 4)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
-from homenav.errors import InvalidParameterError, check_finite, check_non_negative, check_positive
+from homenav.errors import InvalidParameterError, check_finite, check_positive
+from homenav.limits import check_value
 
 
 @dataclass(frozen=True)
@@ -26,17 +28,13 @@ class RobotConfig:
     radius_m: float = 0.15
 
     def __post_init__(self) -> None:
-        check_positive("v_max_mps", self.v_max_mps)
-        check_finite("v_min_mps", self.v_min_mps)
+        # ranges: homenav.limits (a home robot's speeds, accelerations, control period, size)
+        for f in dataclasses.fields(self):
+            check_value(f"robot.{f.name}", getattr(self, f.name))
         if self.v_min_mps > self.v_max_mps:
             raise InvalidParameterError(
                 f"v_min_mps ({self.v_min_mps}) must not exceed v_max_mps ({self.v_max_mps})"
             )
-        check_positive("omega_max_radps", self.omega_max_radps)
-        check_positive("accel_max_mps2", self.accel_max_mps2)
-        check_positive("angular_accel_max_radps2", self.angular_accel_max_radps2)
-        check_positive("dt_s", self.dt_s)
-        check_non_negative("radius_m", self.radius_m)
 
 
 @dataclass(frozen=True)

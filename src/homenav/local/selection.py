@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from homenav.errors import check_positive
+from homenav.limits import check_value
 from homenav.local.progress import is_standing
 from homenav.local.robot import wrap_angle
 from homenav.local.types import Command
@@ -92,7 +92,7 @@ class StallRecovery:
     name = "stall-recovery"
 
     def __init__(self, speed_mps: float = 0.02):
-        self.speed_mps = check_positive("stall-recovery speed_mps", speed_mps)
+        self.speed_mps = check_value("dwa.selectors.stall-recovery.speed_mps", speed_mps)
 
     def select(self, ev: DWAEvaluation, g: np.ndarray, choice: Choice | None) -> Choice | None:
         if choice is None or choice.index < 0:

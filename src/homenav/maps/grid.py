@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive
+from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive, shorten
 from homenav.limits import DEFAULT_MAX_CELLS, max_cells
 
 #: The default of the largest grid homenav reads from a file (cells); the limit in force is
@@ -75,10 +75,13 @@ def check_map_size(
 
 
 def validate_window(window: int) -> int:
-    """``window`` as int if it is an odd positive integer, else an :class:`InvalidParameterError`."""
+    """``window`` as int if it is an odd positive integer (at most ``2**31 - 1``: a box wider than the
+    map is clipped to it, so no larger window means anything), else an :class:`InvalidParameterError`."""
     is_int = isinstance(window, (int, np.integer)) and not isinstance(window, bool)
     if not is_int or window <= 0 or window % 2 == 0:
-        raise InvalidParameterError(f"density window must be an odd positive integer, got {window!r}")
+        raise InvalidParameterError(f"density window must be an odd positive integer, got {shorten(window)}")
+    if window > 2**31 - 1:
+        raise InvalidParameterError(f"density window must be at most 2147483647, got {window}")
     return int(window)
 
 

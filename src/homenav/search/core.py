@@ -684,19 +684,16 @@ ALPHA_MAX = SQRT2 - 1.0
 
 def check_alpha(alpha) -> float:
     """alpha in [0, sqrt 2 - 1] (SPEC section 2), else InvalidParameterError."""
-    from homenav.errors import check_range
+    from homenav.limits import check_value
 
-    return check_range("alpha", alpha, 0.0, ALPHA_MAX)
+    return check_value("planner.alpha", alpha, "alpha")
 
 
 def check_weight(weight) -> float:
-    """weight finite and >= 1, else InvalidParameterError."""
-    from homenav.errors import InvalidParameterError, check_finite
+    """weight in [1, 100] (homenav.limits), else InvalidParameterError."""
+    from homenav.limits import check_value
 
-    w = check_finite("weight", weight)
-    if w < 1.0:
-        raise InvalidParameterError(f"weight must be >= 1, got {weight!r}")
-    return w
+    return check_value("planner.weight", weight, "weight")
 
 
 def check_flag(name: str, value) -> bool:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from homenav.errors import InvalidParameterError, check_non_negative, check_positive, unknown_name
+from homenav.errors import InvalidParameterError, shorten, unknown_name
+from homenav.limits import MAX_PLAN_MARGINS, check_optional, check_value
 from homenav.local.prediction import PREDICTOR_NAMES
 from homenav.local.recovery import RecoveryConfig
 from homenav.maps.grid import GridMap
@@ -77,19 +78,23 @@ class NavigatorConfig:
     def __post_init__(self) -> None:
         if self.prediction not in PREDICTOR_NAMES:
             raise unknown_name("navigator prediction", self.prediction, PREDICTOR_NAMES)
-        if self.refine_tube_m is not None:
-            check_positive("navigator refine_tube_m", self.refine_tube_m)
-        margins = tuple(check_non_negative("navigator plan margin", m) for m in self.plan_margins_m)
+        # ranges: homenav.limits
+        check_optional("navigator.refine_tube_m", self.refine_tube_m)
+        margins = self.plan_margins_m
+        if isinstance(margins, str | bytes) or not isinstance(margins, list | tuple):
+            raise InvalidParameterError(f"navigator plan_margins_m must be a list of margins in metres, "
+                                        f"got {shorten(margins)}")
+        if len(margins) > MAX_PLAN_MARGINS:
+            raise InvalidParameterError(f"navigator plan_margins_m must hold at most {MAX_PLAN_MARGINS} "
+                                        f"margins, got {len(margins)}")
+        margins = tuple(check_value("navigator.plan_margins_m", m) for m in margins)
         object.__setattr__(self, "plan_margins_m", margins)
         if not isinstance(self.guide, bool):
             raise InvalidParameterError(f"navigator guide must be True or False, got {self.guide!r}")
-        check_non_negative("navigator inflation_radius_m", self.inflation_radius_m)
-        check_positive("navigator cost_scaling_factor", self.cost_scaling_factor)
-        check_non_negative("navigator costmap_penalty", self.costmap_penalty)
-        if self.rotate_threshold_rad is not None:
-            check_positive("navigator rotate_threshold_rad", self.rotate_threshold_rad)
-        check_positive("navigator rotate_release_rad", self.rotate_release_rad)
-        check_positive("navigator carrot_m", self.carrot_m)
+        for name in ("inflation_radius_m", "cost_scaling_factor", "costmap_penalty", "rotate_release_rad",
+                     "carrot_m"):
+            check_value(f"navigator.{name}", getattr(self, name))
+        check_optional("navigator.rotate_threshold_rad", self.rotate_threshold_rad)
         if isinstance(self.recovery, dict):
             object.__setattr__(self, "recovery", RecoveryConfig(**self.recovery))
         elif self.recovery is True:

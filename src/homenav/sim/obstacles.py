@@ -30,13 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from homenav.errors import (
-    InvalidParameterError,
-    check_finite,
-    check_non_negative,
-    check_positive,
-    unknown_name,
-)
+from homenav.errors import InvalidParameterError, shorten, unknown_name
+from homenav.limits import check_value
 from homenav.local.types import ObstacleSnapshot
 
 #: the obstacle motion readings (module docstring); the first is SPEC's and the default
@@ -54,18 +49,25 @@ class ObstacleSpec:
     speed_max_mps: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("start_xy_m", "end_xy_m"):
+        # ranges: homenav.limits (a person, a pet, a trolley in a home)
+        for name, key in (("start_xy_m", "obstacles[].start"), ("end_xy_m", "obstacles[].end")):
             v = getattr(self, name)
             try:
-                pair = (check_finite(f"obstacle {name}", v[0]), check_finite(f"obstacle {name}", v[1]))
-                if len(v) != 2:
+                if isinstance(v, str) or len(v) != 2:
                     raise TypeError
-            except (TypeError, IndexError):
-                raise InvalidParameterError(f"obstacle {name} must be an (x, y) pair, got {v!r}") from None
+                pair = (check_value(key, v[0], f"obstacle {name}"),
+                        check_value(key, v[1], f"obstacle {name}"))
+            except (TypeError, IndexError, KeyError):
+                raise InvalidParameterError(
+                    f"obstacle {name} must be an (x, y) pair, got {shorten(v)}") from None
             object.__setattr__(self, name, pair)
-        object.__setattr__(self, "radius_m", check_positive("obstacle radius_m", self.radius_m))
-        check_non_negative("obstacle speed_min_mps", self.speed_min_mps)
-        check_positive("obstacle speed_max_mps", self.speed_max_mps)
+        object.__setattr__(self, "radius_m", check_value("obstacles[].radius_m", self.radius_m,
+                                                         "obstacle radius_m"))
+        check_value("obstacles[].speed_mps", self.speed_min_mps, "obstacle speed_min_mps")
+        check_value("obstacles[].speed_mps", self.speed_max_mps, "obstacle speed_max_mps")
+        if self.speed_max_mps <= 0:
+            raise InvalidParameterError(
+                f"obstacle speed_max_mps must be > 0, got {shorten(self.speed_max_mps)}")
         if self.speed_min_mps > self.speed_max_mps:
             raise InvalidParameterError(
                 f"obstacle speed_min_mps ({self.speed_min_mps}) exceeds speed_max_mps ({self.speed_max_mps})"
@@ -86,7 +88,7 @@ class MovingObstacles:
             raise unknown_name("obstacle motion", motion, MOTIONS)
         self.motion = motion
         self.specs = tuple(specs)
-        self.redraw_period_s = check_positive("redraw_period_s", redraw_period_s)
+        self.redraw_period_s = check_value("obstacle_redraw_period_s", redraw_period_s, "redraw_period_s")
         n = len(self.specs)
         self._rng = rng
         self._a = np.array([s.start_xy_m for s in self.specs], dtype=float).reshape(n, 2)

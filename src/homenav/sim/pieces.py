@@ -118,12 +118,16 @@ def build_navigator_config(params: dict):
 
 
 def check_pieces(strategy: tuple[str, dict], planner: tuple[str, dict], policy: tuple[str, dict],
-                 dwa_params: dict, navigator_params: dict) -> None:
-    """Build every piece once (names and parameters need no map), so a bad one fails here."""
+                 dwa_params: dict, navigator_params: dict, robot=None) -> None:
+    """Build every piece once (names and parameters need no map), so a bad one fails here; with
+    ``robot``, the DWA for it (the work of a control step depends on its control period)."""
     build_strategy(*strategy)
     build_planner(*planner)
     build_policy(*policy)
-    split_dwa_params(dwa_params)
+    if robot is None:
+        split_dwa_params(dwa_params)
+    else:
+        build_dwa(dwa_params, robot)
     build_navigator_config(navigator_params)
 
 

@@ -55,13 +55,10 @@ from homenav.coordination import STRATEGY_NAMES
 from homenav.errors import (
     QueryError,
     ScenarioError,
-    check_finite,
-    check_non_negative,
-    check_positive,
     shorten,
     unknown_name,
 )
-from homenav.limits import check_seed, max_time_limit_s
+from homenav.limits import check_optional, check_seed, check_value
 from homenav.local.robot import RobotConfig
 from homenav.maps.distance import CONTACT_TOLERANCE_M, segment_clearance_m
 from homenav.maps.grid import GridMap
@@ -75,6 +72,13 @@ PAPER_OBSTACLES = (
     ObstacleSpec((0.6, 2.1), (4.0, 2.1)),
     ObstacleSpec((6.65, 5.9), (6.65, 7.1)),
 )
+
+
+#: the numeric fields checked against :data:`homenav.limits.RANGES` (field -> key of the table)
+_RANGE_KEYS = {"time_limit_s": "limits.time_s", "goal_tolerance_m": "limits.goal_tolerance_m",
+               "sensing_range_m": "limits.sensing_range_m",
+               "obstacle_redraw_period_s": "obstacle_redraw_period_s", "map_resolution_m": "map_resolution_m",
+               "plan_inflation_m": "plan_inflation_m"}
 
 
 @dataclass(frozen=True)
@@ -130,11 +134,12 @@ class Scenario:
             if v is not None:
                 object.__setattr__(self, key, _pair(key, v))
         if self.start_heading_rad is not None:
-            h = check_finite("start_heading_rad", self.start_heading_rad)
+            h = check_value("start_heading_rad", self.start_heading_rad)
             object.__setattr__(self, "start_heading_rad", h)
         obs = tuple(self.obstacles)
         if not all(isinstance(o, ObstacleSpec) for o in obs):
             raise ScenarioError("scenario obstacles must be ObstacleSpec objects")
+        check_value("obstacles (count)", len(obs), "number of obstacles")
         object.__setattr__(self, "obstacles", obs)
         if not isinstance(self.robot, RobotConfig):
             raise ScenarioError(f"scenario robot must be a RobotConfig, got {type(self.robot).__name__}")
@@ -159,19 +164,12 @@ class Scenario:
         if self.obstacle_motion not in MOTIONS:
             raise unknown_name("obstacle motion", self.obstacle_motion, MOTIONS)
         object.__setattr__(self, "seed", check_seed("scenario seed", self.seed, ScenarioError))
-        for key in ("time_limit_s", "goal_tolerance_m", "sensing_range_m", "obstacle_redraw_period_s"):
-            object.__setattr__(self, key, check_positive(key, getattr(self, key)))
-        if self.time_limit_s > max_time_limit_s():  # an episode preallocates its log for the whole limit
-            from homenav.limits import over_limit
-
-            raise over_limit("time_limit_s", f"{self.time_limit_s:g} s", f"{max_time_limit_s():g} s",
-                             "HOMENAV_MAX_TIME_LIMIT_S")
-        if self.map_resolution_m is not None:
-            res = check_positive("map_resolution_m", self.map_resolution_m)
-            object.__setattr__(self, "map_resolution_m", res)
-        if self.plan_inflation_m is not None:
-            infl = check_non_negative("plan_inflation_m", self.plan_inflation_m)
-            object.__setattr__(self, "plan_inflation_m", infl)
+        check_value("seed", self.seed, "scenario seed")
+        # ranges: homenav.limits (the time limit's is HOMENAV_MAX_TIME_LIMIT_S: an episode
+        # preallocates its log for the whole limit)
+        for key, table_key in _RANGE_KEYS.items():
+            check = check_optional if key in ("map_resolution_m", "plan_inflation_m") else check_value
+            object.__setattr__(self, key, check(table_key, getattr(self, key), key))
 
     def effective_dwa_params(self) -> dict:
         """The DWA parameters the episode uses: the configuration's, overridden by ``dwa_params``."""
@@ -262,7 +260,8 @@ class Scenario:
                     f"{_fmt(s.start_xy_m)} (centres {gap:.3f} m apart < {o.radius_m + r:g} m)"
                 )
         check_pieces((s.strategy, s.effective_strategy_params()), (s.planner, s.planner_params),
-                     (s.policy, s.policy_params), s.effective_dwa_params(), s.effective_navigator_params())
+                     (s.policy, s.policy_params), s.effective_dwa_params(), s.effective_navigator_params(),
+                     s.robot)
         return s
 
 
@@ -298,7 +297,8 @@ def _pair(key: str, v) -> tuple[float, float]:
     try:
         if isinstance(v, str) or len(v) != 2:
             raise TypeError
-        return check_finite(key, v[0]), check_finite(key, v[1])
+        table = "start" if key == "start_xy_m" else "goal"
+        return check_value(table, v[0], key), check_value(table, v[1], key)
     except (TypeError, IndexError):
         raise ScenarioError(f"scenario {key} must be an (x, y) pair in metres, got {v!r}") from None
 

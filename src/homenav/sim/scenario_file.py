@@ -17,15 +17,15 @@ from typing import Any
 
 from homenav.errors import HomenavError, InvalidParameterError, MapFormatError, shorten
 from homenav.formats import kind_of, read_document
-from homenav.limits import max_time_limit_s
+from homenav.limits import RANGES
 from homenav.local.robot import RobotConfig
 from homenav.sim.obstacles import ObstacleSpec
 from homenav.sim.pieces import (
+    build_dwa,
     build_navigator_config,
     build_planner,
     build_policy,
     build_strategy,
-    split_dwa_params,
 )
 from homenav.sim.scenario import Scenario
 
@@ -122,13 +122,9 @@ def _read_where(data: dict, f: _FieldReader, kw: dict) -> dict:
         if not isinstance(u, str) or u not in ("occupied", "free"):
             raise f.bad("unknown", f"must be free or occupied, got {shorten(u)}")
         out["unknown"] = u
-    if "map_resolution_m" in data:
-        out["map_resolution_m"] = f.positive("map_resolution_m", data["map_resolution_m"])
-    if "plan_inflation_m" in data:
-        v = f.number("plan_inflation_m", data["plan_inflation_m"])
-        if v < 0:
-            raise f.bad("plan_inflation_m", f"must be >= 0, got {v!r}")
-        out["plan_inflation_m"] = v
+    for key in ("map_resolution_m", "plan_inflation_m"):
+        if key in data:
+            out[key] = f.ranged(key, data[key])
     return out
 
 
@@ -141,14 +137,11 @@ def _read_query(data: dict, f: _FieldReader, kw: dict) -> dict:
     if "start_heading_deg" in data and "start_heading_rad" in data:
         raise f.bad("start_heading_deg", "give start_heading_deg or start_heading_rad, not both")
     if "start_heading_deg" in data:
-        out["start_heading_rad"] = math.radians(f.number("start_heading_deg", data["start_heading_deg"]))
+        out["start_heading_rad"] = math.radians(f.ranged("start_heading_deg", data["start_heading_deg"]))
     if "start_heading_rad" in data:
-        out["start_heading_rad"] = f.number("start_heading_rad", data["start_heading_rad"])
+        out["start_heading_rad"] = f.ranged("start_heading_rad", data["start_heading_rad"])
     if "seed" in data:
-        s = data["seed"]
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise f.bad("seed", f"must be a non-negative integer, got {shorten(s)}")
-        out["seed"] = s
+        out["seed"] = f.ranged("seed", data["seed"])
     return out
 
 
@@ -157,8 +150,8 @@ def _read_movers(data: dict, f: _FieldReader, kw: dict) -> dict:
     unless given: the default ones are placed on it)."""
     out: dict = {}
     if "obstacle_redraw_period_s" in data:
-        out["obstacle_redraw_period_s"] = f.positive("obstacle_redraw_period_s",
-                                                     data["obstacle_redraw_period_s"])
+        out["obstacle_redraw_period_s"] = f.ranged("obstacle_redraw_period_s",
+                                                   data["obstacle_redraw_period_s"])
     if "obstacle_motion" in data:
         from homenav.sim.obstacles import MOTIONS
 
@@ -210,10 +203,7 @@ def _read_limits(data: dict, f: _FieldReader, kw: dict) -> dict:
     for k, v in lim.items():
         if k not in _LIMIT_KEYS:
             raise f.bad(f"limits.{_key(k)}", f"unknown key; valid keys: {', '.join(_LIMIT_KEYS)}")
-        out[_LIMIT_KEYS[k]] = f.positive(f"limits.{k}", v)
-    if "time_limit_s" in out and out["time_limit_s"] > max_time_limit_s():
-        raise f.bad("limits.time_s", f"must be at most {max_time_limit_s():g} s, got "
-                    f"{out['time_limit_s']:g} (set HOMENAV_MAX_TIME_LIMIT_S to raise the limit)")
+        out[_LIMIT_KEYS[k]] = f.ranged(f"limits.{k}", v)  # the time limit: HOMENAV_MAX_TIME_LIMIT_S
     return out
 
 
@@ -226,7 +216,8 @@ def _check_pieces_named(kw: dict, path: Path) -> None:
                 make(kw[key], kw[f"{key}_params"])
             except HomenavError as exc:
                 raise MapFormatError(path, str(exc), key=key) from None
-    for key, field_name, build in (("dwa", "dwa_params", split_dwa_params),
+    robot = kw.get("robot", RobotConfig())
+    for key, field_name, build in (("dwa", "dwa_params", lambda p: build_dwa(p, robot)),
                                    ("navigator", "navigator_params", build_navigator_config)):
         if field_name in kw:
             try:
@@ -253,32 +244,25 @@ class _FieldReader:
     def bad(self, key: str, msg: str) -> MapFormatError:
         return MapFormatError(self.path, msg, key=key)
 
-    def number(self, key: str, v) -> float:
-        if not isinstance(v, bool) and isinstance(v, int | float):
-            try:
-                x = float(v)
-            except OverflowError:  # an int beyond a double (scenario_from_dict called directly)
-                x = math.inf
-            if math.isfinite(x):
-                return x
-        raise MapFormatError(self.path, f"must be a finite number, got {shorten(v)}", key=key)
-
-    def positive(self, key: str, v) -> float:
-        x = self.number(key, v)
-        if x <= 0:
-            raise MapFormatError(self.path, f"must be > 0, got {shorten(v)}", key=key)
+    def ranged(self, key: str, v, table: str | None = None):
+        """``v`` if it lies in the range of :data:`homenav.limits.RANGES` ``table`` (default ``key``)."""
+        x, complaint = RANGES[table or key].verdict(v)
+        if complaint:
+            raise MapFormatError(self.path, complaint, key=key)
         return x
 
-    def pair(self, key: str, v) -> tuple[float, float]:
+    def pair(self, key: str, v, table: str | None = None) -> tuple[float, float]:
+        """An ``[x, y]`` pair, each within the range ``table`` (default ``key``)."""
         if not isinstance(v, list | tuple) or len(v) != 2:
             raise MapFormatError(self.path, f"must be an [x, y] pair in metres, got {shorten(v)}", key=key)
-        return self.number(key, v[0]), self.number(key, v[1])
+        return self.ranged(key, v[0], table), self.ranged(key, v[1], table)
 
 
 def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
     f = _FieldReader(path)
     if not isinstance(v, list):
         raise MapFormatError(path, f"must be a list of obstacles, got {shorten(v)}", key="obstacles")
+    f.ranged("obstacles", len(v), "obstacles (count)")
     out = []
     for k, o in enumerate(v):
         key = f"obstacles[{k}]"
@@ -291,12 +275,12 @@ def _read_obstacles(v, path: Path) -> tuple[ObstacleSpec, ...]:
         for sub in ("start", "end"):
             if sub not in o:
                 raise MapFormatError(path, "missing", key=f"{key}.{sub}")
-        kw: dict[str, Any] = {"start_xy_m": f.pair(f"{key}.start", o["start"]),
-                              "end_xy_m": f.pair(f"{key}.end", o["end"])}
+        kw: dict[str, Any] = {"start_xy_m": f.pair(f"{key}.start", o["start"], "obstacles[].start"),
+                              "end_xy_m": f.pair(f"{key}.end", o["end"], "obstacles[].end")}
         if "radius_m" in o:
-            kw["radius_m"] = f.positive(f"{key}.radius_m", o["radius_m"])
+            kw["radius_m"] = f.ranged(f"{key}.radius_m", o["radius_m"], "obstacles[].radius_m")
         if "speed_mps" in o:
-            lo, hi = f.pair(f"{key}.speed_mps", o["speed_mps"])
+            lo, hi = f.pair(f"{key}.speed_mps", o["speed_mps"], "obstacles[].speed_mps")
             if not 0 <= lo <= hi or hi <= 0:
                 raise MapFormatError(
                     path, f"must be [min, max] with 0 <= min <= max, max > 0, got {shorten(o['speed_mps'])}",
@@ -315,7 +299,7 @@ def _read_robot(v, path: Path) -> RobotConfig:
             raise MapFormatError(path, f"unknown key; valid keys: {', '.join(sorted(names))}",
                                  key=f"robot.{_key(k)}")
     f = _FieldReader(path)
-    kw = {k: f.number(f"robot.{k}", x) for k, x in v.items()}
+    kw = {k: f.ranged(f"robot.{k}", x) for k, x in v.items()}
     try:
         return RobotConfig(**kw)
     except InvalidParameterError as exc:

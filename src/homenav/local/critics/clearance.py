@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_positive
+from homenav.errors import InvalidParameterError
+from homenav.limits import check_optional
 from homenav.local.critics.base import CRITICS
 
 #: the route-relative cap never falls below this (a route through cells exactly one radius from a
@@ -35,7 +36,7 @@ class ClearanceCritic:
     name = "clearance"
 
     def __init__(self, cap_m: float | None = None, route_cap: bool = False):
-        self.cap_m = None if cap_m is None else check_positive("clearance cap_m", cap_m)
+        self.cap_m = check_optional("dwa.critics.clearance.cap_m", cap_m)
         if not isinstance(route_cap, bool):
             raise InvalidParameterError(f"clearance route_cap must be true or false, got {route_cap!r}")
         self.route_cap = route_cap

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import check_non_negative
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS
 from homenav.maps.costmap import MAX_NON_OBSTACLE, inflation_cost
 from homenav.maps.distance import static_clearance_many
@@ -26,7 +26,7 @@ class CostmapCritic:
     name = "costmap"
 
     def __init__(self, goal_release_m: float = 0.6):
-        self.goal_release_m = check_non_negative("costmap goal_release_m", goal_release_m)
+        self.goal_release_m = check_value("dwa.critics.costmap.goal_release_m", goal_release_m)
 
     def prepare(self, ctx) -> None:
         self._guide = ctx.guide

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from homenav.errors import check_non_negative
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS, Veto
 from homenav.maps.distance import points_segment_distance, static_clearance_many
 
@@ -34,9 +34,9 @@ class MoverLanesCritic:
     veto = True
 
     def __init__(self, hold_s: float = 1.0, commit_s: float = 2.0, margin_m: float = 0.05):
-        self.hold_s = check_non_negative("mover-lanes hold_s", hold_s)
-        self.commit_s = check_non_negative("mover-lanes commit_s", commit_s)
-        self.margin_m = check_non_negative("mover-lanes margin_m", margin_m)
+        self.hold_s = check_value("dwa.critics.mover-lanes.hold_s", hold_s)
+        self.commit_s = check_value("dwa.critics.mover-lanes.commit_s", commit_s)
+        self.margin_m = check_value("dwa.critics.mover-lanes.margin_m", margin_m)
 
     @property
     def beyond_horizon_s(self) -> float:

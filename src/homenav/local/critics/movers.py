@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import check_positive
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS
 
 
@@ -22,7 +22,7 @@ class MoverClearanceCritic:
     name = "movers"
 
     def __init__(self, margin_m: float = 0.5):
-        self.margin_m = check_positive("movers margin_m", margin_m)
+        self.margin_m = check_value("dwa.critics.movers.margin_m", margin_m)
 
     def prepare(self, ctx) -> None:
         self._any = len(ctx.movers[2]) > 0

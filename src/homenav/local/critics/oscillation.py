@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import check_non_negative
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS
 
 
@@ -19,7 +19,7 @@ class OscillationCritic:
     name = "oscillation"
 
     def __init__(self, omega_min_radps: float = 0.05):
-        self.omega_min_radps = check_non_negative("oscillation omega_min_radps", omega_min_radps)
+        self.omega_min_radps = check_value("dwa.critics.oscillation.omega_min_radps", omega_min_radps)
 
     def prepare(self, ctx) -> None:
         self._last = ctx.last_command

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import check_positive
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS
 
 
@@ -20,7 +20,7 @@ class PathDistanceCritic:
     name = "path-distance"
 
     def __init__(self, scale_m: float = 0.5):
-        self.scale_m = check_positive("path-distance scale_m", scale_m)
+        self.scale_m = check_value("dwa.critics.path-distance.scale_m", scale_m)
 
     def prepare(self, ctx) -> None:
         self._guide = ctx.guide

@@ -6,7 +6,8 @@ normalised to sum 1 (1/7, 4/7, 2/7); the paper gives no numbers. O(1) per step.
 
 from __future__ import annotations
 
-from homenav.errors import InvalidParameterError, check_finite
+from homenav.errors import InvalidParameterError
+from homenav.limits import check_value
 from homenav.local.policies.base import PolicyContext
 from homenav.local.types import Weights
 
@@ -38,7 +39,8 @@ class FixedPolicy:
                 raise InvalidParameterError("fixed policy: give all three of alpha, beta, gamma")
             names = ("alpha", "beta", "gamma")
             given_vals = (alpha, beta, gamma)
-            vals = [check_finite(f"fixed policy {n}", v) for n, v in zip(names, given_vals, strict=True)]
+            vals = [check_value(f"policy.{n}", v, f"fixed policy {n}")
+                    for n, v in zip(names, given_vals, strict=True)]
             self._w = Weights(*vals)  # raises on negative or not summing to 1
         else:
             self._w = default_weights()

@@ -26,7 +26,8 @@ import math
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, check_positive, unknown_name
+from homenav.errors import InvalidParameterError, unknown_name
+from homenav.limits import check_optional, check_value
 from homenav.local.policies.base import PolicyContext
 from homenav.local.types import Weights
 
@@ -59,13 +60,14 @@ class FuzzyPolicy:
             raise InvalidParameterError("fuzzy policy: give either controller= or perturb_seed=, not both")
         if distance_input not in DISTANCE_INPUTS:
             raise unknown_name("fuzzy distance input", distance_input, DISTANCE_INPUTS)
-        half = float(ahead_half_angle_deg)
-        if not 0.0 < half <= 90.0:
-            raise InvalidParameterError(
-                f"fuzzy policy: ahead_half_angle_deg must be in (0, 90], got {ahead_half_angle_deg!r}")
+        # ranges: homenav.limits
+        half = check_value("policy.ahead_half_angle_deg", ahead_half_angle_deg,
+                           "fuzzy policy ahead_half_angle_deg")
         self.distance_input = distance_input
         self.ahead_half_angle_rad = math.radians(half)
-        self.cap_m = check_positive("fuzzy policy cap_m", cap_m)
+        self.cap_m = check_value("policy.cap_m", cap_m, "fuzzy policy cap_m")
+        check_optional("policy.perturb_seed", perturb_seed, "fuzzy policy perturb_seed")
+        check_value("policy.perturb_fraction", perturb_fraction, "fuzzy policy perturb_fraction")
         if controller is None:
             from homenav.local.fuzzy.paper import paper_controller, perturbed_controller
 

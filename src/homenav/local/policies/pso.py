@@ -17,7 +17,8 @@ once (``seed``): the same seed and the same sequence of steps give the same weig
 ``warm_start`` the previous step's best is one of the initial particles. If no sample is admissible
 the weights do not matter (the DWA falls back); the previous best (or the fixed default) is returned.
 
-Cost per step: O(iterations x swarm x admissible samples): a numba kernel (about 0.1 ms at the
+Cost per step: O(iterations x swarm x admissible samples), iterations x swarm at most
+:data:`homenav.limits.MAX_PSO_EVALUATIONS` (10,000): a numba kernel (about 0.1 ms at the
 defaults), with the numpy loop beside it as the reference (``use_numba=False``; the tests check
 that both give the same weights from the same seed).
 
@@ -36,13 +37,8 @@ from collections.abc import Callable, Iterable
 import numba
 import numpy as np
 
-from homenav.errors import (
-    InvalidParameterError,
-    check_finite,
-    check_non_negative,
-    check_positive,
-    unknown_name,
-)
+from homenav.errors import InvalidParameterError, check_finite, unknown_name
+from homenav.limits import MAX_PSO_EVALUATIONS, check_value
 from homenav.local.policies.base import PolicyContext
 from homenav.local.policies.fixed import default_weights
 from homenav.local.types import Weights
@@ -61,10 +57,6 @@ def project_to_simplex(x: np.ndarray) -> np.ndarray:
     return np.maximum(x - theta[:, None], 0.0)
 
 
-def _check_count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InvalidParameterError(f"PSO {name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 class _Swarm:
@@ -77,12 +69,18 @@ class _Swarm:
     """
 
     def __init__(self, size, iterations, inertia, c1, c2, max_speed):
-        self.size = _check_count("swarm_size", size)
-        self.iterations = _check_count("iterations", iterations)
-        self.inertia = check_non_negative("PSO inertia", inertia)
-        self.c1 = check_non_negative("PSO c1", c1)
-        self.c2 = check_non_negative("PSO c2", c2)
-        self.max_speed = check_positive("PSO max_speed", max_speed)
+        # ranges: homenav.limits; the evaluations of a run are bounded too
+        self.size = check_value("policy.swarm_size", size, "PSO swarm_size")
+        self.iterations = check_value("policy.iterations", iterations, "PSO iterations")
+        if self.size * self.iterations > MAX_PSO_EVALUATIONS:
+            raise InvalidParameterError(
+                f"PSO swarm_size x iterations = {self.size} x {self.iterations} = "
+                f"{self.size * self.iterations} particle evaluations per run, more than the limit of "
+                f"{MAX_PSO_EVALUATIONS}")
+        self.inertia = check_value("policy.inertia", inertia, "PSO inertia")
+        self.c1 = check_value("policy.c1", c1, "PSO c1")
+        self.c2 = check_value("policy.c2", c2, "PSO c2")
+        self.max_speed = check_value("policy.max_speed", max_speed, "PSO max_speed")
 
     def _draw(self, rng: np.random.Generator, seed_particle: np.ndarray | None):
         x0 = rng.dirichlet(np.ones(3), size=self.size)
@@ -227,13 +225,13 @@ class PSOPolicy:
         warm_start: bool = True,
         use_numba: bool = True,
     ):
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-            raise InvalidParameterError(f"PSO seed must be an integer, got {seed!r}")
-        self.seed = int(seed)
+        self.seed = check_value("policy.seed", seed, "PSO seed")
         self.swarm = _Swarm(swarm_size, iterations, inertia, c1, c2, max_speed)
-        self.progress_weight = check_finite("PSO progress_weight", progress_weight)
-        self.clearance_weight = check_finite("PSO clearance_weight", clearance_weight)
-        self.smoothness_weight = check_finite("PSO smoothness_weight", smoothness_weight)
+        self.progress_weight = check_value("policy.progress_weight", progress_weight, "PSO progress_weight")
+        self.clearance_weight = check_value("policy.clearance_weight", clearance_weight,
+                                            "PSO clearance_weight")
+        self.smoothness_weight = check_value("policy.smoothness_weight", smoothness_weight,
+                                             "PSO smoothness_weight")
         self.warm_start = bool(warm_start)
         self.use_numba = bool(use_numba)
         self._rng = np.random.default_rng(self.seed)
