@@ -81,7 +81,7 @@ def test_pairs_file_with_seeds_round_trip(tmp_path_factory, rows):
 def test_pairs_with_and_without_seeds_are_not_written_together():
     with pytest.raises(InvalidParameterError, match="some have a seed"):
         format_pairs([NavPair("home", (0, 0), (1, 1), 3), NavPair("home", (0, 0), (1, 1))])
-    with pytest.raises(InvalidParameterError, match="seed must be an integer >= 0"):
+    with pytest.raises(InvalidParameterError, match=r"seed must be an integer in \[0, "):
         NavPair("home", (0, 0), (1, 1), -1)
 
 

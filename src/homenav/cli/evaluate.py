@@ -131,9 +131,9 @@ def run(args) -> int:
     from homenav.local.policies import POLICY_NAMES
     from homenav.maps import check_unknown
     from homenav.sim.presets import CONFIG_NAMES
-    from homenav.tasks.maps import expand_maps, load_grid
-    from homenav.tasks.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
-    from homenav.tasks.task import build_tasks, suite_pairs
+    from homenav.tasks.maps import expand_maps
+    from homenav.tasks.pairs import format_pairs
+    from homenav.tasks.task import build_tasks, read_pairs_files, suite_pairs
 
     _check(args)
     configs = _names(args.config, "configuration", CONFIG_NAMES)
@@ -146,13 +146,7 @@ def run(args) -> int:
     entries = [dataclasses.replace(e, unknown=unknown) for e in expand_maps(specs)] if specs else []
     pairs = None
     if args.pairs_file is not None:
-        pairs = []
-        for path in args.pairs_file:
-            lines = read_pairs_with_lines(path)
-            for line, p in lines:
-                grid = load_grid(p.map, unknown)
-                check_pair_on_map(p, grid, f"{path}, line {line}")
-            pairs += [p for _, p in lines]
+        pairs = read_pairs_files(args.pairs_file, unknown)
     tasks = build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                            pairs=pairs, unknown=unknown)
 

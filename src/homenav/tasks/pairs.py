@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, MapFormatError, QueryError, shorten
+from homenav.errors import InvalidParameterError, MapFormatError, QueryError, cut, shorten
 from homenav.maps.grid import GridMap
 
 PAIRS_HEADER = ("map", "start_x_m", "start_y_m", "goal_x_m", "goal_y_m")
@@ -50,11 +50,15 @@ class NavPair:
     seed: int | None = None
 
     def __post_init__(self) -> None:
+        from homenav.limits import check_value
+
         for key in ("start_xy_m", "goal_xy_m"):
             x, y = getattr(self, key)
-            object.__setattr__(self, key, (float(x), float(y)))
+            table = "start" if key == "start_xy_m" else "goal"
+            object.__setattr__(self, key, (check_value(table, x, f"pair {key}"),
+                                           check_value(table, y, f"pair {key}")))
         if self.seed is not None:
-            object.__setattr__(self, "seed", _non_negative_int("seed", self.seed))
+            object.__setattr__(self, "seed", check_value("seed", self.seed, "pair seed"))
 
     @property
     def distance_m(self) -> float:
@@ -160,29 +164,42 @@ def read_pairs(path: str | os.PathLike) -> list[NavPair]:
 def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
     """The ``(line number, pair)`` of every pair of a pairs file (see :func:`read_pairs`).
 
+    The file is read as every homenav input is (:func:`homenav.fileio.read_input`): a regular file
+    (not a folder, FIFO or device) of at most ``HOMENAV_MAX_TEXT_BYTES`` bytes, UTF-8, with at most
+    :data:`homenav.limits.MAX_PAIRS_ROWS` pairs of 5 or 6 fields, each field at most
+    :data:`homenav.limits.MAX_PAIRS_FIELD_CHARS` characters and every number within its range
+    (:data:`homenav.limits.RANGES`).
+
     Raises
     ------
     homenav.errors.MapFormatError
-        The file is missing, has no header, or a line has the wrong number of fields, a value
-        that is not a finite number or a seed that is not an integer >= 0.
+        The file is missing, not a regular file, too large, not UTF-8, has no header, or a line has
+        the wrong number of fields, a value that is not a finite number within its range or a seed
+        that is not an integer in [0, 2**64 - 1].
     """
+    from homenav.fileio import read_input
+    from homenav.limits import MAX_PAIRS_FIELD_CHARS, MAX_PAIRS_ROWS, RANGES, max_text_bytes
+
     path = Path(path)
+    data = read_input(path, max_text_bytes(), "HOMENAV_MAX_TEXT_BYTES", what="pairs file")
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MapFormatError(path, "pairs file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapFormatError(path, f"cannot read pairs file: {exc}") from None
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise MapFormatError(path, f"not a text file ({e.reason} at byte {e.start})") from None
+    coords = RANGES["pairs file: start_x_m, start_y_m, goal_x_m, goal_y_m"]
+    seeds = RANGES["pairs file: seed"]
     out: list[tuple[int, NavPair]] = []
     header_seen = False
     header: tuple[str, ...] = PAIRS_HEADER
     for lineno, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
+        if len(line) > (len(PAIRS_HEADER_SEEDED) + 1) * MAX_PAIRS_FIELD_CHARS:
+            raise MapFormatError(path, f"a line of {len(line)} characters is too long for a pair", line=lineno)
         try:
             fields = next(csv.reader([line]))
         except csv.Error as exc:
-            raise MapFormatError(path, f"malformed CSV: {exc}", line=lineno) from None
+            raise MapFormatError(path, f"malformed CSV: {cut(exc)}", line=lineno) from None
         fields = [f.strip() for f in fields]
         if not header_seen:
             if tuple(fields) not in (PAIRS_HEADER, PAIRS_HEADER_SEEDED):
@@ -193,22 +210,30 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
             continue
         if len(fields) != len(header):
             raise MapFormatError(path, f"expected {len(header)} fields, got {len(fields)}", line=lineno)
+        if len(out) >= MAX_PAIRS_ROWS:
+            raise MapFormatError(path, f"more than {MAX_PAIRS_ROWS} pairs", line=lineno)
         if not fields[0]:
             raise MapFormatError(path, "empty map field", line=lineno)
+        if len(fields[0]) > MAX_PAIRS_FIELD_CHARS or "\0" in fields[0]:
+            raise MapFormatError(path, f"map {shorten(fields[0])} is not a map name or path", line=lineno)
         seed = None
         if len(header) == len(PAIRS_HEADER_SEEDED):
             f = fields.pop()
-            if not (f.isascii() and f.isdigit()) or len(f) > 20:
-                raise MapFormatError(path, f"seed {shorten(f)} is not an integer >= 0", line=lineno)
+            if not (f.isascii() and f.isdigit()) or len(f) > 20 or seeds.verdict(int(f))[1]:
+                raise MapFormatError(path, f"seed {shorten(f)} is not an integer in {seeds.text()}",
+                                     line=lineno)
             seed = int(f)
         vals = []
         for name, f in zip(PAIRS_HEADER[1:], fields[1:], strict=True):
             try:
-                v = float(f)
+                v = float(f) if len(f) <= 100 else math.nan
             except ValueError:
                 raise MapFormatError(path, f"{name} {shorten(f)} is not a number", line=lineno) from None
             if not math.isfinite(v):
                 raise MapFormatError(path, f"{name} {shorten(f)} is not finite", line=lineno)
+            v, complaint = coords.verdict(v)
+            if complaint:
+                raise MapFormatError(path, f"{name} {complaint}", line=lineno)
             vals.append(v)
         out.append((lineno, NavPair(fields[0], (vals[0], vals[1]), (vals[2], vals[3]), seed)))
     if not header_seen:

@@ -68,6 +68,40 @@ def build_tasks(entries: list[MapEntry], pairs_per_map: int, seed: int, configs:
     return out
 
 
+def read_pairs_files(paths, unknown: str = "occupied") -> list[NavPair]:
+    """The pairs of the pairs files ``paths`` in order, each row checked on its map before anything
+    runs: the map loads (``paper``: the paper scenario, its home map and obstacles with the row's
+    start and goal, as ``--map paper`` runs it), start and goal lie inside it and off its walls, and
+    the paper scenario's obstacles leave the start free.
+
+    Raises
+    ------
+    homenav.errors.MapFormatError, homenav.errors.QueryError
+        A malformed file (:func:`homenav.tasks.pairs.read_pairs_with_lines`), or a row whose map does
+        not load or whose start or goal does not fit it; the message names the file and the line.
+    """
+    from homenav.errors import HomenavError, MapFormatError, cut
+    from homenav.tasks.pairs import check_pair_on_map, read_pairs_with_lines
+
+    out: list[NavPair] = []
+    for path in paths:
+        for line, p in read_pairs_with_lines(path):
+            try:
+                entry = entry_of(p.map, unknown)
+                grid = load_grid(entry.spec, entry.unknown)
+            except HomenavError as exc:
+                raise MapFormatError(path, cut(exc, 500), line=line) from None
+            check_pair_on_map(p, grid, f"{path}, line {line}")
+            if entry.group == "paper":
+                task = Task(entry, 0, p, 0 if p.seed is None else p.seed, "default", "fuzzy", -1, None)
+                try:
+                    scenario_of(task).validate()
+                except HomenavError as exc:
+                    raise MapFormatError(path, f"on the paper scenario: {cut(exc, 500)}", line=line) from None
+            out.append(p)
+    return out
+
+
 def entry_pairs(entry: MapEntry, grid: GridMap, n: int, seed: int, inflation_m: float) -> list[NavPair]:
     """The seeded pairs of one map of a suite (a generated layout: one pair across the home)."""
     if entry.group == "layouts":
@@ -97,6 +131,9 @@ def scenario_of(task: Task):
     base = Scenario()
     if task.pair is None:  # the paper scenario: the built-in home query and obstacles
         s = dataclasses.replace(base, seed=task.seed, policy=task.policy)
+    elif task.entry.group == "paper":  # a pair on the paper scenario: its map and obstacles, the pair's query
+        s = dataclasses.replace(base, seed=task.seed, policy=task.policy, start_xy_m=task.pair.start_xy_m,
+                                goal_xy_m=task.pair.goal_xy_m)
     else:
         grid = load_grid(task.entry.spec, task.entry.unknown)
         s = dataclasses.replace(base, name=task.entry.label, map=grid, start_xy_m=task.pair.start_xy_m,
