@@ -137,7 +137,7 @@ def _run_exit(capsys, *argv):
     (["--time-limit", "0"], "time_limit_s must be in (0, 3600] s, got 0"),
     (["--time-limit", "-3"], "time_limit_s must be in (0, 3600] s, got -3"),
     (["--time-limit", "nan"], "time_limit_s must be in (0, 3600] s, got nan"),
-    (["--seed", "-1"], "--seed must be >= 0"),
+    (["--seed", "-1"], "--seed must be an integer in [0, 18446744073709551615], got -1"),
     (["--start", "abc"], "argument --start: expected X,Y"),
     (["--seed", "x"], "argument --seed"),
     (["--compare", "policy=fixed,neural"], "fixed, fuzzy, pso"),

@@ -84,10 +84,10 @@ def test_surface_text(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--surface", "0"], "N >= 2"),
-    (["--surface", "-3", "--json"], "N >= 2"),
-    (["--heading", "nan", "--distance", "1"], "--heading is NaN"),
-    (["--heading", "0.1", "--distance", "nan"], "--distance is NaN"),
+    (["--surface", "0"], "--surface must be an integer in [2, 1001], got 0"),
+    (["--surface", "-3", "--json"], "--surface must be an integer in [2, 1001], got -3"),
+    (["--heading", "nan", "--distance", "1"], "--heading must be in [-inf, inf] rad, got nan"),
+    (["--heading", "0.1", "--distance", "nan"], "--distance must be in [-inf, inf] m, got nan"),
     (["--heading", "0.1"], "--distance is required"),
     ([], "exactly one of"),
     (["--surface", "3", "--heading", "1", "--distance", "1"], "exactly one of"),

@@ -174,14 +174,18 @@ def _run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["--map", "home", "--pairs", "0"], "--pairs must be >= 1"),
-    (["--map", "home", "--pairs", "-3"], "--pairs must be >= 1"),
+    (["--map", "home", "--pairs", "0"], "--pairs must be an integer in [1, 100000], got 0"),
+    (["--map", "home", "--pairs", "-3"], "--pairs must be an integer in [1, 100000], got -3"),
+    (["--map", "home", "--pairs", "100001"], "--pairs must be an integer in [1, 100000], got 100001"),
+    (["--map", "home", "--time-limit", "3601"], "--time-limit must be in (0, 3600] s, got 3601"),
+    (["--map", "home", "--seed", str(2**64)], "--seed must be an integer in [0, 18446744073709551615]"),
     (["--map", "home", "--config", "papr"], "valid configuration names: default, paper"),
     (["--map", "home", "--policy", "fuzy"], "valid policy names: fixed, fuzzy, pso"),
     (["--map", "nope.yaml"], "no such file"),
     (["--map", "layouts:5-2"], "empty range"),
     (["--map", "home", "--time-limit", "nan"], "--time-limit"),
-    (["--map", "home", "--workers", "0"], "--workers must be >= 1"),
+    (["--map", "home", "--workers", "0"], "--workers must be an integer in [1, "),
+    (["--map", "home", "--workers", "100000"], "(set HOMENAV_MAX_WORKERS to raise the limit)"),
     (["--map", "home", "--unknown", "maybe"], "--unknown must be free or occupied"),
     ([], "give --map"),
 ])

@@ -54,6 +54,12 @@ class OutputInUseError(OutputExistsError):
     """Another homenav run is writing the same output folder (it holds the folder's lock)."""
 
 
+class SlowConfigWarning(UserWarning):
+    """A legal configuration whose control steps are expected to run slower than real time (the
+    work of a step: :mod:`homenav.sim.work`; the command line prints it as one ``homenav: warning:``
+    line)."""
+
+
 def shorten(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to about ``limit`` characters, for echoing input in a one-line message.
 

@@ -92,10 +92,6 @@ MAX_ROLLOUT_CHECKS_PER_STEP = 2_000_000
 #: Rollout checks per simulated second (checks of a step / the control period): at the limit an
 #: episode runs about 8 CPU-seconds per simulated second.
 MAX_ROLLOUT_CHECKS_PER_S = 20_000_000
-#: Rollout checks per simulated second above which an episode is expected to run slower than real
-#: time on one core (measured: ``benchmarks/step_work.py``): such a configuration runs, with one
-#: warning line.
-REALTIME_ROLLOUT_CHECKS_PER_S = 2_500_000
 #: PSO particle evaluations of a control step (swarm size x iterations), each over the admissible
 #: samples.
 MAX_PSO_EVALUATIONS = 10_000
@@ -272,7 +268,7 @@ class Range:
             return math.nan, bad
         except OverflowError:  # an int beyond a double
             v = math.inf
-        if not math.isfinite(v) or not self.contains(v):
+        if math.isnan(v) or not self.contains(v):  # infinity only where a bound is infinite
             return math.nan, f"must be in {self.text()}, got {shorten(value)}{hint}"
         return v, ""
 
@@ -281,7 +277,7 @@ def _num(x: float) -> str:
     """A bound as text: ``0.5``, ``3600``, ``1e+08``, ``6.28319``, ``18446744073709551615``."""
     if isinstance(x, int):
         return str(x)
-    if x == int(x) and abs(x) < 10**7:
+    if math.isfinite(x) and x == int(x) and abs(x) < 10**7:
         return str(int(x))
     return f"{x:g}"
 
@@ -414,8 +410,8 @@ _TABLE: tuple[Range, ...] = (
     _R("plan --weight", 1, 100, why="as planner.weight"),
     _R("plan --sample", 1, 10**9, integer=True, why="at most the file's queries are taken"),
     _R("plan --seed", 0, MAX_SEED, integer=True),
-    _R("fuzzy --heading", -1e6, 1e6, "rad", why="clipped to the controller's universe"),
-    _R("fuzzy --distance", -1e6, 1e6, "m", why="clipped to the controller's universe"),
+    _R("fuzzy --heading", -math.inf, math.inf, "rad", why="not NaN; clipped to the controller's universe"),
+    _R("fuzzy --distance", -math.inf, math.inf, "m", why="not NaN; clipped to the controller's universe"),
     _R("fuzzy --surface", 2, 1001, integer=True),
     _R("fuzzy --resolution", 2, 100_001, integer=True),
     _R("fuzzy --perturbed", 0, MAX_SEED, integer=True),

@@ -3,7 +3,11 @@
 Errors a user causes (:class:`homenav.errors.HomenavError`, and argparse's usage errors) print
 as one ``homenav: error:`` line and exit with status 2; so do failures of the machine rather
 than of homenav (an ``OSError`` such as a full disk, and running out of memory), since a
-traceback would not help the user either. Ctrl-C prints one ``homenav: interrupted`` line,
+traceback would not help the user either. No warning text reaches the user for a bad input:
+every warning raised while a subcommand runs (a numpy floating-point warning, say) is held back
+and shown only if the subcommand succeeds, so a bad input prints its one error line alone;
+homenav's own :class:`~homenav.errors.SlowConfigWarning` (a legal configuration slower than real
+time) is one ``homenav: warning:`` line, printed once. Ctrl-C prints one ``homenav: interrupted`` line,
 with how to resume where the subcommand can (``args._interrupt_hint``), and exits with 130; a
 second Ctrl-C while homenav stops its workers is ignored. A closed pipe (``homenav ... | head``)
 ends quietly. Anything else is a bug and shows its traceback.
@@ -12,14 +16,17 @@ ends quietly. Anything else is a bug and shows its traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import signal
 import sys
+import warnings
+from collections.abc import Iterator
 from typing import NoReturn
 
 from homenav import __version__
-from homenav.errors import HomenavError
+from homenav.errors import HomenavError, SlowConfigWarning
 
 #: subcommand -> module under homenav.cli implementing it
 SUBCOMMANDS = {
@@ -92,8 +99,13 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    held: list[tuple] = []
     try:
-        return int(args._run(args) or 0)
+        with _warnings_held(held):
+            code = int(args._run(args) or 0)
+        for w in held:  # the command succeeded: its warnings are shown as Python would
+            warnings.showwarning(*w)
+        return code
     except HomenavError as exc:
         print(f"homenav: error: {one_line(exc)}", file=sys.stderr)
         return 2
@@ -119,6 +131,30 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # the machine, not homenav: a full disk, a vanished file system, ...
         print(f"homenav: error: {one_line(_os_error(exc))}", file=sys.stderr)
         return 2
+
+
+@contextlib.contextmanager
+def _warnings_held(held: list[tuple]) -> Iterator[None]:
+    """Within: a :class:`SlowConfigWarning` is one ``homenav: warning:`` line (each text once per
+    process); every other warning is appended to ``held`` (module docstring). A forked worker process
+    shows the others as Python would."""
+    pid, shown = os.getpid(), set()
+    original = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, SlowConfigWarning):
+            text = one_line(message)
+            if text not in shown:
+                shown.add(text)
+                print(f"homenav: warning: {text}", file=sys.stderr)
+        elif os.getpid() != pid:
+            original(message, category, filename, lineno, file, line)
+        else:
+            held.append((message, category, filename, lineno, file, line))
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
 
 
 def _ignore_further_interrupts() -> None:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from homenav.errors import InvalidParameterError
 from homenav.fileio import atomic_write_text
+from homenav.limits import check_value
 
 EPILOG = """map names (the grammar of every command, homenav.tasks.maps):
   FILE               a map file (.yaml ROS map, .map Moving AI, .json/.png HouseExpo, image)
@@ -101,9 +102,7 @@ def _time_limit(text: str) -> float | None:
     except ValueError:
         raise InvalidParameterError(
             f"--time-limit must be a number of seconds or 'auto', got {text!r}") from None
-    if not math.isfinite(v) or v <= 0 or v > 86_400:
-        raise InvalidParameterError(f"--time-limit must be in (0, 86400] s, got {text!r}")
-    return v
+    return check_value("evaluate --time-limit", v, "--time-limit")
 
 
 #: the entries evaluate writes into its folder (fnmatch patterns): what --force replaces
@@ -111,16 +110,8 @@ OUTPUT_NAMES = ("episodes.csv", "summary.csv", "summary.md", "pairs.csv", "failu
 
 
 def _check(args) -> None:
-    if args.pairs < 1:
-        raise InvalidParameterError(f"--pairs must be >= 1, got {args.pairs}")
-    if args.pairs > 100_000:
-        raise InvalidParameterError(f"--pairs must be <= 100000, got {args.pairs}")
-    if args.seed < 0:
-        raise InvalidParameterError(f"--seed must be >= 0, got {args.seed}")
-    if not 0 <= args.obstacles <= 20:
-        raise InvalidParameterError(f"--obstacles must be in [0, 20], got {args.obstacles}")
-    if args.workers < 1:
-        raise InvalidParameterError(f"--workers must be >= 1, got {args.workers}")
+    for flag in ("pairs", "seed", "obstacles", "workers"):  # ranges: homenav.limits
+        check_value(f"evaluate --{flag}", getattr(args, flag), f"--{flag}")
     if args.map is None and args.pairs_file is None:
         raise InvalidParameterError("give --map (e.g. --map ros) or --pairs-file")
 

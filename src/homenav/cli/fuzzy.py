@@ -27,6 +27,7 @@ from pathlib import Path
 
 from homenav.errors import InvalidParameterError
 from homenav.fileio import OutputFolder
+from homenav.limits import check_optional, check_value
 from homenav.local.fuzzy.engine import DEFAULT_RESOLUTION
 from homenav.local.fuzzy.paper import OUTPUT_NAMES, FuzzyController, paper_controller, perturbed_controller
 
@@ -78,22 +79,15 @@ def run(args) -> int:
              args.plot is not None]
     if sum(modes) != 1:
         raise InvalidParameterError("give exactly one of --heading/--distance, --surface N or --plot DIR")
-    if args.surface is not None and args.surface < 2:
-        raise InvalidParameterError(f"--surface N needs N >= 2 to span both universes, got {args.surface}")
-    if args.surface is not None and args.surface > MAX_SURFACE:
-        raise InvalidParameterError(f"--surface N must be at most {MAX_SURFACE}, got {args.surface}")
-    if not 2 <= args.resolution <= MAX_RESOLUTION:
-        raise InvalidParameterError(f"--resolution must be in [2, {MAX_RESOLUTION}], got {args.resolution}")
-    if args.perturbed is not None and args.perturbed < 0:
-        raise InvalidParameterError(f"--perturbed SEED must be >= 0, got {args.perturbed}")
+    for flag in ("surface", "resolution", "perturbed"):  # ranges: homenav.limits
+        check_optional(f"fuzzy --{flag}", getattr(args, flag), f"--{flag}")
     if args.force and args.plot is None:
         raise InvalidParameterError("--force only applies to --plot DIR")
     if args.heading is not None or args.distance is not None:
         for flag, value in (("--heading", args.heading), ("--distance", args.distance)):
             if value is None:
                 raise InvalidParameterError(f"{flag} is required with --heading/--distance")
-            if math.isnan(value):
-                raise InvalidParameterError(f"{flag} is NaN")
+            check_value(f"fuzzy {flag}", value, flag)
     c = _controller(args)
     out = sys.stdout
 

@@ -33,6 +33,7 @@ from typing import TypedDict
 import numpy as np
 
 from homenav.errors import HomenavError, InvalidParameterError, ScenarioError, unknown_name
+from homenav.limits import check_optional, check_value
 from homenav.maps.grid import GridMap
 
 DEFAULT_PLANNER = "adaptive-jps"
@@ -423,12 +424,10 @@ def _scen_map(args, scen_path: Path, queries: list) -> GridMap:
 
 def sample_queries(queries: list, n: int | None, seed: int) -> list:
     """A seeded sample of ``n`` queries kept in file order (all of them if ``n`` is None or larger)."""
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidParameterError(f"--seed must be an integer >= 0, got {seed!r}")
+    check_value("plan --seed", seed, "--seed")
+    check_optional("plan --sample", n, "--sample")
     if n is None or n >= len(queries):
         return list(queries)
-    if n <= 0:
-        raise InvalidParameterError(f"--sample must be > 0, got {n}")
     idx = np.sort(np.random.default_rng(seed).choice(len(queries), size=n, replace=False))
     return [queries[i] for i in idx]
 
@@ -449,8 +448,9 @@ def _run_scen(args) -> int:
     from homenav.maps import read_scen
 
     scen_path = Path(args.scen)
-    if args.seed < 0:  # checked before the file is read: numpy would refuse it only when sampling
-        raise InvalidParameterError(f"--seed must be an integer >= 0, got {args.seed}")
+    # checked before the file is read: numpy would refuse them only when sampling
+    check_value("plan --seed", args.seed, "--seed")
+    check_optional("plan --sample", args.sample, "--sample")
     queries = read_scen(scen_path)
     if not queries:
         raise ScenarioError(f"{scen_path}: no queries")

@@ -109,15 +109,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _tuning(args):
-    from homenav.errors import InvalidParameterError
     from homenav.experiments.baselines import TRAIN_EPISODE_SEEDS, TuningSpec
+    from homenav.limits import check_optional
 
     kw = {}
+    for flag in ("tune_grid", "tune_seeds", "timing_rounds"):  # ranges: homenav.limits
+        name = f"--{flag.replace('_', '-')}"
+        check_optional(f"reproduce {name}", getattr(args, flag), name)
     if args.tune_grid is not None:
         kw["grid_divisions"] = args.tune_grid
     if args.tune_seeds is not None:
-        if args.tune_seeds < 1:
-            raise InvalidParameterError(f"--tune-seeds must be a positive integer, got {args.tune_seeds}")
         kw["train_seeds"] = tuple(range(TRAIN_EPISODE_SEEDS[0], TRAIN_EPISODE_SEEDS[0] + args.tune_seeds))
     return TuningSpec(**kw) if kw else None
 

@@ -21,6 +21,7 @@ from homenav.local.prediction import make_predictor
 from homenav.local.rotation import RotationShim
 from homenav.sim.pieces import build_dwa, build_navigator_config, build_planner, build_policy, build_strategy
 from homenav.sim.route import Router
+from homenav.sim.work import warn_if_slow
 
 if TYPE_CHECKING:
     from homenav.coordination.base import WaypointStrategy
@@ -75,10 +76,12 @@ def build_stack(scenario: Scenario, seed_seq: np.random.SeedSequence) -> Navigat
     if nav.rotate_threshold_rad is not None:
         shim = RotationShim(nav.rotate_threshold_rad, min(nav.rotate_release_rad, nav.rotate_threshold_rad))
     costmap = nav.costmap(grid, robot.radius_m) if nav.needs_goal_distance else None
-    return NavigationStack(
+    stack = NavigationStack(
         grid=grid, robot=robot, planner=planner, router=router,
         strategy=build_strategy(s.strategy, s.effective_strategy_params()),
         policy=build_policy(s.policy, s.policy_params, seed_seq),
         dwa=build_dwa({"sensing_range_m": s.sensing_range_m, **s.effective_dwa_params()}, robot),
         navigator_config=nav, predictor=make_predictor(nav.prediction), shim=shim, costmap=costmap,
         goal_tolerance_m=s.goal_tolerance_m)
+    warn_if_slow(stack.dwa, stack.policy)  # legal but heavy: one warning (homenav.sim.work)
+    return stack

@@ -195,7 +195,8 @@ def read_pairs_with_lines(path: str | os.PathLike) -> list[tuple[int, NavPair]]:
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         if len(line) > (len(PAIRS_HEADER_SEEDED) + 1) * MAX_PAIRS_FIELD_CHARS:
-            raise MapFormatError(path, f"a line of {len(line)} characters is too long for a pair", line=lineno)
+            raise MapFormatError(path, f"a line of {len(line)} characters is too long for a pair",
+                                 line=lineno)
         try:
             fields = next(csv.reader([line]))
         except csv.Error as exc:

@@ -24,6 +24,8 @@ class CostmapCritic:
     """Mean inflation cost along each rollout (module docstring)."""
 
     name = "costmap"
+    #: scores every checked pose of every rollout (the work estimate of homenav.sim.work counts it)
+    reads_poses = True
 
     def __init__(self, goal_release_m: float = 0.6):
         self.goal_release_m = check_value("dwa.critics.costmap.goal_release_m", goal_release_m)

@@ -18,6 +18,8 @@ class PathDistanceCritic:
     """Closeness of each rollout's end to the global path (module docstring)."""
 
     name = "path-distance"
+    #: scores every checked pose of every rollout (the work estimate of homenav.sim.work counts it)
+    reads_poses = True
 
     def __init__(self, scale_m: float = 0.5):
         self.scale_m = check_value("dwa.critics.path-distance.scale_m", scale_m)

@@ -20,6 +20,8 @@ class TerminalBrakeCritic:
     """Vetoes rollouts after which the robot could not stop clear of walls (module docstring)."""
 
     name = "terminal-brake"
+    #: scores every checked pose of every rollout (the work estimate of homenav.sim.work counts it)
+    reads_poses = True
     veto = True
 
     def prepare(self, ctx) -> None:
