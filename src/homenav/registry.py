@@ -21,6 +21,7 @@ homenav.errors.InvalidParameterError: unknown greeting 'hullo'; valid greeting n
 
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 from collections.abc import Callable, Iterator
@@ -96,16 +97,29 @@ class Registry(Generic[T]):
             self._factories[name] = f
         return f
 
+    def parameters(self, name: str) -> tuple[str, ...] | None:
+        """The keyword parameters the factory ``name`` takes (None: any, it takes ``**kwargs``)."""
+        return _parameters(self.factory(name))
+
     def make(self, name: str, **params: Any) -> T:
         """Build ``name`` with ``params``; an unknown name or parameter raises, listing the valid ones."""
         f = self.factory(name)
-        sig = inspect.signature(f)
-        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values())
-        if not takes_any:
-            valid = [p for p in sig.parameters if p != "self"]
+        valid = _parameters(f)
+        if valid is not None:
             bad = [k for k in params if k not in valid]
             if bad:
                 raise InvalidParameterError(
                     f"{self.kind} '{name}' has no parameter {', '.join(map(repr, bad))}; "
                     f"valid: {', '.join(valid) or '(none)'}")
         return f(**params)
+
+
+@functools.lru_cache(maxsize=None)
+def _parameters(factory: Callable) -> tuple[str, ...] | None:
+    """The keyword parameters of ``factory`` (None: ``**kwargs``), computed once per factory:
+    ``inspect.signature`` of a class without its own ``__init__`` parses a text signature and
+    creates a class each time, which leaves a reference cycle behind per call."""
+    sig = inspect.signature(factory)
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
+        return None
+    return tuple(p for p in sig.parameters if p != "self")

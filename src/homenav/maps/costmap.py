@@ -134,8 +134,11 @@ def build_costmap(grid: GridMap, inscribed_radius_m: float, inflation_radius_m: 
         cost = inflation_cost(clear, r, R, k)
         cost[grid.occupied] = LETHAL
         cost.setflags(write=False)
-        cache[key] = Costmap(grid, cost, clear, r, R, k)
-    return cache[key]
+        cache[key] = cost
+    # the grid caches the costs, not the Costmap: a Costmap refers to its grid, and a grid holding
+    # it would be a reference cycle that keeps a map of every episode alive until the garbage
+    # collector runs (a Costmap is a handful of references, built anew each call)
+    return Costmap(grid, cache[key], cell_clearance_m(grid), r, R, k)
 
 
 def cell_clearance_m(grid: GridMap) -> np.ndarray:

@@ -346,18 +346,17 @@ class GridMap:
         that footprint. O(cells x footprint); cached per radius.
         """
         radius_m = check_non_negative("inflation radius_m", radius_m)
+        if radius_m == 0:
+            return self  # not cached: the grid holding itself would be a reference cycle
         key = ("inflated", radius_m)
         if key not in self._cache:
-            if radius_m == 0:
-                self._cache[key] = self
-            else:
-                k = int(np.ceil(radius_m / self.resolution_m + 0.5))
-                d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
-                foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
-                padded = np.pad(self.occupied, k, constant_values=True)
-                from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
-                occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
-                self._cache[key] = self.with_occupied(occ | self.occupied)
+            k = int(np.ceil(radius_m / self.resolution_m + 0.5))
+            d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
+            foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
+            padded = np.pad(self.occupied, k, constant_values=True)
+            from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
+            occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
+            self._cache[key] = self.with_occupied(occ | self.occupied)
         return self._cache[key]
 
     def with_occupied(self, occupied: np.ndarray, name: str | None = None) -> GridMap:

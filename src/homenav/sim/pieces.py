@@ -13,7 +13,6 @@ had names are refused with where each went (:data:`MOVED_DWA_KEYS`).
 from __future__ import annotations
 
 import dataclasses
-import inspect
 
 import numpy as np
 
@@ -76,7 +75,7 @@ def build_policy(name: str, params: dict, seed_seq: np.random.SeedSequence | Non
     from homenav.local.policies import POLICIES, POLICY_NAMES, make_policy
 
     if seed_seq is not None and name in POLICY_NAMES and "seed" not in params:
-        if "seed" in inspect.signature(POLICIES.factory(name).__init__).parameters:
+        if "seed" in (POLICIES.parameters(name) or ()):
             return make_policy(name, **params, seed=int(seed_seq.generate_state(1)[0]))
     return with_params("policy", name, make_policy, params)
 

@@ -283,6 +283,7 @@ def home_layout(
 
     for box in regions:
         split(box)
+    del split  # it calls itself through its closure: a reference cycle until the name is gone
 
     # a door from every room onto the corridor wall it touches
     for r0, r1, c0, c1 in rooms:
