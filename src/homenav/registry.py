@@ -114,7 +114,7 @@ class Registry(Generic[T]):
         return f(**params)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _parameters(factory: Callable) -> tuple[str, ...] | None:
     """The keyword parameters of ``factory`` (None: ``**kwargs``), computed once per factory:
     ``inspect.signature`` of a class without its own ``__init__`` parses a text signature and

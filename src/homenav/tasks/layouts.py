@@ -283,7 +283,7 @@ def home_layout(
 
     for box in regions:
         split(box)
-    del split  # it calls itself through its closure: a reference cycle until the name is gone
+    split = None  # type: ignore[assignment]  # it calls itself through its closure: a cycle until released
 
     # a door from every room onto the corridor wall it touches
     for r0, r1, c0, c1 in rooms:
