@@ -256,7 +256,8 @@ class Range:
 
         hint = f" (set {self.env} to raise the limit)" if self.env else ""
         if self.integer:
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or not self.contains(value):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or \
+                    not self.contains(int(value)):
                 return math.nan, f"must be an integer in {self.text()}, got {shorten(value)}{hint}"
             return int(value), ""
         bad = f"must be a number in {self.text()}, got {shorten(value)}"
@@ -563,6 +564,18 @@ def check_value(key: str, value: object, label: str | None = None) -> float:
     homenav.errors.InvalidParameterError: dt_s must be in [0.01, 1] s, got 1e-300
     """
     return RANGES[key].check(value, label)
+
+
+def check_int(key: str, value: object, label: str | None = None) -> int:
+    """:func:`check_value` for an integer field (``key`` one with ``integer=True``), typed as int.
+
+    >>> check_int("policy.swarm_size", 20)
+    20
+    """
+    r = RANGES[key]
+    if not r.integer:
+        raise ValueError(f"homenav.limits: {key} is not an integer field")
+    return int(r.check(value, label))
 
 
 def check_optional(key: str, value: object, label: str | None = None) -> float | None:

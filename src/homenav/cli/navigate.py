@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING
 from homenav.cli.common import float_pair
 from homenav.errors import InvalidParameterError
 from homenav.fileio import OutputFolder, atomic_write_text
-from homenav.limits import check_value, max_time_limit_s, over_limit
+from homenav.limits import check_int, max_time_limit_s, over_limit
 
 if TYPE_CHECKING:  # the simulator is imported when a command runs
     from homenav.sim import Scenario
@@ -167,7 +167,7 @@ def build_scenarios(args) -> tuple[Scenario, list[tuple[str, Scenario]]]:
             if key in _PARAM_KEYS:
                 repl[f"{key}_params"] = {}
     if args.seed is not None:
-        repl["seed"] = check_value("navigate --seed", args.seed, "--seed")
+        repl["seed"] = check_int("navigate --seed", args.seed, "--seed")
     if args.time_limit is not None:
         if args.time_limit > max_time_limit_s():  # an episode preallocates its log for the whole limit
             raise over_limit("--time-limit", f"{args.time_limit:g} s", f"{max_time_limit_s():g} s",

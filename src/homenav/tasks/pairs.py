@@ -50,7 +50,7 @@ class NavPair:
     seed: int | None = None
 
     def __post_init__(self) -> None:
-        from homenav.limits import check_value
+        from homenav.limits import check_int, check_value
 
         for key in ("start_xy_m", "goal_xy_m"):
             x, y = getattr(self, key)
@@ -58,7 +58,7 @@ class NavPair:
             object.__setattr__(self, key, (check_value(table, x, f"pair {key}"),
                                            check_value(table, y, f"pair {key}")))
         if self.seed is not None:
-            object.__setattr__(self, "seed", check_value("seed", self.seed, "pair seed"))
+            object.__setattr__(self, "seed", check_int("seed", self.seed, "pair seed"))
 
     @property
     def distance_m(self) -> float:

@@ -38,7 +38,7 @@ import numba
 import numpy as np
 
 from homenav.errors import InvalidParameterError, check_finite, unknown_name
-from homenav.limits import MAX_PSO_EVALUATIONS, check_value
+from homenav.limits import MAX_PSO_EVALUATIONS, check_int, check_value
 from homenav.local.policies.base import PolicyContext
 from homenav.local.policies.fixed import default_weights
 from homenav.local.types import Weights
@@ -70,8 +70,8 @@ class _Swarm:
 
     def __init__(self, size, iterations, inertia, c1, c2, max_speed):
         # ranges: homenav.limits; the evaluations of a run are bounded too
-        self.size = check_value("policy.swarm_size", size, "PSO swarm_size")
-        self.iterations = check_value("policy.iterations", iterations, "PSO iterations")
+        self.size = check_int("policy.swarm_size", size, "PSO swarm_size")
+        self.iterations = check_int("policy.iterations", iterations, "PSO iterations")
         if self.size * self.iterations > MAX_PSO_EVALUATIONS:
             raise InvalidParameterError(
                 f"PSO swarm_size x iterations = {self.size} x {self.iterations} = "
@@ -225,7 +225,7 @@ class PSOPolicy:
         warm_start: bool = True,
         use_numba: bool = True,
     ):
-        self.seed = check_value("policy.seed", seed, "PSO seed")
+        self.seed = check_int("policy.seed", seed, "PSO seed")
         self.swarm = _Swarm(swarm_size, iterations, inertia, c1, c2, max_speed)
         self.progress_weight = check_value("policy.progress_weight", progress_weight, "PSO progress_weight")
         self.clearance_weight = check_value("policy.clearance_weight", clearance_weight,
