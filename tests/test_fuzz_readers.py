@@ -3,8 +3,12 @@
 Each input is a valid file (a fixture, or one made here) put through 1-4 seeded mutations: byte
 and bit flips, insertions, deletions, duplicated runs (the file grows), truncation, and splices of
 the tokens that broke homenav before (numbers of 5,000 digits, 1e308, deep brackets, YAML
-aliases of aliases, ``!!python`` tags, control characters, huge image sizes). For every input the
-reader must, within the budget:
+aliases of aliases, ``!!python`` tags, control characters, huge image sizes). Two targets go past
+the bytes: the *field-level* mutator (``scenario-fields-*``: every numeric field of valid YAML,
+JSON and TOML scenarios set, one to three at a time, to extreme values of its own type -- 0, -0,
++-1e+-308, 5e-324, 2**63, 2**64 + 1, NaN, +-inf, huge strings -- see :func:`field_mutation`),
+and ``pairs-special``, the pairs file as a FIFO, ``/dev/zero``, a link to it, a folder, a file past
+the size limit. For every input the reader must, within the budget:
 
 * return a result (a GridMap, a list of queries, a validated Scenario) or raise exactly one
   :class:`~homenav.errors.HomenavError` whose message is one line (nothing else escapes);
@@ -39,7 +43,7 @@ from homenav.maps import load_map, read_scen
 from homenav.maps.ros import read_pgm, read_ros_map
 from homenav.sim import load_scenario
 from homenav.sim.scenario_file import default_scenario_path
-from homenav.tasks.pairs import read_pairs
+from homenav.tasks.task import read_pairs_files
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 TIME_BUDGET_S = 10.0
@@ -168,6 +172,183 @@ def _ros_yaml(path):
     return read_ros_map(path)
 
 
+# ------------------------------------------------------------------------- field-level mutator
+#: extreme values of each type a numeric field may hold (the issue's list)
+FLOAT_EXTREMES = [0.0, -0.0, 1e308, -1e308, 1e-308, -1e-308, 5e-324, float("nan"), float("inf"),
+                  float("-inf")]
+INT_EXTREMES = [0, -0, 2**63, 2**64 + 1, -(2**63), -1]
+STRING_EXTREMES = ["9" * 20_000, "x" * 20_000]
+
+
+def _field_scenarios() -> list[dict]:
+    """Valid scenarios that, together, hold every numeric field a scenario file can set."""
+    base = {
+        "name": "fields", "map": "home", "start": [0.5, 0.5], "goal": [7.5, 7.1], "seed": 3,
+        "start_heading_deg": 45.0, "obstacle_redraw_period_s": 1.0, "plan_inflation_m": 0.15,
+        "obstacles": [{"start": [0.6, 2.1], "end": [4.0, 2.1], "radius_m": 0.2, "speed_mps": [0.5, 1.0]}],
+        "robot": {"v_max_mps": 0.8, "v_min_mps": 0.0, "omega_max_radps": 0.5, "accel_max_mps2": 0.8,
+                  "angular_accel_max_radps2": 0.5, "dt_s": 0.1, "radius_m": 0.15},
+        "limits": {"time_s": 5.0, "goal_tolerance_m": 0.2, "sensing_range_m": 3.0},
+        "config": "default",
+        "dwa": {"v_samples": 11, "omega_samples": 21, "horizon_s": 2.0, "rollout_dt_s": 0.1,
+                "sensing_range_m": 3.0, "pipeline": "default",
+                "generator": {"arrival_radius_m": 0.3},
+                "critics": {"clearance": {"cap_m": 0.1}, "costmap": {"goal_release_m": 0.6, "scale": 0.3},
+                            "mover-lanes": {"hold_s": 1.0, "commit_s": 2.0, "margin_m": 0.05},
+                            "movers": {"margin_m": 0.5, "scale": 0.5},
+                            "oscillation": {"omega_min_radps": 0.05},
+                            "path-distance": {"scale_m": 0.5, "scale": 0.2}, "progress": {"scale": 1.0}},
+                "selectors": ["best", {"name": "stall-recovery", "speed_mps": 0.02}, "escape", "stop"]},
+        "navigator": {"inflation_radius_m": 0.55, "cost_scaling_factor": 3.0, "costmap_penalty": 1.0,
+                      "rotate_threshold_rad": 1.0, "rotate_release_rad": 0.35, "carrot_m": 0.6,
+                      "plan_margins_m": [0.01], "refine_tube_m": 1.0,
+                      "recovery": {"progress_m": 0.25, "window_s": 5.0, "spin_rad": 1.5, "backup_m": 0.25,
+                                   "backup_speed_mps": 0.1, "wait_s": 2.0, "detour_radius_m": 0.3,
+                                   "detour_ahead_m": 0.4}},
+    }
+    pso = {"name": "pso", "seed": 1, "swarm_size": 20, "iterations": 10, "inertia": 0.7, "c1": 1.5, "c2": 1.5,
+           "max_speed": 0.5, "progress_weight": 1.0, "clearance_weight": 0.5, "smoothness_weight": 0.2}
+    return [
+        {**base, "planner": {"name": "adaptive-jps", "alpha": 0.25, "window": 5},
+         "strategy": {"name": "look-ahead", "base_distance_m": 1.2, "min_distance_m": 0.3,
+                      "reach_tolerance_m": 0.3, "los_margin_m": 0.1}, "policy": pso},
+        {**base, "planner": {"name": "weighted-astar", "weight": 1.5},
+         "strategy": {"name": "fixed-interval", "interval_m": 1.0, "reach_tolerance_m": 0.3},
+         "policy": {"name": "fixed", "alpha": 0.25, "beta": 0.5, "gamma": 0.25}},
+        {**base, "start_heading_rad": 0.5, "start_heading_deg": None,
+         "strategy": {"name": "all-jump-points", "reach_tolerance_m": 0.3},
+         "policy": {"name": "fuzzy", "perturb_seed": 2, "perturb_fraction": 0.1, "cap_m": 3.0,
+                    "ahead_half_angle_deg": 45.0, "distance_input": "ahead"}},
+    ]
+
+
+def _numeric_paths(doc, prefix=()) -> list[tuple]:
+    """Paths (keys and list indices) of every int or float leaf of ``doc``."""
+    out = []
+    items = doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, list) else ()
+    for k, v in items:
+        if isinstance(v, bool):
+            continue
+        if isinstance(v, int | float):
+            out.append((*prefix, k))
+        elif isinstance(v, dict | list):
+            out += _numeric_paths(v, (*prefix, k))
+    return out
+
+
+def _set(doc, path, value):
+    for k in path[:-1]:
+        doc = doc[k]
+    doc[path[-1]] = value
+
+
+def field_mutation(seed: int, offset: int = 0) -> tuple[dict, list]:
+    """The scenario of the field-level mutator's input ``seed`` and the ``(path, value)`` it set.
+
+    An even seed is one entry of the table of every (scenario, numeric field, extreme value of the
+    field's type), entry ``(seed / 2 + offset) mod size``, so that consecutive even seeds go through
+    the table in turn, one field at a time; an odd seed sets two or three fields of a random
+    scenario at once. A negative seed is the first scenario unchanged.
+    """
+    import copy
+
+    scenarios = [{k: v for k, v in d.items() if v is not None} for d in _field_scenarios()]
+    table = []
+    for i, d in enumerate(scenarios):
+        for path in _numeric_paths(d):
+            leaf = d
+            for k in path:
+                leaf = leaf[k]
+            values = (INT_EXTREMES if isinstance(leaf, int) else FLOAT_EXTREMES) + STRING_EXTREMES
+            table += [(i, path, v) for v in values]
+    if seed < 0:
+        i, sets = 0, []
+    elif seed % 2 == 0:
+        i, path, v = table[(seed // 2 + offset) % len(table)]
+        sets = [(path, v)]
+    else:
+        rng = random.Random(seed)
+        i = rng.randrange(len(scenarios))
+        picks = [t for t in table if t[0] == i]
+        sets = [(p, v) for _, p, v in rng.sample(picks, rng.randint(2, 3))]
+    doc = copy.deepcopy(scenarios[i])
+    for path, v in sets:
+        _set(doc, path, v)
+    return doc, sets
+
+
+def _toml(value) -> str:
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{json.dumps(str(k))} = {_toml(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if value != value:
+            return "nan"
+        if value in (float("inf"), float("-inf")):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    return json.dumps(value)
+
+
+#: where each format starts in the table of single-field inputs: the three together go through it
+#: all in the long campaign
+FIELD_OFFSETS = {"yaml": 0, "json": 900, "toml": 1800}
+
+
+def field_document(seed: int, kind: str) -> bytes:
+    """The field-level mutator's input ``seed`` as a ``kind`` (yaml, json, toml) document."""
+    import yaml
+
+    doc, _ = field_mutation(seed, FIELD_OFFSETS[kind])
+    if kind == "json":
+        return json.dumps(doc).encode()
+    if kind == "toml":
+        return "".join(f"{json.dumps(k)} = {_toml(v)}\n" for k, v in doc.items()).encode()
+    return yaml.safe_dump(doc, width=1 << 20).encode()
+
+
+# ------------------------------------------------------------------------------ special files
+SPECIAL_KINDS = ("fifo", "dev-zero", "link-to-dev-zero", "folder", "over-the-size-limit", "dev-null")
+
+
+def make_special(path: Path, seed: int) -> str:
+    """Put the special file ``SPECIAL_KINDS[seed % ...]`` at ``path`` (replacing what was there)."""
+    import shutil
+
+    kind = SPECIAL_KINDS[seed % len(SPECIAL_KINDS)]
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "dev-zero":
+        path.symlink_to("/dev/zero")
+    elif kind == "link-to-dev-zero":
+        (path.parent / "zero-link").unlink(missing_ok=True)
+        (path.parent / "zero-link").symlink_to("/dev/zero")
+        path.symlink_to(path.parent / "zero-link")
+    elif kind == "folder":
+        path.mkdir()
+    elif kind == "dev-null":
+        path.symlink_to("/dev/null")
+    else:  # a sparse file just past HOMENAV_MAX_TEXT_BYTES: refused before it is read
+        from homenav.limits import max_text_bytes
+
+        with open(path, "wb") as fh:
+            fh.truncate(max_text_bytes() + 1)
+    return kind
+
+
+def _pairs(path):
+    return read_pairs_files([path])
+
+
 # name -> (file name, seed bytes, reader, extra files written beside it)
 def _targets() -> dict:
     pgm = (FIXTURES / "tiny_ros.pgm").read_bytes()
@@ -192,10 +373,34 @@ def _targets() -> dict:
         "scenario-yaml": ("s.yaml", _scenario_text("yaml"), _validated, {}),
         "scenario-json": ("s.json", _scenario_text("json"), _validated, {}),
         "scenario-toml": ("s.toml", _scenario_text("toml"), _validated, {}),
-        "pairs-csv": ("pairs.csv", b"map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\n# comment\n"
-                      b"home,0.5,0.5,7.5,7.1,0\nlayout:3,2.5,7.300000000000001,2.3,0.9,7000\n"
-                      b'"a,b.yaml",-1e-3,2,3,4,18446744073709551615\n', read_pairs, {}),
+        "pairs-csv": ("pairs.csv", PAIRS_CSV, _pairs,
+                      {"a,b.yaml": (FIXTURES / "tiny_ros.yaml").read_bytes(), "tiny_ros.pgm": pgm}),
+        "pairs-special": ("pairs.csv", PAIRS_CSV, _pairs,
+                          {"a,b.yaml": (FIXTURES / "tiny_ros.yaml").read_bytes(), "tiny_ros.pgm": pgm}),
+        **{f"scenario-fields-{kind}": (f"f.{kind}", field_document(-1, kind), _validated, {})
+           for kind in ("yaml", "json", "toml")},
     }
+
+
+#: a valid pairs file: the built-in map, the paper scenario, a layout and a ROS map beside it
+PAIRS_CSV = (b"map,start_x_m,start_y_m,goal_x_m,goal_y_m,seed\n# comment\n"
+             b"home,0.5,0.5,7.5,7.1,0\npaper,0.5,0.5,7.5,7.1,1\nlayout:3,1.5,1.5,3.7,3.3000000000000003,7000\n"
+             b'"a,b.yaml",-0.25,2.25,0.75,2.25,18446744073709551615\n')
+
+
+def input_for(name: str, data: bytes, seed: int, path: Path) -> tuple[bytes | None, str]:
+    """Write input ``seed`` of target ``name`` at ``path``; returns its bytes (None for a special
+    file) and a description."""
+    if name == "pairs-special":
+        return None, make_special(path, seed)
+    if name.startswith("scenario-fields-"):
+        blob = field_document(seed, name.rsplit("-", 1)[1])
+        path.write_bytes(blob)
+        kind = name.rsplit("-", 1)[1]
+        return blob, f"sets {field_mutation(seed, FIELD_OFFSETS[kind])[1]!r:.200}"
+    blob = mutate(data, seed)
+    path.write_bytes(blob)
+    return blob, f"{len(blob)} bytes"
 
 
 TARGETS = sorted(_targets())
@@ -229,6 +434,15 @@ def _rss(field: str) -> int:
 
 def run_campaign(name: str, seeds: range, tmp: Path) -> Counter:
     fname, data, reader, extra = _targets()[name]
+    cwd = os.getcwd()
+    os.chdir(tmp)  # a pairs file names its maps relative to where homenav runs
+    try:
+        return _campaign(name, seeds, tmp, fname, data, reader, extra)
+    finally:
+        os.chdir(cwd)
+
+
+def _campaign(name, seeds, tmp, fname, data, reader, extra) -> Counter:
     for other, content in extra.items():
         (tmp / other).write_bytes(content)
     # the unmutated file first, outside the budget: it must load, and it pays the one-time costs
@@ -240,10 +454,9 @@ def run_campaign(name: str, seeds: range, tmp: Path) -> Counter:
     old = signal.signal(signal.SIGALRM, _on_alarm)
     try:
         for seed in seeds:
-            blob = mutate(data, seed)
             path = tmp / fname
-            path.write_bytes(blob)
-            where = f"{name} seed {seed} ({len(blob)} bytes)"
+            _, what = input_for(name, data, seed, path)
+            where = f"{name} seed {seed} ({what})"
             base = _rss("VmRSS")
             if measure:
                 _rss_peak_reset()
