@@ -110,12 +110,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def _tuning(args):
     from homenav.experiments.baselines import TRAIN_EPISODE_SEEDS, TuningSpec
-    from homenav.limits import check_optional
 
     kw = {}
-    for flag in ("tune_grid", "tune_seeds", "timing_rounds"):  # ranges: homenav.limits
-        name = f"--{flag.replace('_', '-')}"
-        check_optional(f"reproduce {name}", getattr(args, flag), name)
     if args.tune_grid is not None:
         kw["grid_divisions"] = args.tune_grid
     if args.tune_seeds is not None:
@@ -127,10 +123,14 @@ def run(args) -> int:
     from homenav.experiments import configs
     from homenav.experiments.reproduce import reproduce
     from homenav.experiments.runner import check_connect_timeout, check_scheduler, check_workers
+    from homenav.limits import check_optional
 
     reps = args.reps if args.reps is not None else (3 if args.quick else 50)
     # every flag checked before the output folder is touched
     configs.check_reps(reps)
+    for flag in ("tune_grid", "tune_seeds", "timing_rounds", "sweep_layouts", "sweep_reps"):
+        name = f"--{flag.replace('_', '-')}"  # ranges: homenav.limits
+        check_optional(f"reproduce {name}", getattr(args, flag), name)
     if args.workers is not None:
         check_workers(args.workers)
     if args.scheduler is not None:
