@@ -83,7 +83,8 @@ def test_bad_sweeps_are_refused_with_the_limit(tmp_path, capsys):
         err = capsys.readouterr().err
         assert msg in err and err.count("\n") == 1, (text, err)
     assert main(["reproduce", "--sweep", "size", "--sweep-layouts", "0", "--out", out]) == 2
-    assert "--sweep-layouts must be a positive integer" in capsys.readouterr().err
+    assert "--sweep-layouts must be an integer in [1, 10000], got 0" in capsys.readouterr().err
     assert main(["reproduce", "--sweep", "size", "--sweep-reps", "20000", "--out", out]) == 2
-    assert "--sweep-reps 20000 exceeds the limit of 10000 (set HOMENAV_MAX_REPS" in capsys.readouterr().err
+    assert "--sweep-reps must be an integer in [1, 10000], got 20000 (set HOMENAV_MAX_REPS" in \
+        capsys.readouterr().err
     assert not (tmp_path / "o").exists()

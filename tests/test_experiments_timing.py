@@ -98,5 +98,5 @@ def test_bad_timing_rounds_is_a_one_line_error(tmp_path, capsys):
 
     assert main(["reproduce", "--only", "T9", "--timing-rounds", "1", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "timing rounds must be an integer >= 2, got 1" in err
+    assert err.count("\n") == 1 and "--timing-rounds must be an integer in [2, 1000], got 1" in err
     assert not (tmp_path / "o").exists()

@@ -174,10 +174,14 @@ def read_path(path: str | os.PathLike) -> np.ndarray:
     homenav.errors.MapFormatError
         A missing or malformed file (the message names the file and the line or key).
     """
+    from homenav.fileio import read_input
+    from homenav.limits import max_text_bytes
+
     p = Path(path)
-    if not p.is_file():
-        raise MapFormatError(p, "file not found")
-    text = p.read_text(encoding="utf-8")
+    try:  # a regular file of at most HOMENAV_MAX_TEXT_BYTES, as every file homenav reads
+        text = read_input(p, max_text_bytes(), "HOMENAV_MAX_TEXT_BYTES").decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise MapFormatError(p, f"not a text file ({e.reason} at byte {e.start})") from None
     if p.suffix.lower() == ".json":
         try:
             doc = json.loads(text)

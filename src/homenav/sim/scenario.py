@@ -13,8 +13,10 @@ every key is optional, missing ones take the defaults, with one exception: the d
 are the paper's two on the home map, so a file that names another map and no ``obstacles`` gets
 no obstacles (``obstacles: []`` says the same explicitly). A map path is relative to the file.
 Files are read by :mod:`homenav.formats` (safe and bounded: at most ``HOMENAV_MAX_DOCUMENT_BYTES``,
-no code runs, no alias bombs); ``limits.time_s`` is at most :func:`homenav.limits.max_time_limit_s`
-(``HOMENAV_MAX_TIME_LIMIT_S``, one hour by default), since an episode preallocates its log.
+no code runs, no alias bombs); every number is checked against its range in
+:data:`homenav.limits.RANGES` (docs/limits.md) -- ``limits.time_s`` is at most
+:func:`homenav.limits.max_time_limit_s` (``HOMENAV_MAX_TIME_LIMIT_S``, one hour by default), since an
+episode preallocates its log.
 
 .. code-block:: yaml
 
