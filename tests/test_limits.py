@@ -696,3 +696,26 @@ def test_no_thread_is_left_behind_by_a_refused_pairs_file(tmp_path):
 def test_check_value_names_the_label():
     with pytest.raises(InvalidParameterError, match=r"^robot dt must be in \[0.01, 1\] s, got 0$"):
         check_value("robot.dt_s", 0, "robot dt")
+
+
+# ================================================== what the long campaign found on the way
+def test_minus_zero_is_zero_everywhere():
+    # perturb_fraction = -0.0 passed the range [0, 1) and reached numpy's uniform(0.0, -0.0): ValueError
+    from homenav.local.fuzzy.paper import perturbed_controller
+    from homenav.local.policies.fuzzy import FuzzyPolicy
+
+    assert math.copysign(1.0, check_value("policy.perturb_fraction", -0.0)) == 1.0
+    FuzzyPolicy(perturb_seed=1, perturb_fraction=-0.0)
+    perturbed_controller(1, -0.0)
+    s = scenario_from_dict({"policy": {"name": "fuzzy", "perturb_seed": 2, "perturb_fraction": -0.0}})
+    s.validate()
+
+
+def test_a_map_named_with_an_unknown_users_home_is_an_unknown_map(tmp_path):
+    # '~layout:3' in a pairs row: Path.expanduser raised RuntimeError (no such user's home)
+    from homenav.tasks.task import read_pairs_files
+
+    p = tmp_path / "p.csv"
+    p.write_text("map,start_x_m,start_y_m,goal_x_m,goal_y_m\n~layout:3,1.5,1.5,3.7,3.3\n")
+    with pytest.raises(MapFormatError, match=r"p.csv, line 2: unknown map '~layout:3': no such file"):
+        read_pairs_files([p])

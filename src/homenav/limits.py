@@ -271,7 +271,7 @@ class Range:
             v = math.inf
         if math.isnan(v) or not self.contains(v):  # infinity only where a bound is infinite
             return math.nan, f"must be in {self.text()}, got {shorten(value)}{hint}"
-        return v, ""
+        return v + 0.0, ""  # -0.0 as 0.0: the same number, and numpy's uniform(0, -0.0) refuses it
 
 
 def _num(x: float) -> str:

@@ -187,7 +187,7 @@ def expand_maps(specs: Iterable[str], data_dir=None) -> list[MapEntry]:
     >>> [e.spec for e in expand_maps(["home", "layouts:2", "layout:9:20x20"])]
     ['home', 'layout:0', 'layout:1', 'layout:9:20x20']
     """
-    from homenav.maps import BUILTIN_NAMES
+    from homenav.maps import BUILTIN_NAMES, expand_user
 
     out: list[MapEntry] = []
     for spec in specs:
@@ -212,12 +212,19 @@ def expand_maps(specs: Iterable[str], data_dir=None) -> list[MapEntry]:
         elif word in BUILTIN_NAMES:
             out.append(MapEntry(word, word, word))
         else:
-            p = Path(word[5:] if word.startswith("file:") else word).expanduser()
-            if not p.is_file():
+            p = expand_user(word[5:] if word.startswith("file:") else word)  # "~nobody": kept literal
+            if not _is_file(p):
                 raise InvalidParameterError(
                     f"unknown map {shorten(word)}: no such file, and not one of {WORDS}")
             out.append(MapEntry(str(p.resolve()), _label(p), _label(p)))
     return out
+
+
+def _is_file(p: Path) -> bool:
+    try:
+        return p.is_file()
+    except (OSError, ValueError):  # a name the OS refuses (too long), a NUL byte
+        return False
 
 
 def entry_of(spec: str, unknown: str = "occupied") -> MapEntry:

@@ -218,7 +218,7 @@ def perturbed_controller(seed: int, fraction: float = 0.10,
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InvalidParameterError(f"seed must be an integer, got {seed!r}")
-    fraction = check_finite("fraction", fraction)
+    fraction = check_finite("fraction", fraction) + 0.0  # -0.0 as 0.0: uniform(0, -0.0) is refused
     if not 0.0 <= fraction < 1.0:
         raise InvalidParameterError(f"fraction must be in [0, 1), got {fraction!r}")
     resolution = _check_resolution(resolution)

@@ -67,7 +67,8 @@ class FuzzyPolicy:
         self.ahead_half_angle_rad = math.radians(half)
         self.cap_m = check_value("policy.cap_m", cap_m, "fuzzy policy cap_m")
         check_optional("policy.perturb_seed", perturb_seed, "fuzzy policy perturb_seed")
-        check_value("policy.perturb_fraction", perturb_fraction, "fuzzy policy perturb_fraction")
+        perturb_fraction = check_value("policy.perturb_fraction", perturb_fraction,
+                                       "fuzzy policy perturb_fraction")
         if controller is None:
             from homenav.local.fuzzy.paper import paper_controller, perturbed_controller
 
