@@ -81,7 +81,7 @@ def test_pairs_file_with_seeds_round_trip(tmp_path_factory, rows):
 def test_pairs_with_and_without_seeds_are_not_written_together():
     with pytest.raises(InvalidParameterError, match="some have a seed"):
         format_pairs([NavPair("home", (0, 0), (1, 1), 3), NavPair("home", (0, 0), (1, 1))])
-    with pytest.raises(InvalidParameterError, match="seed must be an integer >= 0"):
+    with pytest.raises(InvalidParameterError, match=r"seed must be an integer in \[0, "):
         NavPair("home", (0, 0), (1, 1), -1)
 
 
@@ -174,14 +174,18 @@ def _run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["--map", "home", "--pairs", "0"], "--pairs must be >= 1"),
-    (["--map", "home", "--pairs", "-3"], "--pairs must be >= 1"),
+    (["--map", "home", "--pairs", "0"], "--pairs must be an integer in [1, 100000], got 0"),
+    (["--map", "home", "--pairs", "-3"], "--pairs must be an integer in [1, 100000], got -3"),
+    (["--map", "home", "--pairs", "100001"], "--pairs must be an integer in [1, 100000], got 100001"),
+    (["--map", "home", "--time-limit", "3601"], "--time-limit must be in (0, 3600] s, got 3601"),
+    (["--map", "home", "--seed", str(2**64)], "--seed must be an integer in [0, 18446744073709551615]"),
     (["--map", "home", "--config", "papr"], "valid configuration names: default, paper"),
     (["--map", "home", "--policy", "fuzy"], "valid policy names: fixed, fuzzy, pso"),
     (["--map", "nope.yaml"], "no such file"),
     (["--map", "layouts:5-2"], "empty range"),
     (["--map", "home", "--time-limit", "nan"], "--time-limit"),
-    (["--map", "home", "--workers", "0"], "--workers must be >= 1"),
+    (["--map", "home", "--workers", "0"], "--workers must be an integer in [1, "),
+    (["--map", "home", "--workers", "100000"], "(set HOMENAV_MAX_WORKERS to raise the limit)"),
     (["--map", "home", "--unknown", "maybe"], "--unknown must be free or occupied"),
     ([], "give --map"),
 ])

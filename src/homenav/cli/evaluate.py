@@ -23,6 +23,7 @@ from pathlib import Path
 
 from homenav.errors import InvalidParameterError
 from homenav.fileio import atomic_write_text
+from homenav.limits import check_value
 
 EPILOG = """map names (the grammar of every command, homenav.tasks.maps):
   FILE               a map file (.yaml ROS map, .map Moving AI, .json/.png HouseExpo, image)
@@ -114,9 +115,7 @@ def _time_limit(text: str) -> float | None:
     except ValueError:
         raise InvalidParameterError(
             f"--time-limit must be a number of seconds or 'auto', got {text!r}") from None
-    if not math.isfinite(v) or v <= 0 or v > 86_400:
-        raise InvalidParameterError(f"--time-limit must be in (0, 86400] s, got {text!r}")
-    return v
+    return check_value("evaluate --time-limit", v, "--time-limit")
 
 
 #: the entries evaluate writes into its folder (fnmatch patterns): what --force replaces
@@ -124,16 +123,8 @@ OUTPUT_NAMES = ("episodes.csv", "summary.csv", "summary.md", "pairs.csv", "failu
 
 
 def _check(args) -> None:
-    if args.pairs < 1:
-        raise InvalidParameterError(f"--pairs must be >= 1, got {args.pairs}")
-    if args.pairs > 100_000:
-        raise InvalidParameterError(f"--pairs must be <= 100000, got {args.pairs}")
-    if args.seed < 0:
-        raise InvalidParameterError(f"--seed must be >= 0, got {args.seed}")
-    if not 0 <= args.obstacles <= 20:
-        raise InvalidParameterError(f"--obstacles must be in [0, 20], got {args.obstacles}")
-    if args.workers < 1:
-        raise InvalidParameterError(f"--workers must be >= 1, got {args.workers}")
+    for flag in ("pairs", "seed", "obstacles", "workers"):  # ranges: homenav.limits
+        check_value(f"evaluate --{flag}", getattr(args, flag), f"--{flag}")
     if args.map is None and args.pairs_file is None:
         raise InvalidParameterError("give --map (e.g. --map ros) or --pairs-file")
 
@@ -167,9 +158,9 @@ def run(args) -> int:
     from homenav.local.policies import POLICY_NAMES
     from homenav.maps import check_unknown
     from homenav.sim.presets import CONFIG_NAMES
-    from homenav.tasks.maps import expand_maps, load_grid
-    from homenav.tasks.pairs import check_pair_on_map, format_pairs, read_pairs_with_lines
-    from homenav.tasks.task import build_tasks, suite_pairs
+    from homenav.tasks.maps import expand_maps
+    from homenav.tasks.pairs import format_pairs
+    from homenav.tasks.task import build_tasks, read_pairs_files, suite_pairs
 
     _check(args)
     sensing, world = _sensing_and_world(args)
@@ -183,13 +174,7 @@ def run(args) -> int:
     entries = [dataclasses.replace(e, unknown=unknown) for e in expand_maps(specs)] if specs else []
     pairs = None
     if args.pairs_file is not None:
-        pairs = []
-        for path in args.pairs_file:
-            lines = read_pairs_with_lines(path)
-            for line, p in lines:
-                grid = load_grid(p.map, unknown)
-                check_pair_on_map(p, grid, f"{path}, line {line}")
-            pairs += [p for _, p in lines]
+        pairs = read_pairs_files(args.pairs_file, unknown)
     tasks = build_tasks(entries, args.pairs, args.seed, configs, policies, args.obstacles, limit,
                         pairs=pairs, unknown=unknown, sensing=sensing, world=world)
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive
+from homenav.errors import InvalidParameterError, QueryError, check_non_negative, check_positive, shorten
 from homenav.limits import DEFAULT_MAX_CELLS, max_cells
 
 #: The default of the largest grid homenav reads from a file (cells); the limit in force is
@@ -75,10 +75,13 @@ def check_map_size(
 
 
 def validate_window(window: int) -> int:
-    """``window`` as int if it is an odd positive integer, else an :class:`InvalidParameterError`."""
+    """``window`` as int if it is an odd positive integer (at most ``2**31 - 1``: a box wider than the
+    map is clipped to it, so no larger window means anything), else an :class:`InvalidParameterError`."""
     is_int = isinstance(window, (int, np.integer)) and not isinstance(window, bool)
     if not is_int or window <= 0 or window % 2 == 0:
-        raise InvalidParameterError(f"density window must be an odd positive integer, got {window!r}")
+        raise InvalidParameterError(f"density window must be an odd positive integer, got {shorten(window)}")
+    if window > 2**31 - 1:
+        raise InvalidParameterError(f"density window must be at most 2147483647, got {window}")
     return int(window)
 
 
@@ -344,18 +347,17 @@ class GridMap:
         that footprint. O(cells x footprint); cached per radius.
         """
         radius_m = check_non_negative("inflation radius_m", radius_m)
+        if radius_m == 0:
+            return self  # not cached: the grid holding itself would be a reference cycle
         key = ("inflated", radius_m)
         if key not in self._cache:
-            if radius_m == 0:
-                self._cache[key] = self
-            else:
-                k = int(np.ceil(radius_m / self.resolution_m + 0.5))
-                d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
-                foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
-                padded = np.pad(self.occupied, k, constant_values=True)
-                from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
-                occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
-                self._cache[key] = self.with_occupied(occ | self.occupied)
+            k = int(np.ceil(radius_m / self.resolution_m + 0.5))
+            d = np.maximum(np.abs(np.arange(-k, k + 1)) - 0.5, 0.0)
+            foot = np.hypot(d[:, None], d[None, :]) * self.resolution_m < radius_m
+            padded = np.pad(self.occupied, k, constant_values=True)
+            from scipy import ndimage  # lazy: planning needs no scipy (about 12 MB of RSS)
+            occ = ndimage.binary_dilation(padded, structure=foot)[k:-k, k:-k]
+            self._cache[key] = self.with_occupied(occ | self.occupied)
         return self._cache[key]
 
     def with_occupied(self, occupied: np.ndarray, name: str | None = None) -> GridMap:
