@@ -229,6 +229,10 @@ SCENARIO_PROBES = {
     "dwa.omega_samples": lambda v: {"dwa": {"omega_samples": v, "v_samples": 1}},
     "dwa.rollout_dt_s": lambda v: {"dwa": {"rollout_dt_s": v, "v_samples": 3, "omega_samples": 3}},
     "dwa.generator.arrival_radius_m": lambda v: {"dwa": {"generator": {"arrival_radius_m": v}}},
+    "sensing.pose_margin_sigmas": lambda v: {"sensing": {"mode": "lidar", "pose_margin_sigmas": v}},
+    "unmapped[].size_m": lambda v: {"unmapped": [{"centre": [2.5, 2.5], "size_m": [v, 0.3]}]},
+    "unmapped[].centre": lambda v: {"unmapped": [{"centre": [v, 2.5]}]},
+    "closed_doors[]": lambda v: {"closed_doors": [[v, 2.5, 3.0, 2.5]]},
     "dwa.critics.*.scale": lambda v: {"dwa": {"pipeline": "default", "critics": {"progress": {"scale": v}}}},
     "dwa.selectors.stall-recovery.speed_mps":
         lambda v: {"dwa": {"selectors": ["best", {"name": "stall-recovery", "speed_mps": v}]}},
@@ -251,6 +255,9 @@ for _k in RANGES:
         SCENARIO_PROBES[_k] = (lambda g, f: lambda v: {g: {f: v}})(group, field)
     elif _k.startswith("navigator.recovery."):
         SCENARIO_PROBES[_k] = (lambda f: lambda v: {"navigator": {"recovery": {f: v}}})(field.split(".")[1])
+    elif _k.startswith("dwa.critics.keep-right."):  # not in a built-in pipeline: a list adds it
+        SCENARIO_PROBES[_k] = (lambda n: lambda v: {"dwa": {"pipeline": "default", "critics": [
+            "collision", {"name": "keep-right", "scale": 1.0, n: v}]}})(field.split(".")[2])
     elif _k.startswith("dwa.critics."):
         critic, name = field.split(".")[1:]
         SCENARIO_PROBES[_k] = (lambda c, n: lambda v: {"dwa": {"pipeline": "default",

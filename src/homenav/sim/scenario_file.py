@@ -231,9 +231,9 @@ def _read_world(data: dict, f: _FieldReader, kw: dict) -> dict:
             if not isinstance(o, dict) or "centre" not in o or set(o) - {"centre", "size_m", "name"}:
                 raise f.bad(key, f"must be a mapping with centre and optionally size_m, name, "
                             f"got {shorten(o)}")
-            size = f.pair(f"{key}.size_m", o["size_m"]) if "size_m" in o else (0.4, 0.4)
+            size = f.pair(f"{key}.size_m", o["size_m"], "unmapped[].size_m") if "size_m" in o else (0.4, 0.4)
             try:
-                centre = f.pair(f"{key}.centre", o["centre"])
+                centre = f.pair(f"{key}.centre", o["centre"], "unmapped[].centre")
                 objs.append(UnmappedObject(centre, size, str(o.get("name", "box"))[:60]))
             except HomenavError as exc:
                 raise f.bad(key, str(exc)) from None
@@ -246,9 +246,10 @@ def _read_world(data: dict, f: _FieldReader, kw: dict) -> dict:
         for k, d in enumerate(items):
             key = f"closed_doors[{k}]"
             if isinstance(d, dict) and set(d) == {"a", "b"}:
-                a, b = f.pair(f"{key}.a", d["a"]), f.pair(f"{key}.b", d["b"])
+                a = f.pair(f"{key}.a", d["a"], "closed_doors[]")
+                b = f.pair(f"{key}.b", d["b"], "closed_doors[]")
             elif isinstance(d, list) and len(d) == 4:
-                a, b = f.pair(key, d[:2]), f.pair(key, d[2:])
+                a, b = f.pair(key, d[:2], "closed_doors[]"), f.pair(key, d[2:], "closed_doors[]")
             else:
                 raise f.bad(key, f"must be [x1, y1, x2, y2] or {{a: [x, y], b: [x, y]}}, got {shorten(d)}")
             doors.append(ClosedDoor(a, b))

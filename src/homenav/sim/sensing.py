@@ -112,7 +112,7 @@ class SensingConfig:
     compensate_latency: bool = True
 
     def __post_init__(self) -> None:
-        from homenav.errors import check_range
+        from homenav.limits import check_value
 
         if self.mode not in SENSING_MODES:
             raise unknown_name("sensing mode", str(self.mode), SENSING_MODES)
@@ -129,7 +129,7 @@ class SensingConfig:
                 raise InvalidParameterError(f"sensing {key} must be true or false, got "
                                             f"{shorten(getattr(self, key))}")
         object.__setattr__(self, "pose_margin_sigmas",
-                           check_range("sensing pose_margin_sigmas", self.pose_margin_sigmas, 0.0, 5.0))
+                           check_value("sensing.pose_margin_sigmas", self.pose_margin_sigmas))
 
     @classmethod
     def coerce(cls, value) -> SensingConfig:

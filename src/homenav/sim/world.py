@@ -140,13 +140,14 @@ class UnmappedObject:
     name: str = "box"
 
     def __post_init__(self) -> None:
-        from homenav.errors import check_finite, check_range
+        from homenav.errors import check_finite
+        from homenav.limits import check_value
 
         if len(self.centre_xy_m) != 2 or len(self.size_m) != 2:
             raise InvalidParameterError("an unmapped object has a centre (x, y) and a size (width, height)")
         c = tuple(check_finite(f"unmapped object centre_xy_m {k}", v)
                   for k, v in zip("xy", self.centre_xy_m, strict=True))
-        w = tuple(check_range(f"unmapped object size_m {k}", v, 0.05, 5.0)
+        w = tuple(check_value("unmapped[].size_m", v, f"unmapped object size_m {k}")
                   for k, v in zip("xy", self.size_m, strict=True))
         object.__setattr__(self, "centre_xy_m", c)
         object.__setattr__(self, "size_m", w)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.errors import check_non_negative, check_positive
+from homenav.limits import check_value
 from homenav.local.critics.base import CRITICS
 
 
@@ -29,11 +29,12 @@ class KeepRightCritic:
 
     def __init__(self, corridor_width_m: float = 1.2, offset_m: float = 0.15, scale_m: float = 0.3,
                  look_m: float = 0.5, wall_margin_m: float = 0.05):
-        self.corridor_width_m = check_positive("keep-right corridor_width_m", corridor_width_m)
-        self.offset_m = check_non_negative("keep-right offset_m", offset_m)
-        self.scale_m = check_positive("keep-right scale_m", scale_m)
-        self.look_m = check_non_negative("keep-right look_m", look_m)
-        self.wall_margin_m = check_non_negative("keep-right wall_margin_m", wall_margin_m)
+        key = "dwa.critics.keep-right."
+        self.corridor_width_m = check_value(key + "corridor_width_m", corridor_width_m)
+        self.offset_m = check_value(key + "offset_m", offset_m)
+        self.scale_m = check_value(key + "scale_m", scale_m)
+        self.look_m = check_value(key + "look_m", look_m)
+        self.wall_margin_m = check_value(key + "wall_margin_m", wall_margin_m)
 
     def prepare(self, ctx) -> None:
         self._frame = None
