@@ -35,14 +35,15 @@ This learns nothing a robot could not see: positions and velocities over time. C
 instants) per step.
 
 Estimated movers (a tracker's, ``ObstacleSnapshot.velocity_sd_mps`` given) wobble about their
-line, so a velocity a little off it is no turn: the line is then the principal axis of the
-positions measured (the estimates taken back by their ``age_s``; refitted as they spread), a
-track starts over only when the mover is more than :data:`LANE_TOLERANCE_M` (or three position
-standard deviations) off its line, and a direction counts -- for turning points -- only when the
-speed along the line exceeds two standard deviations of its estimate. A filter's estimate runs on
-past a turn before it follows it back, so a learned turning point lies beyond the true one: the
-interval is the hull of the fold at the learned points and at points :data:`TURN_SLACK_M` (or two
-position standard deviations) inside them. Exact movers (the simulator's truth) keep the rules above.
+line and their velocities are noisy, so they are learned from their *measured* positions (the
+estimates taken back by their ``age_s``: a filter's estimate runs on past every turn): the line is
+the principal axis of those positions (refitted as they spread); a track starts over only when the
+mover is more than :data:`LANE_TOLERANCE_M` (or three position standard deviations) off it; the
+direction is the sign of the displacement along it over the last ``_DIRECTION_WINDOW_S`` (none while
+that is within :data:`DIRECTION_MIN_M` or three deviations -- at a known turning point, away from
+it); the speeds are displacements over turn-free windows, each counted only once no turn has been
+seen for ``_TURN_SEEN_LATE_S`` after it, and their spread is the spread of those speeds less what
+the windows' position noise adds to it. Exact movers (the simulator's truth) keep the rules above.
 """
 
 from __future__ import annotations
@@ -69,6 +70,8 @@ _DIRECTION_WINDOW_S = 0.5
 _DIRECTION_STEPS = 8  # measurements kept at most
 #: measurements after a turn before its speed counts again
 _SINCE_TURN = 3
+#: a turn is seen up to this long (s) after it happened: a speed counts once this old without one
+_TURN_SEEN_LATE_S = 0.8
 #: ... when larger than this (m) and three position standard deviations
 DIRECTION_MIN_M = 0.1
 #: an estimated mover's speed: its displacement over at least this long a window (s) without a turn
@@ -285,11 +288,19 @@ class LanePredictor:
             # its walking speed from the displacement over a window without a turn (a filter's
             # velocity is noisy, and passes through 0 at every turn)
             span = t - t0
+            pending = tr.extra.setdefault("pending", [])
+            if since == 0:  # a turn just seen: the windows of the last moments straddled it
+                pending[:] = [q for q in pending if q[0] < t - _TURN_SEEN_LATE_S]
             if span >= _SPEED_WINDOW_S and since >= _SINCE_TURN and walking:
                 speed = abs(moved) / span
                 tr.extra["speed"] = speed
-                tr.v_sum += speed
-                tr.v_sq += speed * speed
+                # the window's own noise: two positions' errors over its span
+                pending.append((t, speed, 2.0 * float(psd[j]) ** 2 / (span * span)))
+            while pending and pending[0][0] <= t - _TURN_SEEN_LATE_S:  # no turn came: it counts
+                _, v_s, noise = pending.pop(0)
+                tr.v_sum += v_s
+                tr.v_sq += v_s * v_s
+                tr.extra["noise"] = tr.extra.get("noise", 0.0) + noise
                 tr.extra["walks"] = tr.extra.get("walks", 0) + 1
             tr.seen += 1
 
@@ -324,8 +335,10 @@ class LanePredictor:
                 if n == 0:  # no walk measured yet: its estimate, as uncertain as itself
                     mean, sd = speed, max(speed, self.min_speed_sd_mps)
                 else:
+                    # the spread of its speeds, less what the windows' position noise adds to it
                     mean = tr.v_sum / n
-                    sd = max(math.sqrt(max(tr.v_sq / n - mean * mean, 0.0)), self.min_speed_sd_mps)
+                    var = tr.v_sq / n - mean * mean - tr.extra.get("noise", 0.0) / n
+                    sd = max(math.sqrt(max(var, 0.0)), self.min_speed_sd_mps)
             else:
                 mean = tr.v_sum / tr.seen
                 sd = max(math.sqrt(max(tr.v_sq / tr.seen - mean * mean, 0.0)), self.min_speed_sd_mps)
