@@ -35,6 +35,7 @@ from homenav.limits import (
     check_value,
     ranges_markdown,
 )
+from homenav.local.critics import CRITICS
 from homenav.sim import Scenario
 from homenav.sim.scenario_file import scenario_from_dict
 
@@ -207,6 +208,8 @@ def test_every_default_lies_inside_its_range():
 
 # Every scenario-file key, as a scenario mapping holding ``v`` there (and what the other fields of a
 # joint bound must be for the bound itself to be legal).
+CRITICS.names  # noqa: B018 - every critic module imported: the ranges they declare are in the table
+
 SCENARIO_PROBES = {
     "seed": lambda v: {"seed": v},
     "start": lambda v: {"start": [v, 0.5]},

@@ -334,11 +334,6 @@ _TABLE: tuple[Range, ...] = (
     _R("dwa.critics.*.scale", 0, 1000, why="a critic's fixed weight"),
     _R("dwa.critics.clearance.cap_m", 0, 100, "m", lo_open=True),
     _R("dwa.critics.costmap.goal_release_m", 0, 10, "m"),
-    _R("dwa.critics.keep-right.corridor_width_m", 0, 10, "m", lo_open=True),
-    _R("dwa.critics.keep-right.offset_m", 0, 2, "m"),
-    _R("dwa.critics.keep-right.scale_m", 0, 10, "m", lo_open=True),
-    _R("dwa.critics.keep-right.look_m", 0, 5, "m"),
-    _R("dwa.critics.keep-right.wall_margin_m", 0, 1, "m"),
     _R("dwa.critics.mover-lanes.hold_s", 0, 10, "s"),
     _R("dwa.critics.mover-lanes.commit_s", 0, 10, "s"),
     _R("dwa.critics.mover-lanes.margin_m", 0, 1, "m"),
@@ -540,6 +535,25 @@ if len(RANGES) != len(_TABLE):  # pragma: no cover - a duplicated key is a mista
     raise RuntimeError("homenav.limits: a key appears twice in the table of ranges")
 
 
+def declare_ranges(*ranges: Range) -> None:
+    """Add the ranges of a piece defined outside this table -- a critic module declares its own
+    parameters' ranges beside them, so that adding one is that module alone. A key declared twice
+    must be declared alike.
+
+    >>> declare_ranges(Range("dwa.critics.my-critic.reach_m", 0, 5, "m"))
+    >>> check_value("dwa.critics.my-critic.reach_m", 2.0)
+    2.0
+    >>> del RANGES["dwa.critics.my-critic.reach_m"]   # (the example leaves the table as it was)
+    """
+    for r in ranges:
+        if not isinstance(r, Range):
+            raise TypeError(f"declare_ranges takes Range objects, got {type(r).__name__}")
+        old = RANGES.get(r.key)
+        if old is not None and old != r:
+            raise ValueError(f"range {r.key} is declared twice, differently: {old} and {r}")
+        RANGES[r.key] = r
+
+
 def check_value(key: str, value: object, label: str | None = None) -> float:
     """``value`` checked against the range ``key`` of :data:`RANGES`; the error names ``label``
     (default: the key), the value and the range.
@@ -626,8 +640,11 @@ def ranges_markdown() -> str:
     >>> ranges_markdown().splitlines()[0]
     '| field | range | what the bounds stand for |'
     """
+    from homenav.local.critics.base import CRITICS
+
+    CRITICS.names  # noqa: B018 - imports every critic module: the ranges they declare join the table
     lines = ["| field | range | what the bounds stand for |", "|---|---|---|"]
-    for r in _TABLE:
+    for r in RANGES.values():
         kind = "integer " if r.integer else ""
         env = f" (`{r.env}`)" if r.env else ""
         lines.append(f"| `{r.key}` | {kind}{r.text(default=True)}{env} | {r.why} |")
@@ -657,4 +674,6 @@ def write_doc_section(path: str) -> bool:
 if __name__ == "__main__":  # pragma: no cover - the docs' generator
     if len(sys.argv) != 2:
         sys.exit("usage: python -m homenav.limits docs/limits.md")
-    print("rewritten" if write_doc_section(sys.argv[1]) else "up to date")
+    from homenav import limits as _module  # the imported module: the one critics declare their ranges in
+
+    print("rewritten" if _module.write_doc_section(sys.argv[1]) else "up to date")

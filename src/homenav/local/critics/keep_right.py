@@ -17,8 +17,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from homenav.limits import check_value
+from homenav.limits import Range, check_value, declare_ranges
 from homenav.local.critics.base import CRITICS
+
+# the ranges of the parameters, declared here with them (homenav.limits)
+_KEY = "dwa.critics.keep-right."
+declare_ranges(
+    Range(_KEY + "corridor_width_m", 0, 10, "m", lo_open=True, why="a corridor, not a room"),
+    Range(_KEY + "offset_m", 0, 2, "m"),
+    Range(_KEY + "scale_m", 0, 10, "m", lo_open=True),
+    Range(_KEY + "look_m", 0, 5, "m"),
+    Range(_KEY + "wall_margin_m", 0, 1, "m"),
+)
 
 
 @CRITICS.register_class
@@ -29,12 +39,11 @@ class KeepRightCritic:
 
     def __init__(self, corridor_width_m: float = 1.2, offset_m: float = 0.15, scale_m: float = 0.3,
                  look_m: float = 0.5, wall_margin_m: float = 0.05):
-        key = "dwa.critics.keep-right."
-        self.corridor_width_m = check_value(key + "corridor_width_m", corridor_width_m)
-        self.offset_m = check_value(key + "offset_m", offset_m)
-        self.scale_m = check_value(key + "scale_m", scale_m)
-        self.look_m = check_value(key + "look_m", look_m)
-        self.wall_margin_m = check_value(key + "wall_margin_m", wall_margin_m)
+        self.corridor_width_m = check_value(_KEY + "corridor_width_m", corridor_width_m)
+        self.offset_m = check_value(_KEY + "offset_m", offset_m)
+        self.scale_m = check_value(_KEY + "scale_m", scale_m)
+        self.look_m = check_value(_KEY + "look_m", look_m)
+        self.wall_margin_m = check_value(_KEY + "wall_margin_m", wall_margin_m)
 
     def prepare(self, ctx) -> None:
         self._frame = None
